@@ -1,0 +1,37 @@
+"""The Python back-end: `controller.control_step` with its supervisor state."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..controller import ControllerParams, control_step
+from ..geometry import Segment
+
+if TYPE_CHECKING:
+    from ..cases import Case
+
+
+class PythonController:
+    """The supervised TFL controller of `harness.controller`, holding the active segment."""
+
+    def __init__(self, segments: tuple[Segment, ...], params: ControllerParams) -> None:
+        self.segments = segments
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        self.active = 0
+        self.goal_reached = False
+
+    def step(self, x: float, y: float, theta: float) -> tuple[float, float, int, bool, float]:
+        out = control_step(self.segments, self.params, self.active, self.goal_reached, x, y, theta)
+        self.active = out[2]
+        self.goal_reached = out[3]
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+def make_controller(case: "Case") -> PythonController:
+    return PythonController(case.segments, case.controller)

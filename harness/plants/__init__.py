@@ -1,0 +1,61 @@
+"""Plants: what the controller drives. Each fidelity level is a factory `(case, fidelity) -> Plant`.
+
+A plant owns the robot's state and its timing; the run loop asks it for the pose the
+controller sees (`measure`), hands it the command, and records the true pose it returns.
+New levels register here by name; the core does not change.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Protocol
+
+from ..errors import BackendError
+
+if TYPE_CHECKING:
+    from ..cases import Case
+
+#: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
+FIDELITY_LEVELS = ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field")
+
+_FACTORIES = {
+    "kinematic": "harness.plants.kinematic:make_plant",
+    "mujoco-ideal": "harness.plants.mujoco:make_plant",
+    "mujoco": "harness.plants.mujoco:make_plant",
+    "mujoco-field": "harness.plants.mujoco:make_plant",
+}
+
+
+class Plant(Protocol):
+    """A robot the run loop can drive, one control period at a time."""
+
+    #: Seconds between controller calls at this level (the case's period, or the level's own).
+    control_period: float
+
+    def reset(self) -> tuple[float, float, float]:
+        """Put the robot in the case's initial state; return its true pose (x, y, heading)."""
+
+    def measure(self) -> tuple[float, float, float]:
+        """The pose the controller sees now (the true pose, or an estimate of it)."""
+
+    def step(self, v: float, omega: float) -> tuple[float, float, float]:
+        """Apply the command for one control period; return the true pose at its end."""
+
+    def close(self) -> None:
+        """Release what the plant holds."""
+
+
+def make_plant(fidelity: str, case: "Case") -> Plant:
+    """The plant of fidelity level `fidelity` for `case`."""
+    try:
+        target = _FACTORIES[fidelity]
+    except KeyError:
+        raise BackendError(
+            f"unknown fidelity level {fidelity!r}; expected one of {', '.join(FIDELITY_LEVELS)}"
+        ) from None
+    module_name, _, attr = target.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module_name), attr)
+    except ImportError as exc:
+        raise BackendError(f"fidelity level {fidelity!r} is not available: {exc}") from exc
+    return factory(case, fidelity)
