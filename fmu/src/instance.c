@@ -1,0 +1,61 @@
+/* Model-independent helpers shared by the FMI 2.0 and FMI 3.0 wrappers. */
+#include <stdarg.h>
+#include <stdio.h>
+#include "model.h"
+
+static void emit(ModelInstance *comp, Status status, const char *category, const char *format, va_list args) {
+    char buffer[512];
+    char *p;
+    if (!comp || !comp->log) return;
+    vsnprintf(buffer, sizeof buffer, format, args);
+    for (p = buffer; *p; p++)
+        if (*p == '%') *p = ' '; /* never let an FMI 2.0 logger see a format directive */
+    comp->log(comp, status, category, buffer);
+}
+
+void logError(ModelInstance *comp, const char *format, ...) {
+    va_list args;
+    va_start(args, format);
+    emit(comp, Error, "logStatusError", format, args);
+    va_end(args);
+}
+
+void logEvent(ModelInstance *comp, const char *format, ...) {
+    va_list args;
+    if (!comp || !comp->loggingOn) return;
+    va_start(args, format);
+    emit(comp, OK, "logEvents", format, args);
+    va_end(args);
+}
+
+const char *stateName(ModelState state) {
+    switch (state) {
+    case StartAndEnd: return "StartAndEnd";
+    case Instantiated: return "Instantiated";
+    case InitializationMode: return "InitializationMode";
+    case StepMode: return "StepMode";
+    case Terminated: return "Terminated";
+    case ModelError: return "Error";
+    default: return "unknown";
+    }
+}
+
+int settable_parameter(ModelInstance *comp, const char *name) {
+    if (comp->s.state & (Instantiated | InitializationMode)) return 1;
+    logError(comp, "%s is a fixed parameter: expected state Instantiated or InitializationMode but was %s",
+             name, stateName(comp->s.state));
+    return 0;
+}
+
+int settable_input(ModelInstance *comp, const char *name) {
+    if (comp->s.state & (Instantiated | InitializationMode | StepMode)) return 1;
+    logError(comp, "%s is an input: expected state Instantiated, InitializationMode or StepMode but was %s",
+             name, stateName(comp->s.state));
+    return 0;
+}
+
+int finite_value(ModelInstance *comp, const char *name, double value) {
+    if (value - value == 0.0) return 1;
+    logError(comp, "%s: expected a finite number but got %g", name, value);
+    return 0;
+}

@@ -1,0 +1,71 @@
+/* The interface between the generic FMI wrappers (fmi2Functions.c, fmi3Functions.c)
+ * and one model (its config.h and model.c), in the manner of the Reference FMUs.
+ *
+ * The wrapper owns the instance, checks every call against the instance's state and
+ * logs; the model only reads and writes its variables and does its steps.
+ */
+#ifndef MODEL_H
+#define MODEL_H
+
+#include <stddef.h>
+#include "config.h"  /* MODEL_IDENTIFIER, INSTANTIATION_TOKEN, ValueReference, ModelData */
+
+typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status;
+
+typedef enum {
+    StartAndEnd        = 1 << 0,
+    Instantiated       = 1 << 1,
+    InitializationMode = 1 << 2,
+    StepMode           = 1 << 3,
+    Terminated         = 1 << 4,
+    ModelError         = 1 << 5
+} ModelState;
+
+struct ModelInstance;
+typedef void (*LogFunction)(struct ModelInstance *comp, Status status, const char *category,
+                            const char *message);
+
+/* What an FMU state holds: plain old data, copied with one assignment. */
+typedef struct {
+    ModelState state;
+    double startTime;
+    double time;
+    ModelData data;
+} InstanceState;
+
+typedef struct ModelInstance {
+    char *instanceName;
+    int fmiVersion;            /* 2 or 3 */
+    int loggingOn;
+    LogFunction log;           /* set by the wrapper */
+    void *logCallback;         /* the importer's logger, called by `log` */
+    void *environment;         /* the importer's component environment */
+    InstanceState s;
+} ModelInstance;
+
+/* Logging (instance.c): errors always, events only when logging is on. The message
+ * must not contain a percent sign (an FMI 2.0 logger formats it). */
+void logError(ModelInstance *comp, const char *format, ...);
+void logEvent(ModelInstance *comp, const char *format, ...);
+const char *stateName(ModelState state);
+
+/* Per model (model.c). Variables with a dimension (FMI 3.0) take nValues values from
+ * values[*index], advancing *index; scalars take one. */
+void model_defaults(ModelData *m);
+Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t nValues, size_t *index);
+Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t nValues, size_t *index);
+Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index);
+Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index);
+Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index);
+Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index);
+/* Check the parameters and compute the initial outputs; Error leaves the instance unusable. */
+Status model_exit_initialization(ModelInstance *comp);
+/* Advance from s.time by h (> 0) seconds. */
+Status model_do_step(ModelInstance *comp, double h);
+
+/* Helpers for model.c: the state a setter runs in, with a message naming the variable. */
+int settable_parameter(ModelInstance *comp, const char *name);
+int settable_input(ModelInstance *comp, const char *name);
+int finite_value(ModelInstance *comp, const char *name, double value);
+
+#endif /* MODEL_H */

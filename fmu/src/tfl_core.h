@@ -1,0 +1,87 @@
+/* The TFL path-following controller of Cardoso et al. (2021): the path-following
+ * outputs, law (20) and the switching supervisor, as pure C99 functions.
+ *
+ * The same definitions, in the same operation order, as the Python reference
+ * (harness/geometry.py, harness/controller.py), so that both agree bit for bit
+ * when compiled without FMA contraction or fast-math:
+ *   m = (p1 - p0) / l,  V = (-m_y, m_x),  d = -V.p0,  n = -m.p0,
+ *   xi1 = V.(x, y) + d,  xi2 = V.tau(theta),  den = V.R(pi/2) tau(theta),
+ *   omega = -(k1 xi1 + k2 xi2) / den, den floored at 1e-9 in magnitude.
+ * No FMI headers, no I/O, no globals: every function works on caller-owned data.
+ */
+#ifndef TFL_CORE_H
+#define TFL_CORE_H
+
+#define TFL_MAX_WAYPOINTS 64
+#define TFL_DENOMINATOR_FLOOR 1e-9
+
+typedef struct {
+    double ex, ey;   /* end point p_{i+1} */
+    double length;
+    double mx, my;   /* unit direction m_i */
+    double vx, vy;   /* unit left normal V_i */
+    double d, n;     /* -V_i.p_i, -m_i.p_i */
+} TflSegment;
+
+typedef struct {
+    int n_segments;
+    TflSegment seg[TFL_MAX_WAYPOINTS - 1];
+} TflPath;
+
+typedef struct {
+    double k1, k2, speed, switch_radius;
+    double omega_max;          /* > 0: |omega| saturated at it; 0: unsaturated */
+} TflParams;
+
+typedef struct {
+    int active;                /* active segment, from 0 */
+    int goal_reached;          /* latched once the last waypoint is reached */
+} TflSupervisor;
+
+typedef struct {
+    double v, omega, xi1;
+    int active, goal_reached;
+} TflOutput;
+
+typedef enum {
+    TFL_OK = 0,
+    TFL_TOO_FEW_WAYPOINTS,
+    TFL_TOO_MANY_WAYPOINTS,
+    TFL_NONFINITE_WAYPOINT,
+    TFL_DUPLICATE_WAYPOINT,
+    TFL_DEGENERATE_SEGMENT,
+    TFL_BAD_K1,
+    TFL_BAD_K2,
+    TFL_BAD_SPEED,
+    TFL_BAD_SWITCH_RADIUS,
+    TFL_BAD_OMEGA_MAX
+} TflError;
+
+/* Human-readable text of an error code (a static string). */
+const char *tfl_error_string(int error);
+
+/* Build the segments through n waypoints (xs[i], ys[i]). On error returns the code and
+ * sets *bad_index to the offending waypoint index (from 0), when there is one. */
+int tfl_path_build(TflPath *path, const double *xs, const double *ys, int n, int *bad_index);
+
+/* TFL_OK or the code of the first invalid parameter. */
+int tfl_params_check(const TflParams *params);
+
+/* Angular velocity of law (20) for one segment; finite for finite inputs. */
+double tfl_omega(const TflSegment *seg, double x, double y, double theta,
+                 double k1, double k2, double omega_max);
+
+/* The supervisor of Fig. 2: advances *active while the robot is within the switch radius
+ * of the active segment's end; sets *goal_reached at the last waypoint. */
+void tfl_supervise(const TflPath *path, int *active, int *goal_reached,
+                   double x, double y, double switch_radius);
+
+/* One control step: updates the supervisor and writes the command. */
+void tfl_control_step(const TflPath *path, const TflParams *params, TflSupervisor *sup,
+                      double x, double y, double theta, TflOutput *out);
+
+/* The exact solution of the kinematic unicycle, eq. (1), after h seconds with (v, omega)
+ * held: the same formula as harness/plants/kinematic.py. */
+void tfl_unicycle_step(double *x, double *y, double *theta, double v, double omega, double h);
+
+#endif /* TFL_CORE_H */

@@ -1,0 +1,84 @@
+"""`tfl-harness bench`: performance figures, each a ratio or a rate measured in one run.
+
+Each benchmark is a function returning a list of `Figure`s; the parts of the project
+register theirs in BENCHMARKS ("module:function"), imported only when the bench runs.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .cases import load_case
+from .errors import HarnessError
+
+SHIPPED = Path(__file__).resolve().parent.parent / "test_cases"
+
+BENCHMARKS = (
+    "harness.bench:bench_kinematic",
+)
+
+
+@dataclass(frozen=True)
+class Figure:
+    name: str
+    value: float
+    unit: str
+    target: str = ""
+    passed: bool | None = None  # None: reported only, no target
+
+
+def shipped_case(name: str):
+    return load_case(SHIPPED / f"{name}.yaml")
+
+
+def timed_runs(fn, min_seconds: float = 1.0, min_runs: int = 3) -> tuple[float, int]:
+    """(seconds per call, number of calls) of `fn`, called until `min_seconds` have passed."""
+    runs, start = 0, time.perf_counter()
+    while True:
+        fn()
+        runs += 1
+        elapsed = time.perf_counter() - start
+        if runs >= min_runs and elapsed >= min_seconds:
+            return elapsed / runs, runs
+
+
+def bench_kinematic() -> list[Figure]:
+    """Control periods per second of the kinematic level, metrics recorded (run_case whole)."""
+    from .runner import run_case
+
+    case = shipped_case("paper_fig56_simulation_obtuse")
+    steps = len(run_case(case).trajectory)
+    per_run, _ = timed_runs(lambda: run_case(case))
+    rate = steps / per_run
+    return [
+        Figure("kinematic control periods per second (run_case, metrics recorded)", rate, "1/s", ">= 300000", rate >= 300_000)
+    ]
+
+
+def run_benchmarks(json_path: str | None = None) -> int:
+    from rich.table import Table
+
+    from .report import console, write_json
+
+    out = console()
+    figures: list[Figure] = []
+    for target in BENCHMARKS:
+        module_name, _, attr = target.partition(":")
+        try:
+            fn = getattr(importlib.import_module(module_name), attr)
+            figures.extend(fn())
+        except HarnessError as exc:
+            out.print(f"skipped {target}: {exc}")
+    table = Table(title="tfl-harness bench")
+    for col in ("figure", "value", "unit", "target", "result"):
+        table.add_column(col)
+    for f in figures:
+        result = "-" if f.passed is None else ("pass" if f.passed else "FAIL")
+        table.add_row(f.name, f"{f.value:.4g}", f.unit, f.target, result)
+    out.print(table)
+    if json_path:
+        write_json([asdict(f) for f in figures], json_path)
+    return 0 if all(f.passed is not False for f in figures) else 1

@@ -1,0 +1,153 @@
+"""The `tfl-harness` command: run one case, run the suite, benchmark (and the subcommands
+that the MuJoCo and FMU parts add). Exit codes: 0 every expectation holds, 1 one does not,
+2 bad input (one line naming the file and the field)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+from . import __version__
+from .backends import CONTROLLER_BACKENDS
+from .cases import case_files, load_case
+from .errors import HarnessError
+from .plants import FIDELITY_LEVELS
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+DEFAULT_SUITE = Path(__file__).resolve().parent.parent / "test_cases"
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, as for every other bad input
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _levels(case, fidelity: str | None) -> tuple[str, ...]:
+    return case.fidelity if fidelity is None else (fidelity,)
+
+
+def _warn_gains(case, out) -> None:
+    if not case.controller.meets_condition_22:
+        p = case.controller
+        out.print(f"warning: {case.source}: controller: k2 = {p.k2:g} breaks condition (22) k2 > 2*sqrt(k1) = {2 * p.k1 ** 0.5:.4g}")
+
+
+def cmd_run(args) -> int:
+    from .plots import plot_runs
+    from .report import console, criteria_table, segments_table, write_json
+    from .runner import run_case
+
+    case = load_case(args.file)
+    out = console(stderr=args.json == "-")
+    _warn_gains(case, out)
+    results = [run_case(case, level, args.controller) for level in _levels(case, args.fidelity)]
+    for result in results:
+        out.print(criteria_table(result))
+        out.print(segments_table(result))
+    if args.json:
+        write_json([r.as_dict() for r in results], args.json)
+    if args.plot:
+        plot_runs(case, results, args.plot)
+        out.print(f"plot written to {args.plot}")
+    return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED
+
+
+def cmd_suite(args) -> int:
+    from rich.progress import Progress
+
+    from .errors import CaseError
+    from .report import console, summary_table, write_json
+    from .runner import run_case
+
+    directory = Path(args.dir) if args.dir else DEFAULT_SUITE
+    files = case_files(directory)
+    if not files:
+        raise CaseError(str(directory), None, "holds no case files (*.yaml)")
+    out = console()
+    rows, bad = [], []
+    cases = []
+    for f in files:
+        try:
+            cases.append(load_case(f))
+        except CaseError as exc:
+            bad.append(str(exc))
+            rows.append({"scenario": f.stem, "result": "BAD INPUT", "failed": str(exc)})
+    jobs = [(c, level) for c in cases for level in _levels(c, args.fidelity)]
+    with Progress(console=out, transient=not out.is_terminal) as progress:
+        task = progress.add_task("running cases", total=len(jobs))
+        for case, level in jobs:
+            progress.update(task, description=f"{case.name}[{level}]")
+            try:
+                result = run_case(case, level, args.controller)
+                row = result.as_dict()
+                row["result"] = "pass" if result.passed else "FAIL"
+                row["failed"] = ", ".join(
+                    f"{c.name}: expected {c.expected}, got {c.actual}" for c in result.criteria if not c.passed
+                )
+            except HarnessError as exc:
+                row = {"scenario": case.name, "fidelity": level, "controller": args.controller, "result": "ERROR", "failed": str(exc)}
+            rows.append(row)
+            progress.advance(task)
+    out.print(summary_table(rows, title=f"suite {directory}"))
+    n_pass = sum(r["result"] == "pass" for r in rows)
+    n_fail = len(rows) - n_pass
+    out.print(f"{n_pass} passed, {n_fail} failed")
+    for line in bad:
+        print(f"error: {line}", file=sys.stderr)
+    if args.json:
+        write_json(rows, args.json)
+    if bad:
+        return EXIT_BAD_INPUT
+    return EXIT_OK if n_fail == 0 else EXIT_FAILED
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_benchmarks
+
+    return run_benchmarks(args.json)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _ArgumentParser(prog="tfl-harness", description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"tfl-harness {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
+
+    run = sub.add_parser("run", help="run one case and print its criteria table")
+    run.add_argument("file", help="a test-case YAML file")
+    run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
+    run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    run.add_argument("--json", metavar="PATH", help="write the runs as JSON to PATH ('-' for standard output)")
+    run.add_argument("--plot", metavar="PATH.png", help="draw path, switch circles and trajectory")
+    run.set_defaults(func=cmd_run)
+
+    suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
+    suite.add_argument("dir", nargs="?", help="directory of case files")
+    suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
+    suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    suite.add_argument("--json", metavar="PATH", help="write every run's summary as JSON")
+    suite.set_defaults(func=cmd_suite)
+
+    bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")
+    bench.add_argument("--json", metavar="PATH", help="write the figures as JSON")
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", category=UserWarning)
+            return args.func(args)
+    except HarnessError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

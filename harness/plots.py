@@ -1,0 +1,46 @@
+"""Figures in the manner of the paper's: the path, the switch circles, the trajectories."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+
+def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
+    """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into PNG `target`."""
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
+    px = [p[0] for p in case.path]
+    py = [p[1] for p in case.path]
+    ax.plot(px, py, "k--", lw=1.2, label="planned path", zorder=2)
+    ax.plot(px, py, "ko", ms=4, zorder=3)
+    r = case.controller.switch_radius
+    for i, (x, y) in enumerate(case.path):
+        ax.add_patch(Circle((x, y), r, fill=False, ec="tab:gray", lw=0.8, ls=":", zorder=2))
+        ax.annotate(f"p{i + 1}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8, color="0.3")
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+    for j, run in enumerate(runs):
+        tr = run.trajectory
+        color = colors[j % len(colors)]
+        dirs = " ".join(s.direction for s in run.metrics.segments)
+        label = f"{run.fidelity} / {run.backend}: {dirs}"
+        ax.plot(tr.x, tr.y, color=color, lw=1.6, label=label, zorder=4)
+        ax.plot(tr.x[-1], tr.y[-1], marker="x", color=color, ms=8, zorder=5)
+    s = case.initial_state
+    ax.plot(s.x, s.y, marker="o", color="tab:green", ms=7, zorder=5, label="start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, lw=0.4, alpha=0.6)
+    ax.set_title(title or f"{case.name}" + (f"\n{case.reference}" if case.reference else ""), fontsize=10)
+    ax.legend(loc="best", fontsize=7)
+    fig.tight_layout()
+    target = Path(target)
+    fig.savefig(target)
+    plt.close(fig)
+    return target

@@ -1,0 +1,99 @@
+"""Tables for the terminal (rich) and the JSON form of runs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+
+def console(stderr: bool = False) -> Console:
+    """A console that keeps tables readable when output goes to a file or a CI log."""
+    stream = sys.stderr if stderr else sys.stdout
+    probe = Console(file=stream)
+    return probe if probe.is_terminal else Console(file=stream, width=160, no_color=True)
+
+
+def fmt(value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(fmt(v) for v in value) + "]"
+    return str(value)
+
+
+def criteria_table(result) -> Table:
+    """criterion | expected | actual | result, for one run (a runner.RunResult)."""
+    verdict = "PASS" if result.passed else "FAIL"
+    table = Table(title=f"{result.case.name} [{result.fidelity}, controller {result.backend}]: {verdict}")
+    for col in ("criterion", "expected", "actual", "result"):
+        table.add_column(col)
+    for c in result.criteria:
+        table.add_row(c.name, fmt(c.expected), fmt(c.actual), "pass" if c.passed else "FAIL")
+    return table
+
+
+def criteria_text(rows: Iterable[tuple[str, Any, Any, bool]]) -> str:
+    """A plain-text criteria table (for pytest's failure report)."""
+    lines = [("criterion", "expected", "actual", "result")]
+    lines += [(name, fmt(exp), fmt(act), "pass" if ok else "FAIL") for name, exp, act, ok in rows]
+    widths = [max(len(row[i]) for row in lines) for i in range(4)]
+    out = []
+    for j, row in enumerate(lines):
+        out.append(" | ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip())
+        if j == 0:
+            out.append("-+-".join("-" * w for w in widths))
+    return "\n".join(out)
+
+
+def segments_table(result) -> Table:
+    table = Table(title="segments")
+    for col in ("segment", "turn in (deg)", "predicted (32)", "direction", "max |xi1| (m)", "active from (s)"):
+        table.add_column(col)
+    for s in result.metrics.segments:
+        table.add_row(
+            str(s.index), fmt(s.turn_angle_deg), s.predicted_direction, s.direction, fmt(s.max_deviation), fmt(s.activated_at)
+        )
+    return table
+
+
+def run_lengths(words: Sequence[str]) -> str:
+    """'forward forward reversed' as 'forward x2, reversed': long paths stay one line."""
+    groups: list[list] = []
+    for w in words:
+        if groups and groups[-1][0] == w:
+            groups[-1][1] += 1
+        else:
+            groups.append([w, 1])
+    return ", ".join(w if n == 1 else f"{w} x{n}" for w, n in groups)
+
+
+def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table:
+    table = Table(title=title)
+    for col in ("case", "fidelity", "controller", "result", "goal", "time to goal (s)", "max dev (m)", "directions", "failed criteria"):
+        table.add_column(col, no_wrap=col in ("case", "fidelity"))
+    for r in rows:
+        table.add_row(
+            r["scenario"], r.get("fidelity", "-"), r.get("controller", "-"), r["result"],
+            fmt(r.get("goal_reached")), fmt(r.get("time_to_goal")), fmt(r.get("max_deviation")),
+            run_lengths([s["direction"] for s in r.get("segments", [])]),
+            r.get("failed", ""),
+        )
+    return table
+
+
+def write_json(data: Any, target: str) -> None:
+    """Write `data` as JSON to the file `target`, or to standard output for '-'."""
+    text = json.dumps(data, indent=2, default=float) + "\n"
+    if target == "-":
+        sys.stdout.write(text)
+    else:
+        Path(target).write_text(text)

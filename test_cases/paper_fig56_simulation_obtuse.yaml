@@ -1,0 +1,18 @@
+# yaml-language-server: $schema=../harness/schema/case.schema.json
+# Gains and speed are not stated in the paper: k1 = 2, k2 = 2.84 as in its Kobuki runs, v = 1 m/s as eq. (25) implies.
+name: paper_fig56_simulation_obtuse
+description: 'The paper''s simulation: the second segment turns by -102.37 deg, beyond 90 deg, so the
+  robot converges to the other domain of attraction and moves backwards along it.'
+reference: Cardoso et al. 2021, Figs. 5-6
+path:
+- [0.0, 1.0]
+- [25.0, 30.0]
+- [40.0, 10.0]
+initial_state: {x: 0.0, y: 1.0, heading: 0.785398163397}
+controller: {k1: 2, k2: 2.84, speed: 1.0, switch_radius: 0.5}
+duration: 80
+fidelity: [kinematic]
+expect:
+  goal_reached: false
+  directions: [forward, reversed]
+  max_deviation: 0.1

@@ -1,0 +1,15 @@
+# yaml-language-server: $schema=../harness/schema/case.schema.json
+name: start_heading_60deg_inside_Uplus
+description: 'Started on a straight line but 60 deg off its direction: inside U+ (|e| < 90 deg), so the
+  robot converges to the line moving forward.'
+path:
+- [0.0, 0.0]
+- [4.0, 0.0]
+initial_state: {x: 0.0, y: 0.0, heading: 1.047197551197}
+controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
+duration: 40
+fidelity: [kinematic]
+expect:
+  goal_reached: true
+  directions: [forward]
+  max_deviation: 0.15

@@ -1,0 +1,15 @@
+# yaml-language-server: $schema=../harness/schema/case.schema.json
+name: straight_lateral_offset
+description: 'A straight line started 0.5 m to its left, heading along it: with k2 > 2 sqrt(k1) the offset
+  decays without overshoot, so |xi1| never exceeds the initial 0.5 m.'
+path:
+- [0.0, 0.0]
+- [6.0, 0.0]
+initial_state: {x: 0.0, y: 0.5, heading: 0.0}
+controller: {k1: 2, k2: 2.84, speed: 0.5, switch_radius: 0.1}
+duration: 20
+fidelity: [kinematic]
+expect:
+  goal_reached: true
+  directions: [forward]
+  max_deviation: 0.5001

@@ -1,0 +1,132 @@
+"""The TFL law: finiteness, saturation, and the linear closed loop s^2 + k2 s + v k1 near the path."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from harness.backends.python import PythonController
+from harness.controller import ControllerParams, GainWarning, control_step, supervise, tfl_omega
+from harness.geometry import build_segments
+from harness.plants.kinematic import unicycle_step
+
+AXIS = build_segments([[0, 0], [100, 0]])
+
+
+def test_omega_on_the_path_heading_along_it_is_zero():
+    assert tfl_omega(AXIS[0], 3.0, 0.0, 0.0, 2, 2.84, math.pi) == 0.0
+
+
+def test_omega_steers_back_toward_the_line():
+    assert tfl_omega(AXIS[0], 0, 0.1, 0.0, 2, 2.84, None) < 0  # left of the line: turn right
+    assert tfl_omega(AXIS[0], 0, -0.1, 0.0, 2, 2.84, None) > 0
+
+
+def test_omega_equals_the_law_in_heading_error_form():
+    x, y, th, k1, k2 = 0.4, 0.3, 0.5, 2.0, 2.84
+    expected = -(k1 * y + k2 * math.sin(th)) / math.cos(th)
+    assert tfl_omega(AXIS[0], x, y, th, k1, k2, None) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("theta", [math.pi / 2, -math.pi / 2, math.pi / 2 + 1e-15, 3 * math.pi / 2])
+def test_perpendicular_heading_never_gives_inf_or_nan(theta):
+    unsat = tfl_omega(AXIS[0], 0, 0.2, theta, 2, 2.84, None)
+    sat = tfl_omega(AXIS[0], 0, 0.2, theta, 2, 2.84, math.pi)
+    assert math.isfinite(unsat)
+    assert abs(sat) == pytest.approx(math.pi)
+
+
+def test_saturation_bounds_omega():
+    for th in np.linspace(-3, 3, 61):
+        assert abs(tfl_omega(AXIS[0], 0, 0.5, th, 2, 2.84, 1.0)) <= 1.0
+
+
+@pytest.mark.parametrize("v", [1.0, 0.2])
+def test_small_offset_decays_as_s2_plus_k2_s_plus_v_k1(v):
+    """xi1'' + k2 xi1' + v k1 xi1 = 0 near the path: compare a simulated 1 mm offset to its solution."""
+    k1, k2, a, h = 2.0, 2.84, 1e-3, 1e-3
+    params = ControllerParams(k1=k1, k2=k2, speed=v, switch_radius=0.1, period=h, omega_max=None)
+    ctrl = PythonController(AXIS, params)
+    s1, s2 = np.roots([1.0, k2, v * k1])  # real and distinct: k2 > 2 sqrt(v k1)
+    x, y, th = 0.0, a, 0.0
+    worst = 0.0
+    horizon = 6.0 / min(abs(s1), abs(s2))  # six time constants of the slow pole
+    for k in range(int(horizon / h)):
+        t = k * h
+        exact = a * (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s2 - s1)  # xi1(0) = a, xi1'(0) = 0
+        worst = max(worst, abs(y - exact))
+        vv, w, *_ = ctrl.step(x, y, th)
+        x, y, th = unicycle_step(x, y, th, vv, w, h)
+    assert worst < 0.01 * a  # zero-order hold of h = 1 ms and the nonlinearity at 1 mm
+    assert abs(y) < 0.05 * a  # and it has decayed, as the slow pole says
+
+
+def test_a_slower_robot_decays_slower():
+    # v k1 is the stiffness: at 0.2 m/s the offset left after 3 s is larger than at 1 m/s.
+    left = {}
+    for v in (1.0, 0.2):
+        ctrl = PythonController(AXIS, ControllerParams(2.0, 2.84, v, 0.1, 0.01, None))
+        x, y, th = 0.0, 0.01, 0.0
+        for _ in range(300):
+            vv, w, *_ = ctrl.step(x, y, th)
+            x, y, th = unicycle_step(x, y, th, vv, w, 0.01)
+        left[v] = abs(y)
+    assert left[0.2] > 5 * left[1.0]
+
+
+def test_condition_22_warning():
+    with pytest.warns(GainWarning):
+        ControllerParams(k1=4, k2=3, speed=1, switch_radius=0.1).warn_if_gains_break_condition_22()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ControllerParams(k1=2, k2=2.84, speed=1, switch_radius=0.1).warn_if_gains_break_condition_22()
+
+
+@pytest.mark.parametrize("field", ["k1", "k2", "speed", "switch_radius", "period"])
+@pytest.mark.parametrize("value", [0.0, -1.0, math.nan, math.inf])
+def test_params_refuse_non_positive_or_non_finite(field, value):
+    kwargs = dict(k1=2, k2=2.84, speed=1, switch_radius=0.1, period=0.01)
+    kwargs[field] = value
+    with pytest.raises(ValueError, match=field):
+        ControllerParams(**kwargs)
+
+
+# --- supervisor ---------------------------------------------------------------------------
+
+SQUARE = build_segments([[0, 0], [1, 0], [1, 1], [0, 1]])
+
+
+def test_supervisor_keeps_segment_until_switch_circle():
+    assert supervise(SQUARE, 0, 0.94, 0.0, 0.05) == (0, False)
+    assert supervise(SQUARE, 0, 0.96, 0.0, 0.05) == (1, False)
+
+
+def test_supervisor_goal_in_last_circle():
+    assert supervise(SQUARE, 2, 0.03, 1.0, 0.05) == (2, True)
+    assert supervise(SQUARE, 2, 0.2, 1.0, 0.05) == (2, False)
+
+
+def test_supervisor_skips_segments_shorter_than_the_radius():
+    segs = build_segments([[0, 0], [1, 0], [1.01, 0], [2, 0]])
+    assert supervise(segs, 0, 0.99, 0.0, 0.05) == (2, False)
+
+
+def test_supervisor_never_goes_back():
+    # Back near the start of the path, segment 1 stays active.
+    assert supervise(SQUARE, 1, 0.0, 0.0, 0.05) == (1, False)
+
+
+def test_control_step_stops_at_goal_and_latches():
+    params = ControllerParams(2, 2.84, 0.3, 0.05)
+    v, w, act, goal, _ = control_step(SQUARE, params, 2, False, 0.01, 1.0, math.pi)
+    assert (v, w, act, goal) == (0.0, 0.0, 2, True)
+    # Far from the goal again, it stays reached.
+    v, w, act, goal, _ = control_step(SQUARE, params, 2, True, 5.0, 5.0, 0.0)
+    assert (v, w, goal) == (0.0, 0.0, True)
+
+
+def test_control_step_reports_cross_track_error_of_active_segment():
+    params = ControllerParams(2, 2.84, 0.3, 0.05)
+    *_, xi1 = control_step(SQUARE, params, 1, False, 1.2, 0.5, math.pi / 2)
+    assert xi1 == pytest.approx(-0.2)  # right of the upward segment x = 1
