@@ -59,3 +59,26 @@ int finite_value(ModelInstance *comp, const char *name, double value) {
     logError(comp, "%s: expected a finite number but got %g", name, value);
     return 0;
 }
+
+const char *describeMask(int mask, char *buffer, size_t size) {
+    static const ModelState all[] = {StartAndEnd, Instantiated, InitializationMode, StepMode, Terminated, ModelError};
+    size_t i, used = 0;
+    buffer[0] = '\0';
+    for (i = 0; i < sizeof all / sizeof all[0]; i++) {
+        if (mask & all[i]) {
+            int n = snprintf(buffer + used, size - used, "%s%s", used ? " or " : "", stateName(all[i]));
+            if (n < 0 || (size_t)n >= size - used) break;
+            used += (size_t)n;
+        }
+    }
+    return buffer;
+}
+
+int checkState(ModelInstance *comp, const char *function, int mask) {
+    char expected[128];
+    if (comp->s.state & mask) return 1;
+    logError(comp, "%s: illegal call sequence: expected state %s but was %s", function,
+             describeMask(mask, expected, sizeof expected), stateName(comp->s.state));
+    comp->s.state = ModelError;
+    return 0;
+}

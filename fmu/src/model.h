@@ -48,6 +48,18 @@ typedef struct ModelInstance {
 void logError(ModelInstance *comp, const char *format, ...);
 void logEvent(ModelInstance *comp, const char *format, ...);
 const char *stateName(ModelState state);
+/* "A or B" for a mask of states. */
+const char *describeMask(int mask, char *buffer, size_t size);
+/* 1 if the instance is in one of the states of `mask`; else logs "illegal call sequence"
+ * with the expected and actual states, moves the instance to the error state and returns 0. */
+int checkState(ModelInstance *comp, const char *function, int mask);
+/* Magic number of a saved FMU state. */
+#define FMU_STATE_MAGIC 0x54464C53u
+typedef struct {
+    unsigned magic;
+    size_t size;
+    InstanceState s;
+} SavedState;
 
 /* Per model (model.c). Variables with a dimension (FMI 3.0) take nValues values from
  * values[*index], advancing *index; scalars take one. */

@@ -1,0 +1,272 @@
+/* TFLController's variables and step: a thin adapter around tfl_core. */
+#include <math.h>
+#include "model.h"
+
+void model_defaults(ModelData *m) {
+    int i;
+    m->x = 0.0;
+    m->y = 0.0;
+    m->theta = 0.0;
+    m->params.k1 = 2.0;
+    m->params.k2 = 2.84;
+    m->params.speed = 1.0;
+    m->params.switch_radius = 0.5;
+    m->params.omega_max = 3.141592653589793;
+    m->n_waypoints = 2;
+    for (i = 0; i < WP_MAX; i++) {
+        m->wp_x[i] = 0.0;
+        m->wp_y[i] = 0.0;
+    }
+    m->wp_x[1] = 10.0; /* default path: (0, 0) to (10, 0) */
+    m->path.n_segments = 0;
+    m->supervisor.active = 0;
+    m->supervisor.goal_reached = 0;
+    m->out.v = 0.0;
+    m->out.omega = 0.0;
+    m->out.xi1 = 0.0;
+    m->out.active = 0;
+    m->out.goal_reached = 0;
+}
+
+static Status unknown(ModelInstance *comp, const char *type, unsigned vr) {
+    logError(comp, "no %s variable has value reference %u", type, vr);
+    return Error;
+}
+
+/* Validate the parameters and build the path into *path; logs what is wrong. */
+static Status prepare(ModelInstance *comp, TflPath *path) {
+    ModelData *m = &comp->s.data;
+    int bad = -1;
+    int code = tfl_params_check(&m->params);
+    if (code != TFL_OK) {
+        double value = code == TFL_BAD_K1 ? m->params.k1 : code == TFL_BAD_K2 ? m->params.k2
+                     : code == TFL_BAD_SPEED ? m->params.speed
+                     : code == TFL_BAD_SWITCH_RADIUS ? m->params.switch_radius : m->params.omega_max;
+        logError(comp, "invalid parameter: %s, got %g", tfl_error_string(code), value);
+        return Error;
+    }
+    if (m->n_waypoints < 2 || m->n_waypoints > WP_MAX) {
+        logError(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, m->n_waypoints);
+        return Error;
+    }
+    code = tfl_path_build(path, m->wp_x, m->wp_y, m->n_waypoints, &bad);
+    if (code != TFL_OK) {
+        if (bad >= 0)
+            logError(comp, "invalid path: %s at waypoint %d (wp_x[%d] = %g, wp_y[%d] = %g)",
+                     tfl_error_string(code), bad + 1, bad + 1, m->wp_x[bad], bad + 1, m->wp_y[bad]);
+        else
+            logError(comp, "invalid path: %s", tfl_error_string(code));
+        return Error;
+    }
+    return OK;
+}
+
+static int finite_output(const TflOutput *o) {
+    return o->v - o->v == 0.0 && o->omega - o->omega == 0.0 && o->xi1 - o->xi1 == 0.0;
+}
+
+/* One control step from the current inputs; commits the supervisor and outputs only
+ * when they are finite (huge inputs can overflow the cross-track error). */
+static Status control(ModelInstance *comp, const TflPath *path, TflSupervisor *sup) {
+    ModelData *m = &comp->s.data;
+    TflSupervisor next = *sup;
+    TflOutput out;
+    tfl_control_step(path, &m->params, &next, m->x, m->y, m->theta, &out);
+    if (!finite_output(&out)) {
+        logError(comp, "the command for the pose (%g, %g, %g) is not finite (v = %g, omega = %g, "
+                 "cross_track_error = %g): expected inputs of a sensible size", m->x, m->y, m->theta,
+                 out.v, out.omega, out.xi1);
+        return Error;
+    }
+    *sup = next;
+    m->out = out;
+    return OK;
+}
+
+/* In initialization mode the outputs are those the current inputs and parameters give. */
+static Status refresh_initial(ModelInstance *comp) {
+    TflPath path;
+    TflSupervisor sup = {0, 0};
+    Status status;
+    if (comp->s.state != InitializationMode) return OK;
+    status = prepare(comp, &path);
+    if (status != OK) return status;
+    return control(comp, &path, &sup);
+}
+
+Status model_exit_initialization(ModelInstance *comp) {
+    ModelData *m = &comp->s.data;
+    Status status = prepare(comp, &m->path);
+    if (status != OK) return status;
+    m->supervisor.active = 0;
+    m->supervisor.goal_reached = 0;
+    status = control(comp, &m->path, &m->supervisor);
+    if (status == OK)
+        logEvent(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g",
+                 m->n_waypoints, m->params.k1, m->params.k2, m->params.speed, m->params.switch_radius,
+                 m->params.omega_max);
+    return status;
+}
+
+Status model_do_step(ModelInstance *comp, double h) {
+    (void)h; /* a sampled controller: one control step per communication step, whatever its size */
+    return control(comp, &comp->s.data.path, &comp->s.data.supervisor);
+}
+
+static int waypoint_element(ModelInstance *comp, unsigned vr, unsigned base) {
+    if (comp->fmiVersion == 2 && vr >= base && vr < base + WP_MAX) return (int)(vr - base);
+    return -1;
+}
+
+Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t nValues, size_t *index) {
+    ModelData *m = &comp->s.data;
+    int k;
+    if (*index >= nValues) {
+        logError(comp, "value reference %u: expected room for a value but the array is full (%zu values)", vr, nValues);
+        return Error;
+    }
+    switch (vr) {
+    case vr_time: values[(*index)++] = comp->s.time; return OK;
+    case vr_x: values[(*index)++] = m->x; return OK;
+    case vr_y: values[(*index)++] = m->y; return OK;
+    case vr_theta: values[(*index)++] = m->theta; return OK;
+    case vr_v:
+    case vr_omega:
+    case vr_cross_track_error: {
+        Status status = refresh_initial(comp);
+        if (status != OK) return status;
+        values[(*index)++] = vr == vr_v ? m->out.v : vr == vr_omega ? m->out.omega : m->out.xi1;
+        return OK;
+    }
+    case vr_k1: values[(*index)++] = m->params.k1; return OK;
+    case vr_k2: values[(*index)++] = m->params.k2; return OK;
+    case vr_speed: values[(*index)++] = m->params.speed; return OK;
+    case vr_switch_radius: values[(*index)++] = m->params.switch_radius; return OK;
+    case vr_omega_max: values[(*index)++] = m->params.omega_max; return OK;
+    default: break;
+    }
+    if (comp->fmiVersion == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
+        const double *src = vr == vr_wp_x ? m->wp_x : m->wp_y;
+        if (nValues - *index < WP_MAX) {
+            logError(comp, "%s: expected room for %d values but got %zu", vr == vr_wp_x ? "wp_x" : "wp_y",
+                     WP_MAX, nValues - *index);
+            return Error;
+        }
+        for (k = 0; k < WP_MAX; k++) values[(*index)++] = src[k];
+        return OK;
+    }
+    if ((k = waypoint_element(comp, vr, vr_wp_x)) >= 0) { values[(*index)++] = m->wp_x[k]; return OK; }
+    if ((k = waypoint_element(comp, vr, vr_wp_y)) >= 0) { values[(*index)++] = m->wp_y[k]; return OK; }
+    return unknown(comp, "Real/Float64", vr);
+}
+
+static Status set_param(ModelInstance *comp, const char *name, double *target, double value) {
+    if (!settable_parameter(comp, name) || !finite_value(comp, name, value)) return Error;
+    *target = value;
+    return OK;
+}
+
+static Status set_input(ModelInstance *comp, const char *name, double *target, double value) {
+    if (!settable_input(comp, name) || !finite_value(comp, name, value)) return Error;
+    *target = value;
+    return OK;
+}
+
+Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t nValues, size_t *index) {
+    ModelData *m = &comp->s.data;
+    int k;
+    double value;
+    if (*index >= nValues) {
+        logError(comp, "value reference %u: expected a value but the array is exhausted (%zu values)", vr, nValues);
+        return Error;
+    }
+    if (comp->fmiVersion == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
+        const char *name = vr == vr_wp_x ? "wp_x" : "wp_y";
+        double *dst = vr == vr_wp_x ? m->wp_x : m->wp_y;
+        if (nValues - *index < WP_MAX) {
+            logError(comp, "%s: expected %d values but got %zu", name, WP_MAX, nValues - *index);
+            return Error;
+        }
+        if (!settable_parameter(comp, name)) return Error;
+        for (k = 0; k < WP_MAX; k++)
+            if (!finite_value(comp, name, values[*index + k])) return Error;
+        for (k = 0; k < WP_MAX; k++) dst[k] = values[(*index)++];
+        return OK;
+    }
+    value = values[(*index)++];
+    switch (vr) {
+    case vr_x: return set_input(comp, "x", &m->x, value);
+    case vr_y: return set_input(comp, "y", &m->y, value);
+    case vr_theta: return set_input(comp, "theta", &m->theta, value);
+    case vr_k1: return set_param(comp, "k1", &m->params.k1, value);
+    case vr_k2: return set_param(comp, "k2", &m->params.k2, value);
+    case vr_speed: return set_param(comp, "speed", &m->params.speed, value);
+    case vr_switch_radius: return set_param(comp, "switch_radius", &m->params.switch_radius, value);
+    case vr_omega_max: return set_param(comp, "omega_max", &m->params.omega_max, value);
+    case vr_time: case vr_v: case vr_omega: case vr_cross_track_error:
+        logError(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
+        return Error;
+    default: break;
+    }
+    if ((k = waypoint_element(comp, vr, vr_wp_x)) >= 0) return set_param(comp, "wp_x[i]", &m->wp_x[k], value);
+    if ((k = waypoint_element(comp, vr, vr_wp_y)) >= 0) return set_param(comp, "wp_y[i]", &m->wp_y[k], value);
+    return unknown(comp, "Real/Float64", vr);
+}
+
+Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
+    ModelData *m = &comp->s.data;
+    if (*index >= nValues) return unknown(comp, "Integer/Int32 (array full)", vr);
+    switch (vr) {
+    case vr_n_waypoints: values[(*index)++] = m->n_waypoints; return OK;
+    case vr_active_segment: {
+        Status status = refresh_initial(comp);
+        if (status != OK) return status;
+        values[(*index)++] = m->out.active + 1; /* 1-based, like wp_x[1] */
+        return OK;
+    }
+    default: return unknown(comp, "Integer/Int32", vr);
+    }
+}
+
+Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
+    ModelData *m = &comp->s.data;
+    int value;
+    if (*index >= nValues) return unknown(comp, "Integer/Int32 (array exhausted)", vr);
+    value = values[(*index)++];
+    switch (vr) {
+    case vr_n_waypoints:
+        if (!settable_parameter(comp, "n_waypoints")) return Error;
+        if (value < 2 || value > WP_MAX) {
+            logError(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, value);
+            return Error;
+        }
+        m->n_waypoints = value;
+        return OK;
+    case vr_active_segment:
+        logError(comp, "active_segment is an output: it cannot be set");
+        return Error;
+    default: return unknown(comp, "Integer/Int32", vr);
+    }
+}
+
+Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
+    if (*index >= nValues) return unknown(comp, "Boolean (array full)", vr);
+    if (vr == vr_goal_reached) {
+        Status status = refresh_initial(comp);
+        if (status != OK) return status;
+        values[(*index)++] = comp->s.data.out.goal_reached;
+        return OK;
+    }
+    return unknown(comp, "Boolean", vr);
+}
+
+Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
+    (void)values;
+    (void)nValues;
+    (void)index;
+    if (vr == vr_goal_reached) {
+        logError(comp, "goal_reached is an output: it cannot be set");
+        return Error;
+    }
+    return unknown(comp, "Boolean", vr);
+}
