@@ -74,6 +74,8 @@ def cmd_suite(args) -> int:
         except CaseError as exc:
             bad.append(str(exc))
             rows.append({"scenario": f.stem, "result": "BAD INPUT", "failed": str(exc)})
+    for c in cases:
+        _warn_gains(c, out)
     jobs = [(c, level) for c in cases for level in _levels(c, args.fidelity)]
     with Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))

@@ -99,7 +99,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             max_dev = float(np.max(np.abs(seg.vx * xs + seg.vy * ys + seg.d)))
             k0 = int(idx[0])
             predicted = predict_direction(float(traj.theta[k0]), seg)
-            activated_at = float(traj.t[k0])
+            activated_at = round(float(traj.t[k0]), 9)  # t = k * period: drop the last-bit noise
         else:
             max_dev = None
             activated_at = None
@@ -126,7 +126,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     return RunMetrics(
         segments=tuple(out),
         goal_reached=goal,
-        time_to_goal=float(traj.t[traj.goal_step]) if goal else None,
+        time_to_goal=round(float(traj.t[traj.goal_step]), 9) if goal else None,
         max_deviation=max(forward_devs) if forward_devs else None,
         distance=distance,
         duration=float(traj.t[-1]),

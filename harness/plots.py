@@ -34,6 +34,16 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     s = case.initial_state
     ax.plot(s.x, s.y, marker="o", color="tab:green", ms=7, zorder=5, label="start")
     ax.set_aspect("equal", adjustable="datalim")
+    # Each segment's whole line, faint: TFL attracts to the line, forward or backwards.
+    fig.canvas.draw()
+    xlim, ylim = ax.get_xlim(), ax.get_ylim()
+    span = 2.0 * (abs(xlim[1] - xlim[0]) + abs(ylim[1] - ylim[0]))
+    for seg in case.segments:
+        (x0, y0), (x1, y1) = seg.start, seg.end
+        ax.plot([x0 - span * seg.mx, x1 + span * seg.mx], [y0 - span * seg.my, y1 + span * seg.my],
+                color="0.75", lw=0.6, ls="-", zorder=1)
+    ax.set_xlim(xlim)
+    ax.set_ylim(ylim)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)

@@ -99,3 +99,13 @@ def test_console_script_is_installed():
     proc = subprocess.run([exe, "run", str(FIG7), "--fidelity", "kinematic"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "paper_fig7_kobuki_obtuse" in proc.stdout
+
+
+def test_gains_breaking_condition_22_are_warned_about(tmp_path, capsys):
+    data = yaml.safe_load(FIG8.read_text())
+    data["controller"].update(k1=4, k2=3)  # 3 < 2 sqrt(4)
+    f = tmp_path / "underdamped.yaml"
+    f.write_text(yaml.safe_dump(data))
+    main(["run", str(f), "--fidelity", "kinematic"])
+    out = capsys.readouterr().out
+    assert "breaks condition (22)" in out and "k2 = 3" in out

@@ -38,7 +38,7 @@ typedef struct ModelInstance {
     int fmiVersion;            /* 2 or 3 */
     int loggingOn;
     LogFunction log;           /* set by the wrapper */
-    void *logCallback;         /* the importer's logger, called by `log` */
+    void (*logCallback)(void); /* the importer's logger, called by `log` */
     void *environment;         /* the importer's component environment */
     InstanceState s;
 } ModelInstance;

@@ -1,0 +1,474 @@
+/* Generic FMI 2.0 co-simulation wrapper around a model of model.h (see config.h/model.c).
+ *
+ * Every function of fmi2Functions.h is exported. Each call is checked against the
+ * instance's state (the masks below follow the state machine of the FMI 2.0 standard,
+ * Sec. 4.2.4); an illegal call logs the expected and actual states and moves the
+ * instance to the error state, from which only fmi2Reset, fmi2SetFMUstate, the getters
+ * and fmi2FreeInstance lead on. What the FMU does not support logs and returns fmi2Error.
+ */
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include "fmi2Functions.h"
+#include "model.h"
+
+#define ANY_STATE (StartAndEnd | Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_fmi2SetDebugLogging ANY_STATE
+#define MASK_fmi2SetupExperiment Instantiated
+#define MASK_fmi2EnterInitializationMode Instantiated
+#define MASK_fmi2ExitInitializationMode InitializationMode
+#define MASK_fmi2Terminate StepMode
+#define MASK_fmi2Reset (Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_fmi2Get (InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_fmi2Set (Instantiated | InitializationMode | StepMode)
+#define MASK_fmi2FMUstate (Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_fmi2DoStep StepMode
+#define MASK_fmi2Status (StepMode | Terminated | ModelError)
+
+#define BEGIN(function, mask)                                   \
+    ModelInstance *comp = (ModelInstance *)c;                   \
+    if (!comp) return fmi2Error;                                \
+    if (!checkState(comp, function, mask)) return fmi2Error;
+
+/* An error status moves the instance to the error state (FMI 2.0, Sec. 2.1.3). */
+static fmi2Status finish(ModelInstance *comp, Status status) {
+    if (status >= Error) comp->s.state = ModelError;
+    return (fmi2Status)status;
+}
+
+static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
+    ModelInstance *comp = (ModelInstance *)c;
+    if (!comp) return fmi2Error;
+    logError(comp, "%s is not supported: %s", function, why);
+    comp->s.state = ModelError;
+    return fmi2Error;
+}
+
+static void fmi2_log(ModelInstance *comp, Status status, const char *category, const char *message) {
+    fmi2CallbackLogger logger = (fmi2CallbackLogger)comp->logCallback;
+    if (logger) logger(comp->environment, comp->instanceName, (fmi2Status)status, category, message);
+}
+
+static int arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
+    if (n > 0 && (!vr || !value)) {
+        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
+        return 0;
+    }
+    return 1;
+}
+
+/* ---------------------------------------------------------------- common functions */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    size_t i;
+    BEGIN("fmi2SetDebugLogging", MASK_fmi2SetDebugLogging)
+    for (i = 0; i < nCategories; i++) {
+        if (!categories || !categories[i] ||
+            (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
+            logError(comp, "fmi2SetDebugLogging: expected category logEvents or logStatusError but got %s",
+                     categories && categories[i] ? categories[i] : "NULL");
+            return fmi2Error;
+        }
+    }
+    comp->loggingOn = loggingOn ? 1 : 0;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    ModelInstance tmp;
+    ModelInstance *comp;
+    (void)fmuResourceLocation;
+    (void)visible;
+    if (!functions || !functions->logger) return NULL;
+    memset(&tmp, 0, sizeof tmp);
+    tmp.instanceName = (char *)(instanceName ? instanceName : "?");
+    tmp.log = fmi2_log;
+    tmp.logCallback = (void (*)(void))functions->logger;
+    tmp.environment = functions->componentEnvironment;
+    if (!instanceName || !*instanceName) {
+        logError(&tmp, "fmi2Instantiate: expected a non-empty instance name");
+        return NULL;
+    }
+    if (fmuType != fmi2CoSimulation) {
+        logError(&tmp, "fmi2Instantiate: expected fmuType fmi2CoSimulation (1) but got %d: this FMU does not "
+                 "implement model exchange", (int)fmuType);
+        return NULL;
+    }
+    if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
+        logError(&tmp, "fmi2Instantiate: expected GUID %s but got %s", INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
+        return NULL;
+    }
+    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
+    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
+    if (!comp || !comp->instanceName) {
+        free(comp);
+        logError(&tmp, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    strcpy(comp->instanceName, instanceName);
+    comp->fmiVersion = 2;
+    comp->loggingOn = loggingOn ? 1 : 0;
+    comp->log = fmi2_log;
+    comp->logCallback = (void (*)(void))functions->logger;
+    comp->environment = functions->componentEnvironment;
+    comp->s.state = Instantiated;
+    comp->s.startTime = 0.0;
+    comp->s.time = 0.0;
+    model_defaults(&comp->s.data);
+    logEvent(comp, "fmi2Instantiate: instance %s of %s", instanceName, MODEL_IDENTIFIER_STRING);
+    return comp;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    ModelInstance *comp = (ModelInstance *)c;
+    if (!comp) return;
+    free(comp->instanceName);
+    free(comp);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    BEGIN("fmi2SetupExperiment", MASK_fmi2SetupExperiment)
+    (void)toleranceDefined;
+    (void)tolerance;
+    if (!(startTime - startTime == 0.0)) {
+        logError(comp, "fmi2SetupExperiment: expected a finite startTime but got %g", startTime);
+        return finish(comp, Error);
+    }
+    if (stopTimeDefined && !(stopTime >= startTime)) {
+        logError(comp, "fmi2SetupExperiment: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
+        return finish(comp, Error);
+    }
+    comp->s.startTime = startTime;
+    comp->s.time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    BEGIN("fmi2EnterInitializationMode", MASK_fmi2EnterInitializationMode)
+    comp->s.state = InitializationMode;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    Status status;
+    BEGIN("fmi2ExitInitializationMode", MASK_fmi2ExitInitializationMode)
+    status = model_exit_initialization(comp);
+    if (status <= Warning) comp->s.state = StepMode;
+    return finish(comp, status);
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    BEGIN("fmi2Terminate", MASK_fmi2Terminate)
+    comp->s.state = Terminated;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    BEGIN("fmi2Reset", MASK_fmi2Reset)
+    comp->s.state = Instantiated;
+    comp->s.startTime = 0.0;
+    comp->s.time = 0.0;
+    model_defaults(&comp->s.data);
+    return fmi2OK;
+}
+
+/* ---------------------------------------------------------------- getters and setters */
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2GetReal", MASK_fmi2Get)
+    if (!arrays(comp, "fmi2GetReal", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_get_float64(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2GetInteger", MASK_fmi2Get)
+    if (!arrays(comp, "fmi2GetInteger", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_get_int32(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2GetBoolean", MASK_fmi2Get)
+    if (!arrays(comp, "fmi2GetBoolean", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_get_boolean(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    BEGIN("fmi2GetString", MASK_fmi2Get)
+    (void)value;
+    if (nvr == 0) return fmi2OK;
+    logError(comp, "fmi2GetString: no String variable has value reference %u", vr ? vr[0] : 0u);
+    return finish(comp, Error);
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2SetReal", MASK_fmi2Set)
+    if (!arrays(comp, "fmi2SetReal", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_set_float64(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2SetInteger", MASK_fmi2Set)
+    if (!arrays(comp, "fmi2SetInteger", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_set_int32(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi2SetBoolean", MASK_fmi2Set)
+    if (!arrays(comp, "fmi2SetBoolean", nvr, vr, value)) return finish(comp, Error);
+    for (i = 0; i < nvr && status <= Warning; i++) status = model_set_boolean(comp, vr[i], value, nvr, &index);
+    return finish(comp, status);
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    BEGIN("fmi2SetString", MASK_fmi2Set)
+    (void)value;
+    if (nvr == 0) return fmi2OK;
+    logError(comp, "fmi2SetString: no String variable has value reference %u", vr ? vr[0] : 0u);
+    return finish(comp, Error);
+}
+
+/* ---------------------------------------------------------------- FMU state */
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    SavedState *saved;
+    BEGIN("fmi2GetFMUstate", MASK_fmi2FMUstate)
+    if (!FMUstate) {
+        logError(comp, "fmi2GetFMUstate: expected a pointer to an FMU state but got NULL");
+        return fmi2Error;
+    }
+    saved = (SavedState *)*FMUstate;
+    if (saved && saved->magic != FMU_STATE_MAGIC) {
+        logError(comp, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this FMU");
+        return fmi2Error;
+    }
+    if (!saved) saved = (SavedState *)calloc(1, sizeof(SavedState));
+    if (!saved) {
+        logError(comp, "fmi2GetFMUstate: out of memory");
+        return fmi2Error;
+    }
+    saved->magic = FMU_STATE_MAGIC;
+    saved->size = sizeof(SavedState);
+    saved->s = comp->s;
+    *FMUstate = saved;
+    return fmi2OK;
+}
+
+static SavedState *valid_state(ModelInstance *comp, const char *function, const void *state) {
+    const SavedState *saved = (const SavedState *)state;
+    if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
+        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
+        return NULL;
+    }
+    return (SavedState *)saved;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    SavedState *saved;
+    BEGIN("fmi2SetFMUstate", MASK_fmi2FMUstate)
+    saved = valid_state(comp, "fmi2SetFMUstate", FMUstate);
+    if (!saved) return fmi2Error;
+    comp->s = saved->s;
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    BEGIN("fmi2FreeFMUstate", MASK_fmi2FMUstate)
+    if (!FMUstate) return fmi2OK;
+    if (*FMUstate && !valid_state(comp, "fmi2FreeFMUstate", *FMUstate)) return fmi2Error;
+    free(*FMUstate);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    BEGIN("fmi2SerializedFMUstateSize", MASK_fmi2FMUstate)
+    if (!valid_state(comp, "fmi2SerializedFMUstateSize", FMUstate) || !size) return fmi2Error;
+    *size = sizeof(SavedState);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
+    BEGIN("fmi2SerializeFMUstate", MASK_fmi2FMUstate)
+    if (!valid_state(comp, "fmi2SerializeFMUstate", FMUstate) || !serializedState) return fmi2Error;
+    if (size != sizeof(SavedState)) {
+        logError(comp, "fmi2SerializeFMUstate: expected a buffer of %zu bytes but got %zu", sizeof(SavedState), size);
+        return fmi2Error;
+    }
+    memcpy(serializedState, FMUstate, sizeof(SavedState));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    SavedState copy;
+    BEGIN("fmi2DeSerializeFMUstate", MASK_fmi2FMUstate)
+    if (!serializedState || !FMUstate || size != sizeof(SavedState)) {
+        logError(comp, "fmi2DeSerializeFMUstate: expected %zu bytes of a serialized state but got %zu",
+                 sizeof(SavedState), size);
+        return fmi2Error;
+    }
+    memcpy(&copy, serializedState, sizeof copy);
+    if (!valid_state(comp, "fmi2DeSerializeFMUstate", &copy)) return fmi2Error;
+    if (*FMUstate && !valid_state(comp, "fmi2DeSerializeFMUstate", *FMUstate)) return fmi2Error;
+    if (!*FMUstate) *FMUstate = calloc(1, sizeof(SavedState));
+    if (!*FMUstate) {
+        logError(comp, "fmi2DeSerializeFMUstate: out of memory");
+        return fmi2Error;
+    }
+    memcpy(*FMUstate, &copy, sizeof copy);
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
+                                        const fmi2ValueReference vKnown_ref[], size_t nKnown,
+                                        const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
+    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown; (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative is false");
+}
+
+/* ---------------------------------------------------------------- model exchange: not implemented */
+
+#define NOT_ME "this FMU implements co-simulation only"
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) { return unsupported(c, "fmi2EnterEventMode", NOT_ME); }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
+    (void)eventInfo;
+    return unsupported(c, "fmi2NewDiscreteStates", NOT_ME);
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { return unsupported(c, "fmi2EnterContinuousTimeMode", NOT_ME); }
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+    return unsupported(c, "fmi2CompletedIntegratorStep", NOT_ME);
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+    (void)time;
+    return unsupported(c, "fmi2SetTime", NOT_ME);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    (void)x; (void)nx;
+    return unsupported(c, "fmi2SetContinuousStates", NOT_ME);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+    (void)derivatives; (void)nx;
+    return unsupported(c, "fmi2GetDerivatives", NOT_ME);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+    (void)eventIndicators; (void)ni;
+    return unsupported(c, "fmi2GetEventIndicators", NOT_ME);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    (void)x; (void)nx;
+    return unsupported(c, "fmi2GetContinuousStates", NOT_ME);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+    (void)x_nominal; (void)nx;
+    return unsupported(c, "fmi2GetNominalsOfContinuousStates", NOT_ME);
+}
+
+/* ---------------------------------------------------------------- co-simulation */
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs is false");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder is 0");
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Status status;
+    double t = currentCommunicationPoint, h = communicationStepSize;
+    BEGIN("fmi2DoStep", MASK_fmi2DoStep)
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (!(h > 0.0) || !(h - h == 0.0)) {
+        logError(comp, "fmi2DoStep: expected a finite communicationStepSize > 0 but got %g", h);
+        return finish(comp, Error);
+    }
+    if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
+        logError(comp, "fmi2DoStep: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g",
+                 comp->s.time, t);
+        return finish(comp, Error);
+    }
+    status = model_do_step(comp, h);
+    if (status <= Warning) comp->s.time = t + h;
+    return finish(comp, status);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    return unsupported(c, "fmi2CancelStep", "fmi2DoStep never returns fmi2Pending");
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetStatus", "fmi2DoStep never returns fmi2Pending");
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    BEGIN("fmi2GetRealStatus", MASK_fmi2Status)
+    if (s != fmi2LastSuccessfulTime || !value) {
+        logError(comp, "fmi2GetRealStatus: expected kind fmi2LastSuccessfulTime (2) but got %d", (int)s);
+        return fmi2Error;
+    }
+    *value = comp->s.time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetIntegerStatus", "no Integer status is defined");
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    BEGIN("fmi2GetBooleanStatus", MASK_fmi2Status)
+    if (s != fmi2Terminated || !value) {
+        logError(comp, "fmi2GetBooleanStatus: expected kind fmi2Terminated (3) but got %d", (int)s);
+        return fmi2Error;
+    }
+    *value = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s; (void)value;
+    return unsupported(c, "fmi2GetStringStatus", "fmi2DoStep never returns fmi2Pending");
+}
