@@ -41,9 +41,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     for seg in case.segments:
         (x0, y0), (x1, y1) = seg.start, seg.end
         ax.plot([x0 - span * seg.mx, x1 + span * seg.mx], [y0 - span * seg.my, y1 + span * seg.my],
-                color="0.75", lw=0.6, ls="-", zorder=1)
-    ax.set_xlim(xlim)
-    ax.set_ylim(ylim)
+                color="0.75", lw=0.6, ls="-", zorder=1, scalex=False, scaley=False)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)

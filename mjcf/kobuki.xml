@@ -24,8 +24,10 @@
 
   <!-- Physics step 1 ms (a choice): the default control period 0.01 s is 10 steps and the
        50 Hz field level 20. implicitfast integrates the velocity servos' damping
-       implicitly, so a stiff servo stays stable at this step. -->
-  <option timestep="0.001" integrator="implicitfast"/>
+       implicitly, so a stiff servo stays stable at this step. Elliptic friction cones:
+       with pyramidal ones MuJoCo's soft friction lets a wheel creep by several per cent
+       at high friction coefficients (measured: 5 % at mu = 10 in a turn). -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic"/>
 
   <visual>
     <global offwidth="1920" offheight="1080"/>
@@ -53,6 +55,12 @@
          contact's, so each part carries the coefficient its comment gives. -->
     <default class="collision">
       <geom group="3" mass="0" priority="1" rgba="0.8 0.2 0.2 0.5"/>
+      <!-- Wheels and casters: hard rubber and plastic on a hard floor. solref 0.004 s
+           (MuJoCo's default is 0.02) lets a loaded wheel sink 15 um instead of 0.33 mm,
+           which would shrink its rolling radius by 1 % and the distance driven with it. -->
+      <default class="rolling">
+        <geom solref="0.004 1"/>
+      </default>
     </default>
     <!-- Visual geoms: no contacts, no mass. -->
     <default class="visual">
@@ -90,9 +98,9 @@
            the robot rests, tilted by 0.25 deg, on the front caster (the centre of mass is
            ahead of the axle). Friction 0 in the Gazebo model [gazebo]; here low, 0.05
            (a choice), a stand-in for the casters' rolling drag. -->
-      <geom name="caster_front" class="collision" type="sphere" size="0.017"
+      <geom name="caster_front" class="rolling" type="sphere" size="0.017"
             pos="0.115 0 0.0075" friction="0.05 0.005 0.0001"/>
-      <geom name="caster_back" class="collision" type="sphere" size="0.017"
+      <geom name="caster_back" class="rolling" type="sphere" size="0.017"
             pos="-0.135 0 0.0075" friction="0.05 0.005 0.0001"/>
 
       <!-- What the robot looks like: a dark disc 351.5 mm across and 124.8 mm tall [spec]
@@ -118,13 +126,16 @@
            placeholder inertia are replaced by a choice: 0.05 kg each, the inertia of a solid
            disc (axis m r^2 / 2 = 3.06e-5, across m (3 r^2 + w^2) / 12 = 1.55e-5 kg m^2).
            The hinge axis is +y, so a positive wheel speed drives the robot forward.
+           armature 0.002 kg m^2 is the motor's rotor seen through the 6545/132 = 49.58:1
+           gearbox [conv]: a choice (the rotor inertia is not published; 1e-6 kg m^2, usual
+           for a motor of this size, times 49.58^2 is 2.5e-3).
            The contact geom is a sphere of the wheel's radius: one contact point under the
            axle, so the rolling radius is exactly 0.035 m. Wheel-floor friction 1.0
            (a choice: rubber on a hard floor; the Gazebo model's mu = 10 is mujoco-ideal's). -->
       <body name="wheel_left" pos="0 0.115 0.025">
-        <joint name="wheel_left_joint" type="hinge" axis="0 1 0"/>
+        <joint name="wheel_left_joint" type="hinge" axis="0 1 0" armature="0.002"/>
         <inertial pos="0 0 0" mass="0.05" diaginertia="1.55e-5 3.06e-5 1.55e-5"/>
-        <geom name="wheel_left_collision" class="collision" type="sphere" size="0.035"
+        <geom name="wheel_left_collision" class="rolling" type="sphere" size="0.035"
               friction="1.0 0.005 0.0001"/>
         <geom name="wheel_left_tyre_visual" class="visual" type="cylinder" size="0.035 0.0105"
               euler="1.5707963268 0 0" material="tyre"/>
@@ -132,9 +143,9 @@
               material="hub"/>
       </body>
       <body name="wheel_right" pos="0 -0.115 0.025">
-        <joint name="wheel_right_joint" type="hinge" axis="0 1 0"/>
+        <joint name="wheel_right_joint" type="hinge" axis="0 1 0" armature="0.002"/>
         <inertial pos="0 0 0" mass="0.05" diaginertia="1.55e-5 3.06e-5 1.55e-5"/>
-        <geom name="wheel_right_collision" class="collision" type="sphere" size="0.035"
+        <geom name="wheel_right_collision" class="rolling" type="sphere" size="0.035"
               friction="1.0 0.005 0.0001"/>
         <geom name="wheel_right_tyre_visual" class="visual" type="cylinder" size="0.035 0.0105"
               euler="1.5707963268 0 0" material="tyre"/>
@@ -147,9 +158,10 @@
   <!-- Wheel-speed servos: torque = kv (commanded - actual wheel speed), rad/s at the wheel.
        Speed limit 0.70 m/s [spec] = 20 rad/s at the wheel: ctrlrange. Torque limit
        1.0 N m per wheel, the Gazebo model's [gazebo]: forcerange. kv = 0.5 N m s/rad is
-       a choice (the firmware's speed loop is not published): with the robot's inertia seen
-       by one wheel (about 1.5e-3 kg m^2) the servo settles in a few milliseconds, and it
-       reaches the torque limit at a speed error of 2 rad/s. -->
+       a choice (the firmware's speed loop is not published): with the inertia one wheel
+       drives (half the robot's, 1.5e-3, plus the armature, 2e-3 kg m^2) the servo's time
+       constant is 7 ms, and it reaches the torque limit at a speed error of 2 rad/s
+       (0.07 m/s). -->
   <actuator>
     <velocity name="wheel_left_motor" joint="wheel_left_joint" kv="0.5"
               ctrlrange="-20 20" forcerange="-1 1"/>
