@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from .report import run_lengths  # noqa: E402
+
 
 def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
     """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into PNG `target`."""
@@ -27,7 +29,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     for j, run in enumerate(runs):
         tr = run.trajectory
         color = colors[j % len(colors)]
-        dirs = " ".join(s.direction for s in run.metrics.segments)
+        dirs = run_lengths([s.direction for s in run.metrics.segments])
         label = f"{run.fidelity} / {run.backend}: {dirs}"
         ax.plot(tr.x, tr.y, color=color, lw=1.6, label=label, zorder=4)
         ax.plot(tr.x[-1], tr.y[-1], marker="x", color=color, ms=8, zorder=5)
