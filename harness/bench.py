@@ -18,6 +18,8 @@ SHIPPED = Path(__file__).resolve().parent.parent / "test_cases"
 
 BENCHMARKS = (
     "harness.bench:bench_kinematic",
+    "harness.plants.mujoco_bench:bench_mujoco",
+    "harness.fmu_check:bench_fmu",
 )
 
 

@@ -40,6 +40,10 @@ def cmd_run(args) -> int:
     from .runner import run_case
 
     case = load_case(args.file)
+    if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
+        from .video import check_target
+
+        check_target(args.video, args.fidelity, case.fidelity)
     out = console(stderr=args.json == "-")
     _warn_gains(case, out)
     results = [run_case(case, level, args.controller) for level in _levels(case, args.fidelity)]
@@ -51,6 +55,11 @@ def cmd_run(args) -> int:
     if args.plot:
         plot_runs(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
+    if args.video:
+        from .video import make_video, video_level
+
+        make_video(case, video_level(args.fidelity, case.fidelity), args.video, args.controller)
+        out.print(f"video written to {args.video}")
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED
 
 
@@ -122,7 +131,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     run.add_argument("--json", metavar="PATH", help="write the runs as JSON to PATH ('-' for standard output)")
     run.add_argument("--plot", metavar="PATH.png", help="draw path, switch circles and trajectory")
+    run.add_argument("--video", metavar="PATH.mp4|PATH.gif", help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)")
     run.set_defaults(func=cmd_run)
+
+    from .compare import cmd_compare
+
+    compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
+    compare.add_argument("file", help="a test-case YAML file")
+    compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    compare.add_argument("--plot", metavar="PATH.png", help="overlay of every level's trajectory, and distance to kinematic")
+    compare.add_argument("--json", metavar="PATH", help="write the comparison as JSON to PATH ('-' for standard output)")
+    compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
     suite.add_argument("dir", nargs="?", help="directory of case files")
@@ -134,6 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")
     bench.add_argument("--json", metavar="PATH", help="write the figures as JSON")
     bench.set_defaults(func=cmd_bench)
+
+    from .fmu_cli import add_fmu_commands
+
+    add_fmu_commands(sub)
     return parser
 
 

@@ -1,0 +1,657 @@
+/* Generic FMI 3.0 co-simulation wrapper around a model of model.h (see config.h/model.c).
+ *
+ * Every function of fmi3Functions.h is exported. Calls are checked against the instance's
+ * state (FMI 3.0, Sec. 4.2 state machine, without event mode: hasEventMode is false);
+ * an illegal call logs the expected and actual states and moves the instance to the error
+ * state. Model exchange, scheduled execution, clocks, event mode, configuration mode and
+ * derivatives are not supported: those functions log and return fmi3Error.
+ */
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include "fmi3Functions.h"
+#include "model.h"
+
+#define ANY_STATE (StartAndEnd | Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_Get (InitializationMode | StepMode | Terminated | ModelError)
+#define MASK_Set (Instantiated | InitializationMode | StepMode)
+#define MASK_FMUState (Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+
+#define BEGIN(function, mask)                                   \
+    ModelInstance *comp = (ModelInstance *)instance;            \
+    if (!comp) return fmi3Error;                                \
+    if (!checkState(comp, function, mask)) return fmi3Error;
+
+static fmi3Status finish(ModelInstance *comp, Status status) {
+    if (status >= Error) comp->s.state = ModelError;
+    return (fmi3Status)status;
+}
+
+static fmi3Status unsupported(fmi3Instance instance, const char *function, const char *why) {
+    ModelInstance *comp = (ModelInstance *)instance;
+    if (!comp) return fmi3Error;
+    logError(comp, "%s is not supported: %s", function, why);
+    comp->s.state = ModelError;
+    return fmi3Error;
+}
+
+static void fmi3_log(ModelInstance *comp, Status status, const char *category, const char *message) {
+    fmi3LogMessageCallback logger = (fmi3LogMessageCallback)comp->logCallback;
+    if (logger) logger(comp->environment, (fmi3Status)status, category, message);
+}
+
+static int arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
+    if (n > 0 && (!vr || !value)) {
+        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
+        return 0;
+    }
+    return 1;
+}
+
+static fmi3Status count_values(ModelInstance *comp, const char *function, size_t used, size_t nValues, Status status) {
+    if (status <= Warning && used != nValues) {
+        logError(comp, "%s: expected nValues = %zu for these value references but got %zu", function, used, nValues);
+        status = Error;
+    }
+    return finish(comp, status);
+}
+
+/* ---------------------------------------------------------------- common functions */
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[]) {
+    size_t i;
+    BEGIN("fmi3SetDebugLogging", ANY_STATE)
+    for (i = 0; i < nCategories; i++) {
+        if (!categories || !categories[i] ||
+            (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
+            logError(comp, "fmi3SetDebugLogging: expected category logEvents or logStatusError but got %s",
+                     categories && categories[i] ? categories[i] : "NULL");
+            return fmi3Error;
+        }
+    }
+    comp->loggingOn = loggingOn ? 1 : 0;
+    return fmi3OK;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage) {
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateModelExchange is not supported: this FMU implements co-simulation only");
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                         fmi3Boolean eventModeUsed, fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+    ModelInstance tmp;
+    ModelInstance *comp;
+    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+    (void)intermediateUpdate;
+    memset(&tmp, 0, sizeof tmp);
+    tmp.instanceName = (char *)(instanceName ? instanceName : "?");
+    tmp.log = fmi3_log;
+    tmp.logCallback = (void (*)(void))logMessage;
+    tmp.environment = instanceEnvironment;
+    if (!instanceName || !*instanceName) {
+        logError(&tmp, "fmi3InstantiateCoSimulation: expected a non-empty instance name");
+        return NULL;
+    }
+    if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
+        logError(&tmp, "fmi3InstantiateCoSimulation: expected instantiationToken %s but got %s", INSTANTIATION_TOKEN,
+                 instantiationToken ? instantiationToken : "NULL");
+        return NULL;
+    }
+    if (eventModeUsed) {
+        logError(&tmp, "fmi3InstantiateCoSimulation: expected eventModeUsed = false (hasEventMode is false)");
+        return NULL;
+    }
+    if (nRequiredIntermediateVariables > 0) {
+        logError(&tmp, "fmi3InstantiateCoSimulation: expected no required intermediate variables but got %zu",
+                 nRequiredIntermediateVariables);
+        return NULL;
+    }
+    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
+    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
+    if (!comp || !comp->instanceName) {
+        free(comp);
+        logError(&tmp, "fmi3InstantiateCoSimulation: out of memory");
+        return NULL;
+    }
+    strcpy(comp->instanceName, instanceName);
+    comp->fmiVersion = 3;
+    comp->loggingOn = loggingOn ? 1 : 0;
+    comp->log = fmi3_log;
+    comp->logCallback = (void (*)(void))logMessage;
+    comp->environment = instanceEnvironment;
+    comp->s.state = Instantiated;
+    model_defaults(&comp->s.data);
+    logEvent(comp, "fmi3InstantiateCoSimulation: instance %s of %s", instanceName, MODEL_IDENTIFIER_STRING);
+    return comp;
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
+                                               fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                               fmi3InstanceEnvironment instanceEnvironment,
+                                               fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+                                               fmi3LockPreemptionCallback lockPreemption,
+                                               fmi3UnlockPreemptionCallback unlockPreemption) {
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible; (void)loggingOn;
+    (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "fmi3InstantiateScheduledExecution is not supported: this FMU implements co-simulation only");
+    return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) {
+    ModelInstance *comp = (ModelInstance *)instance;
+    if (!comp) return;
+    free(comp->instanceName);
+    free(comp);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
+                                       fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    BEGIN("fmi3EnterInitializationMode", Instantiated)
+    (void)toleranceDefined; (void)tolerance;
+    if (!(startTime - startTime == 0.0)) {
+        logError(comp, "fmi3EnterInitializationMode: expected a finite startTime but got %g", startTime);
+        return finish(comp, Error);
+    }
+    if (stopTimeDefined && !(stopTime >= startTime)) {
+        logError(comp, "fmi3EnterInitializationMode: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
+        return finish(comp, Error);
+    }
+    comp->s.startTime = startTime;
+    comp->s.time = startTime;
+    comp->s.state = InitializationMode;
+    return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+    Status status;
+    BEGIN("fmi3ExitInitializationMode", InitializationMode)
+    status = model_exit_initialization(comp);
+    if (status <= Warning) comp->s.state = StepMode;
+    return finish(comp, status);
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+    return unsupported(instance, "fmi3EnterEventMode", "hasEventMode is false");
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+    BEGIN("fmi3Terminate", StepMode)
+    comp->s.state = Terminated;
+    return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+    BEGIN("fmi3Reset", Instantiated | InitializationMode | StepMode | Terminated | ModelError)
+    comp->s.state = Instantiated;
+    comp->s.startTime = 0.0;
+    comp->s.time = 0.0;
+    model_defaults(&comp->s.data);
+    return fmi3OK;
+}
+
+/* ---------------------------------------------------------------- getters and setters */
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          fmi3Float64 values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3GetFloat64", MASK_Get)
+    if (!arrays(comp, "fmi3GetFloat64", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++)
+        status = model_get_float64(comp, valueReferences[i], values, nValues, &index);
+    return count_values(comp, "fmi3GetFloat64", index, nValues, status);
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          const fmi3Float64 values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3SetFloat64", MASK_Set)
+    if (!arrays(comp, "fmi3SetFloat64", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++)
+        status = model_set_float64(comp, valueReferences[i], values, nValues, &index);
+    return count_values(comp, "fmi3SetFloat64", index, nValues, status);
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int32 values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3GetInt32", MASK_Get)
+    if (!arrays(comp, "fmi3GetInt32", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++) {
+        int value = 0;
+        size_t one = 0;
+        if (index >= nValues) { status = Error; logError(comp, "fmi3GetInt32: expected nValues >= %zu", index + 1); break; }
+        status = model_get_int32(comp, valueReferences[i], &value, 1, &one);
+        values[index++] = (fmi3Int32)value;
+    }
+    return count_values(comp, "fmi3GetInt32", index, nValues, status);
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int32 values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3SetInt32", MASK_Set)
+    if (!arrays(comp, "fmi3SetInt32", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++) {
+        int value;
+        size_t one = 0;
+        if (index >= nValues) { status = Error; logError(comp, "fmi3SetInt32: expected nValues >= %zu", index + 1); break; }
+        value = (int)values[index++];
+        status = model_set_int32(comp, valueReferences[i], &value, 1, &one);
+    }
+    return count_values(comp, "fmi3SetInt32", index, nValues, status);
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          fmi3Boolean values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3GetBoolean", MASK_Get)
+    if (!arrays(comp, "fmi3GetBoolean", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++) {
+        int value = 0;
+        size_t one = 0;
+        if (index >= nValues) { status = Error; logError(comp, "fmi3GetBoolean: expected nValues >= %zu", index + 1); break; }
+        status = model_get_boolean(comp, valueReferences[i], &value, 1, &one);
+        values[index++] = value ? fmi3True : fmi3False;
+    }
+    return count_values(comp, "fmi3GetBoolean", index, nValues, status);
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                          const fmi3Boolean values[], size_t nValues) {
+    size_t i, index = 0;
+    Status status = OK;
+    BEGIN("fmi3SetBoolean", MASK_Set)
+    if (!arrays(comp, "fmi3SetBoolean", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    for (i = 0; i < nValueReferences && status <= Warning; i++) {
+        int value;
+        size_t one = 0;
+        if (index >= nValues) { status = Error; logError(comp, "fmi3SetBoolean: expected nValues >= %zu", index + 1); break; }
+        value = values[index++] ? 1 : 0;
+        status = model_set_boolean(comp, valueReferences[i], &value, 1, &one);
+    }
+    return count_values(comp, "fmi3SetBoolean", index, nValues, status);
+}
+
+/* Types this FMU has no variable of: an empty request is fine, anything else an error. */
+#define NO_VARIABLES(NAME, MASK, VALUES_T)                                                              \
+    fmi3Status fmi3##NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[],           \
+                          size_t nValueReferences, VALUES_T values[], size_t nValues) {                \
+        BEGIN("fmi3" #NAME, MASK)                                                                       \
+        (void)values; (void)nValues;                                                                    \
+        if (nValueReferences == 0) return fmi3OK;                                                       \
+        logError(comp, "fmi3" #NAME ": no variable of this type has value reference %u",                \
+                 valueReferences ? valueReferences[0] : 0u);                                            \
+        return finish(comp, Error);                                                                     \
+    }
+
+NO_VARIABLES(GetFloat32, MASK_Get, fmi3Float32)
+NO_VARIABLES(GetInt8, MASK_Get, fmi3Int8)
+NO_VARIABLES(GetUInt8, MASK_Get, fmi3UInt8)
+NO_VARIABLES(GetInt16, MASK_Get, fmi3Int16)
+NO_VARIABLES(GetUInt16, MASK_Get, fmi3UInt16)
+NO_VARIABLES(GetUInt32, MASK_Get, fmi3UInt32)
+NO_VARIABLES(GetInt64, MASK_Get, fmi3Int64)
+NO_VARIABLES(GetUInt64, MASK_Get, fmi3UInt64)
+NO_VARIABLES(GetString, MASK_Get, fmi3String)
+NO_VARIABLES(SetFloat32, MASK_Set, const fmi3Float32)
+NO_VARIABLES(SetInt8, MASK_Set, const fmi3Int8)
+NO_VARIABLES(SetUInt8, MASK_Set, const fmi3UInt8)
+NO_VARIABLES(SetInt16, MASK_Set, const fmi3Int16)
+NO_VARIABLES(SetUInt16, MASK_Set, const fmi3UInt16)
+NO_VARIABLES(SetUInt32, MASK_Set, const fmi3UInt32)
+NO_VARIABLES(SetInt64, MASK_Set, const fmi3Int64)
+NO_VARIABLES(SetUInt64, MASK_Set, const fmi3UInt64)
+NO_VARIABLES(SetString, MASK_Set, const fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         size_t valueSizes[], fmi3Binary values[], size_t nValues) {
+    BEGIN("fmi3GetBinary", MASK_Get)
+    (void)valueSizes; (void)values; (void)nValues;
+    if (nValueReferences == 0) return fmi3OK;
+    logError(comp, "fmi3GetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
+    return finish(comp, Error);
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                         const size_t valueSizes[], const fmi3Binary values[], size_t nValues) {
+    BEGIN("fmi3SetBinary", MASK_Set)
+    (void)valueSizes; (void)values; (void)nValues;
+    if (nValueReferences == 0) return fmi3OK;
+    logError(comp, "fmi3SetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
+    return finish(comp, Error);
+}
+
+#define NO_CLOCKS "this FMU has no clocks"
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Clock values[]) {
+    (void)valueReferences; (void)nValueReferences; (void)values;
+    return unsupported(instance, "fmi3GetClock", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Clock values[]) {
+    (void)valueReferences; (void)nValueReferences; (void)values;
+    return unsupported(instance, "fmi3SetClock", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
+                                               size_t *nDependencies) {
+    (void)valueReference; (void)nDependencies;
+    return unsupported(instance, "fmi3GetNumberOfVariableDependencies", "the model description lists the dependencies");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[], fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[], fmi3DependencyKind dependencyKinds[],
+                                       size_t nDependencies) {
+    (void)dependent; (void)elementIndicesOfDependent; (void)independents; (void)elementIndicesOfIndependents;
+    (void)dependencyKinds; (void)nDependencies;
+    return unsupported(instance, "fmi3GetVariableDependencies", "the model description lists the dependencies");
+}
+
+/* ---------------------------------------------------------------- FMU state */
+
+static SavedState *valid_state(ModelInstance *comp, const char *function, const void *state) {
+    const SavedState *saved = (const SavedState *)state;
+    if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
+        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
+        return NULL;
+    }
+    return (SavedState *)saved;
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
+    SavedState *saved;
+    BEGIN("fmi3GetFMUState", MASK_FMUState)
+    if (!FMUState) {
+        logError(comp, "fmi3GetFMUState: expected a pointer to an FMU state but got NULL");
+        return fmi3Error;
+    }
+    if (*FMUState && !valid_state(comp, "fmi3GetFMUState", *FMUState)) return fmi3Error;
+    saved = *FMUState ? (SavedState *)*FMUState : (SavedState *)calloc(1, sizeof(SavedState));
+    if (!saved) {
+        logError(comp, "fmi3GetFMUState: out of memory");
+        return fmi3Error;
+    }
+    saved->magic = FMU_STATE_MAGIC;
+    saved->size = sizeof(SavedState);
+    saved->s = comp->s;
+    *FMUState = saved;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
+    SavedState *saved;
+    BEGIN("fmi3SetFMUState", MASK_FMUState)
+    saved = valid_state(comp, "fmi3SetFMUState", FMUState);
+    if (!saved) return fmi3Error;
+    comp->s = saved->s;
+    return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
+    BEGIN("fmi3FreeFMUState", MASK_FMUState)
+    if (!FMUState) return fmi3OK;
+    if (*FMUState && !valid_state(comp, "fmi3FreeFMUState", *FMUState)) return fmi3Error;
+    free(*FMUState);
+    *FMUState = NULL;
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
+    BEGIN("fmi3SerializedFMUStateSize", MASK_FMUState)
+    if (!valid_state(comp, "fmi3SerializedFMUStateSize", FMUState) || !size) return fmi3Error;
+    *size = sizeof(SavedState);
+    return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size) {
+    BEGIN("fmi3SerializeFMUState", MASK_FMUState)
+    if (!valid_state(comp, "fmi3SerializeFMUState", FMUState) || !serializedState) return fmi3Error;
+    if (size != sizeof(SavedState)) {
+        logError(comp, "fmi3SerializeFMUState: expected a buffer of %zu bytes but got %zu", sizeof(SavedState), size);
+        return fmi3Error;
+    }
+    memcpy(serializedState, FMUState, sizeof(SavedState));
+    return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState) {
+    SavedState copy;
+    BEGIN("fmi3DeserializeFMUState", MASK_FMUState)
+    if (!serializedState || !FMUState || size != sizeof(SavedState)) {
+        logError(comp, "fmi3DeserializeFMUState: expected %zu bytes of a serialized state but got %zu",
+                 sizeof(SavedState), size);
+        return fmi3Error;
+    }
+    memcpy(&copy, serializedState, sizeof copy);
+    if (!valid_state(comp, "fmi3DeserializeFMUState", &copy)) return fmi3Error;
+    if (*FMUState && !valid_state(comp, "fmi3DeserializeFMUState", *FMUState)) return fmi3Error;
+    if (!*FMUState) *FMUState = calloc(1, sizeof(SavedState));
+    if (!*FMUState) {
+        logError(comp, "fmi3DeserializeFMUState: out of memory");
+        return fmi3Error;
+    }
+    memcpy(*FMUState, &copy, sizeof copy);
+    return fmi3OK;
+}
+
+/* ---------------------------------------------------------------- derivatives, modes: not supported */
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                        const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                        size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
+    (void)nSensitivity;
+    return unsupported(instance, "fmi3GetDirectionalDerivative", "providesDirectionalDerivatives is false");
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
+                                    const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
+                                    size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
+    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
+    (void)nSensitivity;
+    return unsupported(instance, "fmi3GetAdjointDerivative", "providesAdjointDerivatives is false");
+}
+
+#define NO_STRUCTURAL "this FMU has no tunable structural parameters"
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+    return unsupported(instance, "fmi3EnterConfigurationMode", NO_STRUCTURAL);
+}
+
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+    return unsupported(instance, "fmi3ExitConfigurationMode", NO_STRUCTURAL);
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[], fmi3IntervalQualifier qualifiers[]) {
+    (void)valueReferences; (void)nValueReferences; (void)intervals; (void)qualifiers;
+    return unsupported(instance, "fmi3GetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[]) {
+    (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions; (void)qualifiers;
+    return unsupported(instance, "fmi3GetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[]) {
+    (void)valueReferences; (void)nValueReferences; (void)shifts;
+    return unsupported(instance, "fmi3GetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+    (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+    return unsupported(instance, "fmi3GetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[]) {
+    (void)valueReferences; (void)nValueReferences; (void)intervals;
+    return unsupported(instance, "fmi3SetIntervalDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+    (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+    return unsupported(instance, "fmi3SetIntervalFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[]) {
+    (void)valueReferences; (void)nValueReferences; (void)shifts;
+    return unsupported(instance, "fmi3SetShiftDecimal", NO_CLOCKS);
+}
+
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+    (void)valueReferences; (void)nValueReferences; (void)counters; (void)resolutions;
+    return unsupported(instance, "fmi3SetShiftFraction", NO_CLOCKS);
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
+    return unsupported(instance, "fmi3EvaluateDiscreteStates", "hasEventMode is false");
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime) {
+    (void)discreteStatesNeedUpdate; (void)terminateSimulation; (void)nominalsOfContinuousStatesChanged;
+    (void)valuesOfContinuousStatesChanged; (void)nextEventTimeDefined; (void)nextEventTime;
+    return unsupported(instance, "fmi3UpdateDiscreteStates", "hasEventMode is false");
+}
+
+#define NOT_ME "this FMU implements co-simulation only"
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+    return unsupported(instance, "fmi3EnterContinuousTimeMode", NOT_ME);
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint; (void)enterEventMode; (void)terminateSimulation;
+    return unsupported(instance, "fmi3CompletedIntegratorStep", NOT_ME);
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+    (void)time;
+    return unsupported(instance, "fmi3SetTime", NOT_ME);
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[], size_t nContinuousStates) {
+    (void)continuousStates; (void)nContinuousStates;
+    return unsupported(instance, "fmi3SetContinuousStates", NOT_ME);
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[], size_t nContinuousStates) {
+    (void)derivatives; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetContinuousStateDerivatives", NOT_ME);
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
+    (void)eventIndicators; (void)nEventIndicators;
+    return unsupported(instance, "fmi3GetEventIndicators", NOT_ME);
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
+    (void)continuousStates; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetContinuousStates", NOT_ME);
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
+    (void)nominals; (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetNominalsOfContinuousStates", NOT_ME);
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
+    (void)nEventIndicators;
+    return unsupported(instance, "fmi3GetNumberOfEventIndicators", NOT_ME);
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
+    (void)nContinuousStates;
+    return unsupported(instance, "fmi3GetNumberOfContinuousStates", NOT_ME);
+}
+
+/* ---------------------------------------------------------------- co-simulation */
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+    return unsupported(instance, "fmi3EnterStepMode", "without event mode the FMU enters step mode at "
+                       "fmi3ExitInitializationMode");
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
+                                    size_t nValueReferences, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues) {
+    (void)valueReferences; (void)nValueReferences; (void)orders; (void)values; (void)nValues;
+    return unsupported(instance, "fmi3GetOutputDerivatives", "maxOutputDerivativeOrder is 0");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
+                      fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    Status status;
+    double t = currentCommunicationPoint, h = communicationStepSize;
+    BEGIN("fmi3DoStep", StepMode)
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (!eventHandlingNeeded || !terminateSimulation || !earlyReturn || !lastSuccessfulTime) {
+        logError(comp, "fmi3DoStep: expected non-NULL output arguments");
+        return finish(comp, Error);
+    }
+    *eventHandlingNeeded = fmi3False;
+    *terminateSimulation = fmi3False;
+    *earlyReturn = fmi3False;
+    *lastSuccessfulTime = comp->s.time;
+    if (!(h > 0.0) || !(h - h == 0.0)) {
+        logError(comp, "fmi3DoStep: expected a finite communicationStepSize > 0 but got %g", h);
+        return finish(comp, Error);
+    }
+    if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
+        logError(comp, "fmi3DoStep: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g",
+                 comp->s.time, t);
+        return finish(comp, Error);
+    }
+    status = model_do_step(comp, h);
+    if (status <= Warning) {
+        comp->s.time = t + h;
+        *lastSuccessfulTime = comp->s.time;
+    }
+    return finish(comp, status);
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime) {
+    (void)clockReference; (void)activationTime;
+    return unsupported(instance, "fmi3ActivateModelPartition", "this FMU implements co-simulation only");
+}

@@ -1,0 +1,249 @@
+"""The FMU back-ends: the controller as an FMI 2.0 or FMI 3.0 co-simulation FMU, via fmpy.
+
+The FMU is found at `$TFL_HARNESS_FMU_DIR/fmi<v>/TFLController.fmu` (default
+`<repo>/build/fmu`) and built there when missing (`harness.fmu_build.ensure_fmu`).
+Set-up goes through fmpy's FMU2Slave / FMU3Slave; each control step is three-to-five bare
+calls into the FMU's functions (set the pose, doStep, get the command) with ctypes
+arrays prepared once, so the FMU-in-the-loop run costs little more than the Python one.
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import shutil
+from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..errors import BackendError
+from ..fmu_build import ensure_fmu
+
+if TYPE_CHECKING:
+    from ..cases import Case
+
+MODEL = "TFLController"
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+# One extraction per built FMU and process: (path, mtime) -> (model description, unzip dir).
+_EXTRACTED: dict[tuple[str, float], tuple[object, str]] = {}
+
+
+def _cleanup() -> None:
+    for _, unzipdir in _EXTRACTED.values():
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
+atexit.register(_cleanup)
+
+
+def load_fmu(path: Path):
+    """(model description, unzip directory) of the FMU at `path`, extracted once per process."""
+    from fmpy import extract, read_model_description
+
+    key = (str(path), path.stat().st_mtime)
+    if key not in _EXTRACTED:
+        try:
+            md = read_model_description(str(path), validate=False)
+            _EXTRACTED[key] = (md, extract(str(path)))
+        except Exception as exc:  # fmpy raises bare Exceptions for broken archives
+            raise BackendError(f"cannot read the FMU {path}: {exc}") from exc
+    return _EXTRACTED[key]
+
+
+class FMUController:
+    """The supervised TFL controller of the FMU, one instance per controller."""
+
+    def __init__(self, case: "Case", fmi_version: int, path: Path | None = None, instance_name: str = "controller"):
+        self.case = case
+        self.fmi_version = fmi_version
+        self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL)
+        self.md, self.unzipdir = load_fmu(self.path)
+        self.messages: list[str] = []
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.period = case.controller.period
+        self._slave = None
+        self._k = 0
+        self._open(instance_name)
+
+    # ---------------------------------------------------------------- set-up through fmpy
+
+    def _log(self, status: int, message: bytes | str) -> None:
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        if len(self.messages) < 1000:
+            self.messages.append(f"[{_STATUS[status] if 0 <= status < len(_STATUS) else status}] {text}")
+
+    def _open(self, instance_name: str) -> None:
+        from fmpy.fmi1 import FMICallException
+
+        co = self.md.coSimulation
+        kwargs = dict(guid=self.md.guid, unzipDirectory=self.unzipdir, modelIdentifier=co.modelIdentifier,
+                      instanceName=instance_name)
+        try:
+            if self.fmi_version == 2:
+                from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+                from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+                from fmpy import calloc, free
+
+                slave = FMU2Slave(**kwargs)
+                cb = fmi2CallbackFunctions()
+                cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: self._log(status, msg))
+                cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+                cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+                self._callbacks = cb  # kept alive as long as the instance
+                slave.instantiate(callbacks=cb)
+            else:
+                from fmpy.fmi3 import FMU3Slave
+
+                slave = FMU3Slave(**kwargs)
+                slave.instantiate(logMessage=lambda env, status, cat, msg: self._log(status, msg))
+        except (FMICallException, Exception) as exc:
+            raise BackendError(self._failure(f"cannot instantiate the FMI {self.fmi_version} FMU {self.path}", exc)) from exc
+        self._slave = slave
+        self._bind()
+        self._initialize()
+
+    def _failure(self, what: str, exc: BaseException | None = None) -> str:
+        detail = "; ".join(self.messages[-3:]) or (str(exc) if exc else "")
+        return f"{what}: {detail}" if detail else what
+
+    def _parameters(self) -> tuple[dict[str, float], dict[str, int]]:
+        c = self.case.controller
+        reals = {
+            "k1": c.k1, "k2": c.k2, "speed": c.speed, "switch_radius": c.switch_radius,
+            "omega_max": 0.0 if c.omega_max is None else c.omega_max,  # 0: unsaturated
+        }
+        s = self.case.initial_state
+        reals.update(x=s.x, y=s.y, theta=s.heading)
+        return reals, {"n_waypoints": len(self.case.path)}
+
+    def _initialize(self) -> None:
+        """Set the case's parameters and leave initialization mode (after instantiate or reset)."""
+        from fmpy.fmi1 import FMICallException
+
+        slave = self._slave
+        reals, ints = self._parameters()
+        xs = [p[0] for p in self.case.path]
+        ys = [p[1] for p in self.case.path]
+        try:
+            if self.fmi_version == 2:
+                slave.setupExperiment(startTime=0.0)
+                slave.enterInitializationMode()
+                vrs = [self.vr[n] for n in reals]
+                vals = list(reals.values())
+                for i, (x, y) in enumerate(zip(xs, ys), start=1):
+                    vrs += [self.vr[f"wp_x[{i}]"], self.vr[f"wp_y[{i}]"]]
+                    vals += [x, y]
+                slave.setReal(vrs, vals)
+                slave.setInteger([self.vr["n_waypoints"]], [ints["n_waypoints"]])
+                slave.exitInitializationMode()
+            else:
+                slave.enterInitializationMode(startTime=0.0)
+                slave.setFloat64([self.vr[n] for n in reals], list(reals.values()))
+                pad = [0.0] * (64 - len(xs))
+                slave.setFloat64([self.vr["wp_x"], self.vr["wp_y"]], xs + pad + ys + pad)
+                slave.setInt32([self.vr["n_waypoints"]], [ints["n_waypoints"]])
+                slave.exitInitializationMode()
+        except FMICallException as exc:
+            raise BackendError(self._failure(f"the FMU refused the case {self.case.name!r}", exc)) from exc
+        self._k = 0
+        self._fresh = True
+
+    def _bind(self) -> None:
+        """Prepare the per-step calls: fresh function pointers without argtypes (no conversion
+        per call) fed with ctypes objects built once."""
+        slave, v = self._slave, self.vr
+        dll = slave.dll
+        prefix = "fmi2" if self.fmi_version == 2 else "fmi3"
+
+        def raw(name):
+            f = dll._FuncPtr((f"{prefix}{name}", dll))
+            f.restype = c_int
+            return f
+
+        self._comp = c_void_p(slave.component)
+        self._in_vr = (c_uint * 3)(v["x"], v["y"], v["theta"])
+        self._in = (c_double * 3)()
+        self._out_vr = (c_uint * 3)(v["v"], v["omega"], v["cross_track_error"])
+        self._out = (c_double * 3)()
+        self._act_vr = (c_uint * 1)(v["active_segment"])
+        self._act = (c_int * 1)()
+        self._goal_vr = (c_uint * 1)(v["goal_reached"])
+        self._n1, self._n3 = c_size_t(1), c_size_t(3)
+        self._t, self._h = c_double(0.0), c_double(self.period)
+        self._set, self._do, self._get = raw("SetFloat64" if prefix == "fmi3" else "SetReal"), raw("DoStep"), \
+            raw("GetFloat64" if prefix == "fmi3" else "GetReal")
+        self._get_int = raw("GetInt32" if prefix == "fmi3" else "GetInteger")
+        self._get_bool = raw("GetBoolean")
+        if self.fmi_version == 2:
+            self._goal = (c_int * 1)()
+            self._no_rollback = c_int(0)
+            self._do_args = (self._comp, self._t, self._h, self._no_rollback)
+        else:
+            self._goal = (c_bool * 1)()
+            self._flags = [c_bool(False) for _ in range(3)]
+            self._last = c_double(0.0)
+            self._do_args = (self._comp, self._t, self._h, c_bool(False), byref(self._flags[0]),
+                             byref(self._flags[1]), byref(self._flags[2]), byref(self._last))
+        if self.fmi_version == 2:
+            self._set_args = (self._comp, self._in_vr, self._n3, self._in)
+            self._get_args = (self._comp, self._out_vr, self._n3, self._out)
+            self._act_args = (self._comp, self._act_vr, self._n1, self._act)
+            self._goal_args = (self._comp, self._goal_vr, self._n1, self._goal)
+        else:  # FMI 3.0 adds nValues
+            self._set_args = (self._comp, self._in_vr, self._n3, self._in, self._n3)
+            self._get_args = (self._comp, self._out_vr, self._n3, self._out, self._n3)
+            self._act_args = (self._comp, self._act_vr, self._n1, self._act, self._n1)
+            self._goal_args = (self._comp, self._goal_vr, self._n1, self._goal, self._n1)
+
+    # ---------------------------------------------------------------- the Controller protocol
+
+    def reset(self) -> None:
+        if self._fresh:
+            return
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            self._slave.reset()
+        except FMICallException as exc:
+            raise BackendError(self._failure("fmiReset failed", exc)) from exc
+        self._initialize()
+
+    def step(self, x: float, y: float, theta: float) -> tuple[float, float, int, bool, float]:
+        self._fresh = False
+        i = self._in
+        i[0] = x
+        i[1] = y
+        i[2] = theta
+        self._t.value = self._k * self.period  # time counted in steps, never accumulated
+        if self._set(*self._set_args) > 1 or self._do(*self._do_args) > 1 or self._get(*self._get_args) > 1 \
+                or self._get_int(*self._act_args) > 1 or self._get_bool(*self._goal_args) > 1:
+            raise BackendError(self._failure(f"the FMU failed at step {self._k} (pose {x!r}, {y!r}, {theta!r})"))
+        self._k += 1
+        o = self._out
+        return o[0], o[1], self._act[0] - 1, bool(self._goal[0]), o[2]
+
+    def close(self) -> None:
+        slave, self._slave = self._slave, None
+        if slave is None:
+            return
+        try:
+            slave.terminate()
+        except Exception:
+            pass  # an instance in the error state cannot terminate; free it anyway
+        slave.freeInstance()
+
+    def __del__(self):  # a controller dropped without close() does not leak its instance
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def make_fmu2_controller(case: "Case") -> FMUController:
+    return FMUController(case, 2)
+
+
+def make_fmu3_controller(case: "Case") -> FMUController:
+    return FMUController(case, 3)

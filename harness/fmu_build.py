@@ -1,0 +1,179 @@
+"""Build the FMUs: a source FMU with a binary for this platform, one per FMI version.
+
+`build_fmu(2, out_dir)` writes `out_dir/TFLController.fmu`: the model description generated
+from `harness.fmu_model`, the C sources in `sources/` (so any platform can compile it) and
+`binaries/<platform>/TFLController.so` compiled by `fmpy.build.build_platform_binary`
+(CMake from PATH or from this Python's environment, e.g. PyPI's `cmake`).
+`ensure_fmu` is the cached, lock-protected form the back-ends use.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from .errors import BackendError
+from .fmu_model import FMU_SOURCE_DIR, Model, build_description_3, get_model, model_description
+
+#: Environment variable naming the folder of built FMUs (`<dir>/fmi2/X.fmu`, `<dir>/fmi3/X.fmu`).
+FMU_DIR_ENV = "TFL_HARNESS_FMU_DIR"
+DEFAULT_FMU_DIR = FMU_SOURCE_DIR.parent / "build" / "fmu"
+FMI_VERSIONS = (2, 3)
+
+#: Compiler flags that keep the C core bit-identical to the Python reference: no FMA
+#: contraction (a*b + c stays two roundings), no fast-math, SSE doubles (x86-64's default).
+C_FLAGS = "-ffp-contract=off -fno-fast-math"
+
+
+def fmu_dir() -> Path:
+    return Path(os.environ.get(FMU_DIR_ENV) or DEFAULT_FMU_DIR)
+
+
+def fmu_path(fmi_version: int, model: str = "TFLController", directory: Path | None = None) -> Path:
+    return (directory or fmu_dir()) / f"fmi{fmi_version}" / f"{model}.fmu"
+
+
+def _tool_path() -> str:
+    """PATH with this interpreter's scripts folder first, where `pip install cmake` puts cmake."""
+    return os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+
+
+def check_toolchain() -> None:
+    """BackendError naming what is missing (cmake, a C compiler)."""
+    path = _tool_path()
+    if not shutil.which("cmake", path=path):
+        raise BackendError("cannot build the FMU: cmake not found (install it with `pip install cmake`)")
+    if not any(shutil.which(cc, path=path) for cc in (os.environ.get("CC", "cc"), "cc", "gcc", "clang")):
+        raise BackendError("cannot build the FMU: no C compiler found (install gcc or clang, or set CC)")
+
+
+def _check_version(fmi_version) -> int:
+    if fmi_version not in FMI_VERSIONS:
+        raise BackendError(f"FMI version must be 2 or 3, got {fmi_version!r}")
+    return int(fmi_version)
+
+
+def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
+    """Write the unpacked source FMU (model description and sources) into `unzipdir`."""
+    (unzipdir / "sources").mkdir(parents=True, exist_ok=True)
+    (unzipdir / "modelDescription.xml").write_text(model_description(model, fmi_version), encoding="utf-8")
+    for src, name in model.source_paths(fmi_version):
+        if not src.is_file():
+            raise BackendError(f"FMU source {src} is missing (is this a source checkout of tfl-harness?)")
+        shutil.copyfile(src, unzipdir / "sources" / name)
+    if fmi_version == 3:
+        (unzipdir / "sources" / "buildDescription.xml").write_text(build_description_3(model), encoding="utf-8")
+    doc = unzipdir / "documentation"
+    doc.mkdir(exist_ok=True)
+    (doc / "index.html").write_text(
+        f"<html><body><h1>{model.identifier}</h1><p>{model.description}</p>"
+        "<p>Built by tfl-harness: <code>tfl-harness fmu build</code>.</p></body></html>\n",
+        encoding="utf-8",
+    )
+
+
+_BUILD_SCRIPT = """
+import sys
+from fmpy.build import build_platform_binary
+build_platform_binary(sys.argv[1], build_dir=sys.argv[2], cmake_options={
+    "CMAKE_C_FLAGS:STRING": sys.argv[3],
+    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+})
+"""
+
+
+def compile_binary(unzipdir: Path, build_dir: Path) -> None:
+    """Compile `unzipdir`'s sources with fmpy.build.build_platform_binary (in a child process,
+    so that CMake's chatter is captured and shown only when the build fails)."""
+    check_toolchain()
+    shutil.rmtree(unzipdir / "binaries", ignore_errors=True)  # CMake's install can keep a stale library
+    env = dict(os.environ, PATH=_tool_path())
+    proc = subprocess.run(
+        [sys.executable, "-c", _BUILD_SCRIPT, str(unzipdir.resolve()), str(build_dir.resolve()), C_FLAGS],
+        capture_output=True, text=True, env=env,
+    )
+    if proc.returncode != 0:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        raise BackendError(f"compiling the FMU in {unzipdir} failed:\n{tail}")
+
+
+def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> Path:
+    """Build `out_dir/<model>.fmu` for FMI `fmi_version` (2 or 3) and return its path."""
+    from fmpy.util import create_zip_archive
+
+    fmi_version = _check_version(fmi_version)
+    try:
+        spec = get_model(model)
+    except ValueError as exc:
+        raise BackendError(str(exc)) from None
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{spec.identifier}.fmu"
+    with tempfile.TemporaryDirectory(prefix=f".{spec.identifier}-fmi{fmi_version}-", dir=out_dir) as tmp:
+        tmp = Path(tmp)
+        unzipdir = tmp / "fmu"
+        stage_sources(spec, fmi_version, unzipdir)
+        build_dir = tmp / "build"
+        build_dir.mkdir()
+        compile_binary(unzipdir, build_dir)
+        binaries = list((unzipdir / "binaries").glob(f"*/{spec.identifier}.*"))
+        if not binaries:
+            raise BackendError(f"building {spec.identifier} (FMI {fmi_version}) produced no binary")
+        partial = tmp / f"{spec.identifier}.fmu"
+        create_zip_archive(str(partial), str(unzipdir))
+        os.replace(partial, target)  # atomic: a reader never sees half an FMU
+    return target
+
+
+def _inputs_of(model: str) -> list[Path]:
+    spec = get_model(model)
+    here = Path(__file__).resolve().parent
+    return [p for p, _ in spec.source_paths()] + [here / "fmu_model.py", here / "fmu_build.py"]
+
+
+def is_stale(path: Path, model: str = "TFLController") -> bool:
+    """True when `path` is missing or older than any of the files it is built from."""
+    if not path.is_file():
+        return True
+    built = path.stat().st_mtime
+    return any(p.stat().st_mtime > built for p in _inputs_of(model) if p.exists())
+
+
+@contextlib.contextmanager
+def _lock(directory: Path):
+    """An exclusive lock on `directory` across processes (pytest-xdist workers, two CLIs)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    with open(directory / ".build.lock", "w") as handle:
+        try:
+            import fcntl
+        except ImportError:  # Windows: no lock; os.replace keeps each FMU whole anyway
+            yield
+            return
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def ensure_fmu(fmi_version: int, model: str = "TFLController", directory: Path | None = None) -> Path:
+    """The built FMU at `<dir>/fmi<v>/<model>.fmu`, built first when missing or stale."""
+    fmi_version = _check_version(fmi_version)
+    path = fmu_path(fmi_version, model, directory)
+    if not is_stale(path, model):
+        return path
+    with _lock(path.parent):
+        if is_stale(path, model):  # another process may have built it while we waited
+            build_fmu(fmi_version, path.parent, model)
+    return path
+
+
+def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLController",)) -> list[Path]:
+    """Build the FMUs of `models` for each FMI version into `<out>/fmi<v>/`."""
+    out = Path(out) if out else fmu_dir()
+    return [build_fmu(v, out / f"fmi{v}", m) for m in models for v in versions]

@@ -1,0 +1,67 @@
+"""`tfl-harness fmu ...`: build the FMUs, write the SSP, export FMI Cross-Check files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def cmd_fmu_build(args) -> int:
+    from .fmu_build import build_all, fmu_dir
+
+    versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+    models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
+    out = Path(args.out) if args.out else fmu_dir()
+    for path in build_all(versions, out, models):
+        print(path)
+    return 0
+
+
+def cmd_fmu_ssp(args) -> int:
+    from .cases import load_case
+    from .fmu_build import fmu_dir
+    from .fmu_ssp import build_ssp, simulate_case_ssp, ssp_outcome
+
+    case = load_case(args.file)
+    out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
+    path = build_ssp(case, out)
+    print(path)
+    if args.run:
+        outcome = ssp_outcome(case, simulate_case_ssp(case, path))
+        print(f"goal reached: {outcome['goal_reached']}; directions: {', '.join(outcome['directions'])}")
+    return 0
+
+
+def cmd_fmu_crosscheck(args) -> int:
+    from .cases import load_case
+    from .fmu_build import fmu_dir
+    from .fmu_ssp import export_cross_check
+
+    case = load_case(args.file)
+    out = Path(args.out) if args.out else fmu_dir() / "cross-check" / case.name
+    for path in export_cross_check(case, out):
+        print(path)
+    return 0
+
+
+def add_fmu_commands(sub) -> None:
+    """Add `fmu build|ssp|crosscheck` to the CLI's subparsers."""
+    fmu = sub.add_parser("fmu", help="build the controller FMUs, the SSP, FMI Cross-Check files")
+    fsub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=type(fmu))
+
+    build = fsub.add_parser("build", help="build TFLController.fmu (source FMU + binary for this platform)")
+    build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
+    build.add_argument("--out", metavar="DIR", help="output folder (default: $TFL_HARNESS_FMU_DIR or build/fmu); "
+                       "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu")
+    build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
+    build.set_defaults(func=cmd_fmu_build)
+
+    ssp = fsub.add_parser("ssp", help="write an SSP connecting the controller FMU and the unicycle FMU for a case")
+    ssp.add_argument("file", help="a test-case YAML file")
+    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: build/fmu/ssp/<case>.ssp)")
+    ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
+    ssp.set_defaults(func=cmd_fmu_ssp)
+
+    cc = fsub.add_parser("crosscheck", help="export a case as FMI Cross-Check style files (_in.csv, _ref.csv, _ref.opt)")
+    cc.add_argument("file", help="a test-case YAML file")
+    cc.add_argument("--out", metavar="DIR", help="output folder (default: build/fmu/cross-check/<case>)")
+    cc.set_defaults(func=cmd_fmu_crosscheck)

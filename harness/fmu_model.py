@@ -1,0 +1,319 @@
+"""The FMUs' variables, one Python table per model, and the model descriptions made from it.
+
+This table is the Python side of the single source of truth for names and value references:
+the C side is the `ValueReference` enum of `fmu/<Model>/config.h`, and
+`tests/test_fmu_build.py` checks that the enum, this table and the generated XML agree.
+Array variables (the waypoints) are FMI 3.0 arrays with a `<Dimension>`; for FMI 2.0 they
+become structured scalars `wp_x[1]` .. `wp_x[64]` (1-based) with consecutive value references.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from . import __version__
+
+#: The repository's FMU sources (a source checkout or an editable install).
+FMU_SOURCE_DIR = Path(__file__).resolve().parent.parent / "fmu"
+WP_MAX = 64
+#: The generic sources every model shares, then the model's own (its config.h and model.c).
+COMMON_SOURCES = ("tfl_core.c", "instance.c")
+COMMON_HEADERS = ("tfl_core.h", "model.h")
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    vr: int
+    type: str  # "Real", "Integer" or "Boolean" (FMI 2.0 names; Float64, Int32, Boolean in FMI 3.0)
+    causality: str
+    variability: str
+    description: str
+    start: float | int | bool | tuple | None = None
+    initial: str | None = None
+    unit: str | None = None
+    size: int | None = None  # an array of `size` elements (FMI 3.0 Dimension)
+    min: float | None = None
+    max: float | None = None
+
+
+@dataclass(frozen=True)
+class Model:
+    identifier: str
+    description: str
+    variables: tuple[Variable, ...]
+    step_size: float
+    stop_time: float
+    units: tuple[str, ...] = field(default=("m", "rad", "m/s", "rad/s", "s", "1/s", "1/s2"))
+
+    @property
+    def directory(self) -> Path:
+        return FMU_SOURCE_DIR / self.identifier
+
+    @property
+    def token(self) -> str:
+        """The GUID / instantiation token, read from the model's config.h (the C side owns it)."""
+        text = (self.directory / "config.h").read_text()
+        match = re.search(r'#define\s+INSTANTIATION_TOKEN\s+"([^"]+)"', text)
+        if not match:
+            raise ValueError(f"{self.directory / 'config.h'}: no INSTANTIATION_TOKEN")
+        return match.group(1)
+
+    def sources(self, fmi_version: int) -> tuple[str, ...]:
+        return COMMON_SOURCES + (f"fmi{fmi_version}Functions.c", "model.c")
+
+    def source_paths(self, fmi_version: int | None = None) -> list[tuple[Path, str]]:
+        """(path in the repository, name in the FMU's flat sources/ folder) of the source files
+        of FMI version `fmi_version` (None: of both)."""
+        src = FMU_SOURCE_DIR / "src"
+        wrappers = ("fmi2Functions.c", "fmi3Functions.c") if fmi_version is None else (f"fmi{fmi_version}Functions.c",)
+        files = [(src / n, n) for n in COMMON_SOURCES + COMMON_HEADERS + wrappers]
+        files += [(self.directory / n, n) for n in ("config.h", "model.c")]
+        return files
+
+    def scalar_variables(self) -> list[Variable]:
+        """The FMI 2.0 view: arrays expanded to structured scalars name[1] .. name[n]."""
+        out = []
+        for v in self.variables:
+            if v.size is None:
+                out.append(v)
+                continue
+            for i in range(v.size):
+                out.append(
+                    Variable(
+                        name=f"{v.name}[{i + 1}]",
+                        vr=v.vr + i,
+                        type=v.type,
+                        causality=v.causality,
+                        variability=v.variability,
+                        description=f"{v.description} (element {i + 1} of {v.size})",
+                        start=v.start[i],
+                        initial=v.initial,
+                        unit=v.unit,
+                        min=v.min,
+                        max=v.max,
+                    )
+                )
+        return out
+
+    def c_enum_names(self) -> dict[str, int]:
+        """The names the C enum must hold (`vr_<name>`) and their values."""
+        return {f"vr_{v.name}": v.vr for v in self.variables}
+
+
+def _controller() -> Model:
+    wp_x = (0.0, 10.0) + (0.0,) * (WP_MAX - 2)
+    wp_y = (0.0,) * WP_MAX
+    P = dict(causality="parameter", variability="fixed", initial="exact")
+    return Model(
+        identifier="TFLController",
+        description=(
+            "TFL path-following controller (Cardoso et al. 2021, law (20)) with its switching supervisor. "
+            "A sampled controller: each doStep reads the pose inputs and sets the command outputs, held "
+            "until the next step (no direct feedthrough)."
+        ),
+        step_size=0.01,
+        stop_time=10.0,
+        variables=(
+            Variable("time", 0, "Real", "independent", "continuous", "simulation time", unit="s"),
+            Variable("x", 1, "Real", "input", "continuous", "measured position x of the robot", 0.0, unit="m"),
+            Variable("y", 2, "Real", "input", "continuous", "measured position y of the robot", 0.0, unit="m"),
+            Variable("theta", 3, "Real", "input", "continuous", "measured heading of the robot", 0.0, unit="rad"),
+            Variable("v", 10, "Real", "output", "discrete", "commanded linear speed (0 once the goal is reached)", unit="m/s", initial="calculated"),
+            Variable("omega", 11, "Real", "output", "discrete", "commanded angular velocity, law (20)", unit="rad/s", initial="calculated"),
+            Variable("cross_track_error", 12, "Real", "output", "discrete", "xi1: signed distance to the active segment's line, positive on the left", unit="m", initial="calculated"),
+            Variable("active_segment", 13, "Integer", "output", "discrete", "active segment, 1-based: segment i runs from waypoint i to waypoint i+1", initial="calculated"),
+            Variable("goal_reached", 14, "Boolean", "output", "discrete", "true once the robot is within switch_radius of the last waypoint (latched)", initial="calculated"),
+            Variable("k1", 20, "Real", description="gain k1 of law (20), > 0", start=2.0, unit="1/s2", min=0.0, **P),
+            Variable("k2", 21, "Real", description="gain k2 of law (20), > 0", start=2.84, unit="1/s", min=0.0, **P),
+            Variable("speed", 22, "Real", description="constant linear speed, > 0", start=1.0, unit="m/s", min=0.0, **P),
+            Variable("switch_radius", 23, "Real", description="distance to a segment's end at which the next segment becomes active, > 0", start=0.5, unit="m", min=0.0, **P),
+            Variable("omega_max", 24, "Real", description="saturation of |omega|; 0 disables the saturation (unsaturated law)", start=math.pi, unit="rad/s", min=0.0, **P),
+            Variable("n_waypoints", 25, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P),
+            Variable("wp_x", 100, "Real", description="waypoint x coordinates; the first n_waypoints are used", start=wp_x, unit="m", size=WP_MAX, **P),
+            Variable("wp_y", 200, "Real", description="waypoint y coordinates; the first n_waypoints are used", start=wp_y, unit="m", size=WP_MAX, **P),
+        ),
+    )
+
+
+def _unicycle() -> Model:
+    P = dict(causality="parameter", variability="fixed", initial="exact")
+    return Model(
+        identifier="Unicycle",
+        description=(
+            "Kinematic unicycle, eq. (1) of Cardoso et al. (2021), integrated exactly over each "
+            "communication step with (v, omega) held."
+        ),
+        step_size=0.01,
+        stop_time=10.0,
+        variables=(
+            Variable("time", 0, "Real", "independent", "continuous", "simulation time", unit="s"),
+            Variable("v", 1, "Real", "input", "continuous", "linear speed command", 0.0, unit="m/s"),
+            Variable("omega", 2, "Real", "input", "continuous", "angular velocity command", 0.0, unit="rad/s"),
+            Variable("x", 10, "Real", "output", "continuous", "position x", unit="m", initial="calculated"),
+            Variable("y", 11, "Real", "output", "continuous", "position y", unit="m", initial="calculated"),
+            Variable("theta", 12, "Real", "output", "continuous", "heading", unit="rad", initial="calculated"),
+            Variable("x0", 20, "Real", description="initial position x", start=0.0, unit="m", **P),
+            Variable("y0", 21, "Real", description="initial position y", start=0.0, unit="m", **P),
+            Variable("theta0", 22, "Real", description="initial heading", start=0.0, unit="rad", **P),
+        ),
+    )
+
+
+MODELS: dict[str, Model] = {m.identifier: m for m in (_controller(), _unicycle())}
+
+
+def get_model(identifier: str) -> Model:
+    try:
+        return MODELS[identifier]
+    except KeyError:
+        raise ValueError(f"unknown FMU model {identifier!r}; expected one of {', '.join(MODELS)}") from None
+
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def _units_xml(model: Model, indent: str) -> list[str]:
+    used = sorted({v.unit for v in model.variables if v.unit})
+    base = {"m": 'm="1"', "rad": 'rad="1"', "m/s": 'm="1" s="-1"', "rad/s": 'rad="1" s="-1"',
+            "s": 's="1"', "1/s": 's="-1"', "1/s2": 's="-2"'}
+    lines = [f"{indent}<UnitDefinitions>"]
+    for u in used:
+        lines.append(f'{indent}  <Unit name={quoteattr(u)}><BaseUnit {base[u]}/></Unit>')
+    lines.append(f"{indent}</UnitDefinitions>")
+    return lines
+
+
+def model_description_2(model: Model) -> str:
+    """modelDescription.xml for FMI 2.0 co-simulation."""
+    scalars = model.scalar_variables()
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.identifier)} guid={quoteattr(model.token)}',
+        f'  description={quoteattr(model.description)}',
+        f'  generationTool="tfl-harness {__version__}" version="{__version__}" variableNamingConvention="structured"',
+        '  numberOfEventIndicators="0">',
+        f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
+        '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
+        "    <SourceFiles>",
+        *[f'      <File name="{s}"/>' for s in model.sources(2)],
+        "    </SourceFiles>",
+        "  </CoSimulation>",
+        *_units_xml(model, "  "),
+        f'  <DefaultExperiment startTime="0" stopTime="{_fmt(model.stop_time)}" stepSize="{_fmt(model.step_size)}"/>',
+        "  <ModelVariables>",
+    ]
+    index_of = {}
+    for i, v in enumerate(scalars, start=1):
+        index_of[v.name] = i
+        attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"', f'causality="{v.causality}"',
+                 f'variability="{v.variability}"']
+        if v.initial and v.causality not in ("input", "independent"):
+            attrs.append(f'initial="{v.initial}"')
+        attrs.append(f"description={quoteattr(v.description)}")
+        type_attrs = []
+        if v.type == "Real" and v.unit:
+            type_attrs.append(f'unit="{v.unit}"')
+        if v.min is not None:
+            type_attrs.append(f'min="{_fmt(v.min)}"')
+        if v.max is not None:
+            type_attrs.append(f'max="{_fmt(v.max)}"')
+        if v.start is not None:
+            type_attrs.append(f'start="{_fmt(v.start)}"')
+        lines.append(f'    <ScalarVariable {" ".join(attrs)}> <!-- index {i} -->')
+        lines.append(f'      <{v.type}{"" if not type_attrs else " " + " ".join(type_attrs)}/>')
+        lines.append("    </ScalarVariable>")
+    lines.append("  </ModelVariables>")
+    outputs = [v for v in scalars if v.causality == "output"]
+    lines += ["  <ModelStructure>", "    <Outputs>"]
+    for v in outputs:
+        # sampled controller: no direct feedthrough; the plant's outputs are its states
+        lines.append(f'      <Unknown index="{index_of[v.name]}" dependencies=""/>')
+    lines += ["    </Outputs>", "    <InitialUnknowns>"]
+    for v in outputs:
+        lines.append(f'      <Unknown index="{index_of[v.name]}"/>')
+    lines += ["    </InitialUnknowns>", "  </ModelStructure>", "</fmiModelDescription>", ""]
+    return "\n".join(lines)
+
+
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+
+def model_description_3(model: Model) -> str:
+    """modelDescription.xml for FMI 3.0 co-simulation."""
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model.identifier)} '
+        f"instantiationToken={quoteattr(model.token)}",
+        f"  description={quoteattr(model.description)}",
+        f'  generationTool="tfl-harness {__version__}" version="{__version__}" variableNamingConvention="structured">',
+        f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
+        '    canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"'
+        ' providesIntermediateUpdate="false"/>',
+        *_units_xml(model, "  "),
+        f'  <DefaultExperiment startTime="0" stopTime="{_fmt(model.stop_time)}" stepSize="{_fmt(model.step_size)}"/>',
+        "  <ModelVariables>",
+    ]
+    for v in model.variables:
+        t = _FMI3_TYPE[v.type]
+        attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"', f'causality="{v.causality}"',
+                 f'variability="{v.variability}"']
+        if v.initial and v.causality not in ("input", "independent"):
+            attrs.append(f'initial="{v.initial}"')
+        attrs.append(f"description={quoteattr(v.description)}")
+        if t == "Float64" and v.unit:
+            attrs.append(f'unit="{v.unit}"')
+        if v.min is not None:
+            attrs.append(f'min="{_fmt(v.min)}"')
+        if v.max is not None:
+            attrs.append(f'max="{_fmt(v.max)}"')
+        if v.start is not None:
+            start = " ".join(_fmt(s) for s in v.start) if v.size else _fmt(v.start)
+            attrs.append(f'start="{start}"')
+        if v.size:
+            lines.append(f'    <{t} {" ".join(attrs)}>')
+            lines.append(f'      <Dimension start="{v.size}"/>')
+            lines.append(f"    </{t}>")
+        else:
+            lines.append(f'    <{t} {" ".join(attrs)}/>')
+    lines.append("  </ModelVariables>")
+    outputs = [v for v in model.variables if v.causality == "output"]
+    lines.append("  <ModelStructure>")
+    for v in outputs:
+        lines.append(f'    <Output valueReference="{v.vr}" dependencies=""/>')
+    for v in outputs:
+        lines.append(f'    <InitialUnknown valueReference="{v.vr}"/>')
+    lines += ["  </ModelStructure>", "</fmiModelDescription>", ""]
+    return "\n".join(lines)
+
+
+def build_description_3(model: Model) -> str:
+    """sources/buildDescription.xml (FMI 3.0): what fmpy and other importers compile."""
+    files = "\n".join(f'      <SourceFile name="{s}"/>' for s in model.sources(3))
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<fmiBuildDescription fmiVersion="3.0">\n'
+        f'  <BuildConfiguration modelIdentifier="{model.identifier}">\n'
+        '    <SourceFileSet language="C99">\n'
+        f"{files}\n"
+        "    </SourceFileSet>\n"
+        "  </BuildConfiguration>\n"
+        "</fmiBuildDescription>\n"
+    )
+
+
+def model_description(model: Model, fmi_version: int) -> str:
+    if fmi_version == 2:
+        return model_description_2(model)
+    if fmi_version == 3:
+        return model_description_3(model)
+    raise ValueError(f"FMI version must be 2 or 3, got {fmi_version!r}")

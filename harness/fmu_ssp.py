@@ -1,0 +1,220 @@
+"""Closing the loop with no Python in it: the plant FMU, an SSP file, FMI Cross-Check files.
+
+`build_ssp(case, path)` writes an SSP 1.0 archive: `SystemStructure.ssd` connecting the
+controller FMU (`ctrl`) and the kinematic unicycle FMU (`plant`) in a loop, with the case's
+parameters bound inline (`ssd:ParameterBindings`), and both FMUs (FMI 2.0) in `resources/`.
+fmpy's `simulate_ssp` ignores parameter bindings, so `parameter_set(case)` gives the same
+values as a ParameterSet (`ctrl.k1`, `plant.x0`, ...) and `simulate_case_ssp` passes it.
+
+`export_cross_check(case, directory)` writes FMI Cross-Check style files for the controller
+FMU driven by the Python run's poses: `TFLController_in.csv` (the inputs per step),
+`TFLController_ref.csv` (the outputs the FMU must give) and `TFLController_ref.opt`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import zipfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .errors import BackendError
+from .fmu_build import ensure_fmu
+
+if TYPE_CHECKING:
+    from .cases import Case
+
+CONTROLLER, PLANT = "ctrl", "plant"
+#: (start element, connector, end element, connector): the loop of the SSP.
+CONNECTIONS = (
+    (CONTROLLER, "v", PLANT, "v"),
+    (CONTROLLER, "omega", PLANT, "omega"),
+    (PLANT, "x", CONTROLLER, "x"),
+    (PLANT, "y", CONTROLLER, "y"),
+    (PLANT, "theta", CONTROLLER, "theta"),
+)
+_CONNECTORS = {
+    CONTROLLER: (("x", "input", "Real"), ("y", "input", "Real"), ("theta", "input", "Real"),
+                 ("v", "output", "Real"), ("omega", "output", "Real"), ("cross_track_error", "output", "Real"),
+                 ("active_segment", "output", "Integer"), ("goal_reached", "output", "Boolean")),
+    PLANT: (("v", "input", "Real"), ("omega", "input", "Real"),
+            ("x", "output", "Real"), ("y", "output", "Real"), ("theta", "output", "Real")),
+}
+
+
+def case_parameters(case: "Case") -> dict[str, dict[str, float | int]]:
+    """Per component, the FMU variables (FMI 2.0 names) that configure it for `case`."""
+    c, s = case.controller, case.initial_state
+    ctrl: dict[str, float | int] = {
+        "k1": c.k1, "k2": c.k2, "speed": c.speed, "switch_radius": c.switch_radius,
+        "omega_max": 0.0 if c.omega_max is None else c.omega_max, "n_waypoints": len(case.path),
+    }
+    for i, (x, y) in enumerate(case.path, start=1):
+        ctrl[f"wp_x[{i}]"] = x
+        ctrl[f"wp_y[{i}]"] = y
+    return {CONTROLLER: ctrl, PLANT: {"x0": s.x, "y0": s.y, "theta0": s.heading}}
+
+
+def parameter_set(case: "Case"):
+    """The case's parameters as an fmpy ParameterSet with names `<component>.<variable>`."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    params = []
+    for comp, values in case_parameters(case).items():
+        for name, value in values.items():
+            params.append(Parameter(name=f"{comp}.{name}", type="Integer" if isinstance(value, int) else "Real",
+                                    value=value))
+    return ParameterSet(name=case.name, parameters=params)
+
+
+def _value(value) -> str:
+    if isinstance(value, int):
+        return f'<ssv:Integer value="{value}"/>'
+    return f'<ssv:Real value="{float(value)!r}"/>'
+
+
+def system_structure(case: "Case") -> str:
+    """SystemStructure.ssd (SSP 1.0) of the loop for `case`."""
+    params = case_parameters(case)
+    sources = {CONTROLLER: "resources/TFLController.fmu", PLANT: "resources/Unicycle.fmu"}
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
+        '  xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"',
+        '  xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"',
+        f'  version="1.0" name={quoteattr(case.name)} generationTool="tfl-harness">',
+        '  <ssd:System name="loop" description="TFL controller FMU driving the kinematic unicycle FMU">',
+        "    <ssd:Elements>",
+    ]
+    for comp in (CONTROLLER, PLANT):
+        lines.append(f'      <ssd:Component name="{comp}" type="application/x-fmu-sharedlibrary" source="{sources[comp]}">')
+        lines.append("        <ssd:Connectors>")
+        for name, kind, typ in _CONNECTORS[comp]:
+            lines.append(f'          <ssd:Connector name="{name}" kind="{kind}"><ssc:{typ}/></ssd:Connector>')
+        lines.append("        </ssd:Connectors>")
+        lines += ["        <ssd:ParameterBindings>", "          <ssd:ParameterBinding>", "            <ssd:ParameterValues>",
+                  f'              <ssv:ParameterSet version="1.0" name="{comp}">', "                <ssv:Parameters>"]
+        for name, value in params[comp].items():
+            lines.append(f"                  <ssv:Parameter name={quoteattr(name)}>{_value(value)}</ssv:Parameter>")
+        lines += ["                </ssv:Parameters>", "              </ssv:ParameterSet>", "            </ssd:ParameterValues>",
+                  "          </ssd:ParameterBinding>", "        </ssd:ParameterBindings>", "      </ssd:Component>"]
+    lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
+    for a, ac, b, bc in CONNECTIONS:
+        lines.append(f'      <ssd:Connection startElement="{a}" startConnector="{ac}" endElement="{b}" endConnector="{bc}"/>')
+    lines += ["    </ssd:Connections>", "  </ssd:System>",
+              f'  <ssd:DefaultExperiment startTime="0" stopTime="{case.duration!r}"/>',
+              "</ssd:SystemStructureDescription>", ""]
+    return "\n".join(lines)
+
+
+def build_ssp(case: "Case", path: Path, fmu_directory: Path | None = None) -> Path:
+    """Write the SSP of `case` to `path` (FMI 2.0 FMUs: fmpy's SSP runner takes FMI 1/2)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ctrl = ensure_fmu(2, "TFLController", fmu_directory)
+    plant = ensure_fmu(2, "Unicycle", fmu_directory)
+    partial = path.with_suffix(".ssp.partial")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("SystemStructure.ssd", system_structure(case))
+        zf.write(ctrl, "resources/TFLController.fmu")
+        zf.write(plant, "resources/Unicycle.fmu")
+    partial.replace(path)
+    return path
+
+
+def simulate_case_ssp(case: "Case", ssp_path: Path):
+    """Run the SSP with fmpy.ssp.simulate_ssp for the case's duration and period."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    try:
+        return simulate_ssp(str(ssp_path), stop_time=case.duration, step_size=case.controller.period,
+                            parameter_set=parameter_set(case))
+    except Exception as exc:  # fmpy raises bare Exceptions
+        raise BackendError(f"simulating the SSP {ssp_path} failed: {exc}") from exc
+
+
+def ssp_outcome(case: "Case", result) -> dict:
+    """Goal reached and, per segment, the direction travelled, from an SSP run's records."""
+    from .metrics import Trajectory, evaluate
+
+    names = result.dtype.names
+
+    def pick(comp, var):
+        for n in names:
+            if n.endswith(f"{comp}.{var}"):
+                return np.asarray(result[n])
+        raise BackendError(f"the SSP result has no column {comp}.{var} (columns: {', '.join(names)})")
+
+    x, y, th = pick(PLANT, "x"), pick(PLANT, "y"), pick(PLANT, "theta")
+    v, w = pick(CONTROLLER, "v"), pick(CONTROLLER, "omega")
+    act = pick(CONTROLLER, "active_segment").astype(np.int64) - 1
+    goal = pick(CONTROLLER, "goal_reached").astype(bool)
+    goal_step = int(np.argmax(goal)) if goal.any() else None
+    n = len(x) if goal_step is None else goal_step + 1
+    period = case.controller.period
+    traj = Trajectory(period=period, t=np.arange(n) * period, x=x[:n], y=y[:n], theta=th[:n], v=v[:n], omega=w[:n],
+                      active=np.maximum(act[:n], 0), goal_step=goal_step)
+    metrics = evaluate(case.segments, traj, case.controller.switch_radius)
+    return {"goal_reached": metrics.goal_reached, "directions": [s.direction for s in metrics.segments],
+            "metrics": metrics}
+
+
+def export_cross_check(case: "Case", directory: Path, model: str = "TFLController") -> list[Path]:
+    """FMI Cross-Check style files for `case` (inputs from the Python controller's kinematic run).
+
+    `_in.csv` holds the pose per communication point, `_ref.csv` the outputs the Python
+    reference gives at each point (after the doStep that samples that pose), `_ref.opt`
+    the experiment. The Cross-Check rules have no place for parameters, so the case's are
+    written to `<model>_parameters.csv` and the procedure to `README.txt`.
+    """
+    from .backends.python import PythonController
+    from .plants.kinematic import KinematicPlant
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    s, period = case.initial_state, case.controller.period
+    plant = KinematicPlant(s.x, s.y, s.heading, period)
+    ctl = PythonController(case.segments, case.controller)
+    n_steps = int(math.floor(case.duration / period + 1e-9))
+    rows_in, rows_ref = [], []
+    pose = plant.reset()
+    for k in range(n_steps + 1):
+        v, w, act, goal, xi1 = ctl.step(*pose)
+        t = k * period
+        rows_in.append((t, *pose))
+        rows_ref.append((t + period, v, w, xi1, act + 1, int(goal)))
+        if goal:
+            break
+        pose = plant.step(v, w)
+    stop = rows_ref[-1][0]
+    paths = [directory / f"{model}_in.csv", directory / f"{model}_ref.csv", directory / f"{model}_ref.opt",
+             directory / f"{model}_parameters.csv", directory / "README.txt"]
+    with open(paths[0], "w", newline="") as f:
+        w_ = csv.writer(f)
+        w_.writerow(["time", "x", "y", "theta"])
+        w_.writerows([[repr(c) for c in r] for r in rows_in])
+    with open(paths[1], "w", newline="") as f:
+        w_ = csv.writer(f)
+        w_.writerow(["time", "v", "omega", "cross_track_error", "active_segment", "goal_reached"])
+        w_.writerows([[repr(r[0]), repr(r[1]), repr(r[2]), repr(r[3]), str(r[4]), str(r[5])] for r in rows_ref])
+    paths[2].write_text(
+        f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {period!r}\nRelTol, 1e-9\n", encoding="utf-8")
+    with open(paths[3], "w", newline="") as f:
+        w_ = csv.writer(f)
+        w_.writerow(["name", "value"])
+        for name, value in case_parameters(case)[CONTROLLER].items():
+            w_.writerow([name, value if isinstance(value, int) else repr(value)])
+    paths[4].write_text(
+        f"FMI Cross-Check style files for {model}.fmu, case {case.name!r} ({case.source}).\n"
+        f"Set the parameters of {model}_parameters.csv (FMI 2.0 names; FMI 3.0: wp_x/wp_y are arrays\n"
+        "of 64, zero-padded), then co-simulate with the step size of _ref.opt, setting the inputs of\n"
+        "_in.csv at each communication point t before doStep(t, StepSize). The outputs read after\n"
+        "that doStep, at t + StepSize, must equal the row of _ref.csv with that time (within\n"
+        "RelTol; this FMU reproduces them bit for bit on x86-64). The inputs are the poses of the\n"
+        "kinematic unicycle driven by the Python reference controller (harness.controller).\n",
+        encoding="utf-8")
+    return paths

@@ -1,0 +1,306 @@
+"""The MuJoCo Kobuki as a plant, at three fidelity levels.
+
+- `mujoco-ideal`: the MJCF Kobuki with stiff wheel-speed servos and no limits; the command
+  reaches the wheels at once and the controller sees the true pose.
+- `mujoco`: the Kobuki as it is: the base's (speed, radius) command and its saturation at
+  constant turning radius, wheel torque and speed limits, wheel and caster friction.
+- `mujoco-field`: as the paper's experiment ran it: the controller at 50 Hz, its commands
+  arriving `latency` s late, the pose estimated from the wheel encoders and a noisy gyro.
+
+The loop is the same for all three: the command becomes wheel speeds (inverse kinematics),
+then one `mj_step(model, data, nstep)` call covers the control period. Time is the count of
+physics steps times the step; state is read through views resolved from names at
+construction, so a control step costs a few attribute reads beyond the physics itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Mapping
+
+import mujoco
+import numpy as np
+
+from ..errors import CaseError, HarnessError, SimulationDiverged
+from . import kobuki_model as km
+
+if TYPE_CHECKING:
+    from ..cases import Case
+
+LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
+
+#: The Kobuki's sensor rate, 50 Hz: mujoco-field's control period whatever the case says.
+FIELD_PERIOD = 0.02
+#: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
+DEFAULT_LATENCY = 0.1
+#: mujoco-field's default noise seed.
+DEFAULT_SEED = 0
+#: Gyro rate noise, rad/s, one standard deviation per 50 Hz sample (a choice: 0.15 deg/s,
+#: a MEMS gyro's 0.03 deg/s/sqrt(Hz) over the 25 Hz band; the Kobuki's is not published).
+GYRO_NOISE = 0.0026
+#: Gyro bias, rad/s, one standard deviation, drawn once per run (a choice: about 1 deg/min
+#: of drift left after the factory calibration).
+GYRO_BIAS = 0.0003
+#: The robot has flipped over when its up axis is more than this far from the vertical.
+FLIP_TILT = math.radians(60.0)
+_FLIP_COS = math.cos(FLIP_TILT)
+#: Time allowed, s, for the robot to settle on its wheels when the model is built.
+_SETTLE_TIME = 0.5
+_HALF_BIAS = 0.5 * km.WHEEL_SEPARATION
+
+_WARNING_NAMES = {
+    int(value): name.removeprefix("mjWARN_")
+    for name, value in mujoco.mjtWarning.__members__.items()
+    if name != "mjNWARNING"
+}
+
+
+class PeriodError(CaseError, ValueError):
+    """A time that must be a whole multiple of the physics step is not (also a ValueError)."""
+
+
+@dataclass(frozen=True, slots=True)
+class LevelParams:
+    """What a MuJoCo level models, after the case's `plant:` overrides."""
+
+    level: str
+    friction: float | None = None
+    payload: float = 0.0
+    latency: float = 0.0
+    seed: int = DEFAULT_SEED
+
+    @property
+    def saturated(self) -> bool:
+        return self.level != "mujoco-ideal"
+
+    @property
+    def field(self) -> bool:
+        return self.level == "mujoco-field"
+
+
+def level_params(level: str, overrides: Mapping[str, Any] | None = None, source: str = "<memory>") -> LevelParams:
+    """The parameters of `level` with a case's `plant:` mapping applied.
+
+    The schema validates the case file; this re-checks a mapping built in code.
+    """
+    if level not in LEVELS:
+        raise HarnessError(f"{level!r} is not a MuJoCo level; expected one of {', '.join(LEVELS)}")
+    overrides = dict(overrides or {})
+    known = {"friction", "payload", "latency", "seed"}
+    for key in overrides:
+        if key not in known:
+            raise CaseError(source, f"plant.{key}", f"unknown key; expected one of: {', '.join(sorted(known))}")
+    friction = overrides.get("friction")
+    if friction is not None and not (isinstance(friction, (int, float)) and math.isfinite(friction) and friction > 0):
+        raise CaseError(source, "plant.friction", f"must be a number > 0, got {friction!r}")
+    payload = overrides.get("payload", 0.0)
+    if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
+        raise CaseError(source, "plant.payload", f"must be a number >= 0, got {payload!r}")
+    latency = overrides.get("latency", DEFAULT_LATENCY)
+    if not (isinstance(latency, (int, float)) and math.isfinite(latency) and latency >= 0):
+        raise CaseError(source, "plant.latency", f"must be a number >= 0, got {latency!r}")
+    seed = overrides.get("seed", DEFAULT_SEED)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise CaseError(source, "plant.seed", f"must be an integer >= 0, got {seed!r}")
+    return LevelParams(
+        level=level,
+        friction=None if friction is None else float(friction),
+        payload=float(payload),
+        latency=float(latency) if level == "mujoco-field" else 0.0,
+        seed=seed,
+    )
+
+
+def steps_in(duration: float, timestep: float, what: str, source: str = "<memory>", field: str | None = None) -> int:
+    """`duration` as a whole number of physics steps; PeriodError (a ValueError) naming both otherwise."""
+    n = round(duration / timestep)
+    if n < 1 or abs(n * timestep - duration) > 1e-9 * max(duration, timestep):
+        raise PeriodError(
+            source,
+            field,
+            f"{what} {duration!r} s is not a whole multiple of the physics time step {timestep!r} s",
+        )
+    return n
+
+
+def heading_of(quat) -> float:
+    """Yaw, rad in (-pi, pi], of a unit quaternion (w, x, y, z): the heading of the body's x axis."""
+    w, x, y, z = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class MujocoPlant:
+    """The MJCF Kobuki driven one control period at a time (see the module's docstring)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        initial: tuple[float, float, float],
+        control_period: float,
+        params: LevelParams,
+        case_name: str = "<case>",
+        source: str = "<memory>",
+    ) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.params = params
+        self.level = params.level
+        self.case_name = case_name
+        self.initial = tuple(float(v) for v in initial)
+        self.timestep = float(model.opt.timestep)
+        field = "controller.period" if not params.field else None
+        what = "control period" if not params.field else "mujoco-field's control period"
+        self.nstep = steps_in(control_period, self.timestep, what, source, field)
+        self.control_period = control_period
+        self.latency_steps = (
+            steps_in(params.latency, self.timestep, "latency", source, "plant.latency") if params.latency > 0 else 0
+        )
+
+        m, d = self.model, self.data
+        # Views and indices, resolved from names once.
+        base_adr = int(m.jnt_qposadr[m.joint(km.BASE_JOINT).id])
+        self._base_qpos = d.qpos[base_adr : base_adr + 7]
+        self._base_qvel_adr = int(m.jnt_dofadr[m.joint(km.BASE_JOINT).id])
+        self._wheel_qpos_adr = tuple(int(m.jnt_qposadr[m.joint(n).id]) for n in km.WHEEL_JOINTS)
+        self._ctrl = d.ctrl
+        self._ctrl_left, self._ctrl_right = (int(m.actuator(n).id) for n in km.WHEEL_MOTORS)
+        self._warnings = d.warning.number  # a live view of mjData.warning[:].number
+        self._no_warnings = np.zeros_like(self._warnings).tobytes()
+        self._saturated = params.saturated
+        self._field = params.field
+        self.base_body_id = int(m.body(km.BASE_BODY).id)
+        self._settled = self._settle()
+        self.steps = 0
+        self.reset()
+
+    # --- set-up ------------------------------------------------------------------------
+
+    def _settle(self) -> np.ndarray:
+        """The base's qpos (x, y, z, quaternion) at rest on its wheels, started at the origin."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_step(m, d, round(_SETTLE_TIME / self.timestep))
+        if self._warnings.any() or not np.isfinite(d.qpos).all():
+            raise SimulationDiverged(self.case_name, 0.0, "the robot does not come to rest on its wheels")
+        return self._base_qpos.copy()
+
+    def reset(self) -> tuple[float, float, float]:
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        x0, y0, th0 = self.initial
+        settled = self._settled
+        tilt = settled[3:7]
+        # Turn the settled attitude (pitch 0.25 deg onto the front caster, yaw about 1e-18)
+        # to the initial heading: rotate by th0 minus the yaw it has.
+        half = 0.5 * (th0 - heading_of(tilt))
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), tilt)
+        self._base_qpos[:] = [x0, y0, settled[2], *quat]
+        for adr in self._wheel_qpos_adr:
+            d.qpos[adr] = 0.0
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self.steps = 0
+        self._heading = th0
+        self._pose = (x0, y0, th0)
+        self._pending: deque[tuple[int, float, float]] = deque()
+        if self.params.field:
+            self._rng = np.random.default_rng(self.params.seed)
+            self._gyro_bias = float(self._rng.normal(0.0, GYRO_BIAS))
+            self._ticks = [km.encoder_ticks(0.0), km.encoder_ticks(0.0)]
+            self._estimate = (x0, y0, th0)
+        return self._pose
+
+    # --- the loop ----------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s: the number of physics steps times the step."""
+        return self.steps * self.timestep
+
+    def measure(self) -> tuple[float, float, float]:
+        return self._estimate if self.params.field else self._pose
+
+    def step(self, v: float, omega: float) -> tuple[float, float, float]:
+        if self._saturated:
+            left, right = km.saturated_wheel_speeds(v, omega)
+        else:
+            half = _HALF_BIAS * omega
+            left = (v - half) / km.WHEEL_RADIUS
+            right = (v + half) / km.WHEEL_RADIUS
+        ctrl = self._ctrl
+        if not self.latency_steps:
+            ctrl[self._ctrl_left] = left
+            ctrl[self._ctrl_right] = right
+            mujoco.mj_step(self.model, self.data, self.nstep)
+            self.steps += self.nstep
+        else:
+            self._advance_with_latency(left, right)
+        # Divergence: MuJoCo counts a warning (and resets the state) on NaN, Inf or huge
+        # values; a bytes comparison of the live counters is the cheapest test.
+        if self._warnings.tobytes() != self._no_warnings:
+            self._diverged()
+        x, y, _, qw, qx, qy, qz = self._base_qpos.tolist()
+        if 1.0 - 2.0 * (qx * qx + qy * qy) < _FLIP_COS:
+            self._diverged(f"the robot has flipped over (tilt above {math.degrees(FLIP_TILT):.0f} deg)")
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        # Unwrapped like the kinematic plant's heading: continue from the previous one.
+        previous = self._heading
+        self._heading = heading = previous + math.remainder(yaw - previous, math.tau)
+        if not -1e9 < x + y + heading < 1e9:  # False for NaN too; MuJoCo should have warned first
+            self._diverged("the pose is not finite")
+        self._pose = pose = (x, y, heading)
+        if self._field:
+            self._odometry(heading - previous)
+        return pose
+
+    def _advance_with_latency(self, left: float, right: float) -> None:
+        """One control period with the command queue: each command acts latency_steps after it was given."""
+        ctrl = self._ctrl
+        pending = self._pending
+        pending.append((self.steps + self.latency_steps, left, right))
+        end = self.steps + self.nstep
+        while self.steps < end:
+            while pending and pending[0][0] <= self.steps:
+                _, cmd_left, cmd_right = pending.popleft()
+                ctrl[self._ctrl_left] = cmd_left
+                ctrl[self._ctrl_right] = cmd_right
+            stop = min(pending[0][0], end) if pending else end
+            mujoco.mj_step(self.model, self.data, stop - self.steps)
+            self.steps = stop
+
+    def _odometry(self, dtheta_true: float) -> None:
+        """One 50 Hz sample: encoder ticks and the gyro's rate, integrated into the estimate."""
+        qpos = self.data.qpos
+        left = km.encoder_ticks(qpos[self._wheel_qpos_adr[0]])
+        right = km.encoder_ticks(qpos[self._wheel_qpos_adr[1]])
+        dl = (left - self._ticks[0]) * km.TICK_TO_RAD * km.WHEEL_RADIUS
+        dr = (right - self._ticks[1]) * km.TICK_TO_RAD * km.WHEEL_RADIUS
+        self._ticks = [left, right]
+        period = self.control_period
+        rate = dtheta_true / period + self._gyro_bias + float(self._rng.normal(0.0, GYRO_NOISE))
+        x, y, th = self._estimate
+        th_new = th + rate * period
+        ds = 0.5 * (dl + dr)
+        mid = 0.5 * (th + th_new)
+        self._estimate = (x + ds * math.cos(mid), y + ds * math.sin(mid), th_new)
+
+    def _diverged(self, reason: str | None = None) -> None:
+        if reason is None:
+            raised = [f"{_WARNING_NAMES.get(i, i)} x{n}" for i, n in enumerate(self._warnings.tolist()) if n]
+            reason = "MuJoCo warning " + ", ".join(raised) if raised else "MuJoCo warning"
+        raise SimulationDiverged(self.case_name, self.time, reason)
+
+    def close(self) -> None:
+        pass
+
+
+def make_plant(case: "Case", fidelity: str) -> MujocoPlant:
+    """The plant of MuJoCo level `fidelity` for `case`."""
+    params = level_params(fidelity, case.plant, case.source)
+    model = km.build_model(km.ModelOptions(ideal=fidelity == "mujoco-ideal", friction=params.friction, payload=params.payload))
+    period = FIELD_PERIOD if params.field else case.controller.period
+    s = case.initial_state
+    return MujocoPlant(model, (s.x, s.y, s.heading), period, params, case.name, case.source)

@@ -1,0 +1,87 @@
+"""Benchmarks of the MuJoCo levels, registered in harness.bench.BENCHMARKS.
+
+- The harness's overhead: the closed loop at the `mujoco` level (runner.simulate with the
+  Python controller) against a bare `for _ in range(n): mujoco.mj_step(model, data)` over
+  the same model and the same number of physics steps, in the same process. Target <= 1.10.
+- The real-time factor of each level: simulated seconds per wall-clock second of run_case.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+
+from ..bench import Figure, shipped_case
+from ..plants import FIDELITY_LEVELS
+
+OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
+RATIO_TARGET = 1.10
+REPEATS = 5
+
+
+def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
+    """(ratio, harness s, bare s, physics steps): the best of `repeats` interleaved timings."""
+    from ..backends import make_controller
+    from ..runner import simulate
+    from .mujoco import make_plant
+
+    case = shipped_case(case_name)
+    plant = make_plant(case, "mujoco")
+    controller = make_controller("python", case)
+    simulate(plant, controller, case.duration)  # warm-up, and the number of steps
+    n_steps = plant.steps
+    model = plant.model
+    bare = mujoco.MjData(model)
+    best_harness = best_bare = float("inf")
+    try:
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate(plant, controller, case.duration)
+            best_harness = min(best_harness, time.perf_counter() - t0)
+
+            plant.reset()
+            bare.qpos[:] = plant.data.qpos
+            bare.qvel[:] = 0.0
+            bare.ctrl[:] = case.controller.speed / 0.035
+            step = mujoco.mj_step
+            t0 = time.perf_counter()
+            for _ in range(n_steps):
+                step(model, bare)
+            best_bare = min(best_bare, time.perf_counter() - t0)
+            mujoco.mj_resetData(model, bare)
+    finally:
+        controller.close()
+        plant.close()
+    return best_harness / best_bare, best_harness, best_bare, n_steps
+
+
+def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:
+    """Simulated seconds per wall-clock second of run_case (model build and metrics included)."""
+    from ..runner import run_case
+
+    case = shipped_case(case_name)
+    run_case(case, level)  # warm-up
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        result = run_case(case, level)
+        best = min(best, time.perf_counter() - t0)
+    return float(result.trajectory.t[-1]) / best
+
+
+def bench_mujoco() -> list[Figure]:
+    ratio, harness_s, bare_s, n = overhead_ratio()
+    figures = [
+        Figure(
+            f"mujoco level: harness loop / bare mj_step loop ({OVERHEAD_CASE}, {n} steps of 1 ms; "
+            f"{harness_s * 1e3:.1f} ms / {bare_s * 1e3:.1f} ms)",
+            ratio,
+            "x",
+            f"<= {RATIO_TARGET}",
+            ratio <= RATIO_TARGET,
+        )
+    ]
+    for level in FIDELITY_LEVELS:
+        figures.append(Figure(f"real-time factor, {level} ({OVERHEAD_CASE}, run_case whole)", real_time_factor(level), "x"))
+    return figures

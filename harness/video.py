@@ -1,0 +1,233 @@
+"""Videos of a run on a MuJoCo level: `tfl-harness run FILE --fidelity mujoco --video out.mp4`.
+
+The case runs as usual (runner.simulate); a recording wrapper around the plant keeps the
+MuJoCo state at each video frame. Afterwards `mujoco.Renderer` draws each frame offscreen
+from a camera that follows the robot, with the planned path, the switch circles and the
+trail drawn on the floor as scene geoms. `.mp4` goes through imageio-ffmpeg, `.gif` through
+imageio. Rendering needs OpenGL: `MUJOCO_GL=egl` (set here when there is no display) renders
+on the CPU through Mesa; without any, `RenderingUnavailable` says why.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Sequence
+
+# The GL back-end is chosen when mujoco is first imported: with no display, ask for EGL.
+if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .errors import HarnessError  # noqa: E402
+
+MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
+VIDEO_SUFFIXES = (".mp4", ".gif")
+FPS = 25
+#: Longest video, s: a longer run plays faster than real time.
+MAX_VIDEO_SECONDS = 40.0
+_LINE_Z = 0.0015  # m above the floor: drawn lines must not flicker with the plane
+_TRAIL_Z = 0.0025  # the trail above the path, so that it shows where it runs along it
+
+
+class RenderingUnavailable(HarnessError):
+    """No OpenGL context can be made for offscreen rendering."""
+
+
+def gl_unavailable_reason() -> str | None:
+    """None when mujoco.Renderer works here; otherwise one line saying why not."""
+    backend = os.environ.get("MUJOCO_GL", "(default: glfw)")
+    try:
+        model = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1 1 1' type='plane'/></worldbody></mujoco>")
+        with mujoco.Renderer(model, 16, 16) as renderer:
+            renderer.update_scene(mujoco.MjData(model))
+            renderer.render()
+    except Exception as exc:  # any failure to make a context means the same to the user
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        return f"offscreen rendering is not available (MUJOCO_GL={backend}): {first}; try MUJOCO_GL=egl or MUJOCO_GL=osmesa"
+    return None
+
+
+class _Recorder:
+    """A plant wrapper that keeps copies of qpos at video frame times; otherwise transparent."""
+
+    def __init__(self, plant, frame_period: float) -> None:
+        self.plant = plant
+        self.control_period = plant.control_period
+        self.every = max(1, round(frame_period / plant.control_period))
+        self.frames: list[np.ndarray] = []
+        self.times: list[float] = []
+        self._k = 0
+
+    def _keep(self) -> None:
+        self.frames.append(self.plant.data.qpos.copy())
+        self.times.append(self.plant.time)
+
+    def reset(self):
+        pose = self.plant.reset()
+        self.frames.clear()
+        self.times.clear()
+        self._k = 0
+        self._keep()
+        return pose
+
+    def measure(self):
+        return self.plant.measure()
+
+    def step(self, v, omega):
+        pose = self.plant.step(v, omega)
+        self._k += 1
+        if self._k % self.every == 0:
+            self._keep()
+        return pose
+
+    def close(self) -> None:
+        self.plant.close()
+
+
+def _add_segment(scene: mujoco.MjvScene, a, b, width: float, rgba, z: float = _LINE_Z) -> None:
+    """A flat strip on the floor from a to b (x, y), `width` m wide."""
+    if scene.ngeom >= scene.maxgeom:
+        return
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    length = math.hypot(dx, dy)
+    c, s = dx / length, dy / length
+    mat = np.array([c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0])
+    centre = np.array([0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), z])
+    size = np.array([0.5 * length + 0.5 * width, 0.5 * width, 0.0005])
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, size, centre, mat, np.asarray(rgba, np.float32))
+    geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+    scene.ngeom += 1
+
+
+def _add_disc(scene: mujoco.MjvScene, centre, radius: float, rgba) -> None:
+    if scene.ngeom >= scene.maxgeom:
+        return
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        geom, mujoco.mjtGeom.mjGEOM_CYLINDER, np.array([radius, 0.0006, 0.0]),
+        np.array([centre[0], centre[1], _LINE_Z]), np.eye(3).ravel(), np.asarray(rgba, np.float32),
+    )
+    geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+    scene.ngeom += 1
+
+
+def _decorate(scene, case, trail: np.ndarray, width: float) -> None:
+    """The planned path (black), waypoints and switch circles (blue), the trail so far (red)."""
+    for p0, p1 in zip(case.path[:-1], case.path[1:]):
+        _add_segment(scene, p0, p1, width, (0.05, 0.05, 0.05, 1.0))
+    r = case.controller.switch_radius
+    for p in case.path:
+        _add_disc(scene, p, max(r, 2.0 * width), (0.15, 0.35, 0.9, 0.35))
+        _add_disc(scene, p, 1.5 * width, (0.15, 0.35, 0.9, 1.0))
+    # The trail, decimated to fit the scene: at most 400 pieces.
+    if len(trail) > 1:
+        stride = max(1, math.ceil((len(trail) - 1) / 400))
+        pts = trail[::stride]
+        if not np.array_equal(pts[-1], trail[-1]):
+            pts = np.vstack([pts, trail[-1:]])
+        for a, b in zip(pts[:-1], pts[1:]):
+            if a[0] != b[0] or a[1] != b[1]:
+                _add_segment(scene, a, b, 0.6 * width, (0.85, 0.1, 0.1, 1.0), _TRAIL_Z)
+
+
+def render_frames(case, model: mujoco.MjModel, qpos_frames: Sequence[np.ndarray], times: Sequence[float],
+                  width: int = 1024, height: int = 576) -> list[np.ndarray]:
+    """RGB frames of the recorded states, from a camera that follows the base."""
+    reason = gl_unavailable_reason()
+    if reason:
+        raise RenderingUnavailable(reason)
+    from .plants import kobuki_model as km
+
+    data = mujoco.MjData(model)
+    base = model.body(km.BASE_BODY).id
+    adr = int(model.jnt_qposadr[model.joint(km.BASE_JOINT).id])
+    # Scale the camera and the lines with the path: a 1 m path and a 40 m path both readable.
+    pts = np.asarray(case.path)
+    extent = float(np.max(np.ptp(pts, axis=0)))
+    distance = float(np.clip(0.9 * extent, 1.6, 9.0))
+    line_width = float(np.clip(distance / 160.0, 0.01, 0.06))
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.distance = distance
+    cam.elevation = -38.0 if distance < 4.0 else -50.0
+    cam.azimuth = 90.0  # look along +y: x to the right, y away from the viewer
+    option = mujoco.MjvOption()
+    frames = []
+    trail_xy = np.array([[q[adr], q[adr + 1]] for q in qpos_frames])
+    with mujoco.Renderer(model, height, width, max_geom=2000) as renderer:
+        for i, q in enumerate(qpos_frames):
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            cam.lookat[:] = data.xpos[base]  # follow the robot
+            cam.lookat[2] = 0.05
+            renderer.update_scene(data, camera=cam, scene_option=option)
+            _decorate(renderer.scene, case, trail_xy[: i + 1], line_width)
+            frames.append(renderer.render().copy())
+    return frames
+
+
+def write_video(frames: Sequence[np.ndarray], target: str | Path, fps: float) -> Path:
+    import imageio.v2 as imageio
+
+    target = Path(target)
+    if target.suffix.lower() == ".gif":
+        # GIFs are big: every second frame at half size.
+        small = [f[::2, ::2] for f in frames[::2]]
+        imageio.mimsave(target, small, duration=1000.0 * 2 / fps, loop=0)
+    else:
+        with imageio.get_writer(target, fps=fps, codec="libx264", quality=7, macro_block_size=8,
+                                ffmpeg_log_level="error", pixelformat="yuv420p") as writer:
+            for f in frames:
+                writer.append_data(f)
+    return target
+
+
+def check_target(target: str | Path, fidelity: str | None, levels: Sequence[str]) -> None:
+    """Refuse what cannot make a video before anything runs (a HarnessError, one line)."""
+    suffix = Path(target).suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise HarnessError(f"--video {target}: expected a file ending in .mp4 or .gif")
+    chosen = [fidelity] if fidelity else list(levels)
+    mujoco_levels = [lvl for lvl in chosen if lvl in MUJOCO_LEVELS]
+    if not mujoco_levels:
+        raise HarnessError(f"--video needs a MuJoCo level (--fidelity {' | '.join(MUJOCO_LEVELS)}); got {', '.join(chosen)}")
+    reason = gl_unavailable_reason()
+    if reason:
+        raise RenderingUnavailable(reason)
+
+
+def make_video(case, fidelity: str, target: str | Path, backend: str = "python",
+               width: int = 1024, height: int = 576, speed: float | None = None) -> Path:
+    """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif)."""
+    from .backends import make_controller
+    from .plants import make_plant
+    from .runner import simulate
+
+    if fidelity not in MUJOCO_LEVELS:
+        raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)}), got {fidelity!r}")
+    if speed is None:
+        speed = max(1.0, case.duration / MAX_VIDEO_SECONDS)
+    plant = make_plant(fidelity, case)
+    recorder = _Recorder(plant, speed / FPS)
+    controller = make_controller(backend, case)
+    try:
+        simulate(recorder, controller, case.duration)
+    finally:
+        controller.close()
+        recorder.close()
+    fps = 1.0 / (recorder.every * plant.control_period) * speed
+    frames = render_frames(case, plant.model, recorder.frames, recorder.times, width, height)
+    return write_video(frames, target, fps)
+
+
+def video_level(fidelity: str | None, levels: Sequence[str]) -> str:
+    """The level a video shows: the one asked for, or the case's first MuJoCo level."""
+    if fidelity:
+        return fidelity
+    return next(level for level in levels if level in MUJOCO_LEVELS)

@@ -1,0 +1,158 @@
+/* A C test driver of the TFL core and the FMI 2.0 wrapper, run under valgrind by
+ * tests/test_fmu_valgrind.py: every path a master can take (bad inputs, illegal calls,
+ * FMU state round trips, reset, two instances, instantiate/free cycles) without a leak or
+ * an invalid access. Exit code 0 when every check holds. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fmi2Functions.h"
+#include "tfl_core.h"
+#include "config.h"
+
+static int failures = 0;
+static int messages = 0;
+#define CHECK(cond) do { if (!(cond)) { fprintf(stderr, "line %d: check failed: %s\n", __LINE__, #cond); failures++; } } while (0)
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)env; (void)name; (void)status; (void)category;
+    if (message && *message) messages++;
+}
+
+static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static unsigned long long rng = 88172645463325252ULL;
+static double uniform(void) { rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17; return (double)(rng >> 11) / 9007199254740992.0; }
+
+static double random_value(void) {
+    double u = uniform();
+    if (u < 0.02) return NAN;
+    if (u < 0.04) return u < 0.03 ? INFINITY : -INFINITY;
+    if (u < 0.06) return (uniform() - 0.5) * 1e308;
+    return (uniform() - 0.5) * 20.0;
+}
+
+static fmi2Component make(const char *name) {
+    fmi2Component c = fmi2Instantiate(name, fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False, fmi2False);
+    const fmi2ValueReference vr[] = {vr_wp_x + 1, vr_wp_x + 2, vr_wp_y + 2, vr_switch_radius};
+    const fmi2Real val[] = {5.0, 5.0, 5.0, 0.3};
+    const fmi2ValueReference nvr[] = {vr_n_waypoints};
+    const fmi2Integer n[] = {3};
+    if (!c) return NULL;
+    CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) == fmi2OK);
+    CHECK(fmi2EnterInitializationMode(c) == fmi2OK);
+    CHECK(fmi2SetReal(c, vr, 4, val) == fmi2OK);
+    CHECK(fmi2SetInteger(c, nvr, 1, n) == fmi2OK);
+    CHECK(fmi2ExitInitializationMode(c) == fmi2OK);
+    return c;
+}
+
+static void core_checks(void) {
+    TflPath path;
+    TflParams p = {2.0, 2.84, 1.0, 0.5, 3.141592653589793};
+    TflSupervisor sup = {0, 0};
+    TflOutput out;
+    double xs[3] = {0.0, 10.0, 10.0}, ys[3] = {0.0, 0.0, 10.0};
+    double dup[3] = {0.0, 0.0, 1.0};
+    int bad, i;
+    CHECK(tfl_path_build(&path, xs, ys, 3, &bad) == TFL_OK);
+    CHECK(tfl_path_build(&path, dup, dup, 3, &bad) == TFL_DUPLICATE_WAYPOINT && bad == 1);
+    CHECK(tfl_path_build(&path, xs, ys, 1, &bad) == TFL_TOO_FEW_WAYPOINTS);
+    CHECK(tfl_path_build(&path, xs, ys, 65, &bad) == TFL_TOO_MANY_WAYPOINTS);
+    CHECK(tfl_path_build(&path, xs, ys, 3, &bad) == TFL_OK);
+    CHECK(tfl_params_check(&p) == TFL_OK);
+    for (i = 0; i < 100000; i++) {
+        double x = (uniform() - 0.5) * 40, y = (uniform() - 0.5) * 40, th = (uniform() - 0.5) * 20;
+        tfl_control_step(&path, &p, &sup, x, y, th, &out);
+        CHECK(isfinite(out.omega) && fabs(out.omega) <= p.omega_max);
+        CHECK(out.active >= 0 && out.active < path.n_segments);
+    }
+    p.k1 = -1.0;
+    CHECK(tfl_params_check(&p) == TFL_BAD_K1);
+}
+
+int main(void) {
+    const fmi2ValueReference in_vr[] = {vr_x, vr_y, vr_theta};
+    const fmi2ValueReference out_vr[] = {vr_v, vr_omega, vr_cross_track_error};
+    const fmi2ValueReference act_vr[] = {vr_active_segment}, goal_vr[] = {vr_goal_reached};
+    fmi2Real in[3], out[3];
+    fmi2Integer act;
+    fmi2Boolean goal;
+    fmi2Component a, b;
+    fmi2FMUstate saved = NULL, copy = NULL;
+    size_t size = 0;
+    char *bytes;
+    int i, errors = 0;
+    double t = 0.0;
+
+    core_checks();
+
+    /* illegal call sequences are refused with a message */
+    a = fmi2Instantiate("a", fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False, fmi2False);
+    CHECK(a != NULL);
+    messages = 0;
+    CHECK(fmi2DoStep(a, 0.0, 0.01, fmi2True) == fmi2Error && messages == 1);
+    CHECK(fmi2Reset(a) == fmi2OK);
+    fmi2FreeInstance(a);
+    CHECK(fmi2Instantiate("x", fmi2CoSimulation, "{wrong}", "", &callbacks, fmi2False, fmi2False) == NULL);
+    CHECK(fmi2Instantiate("x", fmi2ModelExchange, INSTANTIATION_TOKEN, "", &callbacks, fmi2False, fmi2False) == NULL);
+
+    /* random stepping, NaN and huge values among the inputs; an error rolls back */
+    a = make("a");
+    CHECK(a != NULL);
+    CHECK(fmi2GetFMUstate(a, &saved) == fmi2OK);
+    for (i = 0; i < 20000; i++) {
+        fmi2Status s;
+        in[0] = random_value(); in[1] = random_value(); in[2] = random_value();
+        s = fmi2SetReal(a, in_vr, 3, in);
+        if (s == fmi2OK) s = fmi2DoStep(a, t, 0.01, fmi2False);
+        if (s == fmi2OK) {
+            t += 0.01;
+            CHECK(fmi2GetReal(a, out_vr, 3, out) == fmi2OK);
+            CHECK(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]));
+            CHECK(fmi2GetInteger(a, act_vr, 1, &act) == fmi2OK && act >= 1 && act <= 2);
+            CHECK(fmi2GetBoolean(a, goal_vr, 1, &goal) == fmi2OK);
+            CHECK(fmi2GetFMUstate(a, &saved) == fmi2OK);
+        } else {
+            errors++;
+            CHECK(fmi2SetFMUstate(a, saved) == fmi2OK); /* roll back to the last good step */
+            CHECK(fmi2GetRealStatus(a, fmi2LastSuccessfulTime, &t) == fmi2OK);
+        }
+    }
+    CHECK(errors > 0);
+    CHECK(fmi2SerializedFMUstateSize(a, saved, &size) == fmi2OK && size > 0);
+    bytes = (char *)malloc(size);
+    CHECK(fmi2SerializeFMUstate(a, saved, bytes, size) == fmi2OK);
+    CHECK(fmi2DeSerializeFMUstate(a, bytes, size, &copy) == fmi2OK);
+    CHECK(fmi2SetFMUstate(a, copy) == fmi2OK);
+    CHECK(fmi2DeSerializeFMUstate(a, bytes, size - 1, &copy) == fmi2Error);
+    free(bytes);
+    CHECK(fmi2FreeFMUstate(a, &copy) == fmi2OK && copy == NULL);
+    CHECK(fmi2FreeFMUstate(a, &saved) == fmi2OK && saved == NULL);
+
+    /* two instances do not share state */
+    b = make("b");
+    in[0] = 4.9; in[1] = 0.0; in[2] = 0.0;
+    CHECK(fmi2SetReal(b, in_vr, 3, in) == fmi2OK);
+    CHECK(fmi2DoStep(b, 0.0, 0.01, fmi2False) == fmi2OK);
+    CHECK(fmi2GetInteger(b, act_vr, 1, &act) == fmi2OK && act == 2);
+    CHECK(fmi2Terminate(b) == fmi2OK);
+    fmi2FreeInstance(b);
+    fmi2FreeInstance(a);
+
+    /* unsupported functions log and return an error */
+    a = make("a");
+    messages = 0;
+    CHECK(fmi2GetDirectionalDerivative(a, NULL, 0, NULL, 0, NULL, NULL) == fmi2Error && messages == 1);
+    CHECK(fmi2SetTime(a, 0.0) == fmi2Error);
+    fmi2FreeInstance(a);
+
+    for (i = 0; i < 10000; i++) {
+        a = make("cycle");
+        fmi2FreeInstance(a);
+    }
+    if (failures) fprintf(stderr, "%d checks failed\n", failures);
+    else printf("all checks passed (%d errors rolled back)\n", errors);
+    return failures ? 1 : 0;
+}

@@ -1,0 +1,69 @@
+"""Model-in-the-loop against software-in-the-loop: the FMU's run equals the Python one."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from harness.cases import case_files, load_case
+from harness.fmu_build import FMU_DIR_ENV
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = case_files(ROOT / "test_cases")
+WORST: dict[int, float] = {}
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    if not os.environ.get(FMU_DIR_ENV):
+        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
+    return Path(os.environ[FMU_DIR_ENV])
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
+def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fmu_dir, record_property):
+    from harness.fmu_check import back_to_back
+
+    result = back_to_back(load_case(path), version)
+    WORST[version] = max(WORST.get(version, 0.0), result.max_position_difference)
+    record_property("max_position_difference", result.max_position_difference)
+    assert result.steps > 1
+    assert result.max_position_difference <= 1e-9, result
+    assert result.same_active, result
+    assert result.same_outcome, result
+
+
+def test_the_comparison_can_fail(fmu_dir):
+    """A controller that differs in the 4th digit of k1 is caught."""
+    import dataclasses
+
+    from harness.fmu_check import back_to_back
+
+    case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
+    from harness.backends import fmu as fmu_backend
+
+    original = fmu_backend.FMUController._parameters
+
+    def skewed(self):
+        reals, ints = original(self)
+        reals["k1"] *= 1.001
+        return reals, ints
+
+    fmu_backend.FMUController._parameters = skewed
+    try:
+        result = back_to_back(case, 2)
+    finally:
+        fmu_backend.FMUController._parameters = original
+    assert result.max_position_difference > 1e-9
+
+
+def test_report_largest_difference(capsys):
+    """Prints the largest difference found over every shipped case (shown with -s or -rA)."""
+    if not WORST:
+        pytest.skip("the back-to-back tests did not run")
+    print(f"largest back-to-back position difference: FMI 2.0 {WORST.get(2, float('nan')):.3g} m, "
+          f"FMI 3.0 {WORST.get(3, float('nan')):.3g} m over {len(CASES)} cases")
+    assert max(WORST.values()) <= 1e-9

@@ -1,0 +1,416 @@
+"""Bad input and faults: NaN, bad parameters, illegal calls, reset, rollback, two instances, fuzz."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import random
+from ctypes import c_double, c_int, c_size_t, c_uint, c_void_p
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.cases import load_case
+from harness.fmu_build import FMU_DIR_ENV, ensure_fmu
+
+ROOT = Path(__file__).resolve().parent.parent
+FIG8 = ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml"
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory) -> Path:
+    if not os.environ.get(FMU_DIR_ENV):
+        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
+    return Path(os.environ[FMU_DIR_ENV])
+
+
+class Slave:
+    """An FMI 2.0 or 3.0 instance of the controller FMU with its log captured."""
+
+    def __init__(self, version: int, name: str = "s"):
+        from fmpy import extract, read_model_description
+
+        path = ensure_fmu(version)
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.version = version
+        self.log: list[str] = []
+        kw = dict(guid=self.md.guid, unzipDirectory=extract(str(path)), modelIdentifier="TFLController", instanceName=name)
+        if version == 2:
+            from fmpy import calloc, free
+            from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+            self.fmu = FMU2Slave(**kw)
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(lambda e, n, s, c, m: self.log.append(m.decode()))
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            self._cb = cb
+            self.fmu.instantiate(callbacks=cb)
+        else:
+            from fmpy.fmi3 import FMU3Slave
+
+            self.fmu = FMU3Slave(**kw)
+            self.fmu.instantiate(logMessage=lambda e, s, c, m: self.log.append(m.decode()))
+
+    def set(self, name, value):
+        if isinstance(value, int) and not isinstance(value, bool):
+            (self.fmu.setInteger if self.version == 2 else self.fmu.setInt32)([self.vr[name]], [value])
+        else:
+            (self.fmu.setReal if self.version == 2 else self.fmu.setFloat64)([self.vr[name]], [value])
+
+    def get(self, *names):
+        return (self.fmu.getReal if self.version == 2 else self.fmu.getFloat64)([self.vr[n] for n in names])
+
+    def enter(self):
+        if self.version == 2:
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+        else:
+            self.fmu.enterInitializationMode(startTime=0.0)
+
+    def init(self, case=None, **params):
+        self.enter()
+        case = case or load_case(FIG8)
+        c = case.controller
+        values = dict(k1=c.k1, k2=c.k2, speed=c.speed, switch_radius=c.switch_radius,
+                      omega_max=c.omega_max or 0.0, n_waypoints=len(case.path))
+        values.update(params)
+        for name, value in values.items():
+            self.set(name, value)
+        self.set_path(case.path)
+        self.fmu.exitInitializationMode()
+
+    def set_path(self, path):
+        if self.version == 2:
+            for i, (x, y) in enumerate(path, start=1):
+                self.set(f"wp_x[{i}]", x)
+                self.set(f"wp_y[{i}]", y)
+        else:
+            pad = [0.0] * (64 - len(path))
+            self.fmu.setFloat64([self.vr["wp_x"], self.vr["wp_y"]], [p[0] for p in path] + pad + [p[1] for p in path] + pad)
+
+    def step(self, t, h, pose):
+        for n, v in zip(("x", "y", "theta"), pose):
+            self.set(n, v)
+        self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        return self.get("v", "omega", "cross_track_error")
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        self.fmu.freeInstance()
+
+
+def error_status(fn, *args, **kwargs) -> bool:
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        fn(*args, **kwargs)
+    except FMICallException as exc:
+        return exc.status >= 3
+    return False
+
+
+@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
+def version(request, fmu_dir):
+    return request.param
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("name", ["x", "y", "theta"])
+def test_non_finite_input_is_an_error_with_a_message_and_no_nan_output(version, name, bad):
+    s = Slave(version)
+    try:
+        s.init()
+        s.step(0.0, 0.01, (0.1, 0.1, 0.1))
+        s.log.clear()
+        assert error_status(s.set, name, bad)
+        assert any(name in m and "finite" in m for m in s.log), s.log
+        assert all(math.isfinite(v) for v in s.get("v", "omega", "cross_track_error", name))
+        assert error_status(s.fmu.doStep, 0.01, 0.01)  # the instance is in the error state now
+        assert any("illegal call sequence" in m for m in s.log), s.log
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize(
+    "params,path,needle",
+    [
+        ({"k1": 0.0}, None, "k1"),
+        ({"k2": -1.0}, None, "k2"),
+        ({"speed": 0.0}, None, "speed"),
+        ({"switch_radius": -0.1}, None, "switch_radius"),
+        ({"omega_max": -1.0}, None, "omega_max"),
+        ({}, [(0.0, 0.0), (1.0, 0.0), (1.0, 0.0)], "coincide"),
+    ],
+)
+def test_invalid_parameters_are_refused_at_initialization_with_a_message(version, params, path, needle):
+    s = Slave(version)
+    try:
+        s.enter()
+        for name, value in params.items():
+            s.set(name, value)
+        if path:
+            s.set_path(path)
+            s.set("n_waypoints", len(path))
+        assert error_status(s.fmu.exitInitializationMode)
+        assert any(needle in m for m in s.log), s.log
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("n", [1, 0, -3, 65, 1000])
+def test_n_waypoints_out_of_range_is_refused(version, n):
+    s = Slave(version)
+    try:
+        s.enter()
+        assert error_status(s.set, "n_waypoints", n)
+        assert any("n_waypoints" in m and str(n) in m for m in s.log), s.log
+    finally:
+        s.close()
+
+
+def test_illegal_call_sequences_are_refused_with_the_states_named(version):
+    s = Slave(version)
+    try:
+        assert error_status(s.fmu.doStep, 0.0, 0.01)
+        assert any("illegal call sequence" in m and "StepMode" in m and "Instantiated" in m for m in s.log), s.log
+        s.fmu.reset()
+        s.init()
+        s.log.clear()
+        assert error_status(s.set, "k1", 3.0)  # a fixed parameter in step mode
+        assert any("k1" in m and "StepMode" in m for m in s.log), s.log
+        s.fmu.reset()
+        s.init()
+        assert error_status(s.fmu.doStep, 5.0, 0.01)  # not the instance's time
+        assert any("currentCommunicationPoint" in m for m in s.log), s.log
+    finally:
+        s.close()
+
+
+def test_unsupported_functions_log_and_return_an_error(version):
+    s = Slave(version)
+    try:
+        s.init()
+        if version == 2:
+            assert error_status(s.fmu.setTime, 0.0) if hasattr(s.fmu, "setTime") else True
+            f = s.fmu._functions["fmi2GetDirectionalDerivative"]
+            assert f(s.fmu.component, None, 0, None, 0, None, None) == 3
+        else:
+            f = s.fmu._functions["fmi3EnterEventMode"]
+            assert f(s.fmu.component) == 3
+        assert any("not supported" in m for m in s.log), s.log
+    finally:
+        s.close()
+
+
+def run(s, n=400, h=0.01, pose=(0.0, 0.3, 0.2)):
+    from harness.plants.kinematic import unicycle_step
+
+    out, pose = [], pose
+    for k in range(n):
+        v, w, xi = s.step(k * h, h, pose)
+        out.append((v, w, xi))
+        pose = unicycle_step(*pose, v, w, h)
+    return np.array(out)
+
+
+def test_reset_then_initialization_reproduces_the_first_run_exactly(version):
+    s = Slave(version)
+    try:
+        s.init()
+        first = run(s)
+        s.fmu.reset()
+        s.init()
+        second = run(s)
+        np.testing.assert_array_equal(first, second)
+    finally:
+        s.close()
+
+
+def test_two_instances_in_one_process_do_not_share_state(version):
+    a, b = Slave(version, "a"), Slave(version, "b")
+    other = load_case(ROOT / "test_cases" / "paper_fig7_kobuki_obtuse.yaml")
+    try:
+        a.init()
+        alone = run(a, 300)
+        a.fmu.reset()
+        a.init()
+        b.init(other, speed=0.5)
+        mixed_a, mixed_b = [], []
+        from harness.plants.kinematic import unicycle_step
+
+        pa, pb = (0.0, 0.3, 0.2), (0.0, -0.2, 1.0)
+        for k in range(300):  # interleaved
+            ra = a.step(k * 0.01, 0.01, pa)
+            rb = b.step(k * 0.01, 0.01, pb)
+            mixed_a.append(ra)
+            mixed_b.append(rb)
+            pa = unicycle_step(*pa, ra[0], ra[1], 0.01)
+            pb = unicycle_step(*pb, rb[0], rb[1], 0.01)
+        np.testing.assert_array_equal(alone, np.array(mixed_a))
+        assert np.array(mixed_b)[:, 0].max() == 0.5
+    finally:
+        a.close()
+        b.close()
+
+
+def test_fmu_state_rollback_and_serialization_reproduce_the_run(version):
+    s = Slave(version)
+    try:
+        s.init()
+        run(s, 100)
+        state = s.fmu.getFMUState() if version == 3 else s.fmu.getFMUstate()
+        blob = s.fmu.serializeFMUState(state) if version == 3 else s.fmu.serializeFMUstate(state)
+        pose = (1.0, 0.1, 0.0)
+        ahead = [s.step((100 + k) * 0.01, 0.01, pose) for k in range(50)]
+        (s.fmu.setFMUState if version == 3 else s.fmu.setFMUstate)(state)
+        again = [s.step((100 + k) * 0.01, 0.01, pose) for k in range(50)]
+        assert ahead == again
+        restored = s.fmu.deserializeFMUState(blob) if version == 3 else s.fmu.deSerializeFMUstate(blob)
+        (s.fmu.setFMUState if version == 3 else s.fmu.setFMUstate)(restored)
+        assert [s.step((100 + k) * 0.01, 0.01, pose) for k in range(50)] == ahead
+        (s.fmu.freeFMUState if version == 3 else s.fmu.freeFMUstate)(state)
+        (s.fmu.freeFMUState if version == 3 else s.fmu.freeFMUstate)(restored)
+    finally:
+        s.close()
+
+
+def test_rollback_recovers_from_an_error(version):
+    s = Slave(version)
+    try:
+        s.init()
+        run(s, 10)
+        state = s.fmu.getFMUState() if version == 3 else s.fmu.getFMUstate()
+        assert error_status(s.set, "x", math.nan)
+        (s.fmu.setFMUState if version == 3 else s.fmu.setFMUstate)(state)
+        v, w, xi = s.step(0.1, 0.01, (0.5, 0.0, 0.0))
+        assert math.isfinite(w)
+    finally:
+        s.close()
+
+
+def test_variable_communication_step_size_is_accepted(version):
+    s = Slave(version)
+    try:
+        s.init()
+        t = 0.0
+        for h in (0.01, 0.003, 0.05, 0.02):
+            s.step(t, h, (0.2, 0.1, 0.0))
+            t += h
+        assert error_status(s.fmu.doStep, t, 0.0)  # but not a step of 0
+    finally:
+        s.close()
+
+
+def test_unsaturated_law_when_omega_max_is_0(version):
+    s = Slave(version)
+    try:
+        s.init(omega_max=0.0)
+        v, w, xi = s.step(0.0, 0.01, (0.5, 5.0, 0.0))  # far off the line: omega = -k1 * 5 = -10, unsaturated
+        assert w == -10.0
+    finally:
+        s.close()
+
+
+def _raw(s, name):
+    f = s.fmu.dll._FuncPtr((name, s.fmu.dll))
+    f.restype = c_int
+    return f
+
+
+def test_100000_random_steps_with_nan_and_huge_values_never_crash_or_give_nan(version):
+    """Random poses (NaN, +-inf, +-1e308 among them) through the raw C calls; after an error the
+    instance is rolled back to its last good state. Outputs are finite after every good step."""
+    s = Slave(version)
+    try:
+        s.init()
+        p = "fmi2" if version == 2 else "fmi3"
+        set_, do, get = _raw(s, p + ("SetReal" if version == 2 else "SetFloat64")), _raw(s, p + "DoStep"), \
+            _raw(s, p + ("GetReal" if version == 2 else "GetFloat64"))
+        comp = c_void_p(s.fmu.component)
+        ivr, ovr = (c_uint * 3)(s.vr["x"], s.vr["y"], s.vr["theta"]), (c_uint * 3)(s.vr["v"], s.vr["omega"], s.vr["cross_track_error"])
+        inp, out, n3 = (c_double * 3)(), (c_double * 3)(), c_size_t(3)
+        extra = (n3,) if version == 3 else ()
+        t, h = c_double(0.0), c_double(0.01)
+        if version == 2:
+            do_args = (comp, t, h, c_int(0))
+        else:
+            flags = [ctypes.c_bool() for _ in range(3)]
+            last = c_double()
+            do_args = (comp, t, h, ctypes.c_bool(False), *[ctypes.byref(f) for f in flags], ctypes.byref(last))
+        state = s.fmu.getFMUState() if version == 3 else s.fmu.getFMUstate()
+        setstate = s.fmu._functions[p + ("SetFMUState" if version == 3 else "SetFMUstate")]
+        getstate = s.fmu._functions[p + ("GetFMUState" if version == 3 else "GetFMUstate")]
+        state_ref = state  # an fmi2FMUstate / fmi3FMUState (c_void_p)
+        rng = random.Random(1234)
+        specials = (math.nan, math.inf, -math.inf, 1e308, -1e308, 1e300, 5e-324)
+        errors = good = 0
+        time = 0.0
+        for _ in range(100_000):
+            for i in range(3):
+                inp[i] = rng.choice(specials) if rng.random() < 0.05 else rng.uniform(-50, 50)
+            t.value = time
+            st = set_(comp, ivr, n3, inp, *extra)
+            if st == 0:
+                st = do(*do_args)
+            if st == 0:
+                assert get(comp, ovr, n3, out, *extra) == 0
+                assert math.isfinite(out[0]) and math.isfinite(out[1]) and math.isfinite(out[2])
+                time += 0.01
+                good += 1
+                if good % 100 == 0:
+                    assert getstate(comp, ctypes.byref(state_ref)) == 0
+                    saved_time = time
+            else:
+                errors += 1
+                assert st == 3
+                assert setstate(comp, state_ref) == 0
+                time = saved_time if good >= 100 else 0.0
+        assert errors > 1000 and good > 50_000
+        assert s.log and all(isinstance(m, str) for m in s.log)
+    finally:
+        s.close()
+
+
+def test_10000_instantiate_free_cycles(version):
+    """Instantiate and free through the raw C functions (fmpy's freeInstance also unloads)."""
+    s = Slave(version)
+    try:
+        guid = s.md.guid.encode()
+        if version == 2:
+            inst = s.fmu._functions["fmi2Instantiate"]
+            free = s.fmu._functions["fmi2FreeInstance"]
+            for i in range(10_000):
+                c = inst(b"cycle", 1, guid, b"", ctypes.byref(s._cb), 0, 0)
+                assert c
+                free(c)
+        else:
+            from fmpy.fmi3 import fmi3IntermediateUpdateCallback, fmi3LogMessageCallback
+
+            inst = s.fmu._functions["fmi3InstantiateCoSimulation"]
+            free = s.fmu._functions["fmi3FreeInstance"]
+            logger = fmi3LogMessageCallback(lambda e, st, c, m: None)
+            no_update = fmi3IntermediateUpdateCallback()
+            for i in range(10_000):
+                c = inst(b"cycle", guid, b"", False, False, False, False, None, 0, None, logger, no_update)
+                assert c
+                free(c)
+    finally:
+        s.close()
+
+
+def test_wrong_guid_is_refused_with_a_message(fmu_dir):
+    s = Slave(2)
+    try:
+        inst = s.fmu._functions["fmi2Instantiate"]
+        assert not inst(b"x", 1, b"{not-the-guid}", b"", ctypes.byref(s._cb), 0, 0)
+        assert any("GUID" in m for m in s.log)
+    finally:
+        s.close()
