@@ -66,7 +66,7 @@ path:
 initial_state: {x: 0.0, y: 0.0, heading: 0.688581857099}
 controller: {k1: 2, k2: 2.84, speed: 0.3, switch_radius: 0.05}
 duration: 120
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward, forward, forward, forward, forward, forward, forward, forward, forward,

@@ -11,7 +11,7 @@ path:
 initial_state: {x: 0.0, y: 1.0, heading: 0.785398163397}
 controller: {k1: 2, k2: 2.84, speed: 1.0, switch_radius: 0.5}
 duration: 80
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: false
   directions: [forward, reversed]

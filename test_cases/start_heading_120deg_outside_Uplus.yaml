@@ -8,7 +8,7 @@ path:
 initial_state: {x: 0.0, y: 0.0, heading: 2.094395102393}
 controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
 duration: 40
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: false
   directions: [reversed]

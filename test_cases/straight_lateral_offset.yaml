@@ -8,7 +8,7 @@ path:
 initial_state: {x: 0.0, y: 0.5, heading: 0.0}
 controller: {k1: 2, k2: 2.84, speed: 0.5, switch_radius: 0.1}
 duration: 20
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward]

@@ -14,7 +14,16 @@ path:
 initial_state: {x: 0.0, y: 0.0, heading: 0.0}
 controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
 duration: 30
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward]
+  # Finding of the MuJoCo levels (tfl-harness compare): on the boundary the outcome is the
+  # sign of the heading error when the segment switches, and off the kinematic level that
+  # sign is noise: heading -1.2e-10 rad (mujoco-ideal) and -2.8e-16 rad (mujoco), a right
+  # turn that makes e just beyond -90 deg: they reverse; mujoco-field's gyro error (+8e-4 rad)
+  # keeps it forward. Each level's outcome below is what it does, repeatably (same
+  # MuJoCo version, seed 0); a physical robot at exactly 90 deg is a coin toss.
+  per_fidelity:
+    mujoco-ideal: {goal_reached: false, directions: [forward, reversed]}
+    mujoco: {goal_reached: false, directions: [forward, reversed]}

@@ -14,7 +14,15 @@ path:
 initial_state: {x: 0.0, y: 0.0, heading: 0.0}
 controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
 duration: 30
-fidelity: [kinematic]
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward]
+  # Finding of the MuJoCo levels (tfl-harness compare): on the boundary the outcome is the
+  # sign of the heading error when the segment switches, and off the kinematic level that
+  # sign is noise: heading -1.2e-10 rad (mujoco-ideal) and -2.8e-16 rad (mujoco), inside
+  # U+ for a right turn: forward; mujoco-field's gyro error (+8e-4 rad) puts e just beyond
+  # +90 deg: it reverses. Each level's outcome below is what it does, repeatably (same
+  # MuJoCo version, seed 0); a physical robot at exactly 90 deg is a coin toss.
+  per_fidelity:
+    mujoco-field: {goal_reached: false, directions: [forward, reversed]}

@@ -37,7 +37,8 @@ def test_frames_show_the_robot_and_the_path(tmp_path):
     import imageio.v2 as imageio
 
     target = video.make_video(short_case(), "mujoco", tmp_path / "run.mp4", width=320, height=240)
-    frames = list(imageio.get_reader(target))
+    with imageio.get_reader(target) as reader:
+        frames = [frame for frame in reader]  # (list() asks for len(), which is inf for ffmpeg)
     assert len(frames) == 31  # 1.2 s at 25 frames per second, and the first
     first = np.asarray(frames[0], float)
     # The dark robot sits in the middle of a light floor.
