@@ -43,6 +43,34 @@ def cmd_fmu_crosscheck(args) -> int:
     return 0
 
 
+def cmd_fmu_b2b(args) -> int:
+    from rich.table import Table
+
+    from .cli import DEFAULT_SUITE
+    from .cases import case_files, load_case
+    from .fmu_check import back_to_back
+    from .report import console
+
+    versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
+    cases = [load_case(f) for f in case_files(Path(args.dir) if args.dir else DEFAULT_SUITE)]
+    out = console()
+    table = Table(title=f"back-to-back: FMU against the Python controller, kinematic level, tolerance {args.tolerance:g} m")
+    for col in ("case", "FMI", "steps", "max |dp| (m)", "max |dcmd|", "same segments", "same outcome", "result"):
+        table.add_column(col)
+    results = [back_to_back(case, v) for case in cases for v in versions]
+    for r in results:
+        table.add_row(r.case, str(r.fmi_version), str(r.steps), f"{r.max_position_difference:.3g}",
+                      f"{r.max_command_difference:.3g}", "yes" if r.same_active else "NO",
+                      "yes" if r.same_outcome else "NO", "pass" if r.ok(args.tolerance) else "FAIL")
+    out.print(table)
+    worst = max(results, key=lambda r: r.max_position_difference)
+    out.print(f"largest difference found: {worst.max_position_difference:.3g} m ({worst.case}, FMI {worst.fmi_version}) "
+              f"over {sum(r.steps for r in results)} control steps")
+    n_ok = sum(r.ok(args.tolerance) for r in results)
+    out.print(f"{n_ok} passed, {len(results) - n_ok} failed")
+    return 0 if n_ok == len(results) else 1
+
+
 def add_fmu_commands(sub) -> None:
     """Add `fmu build|ssp|crosscheck` to the CLI's subparsers."""
     fmu = sub.add_parser("fmu", help="build the controller FMUs, the SSP, FMI Cross-Check files")
@@ -65,3 +93,9 @@ def add_fmu_commands(sub) -> None:
     cc.add_argument("file", help="a test-case YAML file")
     cc.add_argument("--out", metavar="DIR", help="output folder (default: build/fmu/cross-check/<case>)")
     cc.set_defaults(func=cmd_fmu_crosscheck)
+
+    b2b = fsub.add_parser("b2b", help="back-to-back: every case's FMU trajectory against the Python controller's")
+    b2b.add_argument("dir", nargs="?", help="directory of case files (default: the shipped test_cases/)")
+    b2b.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
+    b2b.add_argument("--tolerance", type=float, default=1e-9, help="largest position difference allowed, m (default 1e-9)")
+    b2b.set_defaults(func=cmd_fmu_b2b)

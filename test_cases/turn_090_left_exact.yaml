@@ -20,10 +20,11 @@ expect:
   directions: [forward, forward]
   # Finding of the MuJoCo levels (tfl-harness compare): on the boundary the outcome is the
   # sign of the heading error when the segment switches, and off the kinematic level that
-  # sign is noise: heading -1.2e-10 rad (mujoco-ideal) and -2.8e-16 rad (mujoco), a right
-  # turn that makes e just beyond -90 deg: they reverse; mujoco-field's gyro error (+8e-4 rad)
-  # keeps it forward. Each level's outcome below is what it does, repeatably (same
-  # MuJoCo version, seed 0); a physical robot at exactly 90 deg is a coin toss.
+  # sign is noise. mujoco-ideal arrives heading -1.2e-10 rad, mujoco -2.8e-16 rad: a hair to
+  # the right, so e is a hair beyond -90 deg and both reverse; mujoco-field's estimated
+  # heading (+8e-4 rad, gyro noise) keeps e inside U+: forward. Each level's outcome below is
+  # what it does, repeatably (same MuJoCo build, seed 0); at exactly 90 deg a physical robot's
+  # outcome is a coin toss, so it cannot agree with kinematic's within 2 cm.
   per_fidelity:
     mujoco-ideal: {goal_reached: false, directions: [forward, reversed]}
     mujoco: {goal_reached: false, directions: [forward, reversed]}

@@ -20,9 +20,10 @@ expect:
   directions: [forward, forward]
   # Finding of the MuJoCo levels (tfl-harness compare): on the boundary the outcome is the
   # sign of the heading error when the segment switches, and off the kinematic level that
-  # sign is noise: heading -1.2e-10 rad (mujoco-ideal) and -2.8e-16 rad (mujoco), inside
-  # U+ for a right turn: forward; mujoco-field's gyro error (+8e-4 rad) puts e just beyond
-  # +90 deg: it reverses. Each level's outcome below is what it does, repeatably (same
-  # MuJoCo version, seed 0); a physical robot at exactly 90 deg is a coin toss.
+  # sign is noise. mujoco-ideal arrives heading -1.2e-10 rad, mujoco -2.8e-16 rad: a hair to
+  # the right, so e is a hair inside +90 deg and both go forward; mujoco-field's estimated
+  # heading (+8e-4 rad, gyro noise) puts e beyond +90 deg: it reverses. Each level's outcome
+  # below is what it does, repeatably (same MuJoCo build, seed 0); at exactly 90 deg a
+  # physical robot's outcome is a coin toss.
   per_fidelity:
     mujoco-field: {goal_reached: false, directions: [forward, reversed]}

@@ -109,3 +109,10 @@ def test_gains_breaking_condition_22_are_warned_about(tmp_path, capsys):
     main(["run", str(f), "--fidelity", "kinematic"])
     out = capsys.readouterr().out
     assert "breaks condition (22)" in out and "k2 = 3" in out
+
+
+def test_fmu_back_to_back_command_reports_the_largest_difference(tmp_path, capsys):
+    shutil.copy(FIG7, tmp_path)
+    assert main(["fmu", "b2b", str(tmp_path), "--fmi", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "largest difference found: 0 m" in out and "1 passed, 0 failed" in out

@@ -166,7 +166,18 @@ def test_time_is_counted_in_steps():
     assert plant.time == 70 * plant.timestep
 
 
-@pytest.mark.parametrize("name", ["paper_fig8_kobuki_acute", "turn_060_left", "start_heading_120deg_outside_Uplus"])
+def _shipped_for_ideal():
+    for path in sorted(CASES.glob("*.yaml")):
+        case = load_case(path)
+        if "mujoco-ideal" not in case.fidelity:
+            continue
+        # A case that records its own outcome for mujoco-ideal (turn_090_left_exact: the
+        # outcome on the 90 deg boundary is the sign of 1e-10 rad) is a finding, not a check.
+        marks = [pytest.mark.skip(reason="the case records mujoco-ideal's own outcome")] if "mujoco-ideal" in case.expect_per_fidelity else []
+        yield pytest.param(path.stem, marks=marks, id=path.stem)
+
+
+@pytest.mark.parametrize("name", list(_shipped_for_ideal()))
 def test_ideal_agrees_with_kinematic_within_2_cm(name):
     case = load_case(CASES / f"{name}.yaml")
     ref = run_case(case, "kinematic")
