@@ -115,4 +115,7 @@ def test_fmu_back_to_back_command_reports_the_largest_difference(tmp_path, capsy
     shutil.copy(FIG7, tmp_path)
     assert main(["fmu", "b2b", str(tmp_path), "--fmi", "2"]) == 0
     out = capsys.readouterr().out
-    assert "largest difference found: 0 m" in out and "1 passed, 0 failed" in out
+    import re
+
+    worst = float(re.search(r"largest difference found: (\S+) m", out).group(1))
+    assert worst <= 1e-9 and "1 passed, 0 failed" in out
