@@ -6,13 +6,13 @@ register theirs in BENCHMARKS ("module:function"), imported only when the bench 
 
 from __future__ import annotations
 
-import importlib
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .cases import load_case
 from .errors import HarnessError
+from .registry import load
 
 SHIPPED = Path(__file__).resolve().parent.parent / "test_cases"
 
@@ -68,10 +68,8 @@ def run_benchmarks(json_path: str | None = None) -> int:
     out = console()
     figures: list[Figure] = []
     for target in BENCHMARKS:
-        module_name, _, attr = target.partition(":")
         try:
-            fn = getattr(importlib.import_module(module_name), attr)
-            figures.extend(fn())
+            figures.extend(load(target, f"benchmark {target}")())
         except HarnessError as exc:
             out.print(f"skipped {target}: {exc}")
     table = Table(title="tfl-harness bench")

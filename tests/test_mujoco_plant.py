@@ -226,7 +226,8 @@ def test_field_level_is_repeatable_to_the_bit():
     assert not np.array_equal(a.omega, c.omega)
 
 
-def test_divergence_names_case_and_time():
+def test_divergence_names_case_and_time(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warning to MUJOCO_LOG.TXT in the working directory
     plant = make_plant(small_case(), "mujoco")
     plant.reset()
     for _ in range(3):

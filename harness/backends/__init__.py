@@ -6,10 +6,9 @@ and `close`, so a new back-end registers here by name and the core does not chan
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING, Protocol
 
-from ..errors import BackendError
+from ..registry import resolve
 
 if TYPE_CHECKING:
     from ..cases import Case
@@ -38,15 +37,4 @@ class Controller(Protocol):
 
 def make_controller(backend: str, case: "Case") -> Controller:
     """The controller of back-end `backend` for `case`."""
-    try:
-        target = _FACTORIES[backend]
-    except KeyError:
-        raise BackendError(
-            f"unknown controller back-end {backend!r}; expected one of {', '.join(CONTROLLER_BACKENDS)}"
-        ) from None
-    module_name, _, attr = target.partition(":")
-    try:
-        factory = getattr(importlib.import_module(module_name), attr)
-    except ImportError as exc:
-        raise BackendError(f"controller back-end {backend!r} is not available: {exc}") from exc
-    return factory(case)
+    return resolve(_FACTORIES, backend, "controller back-end")(case)

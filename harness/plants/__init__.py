@@ -7,10 +7,9 @@ New levels register here by name; the core does not change.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING, Protocol
 
-from ..errors import BackendError
+from ..registry import resolve
 
 if TYPE_CHECKING:
     from ..cases import Case
@@ -47,15 +46,4 @@ class Plant(Protocol):
 
 def make_plant(fidelity: str, case: "Case") -> Plant:
     """The plant of fidelity level `fidelity` for `case`."""
-    try:
-        target = _FACTORIES[fidelity]
-    except KeyError:
-        raise BackendError(
-            f"unknown fidelity level {fidelity!r}; expected one of {', '.join(FIDELITY_LEVELS)}"
-        ) from None
-    module_name, _, attr = target.partition(":")
-    try:
-        factory = getattr(importlib.import_module(module_name), attr)
-    except ImportError as exc:
-        raise BackendError(f"fidelity level {fidelity!r} is not available: {exc}") from exc
-    return factory(case, fidelity)
+    return resolve(_FACTORIES, fidelity, "fidelity level")(case, fidelity)
