@@ -2,8 +2,9 @@
 
 omega = -(k1 xi1 + k2 xi2) / (V_i^T R_{pi/2} tau(theta)), xi2 = V_i^T tau(theta),
 tau = (cos theta, sin theta). With e = theta - psi_i this is -(k1 xi1 + k2 sin e) / cos e,
-singular at e = +-90 deg: the denominator is floored at DENOMINATOR_FLOOR in magnitude so
-that omega stays finite, then saturated at omega_max (None: unsaturated).
+singular at e = +-90 deg: a denominator below DENOMINATOR_FLOOR in magnitude is replaced by
++DENOMINATOR_FLOOR (the forward side) so that omega stays finite, then omega is saturated at
+omega_max (None: unsaturated).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import Sequence
 
 from .geometry import Segment
 
-#: |V_i^T R tau| below this is replaced by it (keeping the sign), so omega is never inf or NaN.
+#: |V_i^T R tau| below this is replaced by +DENOMINATOR_FLOOR, so omega is never inf or NaN.
 DENOMINATOR_FLOOR = 1e-9
 #: The Kobuki's maximum rotational speed, 180 deg/s.
 KOBUKI_OMEGA_MAX = math.pi
@@ -69,7 +70,9 @@ def tfl_omega(
     xi2 = seg.vx * c + seg.vy * s
     den = seg.vy * c - seg.vx * s  # V^T R_{pi/2} tau
     if -DENOMINATOR_FLOOR < den < DENOMINATOR_FLOOR:
-        den = math.copysign(DENOMINATOR_FLOOR, den)
+        # Perpendicular to within rounding: take the U+ side (cos e > 0), so the singular
+        # heading steers forward whichever side of 90 deg noise put it on.
+        den = DENOMINATOR_FLOOR
     omega = -(k1 * xi1 + k2 * xi2) / den
     if omega_max is not None:
         if omega > omega_max:

@@ -2,11 +2,11 @@
 name: turn_090_right_exact
 description: 'A corner of exactly 90 deg to the right, the boundary of condition (32). At the switch the
   robot, on the first line and heading along it, has e = 90 deg to the second segment: the law''s denominator
-  cos e is exactly 0, so it is floored (1e-9, sign of +0.0) and omega saturates at omega_max, turning
-  the robot toward the new segment; one control period later e is inside U+ and the robot follows the
+  cos e is exactly 0, so it is floored (to +1e-9, the forward side) and omega saturates at omega_max,
+  turning the robot toward the new segment; one control period later e is inside U+ and the robot follows the
   second segment forward to the goal. Condition (32) predicts nothing here (|e| is not below 90 deg, so
   the metric says ''reversed''); the kinematic outcome is decided by the saturation and is asserted as
-  forward. A heading perturbed past 90 deg (e.g. on the MuJoCo levels) may reverse instead.'
+  forward. A heading perturbed past 90 deg by more than the floor (1e-9) may reverse instead: the mujoco-field level does, on the right turn.'
 path:
 - [0.0, 0.0]
 - [1.5, 0.0]
@@ -19,11 +19,10 @@ expect:
   goal_reached: true
   directions: [forward, forward]
   # Finding of the MuJoCo levels (tfl-harness compare): on the boundary the outcome is the
-  # sign of the heading error when the segment switches, and off the kinematic level that
-  # sign is noise. mujoco-ideal arrives heading -1.2e-10 rad, mujoco -2.8e-16 rad: a hair to
-  # the right, so e is a hair inside +90 deg and both go forward; mujoco-field's estimated
-  # heading (+8e-4 rad, gyro noise) puts e beyond +90 deg: it reverses. Each level's outcome
-  # below is what it does, repeatably (same MuJoCo build, seed 0); at exactly 90 deg a
-  # physical robot's outcome is a coin toss.
+  # sign of the heading error when the segment switches. mujoco-ideal (-1.2e-10 rad) and
+  # mujoco (-2.8e-16 rad) lie inside the law's 1e-9 floor band and go forward; mujoco-field's
+  # estimated heading (+8e-4 rad, gyro noise, seed 0) puts e 8e-4 rad beyond +90 deg, outside
+  # the band: it converges to the other domain of attraction and reverses, repeatably. At
+  # exactly 90 deg a physical robot's outcome is a coin toss.
   per_fidelity:
     mujoco-field: {goal_reached: false, directions: [forward, reversed]}

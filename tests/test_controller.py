@@ -130,3 +130,20 @@ def test_control_step_reports_cross_track_error_of_active_segment():
     params = ControllerParams(2, 2.84, 0.3, 0.05)
     *_, xi1 = control_step(SQUARE, params, 1, False, 1.2, 0.5, math.pi / 2)
     assert xi1 == pytest.approx(-0.2)  # right of the upward segment x = 1
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+@pytest.mark.parametrize("noise", [0.0, 1e-12, -1e-12, 5e-10, -5e-10])
+def test_perpendicular_heading_steers_into_uplus_whichever_side_noise_puts_it(side, noise):
+    # Segment along +x; heading a hair either side of +-90 deg. Inside the floor band the
+    # law takes the forward side, so omega turns the heading back toward the segment (U+).
+    theta = side * (math.pi / 2 + noise)
+    omega = tfl_omega(AXIS[0], 1.0, 0.0, theta, 2, 2.84, math.pi)
+    assert abs(omega) == pytest.approx(math.pi)
+    assert math.copysign(1.0, omega) == -side  # +90 deg turns right (negative), -90 left
+
+
+def test_beyond_the_band_the_law_keeps_its_sign():
+    # 1e-6 rad into U-: a genuine U- heading is driven on to the backwards direction.
+    omega = tfl_omega(AXIS[0], 1.0, 0.0, math.pi / 2 + 1e-6, 2, 2.84, math.pi)
+    assert omega == pytest.approx(math.pi)

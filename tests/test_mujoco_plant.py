@@ -171,10 +171,7 @@ def _shipped_for_ideal():
         case = load_case(path)
         if "mujoco-ideal" not in case.fidelity:
             continue
-        # A case that records its own outcome for mujoco-ideal (turn_090_left_exact: the
-        # outcome on the 90 deg boundary is the sign of 1e-10 rad) is a finding, not a check.
-        marks = [pytest.mark.skip(reason="the case records mujoco-ideal's own outcome")] if "mujoco-ideal" in case.expect_per_fidelity else []
-        yield pytest.param(path.stem, marks=marks, id=path.stem)
+        yield pytest.param(path.stem, id=path.stem)
 
 
 @pytest.mark.parametrize("name", list(_shipped_for_ideal()))
