@@ -24,6 +24,29 @@ class _ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+def output_path(*suffixes: str, stdout: bool = False):
+    """An argparse type for a file the command writes: its folder must exist (and its suffix
+    be one of `suffixes`), so that a typo is refused before anything runs."""
+
+    def check(text: str) -> str:
+        if stdout and text == "-":
+            return text
+        path = Path(text)
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{text}: expected a file ending in {' or '.join(suffixes)}")
+        if not path.parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file")
+        return text
+
+    return check
+
+
+JSON_OUT = output_path(stdout=True)
+PLOT_OUT = output_path(".png", ".svg", ".pdf")
+
+
 def _levels(case, fidelity: str | None) -> tuple[str, ...]:
     return case.fidelity if fidelity is None else (fidelity,)
 
@@ -129,9 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("file", help="a test-case YAML file")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
-    run.add_argument("--json", metavar="PATH", help="write the runs as JSON to PATH ('-' for standard output)")
-    run.add_argument("--plot", metavar="PATH.png", help="draw path, switch circles and trajectory")
-    run.add_argument("--video", metavar="PATH.mp4|PATH.gif", help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)")
+    run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
+    run.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="draw path, switch circles and trajectory")
+    run.add_argument("--video", metavar="PATH.mp4|PATH.gif", type=output_path(".mp4", ".gif"), help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)")
     run.set_defaults(func=cmd_run)
 
     from .compare import cmd_compare
@@ -139,19 +162,19 @@ def build_parser() -> argparse.ArgumentParser:
     compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
     compare.add_argument("file", help="a test-case YAML file")
     compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
-    compare.add_argument("--plot", metavar="PATH.png", help="overlay of every level's trajectory, and distance to kinematic")
-    compare.add_argument("--json", metavar="PATH", help="write the comparison as JSON to PATH ('-' for standard output)")
+    compare.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic")
+    compare.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)")
     compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
     suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
-    suite.add_argument("--json", metavar="PATH", help="write every run's summary as JSON")
+    suite.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)")
     suite.set_defaults(func=cmd_suite)
 
     bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")
-    bench.add_argument("--json", metavar="PATH", help="write the figures as JSON")
+    bench.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the figures as JSON ('-' for standard output)")
     bench.set_defaults(func=cmd_bench)
 
     from .fmu_cli import add_fmu_commands
@@ -168,6 +191,9 @@ def main(argv: list[str] | None = None) -> int:
             return args.func(args)
     except HarnessError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a file that could not be read or written
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

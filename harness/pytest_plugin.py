@@ -31,6 +31,9 @@ class CaseFailed(Exception):
 
 
 def pytest_configure(config) -> None:
+    for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
+        config.addinivalue_line("markers", f"{level.replace('-', '_')}: a case run on the {level} level")
+    config.addinivalue_line("markers", "fmu: a case run with a controller FMU")
     # FMUs for the FMU back-end items are built once per session, into a temporary folder.
     if "TFL_HARNESS_FMU_DIR" not in os.environ:
         os.environ["TFL_HARNESS_FMU_DIR"] = tempfile.mkdtemp(prefix="tfl-harness-fmu-")
@@ -71,6 +74,10 @@ class CaseItem(pytest.Item):
         self.add_marker(getattr(pytest.mark, fidelity.replace("-", "_")))
         if backend != "python":
             self.add_marker(pytest.mark.fmu)
+            from .fmu_model import WP_MAX
+
+            if len(case.path) > WP_MAX:
+                self.add_marker(pytest.mark.skip(reason=f"{len(case.path)} waypoints: the controller FMU holds at most {WP_MAX}"))
 
     def runtest(self) -> None:
         from .runner import run_case

@@ -22,7 +22,7 @@ def fmt(value: Any) -> str:
     if value is None:
         return "-"
     if isinstance(value, bool):
-        return "yes" if value else "no"
+        return "true" if value else "false"  # as the YAML says it
     if isinstance(value, float):
         return f"{value:.4g}"
     if isinstance(value, (list, tuple)):

@@ -119,3 +119,32 @@ def test_fmu_back_to_back_command_reports_the_largest_difference(tmp_path, capsy
 
     worst = float(re.search(r"largest difference found: (\S+) m", out).group(1))
     assert worst <= 1e-9 and "1 passed, 0 failed" in out
+
+
+@pytest.mark.parametrize(
+    "flag, target, words",
+    [
+        ("--plot", "missing-folder/x.png", "does not exist"),
+        ("--plot", "x.xyz", "expected a file ending in .png"),
+        ("--json", "missing-folder/x.json", "does not exist"),
+        ("--video", "x.avi", "expected a file ending in .mp4"),
+    ],
+)
+def test_unwritable_outputs_are_refused_before_running(tmp_path, capsys, flag, target, words):
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(FIG7), "--fidelity", "kinematic", flag, str(tmp_path / target)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_path_longer_than_the_fmu_holds_is_a_clear_error(tmp_path, capsys):
+    data = yaml.safe_load(FIG8.read_text())
+    data["path"] = [[0.1 * k, 0.0] for k in range(70)]
+    data["expect"] = {"goal_reached": True}
+    f = tmp_path / "seventy.yaml"
+    f.write_text(yaml.safe_dump(data))
+    assert main(["run", str(f), "--fidelity", "kinematic", "--controller", "fmu2"]) == 2
+    err = capsys.readouterr().err
+    assert "70 waypoints" in err and "at most 64" in err and str(f) in err
+    assert main(["run", str(f), "--fidelity", "kinematic"]) == 0  # the Python controller has no such limit

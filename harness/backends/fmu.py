@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import BackendError
 from ..fmu_build import ensure_fmu
+from ..fmu_model import WP_MAX
 
 if TYPE_CHECKING:
     from ..cases import Case
@@ -56,6 +57,10 @@ class FMUController:
     """The supervised TFL controller of the FMU, one instance per controller."""
 
     def __init__(self, case: "Case", fmi_version: int, path: Path | None = None, instance_name: str = "controller"):
+        if len(case.path) > WP_MAX:
+            raise BackendError(
+                f"{case.source}: path: {len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}"
+            )
         self.case = case
         self.fmi_version = fmi_version
         self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL)
