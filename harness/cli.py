@@ -184,7 +184,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad argument (already reported, code 2)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", category=UserWarning)

@@ -89,9 +89,8 @@ def test_suite_on_missing_or_empty_directory_exits_2(tmp_path, capsys):
 
 
 def test_bad_arguments_exit_2(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["run", str(FIG7), "--fidelity", "wobbly"])
-    assert info.value.code == 2
+    assert main(["run", str(FIG7), "--fidelity", "wobbly"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
 
 
 def test_console_script_is_installed():
@@ -131,9 +130,7 @@ def test_fmu_back_to_back_command_reports_the_largest_difference(tmp_path, capsy
     ],
 )
 def test_unwritable_outputs_are_refused_before_running(tmp_path, capsys, flag, target, words):
-    with pytest.raises(SystemExit) as info:
-        main(["run", str(FIG7), "--fidelity", "kinematic", flag, str(tmp_path / target)])
-    assert info.value.code == 2
+    assert main(["run", str(FIG7), "--fidelity", "kinematic", flag, str(tmp_path / target)]) == 2
     err = capsys.readouterr().err
     assert words in err and len(err.strip().splitlines()) == 1
 

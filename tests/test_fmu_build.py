@@ -167,9 +167,7 @@ def test_model_description_rejects_an_unknown_fmi_version():
 def test_cli_fmu_build_bad_fmi_value_is_a_one_line_error(capsys):
     from harness.cli import main
 
-    with pytest.raises(SystemExit) as exc:
-        main(["fmu", "build", "--fmi", "4"])
-    assert exc.value.code == 2
+    assert main(["fmu", "build", "--fmi", "4"]) == 2
     err = capsys.readouterr().err
     assert "invalid choice" in err and len(err.strip().splitlines()) == 1
 
