@@ -23,6 +23,8 @@ from .errors import CaseError
 from .geometry import Segment, build_segments
 
 DIRECTIONS = ("forward", "reversed", "not_reached", "any")
+#: A run records every control step; beyond this many it would take minutes and gigabytes.
+MAX_CONTROL_STEPS = 1_000_000
 SCHEMA_RESOURCE = "schema/case.schema.json"
 
 
@@ -222,6 +224,12 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         )
     except ValueError as exc:
         raise CaseError(source, "controller", str(exc)) from None
+    n_steps = float(data["duration"]) / params.period
+    if n_steps > MAX_CONTROL_STEPS:
+        raise CaseError(
+            source, "duration",
+            f"{data['duration']!r} s at a period of {params.period!r} s is {n_steps:.3g} control steps; at most {MAX_CONTROL_STEPS:,}",
+        )
     init = data["initial_state"]
     return Case(
         name=data["name"],

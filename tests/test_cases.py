@@ -101,6 +101,7 @@ BAD = {
     "unknown fidelity": (variant(fidelity=["kinematik"]), "fidelity[0]", "one of"),
     "unknown plant key": (variant(plant={"latencyy": 0.1}), "plant.latencyy", "did you mean 'latency'"),
     "not a mapping": (["a", "list"], None, "mapping"),
+    "endless duration": (variant(duration=1e9), "duration", "at most 1,000,000"),
 }
 NON_FINITE = {
     "nan speed": ("speed: 0.2", "speed: .nan", "controller.speed"),
