@@ -30,6 +30,14 @@
     if (!comp) return fmi2Error;                                \
     if (!checkState(comp, function, mask)) return fmi2Error;
 
+/* BEGIN for a typed getter or setter (arguments vr, nvr, value): also its loop's locals
+ * and the check of the arrays. */
+#define BEGIN_VALUES(function, mask)                                                  \
+    size_t i, index = 0;                                                              \
+    Status status = OK;                                                               \
+    BEGIN(function, mask)                                                             \
+    if (!arrays(comp, function, nvr, vr, value)) return finish(comp, Error);
+
 /* An error status moves the instance to the error state (FMI 2.0, Sec. 2.1.3). */
 static fmi2Status finish(ModelInstance *comp, Status status) {
     if (status >= Error) comp->s.state = ModelError;
@@ -183,28 +191,19 @@ fmi2Status fmi2Reset(fmi2Component c) {
 /* ---------------------------------------------------------------- getters and setters */
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2GetReal", MASK_fmi2Get)
-    if (!arrays(comp, "fmi2GetReal", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2GetReal", MASK_fmi2Get)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_get_float64(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2GetInteger", MASK_fmi2Get)
-    if (!arrays(comp, "fmi2GetInteger", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2GetInteger", MASK_fmi2Get)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_get_int32(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2GetBoolean", MASK_fmi2Get)
-    if (!arrays(comp, "fmi2GetBoolean", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2GetBoolean", MASK_fmi2Get)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_get_boolean(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
@@ -218,28 +217,19 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2SetReal", MASK_fmi2Set)
-    if (!arrays(comp, "fmi2SetReal", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2SetReal", MASK_fmi2Set)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_set_float64(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2SetInteger", MASK_fmi2Set)
-    if (!arrays(comp, "fmi2SetInteger", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2SetInteger", MASK_fmi2Set)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_set_int32(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi2SetBoolean", MASK_fmi2Set)
-    if (!arrays(comp, "fmi2SetBoolean", nvr, vr, value)) return finish(comp, Error);
+    BEGIN_VALUES("fmi2SetBoolean", MASK_fmi2Set)
     for (i = 0; i < nvr && status <= Warning; i++) status = model_set_boolean(comp, vr[i], value, nvr, &index);
     return finish(comp, status);
 }
@@ -252,96 +242,44 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return finish(comp, Error);
 }
 
-/* ---------------------------------------------------------------- FMU state */
+/* ---------------------------------------------------------------- FMU state (instance.c) */
+
+static fmi2Status ok_or_error(int ok) { return ok ? fmi2OK : fmi2Error; }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    SavedState *saved;
     BEGIN("fmi2GetFMUstate", MASK_fmi2FMUstate)
-    if (!FMUstate) {
-        logError(comp, "fmi2GetFMUstate: expected a pointer to an FMU state but got NULL");
-        return fmi2Error;
-    }
-    saved = (SavedState *)*FMUstate;
-    if (saved && saved->magic != FMU_STATE_MAGIC) {
+    /* A non-NULL *FMUstate is overwritten if it has this FMU's magic number. */
+    if (FMUstate && *FMUstate && ((SavedState *)*FMUstate)->magic != FMU_STATE_MAGIC) {
         logError(comp, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this FMU");
         return fmi2Error;
     }
-    if (!saved) saved = (SavedState *)calloc(1, sizeof(SavedState));
-    if (!saved) {
-        logError(comp, "fmi2GetFMUstate: out of memory");
-        return fmi2Error;
-    }
-    saved->magic = FMU_STATE_MAGIC;
-    saved->size = sizeof(SavedState);
-    saved->s = comp->s;
-    *FMUstate = saved;
-    return fmi2OK;
-}
-
-static SavedState *valid_state(ModelInstance *comp, const char *function, const void *state) {
-    const SavedState *saved = (const SavedState *)state;
-    if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
-        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
-        return NULL;
-    }
-    return (SavedState *)saved;
+    return ok_or_error(fmu_state_get(comp, "fmi2GetFMUstate", FMUstate));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    SavedState *saved;
     BEGIN("fmi2SetFMUstate", MASK_fmi2FMUstate)
-    saved = valid_state(comp, "fmi2SetFMUstate", FMUstate);
-    if (!saved) return fmi2Error;
-    comp->s = saved->s;
-    return fmi2OK;
+    return ok_or_error(fmu_state_set(comp, "fmi2SetFMUstate", FMUstate));
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     BEGIN("fmi2FreeFMUstate", MASK_fmi2FMUstate)
-    if (!FMUstate) return fmi2OK;
-    if (*FMUstate && !valid_state(comp, "fmi2FreeFMUstate", *FMUstate)) return fmi2Error;
-    free(*FMUstate);
-    *FMUstate = NULL;
-    return fmi2OK;
+    return ok_or_error(fmu_state_free(comp, "fmi2FreeFMUstate", FMUstate));
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     BEGIN("fmi2SerializedFMUstateSize", MASK_fmi2FMUstate)
-    if (!valid_state(comp, "fmi2SerializedFMUstateSize", FMUstate) || !size) return fmi2Error;
-    *size = sizeof(SavedState);
-    return fmi2OK;
+    return ok_or_error(fmu_state_size(comp, "fmi2SerializedFMUstateSize", FMUstate, size));
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     BEGIN("fmi2SerializeFMUstate", MASK_fmi2FMUstate)
-    if (!valid_state(comp, "fmi2SerializeFMUstate", FMUstate) || !serializedState) return fmi2Error;
-    if (size != sizeof(SavedState)) {
-        logError(comp, "fmi2SerializeFMUstate: expected a buffer of %zu bytes but got %zu", sizeof(SavedState), size);
-        return fmi2Error;
-    }
-    memcpy(serializedState, FMUstate, sizeof(SavedState));
-    return fmi2OK;
+    return ok_or_error(fmu_state_serialize(comp, "fmi2SerializeFMUstate", FMUstate, serializedState, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-    SavedState copy;
     BEGIN("fmi2DeSerializeFMUstate", MASK_fmi2FMUstate)
-    if (!serializedState || !FMUstate || size != sizeof(SavedState)) {
-        logError(comp, "fmi2DeSerializeFMUstate: expected %zu bytes of a serialized state but got %zu",
-                 sizeof(SavedState), size);
-        return fmi2Error;
-    }
-    memcpy(&copy, serializedState, sizeof copy);
-    if (!valid_state(comp, "fmi2DeSerializeFMUstate", &copy)) return fmi2Error;
-    if (*FMUstate && !valid_state(comp, "fmi2DeSerializeFMUstate", *FMUstate)) return fmi2Error;
-    if (!*FMUstate) *FMUstate = calloc(1, sizeof(SavedState));
-    if (!*FMUstate) {
-        logError(comp, "fmi2DeSerializeFMUstate: out of memory");
-        return fmi2Error;
-    }
-    memcpy(*FMUstate, &copy, sizeof copy);
-    return fmi2OK;
+    return ok_or_error(fmu_state_deserialize(comp, "fmi2DeSerializeFMUstate", serializedState, size, FMUstate));
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,

@@ -22,6 +22,14 @@
     if (!comp) return fmi3Error;                                \
     if (!checkState(comp, function, mask)) return fmi3Error;
 
+/* BEGIN for a typed getter or setter (arguments valueReferences, nValueReferences, values):
+ * also its loop's locals and the check of the arrays. */
+#define BEGIN_VALUES(function, mask)                                                  \
+    size_t i, index = 0;                                                              \
+    Status status = OK;                                                               \
+    BEGIN(function, mask)                                                             \
+    if (!arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
+
 static fmi3Status finish(ModelInstance *comp, Status status) {
     if (status >= Error) comp->s.state = ModelError;
     return (fmi3Status)status;
@@ -54,6 +62,14 @@ static fmi3Status count_values(ModelInstance *comp, const char *function, size_t
         status = Error;
     }
     return finish(comp, status);
+}
+
+/* For the getters and setters that pass one scalar at a time: 1 if values[index] exists,
+ * else logs and returns 0. */
+static int room_for_one(ModelInstance *comp, const char *function, size_t index, size_t nValues) {
+    if (index < nValues) return 1;
+    logError(comp, "%s: expected nValues >= %zu", function, index + 1);
+    return 0;
 }
 
 /* ---------------------------------------------------------------- common functions */
@@ -211,10 +227,7 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3GetFloat64", MASK_Get)
-    if (!arrays(comp, "fmi3GetFloat64", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3GetFloat64", MASK_Get)
     for (i = 0; i < nValueReferences && status <= Warning; i++)
         status = model_get_float64(comp, valueReferences[i], values, nValues, &index);
     return count_values(comp, "fmi3GetFloat64", index, nValues, status);
@@ -222,10 +235,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3SetFloat64", MASK_Set)
-    if (!arrays(comp, "fmi3SetFloat64", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3SetFloat64", MASK_Set)
     for (i = 0; i < nValueReferences && status <= Warning; i++)
         status = model_set_float64(comp, valueReferences[i], values, nValues, &index);
     return count_values(comp, "fmi3SetFloat64", index, nValues, status);
@@ -233,14 +243,11 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3GetInt32", MASK_Get)
-    if (!arrays(comp, "fmi3GetInt32", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3GetInt32", MASK_Get)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value = 0;
         size_t one = 0;
-        if (index >= nValues) { status = Error; logError(comp, "fmi3GetInt32: expected nValues >= %zu", index + 1); break; }
+        if (!room_for_one(comp, "fmi3GetInt32", index, nValues)) { status = Error; break; }
         status = model_get_int32(comp, valueReferences[i], &value, 1, &one);
         values[index++] = (fmi3Int32)value;
     }
@@ -249,14 +256,11 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3SetInt32", MASK_Set)
-    if (!arrays(comp, "fmi3SetInt32", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3SetInt32", MASK_Set)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;
-        if (index >= nValues) { status = Error; logError(comp, "fmi3SetInt32: expected nValues >= %zu", index + 1); break; }
+        if (!room_for_one(comp, "fmi3SetInt32", index, nValues)) { status = Error; break; }
         value = (int)values[index++];
         status = model_set_int32(comp, valueReferences[i], &value, 1, &one);
     }
@@ -265,14 +269,11 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Boolean values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3GetBoolean", MASK_Get)
-    if (!arrays(comp, "fmi3GetBoolean", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3GetBoolean", MASK_Get)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value = 0;
         size_t one = 0;
-        if (index >= nValues) { status = Error; logError(comp, "fmi3GetBoolean: expected nValues >= %zu", index + 1); break; }
+        if (!room_for_one(comp, "fmi3GetBoolean", index, nValues)) { status = Error; break; }
         status = model_get_boolean(comp, valueReferences[i], &value, 1, &one);
         values[index++] = value ? fmi3True : fmi3False;
     }
@@ -281,14 +282,11 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Boolean values[], size_t nValues) {
-    size_t i, index = 0;
-    Status status = OK;
-    BEGIN("fmi3SetBoolean", MASK_Set)
-    if (!arrays(comp, "fmi3SetBoolean", nValueReferences, valueReferences, values)) return finish(comp, Error);
+    BEGIN_VALUES("fmi3SetBoolean", MASK_Set)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;
-        if (index >= nValues) { status = Error; logError(comp, "fmi3SetBoolean: expected nValues >= %zu", index + 1); break; }
+        if (!room_for_one(comp, "fmi3SetBoolean", index, nValues)) { status = Error; break; }
         value = values[index++] ? 1 : 0;
         status = model_set_boolean(comp, valueReferences[i], &value, 1, &one);
     }
@@ -373,92 +371,41 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     return unsupported(instance, "fmi3GetVariableDependencies", "the model description lists the dependencies");
 }
 
-/* ---------------------------------------------------------------- FMU state */
+/* ---------------------------------------------------------------- FMU state (instance.c) */
 
-static SavedState *valid_state(ModelInstance *comp, const char *function, const void *state) {
-    const SavedState *saved = (const SavedState *)state;
-    if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
-        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
-        return NULL;
-    }
-    return (SavedState *)saved;
-}
+static fmi3Status ok_or_error(int ok) { return ok ? fmi3OK : fmi3Error; }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    SavedState *saved;
     BEGIN("fmi3GetFMUState", MASK_FMUState)
-    if (!FMUState) {
-        logError(comp, "fmi3GetFMUState: expected a pointer to an FMU state but got NULL");
-        return fmi3Error;
-    }
-    if (*FMUState && !valid_state(comp, "fmi3GetFMUState", *FMUState)) return fmi3Error;
-    saved = *FMUState ? (SavedState *)*FMUState : (SavedState *)calloc(1, sizeof(SavedState));
-    if (!saved) {
-        logError(comp, "fmi3GetFMUState: out of memory");
-        return fmi3Error;
-    }
-    saved->magic = FMU_STATE_MAGIC;
-    saved->size = sizeof(SavedState);
-    saved->s = comp->s;
-    *FMUState = saved;
-    return fmi3OK;
+    /* A non-NULL *FMUState is overwritten if it is a valid state of this FMU. */
+    if (FMUState && *FMUState && !fmu_state_valid(comp, "fmi3GetFMUState", *FMUState)) return fmi3Error;
+    return ok_or_error(fmu_state_get(comp, "fmi3GetFMUState", FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    SavedState *saved;
     BEGIN("fmi3SetFMUState", MASK_FMUState)
-    saved = valid_state(comp, "fmi3SetFMUState", FMUState);
-    if (!saved) return fmi3Error;
-    comp->s = saved->s;
-    return fmi3OK;
+    return ok_or_error(fmu_state_set(comp, "fmi3SetFMUState", FMUState));
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     BEGIN("fmi3FreeFMUState", MASK_FMUState)
-    if (!FMUState) return fmi3OK;
-    if (*FMUState && !valid_state(comp, "fmi3FreeFMUState", *FMUState)) return fmi3Error;
-    free(*FMUState);
-    *FMUState = NULL;
-    return fmi3OK;
+    return ok_or_error(fmu_state_free(comp, "fmi3FreeFMUState", FMUState));
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     BEGIN("fmi3SerializedFMUStateSize", MASK_FMUState)
-    if (!valid_state(comp, "fmi3SerializedFMUStateSize", FMUState) || !size) return fmi3Error;
-    *size = sizeof(SavedState);
-    return fmi3OK;
+    return ok_or_error(fmu_state_size(comp, "fmi3SerializedFMUStateSize", FMUState, size));
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size) {
     BEGIN("fmi3SerializeFMUState", MASK_FMUState)
-    if (!valid_state(comp, "fmi3SerializeFMUState", FMUState) || !serializedState) return fmi3Error;
-    if (size != sizeof(SavedState)) {
-        logError(comp, "fmi3SerializeFMUState: expected a buffer of %zu bytes but got %zu", sizeof(SavedState), size);
-        return fmi3Error;
-    }
-    memcpy(serializedState, FMUState, sizeof(SavedState));
-    return fmi3OK;
+    return ok_or_error(fmu_state_serialize(comp, "fmi3SerializeFMUState", FMUState, serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-    SavedState copy;
     BEGIN("fmi3DeserializeFMUState", MASK_FMUState)
-    if (!serializedState || !FMUState || size != sizeof(SavedState)) {
-        logError(comp, "fmi3DeserializeFMUState: expected %zu bytes of a serialized state but got %zu",
-                 sizeof(SavedState), size);
-        return fmi3Error;
-    }
-    memcpy(&copy, serializedState, sizeof copy);
-    if (!valid_state(comp, "fmi3DeserializeFMUState", &copy)) return fmi3Error;
-    if (*FMUState && !valid_state(comp, "fmi3DeserializeFMUState", *FMUState)) return fmi3Error;
-    if (!*FMUState) *FMUState = calloc(1, sizeof(SavedState));
-    if (!*FMUState) {
-        logError(comp, "fmi3DeserializeFMUState: out of memory");
-        return fmi3Error;
-    }
-    memcpy(*FMUState, &copy, sizeof copy);
-    return fmi3OK;
+    return ok_or_error(fmu_state_deserialize(comp, "fmi3DeserializeFMUState", serializedState, size, FMUState));
 }
 
 /* ---------------------------------------------------------------- derivatives, modes: not supported */

@@ -1,6 +1,8 @@
 /* Model-independent helpers shared by the FMI 2.0 and FMI 3.0 wrappers. */
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include "model.h"
 
 static void emit(ModelInstance *comp, Status status, const char *category, const char *format, va_list args) {
@@ -81,4 +83,82 @@ int checkState(ModelInstance *comp, const char *function, int mask) {
              describeMask(mask, expected, sizeof expected), stateName(comp->s.state));
     comp->s.state = ModelError;
     return 0;
+}
+
+/* ---------------------------------------------------------------- FMU state */
+
+SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state) {
+    const SavedState *saved = (const SavedState *)state;
+    if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
+        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
+        return NULL;
+    }
+    return (SavedState *)saved;
+}
+
+int fmu_state_get(ModelInstance *comp, const char *function, void **state) {
+    SavedState *saved;
+    if (!state) {
+        logError(comp, "%s: expected a pointer to an FMU state but got NULL", function);
+        return 0;
+    }
+    saved = *state ? (SavedState *)*state : (SavedState *)calloc(1, sizeof(SavedState));
+    if (!saved) {
+        logError(comp, "%s: out of memory", function);
+        return 0;
+    }
+    saved->magic = FMU_STATE_MAGIC;
+    saved->size = sizeof(SavedState);
+    saved->s = comp->s;
+    *state = saved;
+    return 1;
+}
+
+int fmu_state_set(ModelInstance *comp, const char *function, const void *state) {
+    const SavedState *saved = fmu_state_valid(comp, function, state);
+    if (!saved) return 0;
+    comp->s = saved->s;
+    return 1;
+}
+
+int fmu_state_free(ModelInstance *comp, const char *function, void **state) {
+    if (!state) return 1;
+    if (*state && !fmu_state_valid(comp, function, *state)) return 0;
+    free(*state);
+    *state = NULL;
+    return 1;
+}
+
+int fmu_state_size(ModelInstance *comp, const char *function, const void *state, size_t *size) {
+    if (!fmu_state_valid(comp, function, state) || !size) return 0;
+    *size = sizeof(SavedState);
+    return 1;
+}
+
+int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer, size_t size) {
+    if (!fmu_state_valid(comp, function, state) || !buffer) return 0;
+    if (size != sizeof(SavedState)) {
+        logError(comp, "%s: expected a buffer of %zu bytes but got %zu", function, sizeof(SavedState), size);
+        return 0;
+    }
+    memcpy(buffer, state, sizeof(SavedState));
+    return 1;
+}
+
+int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size, void **state) {
+    SavedState copy;
+    if (!buffer || !state || size != sizeof(SavedState)) {
+        logError(comp, "%s: expected %zu bytes of a serialized state but got %zu", function, sizeof(SavedState), size);
+        return 0;
+    }
+    memcpy(&copy, buffer, sizeof copy);
+    if (!fmu_state_valid(comp, function, &copy)) return 0;
+    if (*state && !fmu_state_valid(comp, function, *state)) return 0;
+    if (!*state) *state = calloc(1, sizeof(SavedState));
+    if (!*state) {
+        logError(comp, "%s: out of memory", function);
+        return 0;
+    }
+    memcpy(*state, &copy, sizeof copy);
+    return 1;
 }

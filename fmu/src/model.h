@@ -61,6 +61,20 @@ typedef struct {
     InstanceState s;
 } SavedState;
 
+/* FMU states (instance.c), the logic of the FMI 2.0 and 3.0 functions of the same names:
+ * each returns 1 on success and 0 on failure, having logged why where that function logs,
+ * its messages naming `function`. `state` is the importer's fmi2FMUstate / fmi3FMUState. */
+/* `state` if it is a state of this FMU (its magic number and size); else logs, NULL. */
+SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state);
+/* Saves the instance into *state, allocating a state when *state is NULL. Which non-NULL
+ * *state may be overwritten is the wrapper's check, made before this call. */
+int fmu_state_get(ModelInstance *comp, const char *function, void **state);
+int fmu_state_set(ModelInstance *comp, const char *function, const void *state);
+int fmu_state_free(ModelInstance *comp, const char *function, void **state);
+int fmu_state_size(ModelInstance *comp, const char *function, const void *state, size_t *size);
+int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer, size_t size);
+int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size, void **state);
+
 /* Per model (model.c). Variables with a dimension (FMI 3.0) take nValues values from
  * values[*index], advancing *index; scalars take one. */
 void model_defaults(ModelData *m);
