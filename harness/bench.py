@@ -65,7 +65,7 @@ def run_benchmarks(json_path: str | None = None) -> int:
 
     from .report import console, write_json
 
-    out = console()
+    out = console(stderr=json_path == "-")
     figures: list[Figure] = []
     for target in BENCHMARKS:
         try:

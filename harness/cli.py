@@ -97,7 +97,7 @@ def cmd_suite(args) -> int:
     files = case_files(directory)
     if not files:
         raise CaseError(str(directory), None, "holds no case files (*.yaml)")
-    out = console()
+    out = console(stderr=args.json == "-")
     rows, bad = [], []
     cases = []
     for f in files:

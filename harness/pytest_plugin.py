@@ -9,6 +9,7 @@ list. A failing item reports its criteria table, not a traceback.
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -36,7 +37,14 @@ def pytest_configure(config) -> None:
     config.addinivalue_line("markers", "fmu: a case run with a controller FMU")
     # FMUs for the FMU back-end items are built once per session, into a temporary folder.
     if "TFL_HARNESS_FMU_DIR" not in os.environ:
-        os.environ["TFL_HARNESS_FMU_DIR"] = tempfile.mkdtemp(prefix="tfl-harness-fmu-")
+        config._tfl_fmu_dir = os.environ["TFL_HARNESS_FMU_DIR"] = tempfile.mkdtemp(prefix="tfl-harness-fmu-")
+
+
+def pytest_unconfigure(config) -> None:
+    made = getattr(config, "_tfl_fmu_dir", None)
+    if made and os.environ.get("TFL_HARNESS_FMU_DIR") == made:
+        del os.environ["TFL_HARNESS_FMU_DIR"]
+        shutil.rmtree(made, ignore_errors=True)
 
 
 def pytest_collect_file(parent, file_path: Path):

@@ -145,3 +145,12 @@ def test_a_path_longer_than_the_fmu_holds_is_a_clear_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "70 waypoints" in err and "at most 64" in err and str(f) in err
     assert main(["run", str(f), "--fidelity", "kinematic"]) == 0  # the Python controller has no such limit
+
+
+def test_suite_json_to_stdout_is_pure_json(tmp_path, capsys):
+    shutil.copy(FIG7, tmp_path)
+    assert main(["suite", str(tmp_path), "--fidelity", "kinematic", "--json", "-"]) == 0
+    captured = capsys.readouterr()
+    rows = json.loads(captured.out)
+    assert rows[0]["scenario"] == "paper_fig7_kobuki_obtuse" and rows[0]["result"] == "pass"
+    assert "1 passed, 0 failed" in captured.err
