@@ -9,11 +9,12 @@ from __future__ import annotations
 import difflib
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import jsonschema
 import yaml
@@ -49,7 +50,7 @@ class Expectation:
     max_deviation: float | None = None
     time_to_goal_max: float | None = None
 
-    def merged(self, override: "Expectation") -> "Expectation":
+    def merged(self, override: Expectation) -> Expectation:
         """This expectation with the fields `override` sets replaced."""
         return Expectation(
             *(
@@ -204,12 +205,13 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
     raw_expect = data["expect"]
     expect = expectation(raw_expect, "expect")
     per_fidelity = {
-        level: expectation(raw, f"expect.per_fidelity.{level}")
-        for level, raw in raw_expect.get("per_fidelity", {}).items()
+        level: expectation(raw, f"expect.per_fidelity.{level}") for level, raw in raw_expect.get("per_fidelity", {}).items()
     }
     for level in per_fidelity:
         if level not in data["fidelity"]:
-            raise CaseError(source, f"expect.per_fidelity.{level}", f"names a level the case does not run on ({', '.join(data['fidelity'])})")
+            raise CaseError(
+                source, f"expect.per_fidelity.{level}", f"names a level the case does not run on ({', '.join(data['fidelity'])})"
+            )
 
     ctrl = data["controller"]
     omega_max = ctrl.get("omega_max", KOBUKI_OMEGA_MAX)
@@ -227,8 +229,10 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
     n_steps = float(data["duration"]) / params.period
     if n_steps > MAX_CONTROL_STEPS:
         raise CaseError(
-            source, "duration",
-            f"{data['duration']!r} s at a period of {params.period!r} s is {n_steps:.3g} control steps; at most {MAX_CONTROL_STEPS:,}",
+            source,
+            "duration",
+            f"{data['duration']!r} s at a period of {params.period!r} s is {n_steps:.3g} control steps; "
+            f"at most {MAX_CONTROL_STEPS:,}",
         )
     init = data["initial_state"]
     return Case(
@@ -256,9 +260,7 @@ def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: b
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"key {key!r} appears twice", key_node.start_mark
-            )
+            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} appears twice", key_node.start_mark)
         seen.add(key)
     return loader.construct_mapping(node, deep=deep)
 

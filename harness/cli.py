@@ -54,7 +54,9 @@ def _levels(case, fidelity: str | None) -> tuple[str, ...]:
 def _warn_gains(case, out) -> None:
     if not case.controller.meets_condition_22:
         p = case.controller
-        out.print(f"warning: {case.source}: controller: k2 = {p.k2:g} breaks condition (22) k2 > 2*sqrt(k1) = {2 * p.k1 ** 0.5:.4g}")
+        out.print(
+            f"warning: {case.source}: controller: k2 = {p.k2:g} breaks condition (22) k2 > 2*sqrt(k1) = {2 * p.k1**0.5:.4g}"
+        )
 
 
 def cmd_run(args) -> int:
@@ -121,7 +123,13 @@ def cmd_suite(args) -> int:
                     f"{c.name}: expected {c.expected}, got {c.actual}" for c in result.criteria if not c.passed
                 )
             except HarnessError as exc:
-                row = {"scenario": case.name, "fidelity": level, "controller": args.controller, "result": "ERROR", "failed": str(exc)}
+                row = {
+                    "scenario": case.name,
+                    "fidelity": level,
+                    "controller": args.controller,
+                    "result": "ERROR",
+                    "failed": str(exc),
+                }
             rows.append(row)
             progress.advance(task)
     out.print(summary_table(rows, title=f"suite {directory}"))
@@ -154,7 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
     run.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="draw path, switch circles and trajectory")
-    run.add_argument("--video", metavar="PATH.mp4|PATH.gif", type=output_path(".mp4", ".gif"), help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)")
+    run.add_argument(
+        "--video",
+        metavar="PATH.mp4|PATH.gif",
+        type=output_path(".mp4", ".gif"),
+        help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)",
+    )
     run.set_defaults(func=cmd_run)
 
     from .compare import cmd_compare
@@ -162,15 +175,21 @@ def build_parser() -> argparse.ArgumentParser:
     compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
     compare.add_argument("file", help="a test-case YAML file")
     compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
-    compare.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic")
-    compare.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)")
+    compare.add_argument(
+        "--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic"
+    )
+    compare.add_argument(
+        "--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)"
+    )
     compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
     suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
-    suite.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)")
+    suite.add_argument(
+        "--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)"
+    )
     suite.set_defaults(func=cmd_suite)
 
     bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")

@@ -8,9 +8,9 @@ case records that level's outcome under `expect.per_fidelity.<level>`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -150,8 +150,15 @@ def comparison_table(case, rows: Sequence[LevelComparison]):
 
     table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
     for col in (
-        "fidelity", "directions", "goal", "time to goal (s)", "max dev (m)",
-        "dist @ equal t (m)", "dist @ equal s (m)", "outcome", "expectation",
+        "fidelity",
+        "directions",
+        "goal",
+        "time to goal (s)",
+        "max dev (m)",
+        "dist @ equal t (m)",
+        "dist @ equal s (m)",
+        "outcome",
+        "expectation",
     ):
         table.add_column(col, no_wrap=col == "fidelity")
     for row in rows:

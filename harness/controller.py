@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from .geometry import Segment
 
@@ -60,9 +60,7 @@ class ControllerParams:
             )
 
 
-def tfl_omega(
-    seg: Segment, x: float, y: float, theta: float, k1: float, k2: float, omega_max: float | None
-) -> float:
+def tfl_omega(seg: Segment, x: float, y: float, theta: float, k1: float, k2: float, omega_max: float | None) -> float:
     """Angular velocity of law (20) for segment `seg`, always finite."""
     c = math.cos(theta)
     s = math.sin(theta)
@@ -82,9 +80,7 @@ def tfl_omega(
     return omega
 
 
-def supervise(
-    segments: Sequence[Segment], active: int, x: float, y: float, switch_radius: float
-) -> tuple[int, bool]:
+def supervise(segments: Sequence[Segment], active: int, x: float, y: float, switch_radius: float) -> tuple[int, bool]:
     """The supervisor of Fig. 2: (active segment, goal reached) for the robot at (x, y).
 
     Segment i stays active until the robot is within `switch_radius` of its end p_{i+1};

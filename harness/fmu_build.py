@@ -95,7 +95,9 @@ def compile_binary(unzipdir: Path, build_dir: Path) -> None:
     env = dict(os.environ, PATH=_tool_path())
     proc = subprocess.run(
         [sys.executable, "-c", _BUILD_SCRIPT, str(unzipdir.resolve()), str(build_dir.resolve()), C_FLAGS],
-        capture_output=True, text=True, env=env,
+        capture_output=True,
+        text=True,
+        env=env,
     )
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])

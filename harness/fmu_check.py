@@ -30,7 +30,7 @@ class BackToBack:
         return self.max_position_difference <= tolerance and self.same_active and self.same_outcome
 
 
-def back_to_back(case: "Case", fmi_version: int) -> BackToBack:
+def back_to_back(case: Case, fmi_version: int) -> BackToBack:
     from .backends.fmu import FMUController
     from .backends.python import PythonController
     from .plants.kinematic import KinematicPlant
@@ -60,9 +60,9 @@ def back_to_back(case: "Case", fmi_version: int) -> BackToBack:
         fmu.close()
     ra = run_case(case, "kinematic", "python")
     rb = run_case(case, "kinematic", f"fmu{fmi_version}")
-    same_outcome = ra.metrics.goal_reached == rb.metrics.goal_reached and [
-        seg.direction for seg in ra.metrics.segments
-    ] == [seg.direction for seg in rb.metrics.segments]
+    same_outcome = ra.metrics.goal_reached == rb.metrics.goal_reached and [seg.direction for seg in ra.metrics.segments] == [
+        seg.direction for seg in rb.metrics.segments
+    ]
     return BackToBack(case.name, fmi_version, steps, dpos, dcmd, same_active, same_outcome)
 
 
@@ -134,6 +134,7 @@ def bench_fmu() -> list:
     for path in case_files(SHIPPED):
         for v in (2, 3):
             worst = max(worst, back_to_back(load_case(path), v).max_position_difference)
-    figures.append(Figure("largest back-to-back position difference, every shipped case, FMI 2 and 3", worst, "m",
-                          "<= 1e-9", worst <= 1e-9))
+    figures.append(
+        Figure("largest back-to-back position difference, every shipped case, FMI 2 and 3", worst, "m", "<= 1e-9", worst <= 1e-9)
+    )
     return figures

@@ -46,8 +46,8 @@ def cmd_fmu_crosscheck(args) -> int:
 def cmd_fmu_b2b(args) -> int:
     from rich.table import Table
 
-    from .cli import DEFAULT_SUITE
     from .cases import case_files, load_case
+    from .cli import DEFAULT_SUITE
     from .fmu_check import back_to_back
     from .report import console
 
@@ -59,13 +59,22 @@ def cmd_fmu_b2b(args) -> int:
         table.add_column(col)
     results = [back_to_back(case, v) for case in cases for v in versions]
     for r in results:
-        table.add_row(r.case, str(r.fmi_version), str(r.steps), f"{r.max_position_difference:.3g}",
-                      f"{r.max_command_difference:.3g}", "yes" if r.same_active else "NO",
-                      "yes" if r.same_outcome else "NO", "pass" if r.ok(args.tolerance) else "FAIL")
+        table.add_row(
+            r.case,
+            str(r.fmi_version),
+            str(r.steps),
+            f"{r.max_position_difference:.3g}",
+            f"{r.max_command_difference:.3g}",
+            "yes" if r.same_active else "NO",
+            "yes" if r.same_outcome else "NO",
+            "pass" if r.ok(args.tolerance) else "FAIL",
+        )
     out.print(table)
     worst = max(results, key=lambda r: r.max_position_difference)
-    out.print(f"largest difference found: {worst.max_position_difference:.3g} m ({worst.case}, FMI {worst.fmi_version}) "
-              f"over {sum(r.steps for r in results)} control steps")
+    out.print(
+        f"largest difference found: {worst.max_position_difference:.3g} m ({worst.case}, FMI {worst.fmi_version}) "
+        f"over {sum(r.steps for r in results)} control steps"
+    )
     n_ok = sum(r.ok(args.tolerance) for r in results)
     out.print(f"{n_ok} passed, {len(results) - n_ok} failed")
     return 0 if n_ok == len(results) else 1
@@ -78,8 +87,12 @@ def add_fmu_commands(sub) -> None:
 
     build = fsub.add_parser("build", help="build TFLController.fmu (source FMU + binary for this platform)")
     build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
-    build.add_argument("--out", metavar="DIR", help="output folder (default: $TFL_HARNESS_FMU_DIR or build/fmu); "
-                       "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu")
+    build.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder (default: $TFL_HARNESS_FMU_DIR or build/fmu); "
+        "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu",
+    )
     build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
     build.set_defaults(func=cmd_fmu_build)
 

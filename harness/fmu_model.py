@@ -123,19 +123,100 @@ def _controller() -> Model:
             Variable("x", 1, "Real", "input", "continuous", "measured position x of the robot", 0.0, unit="m"),
             Variable("y", 2, "Real", "input", "continuous", "measured position y of the robot", 0.0, unit="m"),
             Variable("theta", 3, "Real", "input", "continuous", "measured heading of the robot", 0.0, unit="rad"),
-            Variable("v", 10, "Real", "output", "discrete", "commanded linear speed (0 once the goal is reached)", unit="m/s", initial="calculated"),
-            Variable("omega", 11, "Real", "output", "discrete", "commanded angular velocity, law (20)", unit="rad/s", initial="calculated"),
-            Variable("cross_track_error", 12, "Real", "output", "discrete", "xi1: signed distance to the active segment's line, positive on the left", unit="m", initial="calculated"),
-            Variable("active_segment", 13, "Integer", "output", "discrete", "active segment, 1-based: segment i runs from waypoint i to waypoint i+1", initial="calculated"),
-            Variable("goal_reached", 14, "Boolean", "output", "discrete", "true once the robot is within switch_radius of the last waypoint (latched)", initial="calculated"),
+            Variable(
+                "v",
+                10,
+                "Real",
+                "output",
+                "discrete",
+                "commanded linear speed (0 once the goal is reached)",
+                unit="m/s",
+                initial="calculated",
+            ),
+            Variable(
+                "omega",
+                11,
+                "Real",
+                "output",
+                "discrete",
+                "commanded angular velocity, law (20)",
+                unit="rad/s",
+                initial="calculated",
+            ),
+            Variable(
+                "cross_track_error",
+                12,
+                "Real",
+                "output",
+                "discrete",
+                "xi1: signed distance to the active segment's line, positive on the left",
+                unit="m",
+                initial="calculated",
+            ),
+            Variable(
+                "active_segment",
+                13,
+                "Integer",
+                "output",
+                "discrete",
+                "active segment, 1-based: segment i runs from waypoint i to waypoint i+1",
+                initial="calculated",
+            ),
+            Variable(
+                "goal_reached",
+                14,
+                "Boolean",
+                "output",
+                "discrete",
+                "true once the robot is within switch_radius of the last waypoint (latched)",
+                initial="calculated",
+            ),
             Variable("k1", 20, "Real", description="gain k1 of law (20), > 0", start=2.0, unit="1/s2", min=0.0, **P),
             Variable("k2", 21, "Real", description="gain k2 of law (20), > 0", start=2.84, unit="1/s", min=0.0, **P),
             Variable("speed", 22, "Real", description="constant linear speed, > 0", start=1.0, unit="m/s", min=0.0, **P),
-            Variable("switch_radius", 23, "Real", description="distance to a segment's end at which the next segment becomes active, > 0", start=0.5, unit="m", min=0.0, **P),
-            Variable("omega_max", 24, "Real", description="saturation of |omega|; 0 disables the saturation (unsaturated law)", start=math.pi, unit="rad/s", min=0.0, **P),
-            Variable("n_waypoints", 25, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P),
-            Variable("wp_x", 100, "Real", description="waypoint x coordinates; the first n_waypoints are used", start=wp_x, unit="m", size=WP_MAX, **P),
-            Variable("wp_y", 200, "Real", description="waypoint y coordinates; the first n_waypoints are used", start=wp_y, unit="m", size=WP_MAX, **P),
+            Variable(
+                "switch_radius",
+                23,
+                "Real",
+                description="distance to a segment's end at which the next segment becomes active, > 0",
+                start=0.5,
+                unit="m",
+                min=0.0,
+                **P,
+            ),
+            Variable(
+                "omega_max",
+                24,
+                "Real",
+                description="saturation of |omega|; 0 disables the saturation (unsaturated law)",
+                start=math.pi,
+                unit="rad/s",
+                min=0.0,
+                **P,
+            ),
+            Variable(
+                "n_waypoints", 25, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P
+            ),
+            Variable(
+                "wp_x",
+                100,
+                "Real",
+                description="waypoint x coordinates; the first n_waypoints are used",
+                start=wp_x,
+                unit="m",
+                size=WP_MAX,
+                **P,
+            ),
+            Variable(
+                "wp_y",
+                200,
+                "Real",
+                description="waypoint y coordinates; the first n_waypoints are used",
+                start=wp_y,
+                unit="m",
+                size=WP_MAX,
+                **P,
+            ),
         ),
     )
 
@@ -184,11 +265,18 @@ def _fmt(value) -> str:
 
 def _units_xml(model: Model, indent: str) -> list[str]:
     used = sorted({v.unit for v in model.variables if v.unit})
-    base = {"m": 'm="1"', "rad": 'rad="1"', "m/s": 'm="1" s="-1"', "rad/s": 'rad="1" s="-1"',
-            "s": 's="1"', "1/s": 's="-1"', "1/s2": 's="-2"'}
+    base = {
+        "m": 'm="1"',
+        "rad": 'rad="1"',
+        "m/s": 'm="1" s="-1"',
+        "rad/s": 'rad="1" s="-1"',
+        "s": 's="1"',
+        "1/s": 's="-1"',
+        "1/s2": 's="-2"',
+    }
     lines = [f"{indent}<UnitDefinitions>"]
     for u in used:
-        lines.append(f'{indent}  <Unit name={quoteattr(u)}><BaseUnit {base[u]}/></Unit>')
+        lines.append(f"{indent}  <Unit name={quoteattr(u)}><BaseUnit {base[u]}/></Unit>")
     lines.append(f"{indent}</UnitDefinitions>")
     return lines
 
@@ -199,7 +287,7 @@ def model_description_2(model: Model) -> str:
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.identifier)} guid={quoteattr(model.token)}',
-        f'  description={quoteattr(model.description)}',
+        f"  description={quoteattr(model.description)}",
         f'  generationTool="tfl-harness {__version__}" version="{__version__}" variableNamingConvention="structured"',
         '  numberOfEventIndicators="0">',
         f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
@@ -215,8 +303,12 @@ def model_description_2(model: Model) -> str:
     index_of = {}
     for i, v in enumerate(scalars, start=1):
         index_of[v.name] = i
-        attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"', f'causality="{v.causality}"',
-                 f'variability="{v.variability}"']
+        attrs = [
+            f"name={quoteattr(v.name)}",
+            f'valueReference="{v.vr}"',
+            f'causality="{v.causality}"',
+            f'variability="{v.variability}"',
+        ]
         if v.initial and v.causality not in ("input", "independent"):
             attrs.append(f'initial="{v.initial}"')
         attrs.append(f"description={quoteattr(v.description)}")
@@ -229,8 +321,8 @@ def model_description_2(model: Model) -> str:
             type_attrs.append(f'max="{_fmt(v.max)}"')
         if v.start is not None:
             type_attrs.append(f'start="{_fmt(v.start)}"')
-        lines.append(f'    <ScalarVariable {" ".join(attrs)}> <!-- index {i} -->')
-        lines.append(f'      <{v.type}{"" if not type_attrs else " " + " ".join(type_attrs)}/>')
+        lines.append(f"    <ScalarVariable {' '.join(attrs)}> <!-- index {i} -->")
+        lines.append(f"      <{v.type}{'' if not type_attrs else ' ' + ' '.join(type_attrs)}/>")
         lines.append("    </ScalarVariable>")
     lines.append("  </ModelVariables>")
     outputs = [v for v in scalars if v.causality == "output"]
@@ -257,16 +349,19 @@ def model_description_3(model: Model) -> str:
         f"  description={quoteattr(model.description)}",
         f'  generationTool="tfl-harness {__version__}" version="{__version__}" variableNamingConvention="structured">',
         f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
-        '    canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false"'
-        ' providesIntermediateUpdate="false"/>',
+        '    canGetAndSetFMUState="true" canSerializeFMUState="true" hasEventMode="false" providesIntermediateUpdate="false"/>',
         *_units_xml(model, "  "),
         f'  <DefaultExperiment startTime="0" stopTime="{_fmt(model.stop_time)}" stepSize="{_fmt(model.step_size)}"/>',
         "  <ModelVariables>",
     ]
     for v in model.variables:
         t = _FMI3_TYPE[v.type]
-        attrs = [f"name={quoteattr(v.name)}", f'valueReference="{v.vr}"', f'causality="{v.causality}"',
-                 f'variability="{v.variability}"']
+        attrs = [
+            f"name={quoteattr(v.name)}",
+            f'valueReference="{v.vr}"',
+            f'causality="{v.causality}"',
+            f'variability="{v.variability}"',
+        ]
         if v.initial and v.causality not in ("input", "independent"):
             attrs.append(f'initial="{v.initial}"')
         attrs.append(f"description={quoteattr(v.description)}")
@@ -280,11 +375,11 @@ def model_description_3(model: Model) -> str:
             start = " ".join(_fmt(s) for s in v.start) if v.size else _fmt(v.start)
             attrs.append(f'start="{start}"')
         if v.size:
-            lines.append(f'    <{t} {" ".join(attrs)}>')
+            lines.append(f"    <{t} {' '.join(attrs)}>")
             lines.append(f'      <Dimension start="{v.size}"/>')
             lines.append(f"    </{t}>")
         else:
-            lines.append(f'    <{t} {" ".join(attrs)}/>')
+            lines.append(f"    <{t} {' '.join(attrs)}/>")
     lines.append("  </ModelVariables>")
     outputs = [v for v in model.variables if v.causality == "output"]
     lines.append("  <ModelStructure>")

@@ -38,20 +38,36 @@ CONNECTIONS = (
     (PLANT, "theta", CONTROLLER, "theta"),
 )
 _CONNECTORS = {
-    CONTROLLER: (("x", "input", "Real"), ("y", "input", "Real"), ("theta", "input", "Real"),
-                 ("v", "output", "Real"), ("omega", "output", "Real"), ("cross_track_error", "output", "Real"),
-                 ("active_segment", "output", "Integer"), ("goal_reached", "output", "Boolean")),
-    PLANT: (("v", "input", "Real"), ("omega", "input", "Real"),
-            ("x", "output", "Real"), ("y", "output", "Real"), ("theta", "output", "Real")),
+    CONTROLLER: (
+        ("x", "input", "Real"),
+        ("y", "input", "Real"),
+        ("theta", "input", "Real"),
+        ("v", "output", "Real"),
+        ("omega", "output", "Real"),
+        ("cross_track_error", "output", "Real"),
+        ("active_segment", "output", "Integer"),
+        ("goal_reached", "output", "Boolean"),
+    ),
+    PLANT: (
+        ("v", "input", "Real"),
+        ("omega", "input", "Real"),
+        ("x", "output", "Real"),
+        ("y", "output", "Real"),
+        ("theta", "output", "Real"),
+    ),
 }
 
 
-def case_parameters(case: "Case") -> dict[str, dict[str, float | int]]:
+def case_parameters(case: Case) -> dict[str, dict[str, float | int]]:
     """Per component, the FMU variables (FMI 2.0 names) that configure it for `case`."""
     c, s = case.controller, case.initial_state
     ctrl: dict[str, float | int] = {
-        "k1": c.k1, "k2": c.k2, "speed": c.speed, "switch_radius": c.switch_radius,
-        "omega_max": 0.0 if c.omega_max is None else c.omega_max, "n_waypoints": len(case.path),
+        "k1": c.k1,
+        "k2": c.k2,
+        "speed": c.speed,
+        "switch_radius": c.switch_radius,
+        "omega_max": 0.0 if c.omega_max is None else c.omega_max,
+        "n_waypoints": len(case.path),
     }
     for i, (x, y) in enumerate(case.path, start=1):
         ctrl[f"wp_x[{i}]"] = x
@@ -59,15 +75,14 @@ def case_parameters(case: "Case") -> dict[str, dict[str, float | int]]:
     return {CONTROLLER: ctrl, PLANT: {"x0": s.x, "y0": s.y, "theta0": s.heading}}
 
 
-def parameter_set(case: "Case"):
+def parameter_set(case: Case):
     """The case's parameters as an fmpy ParameterSet with names `<component>.<variable>`."""
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
     params = []
     for comp, values in case_parameters(case).items():
         for name, value in values.items():
-            params.append(Parameter(name=f"{comp}.{name}", type="Integer" if isinstance(value, int) else "Real",
-                                    value=value))
+            params.append(Parameter(name=f"{comp}.{name}", type="Integer" if isinstance(value, int) else "Real", value=value))
     return ParameterSet(name=case.name, parameters=params)
 
 
@@ -77,7 +92,7 @@ def _value(value) -> str:
     return f'<ssv:Real value="{float(value)!r}"/>'
 
 
-def system_structure(case: "Case") -> str:
+def system_structure(case: Case) -> str:
     """SystemStructure.ssd (SSP 1.0) of the loop for `case`."""
     params = case_parameters(case)
     sources = {CONTROLLER: "resources/TFLController.fmu", PLANT: "resources/Unicycle.fmu"}
@@ -96,22 +111,37 @@ def system_structure(case: "Case") -> str:
         for name, kind, typ in _CONNECTORS[comp]:
             lines.append(f'          <ssd:Connector name="{name}" kind="{kind}"><ssc:{typ}/></ssd:Connector>')
         lines.append("        </ssd:Connectors>")
-        lines += ["        <ssd:ParameterBindings>", "          <ssd:ParameterBinding>", "            <ssd:ParameterValues>",
-                  f'              <ssv:ParameterSet version="1.0" name="{comp}">', "                <ssv:Parameters>"]
+        lines += [
+            "        <ssd:ParameterBindings>",
+            "          <ssd:ParameterBinding>",
+            "            <ssd:ParameterValues>",
+            f'              <ssv:ParameterSet version="1.0" name="{comp}">',
+            "                <ssv:Parameters>",
+        ]
         for name, value in params[comp].items():
             lines.append(f"                  <ssv:Parameter name={quoteattr(name)}>{_value(value)}</ssv:Parameter>")
-        lines += ["                </ssv:Parameters>", "              </ssv:ParameterSet>", "            </ssd:ParameterValues>",
-                  "          </ssd:ParameterBinding>", "        </ssd:ParameterBindings>", "      </ssd:Component>"]
+        lines += [
+            "                </ssv:Parameters>",
+            "              </ssv:ParameterSet>",
+            "            </ssd:ParameterValues>",
+            "          </ssd:ParameterBinding>",
+            "        </ssd:ParameterBindings>",
+            "      </ssd:Component>",
+        ]
     lines += ["    </ssd:Elements>", "    <ssd:Connections>"]
     for a, ac, b, bc in CONNECTIONS:
         lines.append(f'      <ssd:Connection startElement="{a}" startConnector="{ac}" endElement="{b}" endConnector="{bc}"/>')
-    lines += ["    </ssd:Connections>", "  </ssd:System>",
-              f'  <ssd:DefaultExperiment startTime="0" stopTime="{case.duration!r}"/>',
-              "</ssd:SystemStructureDescription>", ""]
+    lines += [
+        "    </ssd:Connections>",
+        "  </ssd:System>",
+        f'  <ssd:DefaultExperiment startTime="0" stopTime="{case.duration!r}"/>',
+        "</ssd:SystemStructureDescription>",
+        "",
+    ]
     return "\n".join(lines)
 
 
-def build_ssp(case: "Case", path: Path, fmu_directory: Path | None = None) -> Path:
+def build_ssp(case: Case, path: Path, fmu_directory: Path | None = None) -> Path:
     """Write the SSP of `case` to `path` (FMI 2.0 FMUs: fmpy's SSP runner takes FMI 1/2)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -126,18 +156,19 @@ def build_ssp(case: "Case", path: Path, fmu_directory: Path | None = None) -> Pa
     return path
 
 
-def simulate_case_ssp(case: "Case", ssp_path: Path):
+def simulate_case_ssp(case: Case, ssp_path: Path):
     """Run the SSP with fmpy.ssp.simulate_ssp for the case's duration and period."""
     from fmpy.ssp.simulation import simulate_ssp
 
     try:
-        return simulate_ssp(str(ssp_path), stop_time=case.duration, step_size=case.controller.period,
-                            parameter_set=parameter_set(case))
+        return simulate_ssp(
+            str(ssp_path), stop_time=case.duration, step_size=case.controller.period, parameter_set=parameter_set(case)
+        )
     except Exception as exc:  # fmpy raises bare Exceptions
         raise BackendError(f"simulating the SSP {ssp_path} failed: {exc}") from exc
 
 
-def ssp_outcome(case: "Case", result) -> dict:
+def ssp_outcome(case: Case, result) -> dict:
     """Goal reached and, per segment, the direction travelled, from an SSP run's records."""
     from .metrics import Trajectory, evaluate
 
@@ -156,14 +187,22 @@ def ssp_outcome(case: "Case", result) -> dict:
     goal_step = int(np.argmax(goal)) if goal.any() else None
     n = len(x) if goal_step is None else goal_step + 1
     period = case.controller.period
-    traj = Trajectory(period=period, t=np.arange(n) * period, x=x[:n], y=y[:n], theta=th[:n], v=v[:n], omega=w[:n],
-                      active=np.maximum(act[:n], 0), goal_step=goal_step)
+    traj = Trajectory(
+        period=period,
+        t=np.arange(n) * period,
+        x=x[:n],
+        y=y[:n],
+        theta=th[:n],
+        v=v[:n],
+        omega=w[:n],
+        active=np.maximum(act[:n], 0),
+        goal_step=goal_step,
+    )
     metrics = evaluate(case.segments, traj, case.controller.switch_radius)
-    return {"goal_reached": metrics.goal_reached, "directions": [s.direction for s in metrics.segments],
-            "metrics": metrics}
+    return {"goal_reached": metrics.goal_reached, "directions": [s.direction for s in metrics.segments], "metrics": metrics}
 
 
-def export_cross_check(case: "Case", directory: Path, model: str = "TFLController") -> list[Path]:
+def export_cross_check(case: Case, directory: Path, model: str = "TFLController") -> list[Path]:
     """FMI Cross-Check style files for `case` (inputs from the Python controller's kinematic run).
 
     `_in.csv` holds the pose per communication point, `_ref.csv` the outputs the Python
@@ -191,8 +230,13 @@ def export_cross_check(case: "Case", directory: Path, model: str = "TFLControlle
             break
         pose = plant.step(v, w)
     stop = rows_ref[-1][0]
-    paths = [directory / f"{model}_in.csv", directory / f"{model}_ref.csv", directory / f"{model}_ref.opt",
-             directory / f"{model}_parameters.csv", directory / "README.txt"]
+    paths = [
+        directory / f"{model}_in.csv",
+        directory / f"{model}_ref.csv",
+        directory / f"{model}_ref.opt",
+        directory / f"{model}_parameters.csv",
+        directory / "README.txt",
+    ]
     with open(paths[0], "w", newline="") as f:
         w_ = csv.writer(f)
         w_.writerow(["time", "x", "y", "theta"])
@@ -201,8 +245,7 @@ def export_cross_check(case: "Case", directory: Path, model: str = "TFLControlle
         w_ = csv.writer(f)
         w_.writerow(["time", "v", "omega", "cross_track_error", "active_segment", "goal_reached"])
         w_.writerows([[repr(r[0]), repr(r[1]), repr(r[2]), repr(r[3]), str(r[4]), str(r[5])] for r in rows_ref])
-    paths[2].write_text(
-        f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {period!r}\nRelTol, 1e-9\n", encoding="utf-8")
+    paths[2].write_text(f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {period!r}\nRelTol, 1e-9\n", encoding="utf-8")
     with open(paths[3], "w", newline="") as f:
         w_ = csv.writer(f)
         w_.writerow(["name", "value"])
@@ -216,5 +259,6 @@ def export_cross_check(case: "Case", directory: Path, model: str = "TFLControlle
         "that doStep, at t + StepSize, must equal the row of _ref.csv with that time (within\n"
         "RelTol; this FMU reproduces them bit for bit on x86-64). The inputs are the poses of the\n"
         "kinematic unicycle driven by the Python reference controller (harness.controller).\n",
-        encoding="utf-8")
+        encoding="utf-8",
+    )
     return paths

@@ -8,8 +8,9 @@ of the paper predicts. Per run: goal, time to goal, overall deviation, distance 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -142,14 +143,13 @@ def judge(expect, metrics: RunMetrics) -> list[Criterion]:
         )
     if expect.directions is not None:
         for seg, wanted in zip(metrics.segments, expect.directions):
-            criteria.append(
-                Criterion(f"direction[{seg.index}]", wanted, seg.direction, wanted in ("any", seg.direction))
-            )
+            criteria.append(Criterion(f"direction[{seg.index}]", wanted, seg.direction, wanted in ("any", seg.direction)))
     if expect.max_deviation is not None:
         actual = metrics.max_deviation
         criteria.append(
             Criterion(
-                "max_deviation", f"<= {expect.max_deviation:g}",
+                "max_deviation",
+                f"<= {expect.max_deviation:g}",
                 None if actual is None else round(actual, 6),
                 actual is not None and actual <= expect.max_deviation,
             )
@@ -158,7 +158,9 @@ def judge(expect, metrics: RunMetrics) -> list[Criterion]:
         actual = metrics.time_to_goal
         criteria.append(
             Criterion(
-                "time_to_goal", f"<= {expect.time_to_goal_max:g}", actual,
+                "time_to_goal",
+                f"<= {expect.time_to_goal_max:g}",
+                actual,
                 actual is not None and actual <= expect.time_to_goal_max,
             )
         )

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
@@ -42,8 +42,16 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     span = 2.0 * (abs(xlim[1] - xlim[0]) + abs(ylim[1] - ylim[0]))
     for seg in case.segments:
         (x0, y0), (x1, y1) = seg.start, seg.end
-        ax.plot([x0 - span * seg.mx, x1 + span * seg.mx], [y0 - span * seg.my, y1 + span * seg.my],
-                color="0.75", lw=0.6, ls="-", zorder=1, scalex=False, scaley=False)
+        ax.plot(
+            [x0 - span * seg.mx, x1 + span * seg.mx],
+            [y0 - span * seg.my, y1 + span * seg.my],
+            color="0.75",
+            lw=0.6,
+            ls="-",
+            zorder=1,
+            scalex=False,
+            scaley=False,
+        )
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)

@@ -4,7 +4,8 @@ so that the kinematic core runs without importing MuJoCo or fmpy."""
 from __future__ import annotations
 
 import importlib
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from .errors import BackendError
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 from rich.console import Console
 from rich.table import Table
@@ -78,12 +79,27 @@ def run_lengths(words: Sequence[str]) -> str:
 
 def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table:
     table = Table(title=title)
-    for col in ("case", "fidelity", "controller", "result", "goal", "time to goal (s)", "max dev (m)", "directions", "failed criteria"):
+    for col in (
+        "case",
+        "fidelity",
+        "controller",
+        "result",
+        "goal",
+        "time to goal (s)",
+        "max dev (m)",
+        "directions",
+        "failed criteria",
+    ):
         table.add_column(col, no_wrap=col in ("case", "fidelity"))
     for r in rows:
         table.add_row(
-            r["scenario"], r.get("fidelity", "-"), r.get("controller", "-"), r["result"],
-            fmt(r.get("goal_reached")), fmt(r.get("time_to_goal")), fmt(r.get("max_deviation")),
+            r["scenario"],
+            r.get("fidelity", "-"),
+            r.get("controller", "-"),
+            r["result"],
+            fmt(r.get("goal_reached")),
+            fmt(r.get("time_to_goal")),
+            fmt(r.get("max_deviation")),
             run_lengths([s["direction"] for s in r.get("segments", [])]),
             r.get("failed", ""),
         )

@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 # The GL back-end is chosen when mujoco is first imported: with no display, ask for EGL.
 if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
@@ -110,8 +110,12 @@ def _add_disc(scene: mujoco.MjvScene, centre, radius: float, rgba) -> None:
         return
     geom = scene.geoms[scene.ngeom]
     mujoco.mjv_initGeom(
-        geom, mujoco.mjtGeom.mjGEOM_CYLINDER, np.array([radius, 0.0006, 0.0]),
-        np.array([centre[0], centre[1], _LINE_Z]), np.eye(3).ravel(), np.asarray(rgba, np.float32),
+        geom,
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+        np.array([radius, 0.0006, 0.0]),
+        np.array([centre[0], centre[1], _LINE_Z]),
+        np.eye(3).ravel(),
+        np.asarray(rgba, np.float32),
     )
     geom.category = mujoco.mjtCatBit.mjCAT_DECOR
     scene.ngeom += 1
@@ -136,8 +140,9 @@ def _decorate(scene, case, trail: np.ndarray, width: float) -> None:
                 _add_segment(scene, a, b, 0.6 * width, (0.85, 0.1, 0.1, 1.0), _TRAIL_Z)
 
 
-def render_frames(case, model: mujoco.MjModel, qpos_frames: Sequence[np.ndarray], times: Sequence[float],
-                  width: int = 1024, height: int = 576) -> list[np.ndarray]:
+def render_frames(
+    case, model: mujoco.MjModel, qpos_frames: Sequence[np.ndarray], times: Sequence[float], width: int = 1024, height: int = 576
+) -> list[np.ndarray]:
     """RGB frames of the recorded states, from a camera that follows the base."""
     reason = gl_unavailable_reason()
     if reason:
@@ -181,8 +186,9 @@ def write_video(frames: Sequence[np.ndarray], target: str | Path, fps: float) ->
         small = [f[::2, ::2] for f in frames[::2]]
         imageio.mimsave(target, small, duration=1000.0 * 2 / fps, loop=0)
     else:
-        with imageio.get_writer(target, fps=fps, codec="libx264", quality=7, macro_block_size=8,
-                                ffmpeg_log_level="error", pixelformat="yuv420p") as writer:
+        with imageio.get_writer(
+            target, fps=fps, codec="libx264", quality=7, macro_block_size=8, ffmpeg_log_level="error", pixelformat="yuv420p"
+        ) as writer:
             for f in frames:
                 writer.append_data(f)
     return target
@@ -202,8 +208,15 @@ def check_target(target: str | Path, fidelity: str | None, levels: Sequence[str]
         raise RenderingUnavailable(reason)
 
 
-def make_video(case, fidelity: str, target: str | Path, backend: str = "python",
-               width: int = 1024, height: int = 576, speed: float | None = None) -> Path:
+def make_video(
+    case,
+    fidelity: str,
+    target: str | Path,
+    backend: str = "python",
+    width: int = 1024,
+    height: int = 576,
+    speed: float | None = None,
+) -> Path:
     """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif)."""
     from .backends import make_controller
     from .plants import make_plant

@@ -60,8 +60,15 @@ def test_every_shipped_case_loads_and_validates_against_the_published_schema():
 
 def test_library_has_the_required_scenarios():
     names = {f.stem for f in case_files(SHIPPED)}
-    for must in ("paper_fig56_simulation_obtuse", "paper_fig7_kobuki_obtuse", "paper_fig8_kobuki_acute",
-                 "straight_lateral_offset", "zigzag_60deg", "closed_pentagon", "long_path_60_waypoints"):
+    for must in (
+        "paper_fig56_simulation_obtuse",
+        "paper_fig7_kobuki_obtuse",
+        "paper_fig8_kobuki_acute",
+        "straight_lateral_offset",
+        "zigzag_60deg",
+        "closed_pentagon",
+        "long_path_60_waypoints",
+    ):
         assert must in names
     for deg in (30, 60, 85, 89, 91, 95, 120, 150, 179):
         assert {f"turn_{deg:03d}_left", f"turn_{deg:03d}_right"} <= names

@@ -42,7 +42,17 @@ def test_run_json_to_stdout_has_the_documented_fields(capsys):
     runs = json.loads(capsys.readouterr().out)
     assert isinstance(runs, list) and len(runs) == 1
     run = runs[0]
-    for key in ("scenario", "fidelity", "controller", "passed", "goal_reached", "time_to_goal", "max_deviation", "segments", "criteria"):
+    for key in (
+        "scenario",
+        "fidelity",
+        "controller",
+        "passed",
+        "goal_reached",
+        "time_to_goal",
+        "max_deviation",
+        "segments",
+        "criteria",
+    ):
         assert key in run
     assert run["scenario"] == "paper_fig7_kobuki_obtuse" and run["controller"] == "python"
     assert [s["direction"] for s in run["segments"]] == ["forward", "reversed"]

@@ -11,7 +11,9 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "fmu" / "cross-check" / "paper_fig8_kobuki_acute"
 
 
-@pytest.mark.parametrize("name", ["TFLController_in.csv", "TFLController_ref.csv", "TFLController_ref.opt", "TFLController_parameters.csv"])
+@pytest.mark.parametrize(
+    "name", ["TFLController_in.csv", "TFLController_ref.csv", "TFLController_ref.opt", "TFLController_parameters.csv"]
+)
 def test_shipped_cross_check_files_match_a_fresh_export(tmp_path, name):
     export_cross_check(load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml"), tmp_path)
     assert (tmp_path / name).read_text() == (SHIPPED / name).read_text(), (

@@ -38,7 +38,6 @@ def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fm
 
 def test_the_comparison_can_fail(fmu_dir):
     """A controller that differs in the 4th digit of k1 is caught."""
-    import dataclasses
 
     from harness.fmu_check import back_to_back
 
@@ -64,6 +63,8 @@ def test_report_largest_difference(capsys):
     """Prints the largest difference found over every shipped case (shown with -s or -rA)."""
     if not WORST:
         pytest.skip("the back-to-back tests did not run")
-    print(f"largest back-to-back position difference: FMI 2.0 {WORST.get(2, float('nan')):.3g} m, "
-          f"FMI 3.0 {WORST.get(3, float('nan')):.3g} m over {len(CASES)} cases")
+    print(
+        f"largest back-to-back position difference: FMI 2.0 {WORST.get(2, float('nan')):.3g} m, "
+        f"FMI 3.0 {WORST.get(3, float('nan')):.3g} m over {len(CASES)} cases"
+    )
     assert max(WORST.values()) <= 1e-9

@@ -40,8 +40,13 @@ class Slave:
         kw = dict(guid=self.md.guid, unzipDirectory=extract(str(path)), modelIdentifier="TFLController", instanceName=name)
         if version == 2:
             from fmpy import calloc, free
-            from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                                   fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+            from fmpy.fmi2 import (
+                FMU2Slave,
+                fmi2CallbackAllocateMemoryTYPE,
+                fmi2CallbackFreeMemoryTYPE,
+                fmi2CallbackFunctions,
+                fmi2CallbackLoggerTYPE,
+            )
 
             self.fmu = FMU2Slave(**kw)
             cb = fmi2CallbackFunctions()
@@ -76,8 +81,14 @@ class Slave:
         self.enter()
         case = case or load_case(FIG8)
         c = case.controller
-        values = dict(k1=c.k1, k2=c.k2, speed=c.speed, switch_radius=c.switch_radius,
-                      omega_max=c.omega_max or 0.0, n_waypoints=len(case.path))
+        values = dict(
+            k1=c.k1,
+            k2=c.k2,
+            speed=c.speed,
+            switch_radius=c.switch_radius,
+            omega_max=c.omega_max or 0.0,
+            n_waypoints=len(case.path),
+        )
         values.update(params)
         for name, value in values.items():
             self.set(name, value)
@@ -332,10 +343,16 @@ def test_100000_random_steps_with_nan_and_huge_values_never_crash_or_give_nan(ve
     try:
         s.init()
         p = "fmi2" if version == 2 else "fmi3"
-        set_, do, get = _raw(s, p + ("SetReal" if version == 2 else "SetFloat64")), _raw(s, p + "DoStep"), \
-            _raw(s, p + ("GetReal" if version == 2 else "GetFloat64"))
+        set_, do, get = (
+            _raw(s, p + ("SetReal" if version == 2 else "SetFloat64")),
+            _raw(s, p + "DoStep"),
+            _raw(s, p + ("GetReal" if version == 2 else "GetFloat64")),
+        )
         comp = c_void_p(s.fmu.component)
-        ivr, ovr = (c_uint * 3)(s.vr["x"], s.vr["y"], s.vr["theta"]), (c_uint * 3)(s.vr["v"], s.vr["omega"], s.vr["cross_track_error"])
+        ivr, ovr = (
+            (c_uint * 3)(s.vr["x"], s.vr["y"], s.vr["theta"]),
+            (c_uint * 3)(s.vr["v"], s.vr["omega"], s.vr["cross_track_error"]),
+        )
         inp, out, n3 = (c_double * 3)(), (c_double * 3)(), c_size_t(3)
         extra = (n3,) if version == 3 else ()
         t, h = c_double(0.0), c_double(0.01)
@@ -387,7 +404,7 @@ def test_10000_instantiate_free_cycles(version):
         if version == 2:
             inst = s.fmu._functions["fmi2Instantiate"]
             free = s.fmu._functions["fmi2FreeInstance"]
-            for i in range(10_000):
+            for _ in range(10_000):
                 c = inst(b"cycle", 1, guid, b"", ctypes.byref(s._cb), 0, 0)
                 assert c
                 free(c)
@@ -398,7 +415,7 @@ def test_10000_instantiate_free_cycles(version):
             free = s.fmu._functions["fmi3FreeInstance"]
             logger = fmi3LogMessageCallback(lambda e, st, c, m: None)
             no_update = fmi3IntermediateUpdateCallback()
-            for i in range(10_000):
+            for _ in range(10_000):
                 c = inst(b"cycle", guid, b"", False, False, False, False, None, 0, None, logger, no_update)
                 assert c
                 free(c)

@@ -37,8 +37,9 @@ def test_ssp_reproduces_the_kinematic_outcome_of_the_paper_cases(name, fmu_dir, 
     assert outcome["directions"] == [s.direction for s in python.segments]
     expect = case.expectation_for("kinematic")
     if expect.directions:
-        assert [d for d, e in zip(outcome["directions"], expect.directions) if e != "any"] == \
-            [e for e in expect.directions if e != "any"]
+        assert [d for d, e in zip(outcome["directions"], expect.directions) if e != "any"] == [
+            e for e in expect.directions if e != "any"
+        ]
 
 
 def test_ssd_validates_against_the_ssp_schema(fmu_dir, tmp_path):

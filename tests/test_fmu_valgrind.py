@@ -10,8 +10,13 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
-SOURCES = [ROOT / "fmu/src/tfl_core.c", ROOT / "fmu/src/instance.c", ROOT / "fmu/src/fmi2Functions.c",
-           ROOT / "fmu/TFLController/model.c", ROOT / "tests/c/fmu2_driver.c"]
+SOURCES = [
+    ROOT / "fmu/src/tfl_core.c",
+    ROOT / "fmu/src/instance.c",
+    ROOT / "fmu/src/fmi2Functions.c",
+    ROOT / "fmu/TFLController/model.c",
+    ROOT / "tests/c/fmu2_driver.c",
+]
 
 
 @pytest.fixture(scope="module")
@@ -20,9 +25,28 @@ def driver(tmp_path_factory) -> Path:
     if not cc:
         pytest.skip("no C compiler (gcc/cc) on this machine")
     exe = tmp_path_factory.mktemp("driver") / "fmu2_driver"
-    subprocess.run([cc, "-std=c99", "-g", "-O1", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror",
-                    f"-I{ROOT / 'fmu/src'}", f"-I{ROOT / 'fmu/TFLController'}", f"-I{HEADERS}",
-                    *map(str, SOURCES), "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            cc,
+            "-std=c99",
+            "-g",
+            "-O1",
+            "-ffp-contract=off",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{ROOT / 'fmu/src'}",
+            f"-I{ROOT / 'fmu/TFLController'}",
+            f"-I{HEADERS}",
+            *map(str, SOURCES),
+            "-o",
+            str(exe),
+            "-lm",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     return exe
 
 
@@ -36,7 +60,19 @@ def test_valgrind_finds_no_leak_or_invalid_access(driver):
     valgrind = shutil.which("valgrind")
     if not valgrind:
         pytest.skip("valgrind is not installed on this machine")
-    proc = subprocess.run([valgrind, "--error-exitcode=1", "--leak-check=full", "--errors-for-leak-kinds=all",
-                           "--track-origins=yes", "-q", str(driver)], capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [
+            valgrind,
+            "--error-exitcode=1",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=all",
+            "--track-origins=yes",
+            "-q",
+            str(driver),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "all checks passed" in proc.stdout

@@ -16,8 +16,15 @@ def traj(points, active, goal_step=None, period=0.1):
     pts = np.asarray(points, dtype=float)
     n = len(pts)
     return Trajectory(
-        period=period, t=np.arange(n) * period, x=pts[:, 0], y=pts[:, 1], theta=pts[:, 2],
-        v=np.ones(n), omega=np.zeros(n), active=np.asarray(active), goal_step=goal_step,
+        period=period,
+        t=np.arange(n) * period,
+        x=pts[:, 0],
+        y=pts[:, 1],
+        theta=pts[:, 2],
+        v=np.ones(n),
+        omega=np.zeros(n),
+        active=np.asarray(active),
+        goal_step=goal_step,
     )
 
 

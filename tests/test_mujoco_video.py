@@ -54,7 +54,9 @@ def test_gif(tmp_path):
 
 
 def test_video_needs_a_mujoco_level(tmp_path, capsys):
-    rc = main(["run", str(CASES / "paper_fig7_kobuki_obtuse.yaml"), "--fidelity", "kinematic", "--video", str(tmp_path / "x.mp4")])
+    rc = main(
+        ["run", str(CASES / "paper_fig7_kobuki_obtuse.yaml"), "--fidelity", "kinematic", "--video", str(tmp_path / "x.mp4")]
+    )
     assert rc == 2
     assert "needs a MuJoCo level" in capsys.readouterr().err
 

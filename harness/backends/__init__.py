@@ -35,6 +35,6 @@ class Controller(Protocol):
         """Release what the back-end holds (an FMU instance, a library)."""
 
 
-def make_controller(backend: str, case: "Case") -> Controller:
+def make_controller(backend: str, case: Case) -> Controller:
     """The controller of back-end `backend` for `case`."""
     return resolve(_FACTORIES, backend, "controller back-end")(case)

@@ -10,7 +10,6 @@ arrays prepared once, so the FMU-in-the-loop run costs little more than the Pyth
 from __future__ import annotations
 
 import atexit
-import ctypes
 import shutil
 from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 from pathlib import Path
@@ -56,11 +55,9 @@ def load_fmu(path: Path):
 class FMUController:
     """The supervised TFL controller of the FMU, one instance per controller."""
 
-    def __init__(self, case: "Case", fmi_version: int, path: Path | None = None, instance_name: str = "controller"):
+    def __init__(self, case: Case, fmi_version: int, path: Path | None = None, instance_name: str = "controller"):
         if len(case.path) > WP_MAX:
-            raise BackendError(
-                f"{case.source}: path: {len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}"
-            )
+            raise BackendError(f"{case.source}: path: {len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
         self.case = case
         self.fmi_version = fmi_version
         self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL)
@@ -83,13 +80,19 @@ class FMUController:
         from fmpy.fmi1 import FMICallException
 
         co = self.md.coSimulation
-        kwargs = dict(guid=self.md.guid, unzipDirectory=self.unzipdir, modelIdentifier=co.modelIdentifier,
-                      instanceName=instance_name)
+        kwargs = dict(
+            guid=self.md.guid, unzipDirectory=self.unzipdir, modelIdentifier=co.modelIdentifier, instanceName=instance_name
+        )
         try:
             if self.fmi_version == 2:
-                from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-                from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
                 from fmpy import calloc, free
+                from fmpy.fmi2 import (
+                    FMU2Slave,
+                    fmi2CallbackAllocateMemoryTYPE,
+                    fmi2CallbackFreeMemoryTYPE,
+                    fmi2CallbackFunctions,
+                    fmi2CallbackLoggerTYPE,
+                )
 
                 slave = FMU2Slave(**kwargs)
                 cb = fmi2CallbackFunctions()
@@ -116,7 +119,10 @@ class FMUController:
     def _parameters(self) -> tuple[dict[str, float], dict[str, int]]:
         c = self.case.controller
         reals = {
-            "k1": c.k1, "k2": c.k2, "speed": c.speed, "switch_radius": c.switch_radius,
+            "k1": c.k1,
+            "k2": c.k2,
+            "speed": c.speed,
+            "switch_radius": c.switch_radius,
             "omega_max": 0.0 if c.omega_max is None else c.omega_max,  # 0: unsaturated
         }
         s = self.case.initial_state
@@ -177,8 +183,11 @@ class FMUController:
         self._goal_vr = (c_uint * 1)(v["goal_reached"])
         self._n1, self._n3 = c_size_t(1), c_size_t(3)
         self._t, self._h = c_double(0.0), c_double(self.period)
-        self._set, self._do, self._get = raw("SetFloat64" if prefix == "fmi3" else "SetReal"), raw("DoStep"), \
-            raw("GetFloat64" if prefix == "fmi3" else "GetReal")
+        self._set, self._do, self._get = (
+            raw("SetFloat64" if prefix == "fmi3" else "SetReal"),
+            raw("DoStep"),
+            raw("GetFloat64" if prefix == "fmi3" else "GetReal"),
+        )
         self._get_int = raw("GetInt32" if prefix == "fmi3" else "GetInteger")
         self._get_bool = raw("GetBoolean")
         if self.fmi_version == 2:
@@ -189,8 +198,16 @@ class FMUController:
             self._goal = (c_bool * 1)()
             self._flags = [c_bool(False) for _ in range(3)]
             self._last = c_double(0.0)
-            self._do_args = (self._comp, self._t, self._h, c_bool(False), byref(self._flags[0]),
-                             byref(self._flags[1]), byref(self._flags[2]), byref(self._last))
+            self._do_args = (
+                self._comp,
+                self._t,
+                self._h,
+                c_bool(False),
+                byref(self._flags[0]),
+                byref(self._flags[1]),
+                byref(self._flags[2]),
+                byref(self._last),
+            )
         if self.fmi_version == 2:
             self._set_args = (self._comp, self._in_vr, self._n3, self._in)
             self._get_args = (self._comp, self._out_vr, self._n3, self._out)
@@ -222,8 +239,13 @@ class FMUController:
         i[1] = y
         i[2] = theta
         self._t.value = self._k * self.period  # time counted in steps, never accumulated
-        if self._set(*self._set_args) > 1 or self._do(*self._do_args) > 1 or self._get(*self._get_args) > 1 \
-                or self._get_int(*self._act_args) > 1 or self._get_bool(*self._goal_args) > 1:
+        if (
+            self._set(*self._set_args) > 1
+            or self._do(*self._do_args) > 1
+            or self._get(*self._get_args) > 1
+            or self._get_int(*self._act_args) > 1
+            or self._get_bool(*self._goal_args) > 1
+        ):
             raise BackendError(self._failure(f"the FMU failed at step {self._k} (pose {x!r}, {y!r}, {theta!r})"))
         self._k += 1
         o = self._out
@@ -246,9 +268,9 @@ class FMUController:
             pass
 
 
-def make_fmu2_controller(case: "Case") -> FMUController:
+def make_fmu2_controller(case: Case) -> FMUController:
     return FMUController(case, 2)
 
 
-def make_fmu3_controller(case: "Case") -> FMUController:
+def make_fmu3_controller(case: Case) -> FMUController:
     return FMUController(case, 3)

@@ -33,5 +33,5 @@ class PythonController:
         pass
 
 
-def make_controller(case: "Case") -> PythonController:
+def make_controller(case: Case) -> PythonController:
     return PythonController(case.segments, case.controller)

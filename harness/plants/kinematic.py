@@ -49,6 +49,6 @@ class KinematicPlant:
         pass
 
 
-def make_plant(case: "Case", fidelity: str = "kinematic") -> KinematicPlant:
+def make_plant(case: Case, fidelity: str = "kinematic") -> KinematicPlant:
     s = case.initial_state
     return KinematicPlant(s.x, s.y, s.heading, case.controller.period)

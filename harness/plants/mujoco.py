@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -51,9 +52,7 @@ _SETTLE_TIME = 0.5
 _HALF_BIAS = 0.5 * km.WHEEL_SEPARATION
 
 _WARNING_NAMES = {
-    int(value): name.removeprefix("mjWARN_")
-    for name, value in mujoco.mjtWarning.__members__.items()
-    if name != "mjNWARNING"
+    int(value): name.removeprefix("mjWARN_") for name, value in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
 }
 
 
@@ -297,7 +296,7 @@ class MujocoPlant:
         pass
 
 
-def make_plant(case: "Case", fidelity: str) -> MujocoPlant:
+def make_plant(case: Case, fidelity: str) -> MujocoPlant:
     """The plant of MuJoCo level `fidelity` for `case`."""
     params = level_params(fidelity, case.plant, case.source)
     model = km.build_model(km.ModelOptions(ideal=fidelity == "mujoco-ideal", friction=params.friction, payload=params.payload))
