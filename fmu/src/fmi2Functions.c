@@ -7,8 +7,6 @@
  * and fmi2FreeInstance lead on. What the FMU does not support logs and returns fmi2Error.
  */
 #include <stdlib.h>
-#include <string.h>
-#include <math.h>
 #include "fmi2Functions.h"
 #include "model.h"
 
@@ -36,7 +34,7 @@
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
-    if (!arrays(comp, function, nvr, vr, value)) return finish(comp, Error);
+    if (!checkArrays(comp, function, nvr, vr, value)) return finish(comp, Error);
 
 /* An error status moves the instance to the error state (FMI 2.0, Sec. 2.1.3). */
 static fmi2Status finish(ModelInstance *comp, Status status) {
@@ -57,14 +55,6 @@ static void fmi2_log(ModelInstance *comp, Status status, const char *category, c
     if (logger) logger(comp->environment, comp->instanceName, (fmi2Status)status, category, message);
 }
 
-static int arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
-    if (n > 0 && (!vr || !value)) {
-        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
-        return 0;
-    }
-    return 1;
-}
-
 /* ---------------------------------------------------------------- common functions */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
@@ -73,65 +63,30 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    size_t i;
     BEGIN("fmi2SetDebugLogging", MASK_fmi2SetDebugLogging)
-    for (i = 0; i < nCategories; i++) {
-        if (!categories || !categories[i] ||
-            (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
-            logError(comp, "fmi2SetDebugLogging: expected category logEvents or logStatusError but got %s",
-                     categories && categories[i] ? categories[i] : "NULL");
-            return fmi2Error;
-        }
-    }
-    comp->loggingOn = loggingOn ? 1 : 0;
+    /* An unknown category is an error that leaves the instance's state as it was. */
+    if (!instance_set_debug_logging(comp, "fmi2SetDebugLogging", loggingOn, nCategories, categories)) return fmi2Error;
     return fmi2OK;
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-    ModelInstance tmp;
-    ModelInstance *comp;
+    ModelInstance logger;
     (void)fmuResourceLocation;
     (void)visible;
+    /* FMI 2.0 requires the logger: without one, NULL and nothing logged. */
     if (!functions || !functions->logger) return NULL;
-    memset(&tmp, 0, sizeof tmp);
-    tmp.instanceName = (char *)(instanceName ? instanceName : "?");
-    tmp.log = fmi2_log;
-    tmp.logCallback = (void (*)(void))functions->logger;
-    tmp.environment = functions->componentEnvironment;
-    if (!instanceName || !*instanceName) {
-        logError(&tmp, "fmi2Instantiate: expected a non-empty instance name");
+    if (!instance_prepare(&logger, "fmi2Instantiate", instanceName, fmi2_log, (void (*)(void))functions->logger,
+                          functions->componentEnvironment))
         return NULL;
-    }
     if (fmuType != fmi2CoSimulation) {
-        logError(&tmp, "fmi2Instantiate: expected fmuType fmi2CoSimulation (1) but got %d: this FMU does not "
+        logError(&logger, "fmi2Instantiate: expected fmuType fmi2CoSimulation (1) but got %d: this FMU does not "
                  "implement model exchange", (int)fmuType);
         return NULL;
     }
-    if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
-        logError(&tmp, "fmi2Instantiate: expected GUID %s but got %s", INSTANTIATION_TOKEN, fmuGUID ? fmuGUID : "NULL");
-        return NULL;
-    }
-    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
-    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
-    if (!comp || !comp->instanceName) {
-        free(comp);
-        logError(&tmp, "fmi2Instantiate: out of memory");
-        return NULL;
-    }
-    strcpy(comp->instanceName, instanceName);
-    comp->fmiVersion = 2;
-    comp->loggingOn = loggingOn ? 1 : 0;
-    comp->log = fmi2_log;
-    comp->logCallback = (void (*)(void))functions->logger;
-    comp->environment = functions->componentEnvironment;
-    comp->s.state = Instantiated;
-    comp->s.startTime = 0.0;
-    comp->s.time = 0.0;
-    model_defaults(&comp->s.data);
-    logEvent(comp, "fmi2Instantiate: instance %s of %s", instanceName, MODEL_IDENTIFIER_STRING);
-    return comp;
+    if (!instance_check_token(&logger, "fmi2Instantiate", "GUID", fmuGUID)) return NULL;
+    return instance_new(&logger, "fmi2Instantiate", instanceName, 2, loggingOn);
 }
 
 void fmi2FreeInstance(fmi2Component c) {
@@ -181,10 +136,7 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN("fmi2Reset", MASK_fmi2Reset)
-    comp->s.state = Instantiated;
-    comp->s.startTime = 0.0;
-    comp->s.time = 0.0;
-    model_defaults(&comp->s.data);
+    instance_reset(comp);
     return fmi2OK;
 }
 
@@ -354,22 +306,9 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    Status status;
-    double t = currentCommunicationPoint, h = communicationStepSize;
     BEGIN("fmi2DoStep", MASK_fmi2DoStep)
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!(h > 0.0) || !(h - h == 0.0)) {
-        logError(comp, "fmi2DoStep: expected a finite communicationStepSize > 0 but got %g", h);
-        return finish(comp, Error);
-    }
-    if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
-        logError(comp, "fmi2DoStep: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g",
-                 comp->s.time, t);
-        return finish(comp, Error);
-    }
-    status = model_do_step(comp, h);
-    if (status <= Warning) comp->s.time = t + h;
-    return finish(comp, status);
+    return finish(comp, instance_do_step(comp, "fmi2DoStep", currentCommunicationPoint, communicationStepSize));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {

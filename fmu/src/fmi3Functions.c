@@ -7,8 +7,6 @@
  * derivatives are not supported: those functions log and return fmi3Error.
  */
 #include <stdlib.h>
-#include <string.h>
-#include <math.h>
 #include "fmi3Functions.h"
 #include "model.h"
 
@@ -28,7 +26,7 @@
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
-    if (!arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
+    if (!checkArrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
 
 static fmi3Status finish(ModelInstance *comp, Status status) {
     if (status >= Error) comp->s.state = ModelError;
@@ -46,14 +44,6 @@ static fmi3Status unsupported(fmi3Instance instance, const char *function, const
 static void fmi3_log(ModelInstance *comp, Status status, const char *category, const char *message) {
     fmi3LogMessageCallback logger = (fmi3LogMessageCallback)comp->logCallback;
     if (logger) logger(comp->environment, (fmi3Status)status, category, message);
-}
-
-static int arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
-    if (n > 0 && (!vr || !value)) {
-        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
-        return 0;
-    }
-    return 1;
 }
 
 static fmi3Status count_values(ModelInstance *comp, const char *function, size_t used, size_t nValues, Status status) {
@@ -78,17 +68,9 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    size_t i;
     BEGIN("fmi3SetDebugLogging", ANY_STATE)
-    for (i = 0; i < nCategories; i++) {
-        if (!categories || !categories[i] ||
-            (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
-            logError(comp, "fmi3SetDebugLogging: expected category logEvents or logStatusError but got %s",
-                     categories && categories[i] ? categories[i] : "NULL");
-            return fmi3Error;
-        }
-    }
-    comp->loggingOn = loggingOn ? 1 : 0;
+    /* An unknown category is an error that leaves the instance's state as it was. */
+    if (!instance_set_debug_logging(comp, "fmi3SetDebugLogging", loggingOn, nCategories, categories)) return fmi3Error;
     return fmi3OK;
 }
 
@@ -111,50 +93,25 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3InstanceEnvironment instanceEnvironment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    ModelInstance tmp;
-    ModelInstance *comp;
+    ModelInstance logger;
     (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
     (void)intermediateUpdate;
-    memset(&tmp, 0, sizeof tmp);
-    tmp.instanceName = (char *)(instanceName ? instanceName : "?");
-    tmp.log = fmi3_log;
-    tmp.logCallback = (void (*)(void))logMessage;
-    tmp.environment = instanceEnvironment;
-    if (!instanceName || !*instanceName) {
-        logError(&tmp, "fmi3InstantiateCoSimulation: expected a non-empty instance name");
+    /* FMI 3.0 allows a NULL logMessage: the checks below then fail silently. */
+    if (!instance_prepare(&logger, "fmi3InstantiateCoSimulation", instanceName, fmi3_log,
+                          (void (*)(void))logMessage, instanceEnvironment))
         return NULL;
-    }
-    if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
-        logError(&tmp, "fmi3InstantiateCoSimulation: expected instantiationToken %s but got %s", INSTANTIATION_TOKEN,
-                 instantiationToken ? instantiationToken : "NULL");
+    if (!instance_check_token(&logger, "fmi3InstantiateCoSimulation", "instantiationToken", instantiationToken))
         return NULL;
-    }
     if (eventModeUsed) {
-        logError(&tmp, "fmi3InstantiateCoSimulation: expected eventModeUsed = false (hasEventMode is false)");
+        logError(&logger, "fmi3InstantiateCoSimulation: expected eventModeUsed = false (hasEventMode is false)");
         return NULL;
     }
     if (nRequiredIntermediateVariables > 0) {
-        logError(&tmp, "fmi3InstantiateCoSimulation: expected no required intermediate variables but got %zu",
+        logError(&logger, "fmi3InstantiateCoSimulation: expected no required intermediate variables but got %zu",
                  nRequiredIntermediateVariables);
         return NULL;
     }
-    comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
-    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
-    if (!comp || !comp->instanceName) {
-        free(comp);
-        logError(&tmp, "fmi3InstantiateCoSimulation: out of memory");
-        return NULL;
-    }
-    strcpy(comp->instanceName, instanceName);
-    comp->fmiVersion = 3;
-    comp->loggingOn = loggingOn ? 1 : 0;
-    comp->log = fmi3_log;
-    comp->logCallback = (void (*)(void))logMessage;
-    comp->environment = instanceEnvironment;
-    comp->s.state = Instantiated;
-    model_defaults(&comp->s.data);
-    logEvent(comp, "fmi3InstantiateCoSimulation: instance %s of %s", instanceName, MODEL_IDENTIFIER_STRING);
-    return comp;
+    return instance_new(&logger, "fmi3InstantiateCoSimulation", instanceName, 3, loggingOn);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -216,10 +173,7 @@ fmi3Status fmi3Terminate(fmi3Instance instance) {
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
     BEGIN("fmi3Reset", Instantiated | InitializationMode | StepMode | Terminated | ModelError)
-    comp->s.state = Instantiated;
-    comp->s.startTime = 0.0;
-    comp->s.time = 0.0;
-    model_defaults(&comp->s.data);
+    instance_reset(comp);
     return fmi3OK;
 }
 
@@ -569,7 +523,6 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     Status status;
-    double t = currentCommunicationPoint, h = communicationStepSize;
     BEGIN("fmi3DoStep", StepMode)
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!eventHandlingNeeded || !terminateSimulation || !earlyReturn || !lastSuccessfulTime) {
@@ -580,20 +533,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = comp->s.time;
-    if (!(h > 0.0) || !(h - h == 0.0)) {
-        logError(comp, "fmi3DoStep: expected a finite communicationStepSize > 0 but got %g", h);
-        return finish(comp, Error);
-    }
-    if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
-        logError(comp, "fmi3DoStep: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g",
-                 comp->s.time, t);
-        return finish(comp, Error);
-    }
-    status = model_do_step(comp, h);
-    if (status <= Warning) {
-        comp->s.time = t + h;
-        *lastSuccessfulTime = comp->s.time;
-    }
+    status = instance_do_step(comp, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    if (status <= Warning) *lastSuccessfulTime = comp->s.time;
     return finish(comp, status);
 }
 

@@ -1,4 +1,5 @@
 /* Model-independent helpers shared by the FMI 2.0 and FMI 3.0 wrappers. */
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -83,6 +84,94 @@ int checkState(ModelInstance *comp, const char *function, int mask) {
              describeMask(mask, expected, sizeof expected), stateName(comp->s.state));
     comp->s.state = ModelError;
     return 0;
+}
+
+int checkArrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
+    if (n > 0 && (!vr || !value)) {
+        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
+        return 0;
+    }
+    return 1;
+}
+
+/* ---------------------------------------------------------------- version-neutral FMI functions */
+
+int instance_set_debug_logging(ModelInstance *comp, const char *function, int loggingOn, size_t nCategories,
+                               const char *const categories[]) {
+    size_t i;
+    for (i = 0; i < nCategories; i++) {
+        if (!categories || !categories[i] ||
+            (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
+            logError(comp, "%s: expected category logEvents or logStatusError but got %s", function,
+                     categories && categories[i] ? categories[i] : "NULL");
+            return 0;
+        }
+    }
+    comp->loggingOn = loggingOn ? 1 : 0;
+    return 1;
+}
+
+void instance_reset(ModelInstance *comp) {
+    comp->s.state = Instantiated;
+    comp->s.startTime = 0.0;
+    comp->s.time = 0.0;
+    model_defaults(&comp->s.data);
+}
+
+Status instance_do_step(ModelInstance *comp, const char *function, double t, double h) {
+    Status status;
+    if (!(h > 0.0) || !(h - h == 0.0)) {
+        logError(comp, "%s: expected a finite communicationStepSize > 0 but got %g", function, h);
+        return Error;
+    }
+    if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
+        logError(comp, "%s: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g", function,
+                 comp->s.time, t);
+        return Error;
+    }
+    status = model_do_step(comp, h);
+    if (status <= Warning) comp->s.time = t + h;
+    return status;
+}
+
+int instance_prepare(ModelInstance *logger, const char *function, const char *instanceName, LogFunction log,
+                     void (*logCallback)(void), void *environment) {
+    memset(logger, 0, sizeof *logger);
+    logger->instanceName = (char *)(instanceName ? instanceName : "?");
+    logger->log = log;
+    logger->logCallback = logCallback;
+    logger->environment = environment;
+    if (!instanceName || !*instanceName) {
+        logError(logger, "%s: expected a non-empty instance name", function);
+        return 0;
+    }
+    return 1;
+}
+
+int instance_check_token(ModelInstance *logger, const char *function, const char *what, const char *token) {
+    if (token && strcmp(token, INSTANTIATION_TOKEN) == 0) return 1;
+    logError(logger, "%s: expected %s %s but got %s", function, what, INSTANTIATION_TOKEN, token ? token : "NULL");
+    return 0;
+}
+
+ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instanceName,
+                            int fmiVersion, int loggingOn) {
+    ModelInstance *comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
+    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
+    if (!comp || !comp->instanceName) {
+        free(comp);
+        logError(logger, "%s: out of memory", function);
+        return NULL;
+    }
+    strcpy(comp->instanceName, instanceName);
+    comp->fmiVersion = fmiVersion;
+    comp->loggingOn = loggingOn ? 1 : 0;
+    comp->log = logger->log;
+    comp->logCallback = logger->logCallback;
+    comp->environment = logger->environment;
+    instance_reset(comp);
+    logEvent(comp, "%s: instance %s of %s", function, instanceName, MODEL_IDENTIFIER_STRING);
+    return comp;
 }
 
 /* ---------------------------------------------------------------- FMU state */

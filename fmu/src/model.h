@@ -10,6 +10,14 @@
 #include <stddef.h>
 #include "config.h"  /* MODEL_IDENTIFIER, INSTANTIATION_TOKEN, ValueReference, ModelData */
 
+/* What instance.c defines is shared by the translation units of one FMU, not exported
+ * from its shared library (only the fmi2/fmi3 functions are). */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(_WIN32) && !defined(__CYGWIN__)
+#define FMU_INTERNAL __attribute__((visibility("hidden")))
+#else
+#define FMU_INTERNAL
+#endif
+
 typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status;
 
 typedef enum {
@@ -45,14 +53,42 @@ typedef struct ModelInstance {
 
 /* Logging (instance.c): errors always, events only when logging is on. The message
  * must not contain a percent sign (an FMI 2.0 logger formats it). */
-void logError(ModelInstance *comp, const char *format, ...);
-void logEvent(ModelInstance *comp, const char *format, ...);
-const char *stateName(ModelState state);
+FMU_INTERNAL void logError(ModelInstance *comp, const char *format, ...);
+FMU_INTERNAL void logEvent(ModelInstance *comp, const char *format, ...);
+FMU_INTERNAL const char *stateName(ModelState state);
 /* "A or B" for a mask of states. */
-const char *describeMask(int mask, char *buffer, size_t size);
+FMU_INTERNAL const char *describeMask(int mask, char *buffer, size_t size);
 /* 1 if the instance is in one of the states of `mask`; else logs "illegal call sequence"
  * with the expected and actual states, moves the instance to the error state and returns 0. */
-int checkState(ModelInstance *comp, const char *function, int mask);
+FMU_INTERNAL int checkState(ModelInstance *comp, const char *function, int mask);
+/* 1 unless n > 0 and an array is NULL (then logs, 0): the arrays of a typed get or set. */
+FMU_INTERNAL int checkArrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value);
+
+/* The version-neutral part of FMI functions (instance.c), the wrappers mapping the result
+ * to their fmi2Status / fmi3Status; messages name `function`, the calling FMI function. */
+/* SetDebugLogging: 1 having set the logging flag when every category is logEvents or
+ * logStatusError; else logs the first other one (or NULL) and returns 0, the flag unchanged. */
+FMU_INTERNAL int instance_set_debug_logging(ModelInstance *comp, const char *function, int loggingOn,
+                                            size_t nCategories, const char *const categories[]);
+/* Reset: back to state Instantiated at time 0 with the model's defaults. */
+FMU_INTERNAL void instance_reset(ModelInstance *comp);
+/* DoStep from t by h: Error (logged) unless h is finite and > 0 and t is the instance's
+ * time (within 1e-9 relative); else the model's step, the time advanced to t + h when that
+ * returns OK or Warning. The wrapper moves the instance to the error state on Error. */
+FMU_INTERNAL Status instance_do_step(ModelInstance *comp, const char *function, double t, double h);
+/* Instantiate: `logger` (on the caller's stack) carries the importer's logger for the
+ * messages logged before the instance exists. instance_prepare fills it in and returns 1
+ * when instanceName is non-empty, else logs and returns 0; instance_check_token returns 1
+ * when token is this model's INSTANTIATION_TOKEN, else logs "expected <what> ..." and 0;
+ * instance_new allocates the instance (name copied, logger's callbacks, state Instantiated
+ * as after instance_reset), logs the instantiation as an event, and returns it, or NULL
+ * (logged) when out of memory. */
+FMU_INTERNAL int instance_prepare(ModelInstance *logger, const char *function, const char *instanceName,
+                                  LogFunction log, void (*logCallback)(void), void *environment);
+FMU_INTERNAL int instance_check_token(ModelInstance *logger, const char *function, const char *what,
+                                      const char *token);
+FMU_INTERNAL ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instanceName,
+                                         int fmiVersion, int loggingOn);
 /* Magic number of a saved FMU state. */
 #define FMU_STATE_MAGIC 0x54464C53u
 typedef struct {
@@ -65,15 +101,17 @@ typedef struct {
  * each returns 1 on success and 0 on failure, having logged why where that function logs,
  * its messages naming `function`. `state` is the importer's fmi2FMUstate / fmi3FMUState. */
 /* `state` if it is a state of this FMU (its magic number and size); else logs, NULL. */
-SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state);
+FMU_INTERNAL SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state);
 /* Saves the instance into *state, allocating a state when *state is NULL. Which non-NULL
  * *state may be overwritten is the wrapper's check, made before this call. */
-int fmu_state_get(ModelInstance *comp, const char *function, void **state);
-int fmu_state_set(ModelInstance *comp, const char *function, const void *state);
-int fmu_state_free(ModelInstance *comp, const char *function, void **state);
-int fmu_state_size(ModelInstance *comp, const char *function, const void *state, size_t *size);
-int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer, size_t size);
-int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size, void **state);
+FMU_INTERNAL int fmu_state_get(ModelInstance *comp, const char *function, void **state);
+FMU_INTERNAL int fmu_state_set(ModelInstance *comp, const char *function, const void *state);
+FMU_INTERNAL int fmu_state_free(ModelInstance *comp, const char *function, void **state);
+FMU_INTERNAL int fmu_state_size(ModelInstance *comp, const char *function, const void *state, size_t *size);
+FMU_INTERNAL int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer,
+                                     size_t size);
+FMU_INTERNAL int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size,
+                                       void **state);
 
 /* Per model (model.c). Variables with a dimension (FMI 3.0) take nValues values from
  * values[*index], advancing *index; scalars take one. */
@@ -90,8 +128,8 @@ Status model_exit_initialization(ModelInstance *comp);
 Status model_do_step(ModelInstance *comp, double h);
 
 /* Helpers for model.c: the state a setter runs in, with a message naming the variable. */
-int settable_parameter(ModelInstance *comp, const char *name);
-int settable_input(ModelInstance *comp, const char *name);
-int finite_value(ModelInstance *comp, const char *name, double value);
+FMU_INTERNAL int settable_parameter(ModelInstance *comp, const char *name);
+FMU_INTERNAL int settable_input(ModelInstance *comp, const char *name);
+FMU_INTERNAL int finite_value(ModelInstance *comp, const char *name, double value);
 
 #endif /* MODEL_H */
