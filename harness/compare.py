@@ -179,18 +179,12 @@ def comparison_table(case, rows: Sequence[LevelComparison]):
 
 def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .report import run_lengths
+    from .plots import directions_label, draw_path, draw_trajectory, finish_path_axes, save
 
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
-    px = [p[0] for p in case.path]
-    py = [p[1] for p in case.path]
-    ax.plot(px, py, "k--", lw=1.2, label="planned path", zorder=2)
-    ax.plot(px, py, "ko", ms=4, zorder=3)
+    draw_path(ax, case)
     styles = {
         "kinematic": ("tab:blue", "-", 2.4),
         "mujoco-ideal": ("tab:orange", "--", 1.6),
@@ -200,31 +194,23 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     ref = next((r for r in results if r.fidelity == REFERENCE_LEVEL), None)
     for r in results:
         color, ls, lw = styles.get(r.fidelity, ("tab:purple", "-", 1.2))
-        tr = r.trajectory
-        label = f"{r.fidelity}: {run_lengths([s.direction for s in r.metrics.segments])}"
-        ax.plot(tr.x, tr.y, color=color, ls=ls, lw=lw, label=label, zorder=4)
-        ax.plot(tr.x[-1], tr.y[-1], marker="x", color=color, ms=7, zorder=5)
+        draw_trajectory(ax, r, f"{r.fidelity}: {directions_label(r)}", color, ls, lw)
         if ref is not None and r is not ref:
-            t = _common_times(tr, ref.trajectory)
-            ax_d.semilogy(t, np.maximum(distance_at_equal_time(tr, ref.trajectory), 1e-6), color=color, ls=ls, label=r.fidelity)
-    s = case.initial_state
-    ax.plot(s.x, s.y, marker="o", color="tab:green", ms=7, zorder=5, label="start")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(True, lw=0.4, alpha=0.6)
-    ax.legend(loc="best", fontsize=7)
-    ax.set_title(case.name + (f"\n{case.reference}" if case.reference else ""), fontsize=10)
+            t = _common_times(r.trajectory, ref.trajectory)
+            ax_d.semilogy(
+                t,
+                np.maximum(distance_at_equal_time(r.trajectory, ref.trajectory), 1e-6),
+                color=color,
+                ls=ls,
+                label=r.fidelity,
+            )
+    finish_path_axes(ax, case)
     ax_d.set_xlabel("t (s)")
     ax_d.set_ylabel(f"distance to {REFERENCE_LEVEL} at equal time (m)")
     ax_d.axhline(0.02, color="0.5", lw=0.8, ls=":", label="2 cm")
     ax_d.grid(True, which="both", lw=0.4, alpha=0.5)
     ax_d.legend(loc="best", fontsize=7)
-    fig.tight_layout()
-    target = Path(target)
-    fig.savefig(target)
-    plt.close(fig)
-    return target
+    return save(fig, target)
 
 
 def cmd_compare(args) -> int:

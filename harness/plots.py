@@ -1,4 +1,8 @@
-"""Figures in the manner of the paper's: the path, the switch circles, the trajectories."""
+"""Figures in the manner of the paper's: the path, the switch circles, the trajectories.
+
+`draw_path`, `draw_trajectory` and `finish_path_axes` are the pieces; `plot_runs` is the
+figure of `tfl-harness run --plot`, and `compare.plot_overlay` builds on the same pieces.
+"""
 
 from __future__ import annotations
 
@@ -13,10 +17,11 @@ from matplotlib.patches import Circle  # noqa: E402
 
 from .report import run_lengths  # noqa: E402
 
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
-def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
-    """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into PNG `target`."""
-    fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
+
+def draw_path(ax, case) -> None:
+    """The planned path, its waypoints (labelled p1, p2, ...) and their switch circles."""
     px = [p[0] for p in case.path]
     py = [p[1] for p in case.path]
     ax.plot(px, py, "k--", lw=1.2, label="planned path", zorder=2)
@@ -25,40 +30,54 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     for i, (x, y) in enumerate(case.path):
         ax.add_patch(Circle((x, y), r, fill=False, ec="tab:gray", lw=0.8, ls=":", zorder=2))
         ax.annotate(f"p{i + 1}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8, color="0.3")
-    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
-    for j, run in enumerate(runs):
-        tr = run.trajectory
-        color = colors[j % len(colors)]
-        dirs = run_lengths([s.direction for s in run.metrics.segments])
-        label = f"{run.fidelity} / {run.backend}: {dirs}"
-        ax.plot(tr.x, tr.y, color=color, lw=1.6, label=label, zorder=4)
-        ax.plot(tr.x[-1], tr.y[-1], marker="x", color=color, ms=8, zorder=5)
+
+
+def draw_trajectory(ax, run, label: str, color: str, ls: str = "-", lw: float = 1.6) -> None:
+    """A run's trajectory (a runner.RunResult), with an x where it ends."""
+    tr = run.trajectory
+    ax.plot(tr.x, tr.y, color=color, ls=ls, lw=lw, label=label, zorder=4)
+    ax.plot(tr.x[-1], tr.y[-1], marker="x", color=color, ms=8, zorder=5)
+
+
+def directions_label(run) -> str:
+    return run_lengths([s.direction for s in run.metrics.segments])
+
+
+def finish_path_axes(ax, case, title: str | None = None) -> None:
+    """Start marker, equal aspect, each segment's whole line, labels, grid, legend."""
     s = case.initial_state
     ax.plot(s.x, s.y, marker="o", color="tab:green", ms=7, zorder=5, label="start")
     ax.set_aspect("equal", adjustable="datalim")
     # Each segment's whole line, faint: TFL attracts to the line, forward or backwards.
-    fig.canvas.draw()
+    ax.figure.canvas.draw()
     xlim, ylim = ax.get_xlim(), ax.get_ylim()
     span = 2.0 * (abs(xlim[1] - xlim[0]) + abs(ylim[1] - ylim[0]))
     for seg in case.segments:
         (x0, y0), (x1, y1) = seg.start, seg.end
-        ax.plot(
-            [x0 - span * seg.mx, x1 + span * seg.mx],
-            [y0 - span * seg.my, y1 + span * seg.my],
-            color="0.75",
-            lw=0.6,
-            ls="-",
-            zorder=1,
-            scalex=False,
-            scaley=False,
-        )
+        xs = [x0 - span * seg.mx, x1 + span * seg.mx]
+        ys = [y0 - span * seg.my, y1 + span * seg.my]
+        ax.plot(xs, ys, color="0.75", lw=0.6, zorder=1, scalex=False, scaley=False)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)
-    ax.set_title(title or f"{case.name}" + (f"\n{case.reference}" if case.reference else ""), fontsize=10)
+    ax.set_title(title or case.name + (f"\n{case.reference}" if case.reference else ""), fontsize=10)
     ax.legend(loc="best", fontsize=7)
+
+
+def save(fig, target: str | Path) -> Path:
     fig.tight_layout()
     target = Path(target)
     fig.savefig(target)
     plt.close(fig)
     return target
+
+
+def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
+    """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into `target`."""
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
+    draw_path(ax, case)
+    for j, run in enumerate(runs):
+        label = f"{run.fidelity} / {run.backend}: {directions_label(run)}"
+        draw_trajectory(ax, run, label, COLORS[j % len(COLORS)])
+    finish_path_axes(ax, case, title)
+    return save(fig, target)
