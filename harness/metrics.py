@@ -134,6 +134,11 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     )
 
 
+def _at_most(name: str, bound: float, actual: float | None, holds_if_none: bool) -> Criterion:
+    passed = holds_if_none if actual is None else actual <= bound
+    return Criterion(name, f"<= {bound:g}", None if actual is None else round(actual, 6), passed)
+
+
 def judge(expect, metrics: RunMetrics) -> list[Criterion]:
     """One criterion per expectation the case sets (`expect` is a cases.Expectation)."""
     criteria = []
@@ -145,23 +150,9 @@ def judge(expect, metrics: RunMetrics) -> list[Criterion]:
         for seg, wanted in zip(metrics.segments, expect.directions):
             criteria.append(Criterion(f"direction[{seg.index}]", wanted, seg.direction, wanted in ("any", seg.direction)))
     if expect.max_deviation is not None:
-        actual = metrics.max_deviation
-        criteria.append(
-            Criterion(
-                "max_deviation",
-                f"<= {expect.max_deviation:g}",
-                None if actual is None else round(actual, 6),
-                actual is not None and actual <= expect.max_deviation,
-            )
-        )
+        # Over the forward segments: with none (every segment reversed or not reached) the
+        # bound holds vacuously; the directions criteria are the ones that fail then.
+        criteria.append(_at_most("max_deviation", expect.max_deviation, metrics.max_deviation, holds_if_none=True))
     if expect.time_to_goal_max is not None:
-        actual = metrics.time_to_goal
-        criteria.append(
-            Criterion(
-                "time_to_goal",
-                f"<= {expect.time_to_goal_max:g}",
-                actual,
-                actual is not None and actual <= expect.time_to_goal_max,
-            )
-        )
+        criteria.append(_at_most("time_to_goal", expect.time_to_goal_max, metrics.time_to_goal, holds_if_none=False))
     return criteria

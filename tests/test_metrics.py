@@ -86,3 +86,12 @@ def test_judge_builds_one_criterion_per_expectation():
     assert not by_name["direction[1]"].passed
     # 0.03: the robot was still 3 cm left of x = 1 when segment 1 became active
     assert not by_name["max_deviation"].passed and by_name["max_deviation"].actual == pytest.approx(0.03)
+
+
+def test_deviation_bound_holds_vacuously_without_forward_segments_and_time_bound_needs_the_goal():
+    pts = [(0.2, 0, math.pi)] + [(0.2 - 0.1 * k, 0.0, math.pi) for k in range(1, 8)]
+    m = evaluate(SEGS, traj(pts, [0] * 8), 0.05)
+    assert m.segments[0].direction == "reversed" and m.max_deviation is None
+    crit = {c.name: c for c in judge(Expectation(max_deviation=0.01, time_to_goal_max=30.0), m)}
+    assert crit["max_deviation"].passed and crit["max_deviation"].actual is None
+    assert not crit["time_to_goal"].passed
