@@ -8,13 +8,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
-from .cases import load_case
+from .cases import SHIPPED_CASES, load_case
 from .errors import HarnessError
 from .registry import load
-
-SHIPPED = Path(__file__).resolve().parent.parent / "test_cases"
 
 BENCHMARKS = (
     "harness.bench:bench_kinematic",
@@ -33,7 +30,17 @@ class Figure:
 
 
 def shipped_case(name: str):
-    return load_case(SHIPPED / f"{name}.yaml")
+    return load_case(SHIPPED_CASES / f"{name}.yaml")
+
+
+def best_of(fn, repeats: int = 3) -> float:
+    """The fastest of `repeats` calls of `fn`, s: the least disturbed measurement."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def timed_runs(fn, min_seconds: float = 1.0, min_runs: int = 3) -> tuple[float, int]:

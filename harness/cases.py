@@ -27,6 +27,8 @@ DIRECTIONS = ("forward", "reversed", "not_reached", "any")
 #: A run records every control step; beyond this many it would take minutes and gigabytes.
 MAX_CONTROL_STEPS = 1_000_000
 SCHEMA_RESOURCE = "schema/case.schema.json"
+#: The shipped case library (the package is installed in place: `pip install -e .`).
+SHIPPED_CASES = Path(__file__).resolve().parent.parent / "test_cases"
 
 
 def load_schema() -> dict:

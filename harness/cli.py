@@ -11,12 +11,11 @@ from pathlib import Path
 
 from . import __version__
 from .backends import CONTROLLER_BACKENDS
-from .cases import case_files, load_case
+from .cases import SHIPPED_CASES, case_files, load_case
 from .errors import HarnessError
 from .plants import FIDELITY_LEVELS
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-DEFAULT_SUITE = Path(__file__).resolve().parent.parent / "test_cases"
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -52,11 +51,9 @@ def _levels(case, fidelity: str | None) -> tuple[str, ...]:
 
 
 def _warn_gains(case, out) -> None:
-    if not case.controller.meets_condition_22:
-        p = case.controller
-        out.print(
-            f"warning: {case.source}: controller: k2 = {p.k2:g} breaks condition (22) k2 > 2*sqrt(k1) = {2 * p.k1**0.5:.4g}"
-        )
+    problem = case.controller.condition_22_violation()
+    if problem:
+        out.print(f"warning: {case.source}: controller: {problem}")
 
 
 def cmd_run(args) -> int:
@@ -95,7 +92,7 @@ def cmd_suite(args) -> int:
     from .report import console, summary_table, write_json
     from .runner import run_case
 
-    directory = Path(args.dir) if args.dir else DEFAULT_SUITE
+    directory = Path(args.dir) if args.dir else SHIPPED_CASES
     files = case_files(directory)
     if not files:
         raise CaseError(str(directory), None, "holds no case files (*.yaml)")

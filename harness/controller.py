@@ -50,14 +50,19 @@ class ControllerParams:
         """Condition (22): k2 > 2 sqrt(k1), under which U+ is positively invariant."""
         return self.k2 > 2.0 * math.sqrt(self.k1)
 
+    def condition_22_violation(self) -> str | None:
+        """What is wrong with the gains under condition (22), or None when it holds."""
+        if self.meets_condition_22:
+            return None
+        return (
+            f"k1 = {self.k1:g}, k2 = {self.k2:g} breaks condition (22) k2 > 2*sqrt(k1) = "
+            f"{2.0 * math.sqrt(self.k1):.4g}: U+ is not guaranteed to be invariant"
+        )
+
     def warn_if_gains_break_condition_22(self) -> None:
-        if not self.meets_condition_22:
-            warnings.warn(
-                f"gains k1={self.k1}, k2={self.k2} break condition (22) k2 > 2*sqrt(k1) = "
-                f"{2.0 * math.sqrt(self.k1):.4g}: U+ is not guaranteed to be invariant",
-                GainWarning,
-                stacklevel=2,
-            )
+        problem = self.condition_22_violation()
+        if problem:
+            warnings.warn(problem, GainWarning, stacklevel=2)
 
 
 def tfl_omega(seg: Segment, x: float, y: float, theta: float, k1: float, k2: float, omega_max: float | None) -> float:

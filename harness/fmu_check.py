@@ -66,15 +66,21 @@ def back_to_back(case: Case, fmi_version: int) -> BackToBack:
     return BackToBack(case.name, fmi_version, steps, dpos, dcmd, same_active, same_outcome)
 
 
+def back_to_back_all(directory=None, versions=(2, 3)) -> list[BackToBack]:
+    """`back_to_back` for every case of `directory` (default: the shipped library) and FMI version."""
+    from .cases import SHIPPED_CASES, case_files, load_case
+
+    cases = [load_case(f) for f in case_files(directory or SHIPPED_CASES)]
+    return [back_to_back(case, v) for case in cases for v in versions]
+
+
 def bench_fmu() -> list:
     """Per-step cost of the FMU controller, the Python controller and the ctypes floor,
     the FMU-run / Python-run ratio, and the largest back-to-back difference (bench figures)."""
     import ctypes
-    import time
 
     from .backends import make_controller
-    from .bench import SHIPPED, Figure, shipped_case, timed_runs
-    from .cases import case_files, load_case
+    from .bench import Figure, best_of, shipped_case, timed_runs
     from .plants import make_plant
     from .runner import simulate
 
@@ -82,18 +88,18 @@ def bench_fmu() -> list:
     figures = []
 
     def per_step(ctl, n=50_000):
-        t0 = time.perf_counter()
-        step = ctl.step
-        for k in range(n):
-            step(0.1, 1.0 + 1e-6 * k, 0.5)
-        return (time.perf_counter() - t0) / n * 1e6
+        def steps():
+            step = ctl.step
+            for k in range(n):
+                step(0.1, 1.0 + 1e-6 * k, 0.5)
 
-    py = make_controller("python", case)
-    us_py = min(per_step(py) for _ in range(3))
+        return best_of(steps) / n * 1e6
+
+    us_py = per_step(make_controller("python", case))
     costs = {}
     for backend in ("fmu2", "fmu3"):
         ctl = make_controller(backend, case)
-        costs[backend] = min(per_step(ctl) for _ in range(3))
+        costs[backend] = per_step(ctl)
         ctl.close()
     # The floor: three bare ctypes calls, prepared ctypes arrays, no argtypes conversion, into
     # a trivial C function of the same arity (the FMU's fmi2GetString of no variable).
@@ -104,14 +110,14 @@ def bench_fmu() -> list:
     fn.restype = ctypes.c_int
     args = (ctl._comp, ctl._in_vr, ctypes.c_size_t(0), ctl._in)
     n = 200_000
-    floor = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
+
+    def three_calls():
         for _ in range(n):
             fn(*args)
             fn(*args)
             fn(*args)
-        floor = min(floor, (time.perf_counter() - t0) / n * 1e6)
+
+    floor = best_of(three_calls) / n * 1e6
     ctl.close()
     figures.append(Figure("Python controller, one step", us_py, "us"))
     for backend, us in costs.items():
@@ -130,10 +136,7 @@ def bench_fmu() -> list:
     for backend in ("fmu2", "fmu3"):
         ratio = run(backend) / t_py
         figures.append(Figure(f"{backend} run / python run (kinematic, {case.name})", ratio, "x", "<= 3", ratio <= 3.0))
-    worst = 0.0
-    for path in case_files(SHIPPED):
-        for v in (2, 3):
-            worst = max(worst, back_to_back(load_case(path), v).max_position_difference)
+    worst = max(r.max_position_difference for r in back_to_back_all())
     figures.append(
         Figure("largest back-to-back position difference, every shipped case, FMI 2 and 3", worst, "m", "<= 1e-9", worst <= 1e-9)
     )

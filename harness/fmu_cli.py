@@ -46,18 +46,15 @@ def cmd_fmu_crosscheck(args) -> int:
 def cmd_fmu_b2b(args) -> int:
     from rich.table import Table
 
-    from .cases import case_files, load_case
-    from .cli import DEFAULT_SUITE
-    from .fmu_check import back_to_back
+    from .fmu_check import back_to_back_all
     from .report import console
 
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
-    cases = [load_case(f) for f in case_files(Path(args.dir) if args.dir else DEFAULT_SUITE)]
     out = console()
     table = Table(title=f"back-to-back: FMU against the Python controller, kinematic level, tolerance {args.tolerance:g} m")
     for col in ("case", "FMI", "steps", "max |dp| (m)", "max |dcmd|", "same segments", "same outcome", "result"):
         table.add_column(col)
-    results = [back_to_back(case, v) for case in cases for v in versions]
+    results = back_to_back_all(Path(args.dir) if args.dir else None, versions)
     for r in results:
         table.add_row(
             r.case,

@@ -57,7 +57,7 @@ def item_ids(case) -> list[tuple[str, str]]:
     """(fidelity, back-end) pairs a case is tested with."""
     pairs = [(level, "python") for level in case.fidelity]
     levels = case.fidelity if case.name.startswith(PAPER_PREFIX) else ("kinematic",)
-    pairs += [(level, backend) for backend in FMU_BACKENDS for level in levels if level in case.fidelity or level == "kinematic"]
+    pairs += [(level, backend) for backend in FMU_BACKENDS for level in levels]
     return pairs
 
 

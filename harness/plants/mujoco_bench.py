@@ -12,7 +12,7 @@ import time
 
 import mujoco
 
-from ..bench import Figure, shipped_case
+from ..bench import Figure, best_of, shipped_case
 from ..plants import FIDELITY_LEVELS
 
 OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
@@ -61,13 +61,8 @@ def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:
     from ..runner import run_case
 
     case = shipped_case(case_name)
-    run_case(case, level)  # warm-up
-    best = float("inf")
-    for _ in range(3):
-        t0 = time.perf_counter()
-        result = run_case(case, level)
-        best = min(best, time.perf_counter() - t0)
-    return float(result.trajectory.t[-1]) / best
+    simulated = float(run_case(case, level).trajectory.t[-1])  # also the warm-up
+    return simulated / best_of(lambda: run_case(case, level))
 
 
 def bench_mujoco() -> list[Figure]:
