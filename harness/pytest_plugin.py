@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from .cases import load_case
-from .errors import CaseError, HarnessError
-from .report import criteria_text
+from harness.cases.loader import load_case
+from harness.errors import CaseError, HarnessError
+from harness.output.report import criteria_text
 
 FMU_BACKENDS = ("fmu2", "fmu3")
 PAPER_PREFIX = "paper_"
@@ -82,13 +82,13 @@ class CaseItem(pytest.Item):
         self.add_marker(getattr(pytest.mark, fidelity.replace("-", "_")))
         if backend != "python":
             self.add_marker(pytest.mark.fmu)
-            from .fmu_model import WP_MAX
+            from harness.fmu.model import WP_MAX
 
             if len(case.path) > WP_MAX:
                 self.add_marker(pytest.mark.skip(reason=f"{len(case.path)} waypoints: the controller FMU holds at most {WP_MAX}"))
 
     def runtest(self) -> None:
-        from .runner import run_case
+        from harness.sim.runner import run_case
 
         result = run_case(self.case, self.fidelity, self.backend)
         if not result.passed:

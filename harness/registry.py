@@ -7,7 +7,7 @@ import importlib
 from collections.abc import Mapping
 from typing import Any
 
-from .errors import BackendError
+from harness.errors import BackendError
 
 
 def resolve(registry: Mapping[str, str], name: str, what: str) -> Any:

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: closed_pentagon
 description: 'A closed regular pentagon (side 1.18 m) driven counter-clockwise from a vertex back to it:
   five left turns of 72 deg, all below 90 deg.'

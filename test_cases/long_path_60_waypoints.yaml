@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: long_path_60_waypoints
 description: 'A long winding path of 60 waypoints (59 segments, turns up to about 20 deg) sampled from
   a sine: the supervisor switches 58 times and the robot reaches the goal.'

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 # Gains and speed are not stated in the paper: k1 = 2, k2 = 2.84 as in its Kobuki runs, v = 1 m/s as eq. (25) implies.
 name: paper_fig56_simulation_obtuse
 description: 'The paper''s simulation: the second segment turns by -102.37 deg, beyond 90 deg, so the

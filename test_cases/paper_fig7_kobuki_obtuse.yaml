@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 # Speed and switch radius are not stated in the paper: 0.2 m/s and 0.05 m chosen (see shared notes).
 name: paper_fig7_kobuki_obtuse
 description: 'The paper''s Kobuki experiment with an obtuse corner (92.86 deg): the robot reverses on

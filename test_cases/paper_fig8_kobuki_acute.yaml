@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 # max |xi1| on a forward segment after a switch is about switch_radius * sin(turn): 0.035 m at 45 deg.
 name: paper_fig8_kobuki_acute
 description: 'The paper''s Kobuki experiment with acute corners (45 deg, -30.96 deg): the robot stays

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: start_heading_120deg_outside_Uplus
 description: 'Started on a straight line 120 deg off its direction: in U- (|e| > 90 deg), so the robot
   converges to the same line moving backwards and never reaches the goal.'

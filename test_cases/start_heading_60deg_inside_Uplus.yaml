@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: start_heading_60deg_inside_Uplus
 description: 'Started on a straight line but 60 deg off its direction: inside U+ (|e| < 90 deg), so the
   robot converges to the line moving forward.'

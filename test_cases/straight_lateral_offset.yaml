@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: straight_lateral_offset
 description: 'A straight line started 0.5 m to its left, heading along it: with k2 > 2 sqrt(k1) the offset
   decays without overshoot, so |xi1| never exceeds the initial 0.5 m.'

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: turn_085_right
 description: 'One corner turning 85 deg to the right: below 90 deg, condition (32) holds and the robot
   keeps its direction to the goal.'

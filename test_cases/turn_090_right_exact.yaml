@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: turn_090_right_exact
 description: 'A corner of exactly 90 deg to the right, the boundary of condition (32). At the switch the
   robot, on the first line and heading along it, has e = 90 deg to the second segment: the law''s denominator

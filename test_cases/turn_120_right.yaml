@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: turn_120_right
 description: 'One corner turning 120 deg to the right: above 90 deg, condition (32) fails at the switch
   and the robot reverses along the second segment.'

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: turn_150_left
 description: 'One corner turning 150 deg to the left: above 90 deg, condition (32) fails at the switch
   and the robot reverses along the second segment.'

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../harness/schema/case.schema.json
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 name: zigzag_60deg
 description: 'A zig-zag of eight 0.8 m legs at +-30 deg: every corner turns by 60 deg, alternately right
   and left; the robot stays on the path to the goal.'

@@ -8,8 +8,8 @@ import jsonschema
 import pytest
 import yaml
 
-from harness.cases import case_files, load_case, load_schema
-from harness.cli import main
+from harness.cases.loader import case_files, load_case, load_schema
+from harness.cli.main import main
 from harness.errors import CaseError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -55,7 +55,7 @@ def test_every_shipped_case_loads_and_validates_against_the_published_schema():
         case = load_case(f)
         assert case.name == f.stem
         jsonschema.validate(yaml.safe_load(f.read_text()), schema)
-        assert f.read_text().startswith("# yaml-language-server: $schema=../harness/schema/case.schema.json")
+        assert f.read_text().startswith("# yaml-language-server: $schema=../harness/cases/schema/case.schema.json")
 
 
 def test_library_has_the_required_scenarios():

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from harness.cli import main
+from harness.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG7 = ROOT / "test_cases" / "paper_fig7_kobuki_obtuse.yaml"

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from harness.backends.python import PythonController
-from harness.controller import ControllerParams, GainWarning, control_step, supervise, tfl_omega
-from harness.geometry import build_segments
+from harness.core.controller import ControllerParams, GainWarning, control_step, supervise, tfl_omega
+from harness.core.geometry import build_segments
 from harness.plants.kinematic import unicycle_step
 
 AXIS = build_segments([[0, 0], [100, 0]])

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from harness.cases import case_files, load_case
-from harness.fmu_build import FMU_DIR_ENV
+from harness.cases.loader import case_files, load_case
+from harness.fmu.build import FMU_DIR_ENV
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = case_files(ROOT / "test_cases")
@@ -25,7 +25,7 @@ def fmu_dir(tmp_path_factory) -> Path:
 @pytest.mark.parametrize("version", [2, 3])
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
 def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fmu_dir, record_property):
-    from harness.fmu_check import back_to_back
+    from harness.fmu.check import back_to_back
 
     result = back_to_back(load_case(path), version)
     WORST[version] = max(WORST.get(version, 0.0), result.max_position_difference)
@@ -39,7 +39,7 @@ def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fm
 def test_the_comparison_can_fail(fmu_dir):
     """A controller that differs in the 4th digit of k1 is caught."""
 
-    from harness.fmu_check import back_to_back
+    from harness.fmu.check import back_to_back
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     from harness.backends import fmu as fmu_backend

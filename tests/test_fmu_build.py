@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from harness.errors import BackendError
-from harness.fmu_build import FMU_DIR_ENV, ensure_fmu
-from harness.fmu_model import FMU_SOURCE_DIR, MODELS, get_model, model_description
+from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
+from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description
 
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
 
@@ -165,7 +165,7 @@ def test_model_description_rejects_an_unknown_fmi_version():
 
 
 def test_cli_fmu_build_bad_fmi_value_is_a_one_line_error(capsys):
-    from harness.cli import main
+    from harness.cli.main import main
 
     assert main(["fmu", "build", "--fmi", "4"]) == 2
     err = capsys.readouterr().err
@@ -173,8 +173,8 @@ def test_cli_fmu_build_bad_fmi_value_is_a_one_line_error(capsys):
 
 
 def test_cli_fmu_build_without_cmake_is_a_one_line_error(monkeypatch, tmp_path, capsys):
-    import harness.fmu_build as fb
-    from harness.cli import main
+    import harness.fmu.build as fb
+    from harness.cli.main import main
 
     real_which = shutil.which
     monkeypatch.setattr(fb.shutil, "which", lambda name, path=None: None if name == "cmake" else real_which(name, path=path))
@@ -185,7 +185,7 @@ def test_cli_fmu_build_without_cmake_is_a_one_line_error(monkeypatch, tmp_path, 
 
 
 def test_cli_fmu_build_writes_one_fmu_per_version(tmp_path, capsys):
-    from harness.cli import main
+    from harness.cli.main import main
 
     assert main(["fmu", "build", "--fmi", "all", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fmi2" / "TFLController.fmu").is_file()

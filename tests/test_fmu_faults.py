@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.cases import load_case
-from harness.fmu_build import FMU_DIR_ENV, ensure_fmu
+from harness.cases.loader import load_case
+from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG8 = ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml"

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.cases import load_case
-from harness.fmu_build import FMU_DIR_ENV, ensure_fmu
+from harness.cases.loader import load_case
+from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ["paper_fig56_simulation_obtuse", "paper_fig7_kobuki_obtuse", "paper_fig8_kobuki_acute"]
@@ -26,8 +26,8 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 @pytest.mark.parametrize("name", PAPER)
 def test_ssp_reproduces_the_kinematic_outcome_of_the_paper_cases(name, fmu_dir, tmp_path):
-    from harness.fmu_ssp import build_ssp, simulate_case_ssp, ssp_outcome
-    from harness.runner import run_case
+    from harness.fmu.ssp import build_ssp, simulate_case_ssp, ssp_outcome
+    from harness.sim.runner import run_case
 
     case = load_case(ROOT / "test_cases" / f"{name}.yaml")
     ssp = build_ssp(case, tmp_path / f"{name}.ssp")
@@ -45,7 +45,7 @@ def test_ssp_reproduces_the_kinematic_outcome_of_the_paper_cases(name, fmu_dir, 
 def test_ssd_validates_against_the_ssp_schema(fmu_dir, tmp_path):
     from fmpy.ssp.ssd import read_ssd
 
-    from harness.fmu_ssp import build_ssp
+    from harness.fmu.ssp import build_ssp
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     ssd = read_ssd(str(build_ssp(case, tmp_path / "x.ssp")), validate=True)
@@ -97,7 +97,7 @@ def test_cross_check_files_replay_through_the_fmu(fmu_dir, tmp_path):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from harness.fmu_ssp import export_cross_check
+    from harness.fmu.ssp import export_cross_check
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     files = export_cross_check(case, tmp_path)

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from harness.geometry import build_segments, tangential, transversal, turn_angle, wrap_angle
+from harness.core.geometry import build_segments, tangential, transversal, turn_angle, wrap_angle
 
 
 def test_fig56_turn_is_minus_102_37_deg():

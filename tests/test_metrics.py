@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from harness.cases import Expectation
-from harness.geometry import build_segments
-from harness.metrics import Trajectory, evaluate, judge, predict_direction
+from harness.cases.loader import Expectation
+from harness.core.geometry import build_segments
+from harness.core.metrics import Trajectory, evaluate, judge, predict_direction
 
 SEGS = build_segments([[0, 0], [1, 0], [1, 1]])  # a left turn of 90 deg
 

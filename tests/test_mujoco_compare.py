@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.cli import main
-from harness.compare import arc_length, distance_at_equal_arc_length, distance_at_equal_time
-from harness.metrics import Trajectory
+from harness.analysis.compare import arc_length, distance_at_equal_arc_length, distance_at_equal_time
+from harness.cli.main import main
+from harness.core.metrics import Trajectory
 
 CASES = Path(__file__).resolve().parent.parent / "test_cases"
 
@@ -67,7 +67,7 @@ def test_compare_command_bad_file_is_one_line(capsys):
 
 
 def test_overhead_ratio_is_measured_against_the_same_steps():
-    from harness.plants.mujoco_bench import overhead_ratio
+    from harness.analysis.bench_mujoco import overhead_ratio
 
     ratio, harness_s, bare_s, steps = overhead_ratio(repeats=1)
     assert steps == 30_000  # paper_fig7: 30 s of 1 ms steps

@@ -10,11 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from harness.cases import load_case, parse_case
+from harness.cases.loader import load_case, parse_case
 from harness.errors import CaseError, SimulationDiverged
 from harness.plants import kobuki_model as km
 from harness.plants.mujoco import FIELD_PERIOD, MujocoPlant, heading_of, level_params, make_plant
-from harness.runner import run_case
+from harness.sim.runner import run_case
 
 CASES = Path(__file__).resolve().parent.parent / "test_cases"
 

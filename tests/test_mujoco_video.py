@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.cases import parse_case
-from harness.cli import main
+from harness.cases.loader import parse_case
+from harness.cli.main import main
 
 CASES = Path(__file__).resolve().parent.parent / "test_cases"
 
-video = pytest.importorskip("harness.video")
+video = pytest.importorskip("harness.output.video")
 REASON = video.gl_unavailable_reason()
 needs_gl = pytest.mark.skipif(REASON is not None, reason=REASON or "")
 

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
 
-from ..registry import resolve
+from harness.registry import resolve
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 CONTROLLER_BACKENDS = ("python", "fmu2", "fmu3")
 

@@ -1,7 +1,7 @@
 """The FMU back-ends: the controller as an FMI 2.0 or FMI 3.0 co-simulation FMU, via fmpy.
 
 The FMU is found at `$TFL_HARNESS_FMU_DIR/fmi<v>/TFLController.fmu` (default
-`<repo>/build/fmu`) and built there when missing (`harness.fmu_build.ensure_fmu`).
+`<repo>/build/fmu`) and built there when missing (`harness.fmu.build.ensure_fmu`).
 Set-up goes through fmpy's FMU2Slave / FMU3Slave; each control step is three-to-five bare
 calls into the FMU's functions (set the pose, doStep, get the command) with ctypes
 arrays prepared once, so the FMU-in-the-loop run costs little more than the Python one.
@@ -15,12 +15,12 @@ from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import BackendError
-from ..fmu_build import ensure_fmu
-from ..fmu_model import WP_MAX
+from harness.errors import BackendError
+from harness.fmu.build import ensure_fmu
+from harness.fmu.model import WP_MAX
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 MODEL = "TFLController"
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")

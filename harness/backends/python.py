@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ..controller import ControllerParams, control_step
-from ..geometry import Segment
+from harness.core.controller import ControllerParams, control_step
+from harness.core.geometry import Segment
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 
 class PythonController:
-    """The supervised TFL controller of `harness.controller`, holding the active segment."""
+    """The supervised TFL controller of `harness.core.controller`, holding the active segment."""
 
     def __init__(self, segments: tuple[Segment, ...], params: ControllerParams) -> None:
         self.segments = segments

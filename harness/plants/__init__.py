@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
 
-from ..registry import resolve
+from harness.registry import resolve
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 #: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
 FIDELITY_LEVELS = ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field")

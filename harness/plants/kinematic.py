@@ -11,7 +11,7 @@ import math
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 
 def unicycle_step(x: float, y: float, theta: float, v: float, omega: float, h: float) -> tuple[float, float, float]:

@@ -21,8 +21,10 @@ from pathlib import Path
 
 import mujoco
 
+from harness.paths import data_path
+
 #: The model file, at the repository's top level.
-KOBUKI_XML = Path(__file__).resolve().parents[2] / "mjcf" / "kobuki.xml"
+KOBUKI_XML = data_path("mjcf") / "kobuki.xml"
 
 # Published parameters (../shared/notes/kobuki.md has the sources).
 WHEEL_RADIUS = 0.035  # m, kobuki_core diff_drive.cpp

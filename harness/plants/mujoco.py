@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from ..errors import CaseError, HarnessError, SimulationDiverged
-from . import kobuki_model as km
+from harness.errors import CaseError, HarnessError, SimulationDiverged
+from harness.plants import kobuki_model as km
 
 if TYPE_CHECKING:
-    from ..cases import Case
+    from harness.cases.loader import Case
 
 LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 

@@ -22,11 +22,11 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .errors import BackendError
-from .fmu_build import ensure_fmu
+from harness.errors import BackendError
+from harness.fmu.build import ensure_fmu
 
 if TYPE_CHECKING:
-    from .cases import Case
+    from harness.cases.loader import Case
 
 CONTROLLER, PLANT = "ctrl", "plant"
 #: (start element, connector, end element, connector): the loop of the SSP.
@@ -170,7 +170,7 @@ def simulate_case_ssp(case: Case, ssp_path: Path):
 
 def ssp_outcome(case: Case, result) -> dict:
     """Goal reached and, per segment, the direction travelled, from an SSP run's records."""
-    from .metrics import Trajectory, evaluate
+    from harness.core.metrics import Trajectory, evaluate
 
     names = result.dtype.names
 
@@ -210,8 +210,8 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
     the experiment. The Cross-Check rules have no place for parameters, so the case's are
     written to `<model>_parameters.csv` and the procedure to `README.txt`.
     """
-    from .backends.python import PythonController
-    from .plants.kinematic import KinematicPlant
+    from harness.backends.python import PythonController
+    from harness.plants.kinematic import KinematicPlant
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -258,7 +258,7 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
         "_in.csv at each communication point t before doStep(t, StepSize). The outputs read after\n"
         "that doStep, at t + StepSize, must equal the row of _ref.csv with that time (within\n"
         "RelTol; this FMU reproduces them bit for bit on x86-64). The inputs are the poses of the\n"
-        "kinematic unicycle driven by the Python reference controller (harness.controller).\n",
+        "kinematic unicycle driven by the Python reference controller (harness.core.controller).\n",
         encoding="utf-8",
     )
     return paths

@@ -19,21 +19,22 @@ from typing import Any
 import jsonschema
 import yaml
 
-from .controller import KOBUKI_OMEGA_MAX, ControllerParams
-from .errors import CaseError
-from .geometry import Segment, build_segments
+from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
+from harness.core.geometry import Segment, build_segments
+from harness.errors import CaseError
+from harness.paths import data_path
 
 DIRECTIONS = ("forward", "reversed", "not_reached", "any")
 #: A run records every control step; beyond this many it would take minutes and gigabytes.
 MAX_CONTROL_STEPS = 1_000_000
 SCHEMA_RESOURCE = "schema/case.schema.json"
 #: The shipped case library (the package is installed in place: `pip install -e .`).
-SHIPPED_CASES = Path(__file__).resolve().parent.parent / "test_cases"
+SHIPPED_CASES = data_path("test_cases")
 
 
 def load_schema() -> dict:
     """The published JSON Schema of a case file."""
-    return json.loads(resources.files("harness").joinpath(SCHEMA_RESOURCE).read_text())
+    return json.loads(resources.files("harness.cases").joinpath(SCHEMA_RESOURCE).read_text())
 
 
 @dataclass(frozen=True, slots=True)

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from .backends import Controller, make_controller
-from .cases import Case
-from .metrics import Criterion, RunMetrics, Trajectory, evaluate, judge
-from .plants import Plant, make_plant
+from harness.backends import Controller, make_controller
+from harness.cases.loader import Case
+from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge
+from harness.plants import Plant, make_plant
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import Trajectory
-from .plants import FIDELITY_LEVELS
+from harness.core.metrics import Trajectory
+from harness.plants import FIDELITY_LEVELS
 
 REFERENCE_LEVEL = "kinematic"
 
@@ -137,7 +137,7 @@ def compare_results(results: Sequence) -> list[LevelComparison]:
 
 def run_levels(case, levels: Sequence[str] | None = None, backend: str = "python") -> list:
     """`case` run on each of `levels` (default: all four), as runner.RunResults."""
-    from .runner import run_case
+    from harness.sim.runner import run_case
 
     return [run_case(case, level, backend) for level in (levels or FIDELITY_LEVELS)]
 
@@ -146,7 +146,7 @@ def comparison_table(case, rows: Sequence[LevelComparison]):
     """A rich Table: one row per level."""
     from rich.table import Table
 
-    from .report import fmt, run_lengths
+    from harness.output.report import fmt, run_lengths
 
     table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
     for col in (
@@ -181,7 +181,7 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
     import matplotlib.pyplot as plt
 
-    from .plots import directions_label, draw_path, draw_trajectory, finish_path_axes, save
+    from harness.output.plots import directions_label, draw_path, draw_trajectory, finish_path_axes, save
 
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
     draw_path(ax, case)
@@ -215,8 +215,8 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
 
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
-    from .cases import load_case
-    from .report import console, write_json
+    from harness.cases.loader import load_case
+    from harness.output.report import console, write_json
 
     case = load_case(args.file)
     out = console(stderr=args.json == "-")

@@ -9,11 +9,11 @@ import sys
 import warnings
 from pathlib import Path
 
-from . import __version__
-from .backends import CONTROLLER_BACKENDS
-from .cases import SHIPPED_CASES, case_files, load_case
-from .errors import HarnessError
-from .plants import FIDELITY_LEVELS
+from harness import __version__
+from harness.backends import CONTROLLER_BACKENDS
+from harness.cases.loader import SHIPPED_CASES, case_files, load_case
+from harness.errors import HarnessError
+from harness.plants import FIDELITY_LEVELS
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -57,13 +57,13 @@ def _warn_gains(case, out) -> None:
 
 
 def cmd_run(args) -> int:
-    from .plots import plot_runs
-    from .report import console, criteria_table, segments_table, write_json
-    from .runner import run_case
+    from harness.output.plots import plot_runs
+    from harness.output.report import console, criteria_table, segments_table, write_json
+    from harness.sim.runner import run_case
 
     case = load_case(args.file)
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
-        from .video import check_target
+        from harness.output.video import check_target
 
         check_target(args.video, args.fidelity, case.fidelity)
     out = console(stderr=args.json == "-")
@@ -78,7 +78,7 @@ def cmd_run(args) -> int:
         plot_runs(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
     if args.video:
-        from .video import make_video, video_level
+        from harness.output.video import make_video, video_level
 
         make_video(case, video_level(args.fidelity, case.fidelity), args.video, args.controller)
         out.print(f"video written to {args.video}")
@@ -88,9 +88,9 @@ def cmd_run(args) -> int:
 def cmd_suite(args) -> int:
     from rich.progress import Progress
 
-    from .errors import CaseError
-    from .report import console, summary_table, write_json
-    from .runner import run_case
+    from harness.errors import CaseError
+    from harness.output.report import console, summary_table, write_json
+    from harness.sim.runner import run_case
 
     directory = Path(args.dir) if args.dir else SHIPPED_CASES
     files = case_files(directory)
@@ -143,7 +143,7 @@ def cmd_suite(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import run_benchmarks
+    from harness.analysis.bench import run_benchmarks
 
     return run_benchmarks(args.json)
 
@@ -167,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.set_defaults(func=cmd_run)
 
-    from .compare import cmd_compare
+    from harness.analysis.compare import cmd_compare
 
     compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
     compare.add_argument("file", help="a test-case YAML file")
@@ -193,7 +193,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the figures as JSON ('-' for standard output)")
     bench.set_defaults(func=cmd_bench)
 
-    from .fmu_cli import add_fmu_commands
+    from harness.cli.fmu import add_fmu_commands
 
     add_fmu_commands(sub)
     return parser

@@ -1,7 +1,7 @@
 """Back-to-back comparison: the FMU controller against the Python one, step by step.
 
 Model-in-the-loop against software-in-the-loop on the kinematic level: two kinematic
-plants, one driven by `harness.controller` (Python), one by the FMU, stepped in lockstep;
+plants, one driven by `harness.core.controller` (Python), one by the FMU, stepped in lockstep;
 at every control step the poses, commands and active segments are compared, and the
 outcome per segment (`metrics`) of the two runs.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from .cases import Case
+    from harness.cases.loader import Case
 
 
 @dataclass(frozen=True)
@@ -31,10 +31,10 @@ class BackToBack:
 
 
 def back_to_back(case: Case, fmi_version: int) -> BackToBack:
-    from .backends.fmu import FMUController
-    from .backends.python import PythonController
-    from .plants.kinematic import KinematicPlant
-    from .runner import run_case
+    from harness.backends.fmu import FMUController
+    from harness.backends.python import PythonController
+    from harness.plants.kinematic import KinematicPlant
+    from harness.sim.runner import run_case
 
     s, period = case.initial_state, case.controller.period
     plants = [KinematicPlant(s.x, s.y, s.heading, period) for _ in range(2)]
@@ -68,7 +68,7 @@ def back_to_back(case: Case, fmi_version: int) -> BackToBack:
 
 def back_to_back_all(directory=None, versions=(2, 3)) -> list[BackToBack]:
     """`back_to_back` for every case of `directory` (default: the shipped library) and FMI version."""
-    from .cases import SHIPPED_CASES, case_files, load_case
+    from harness.cases.loader import SHIPPED_CASES, case_files, load_case
 
     cases = [load_case(f) for f in case_files(directory or SHIPPED_CASES)]
     return [back_to_back(case, v) for case in cases for v in versions]
@@ -79,10 +79,10 @@ def bench_fmu() -> list:
     the FMU-run / Python-run ratio, and the largest back-to-back difference (bench figures)."""
     import ctypes
 
-    from .backends import make_controller
-    from .bench import Figure, best_of, shipped_case, timed_runs
-    from .plants import make_plant
-    from .runner import simulate
+    from harness.analysis.bench import Figure, best_of, shipped_case, timed_runs
+    from harness.backends import make_controller
+    from harness.plants import make_plant
+    from harness.sim.runner import simulate
 
     case = shipped_case("paper_fig56_simulation_obtuse")
     figures = []
@@ -103,7 +103,7 @@ def bench_fmu() -> list:
         ctl.close()
     # The floor: three bare ctypes calls, prepared ctypes arrays, no argtypes conversion, into
     # a trivial C function of the same arity (the FMU's fmi2GetString of no variable).
-    from .backends.fmu import FMUController
+    from harness.backends.fmu import FMUController
 
     ctl = FMUController(case, 2)
     fn = ctl._slave.dll._FuncPtr(("fmi2GetString", ctl._slave.dll))

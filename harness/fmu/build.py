@@ -1,7 +1,7 @@
 """Build the FMUs: a source FMU with a binary for this platform, one per FMI version.
 
 `build_fmu(2, out_dir)` writes `out_dir/TFLController.fmu`: the model description generated
-from `harness.fmu_model`, the C sources in `sources/` (so any platform can compile it) and
+from `harness.fmu.model`, the C sources in `sources/` (so any platform can compile it) and
 `binaries/<platform>/TFLController.so` compiled by `fmpy.build.build_platform_binary`
 (CMake from PATH or from this Python's environment, e.g. PyPI's `cmake`).
 `ensure_fmu` is the cached, lock-protected form the back-ends use.
@@ -17,12 +17,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from .errors import BackendError
-from .fmu_model import FMU_SOURCE_DIR, Model, build_description_3, get_model, model_description
+from harness.errors import BackendError
+from harness.fmu.model import Model, build_description_3, get_model, model_description
+from harness.paths import build_dir
 
 #: Environment variable naming the folder of built FMUs (`<dir>/fmi2/X.fmu`, `<dir>/fmi3/X.fmu`).
 FMU_DIR_ENV = "TFL_HARNESS_FMU_DIR"
-DEFAULT_FMU_DIR = FMU_SOURCE_DIR.parent / "build" / "fmu"
+DEFAULT_FMU_DIR = build_dir() / "fmu"
 FMI_VERSIONS = (2, 3)
 
 #: Compiler flags that keep the C core bit-identical to the Python reference: no FMA
@@ -135,7 +136,7 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
 def _inputs_of(model: str) -> list[Path]:
     spec = get_model(model)
     here = Path(__file__).resolve().parent
-    return [p for p, _ in spec.source_paths()] + [here / "fmu_model.py", here / "fmu_build.py"]
+    return [p for p, _ in spec.source_paths()] + [here / "model.py", here / "build.py"]
 
 
 def is_stale(path: Path, model: str = "TFLController") -> bool:

@@ -23,7 +23,7 @@ if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.envi
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .errors import HarnessError  # noqa: E402
+from harness.errors import HarnessError  # noqa: E402
 
 MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -147,7 +147,7 @@ def render_frames(
     reason = gl_unavailable_reason()
     if reason:
         raise RenderingUnavailable(reason)
-    from .plants import kobuki_model as km
+    from harness.plants import kobuki_model as km
 
     data = mujoco.MjData(model)
     base = model.body(km.BASE_BODY).id
@@ -218,9 +218,9 @@ def make_video(
     speed: float | None = None,
 ) -> Path:
     """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif)."""
-    from .backends import make_controller
-    from .plants import make_plant
-    from .runner import simulate
+    from harness.backends import make_controller
+    from harness.plants import make_plant
+    from harness.sim.runner import simulate
 
     if fidelity not in MUJOCO_LEVELS:
         raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)}), got {fidelity!r}")

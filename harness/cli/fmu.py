@@ -6,7 +6,7 @@ from pathlib import Path
 
 
 def cmd_fmu_build(args) -> int:
-    from .fmu_build import build_all, fmu_dir
+    from harness.fmu.build import build_all, fmu_dir
 
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
@@ -17,9 +17,9 @@ def cmd_fmu_build(args) -> int:
 
 
 def cmd_fmu_ssp(args) -> int:
-    from .cases import load_case
-    from .fmu_build import fmu_dir
-    from .fmu_ssp import build_ssp, simulate_case_ssp, ssp_outcome
+    from harness.cases.loader import load_case
+    from harness.fmu.build import fmu_dir
+    from harness.fmu.ssp import build_ssp, simulate_case_ssp, ssp_outcome
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
@@ -32,9 +32,9 @@ def cmd_fmu_ssp(args) -> int:
 
 
 def cmd_fmu_crosscheck(args) -> int:
-    from .cases import load_case
-    from .fmu_build import fmu_dir
-    from .fmu_ssp import export_cross_check
+    from harness.cases.loader import load_case
+    from harness.fmu.build import fmu_dir
+    from harness.fmu.ssp import export_cross_check
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "cross-check" / case.name
@@ -46,8 +46,8 @@ def cmd_fmu_crosscheck(args) -> int:
 def cmd_fmu_b2b(args) -> int:
     from rich.table import Table
 
-    from .fmu_check import back_to_back_all
-    from .report import console
+    from harness.fmu.check import back_to_back_all
+    from harness.output.report import console
 
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     out = console()

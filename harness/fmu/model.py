@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from . import __version__
+from harness import __version__
+from harness.paths import data_path
 
 #: The repository's FMU sources (a source checkout or an editable install).
-FMU_SOURCE_DIR = Path(__file__).resolve().parent.parent / "fmu"
+FMU_SOURCE_DIR = data_path("fmu")
 WP_MAX = 64
 #: The generic sources every model shares, then the model's own (its config.h and model.c).
 COMMON_SOURCES = ("tfl_core.c", "instance.c")

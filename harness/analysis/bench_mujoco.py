@@ -1,4 +1,4 @@
-"""Benchmarks of the MuJoCo levels, registered in harness.bench.BENCHMARKS.
+"""Benchmarks of the MuJoCo levels, registered in harness.analysis.bench.BENCHMARKS.
 
 - The harness's overhead: the closed loop at the `mujoco` level (runner.simulate with the
   Python controller) against a bare `for _ in range(n): mujoco.mj_step(model, data)` over
@@ -12,8 +12,8 @@ import time
 
 import mujoco
 
-from ..bench import Figure, best_of, shipped_case
-from ..plants import FIDELITY_LEVELS
+from harness.analysis.bench import Figure, best_of, shipped_case
+from harness.plants import FIDELITY_LEVELS
 
 OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
 RATIO_TARGET = 1.10
@@ -22,9 +22,9 @@ REPEATS = 5
 
 def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
     """(ratio, harness s, bare s, physics steps): the best of `repeats` interleaved timings."""
-    from ..backends import make_controller
-    from ..runner import simulate
-    from .mujoco import make_plant
+    from harness.backends import make_controller
+    from harness.plants.mujoco import make_plant
+    from harness.sim.runner import simulate
 
     case = shipped_case(case_name)
     plant = make_plant(case, "mujoco")
@@ -58,7 +58,7 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
 
 def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:
     """Simulated seconds per wall-clock second of run_case (model build and metrics included)."""
-    from ..runner import run_case
+    from harness.sim.runner import run_case
 
     case = shipped_case(case_name)
     simulated = float(run_case(case, level).trajectory.t[-1])  # also the warm-up

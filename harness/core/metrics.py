@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .geometry import Segment, turn_angle, wrap_angle
+from harness.core.geometry import Segment, turn_angle, wrap_angle
 
 #: Window at the end of a run over which "still advancing along the segment" is judged, s.
 ADVANCING_WINDOW = 1.0

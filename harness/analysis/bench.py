@@ -9,14 +9,14 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 
-from .cases import SHIPPED_CASES, load_case
-from .errors import HarnessError
-from .registry import load
+from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.errors import HarnessError
+from harness.registry import load
 
 BENCHMARKS = (
-    "harness.bench:bench_kinematic",
-    "harness.plants.mujoco_bench:bench_mujoco",
-    "harness.fmu_check:bench_fmu",
+    "harness.analysis.bench:bench_kinematic",
+    "harness.analysis.bench_mujoco:bench_mujoco",
+    "harness.fmu.check:bench_fmu",
 )
 
 
@@ -56,7 +56,7 @@ def timed_runs(fn, min_seconds: float = 1.0, min_runs: int = 3) -> tuple[float, 
 
 def bench_kinematic() -> list[Figure]:
     """Control periods per second of the kinematic level, metrics recorded (run_case whole)."""
-    from .runner import run_case
+    from harness.sim.runner import run_case
 
     case = shipped_case("paper_fig56_simulation_obtuse")
     steps = len(run_case(case).trajectory)
@@ -70,7 +70,7 @@ def bench_kinematic() -> list[Figure]:
 def run_benchmarks(json_path: str | None = None) -> int:
     from rich.table import Table
 
-    from .report import console, write_json
+    from harness.output.report import console, write_json
 
     out = console(stderr=json_path == "-")
     figures: list[Figure] = []

@@ -14,7 +14,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .geometry import Segment
+from harness.core.geometry import Segment
 
 #: |V_i^T R tau| below this is replaced by +DENOMINATOR_FLOOR, so omega is never inf or NaN.
 DENOMINATOR_FLOOR = 1e-9

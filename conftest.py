@@ -1,3 +1,0 @@
-"""Root conftest: collects test_cases/*.yaml as pytest items (see harness.pytest_plugin)."""
-
-pytest_plugins = ["harness.pytest_plugin"]

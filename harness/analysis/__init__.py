@@ -1,0 +1,1 @@
+"""Analysis across runs: fidelity levels compared side by side, and the benchmarks."""

@@ -1,0 +1,1 @@
+"""Output: tables and JSON (`report`), figures (`plots`) and videos (`video`)."""

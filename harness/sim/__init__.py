@@ -1,0 +1,1 @@
+"""Simulation: the one run loop (plant + controller + case -> trajectory, metrics, verdict)."""
