@@ -271,8 +271,8 @@ def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: b
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
 
 
-def load_case(path: str | Path) -> Case:
-    """Read and validate one case file."""
+def read_yaml(path: str | Path) -> Any:
+    """The parsed YAML of a file (a key given twice is refused); CaseError naming the file."""
     path = Path(path)
     source = str(path)
     try:
@@ -280,17 +280,21 @@ def load_case(path: str | Path) -> Case:
     except FileNotFoundError:
         raise CaseError(source, None, "no such file") from None
     except IsADirectoryError:
-        raise CaseError(source, None, "is a directory, not a case file") from None
+        raise CaseError(source, None, "is a directory, not a YAML file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise CaseError(source, None, f"cannot be read: {exc}") from None
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        return yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
         problem = getattr(exc, "problem", None) or str(exc)
         raise CaseError(source, where, f"malformed YAML: {problem}") from None
-    return parse_case(data, source)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate one case file."""
+    return parse_case(read_yaml(path), str(Path(path)))
 
 
 def case_files(directory: str | Path) -> list[Path]:
