@@ -1,6 +1,6 @@
 """Controller back-ends: the same TFL supervisor as Python code or as an FMU.
 
-Each back-end is a factory `(case) -> Controller`; the run loop only calls `reset`, `step`
+Each back-end is a factory `(case, period, fmu_directory) -> Controller`; the run loop only calls `reset`, `step`
 and `close`, so a new back-end registers here by name and the core does not change.
 """
 
@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING, Protocol
 from harness.registry import resolve
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     from harness.cases.loader import Case
 
 CONTROLLER_BACKENDS = ("python", "fmu2", "fmu3")
@@ -25,6 +27,9 @@ _FACTORIES = {
 class Controller(Protocol):
     """The supervised TFL controller, stepped once per control period."""
 
+    #: Seconds between steps (the run loop's period); a controller with no clock may omit it.
+    period: float
+
     def reset(self) -> None:
         """Back to the first segment, goal not reached."""
 
@@ -35,6 +40,9 @@ class Controller(Protocol):
         """Release what the back-end holds (an FMU instance, a library)."""
 
 
-def make_controller(backend: str, case: Case) -> Controller:
-    """The controller of back-end `backend` for `case`."""
-    return resolve(_FACTORIES, backend, "controller back-end")(case)
+def make_controller(backend: str, case: Case, period: float | None = None, fmu_directory: Path | None = None) -> Controller:
+    """The controller of back-end `backend` for `case`, stepped every `period` s (default: the
+    case's `controller.period`; the run loop passes its plant's, e.g. mujoco-field's 50 Hz).
+    `fmu_directory`: where the FMU back-ends find (or build) their FMUs (default: `fmu_dir()`)."""
+    factory = resolve(_FACTORIES, backend, "controller back-end")
+    return factory(case, case.controller.period if period is None else period, fmu_directory)

@@ -55,16 +55,25 @@ def load_fmu(path: Path):
 class FMUController:
     """The supervised TFL controller of the FMU, one instance per controller."""
 
-    def __init__(self, case: Case, fmi_version: int, path: Path | None = None, instance_name: str = "controller"):
+    def __init__(
+        self,
+        case: Case,
+        fmi_version: int,
+        path: Path | None = None,
+        instance_name: str = "controller",
+        period: float | None = None,
+        fmu_directory: Path | None = None,
+    ):
         if len(case.path) > WP_MAX:
             raise BackendError(f"{case.source}: path: {len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
         self.case = case
         self.fmi_version = fmi_version
-        self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL)
+        self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL, fmu_directory)
         self.md, self.unzipdir = load_fmu(self.path)
         self.messages: list[str] = []
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.period = case.controller.period
+        #: The communication step: the run loop's period (mujoco-field's 50 Hz), else the case's.
+        self.period = case.controller.period if period is None else float(period)
         self._slave = None
         self._k = 0
         self._open(instance_name)
@@ -251,6 +260,18 @@ class FMUController:
         o = self._out
         return o[0], o[1], self._act[0] - 1, bool(self._goal[0]), o[2]
 
+    def fmu_time(self) -> float:
+        """The FMU's own time (its last successful communication point), read from the FMU:
+        FMI 2.0's fmi2GetRealStatus(fmi2LastSuccessfulTime), FMI 3.0's doStep output."""
+        if self.fmi_version == 3:
+            return self._last.value
+        value = c_double()
+        get = self._slave.dll._FuncPtr(("fmi2GetRealStatus", self._slave.dll))
+        get.restype = c_int
+        if get(self._comp, c_int(2), byref(value)) > 1:  # 2: fmi2LastSuccessfulTime
+            raise BackendError(self._failure("fmi2GetRealStatus failed"))
+        return value.value
+
     def close(self) -> None:
         slave, self._slave = self._slave, None
         if slave is None:
@@ -268,9 +289,9 @@ class FMUController:
             pass
 
 
-def make_fmu2_controller(case: Case) -> FMUController:
-    return FMUController(case, 2)
+def make_fmu2_controller(case: Case, period: float | None = None, fmu_directory: Path | None = None) -> FMUController:
+    return FMUController(case, 2, period=period, fmu_directory=fmu_directory)
 
 
-def make_fmu3_controller(case: Case) -> FMUController:
-    return FMUController(case, 3)
+def make_fmu3_controller(case: Case, period: float | None = None, fmu_directory: Path | None = None) -> FMUController:
+    return FMUController(case, 3, period=period, fmu_directory=fmu_directory)

@@ -14,9 +14,11 @@ if TYPE_CHECKING:
 class PythonController:
     """The supervised TFL controller of `harness.core.controller`, holding the active segment."""
 
-    def __init__(self, segments: tuple[Segment, ...], params: ControllerParams) -> None:
+    def __init__(self, segments: tuple[Segment, ...], params: ControllerParams, period: float | None = None) -> None:
         self.segments = segments
         self.params = params
+        #: The law is memoryless within a segment: the period is only the loop's, checked by it.
+        self.period = params.period if period is None else period
         self.reset()
 
     def reset(self) -> None:
@@ -33,5 +35,5 @@ class PythonController:
         pass
 
 
-def make_controller(case: Case) -> PythonController:
-    return PythonController(case.segments, case.controller)
+def make_controller(case: Case, period: float | None = None, fmu_directory=None) -> PythonController:
+    return PythonController(case.segments, case.controller, period)  # no FMU: fmu_directory unused

@@ -68,7 +68,15 @@ def cmd_run(args) -> int:
         check_target(args.video, args.fidelity, case.fidelity)
     out = console(stderr=args.json == "-")
     _warn_gains(case, out)
-    results = [run_case(case, level, args.controller) for level in _levels(case, args.fidelity)]
+    recorder = shown = None
+    if args.video:  # the frames are kept during the run the table reports: one simulation
+        from harness.output.video import FrameRecorder, video_level
+
+        recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
+    results = [
+        run_case(case, level, args.controller, observers=[recorder] if level == shown else ())
+        for level in _levels(case, args.fidelity)
+    ]
     for result in results:
         out.print(criteria_table(result))
         out.print(segments_table(result))
@@ -77,10 +85,8 @@ def cmd_run(args) -> int:
     if args.plot:
         plot_runs(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
-    if args.video:
-        from harness.output.video import make_video, video_level
-
-        make_video(case, video_level(args.fidelity, case.fidelity), args.video, args.controller)
+    if recorder is not None:
+        recorder.write(case, args.video)
         out.print(f"video written to {args.video}")
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED
 

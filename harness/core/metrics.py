@@ -22,7 +22,11 @@ ADVANCING_WINDOW = 1.0
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A run, sampled at every control step k (t = k * period): true pose and the command given."""
+    """A run, sampled at every control step k (t = k * period): true pose and the command given.
+
+    `measured` is the pose the controller saw (an (n, 3) array of x, y, theta) where the
+    level estimates it (None: it saw the true pose).
+    """
 
     period: float
     t: np.ndarray
@@ -33,9 +37,42 @@ class Trajectory:
     omega: np.ndarray
     active: np.ndarray
     goal_step: int | None
+    measured: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def seen(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pose the controller saw at each step: the estimate where there is one, else the true pose."""
+        if self.measured is None:
+            return self.x, self.y, self.theta
+        return self.measured[:, 0], self.measured[:, 1], self.measured[:, 2]
+
+    def cross_track(self, segments: Sequence[Segment]) -> np.ndarray:
+        """xi1 at each step: the signed distance of the pose the controller saw to its active
+        segment's line. The same arithmetic as the controller's, so equal to its output bit for
+        bit; computed here rather than recorded, which keeps the loop one list shorter."""
+        vx = np.array([s.vx for s in segments])[self.active]
+        vy = np.array([s.vy for s in segments])[self.active]
+        d = np.array([s.d for s in segments])[self.active]
+        x, y, _ = self.seen()
+        return vx * x + vy * y + d
+
+    def signals(self, segments: Sequence[Segment]) -> dict[str, np.ndarray]:
+        """Every per-step signal by name (the columns of `run --trajectory`), in a fixed order."""
+        out = {
+            "t": self.t,
+            "x": self.x,
+            "y": self.y,
+            "theta": self.theta,
+            "v": self.v,
+            "omega": self.omega,
+            "active_segment": self.active,
+            "xi1": self.cross_track(segments),
+        }
+        if self.measured is not None:
+            out["x_measured"], out["y_measured"], out["theta_measured"] = self.measured.T
+        return out
 
 
 @dataclass(frozen=True)

@@ -1,16 +1,18 @@
 """Back-to-back comparison: the FMU controller against the Python one, step by step.
 
-Model-in-the-loop against software-in-the-loop on the kinematic level: two kinematic
-plants, one driven by `harness.core.controller` (Python), one by the FMU, stepped in lockstep;
+Model-in-the-loop against software-in-the-loop on the kinematic level: the case run twice
+through the run loop, once driven by `harness.core.controller` (Python), once by the FMU;
 at every control step the poses, commands and active segments are compared, and the
 outcome per segment (`metrics`) of the two runs.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -30,40 +32,22 @@ class BackToBack:
         return self.max_position_difference <= tolerance and self.same_active and self.same_outcome
 
 
-def back_to_back(case: Case, fmi_version: int) -> BackToBack:
-    from harness.backends.fmu import FMUController
-    from harness.backends.python import PythonController
-    from harness.plants.kinematic import KinematicPlant
+def back_to_back(case: Case, fmi_version: int, fmu_directory: Path | None = None) -> BackToBack:
+    """The case on the kinematic level with the Python controller and with the FMU, compared
+    step by step (both runs through the one run loop, `runner.run_case`)."""
     from harness.sim.runner import run_case
 
-    s, period = case.initial_state, case.controller.period
-    plants = [KinematicPlant(s.x, s.y, s.heading, period) for _ in range(2)]
-    py = PythonController(case.segments, case.controller)
-    fmu = FMUController(case, fmi_version)
-    n_steps = int(math.floor(case.duration / period + 1e-9))
-    dpos = dcmd = 0.0
-    same_active = True
-    steps = 0
-    try:
-        poses = [p.reset() for p in plants]
-        for _ in range(n_steps + 1):
-            a = py.step(*poses[0])
-            b = fmu.step(*poses[1])
-            steps += 1
-            dpos = max(dpos, math.hypot(poses[0][0] - poses[1][0], poses[0][1] - poses[1][1]))
-            dcmd = max(dcmd, abs(a[0] - b[0]), abs(a[1] - b[1]))
-            same_active = same_active and a[2] == b[2] and a[3] == b[3]
-            if a[3] and b[3]:
-                break
-            poses = [plants[0].step(a[0], a[1]), plants[1].step(b[0], b[1])]
-    finally:
-        fmu.close()
     ra = run_case(case, "kinematic", "python")
-    rb = run_case(case, "kinematic", f"fmu{fmi_version}")
+    rb = run_case(case, "kinematic", f"fmu{fmi_version}", fmu_directory=fmu_directory)
+    a, b = ra.trajectory, rb.trajectory
+    n = min(len(a), len(b))
+    dpos = float(np.max(np.hypot(a.x[:n] - b.x[:n], a.y[:n] - b.y[:n])))
+    dcmd = float(max(np.max(np.abs(a.v[:n] - b.v[:n])), np.max(np.abs(a.omega[:n] - b.omega[:n]))))
+    same_active = len(a) == len(b) and a.goal_step == b.goal_step and bool(np.array_equal(a.active, b.active))
     same_outcome = ra.metrics.goal_reached == rb.metrics.goal_reached and [seg.direction for seg in ra.metrics.segments] == [
         seg.direction for seg in rb.metrics.segments
     ]
-    return BackToBack(case.name, fmi_version, steps, dpos, dcmd, same_active, same_outcome)
+    return BackToBack(case.name, fmi_version, n, dpos, dcmd, same_active, same_outcome)
 
 
 def back_to_back_all(directory=None, versions=(2, 3)) -> list[BackToBack]:

@@ -14,7 +14,6 @@ FMU driven by the Python run's poses: `TFLController_in.csv` (the inputs per ste
 from __future__ import annotations
 
 import csv
-import math
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -212,23 +211,21 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
     """
     from harness.backends.python import PythonController
     from harness.plants.kinematic import KinematicPlant
+    from harness.sim.runner import simulate
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     s, period = case.initial_state, case.controller.period
     plant = KinematicPlant(s.x, s.y, s.heading, period)
-    ctl = PythonController(case.segments, case.controller)
-    n_steps = int(math.floor(case.duration / period + 1e-9))
+    traj = simulate(plant, PythonController(case.segments, case.controller), case.duration)
+    xi1 = traj.cross_track(case.segments).tolist()
     rows_in, rows_ref = [], []
-    pose = plant.reset()
-    for k in range(n_steps + 1):
-        v, w, act, goal, xi1 = ctl.step(*pose)
+    for k, (x, y, th, v, w, act) in enumerate(
+        zip(traj.x.tolist(), traj.y.tolist(), traj.theta.tolist(), traj.v.tolist(), traj.omega.tolist(), traj.active.tolist())
+    ):
         t = k * period
-        rows_in.append((t, *pose))
-        rows_ref.append((t + period, v, w, xi1, act + 1, int(goal)))
-        if goal:
-            break
-        pose = plant.step(v, w)
+        rows_in.append((t, x, y, th))
+        rows_ref.append((t + period, v, w, xi1[k], act + 1, int(k == traj.goal_step)))
     stop = rows_ref[-1][0]
     paths = [
         directory / f"{model}_in.csv",

@@ -1,7 +1,7 @@
 """Videos of a run on a MuJoCo level: `tfl-harness run FILE --fidelity mujoco --video out.mp4`.
 
-The case runs as usual (runner.simulate); a recording wrapper around the plant keeps the
-MuJoCo state at each video frame. Afterwards `mujoco.Renderer` draws each frame offscreen
+The case runs as usual (the run loop, runner.simulate); an observer of the loop
+(`FrameRecorder`) keeps the MuJoCo state at each video frame. Afterwards `mujoco.Renderer` draws each frame offscreen
 from a camera that follows the robot, with the planned path, the switch circles and the
 trail drawn on the floor as scene geoms. `.mp4` goes through imageio-ffmpeg, `.gif` through
 imageio. Rendering needs OpenGL: `MUJOCO_GL=egl` (set here when there is no display) renders
@@ -24,6 +24,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from harness.errors import HarnessError  # noqa: E402
+from harness.sim.runner import Observer  # noqa: E402
 
 MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -52,41 +53,38 @@ def gl_unavailable_reason() -> str | None:
     return None
 
 
-class _Recorder:
-    """A plant wrapper that keeps copies of qpos at video frame times; otherwise transparent."""
+class FrameRecorder(Observer):
+    """A run-loop observer that keeps the MuJoCo state (qpos) at each video frame time."""
 
-    def __init__(self, plant, frame_period: float) -> None:
-        self.plant = plant
-        self.control_period = plant.control_period
-        self.every = max(1, round(frame_period / plant.control_period))
+    def __init__(self, case, speed: float | None = None) -> None:
+        #: Simulated seconds per video second: real time, faster for runs longer than MAX_VIDEO_SECONDS.
+        self.speed = max(1.0, case.duration / MAX_VIDEO_SECONDS) if speed is None else speed
         self.frames: list[np.ndarray] = []
         self.times: list[float] = []
-        self._k = 0
+        self.every = 1
+        self.plant = None
 
-    def _keep(self) -> None:
-        self.frames.append(self.plant.data.qpos.copy())
-        self.times.append(self.plant.time)
-
-    def reset(self):
-        pose = self.plant.reset()
+    def start(self, plant, controller) -> None:
+        if not hasattr(plant, "model"):
+            raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)})")
+        self.plant = plant
+        self.every = max(1, round(self.speed / FPS / plant.control_period))
         self.frames.clear()
         self.times.clear()
-        self._k = 0
-        self._keep()
-        return pose
 
-    def measure(self):
-        return self.plant.measure()
+    def step(self, k, pose, measured, command) -> None:
+        if k % self.every == 0:
+            self.frames.append(self.plant.data.qpos.copy())
+            self.times.append(self.plant.time)
 
-    def step(self, v, omega):
-        pose = self.plant.step(v, omega)
-        self._k += 1
-        if self._k % self.every == 0:
-            self._keep()
-        return pose
+    @property
+    def fps(self) -> float:
+        return 1.0 / (self.every * self.plant.control_period) * self.speed
 
-    def close(self) -> None:
-        self.plant.close()
+    def write(self, case, target: str | Path, width: int = 1024, height: int = 576) -> Path:
+        """Render the kept frames and write them to `target` (.mp4 or .gif)."""
+        frames = render_frames(case, self.plant.model, self.frames, self.times, width, height)
+        return write_video(frames, target, self.fps)
 
 
 def _add_segment(scene: mujoco.MjvScene, a, b, width: float, rgba, z: float = _LINE_Z) -> None:
@@ -217,26 +215,15 @@ def make_video(
     height: int = 576,
     speed: float | None = None,
 ) -> Path:
-    """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif)."""
-    from harness.backends import make_controller
-    from harness.plants import make_plant
-    from harness.sim.runner import simulate
+    """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif).
+    (`run --video` does not call this: it adds a FrameRecorder to the run it makes anyway.)"""
+    from harness.sim.runner import run_case
 
     if fidelity not in MUJOCO_LEVELS:
         raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)}), got {fidelity!r}")
-    if speed is None:
-        speed = max(1.0, case.duration / MAX_VIDEO_SECONDS)
-    plant = make_plant(fidelity, case)
-    recorder = _Recorder(plant, speed / FPS)
-    controller = make_controller(backend, case)
-    try:
-        simulate(recorder, controller, case.duration)
-    finally:
-        controller.close()
-        recorder.close()
-    fps = 1.0 / (recorder.every * plant.control_period) * speed
-    frames = render_frames(case, plant.model, recorder.frames, recorder.times, width, height)
-    return write_video(frames, target, fps)
+    recorder = FrameRecorder(case, speed)
+    run_case(case, fidelity, backend, observers=[recorder])
+    return recorder.write(case, target, width, height)
 
 
 def video_level(fidelity: str | None, levels: Sequence[str]) -> str:

@@ -30,6 +30,8 @@ class Plant(Protocol):
 
     #: Seconds between controller calls at this level (the case's period, or the level's own).
     control_period: float
+    #: True when `measure` returns an estimate (the run loop then records it beside the true pose).
+    estimates_pose: bool
 
     def reset(self) -> tuple[float, float, float]:
         """Put the robot in the case's initial state; return its true pose (x, y, heading)."""

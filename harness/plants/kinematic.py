@@ -28,6 +28,8 @@ def unicycle_step(x: float, y: float, theta: float, v: float, omega: float, h: f
 class KinematicPlant:
     """Eq. (1): the pose is known exactly and the command acts at once."""
 
+    estimates_pose = False
+
     def __init__(self, x0: float, y0: float, theta0: float, control_period: float) -> None:
         self.initial = (x0, y0, theta0)
         self.control_period = control_period

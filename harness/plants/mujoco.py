@@ -146,6 +146,7 @@ class MujocoPlant:
         self.data = mujoco.MjData(model)
         self.params = params
         self.level = params.level
+        self.estimates_pose = params.field  # odometry and gyro; the other levels see the true pose
         self.case_name = case_name
         self.initial = tuple(float(v) for v in initial)
         self.timestep = float(model.opt.timestep)

@@ -1,14 +1,17 @@
 """The run loop: one plant, one controller back-end, one case; and the result it judges.
 
 Per control step k (t = k * period): the controller sees the plant's measured pose, the
-true pose and the command are recorded, the plant advances one period. The run ends at
-the case's duration or when the goal is reached.
+true pose, the pose seen and the command are recorded, observers are told, the plant
+advances one period. The run ends at the case's duration or when the goal is reached.
+`simulate` is the only loop of the harness; what else watches a run is an `Observer`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -17,6 +20,9 @@ from harness.backends import Controller, make_controller
 from harness.cases.loader import Case
 from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge
 from harness.plants import Plant, make_plant
+
+Pose = tuple[float, float, float]
+Command = tuple[float, float, int, bool, float]
 
 
 @dataclass(frozen=True)
@@ -32,6 +38,12 @@ class RunResult:
     def passed(self) -> bool:
         return all(c.passed for c in self.criteria)
 
+    @property
+    def final_pose(self) -> dict[str, float]:
+        """The true pose at the last recorded step (at the goal, or at the end of the run)."""
+        tr = self.trajectory
+        return {"t": float(tr.t[-1]), "x": float(tr.x[-1]), "y": float(tr.y[-1]), "theta": float(tr.theta[-1])}
+
     def as_dict(self) -> dict[str, Any]:
         m = self.metrics
         return {
@@ -45,36 +57,75 @@ class RunResult:
             "max_deviation": m.max_deviation,
             "distance": m.distance,
             "duration": m.duration,
+            "final_pose": self.final_pose,
             "segments": [s.as_dict() for s in m.segments],
             "criteria": [c.as_dict() for c in self.criteria],
         }
 
 
-def simulate(plant: Plant, controller: Controller, duration: float) -> Trajectory:
-    """Close the loop for `duration` seconds (or until the goal), recording every control step."""
+class Observer:
+    """A hook into the run loop: told of the start, of every control step, and of the end.
+
+    Recorders, renderers and the FMU clock check subclass it and override what they need;
+    the loop itself records the trajectory, so an observer only adds to it.
+    """
+
+    def start(self, plant: Plant, controller: Controller) -> None:
+        """Before the first step, after both were reset."""
+
+    def step(self, k: int, pose: Pose, measured: Pose, command: Command) -> None:
+        """Control step k (t = k * period): the true pose, the pose the controller saw, and its
+        output (v, omega, active segment, goal reached, xi1), before the plant advances."""
+
+    def finish(self, trajectory: Trajectory) -> None:
+        """After the last step, with the recorded trajectory."""
+
+
+def simulate(plant: Plant, controller: Controller, duration: float, observers: Sequence[Observer] = ()) -> Trajectory:
+    """Close the loop for `duration` seconds (or until the goal), recording every control step.
+
+    The one run loop of the harness: every run (the suite, back-to-back, Cross-Check export,
+    videos) goes through it; `observers` see each step.
+    """
     period = plant.control_period
+    controller_period = getattr(controller, "period", period)
+    if controller_period != period:
+        raise ValueError(f"the controller steps by {controller_period!r} s but the plant by {period!r} s")
     n_steps = int(math.floor(duration / period + 1e-9))
     x, y, th = plant.reset()
     controller.reset()
+    estimates = bool(getattr(plant, "estimates_pose", False))
     measure, control, advance = plant.measure, controller.step, plant.step
-    xs, ys, ths, vs, ws, acts = [], [], [], [], [], []
+    for obs in observers:
+        obs.start(plant, controller)
+    notify = [obs.step for obs in observers]
+    # One list per signal, floats appended: measured cheaper than lists of tuples (which
+    # also wake the cyclic garbage collector) or numpy arrays filled in place. xi1 is not
+    # recorded (Trajectory.cross_track recomputes it exactly): keeping one more float a
+    # step cost 5 % of the kinematic loop.
+    xs, ys, ths, vs, ws, acts, seen = [], [], [], [], [], [], []
     goal_step = None
     for k in range(n_steps + 1):
         mx, my, mth = measure()
-        v, w, act, goal, _ = control(mx, my, mth)
+        v, w, act, goal, xi1 = control(mx, my, mth)
         xs.append(x)
         ys.append(y)
         ths.append(th)
         vs.append(v)
         ws.append(w)
         acts.append(act)
+        if estimates:
+            seen.append((mx, my, mth))
+        if notify:
+            for hook in notify:
+                hook(k, (x, y, th), (mx, my, mth), (v, w, act, goal, xi1))
         if goal:
             goal_step = k
             break
         if k < n_steps:
             x, y, th = advance(v, w)
     n = len(xs)
-    return Trajectory(
+    traj = Trajectory(
         period=period,
         t=np.arange(n) * period,
         x=np.array(xs),
@@ -84,16 +135,30 @@ def simulate(plant: Plant, controller: Controller, duration: float) -> Trajector
         omega=np.array(ws),
         active=np.array(acts, dtype=np.int64),
         goal_step=goal_step,
+        measured=np.array(seen, dtype=float).reshape(n, 3) if estimates else None,
     )
+    for obs in observers:
+        obs.finish(traj)
+    return traj
 
 
-def run_case(case: Case, fidelity: str = "kinematic", backend: str = "python") -> RunResult:
-    """Run `case` on fidelity level `fidelity` with controller back-end `backend`, and judge it."""
+def run_case(
+    case: Case,
+    fidelity: str = "kinematic",
+    backend: str = "python",
+    observers: Sequence[Observer] = (),
+    fmu_directory: Path | None = None,
+) -> RunResult:
+    """Run `case` on fidelity level `fidelity` with controller back-end `backend`, and judge it.
+
+    The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
+    necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
+    their FMUs (default: `harness.fmu.build.fmu_dir()`)."""
     plant = make_plant(fidelity, case)
     try:
-        controller = make_controller(backend, case)
+        controller = make_controller(backend, case, plant.control_period, fmu_directory)
         try:
-            traj = simulate(plant, controller, case.duration)
+            traj = simulate(plant, controller, case.duration, observers)
         finally:
             controller.close()
     finally:

@@ -1,0 +1,132 @@
+"""The one run loop (harness.sim.runner.simulate) and its observers."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.cases.loader import load_case
+from harness.sim import runner
+from harness.sim.runner import Observer, run_case
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = ROOT / "test_cases"
+
+
+class Log(Observer):
+    """Keeps everything the loop tells its observers."""
+
+    def __init__(self) -> None:
+        self.started = self.finished = None
+        self.steps: list[tuple] = []
+
+    def start(self, plant, controller) -> None:
+        self.started = (plant, controller)
+
+    def step(self, k, pose, measured, command) -> None:
+        self.steps.append((k, pose, measured, command))
+
+    def finish(self, trajectory) -> None:
+        self.finished = trajectory
+
+
+def test_an_observer_sees_every_recorded_step():
+    case = load_case(CASES / "paper_fig8_kobuki_acute.yaml")
+    log = Log()
+    result = run_case(case, "kinematic", observers=[log])
+    tr = result.trajectory
+    assert log.started is not None and log.finished is tr
+    assert [s[0] for s in log.steps] == list(range(len(tr)))
+    assert [s[1] for s in log.steps] == list(zip(tr.x.tolist(), tr.y.tolist(), tr.theta.tolist()))
+    assert [s[3][:2] for s in log.steps] == list(zip(tr.v.tolist(), tr.omega.tolist()))
+    assert [s[3][2] for s in log.steps] == tr.active.tolist()
+    assert log.steps[-1][3][3] is True and tr.goal_step == len(tr) - 1  # fig. 8 reaches its goal
+
+
+@pytest.mark.parametrize("level", ["kinematic", "mujoco-field"])
+def test_cross_track_equals_the_controllers_own_bit_for_bit(level):
+    """Trajectory.cross_track recomputes xi1 from the pose seen: the controller's value exactly."""
+    case = load_case(CASES / "paper_fig7_kobuki_obtuse.yaml")
+    log = Log()
+    tr = run_case(case, level, observers=[log]).trajectory
+    told = np.array([s[3][4] for s in log.steps])
+    assert np.array_equal(tr.cross_track(case.segments), told)
+    if level == "mujoco-field":  # the estimate is recorded, and it is not the true pose
+        assert tr.measured is not None
+        assert np.array_equal(tr.measured, np.array([s[2] for s in log.steps]))
+        assert np.max(np.abs(tr.measured[:, 0] - tr.x)) > 1e-4
+    else:
+        assert tr.measured is None
+
+
+def test_a_controller_with_another_period_is_refused():
+    from harness.backends import make_controller
+    from harness.plants import make_plant
+
+    case = load_case(CASES / "paper_fig7_kobuki_obtuse.yaml")
+    plant = make_plant("mujoco-field", case)  # 50 Hz whatever the case says (0.01 s)
+    with pytest.raises(ValueError, match="controller steps by 0.01 s but the plant by 0.02 s"):
+        runner.simulate(plant, make_controller("python", case), case.duration)
+
+
+def test_final_pose_in_the_json():
+    case = load_case(CASES / "turn_030_left.yaml")
+    r = run_case(case)
+    pose = r.as_dict()["final_pose"]
+    tr = r.trajectory
+    assert pose == {"t": float(tr.t[-1]), "x": tr.x[-1], "y": tr.y[-1], "theta": tr.theta[-1]}
+    assert np.hypot(pose["x"] - case.path[-1][0], pose["y"] - case.path[-1][1]) <= case.controller.switch_radius
+
+
+@pytest.fixture(scope="module")
+def fmu_directory(tmp_path_factory) -> Path:
+    from harness.fmu.build import FMU_DIR_ENV
+
+    return Path(os.environ.get(FMU_DIR_ENV) or tmp_path_factory.getbasetemp() / "fmu")
+
+
+@pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
+def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_directory):
+    """mujoco-field runs at 50 Hz whatever the case's period (0.01 s here): the FMU steps with it."""
+
+    class Clocks(Observer):
+        def start(self, plant, controller):
+            self.plant, self.controller, self.pairs = plant, controller, []
+
+        def step(self, k, pose, measured, command):
+            # After its doStep at step k the FMU is at the end of the period the plant now runs.
+            self.pairs.append((self.controller.fmu_time(), self.plant.time + self.plant.control_period))
+
+    case = load_case(CASES / "paper_fig8_kobuki_acute.yaml")
+    assert case.controller.period == 0.01
+    clocks = Clocks()
+    result = run_case(case, "mujoco-field", backend, observers=[clocks], fmu_directory=fmu_directory)
+    fmu_t, plant_t = np.array(clocks.pairs).T
+    assert len(fmu_t) == len(result.trajectory) > 100
+    assert fmu_t[-1] == pytest.approx(result.trajectory.t[-1] + 0.02)
+    assert np.max(np.abs(fmu_t - plant_t)) <= 1e-12
+
+
+def test_run_video_simulates_once(monkeypatch, tmp_path):
+    from harness.cli.main import main
+    from harness.output import video
+
+    if video.gl_unavailable_reason():
+        pytest.skip(video.gl_unavailable_reason())
+    calls = []
+    real = runner.simulate
+    monkeypatch.setattr(runner, "simulate", lambda *a, **k: calls.append(1) or real(*a, **k))
+    path = tmp_path / "once.yaml"
+    path.write_text(
+        "name: video_once\ndescription: a short line\npath: [[0, 0], [0.3, 0]]\n"
+        "initial_state: {x: 0, y: 0, heading: 0}\n"
+        "controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}\n"
+        "duration: 0.4\nfidelity: [mujoco]\nexpect: {}\n",
+        encoding="utf-8",
+    )
+    assert main(["run", str(path), "--video", str(tmp_path / "once.gif")]) == 0
+    assert len(calls) == 1
+    assert (tmp_path / "once.gif").read_bytes()[:3] == b"GIF"
