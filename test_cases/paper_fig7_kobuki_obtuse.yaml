@@ -16,3 +16,9 @@ expect:
   goal_reached: false
   directions: [forward, reversed]
   max_deviation: 0.1
+  stl:
+    # The goal circle (r = controller.switch_radius = 0.05) is never entered: the paper's Fig. 7.
+    misses_goal: "always (goal_distance > 0.05)"
+    # On segment 1 the robot backs away at more than half the speed (0.2 m/s): a reversal, not a stall.
+    # (active_segment is an index: > 0.5 reads "segment 1 or later" with a margin of 0.5 rather than 0.)
+    reverses: "eventually ((active_segment > 0.5) and (progress_rate <= -0.1))"

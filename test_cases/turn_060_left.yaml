@@ -14,3 +14,12 @@ expect:
   goal_reached: true
   directions: [forward, forward]
   max_deviation: 0.06
+  stl:
+    # The goal is the last waypoint's switch circle, r = controller.switch_radius = 0.05.
+    # goal_distance alone is fooled by a path that ends near where it passes earlier: segments_left
+    # (< 0.5: on the last segment, with a margin of 0.5 rather than 0) makes it the supervisor's goal.
+    reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.05))"
+    # The corner is cut inside the switch circle (r = 0.05), so the robot stays within r of the path.
+    stays_near_path: "always (path_distance <= 0.05)"
+    # A reversal runs backwards at about the speed (0.2 m/s); 0.01 m/s (5 % of it) tolerates the stop at the goal.
+    no_reversal: "always (progress_rate >= -0.01)"

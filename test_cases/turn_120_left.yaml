@@ -13,3 +13,9 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: false
   directions: [forward, reversed]
+  stl:
+    # The goal circle (r = controller.switch_radius = 0.05) is never entered.
+    misses_goal: "always (goal_distance > 0.05)"
+    # On segment 1 the robot backs away at more than half the speed (0.2 m/s): a reversal, not a stall.
+    # (active_segment is an index: > 0.5 reads "segment 1 or later" with a margin of 0.5 rather than 0.)
+    reverses: "eventually ((active_segment > 0.5) and (progress_rate <= -0.1))"

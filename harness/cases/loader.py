@@ -52,14 +52,18 @@ class Expectation:
     directions: tuple[str, ...] | None = None
     max_deviation: float | None = None
     time_to_goal_max: float | None = None
+    #: STL requirements, (key, formula) in the file's order (harness.requirements.stl).
+    stl: tuple[tuple[str, str], ...] | None = None
 
     def merged(self, override: Expectation) -> Expectation:
-        """This expectation with the fields `override` sets replaced."""
+        """This expectation with the fields `override` sets replaced (STL formulas key by key)."""
+        fields = ("goal_reached", "directions", "max_deviation", "time_to_goal_max")
+        stl = self.stl
+        if override.stl is not None:
+            stl = tuple({**dict(self.stl or ()), **dict(override.stl)}.items())
         return Expectation(
-            *(
-                getattr(override, name) if getattr(override, name) is not None else getattr(self, name)
-                for name in ("goal_reached", "directions", "max_deviation", "time_to_goal_max")
-            )
+            *(getattr(override, name) if getattr(override, name) is not None else getattr(self, name) for name in fields),
+            stl=stl,
         )
 
 
@@ -198,11 +202,21 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             raise CaseError(
                 source, f"{where}.directions", f"needs one entry per segment: {n_segments} expected, got {len(directions)}"
             )
+        stl = raw.get("stl")
+        if stl is not None:
+            from harness.requirements.stl import FormulaError, check_formula
+
+            for key, formula in stl.items():
+                try:
+                    check_formula(formula, float(data["controller"].get("period", 0.01)))
+                except FormulaError as exc:
+                    raise CaseError(source, f"{where}.stl.{key}", str(exc)) from None
         return Expectation(
             goal_reached=raw.get("goal_reached"),
             directions=tuple(directions) if directions is not None else None,
             max_deviation=raw.get("max_deviation"),
             time_to_goal_max=raw.get("time_to_goal_max"),
+            stl=tuple(stl.items()) if stl is not None else None,
         )
 
     raw_expect = data["expect"]

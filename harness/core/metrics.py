@@ -107,13 +107,22 @@ class RunMetrics:
 
 @dataclass(frozen=True)
 class Criterion:
+    """One expectation judged: `margin` is signed (>= 0: holds, by how much), None where not defined."""
+
     name: str
     expected: Any
     actual: Any
     passed: bool
+    margin: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "expected": self.expected, "actual": self.actual, "passed": self.passed}
+        return {
+            "name": self.name,
+            "expected": self.expected,
+            "actual": self.actual,
+            "passed": self.passed,
+            "margin": self.margin,
+        }
 
 
 def predict_direction(heading: float, seg: Segment) -> str:

@@ -164,5 +164,27 @@ def run_case(
     finally:
         plant.close()
     metrics = evaluate(case.segments, traj, case.controller.switch_radius)
-    criteria = judge(case.expectation_for(fidelity), metrics)
+    expectation = case.expectation_for(fidelity)
+    criteria = judge(expectation, metrics)
+    if expectation.stl:
+        criteria += requirement_criteria(case, expectation.stl, traj)
     return RunResult(case, fidelity, backend, traj, metrics, tuple(criteria))
+
+
+def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criterion]:
+    """The STL criteria of `formulas` ((key, formula) pairs) on `traj`, sampled at its period.
+
+    A formula the level's period does not suit (a time bound that is not a whole number of
+    its control periods, as at mujoco-field's 50 Hz) is bad input: CaseError naming the key."""
+    from harness.core.signals import run_signals
+    from harness.errors import CaseError
+    from harness.requirements.stl import FormulaError, stl_criterion
+
+    signals = run_signals(case.segments, traj)
+    out = []
+    for key, formula in formulas:
+        try:
+            out.append(stl_criterion(key, formula, signals, traj.period))
+        except FormulaError as exc:
+            raise CaseError(case.source, f"expect.stl.{key}", f"at a control period of {traj.period:g} s: {exc}") from None
+    return out

@@ -1,0 +1,1 @@
+"""Requirements on a run beyond the fixed criteria: Signal Temporal Logic formulas (`stl`)."""
