@@ -97,7 +97,7 @@ class CaseItem(pytest.Item):
     def repr_failure(self, excinfo, style=None):
         if isinstance(excinfo.value, CaseFailed):
             r = excinfo.value.result
-            rows = [(c.name, c.expected, c.actual, c.passed) for c in r.criteria]
+            rows = [(c.name, c.expected, c.actual, c.margin, c.passed) for c in r.criteria]
             return f"{self.case.source}: {r.case.name} on {r.fidelity} with controller {r.backend}\n" + criteria_text(rows)
         if isinstance(excinfo.value, HarnessError):
             return f"{self.case.source}: {excinfo.value}"

@@ -178,7 +178,7 @@ def make_scenario(
     if path is not None:
         if not isinstance(path, Mapping) or len(path) != 1:
             return fail(f"path: a path family is one of {', '.join(PATH_FAMILIES)} with its keys, got {path!r}")
-        (family, values), = path.items()
+        ((family, values),) = path.items()
         if not isinstance(values, Mapping):
             return fail(f"path.{family}: must be a mapping of {', '.join(PATH_FAMILIES.get(family, ()))}")
         family_values[str(family)] = {str(k): _plain(v) for k, v in values.items()}
@@ -199,7 +199,7 @@ def make_scenario(
         return fail(f"path: one path family at a time, got {', '.join(family_values)}")
     try:
         if family_values:
-            (family, values), = family_values.items()
+            ((family, values),) = family_values.items()
             data["path"] = family_waypoints(family, values)
         if name is not None:
             data["name"] = name

@@ -10,7 +10,7 @@ import difflib
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
@@ -19,12 +19,13 @@ from typing import Any
 import jsonschema
 import yaml
 
+from harness.core import metrics
 from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
 from harness.paths import data_path
 
-DIRECTIONS = ("forward", "reversed", "not_reached", "any")
+DIRECTIONS = (*metrics.DIRECTIONS, "any")
 #: A run records every control step; beyond this many it would take minutes and gigabytes.
 MAX_CONTROL_STEPS = 1_000_000
 SCHEMA_RESOURCE = "schema/case.schema.json"
@@ -49,20 +50,27 @@ class Expectation:
     """What a run must show; None: not checked."""
 
     goal_reached: bool | None = None
-    directions: tuple[str, ...] | None = None
+    #: One per segment: a direction, "any", or a tuple of the directions allowed.
+    directions: tuple[str | tuple[str, ...], ...] | None = None
     max_deviation: float | None = None
     time_to_goal_max: float | None = None
     #: STL requirements, (key, formula) in the file's order (harness.requirements.stl).
     stl: tuple[tuple[str, str], ...] | None = None
+    #: "all", or the number of switch circles entered in order.
+    waypoints: int | str | None = None
+    max_path_distance: float | None = None
 
     def merged(self, override: Expectation) -> Expectation:
         """This expectation with the fields `override` sets replaced (STL formulas key by key)."""
-        fields = ("goal_reached", "directions", "max_deviation", "time_to_goal_max")
         stl = self.stl
         if override.stl is not None:
             stl = tuple({**dict(self.stl or ()), **dict(override.stl)}.items())
         return Expectation(
-            *(getattr(override, name) if getattr(override, name) is not None else getattr(self, name) for name in fields),
+            **{
+                f.name: getattr(override, f.name) if getattr(override, f.name) is not None else getattr(self, f.name)
+                for f in fields(Expectation)
+                if f.name != "stl"
+            },
             stl=stl,
         )
 
@@ -136,6 +144,14 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
     path = list(error.absolute_path)
     where = _field_name(path)
     v = error.validator
+    if v == "anyOf" and error.context:
+        # One of several forms: the deepest problem of a form the value has, else the forms.
+        depth = max(len(e.absolute_path) for e in error.context)
+        fitting = [e for e in error.context if len(e.absolute_path) == depth and e.validator not in ("type", "const")]
+        if fitting:
+            return _describe(fitting[0], schema)
+        wanted = error.schema.get("description", "another form")
+        return where, f"got {error.instance!r}; expected {wanted}"
     if v == "additionalProperties":
         allowed = sorted(_schema_at(schema, schema, path).get("properties", {}))
         extra = sorted(set(error.instance) - set(allowed))
@@ -211,12 +227,17 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
                     check_formula(formula, float(data["controller"].get("period", 0.01)))
                 except FormulaError as exc:
                     raise CaseError(source, f"{where}.stl.{key}", str(exc)) from None
+        waypoints = raw.get("waypoints")
+        if isinstance(waypoints, int) and waypoints > n_segments:
+            raise CaseError(source, f"{where}.waypoints", f"the path has {n_segments} waypoints after the start, got {waypoints}")
         return Expectation(
             goal_reached=raw.get("goal_reached"),
-            directions=tuple(directions) if directions is not None else None,
+            directions=tuple(d if isinstance(d, str) else tuple(d) for d in directions) if directions is not None else None,
             max_deviation=raw.get("max_deviation"),
             time_to_goal_max=raw.get("time_to_goal_max"),
             stl=tuple(stl.items()) if stl is not None else None,
+            waypoints=waypoints,
+            max_path_distance=raw.get("max_path_distance"),
         )
 
     raw_expect = data["expect"]

@@ -1,14 +1,22 @@
 """Metrics of a run and the verdict against a case's expectations: pure functions of arrays.
 
-Per segment: `direction` (forward / reversed / not_reached), `max_deviation` (max |xi1|
-while active), the turn of the corner entering it, and the direction that condition (32)
-of the paper predicts. Per run: goal, time to goal, overall deviation, distance travelled.
+Per segment: `direction` (forward / reversed / missed / not_reached), `max_deviation` (max
+|xi1| while active), the closest approach to its end waypoint, the turn of the corner
+entering it, and the direction that condition (32) of the paper predicts. Per run: goal,
+time to goal, overall deviation, the largest distance to the planned path, the waypoints
+entered in order, distance travelled.
+
+Every criterion carries a signed `margin`: positive when it holds, negative when it fails,
+zero only on its boundary (`Criterion` refuses a margin whose sign contradicts the result).
+What decides the switch circles (closest approach, missed, directions) is computed on the
+pose the controller saw (`Trajectory.seen`: the estimate where the level makes one);
+deviations and the distance to the path on the true pose.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,6 +26,8 @@ from harness.core.geometry import Segment, turn_angle, wrap_angle
 
 #: Window at the end of a run over which "still advancing along the segment" is judged, s.
 ADVANCING_WINDOW = 1.0
+#: The directions a segment can be travelled in.
+DIRECTIONS = ("forward", "reversed", "missed", "not_reached")
 
 
 @dataclass(frozen=True)
@@ -25,7 +35,8 @@ class Trajectory:
     """A run, sampled at every control step k (t = k * period): true pose and the command given.
 
     `measured` is the pose the controller saw (an (n, 3) array of x, y, theta) where the
-    level estimates it (None: it saw the true pose).
+    level estimates it (None: it saw the true pose). `stop_reason`: why the run ended before
+    its duration without reaching the goal (None: it did not).
     """
 
     period: float
@@ -38,6 +49,7 @@ class Trajectory:
     active: np.ndarray
     goal_step: int | None
     measured: np.ndarray | None = None
+    stop_reason: str | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -83,8 +95,18 @@ class SegmentMetrics:
     turn_angle_deg: float | None
     predicted_direction: str
     activated_at: float | None
+    #: m: the closest the robot came to the segment's end waypoint while the segment was active.
+    closest_approach: float | None = None
+    #: s: when it came closest.
+    closest_at: float | None = None
+    #: m, >= 0: how far the run was from another direction (see `evaluate`).
+    direction_margin: float = 0.0
+    switch_radius: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
+        radii = None
+        if self.closest_approach is not None and self.switch_radius:
+            radii = round(self.closest_approach / self.switch_radius, 6)
         return {
             "index": self.index,
             "direction": self.direction,
@@ -92,6 +114,10 @@ class SegmentMetrics:
             "predicted_direction": self.predicted_direction,
             "max_deviation": self.max_deviation,
             "activated_at": self.activated_at,
+            "closest_approach": self.closest_approach,
+            "closest_approach_radii": radii,
+            "closest_at": self.closest_at,
+            "direction_margin": self.direction_margin,
         }
 
 
@@ -103,17 +129,41 @@ class RunMetrics:
     max_deviation: float | None
     distance: float
     duration: float
+    #: m: the largest distance from the robot to the planned polyline, over the whole run.
+    max_path_distance: float = 0.0
+    #: Switch circles entered, in order (the last waypoint's is the goal's).
+    waypoints_entered: int = 0
+    #: m: goal reached: r - |xi1| at the goal; not reached: minus the path left to the goal circle.
+    goal_margin: float = 0.0
+    #: m: the path left to the goal circle at the closest approach (0 when reached).
+    distance_left: float = 0.0
+    stop_reason: str | None = None
+
+    @property
+    def first_waypoint_not_entered(self) -> int | None:
+        """Index (into the path) of the first waypoint whose switch circle was not entered."""
+        return None if self.goal_reached else self.waypoints_entered + 1
 
 
 @dataclass(frozen=True)
 class Criterion:
-    """One expectation judged: `margin` is signed (>= 0: holds, by how much), None where not defined."""
+    """One expectation checked: `margin` > 0 holds, < 0 fails, 0 only on the boundary.
+
+    The margin is in the criterion's own unit (m, s, a fraction, a robustness), finite.
+    """
 
     name: str
     expected: Any
     actual: Any
     passed: bool
-    margin: float | None = None
+    margin: float
+
+    def __post_init__(self) -> None:
+        m = self.margin
+        if not (isinstance(m, (int, float)) and not isinstance(m, bool) and math.isfinite(m)):
+            raise ValueError(f"criterion {self.name}: margin must be a finite number, got {m!r}")
+        if (m > 0 and not self.passed) or (m < 0 and self.passed):
+            raise ValueError(f"criterion {self.name}: margin {m!r} contradicts passed={self.passed}")
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -130,23 +180,87 @@ def predict_direction(heading: float, seg: Segment) -> str:
     return "forward" if abs(wrap_angle(heading - seg.heading)) < 0.5 * math.pi else "reversed"
 
 
+def waypoint_unreachable(seg: Segment, x: float, y: float, theta: float, switch_radius: float, band: float) -> bool:
+    """True when the robot, driven by the TFL law on `seg`, can no longer enter its end circle.
+
+    It is past the circle (eta > l + r), heading away from it (|e| < 90 deg, so eta grows),
+    and within `band` = k2 / k1 of the line, where the law turns a heading at e = +-90 deg
+    back into U+ (omega = -(k1 xi1 + k2 sin e) / cos e points inward there): it follows the
+    line away for ever.
+    """
+    eta = seg.mx * x + seg.my * y + seg.n
+    if eta <= seg.length + switch_radius:
+        return False
+    if seg.mx * math.cos(theta) + seg.my * math.sin(theta) <= 0.0:
+        return False
+    return abs(seg.vx * x + seg.vy * y + seg.d) < band
+
+
+def unreachable_stop(
+    segments: Sequence[Segment], switch_radius: float, k1: float, k2: float
+) -> Callable[[int, float, float, float], str | None]:
+    """A stop predicate for the run loop: (active, x, y, theta seen) -> why to stop, or None."""
+    band = k2 / k1
+
+    def stop(active: int, x: float, y: float, theta: float) -> str | None:
+        seg = segments[active]
+        if not waypoint_unreachable(seg, x, y, theta, switch_radius, band):
+            return None
+        return f"waypoint {active + 1} unreachable: past its switch circle and following the line away from it"
+
+    return stop
+
+
+def _distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Distance of each point to the path (the union of the segments, ends included)."""
+    best = np.full(x.shape, np.inf)
+    for seg in segments:
+        along = np.clip(seg.mx * x + seg.my * y + seg.n, 0.0, seg.length)
+        px = seg.start[0] + along * seg.mx
+        py = seg.start[1] + along * seg.my
+        np.minimum(best, np.hypot(x - px, y - py), out=best)
+    return best
+
+
 def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float) -> RunMetrics:
-    """The metrics of trajectory `traj` on the path of `segments`."""
+    """The metrics of trajectory `traj` on the path of `segments`.
+
+    Direction of segment i (eta: progress along it, l: its length, r: the switch radius):
+    - `forward`: left through its end waypoint's switch circle (margin r - |xi1| at the switch:
+      how far sideways from passing beside the circle), or, active at the end of the run,
+      still advancing over the last second and never past l + r (margin: the smaller of the
+      last second's progress and l + r - max eta);
+    - `missed`: active at the end and eta went beyond l + r: the robot passed its end waypoint
+      without entering the circle (margin: closest approach - r; for a run that was not stopped
+      as unreachable, at most max eta - l - r too);
+    - `reversed`: active at the end, not advancing, net progress below -r (margin: the smallest
+      slack of the three conditions);
+    - `not_reached`: never active, or active and standing (margin: for a later segment, the
+      closest approach to the active segment's waypoint minus r).
+    """
+    r = switch_radius
     active = traj.active
+    sx, sy, sth = traj.seen()
     last_active = int(active[-1])
     goal = traj.goal_step is not None
+    entered = last_active + (1 if goal else 0)
     window = max(2, int(round(ADVANCING_WINDOW / traj.period)))
     out = []
+    later_margin = 0.0
     for seg in segments:
         i = seg.index
         turn = None if i == 0 else math.degrees(turn_angle(segments[i - 1], seg))
         idx = np.flatnonzero(active == i)
+        closest = closest_at = None
         if idx.size:
-            xs, ys = traj.x[idx], traj.y[idx]
-            max_dev = float(np.max(np.abs(seg.vx * xs + seg.vy * ys + seg.d)))
+            max_dev = float(np.max(np.abs(seg.vx * traj.x[idx] + seg.vy * traj.y[idx] + seg.d)))
             k0 = int(idx[0])
             predicted = predict_direction(float(traj.theta[k0]), seg)
             activated_at = round(float(traj.t[k0]), 9)  # t = k * period: drop the last-bit noise
+            ex, ey = seg.end
+            gap = np.hypot(sx[idx] - ex, sy[idx] - ey)
+            j = int(np.argmin(gap))
+            closest, closest_at = float(gap[j]), round(float(traj.t[idx[j]]), 9)
         else:
             max_dev = None
             activated_at = None
@@ -154,22 +268,57 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             predicted = "forward" if turn is None or abs(turn) < 90.0 else "reversed"
             if i == 0:
                 predicted = predict_direction(float(traj.theta[0]), seg)
-        if i < last_active or (goal and i == last_active):
-            direction = "forward"  # left through its end waypoint's switch circle
+        if i < entered:
+            # Left through its end waypoint's switch circle: the step where the switch happened.
+            k = traj.goal_step if (goal and i == last_active) else int(np.argmax(active > i))
+            direction = "forward"
+            margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
+            at_switch = float(math.hypot(sx[k] - seg.end[0], sy[k] - seg.end[1]))
+            if closest is None or at_switch <= closest:
+                closest, closest_at = at_switch, round(float(traj.t[k]), 9)
         elif i > last_active:
             direction = "not_reached"
+            margin = later_margin
         else:
-            eta = seg.mx * traj.x[idx] + seg.my * traj.y[idx] + seg.n
-            recent = eta[-1] - eta[max(0, eta.size - window)]
-            if eta.size > 1 and recent > 0.0:
+            eta = seg.mx * sx[idx] + seg.my * sy[idx] + seg.n
+            beyond = float(np.max(eta)) - (seg.length + r)
+            recent = float(eta[-1] - eta[max(0, eta.size - window)])
+            net = float(eta[-1] - eta[0])
+            if beyond > 0.0:
+                direction = "missed"
+                # A run stopped as unreachable has proved the miss: only the circle counts.
+                margin = closest - r if traj.stop_reason else min(beyond, closest - r)
+            elif eta.size > 1 and recent > 0.0:
                 direction = "forward"  # still advancing along it when the run ends
-            elif eta[-1] - eta[0] < -switch_radius:
+                margin = min(recent, -beyond)
+            elif net < -r:
                 direction = "reversed"
+                margin = min(-net - r, -recent, -beyond)
             else:
                 direction = "not_reached"
-        out.append(SegmentMetrics(i, direction, max_dev, turn, predicted, activated_at))
+                margin = min(-recent, net + r, -beyond)
+            later_margin = closest - r
+        out.append(
+            SegmentMetrics(
+                i,
+                direction,
+                max_dev,
+                turn,
+                predicted,
+                activated_at,
+                closest_approach=closest,
+                closest_at=closest_at,
+                direction_margin=float(margin),
+                switch_radius=r,
+            )
+        )
     forward_devs = [s.max_deviation for s in out if s.direction == "forward" and s.max_deviation is not None]
     distance = float(np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y))))
+    if goal:
+        goal_margin, left = out[-1].direction_margin, 0.0
+    else:
+        left = (out[last_active].closest_approach - r) + sum(s.length for s in segments[last_active + 1 :])
+        goal_margin = -left
     return RunMetrics(
         segments=tuple(out),
         goal_reached=goal,
@@ -177,28 +326,79 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
         max_deviation=max(forward_devs) if forward_devs else None,
         distance=distance,
         duration=float(traj.t[-1]),
+        max_path_distance=float(np.max(_distance_to_polyline(segments, traj.x, traj.y))),
+        waypoints_entered=entered,
+        goal_margin=float(goal_margin),
+        distance_left=float(left),
+        stop_reason=traj.stop_reason,
     )
 
 
-def _at_most(name: str, bound: float, actual: float | None, holds_if_none: bool) -> Criterion:
-    passed = holds_if_none if actual is None else actual <= bound
-    return Criterion(name, f"<= {bound:g}", None if actual is None else round(actual, 6), passed)
+def _at_most(name: str, bound: float, actual: float) -> Criterion:
+    return Criterion(name, f"<= {bound:g}", round(actual, 6), actual <= bound, bound - actual)
 
 
-def judge(expect, metrics: RunMetrics) -> list[Criterion]:
-    """One criterion per expectation the case sets (`expect` is a cases.Expectation)."""
+def _one_of(wanted) -> tuple[str, ...]:
+    return (wanted,) if isinstance(wanted, str) else tuple(wanted)
+
+
+def _waypoints_criterion(wanted: int, metrics: RunMetrics) -> Criterion:
+    """Exactly `wanted` switch circles entered in order; margin: how firm the count entered is."""
+    segs = metrics.segments
+    got = metrics.waypoints_entered
+    slacks = []
+    slacks += [s.direction_margin for s in segs[:got]]  # r - |xi1| where each was entered
+    if got < len(segs):
+        slacks.append(segs[got].closest_approach - segs[got].switch_radius)  # the next one, not entered
+    slack = min(slacks)
+    passed = got == wanted
+    actual = got if metrics.goal_reached else f"{got} (waypoint {got + 1} not entered)"
+    return Criterion("waypoints", wanted, actual, passed, slack if passed else -slack)
+
+
+def judge(expect, metrics: RunMetrics, speed: float | None = None) -> list[Criterion]:
+    """One criterion per expectation the case sets (`expect` is a cases.Expectation).
+
+    Margins (positive: holds): goal: `goal_margin` (m), its negative when the goal must not be
+    reached; a direction: the segment's `direction_margin` (m), negative when the direction
+    is not one of those wanted; a bound: bound minus actual; time to goal not reached: minus
+    the path left over `speed` (s); waypoints: see `_waypoints_criterion`. A direction of
+    `any` asserts nothing and makes no criterion.
+    """
     criteria = []
     if expect.goal_reached is not None:
+        m = metrics.goal_margin if expect.goal_reached else -metrics.goal_margin
         criteria.append(
-            Criterion("goal_reached", expect.goal_reached, metrics.goal_reached, expect.goal_reached == metrics.goal_reached)
+            Criterion("goal_reached", expect.goal_reached, metrics.goal_reached, expect.goal_reached == metrics.goal_reached, m)
         )
     if expect.directions is not None:
         for seg, wanted in zip(metrics.segments, expect.directions):
-            criteria.append(Criterion(f"direction[{seg.index}]", wanted, seg.direction, wanted in ("any", seg.direction)))
+            if wanted == "any":
+                continue
+            allowed = _one_of(wanted)
+            ok = seg.direction in allowed
+            shown = allowed[0] if len(allowed) == 1 else " or ".join(allowed)
+            m = seg.direction_margin if ok else -seg.direction_margin
+            criteria.append(Criterion(f"direction[{seg.index}]", shown, seg.direction, ok, m))
+    if getattr(expect, "waypoints", None) is not None:
+        wanted = len(metrics.segments) if expect.waypoints == "all" else int(expect.waypoints)
+        criteria.append(_waypoints_criterion(wanted, metrics))
     if expect.max_deviation is not None:
-        # Over the forward segments: with none (every segment reversed or not reached) the
-        # bound holds vacuously; the directions criteria are the ones that fail then.
-        criteria.append(_at_most("max_deviation", expect.max_deviation, metrics.max_deviation, holds_if_none=True))
+        if metrics.max_deviation is None:
+            # Over the forward segments: with none (every segment reversed, missed or not
+            # reached) the bound holds vacuously, as for a deviation of 0; the directions
+            # and max_path_distance are the criteria that speak then.
+            criteria.append(Criterion("max_deviation", f"<= {expect.max_deviation:g}", None, True, expect.max_deviation))
+        else:
+            criteria.append(_at_most("max_deviation", expect.max_deviation, metrics.max_deviation))
+    if getattr(expect, "max_path_distance", None) is not None:
+        criteria.append(_at_most("max_path_distance", expect.max_path_distance, metrics.max_path_distance))
     if expect.time_to_goal_max is not None:
-        criteria.append(_at_most("time_to_goal", expect.time_to_goal_max, metrics.time_to_goal, holds_if_none=False))
+        bound = expect.time_to_goal_max
+        if metrics.time_to_goal is None:
+            if speed is None:
+                raise ValueError("judge: time_to_goal_max needs the controller's speed for its margin")
+            criteria.append(Criterion("time_to_goal", f"<= {bound:g}", None, False, -metrics.distance_left / speed))
+        else:
+            criteria.append(_at_most("time_to_goal", bound, metrics.time_to_goal))
     return criteria

@@ -32,21 +32,24 @@ def fmt(value: Any) -> str:
 
 
 def criteria_table(result) -> Table:
-    """criterion | expected | actual | result, for one run (a runner.RunResult)."""
+    """criterion | expected | actual | margin | result, for one run (a runner.RunResult)."""
     verdict = "PASS" if result.passed else "FAIL"
     table = Table(title=f"{result.case.name} [{result.fidelity}, controller {result.backend}]: {verdict}")
-    for col in ("criterion", "expected", "actual", "result"):
+    for col in ("criterion", "expected", "actual", "margin", "result"):
         table.add_column(col)
     for c in result.criteria:
-        table.add_row(c.name, fmt(c.expected), fmt(c.actual), "pass" if c.passed else "FAIL")
+        table.add_row(c.name, fmt(c.expected), fmt(c.actual), fmt(c.margin), "pass" if c.passed else "FAIL")
+    stop = result.metrics.stop_reason
+    if stop:
+        table.caption = stop
     return table
 
 
-def criteria_text(rows: Iterable[tuple[str, Any, Any, bool]]) -> str:
-    """A plain-text criteria table (for pytest's failure report)."""
-    lines = [("criterion", "expected", "actual", "result")]
-    lines += [(name, fmt(exp), fmt(act), "pass" if ok else "FAIL") for name, exp, act, ok in rows]
-    widths = [max(len(row[i]) for row in lines) for i in range(4)]
+def criteria_text(rows: Iterable[tuple[str, Any, Any, float, bool]]) -> str:
+    """A plain-text criteria table (for pytest's failure report): (name, expected, actual, margin, passed) rows."""
+    lines = [("criterion", "expected", "actual", "margin", "result")]
+    lines += [(name, fmt(exp), fmt(act), fmt(margin), "pass" if ok else "FAIL") for name, exp, act, margin, ok in rows]
+    widths = [max(len(row[i]) for row in lines) for i in range(len(lines[0]))]
     out = []
     for j, row in enumerate(lines):
         out.append(" | ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip())
@@ -56,13 +59,37 @@ def criteria_text(rows: Iterable[tuple[str, Any, Any, bool]]) -> str:
 
 
 def segments_table(result) -> Table:
+    m = result.metrics
     table = Table(title="segments")
-    for col in ("segment", "turn in (deg)", "predicted (32)", "direction", "max |xi1| (m)", "active from (s)"):
+    columns = (
+        "segment",
+        "turn in (deg)",
+        "predicted (32)",
+        "direction",
+        "max |xi1| (m)",
+        "active from (s)",
+        "closest to its waypoint (m, radii)",
+    )
+    for col in columns:
         table.add_column(col)
-    for s in result.metrics.segments:
+    for s in m.segments:
+        closest = "-"
+        if s.closest_approach is not None:
+            closest = f"{s.closest_approach:.4g} ({s.closest_approach / s.switch_radius:.3g} r) at {s.closest_at:g} s"
         table.add_row(
-            str(s.index), fmt(s.turn_angle_deg), s.predicted_direction, s.direction, fmt(s.max_deviation), fmt(s.activated_at)
+            str(s.index),
+            fmt(s.turn_angle_deg),
+            s.predicted_direction,
+            s.direction,
+            fmt(s.max_deviation),
+            fmt(s.activated_at),
+            closest,
         )
+    lines = [f"waypoints entered in order: {m.waypoints_entered} of {len(m.segments)}"]
+    if m.first_waypoint_not_entered is not None:
+        lines[0] += f" (first not entered: waypoint {m.first_waypoint_not_entered})"
+    lines.append(f"largest distance to the path: {m.max_path_distance:.4g} m")
+    table.caption = "; ".join(lines)
     return table
 
 

@@ -2,14 +2,16 @@
 
 Per control step k (t = k * period): the controller sees the plant's measured pose, the
 true pose, the pose seen and the command are recorded, observers are told, the plant
-advances one period. The run ends at the case's duration or when the goal is reached.
+advances one period. The run ends at the case's duration, when the goal is reached, or when
+a stop predicate from the core says why not (`run_case` asks `unreachable_stop`: the active
+waypoint can no longer be reached, the robot would follow the line for ever).
 `simulate` is the only loop of the harness; what else watches a run is an `Observer`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,7 +20,7 @@ import numpy as np
 
 from harness.backends import Controller, make_controller
 from harness.cases.loader import Case
-from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge
+from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge, unreachable_stop
 from harness.plants import Plant, make_plant
 
 Pose = tuple[float, float, float]
@@ -55,6 +57,10 @@ class RunResult:
             "goal_reached": m.goal_reached,
             "time_to_goal": m.time_to_goal,
             "max_deviation": m.max_deviation,
+            "max_path_distance": m.max_path_distance,
+            "waypoints_entered": m.waypoints_entered,
+            "first_waypoint_not_entered": m.first_waypoint_not_entered,
+            "stopped": m.stop_reason,
             "distance": m.distance,
             "duration": m.duration,
             "final_pose": self.final_pose,
@@ -81,8 +87,19 @@ class Observer:
         """After the last step, with the recorded trajectory."""
 
 
-def simulate(plant: Plant, controller: Controller, duration: float, observers: Sequence[Observer] = ()) -> Trajectory:
-    """Close the loop for `duration` seconds (or until the goal), recording every control step.
+#: A stop predicate: (active segment, pose seen) -> why the run must end now, or None.
+StopPredicate = Callable[[int, float, float, float], "str | None"]
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    duration: float,
+    observers: Sequence[Observer] = (),
+    stop: StopPredicate | None = None,
+) -> Trajectory:
+    """Close the loop for `duration` seconds (or until the goal, or until `stop` gives a reason),
+    recording every control step.
 
     The one run loop of the harness: every run (the suite, back-to-back, Cross-Check export,
     videos) goes through it; `observers` see each step.
@@ -105,6 +122,7 @@ def simulate(plant: Plant, controller: Controller, duration: float, observers: S
     # step cost 5 % of the kinematic loop.
     xs, ys, ths, vs, ws, acts, seen = [], [], [], [], [], [], []
     goal_step = None
+    stop_reason = None
     for k in range(n_steps + 1):
         mx, my, mth = measure()
         v, w, act, goal, xi1 = control(mx, my, mth)
@@ -122,6 +140,11 @@ def simulate(plant: Plant, controller: Controller, duration: float, observers: S
         if goal:
             goal_step = k
             break
+        if stop is not None:
+            stop_reason = stop(act, mx, my, mth)
+            if stop_reason is not None:
+                stop_reason = f"stopped at t = {k * period:.6g} s: {stop_reason}"
+                break
         if k < n_steps:
             x, y, th = advance(v, w)
     n = len(xs)
@@ -136,6 +159,7 @@ def simulate(plant: Plant, controller: Controller, duration: float, observers: S
         active=np.array(acts, dtype=np.int64),
         goal_step=goal_step,
         measured=np.array(seen, dtype=float).reshape(n, 3) if estimates else None,
+        stop_reason=stop_reason,
     )
     for obs in observers:
         obs.finish(traj)
@@ -158,14 +182,16 @@ def run_case(
     try:
         controller = make_controller(backend, case, plant.control_period, fmu_directory)
         try:
-            traj = simulate(plant, controller, case.duration, observers)
+            p = case.controller
+            stop = unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
+            traj = simulate(plant, controller, case.duration, observers, stop)
         finally:
             controller.close()
     finally:
         plant.close()
     metrics = evaluate(case.segments, traj, case.controller.switch_radius)
     expectation = case.expectation_for(fidelity)
-    criteria = judge(expectation, metrics)
+    criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
         criteria += requirement_criteria(case, expectation.stl, traj)
     return RunResult(case, fidelity, backend, traj, metrics, tuple(criteria))

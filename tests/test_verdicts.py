@@ -1,0 +1,96 @@
+"""Verdicts that cannot be fooled: margins whose sign is the result, missed waypoints, the stop."""
+
+import math
+
+import pytest
+
+from harness.backends import make_controller
+from harness.cases.loader import SHIPPED_CASES, Expectation, case_files, load_case, parse_case
+from harness.core.metrics import DIRECTIONS, evaluate, judge
+from harness.plants import make_plant
+from harness.sim.runner import run_case, simulate
+
+
+def zigzag(turn_deg: float, leg: float, n_legs: int) -> list[list[float]]:
+    """A zig-zag of `n_legs` legs of `leg` m, turning by +-`turn_deg` at each waypoint."""
+    pts = [[0.0, 0.0]]
+    for i in range(n_legs):
+        h = math.radians(turn_deg / 2 if i % 2 == 0 else -turn_deg / 2)
+        x, y = pts[-1]
+        pts.append([x + leg * math.cos(h), y + leg * math.sin(h)])
+    return pts
+
+
+def missing_zigzag(**expect):
+    """The issue's example: 0.3 m legs, +-70 deg, 0.3 m/s, r = 0.05: waypoint 2 passed 4.6 mm outside."""
+    data = {
+        "name": "missing_zigzag",
+        "description": "probe",
+        "path": zigzag(70.0, 0.3, 39),
+        "initial_state": {"x": 0.0, "y": 0.0, "heading": math.radians(35.0)},
+        "controller": {"k1": 2, "k2": 2.84, "speed": 0.3, "switch_radius": 0.05},
+        "duration": 60,
+        "fidelity": ["kinematic"],
+        "expect": expect,
+    }
+    return parse_case(data)
+
+
+def test_the_missed_zigzag_is_reported_missed_and_the_old_verdict_fails():
+    old = ["forward", "forward"] + ["not_reached"] * 37  # what the harness used to say
+    result = run_case(missing_zigzag(directions=old))
+    assert not result.passed
+    seg = result.metrics.segments[1]
+    assert seg.direction == "missed"
+    assert seg.closest_approach == pytest.approx(0.0546, abs=2e-4)
+    assert [s.direction for s in result.metrics.segments[2:]] == ["not_reached"] * 37
+    assert result.metrics.waypoints_entered == 1 and result.metrics.first_waypoint_not_entered == 2
+    assert "waypoint 2 unreachable" in result.metrics.stop_reason
+    assert result.trajectory.t[-1] < 3.0  # stopped at once, not after 60 s of driving on
+
+
+def test_the_stop_is_sound_the_unstopped_run_never_enters_the_circle():
+    case = missing_zigzag(directions=["forward", "missed"] + ["not_reached"] * 37)
+    plant, controller = make_plant("kinematic", case), make_controller("python", case)
+    traj = simulate(plant, controller, case.duration)  # no stop predicate: 60 s
+    assert traj.stop_reason is None and traj.active.max() == 1 and traj.goal_step is None
+    ex, ey = case.segments[1].end
+    assert min(math.hypot(x - ex, y - ey) for x, y in zip(traj.x, traj.y)) > 0.05
+    full = evaluate(case.segments, traj, 0.05)
+    stopped = run_case(case).metrics
+    assert [s.direction for s in full.segments] == [s.direction for s in stopped.segments]
+    assert full.segments[1].closest_approach == pytest.approx(stopped.segments[1].closest_approach)
+    assert full.max_path_distance > 10.0  # 17 m along the extended line: the path distance shows it
+
+
+def fooling_expectations(metrics):
+    """Expectations that each criterion both holds and fails under, around what the run did."""
+    n = len(metrics.segments)
+    yield Expectation(goal_reached=True, waypoints="all")
+    yield Expectation(goal_reached=False)
+    for d in DIRECTIONS:
+        yield Expectation(directions=(d,) * n)
+    yield Expectation(directions=(("forward", "reversed"),) * n)
+    for k in range(n + 1):
+        yield Expectation(waypoints=k)
+    for scale in (0.5, 2.0):
+        yield Expectation(
+            max_deviation=(metrics.max_deviation or 0.01) * scale,
+            max_path_distance=metrics.max_path_distance * scale,
+            time_to_goal_max=(metrics.time_to_goal or 10.0) * scale,
+        )
+
+
+@pytest.mark.parametrize("path", case_files(SHIPPED_CASES), ids=lambda p: p.stem)
+def test_every_margin_in_the_library_has_the_sign_of_its_result(path):
+    """On kinematic, every shipped case judged against expectations it meets and ones it
+    does not: no margin is zero and its sign is the result (Criterion refuses a contradiction;
+    the MuJoCo levels go through the same Criterion in their case items)."""
+    case = load_case(path)
+    result = run_case(case, "kinematic")
+    criteria = list(result.criteria)
+    for expect in fooling_expectations(result.metrics):
+        criteria += judge(expect, result.metrics, case.controller.speed)
+    assert {c.passed for c in criteria} == {True, False}
+    for c in criteria:
+        assert c.margin != 0.0 and (c.margin > 0) == c.passed, c
