@@ -1,0 +1,82 @@
+"""The batch kinematic engine equals the scalar engine, step by step, over random scenarios."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harness.campaign.batch import MAX_WAYPOINTS, run_batch, supports
+from harness.campaign.space import make_scenario, read_base
+from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.errors import BackendError
+from harness.sim.runner import run_case
+
+BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
+
+
+def random_scenarios(n: int, seed: int):
+    """Corners and zig-zags with random gains, speeds, radii, saturation, periods and starts."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for i in range(n):
+        if rng.random() < 0.5:
+            path = {"corner": {"turn_deg": rng.uniform(-180, 180), "leg_in": rng.uniform(0.3, 2), "leg_out": rng.uniform(0.3, 2)}}
+        else:
+            path = {"zigzag": {"n": int(rng.integers(1, 7)), "leg": rng.uniform(0.2, 1.5), "turn_deg": rng.uniform(0, 150)}}
+        k1 = rng.uniform(0.2, 6)
+        params = {
+            "controller.k1": k1,
+            # both sides of condition (22), k2 > 2 sqrt(k1)
+            "controller.k2": 2 * math.sqrt(k1) * rng.uniform(0.5, 2),
+            "controller.speed": rng.uniform(0.05, 1.5),
+            "controller.switch_radius": rng.uniform(0.02, 0.6),
+            "controller.omega_max": None if rng.random() < 0.15 else rng.uniform(0.5, 6),
+            "controller.period": float(rng.choice([0.005, 0.01, 0.02, 0.05])),
+            "initial_state.x": rng.uniform(-0.5, 0.5),
+            "initial_state.y": rng.uniform(-1, 1),
+            "initial_state.heading": rng.uniform(-math.pi, math.pi),
+            "duration": rng.uniform(2, 15),
+        }
+        scenario = make_scenario(BASE, params, path=path, expect={}, name=f"random_{i}")
+        assert scenario.ok, scenario.error
+        cases.append(scenario.case)
+    return cases
+
+
+def test_batch_equals_scalar_at_every_step_over_random_scenarios():
+    cases = random_scenarios(300, seed=20261214)
+    batch = run_batch(cases)
+    outcomes = set()
+    for case, b in zip(cases, batch):
+        s = run_case(case, "kinematic", "python")
+        assert len(b.trajectory) == len(s.trajectory), case.name
+        for name in ("x", "y"):
+            assert np.max(np.abs(getattr(b.trajectory, name) - getattr(s.trajectory, name))) <= 1e-9, (case.name, name)
+        assert np.max(np.abs(b.trajectory.theta - s.trajectory.theta)) <= 1e-9
+        assert np.array_equal(b.trajectory.active, s.trajectory.active), case.name
+        assert b.trajectory.goal_step == s.trajectory.goal_step
+        assert b.metrics == s.metrics, case.name
+        assert [c.passed for c in b.criteria] == [c.passed for c in s.criteria]
+        outcomes.add(tuple(seg.direction for seg in s.metrics.segments[:2]))
+    # the sample covers the outcomes a campaign maps, not only goals
+    assert {("forward", "forward"), ("forward", "reversed")} <= outcomes
+
+
+def test_batch_runs_the_shipped_kinematic_cases_as_the_scalar_engine():
+    cases = [load_case(SHIPPED_CASES / f"{n}.yaml") for n in ("paper_fig7_kobuki_obtuse", "turn_090_left_exact", "zigzag_60deg")]
+    for case, b in zip(cases, run_batch(cases)):
+        s = run_case(case)
+        assert np.array_equal(b.trajectory.x, s.trajectory.x) and b.passed == s.passed
+
+
+def test_batch_refuses_what_it_cannot_run_exactly():
+    case = load_case(SHIPPED_CASES / "turn_085_left.yaml")
+    assert supports(case) and not supports(case, "mujoco")
+    long_path = make_scenario(
+        BASE, {}, path={"zigzag": {"n": MAX_WAYPOINTS, "leg": 0.5, "turn_deg": 10}}, expect={}
+    ).case  # 65 waypoints: beyond the C core's capacity
+    assert not supports(long_path)
+    with pytest.raises(BackendError, match="not a batch-engine case"):
+        run_batch([case, long_path])
