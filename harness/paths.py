@@ -1,7 +1,7 @@
-"""Where the harness's data lives: the MJCF Kobuki, the FMU C sources and the shipped cases.
+"""Where the harness's data lives: the MJCF Kobuki, the FMU C sources, the shipped cases and campaigns.
 
 In a wheel they are packaged under `harness/_data/` (the build maps the repo's top-level
-`mjcf/`, `fmu/` and `test_cases/` there); in a source checkout or an editable install they
+`mjcf/`, `fmu/`, `test_cases/` and `campaigns/` there); in a source checkout or an editable install they
 are read from the repo's top level. One function decides, so nothing else knows the layout.
 """
 
@@ -15,7 +15,7 @@ _REPO = _PACKAGE.parent
 
 
 def data_path(name: str) -> Path:
-    """The folder `name` (`mjcf`, `fmu` or `test_cases`): packaged copy first, else the repo's."""
+    """The folder `name` (`mjcf`, `fmu`, `test_cases` or `campaigns`): packaged copy first, else the repo's."""
     packaged = _PACKAGED / name
     return packaged if packaged.exists() else _REPO / name
 

@@ -186,6 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     compare.set_defaults(func=cmd_compare)
 
+    from harness.cli.sweep import add_parser as add_sweep
+
+    add_sweep(sub, JSON_OUT)
+
     suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")

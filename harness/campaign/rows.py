@@ -1,0 +1,157 @@
+"""A campaign's rows: one per (scenario, level, controller) run, and the table they make.
+
+A row is a JSON object: the scenario's `index` and `params`, `level`, `controller`, `engine`,
+`error` (a scenario the loader refused, or a run that diverged), the campaign's summary of the
+run (`outcome`, `first_failure_segment`, `first_failure_kind`, `directions`, `predicted`,
+`seed`, `min_margin`) and every field of `run --json` (`scenario`, `goal_reached`, `segments`,
+`criteria`, ...). The table (CSV, Parquet) flattens the rows to scalar columns.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from harness.plants import FIDELITY_LEVELS
+
+#: Columns of the table after the axes, in order.
+COLUMNS = (
+    "level",
+    "controller",
+    "seed",
+    "outcome",
+    "goal_reached",
+    "time_to_goal",
+    "directions",
+    "predicted",
+    "first_failure_segment",
+    "first_failure_kind",
+    "max_deviation",
+    "max_path_distance",
+    "distance",
+    "passed",
+    "min_margin",
+    "margins",
+    "error",
+)
+#: The seed mujoco-field draws its noise from when the case sets none (harness.plants.mujoco).
+DEFAULT_FIELD_SEED = 0
+
+
+def outcome_of(directions: Sequence[str], goal_reached: bool) -> tuple[str, int | None, str | None]:
+    """(outcome, first failure segment, its kind): `goal`; `reversed@k` / `missed@k` /
+    `not_reached@k` at the first segment that is not `forward`; `timeout` when every segment
+    went forward and the run ended before the goal."""
+    if goal_reached:
+        return "goal", None, None
+    for k, direction in enumerate(directions):
+        if direction != "forward":
+            return f"{direction}@{k}", k, direction
+    return "timeout", None, "timeout"
+
+
+def run_row(
+    index: int,
+    params: Mapping[str, Any],
+    level: str,
+    controller: str,
+    engine: str,
+    run: Mapping[str, Any],
+    plant: Mapping[str, Any],
+) -> dict[str, Any]:
+    """The row of a run, from its `run --json` object `run` (RunResult.as_dict())."""
+    directions = [s["direction"] for s in run["segments"]]
+    outcome, segment, kind = outcome_of(directions, bool(run["goal_reached"]))
+    margins = {c["name"]: c["margin"] for c in run.get("criteria", ()) if c.get("margin") is not None}
+    row = {
+        "index": index,
+        "params": dict(params),
+        "level": level,
+        "controller": controller,
+        "engine": engine,
+        "error": None,
+        "outcome": outcome,
+        "first_failure_segment": segment,
+        "first_failure_kind": kind,
+        "directions": " ".join(directions),
+        # condition (32) per segment: at the start (segment 0), then at each corner
+        "predicted": " ".join(s["predicted_direction"] for s in run["segments"]),
+        "seed": int(plant.get("seed", DEFAULT_FIELD_SEED)) if level == "mujoco-field" else None,
+        "min_margin": min(margins.values()) if margins else None,
+        "margins": margins,
+    }
+    row.update({k: v for k, v in run.items() if k not in row})
+    return row
+
+
+def error_row(index: int, params: Mapping[str, Any], level: str, controller: str, error: str) -> dict[str, Any]:
+    """The row of a scenario that could not run: the rest of the campaign goes on."""
+    return {
+        "index": index,
+        "params": dict(params),
+        "level": level,
+        "controller": controller,
+        "engine": None,
+        "error": error,
+        "outcome": "error",
+    }
+
+
+def row_key(row: Mapping[str, Any]) -> tuple[int, str, str]:
+    return int(row["index"]), str(row["level"]), str(row["controller"])
+
+
+def sort_rows(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Rows in table order: scenario, then level from kinematic up, then controller."""
+    order = {name: i for i, name in enumerate(FIDELITY_LEVELS)}
+    return sorted((dict(r) for r in rows), key=lambda r: (int(r["index"]), order.get(r["level"], 99), r["controller"]))
+
+
+def flat(row: Mapping[str, Any], axes: Sequence[str]) -> dict[str, Any]:
+    """The table's columns of a row: index, the axes, then COLUMNS."""
+    out: dict[str, Any] = {"index": row["index"]}
+    for name in axes:
+        out[name] = row["params"].get(name)
+    for name in COLUMNS:
+        value = row.get(name)
+        if name == "margins":
+            value = ";".join(f"{k}={v:.6g}" for k, v in (value or {}).items()) or None
+        out[name] = value
+    return out
+
+
+def to_csv(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> str:
+    """The table as CSV text (numbers in repr, so they read back exactly; empty for none)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["index", *axes, *COLUMNS])
+    for row in rows:
+        writer.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in flat(row, axes).values()])
+    return buffer.getvalue()
+
+
+def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) -> bool:
+    """Write the table as Parquet; False when pyarrow is not installed."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return False
+    table = [flat(r, axes) for r in rows]
+    columns = {name: [t[name] for t in table] for name in ["index", *axes, *COLUMNS]}
+    arrays = {}
+    for name, values in columns.items():
+        try:
+            arrays[name] = pa.array(values)
+        except (pa.ArrowInvalid, pa.ArrowTypeError):  # an axis of mixed types (numbers and null/strings)
+            arrays[name] = pa.array([None if v is None else str(v) for v in values])
+    pq.write_table(pa.table(arrays), path)
+    return True
+
+
+def dumps(row: Mapping[str, Any]) -> str:
+    """One journal line."""
+    return json.dumps(row, sort_keys=True, default=float)

@@ -1,0 +1,190 @@
+"""Campaign files: what to sweep, and the scenarios that makes.
+
+A campaign names a base case (a file relative to the campaign file, or inline), an optional
+path family, axes (dotted parameter -> values), a sampling (grid, random, Latin hypercube),
+the levels and the controller back-end. The JSON Schema `schema/campaign.schema.json` checks
+the file; every problem is a CaseError naming the file and the field (exit 2 in the CLI).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import numpy as np
+
+from harness.campaign.space import PATH_FAMILIES, Scenario, make_scenario, read_base
+from harness.cases.loader import _describe, _first_error, read_yaml
+from harness.errors import CaseError
+
+SCHEMA_RESOURCE = "schema/campaign.schema.json"
+#: What a campaign's scenarios expect unless the file says otherwise: the goal (so that every
+#: row has a criterion, a verdict and its margin).
+DEFAULT_EXPECT: Mapping[str, Any] = {"goal_reached": True}
+#: More scenarios than this is a typo in a linspace count, not a campaign for one machine.
+MAX_SCENARIOS = 1_000_000
+
+
+def load_schema() -> dict:
+    """The published JSON Schema of a campaign file."""
+    return json.loads(resources.files("harness.campaign").joinpath(SCHEMA_RESOURCE).read_text())
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept parameter: a list of values, or an interval [start, stop] with a grid count."""
+
+    name: str
+    values: tuple[Any, ...] | None = None
+    linspace: tuple[float, float, int] | None = None
+
+    def grid(self) -> list[Any]:
+        """The axis's values on a grid."""
+        if self.values is not None:
+            return list(self.values)
+        start, stop, count = self.linspace
+        return [float(v) for v in np.linspace(start, stop, count)]
+
+    def draw(self, u: np.ndarray) -> list[Any]:
+        """Values for numbers u in [0, 1): uniform over the interval, or an index into the values."""
+        if self.values is not None:
+            return [self.values[min(int(x * len(self.values)), len(self.values) - 1)] for x in u]
+        start, stop, _ = self.linspace
+        return [float(start + x * (stop - start)) for x in u]
+
+
+@dataclass(frozen=True)
+class Campaign:
+    name: str
+    source: str
+    base: Mapping[str, Any]
+    base_dir: Path
+    axes: tuple[Axis, ...]
+    sample: Any = "grid"
+    path: Mapping[str, Mapping[str, Any]] | None = None
+    fidelity: tuple[str, ...] = ("kinematic",)
+    controller: str = "python"
+    expect: Mapping[str, Any] = field(default_factory=lambda: dict(DEFAULT_EXPECT))
+    description: str = ""
+
+    @property
+    def axis_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.axes)
+
+    def points(self) -> list[dict[str, Any]]:
+        """The parameters of every scenario, in order (index = scenario number)."""
+        names = self.axis_names
+        if self.sample == "grid":
+            return [dict(zip(names, combo)) for combo in itertools.product(*(a.grid() for a in self.axes))]
+        kind = "random" if "random" in self.sample else "lhs"
+        n = int(self.sample[kind])
+        rng = np.random.default_rng(int(self.sample.get("seed", 0)))
+        columns = []
+        for axis in self.axes:
+            if kind == "random":
+                u = rng.random(n)
+            else:  # one draw in each of n equal strata, strata shuffled per axis
+                u = (rng.permutation(n) + rng.random(n)) / n
+            columns.append(axis.draw(u))
+        return [dict(zip(names, row)) for row in zip(*columns)]
+
+    def scenario(self, index: int, params: Mapping[str, Any], fidelity: tuple[str, ...] | None = None) -> Scenario:
+        """Scenario `index` at `params` (an error value when the case loader refuses it)."""
+        return make_scenario(
+            self.base,
+            params,
+            path=self.path,
+            name=f"{self.name}.{index}",
+            expect=self.expect,
+            fidelity=list(fidelity or self.fidelity),
+            source=f"{self.source}[{index}]",
+        )
+
+    def fingerprint(self) -> str:
+        """A hash of everything that decides the rows: a resumed sweep must have the same."""
+        spec = {
+            "base": self.base,
+            "axes": [[a.name, a.values, a.linspace] for a in self.axes],
+            "sample": self.sample,
+            "path": self.path,
+            "expect": self.expect,
+        }
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _n_scenarios(axes: tuple[Axis, ...], sample: Any) -> int:
+    if sample == "grid":
+        return math.prod(len(a.grid()) if a.values is not None else a.linspace[2] for a in axes)
+    return int(sample.get("random", sample.get("lhs", 0)))
+
+
+def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
+    """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field."""
+    if not isinstance(data, dict):
+        raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
+    schema = load_schema()
+    errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
+    if errors:
+        error = _first_error(errors)
+        path = list(error.absolute_path)
+        if error.validator == "oneOf" and path[:1] == ["sample"]:
+            raise CaseError(
+                source, "sample", f"must be grid, {{random: N, seed: S}} or {{lhs: N, seed: S}}, got {error.instance!r}"
+            )
+        if error.validator == "oneOf" and path[:1] == ["axes"]:
+            raise CaseError(
+                source,
+                ".".join(map(str, path)),
+                f"must be {{values: [...]}} or {{linspace: [start, stop, count]}}, got {error.instance!r}",
+            )
+        field_name, message = _describe(error, schema)
+        raise CaseError(source, field_name, message)
+    axes = []
+    for name, spec in data["axes"].items():
+        head, _, rest = name.partition(".")
+        family, _, key = rest.partition(".")
+        if head == "path" and family in PATH_FAMILIES and key not in PATH_FAMILIES[family]:
+            raise CaseError(
+                source,
+                f"axes.{name}",
+                f"unknown key of path family {family}; expected one of: {', '.join(PATH_FAMILIES[family])}",
+            )
+        if head == "path" and family in PATH_FAMILIES and data.get("path") and family not in data["path"]:
+            raise CaseError(source, f"axes.{name}", f"the campaign's path family is {next(iter(data['path']))}, not {family}")
+        if "values" in spec:
+            axes.append(Axis(name, values=tuple(spec["values"])))
+        else:
+            start, stop, count = spec["linspace"]
+            axes.append(Axis(name, linspace=(float(start), float(stop), int(count))))
+    sample = data.get("sample", "grid")
+    n = _n_scenarios(tuple(axes), sample)
+    if n > MAX_SCENARIOS:
+        raise CaseError(source, "axes" if sample == "grid" else "sample", f"makes {n:,} scenarios; at most {MAX_SCENARIOS:,}")
+    base = read_base(data["base"], base_dir)
+    return Campaign(
+        name=data["name"],
+        description=data.get("description", ""),
+        source=source,
+        base=base,
+        base_dir=base_dir,
+        axes=tuple(axes),
+        sample=sample,
+        path=data.get("path"),
+        fidelity=tuple(data.get("fidelity", ("kinematic",))),
+        controller=data.get("controller", "python"),
+        expect=data.get("expect", dict(DEFAULT_EXPECT)),
+    )
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read and validate a campaign file."""
+    path = Path(path)
+    return parse_campaign(read_yaml(path), str(path), path.parent)

@@ -1,0 +1,65 @@
+"""A whole sweep: run the campaign's jobs (engine), then write the table, the map and the summary.
+
+Files in the output folder: `rows.jsonl` (the journal, one row per run as it arrived),
+`campaign.json` (the fingerprint a resume checks), `table.csv` and `table.parquet` (one row per
+run, sorted), `map.png`, `summary.txt` and `summary.json`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from harness.campaign.engine import run_campaign
+from harness.campaign.maps import draw_map, summarise, write_summary
+from harness.campaign.rows import to_csv, write_parquet
+from harness.campaign.spec import Campaign
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    rows: list[dict[str, Any]]
+    levels: tuple[str, ...]
+    summary: dict[str, Any]
+    summary_text: str
+    files: tuple[Path, ...]
+
+
+def sweep(
+    campaign: Campaign,
+    out: Path,
+    *,
+    fidelity: Iterable[str] | None = None,
+    controller: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
+    on_plan: Callable[[int, int], None] | None = None,
+    draw: bool = True,
+) -> SweepResult:
+    """Run `campaign` into folder `out` (resuming what is there) and write its outputs."""
+    out = Path(out)
+    levels = tuple(fidelity or campaign.fidelity)
+    rows = run_campaign(
+        campaign,
+        out,
+        fidelity=levels,
+        controller=controller,
+        workers=workers,
+        scheduler=scheduler,
+        on_row=on_row,
+        on_plan=on_plan,
+    )
+    files = [out / "table.csv"]
+    (out / "table.csv").write_text(to_csv(rows, campaign.axis_names))
+    if write_parquet(rows, campaign.axis_names, out / "table.parquet"):
+        files.append(out / "table.parquet")
+    summary = summarise(rows, levels)
+    text = write_summary(summary, out)
+    files += [out / "summary.txt", out / "summary.json"]
+    if draw:
+        draw_map(campaign, rows, levels, out / "map.png")
+        files.append(out / "map.png")
+    return SweepResult(rows, levels, summary, text, tuple(files))
