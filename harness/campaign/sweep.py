@@ -7,7 +7,7 @@ run, sorted), `map.png`, `summary.txt` and `summary.json`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,31 +27,13 @@ class SweepResult:
     files: tuple[Path, ...]
 
 
-def sweep(
-    campaign: Campaign,
-    out: Path,
-    *,
-    fidelity: Iterable[str] | None = None,
-    controller: str | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    on_row: Callable[[dict[str, Any]], None] | None = None,
-    on_plan: Callable[[int, int], None] | None = None,
-    draw: bool = True,
-) -> SweepResult:
-    """Run `campaign` into folder `out` (resuming what is there) and write its outputs."""
+def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = None, draw: bool = True, **options) -> SweepResult:
+    """Run `campaign` into folder `out` (resuming what is there) and write its outputs.
+
+    `options` go to `engine.run_campaign` (controller, workers, scheduler, on_row, on_plan)."""
     out = Path(out)
     levels = tuple(fidelity or campaign.fidelity)
-    rows = run_campaign(
-        campaign,
-        out,
-        fidelity=levels,
-        controller=controller,
-        workers=workers,
-        scheduler=scheduler,
-        on_row=on_row,
-        on_plan=on_plan,
-    )
+    rows = run_campaign(campaign, out, fidelity=levels, **options)
     files = [out / "table.csv"]
     (out / "table.csv").write_text(to_csv(rows, campaign.axis_names))
     if write_parquet(rows, campaign.axis_names, out / "table.parquet"):
