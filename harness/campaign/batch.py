@@ -32,10 +32,10 @@ import numpy as np
 
 from harness.cases.loader import Case
 from harness.core.controller import ControllerParams
-from harness.core.metrics import Trajectory, evaluate, judge
+from harness.core.metrics import Trajectory
 from harness.errors import BackendError
 from harness.paths import build_dir, data_path
-from harness.sim.runner import RunResult
+from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
 #: The C core's fixed path capacity (TFL_MAX_WAYPOINTS in tfl_core.h).
 MAX_WAYPOINTS = 64
@@ -128,6 +128,23 @@ def n_control_steps(duration: float, period: float) -> int:
     return int(math.floor(duration / period + 1e-9))
 
 
+def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, active: np.ndarray) -> tuple[int, str] | None:
+    """(step, reason) of the first step where the scalar loop's stop predicate ends the run, or None.
+
+    The predicate itself (`runner.case_stop`) decides, called in step order; numpy only skips
+    the steps where it cannot hold: it needs the robot past its active segment's end circle
+    (eta > l + r, `metrics.waypoint_unreachable`), here with a margin of 1e-9 m to spare."""
+    stop = case_stop(case)
+    segs = case.segments
+    mx, my, n, length = (np.array([getattr(s, f) for s in segs])[active] for f in ("mx", "my", "n", "length"))
+    eta = mx * x + my * y + n
+    for k in np.flatnonzero(eta > length + case.controller.switch_radius - 1e-9):
+        reason = stop(int(active[k]), float(x[k]), float(y[k]), float(theta[k]))
+        if reason is not None:
+            return int(k), reason
+    return None
+
+
 def _run_chunk(cases: Sequence[Case]) -> list[RunResult]:
     lib = load_library()
     n = len(cases)
@@ -159,6 +176,12 @@ def _run_chunk(cases: Sequence[Case]) -> list[RunResult]:
         if status[i] != 0:  # the loader refuses what the C core refuses: this is a bug, not an input
             raise BackendError(f"case {case.name!r}: the batch engine refused it (tfl_core error {int(status[i])})")
         m = int(length[i])
+        stop_reason = None
+        if goal[i] < 0:
+            stop = _first_stop(case, xs[i, :m], ys[i, :m], ths[i, :m], act[i, :m])
+            if stop is not None:
+                m = stop[0] + 1  # the scalar loop ends after recording the step that stops it
+                stop_reason = stop_message(stop[0], case.controller.period, stop[1])
         traj = Trajectory(
             period=case.controller.period,
             t=np.arange(m) * case.controller.period,
@@ -169,10 +192,9 @@ def _run_chunk(cases: Sequence[Case]) -> list[RunResult]:
             omega=ws[i, :m].copy(),
             active=act[i, :m].copy(),
             goal_step=None if goal[i] < 0 else int(goal[i]),
+            stop_reason=stop_reason,
         )
-        metrics = evaluate(case.segments, traj, case.controller.switch_radius)
-        criteria = judge(case.expectation_for("kinematic"), metrics)
-        results.append(RunResult(case, "kinematic", "batch", traj, metrics, tuple(criteria)))
+        results.append(judged(case, "kinematic", "batch", traj))
     return results
 
 

@@ -143,7 +143,7 @@ def simulate(
         if stop is not None:
             stop_reason = stop(act, mx, my, mth)
             if stop_reason is not None:
-                stop_reason = f"stopped at t = {k * period:.6g} s: {stop_reason}"
+                stop_reason = stop_message(k, period, stop_reason)
                 break
         if k < n_steps:
             x, y, th = advance(v, w)
@@ -182,13 +182,27 @@ def run_case(
     try:
         controller = make_controller(backend, case, plant.control_period, fmu_directory)
         try:
-            p = case.controller
-            stop = unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
-            traj = simulate(plant, controller, case.duration, observers, stop)
+            traj = simulate(plant, controller, case.duration, observers, case_stop(case))
         finally:
             controller.close()
     finally:
         plant.close()
+    return judged(case, fidelity, backend, traj)
+
+
+def stop_message(k: int, period: float, reason: str) -> str:
+    """What a run stopped at control step k by a stop predicate says."""
+    return f"stopped at t = {k * period:.6g} s: {reason}"
+
+
+def case_stop(case: Case) -> StopPredicate:
+    """The stop predicate every run of `case` uses: its active waypoint has become unreachable."""
+    p = case.controller
+    return unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
+
+
+def judged(case: Case, fidelity: str, backend: str, traj: Trajectory) -> RunResult:
+    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run)."""
     metrics = evaluate(case.segments, traj, case.controller.switch_radius)
     expectation = case.expectation_for(fidelity)
     criteria = judge(expectation, metrics, case.controller.speed)
