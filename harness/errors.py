@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 
+def one_line(text: str) -> str:
+    """`text` with control characters (newlines, terminal escapes) escaped: a message stays one line."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class HarnessError(Exception):
     """Base of every error the harness reports to its user (exit code 2 in the CLI)."""
 
@@ -11,7 +18,7 @@ class CaseError(HarnessError):
     """A test-case file is missing, malformed or invalid; names the file and the field."""
 
     def __init__(self, source: str, field: str | None, message: str) -> None:
-        self.source = str(source)
+        self.source = one_line(str(source))
         self.field = field
         self.message = message
         where = f"{self.source}: {field}" if field else self.source

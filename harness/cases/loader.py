@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import difflib
 import json
-import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -17,17 +17,29 @@ from pathlib import Path
 from typing import Any
 
 import jsonschema
-import yaml
 
 from harness.core import metrics
+from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
+from harness.cases.safe_yaml import read_yaml as safe_read_yaml
 from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
 from harness.paths import data_path
+from harness.plants import DEFAULT_LATENCY, MUJOCO_LEVELS, PHYSICS_STEP, control_period, steps_in
 
 DIRECTIONS = (*metrics.DIRECTIONS, "any")
 #: A run records every control step; beyond this many it would take minutes and gigabytes.
 MAX_CONTROL_STEPS = 1_000_000
+#: The MuJoCo levels' real work: physics steps per run (5000 s simulated, about 35 s of CPU).
+MAX_PHYSICS_STEPS = 5_000_000
+#: Longest path read (the schema's maxItems): beyond it a file takes long before anything is said.
+MAX_WAYPOINTS = 10_000
+#: Shortest segment, m: shorter ones are rounding noise against coordinates of up to 1e6 m.
+MIN_SEGMENT_LENGTH = 1e-6
+#: A case name is a safe file name (checked whole: a schema pattern's `$` also accepts a final newline).
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
+#: Limits of the reader for a case file.
+CASE_LIMITS = Limits()
 SCHEMA_RESOURCE = "schema/case.schema.json"
 #: The shipped case library (the package is installed in place: `pip install -e .`).
 SHIPPED_CASES = data_path("test_cases")
@@ -101,27 +113,7 @@ class Case:
         return self.expect if override is None else self.expect.merged(override)
 
 
-def _field_name(path) -> str:
-    parts: list[str] = []
-    for p in path:
-        if isinstance(p, int):
-            parts.append(f"[{p}]")
-        else:
-            parts.append(("." if parts else "") + str(p))
-    return "".join(parts) or "(top level)"
-
-
-def _check_finite(node: Any, path: list) -> None:
-    if isinstance(node, bool):
-        return
-    if isinstance(node, float) and not math.isfinite(node):
-        raise ValueError(_field_name(path))
-    if isinstance(node, dict):
-        for key, value in node.items():
-            _check_finite(value, path + [key])
-    elif isinstance(node, list):
-        for i, value in enumerate(node):
-            _check_finite(value, path + [i])
+_field_name = field_name
 
 
 def _schema_at(schema: dict, root: dict, path) -> dict:
@@ -165,27 +157,148 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
     if v == "type":
         expected = error.validator_value
         expected = " or ".join(expected) if isinstance(expected, list) else expected
-        return where, f"must be of type {expected}, got {type(error.instance).__name__} {error.instance!r}"
+        return where, f"must be of type {expected}, got {type(error.instance).__name__} {show(error.instance)}"
     if v == "exclusiveMinimum":
-        return where, f"must be > {error.validator_value}, got {error.instance!r}"
+        return where, f"must be > {error.validator_value:g}, got {show(error.instance)}"
     if v == "minimum":
-        return where, f"must be >= {error.validator_value}, got {error.instance!r}"
+        return where, f"must be >= {error.validator_value:g}, got {show(error.instance)}"
+    if v == "maximum":
+        return where, f"must be <= {error.validator_value:g}, got {show(error.instance)}"
     if v == "minItems":
         return where, f"needs at least {error.validator_value} items, got {len(error.instance)}"
     if v == "maxItems":
         return where, f"needs at most {error.validator_value} items, got {len(error.instance)}"
     if v == "enum":
-        return where, f"must be one of {', '.join(map(str, error.validator_value))}, got {error.instance!r}"
+        return where, f"must be one of {', '.join(map(str, error.validator_value))}, got {show(error.instance)}"
     if v == "uniqueItems":
-        return where, f"has repeated items: {error.instance!r}"
+        return where, f"has repeated items: {show(error.instance)}"
     if v == "pattern":
-        return where, f"must match {error.validator_value!r}, got {error.instance!r}"
-    return where, error.message
+        return where, f"must match {error.validator_value!r}, got {show(error.instance)}"
+    return where, show(error.message, 200)
 
 
 def _first_error(errors) -> jsonschema.ValidationError:
     # Report the deepest problem of the earliest field: it is the one a person fixes first.
     return sorted(errors, key=lambda e: (list(map(str, e.absolute_path)), -len(e.absolute_path)))[0]
+
+
+def validate(data: Any, schema: dict, source: str) -> None:
+    """CaseError naming `source` and the field of the first violation of the JSON Schema `schema`."""
+    check_numbers(data, source)
+    errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
+    if errors:
+        field_name, message = _describe(_first_error(errors), schema)
+        raise CaseError(source, field_name, message)
+
+
+def _allowed(direction) -> set[str]:
+    """The directions an entry of `expect.directions` admits ("any": all of them)."""
+    if direction == "any":
+        return set(metrics.DIRECTIONS)
+    return {direction} if isinstance(direction, str) else set(direction)
+
+
+#: Criteria an expectation sets: (field, holds a claim), so that an `expect` that checks
+#: nothing is refused. A new field of Expectation adds a line here.
+_CLAIMS = {
+    "goal_reached": lambda value: value is not None,
+    "directions": lambda value: value is not None and any(_allowed(d) != set(metrics.DIRECTIONS) for d in value),
+    "max_deviation": lambda value: value is not None,
+    "time_to_goal_max": lambda value: value is not None,
+    "stl": lambda value: bool(value),
+    "waypoints": lambda value: value is not None,
+    "max_path_distance": lambda value: value is not None,
+}
+
+
+def check_expectation(expect: Expectation, where: str, source: str, n_segments: int) -> None:
+    """CaseError for an expectation that can never fail (no criterion) or never hold.
+
+    Never hold: a time-to-goal bound, or every waypoint entered, with goal_reached false;
+    a segment whose allowed directions exclude forward, or fewer waypoints than the path has,
+    together with the goal reached (or a time-to-goal bound, or every waypoint): a robot that
+    reaches the goal has entered every switch circle, and left every segment through its end's
+    circle, so every segment is forward (metrics.evaluate).
+    """
+    if not any(claim(getattr(expect, name, None)) for name, claim in _CLAIMS.items()):
+        raise CaseError(
+            source,
+            where,
+            f"sets no criterion that can fail (give one of {', '.join(_CLAIMS)}, directions other than 'any'): "
+            "a case must claim something",
+        )
+    waypoints = getattr(expect, "waypoints", None)
+    every_waypoint = waypoints == "all" or waypoints == n_segments
+    if expect.goal_reached is False:
+        for name, set_ in (("time_to_goal_max", expect.time_to_goal_max is not None), ("waypoints", every_waypoint)):
+            if set_:
+                raise CaseError(source, f"{where}.{name}", "can never hold together with goal_reached: false")
+    reasons = [
+        ("goal_reached: true", expect.goal_reached is True),
+        ("time_to_goal_max", expect.time_to_goal_max is not None),
+        ("waypoints: all", every_waypoint),
+    ]
+    why = next((text for text, holds in reasons if holds), None)
+    if why is None:
+        return
+    for i, d in enumerate(expect.directions or ()):
+        if "forward" not in _allowed(d):
+            raise CaseError(
+                source,
+                f"{where}.directions[{i}]",
+                f"{show(d)} can never hold together with {why}: a robot that reaches the goal has driven every segment forward",
+            )
+    if isinstance(waypoints, int) and not every_waypoint:
+        raise CaseError(
+            source,
+            f"{where}.waypoints",
+            f"{waypoints} of {n_segments} can never hold together with {why}: the goal is the last circle entered",
+        )
+
+
+def check_level(case: Case, fidelity: str) -> None:
+    """CaseError unless `case` makes a meaningful run of bounded work on level `fidelity`:
+    at least one control step, at most MAX_CONTROL_STEPS of them and (MuJoCo levels) at most
+    MAX_PHYSICS_STEPS physics steps, times that are whole multiples of the physics step, and
+    (mujoco-field) a latency that some command outlives."""
+    source = case.source
+    period = control_period(fidelity, case.controller.period)
+    at = f" on {fidelity}" if period == case.controller.period else f" on {fidelity} (period {period:g} s)"
+    n_control = case.duration / period
+    if n_control < 1.0:
+        raise CaseError(
+            source, "duration", f"{case.duration!r} s is shorter than one control period ({period!r} s){at}: nothing would run"
+        )
+    if n_control > MAX_CONTROL_STEPS:
+        raise CaseError(
+            source,
+            "duration",
+            f"{case.duration!r} s at a period of {period!r} s is {n_control:.3g} control steps{at}; "
+            f"at most {MAX_CONTROL_STEPS:,}",
+        )
+    if fidelity not in MUJOCO_LEVELS:
+        return
+    n_physics = case.duration / PHYSICS_STEP
+    if n_physics > MAX_PHYSICS_STEPS:
+        raise CaseError(
+            source,
+            "duration",
+            f"{case.duration!r} s is {n_physics:.3g} physics steps of {PHYSICS_STEP:g} s on {fidelity}; "
+            f"at most {MAX_PHYSICS_STEPS:,}",
+        )
+    if fidelity != "mujoco-field":
+        steps_in(case.controller.period, PHYSICS_STEP, f"control period (for {fidelity})", source, "controller.period")
+        return
+    latency = case.plant.get("latency", DEFAULT_LATENCY)
+    if latency > 0:
+        steps_in(latency, PHYSICS_STEP, "latency", source, "plant.latency")
+    if latency >= case.duration:
+        field = "plant.latency" if "latency" in case.plant else "duration"
+        raise CaseError(
+            source,
+            field,
+            f"latency {latency!r} s is not shorter than the duration {case.duration!r} s: no command would act (mujoco-field)",
+        )
 
 
 def parse_case(data: Any, source: str = "<memory>") -> Case:
@@ -194,22 +307,29 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     for key in data:
         if not isinstance(key, str):
-            raise CaseError(source, str(key), "keys must be strings")
-    try:
-        _check_finite(data, [])
-    except ValueError as exc:
-        raise CaseError(source, str(exc), "must be a finite number") from None
-    schema = load_schema()
-    validator = jsonschema.Draft7Validator(schema)
-    errors = list(validator.iter_errors(data))
-    if errors:
-        field_name, message = _describe(_first_error(errors), schema)
-        raise CaseError(source, field_name, message)
+            raise CaseError(source, field_name([key]), "keys must be strings")
+    raw_path = data.get("path")
+    if isinstance(raw_path, list) and len(raw_path) > MAX_WAYPOINTS:  # before the schema walks them all
+        raise CaseError(source, "path", f"needs at most {MAX_WAYPOINTS:,} items, got {len(raw_path):,}")
+    validate(data, load_schema(), source)
+    if not NAME.fullmatch(data["name"]):
+        raise CaseError(
+            source,
+            "name",
+            f"must be a safe file name (letters, digits, _ . -, not starting with . or -), got {show(data['name'])}",
+        )
 
     path = tuple((float(p[0]), float(p[1])) for p in data["path"])
     for i in range(len(path) - 1):
         if path[i] == path[i + 1]:
             raise CaseError(source, f"path[{i + 1}]", f"repeats waypoint {i} {list(path[i])}: consecutive waypoints must differ")
+        gap = ((path[i + 1][0] - path[i][0]) ** 2 + (path[i + 1][1] - path[i][1]) ** 2) ** 0.5
+        if gap < MIN_SEGMENT_LENGTH:
+            raise CaseError(
+                source,
+                f"path[{i + 1}]",
+                f"is {gap:.3g} m from waypoint {i}: consecutive waypoints must be >= {MIN_SEGMENT_LENGTH:g} m apart",
+            )
     n_segments = len(path) - 1
 
     def expectation(raw: Mapping[str, Any], where: str) -> Expectation:
@@ -264,16 +384,8 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         )
     except ValueError as exc:
         raise CaseError(source, "controller", str(exc)) from None
-    n_steps = float(data["duration"]) / params.period
-    if n_steps > MAX_CONTROL_STEPS:
-        raise CaseError(
-            source,
-            "duration",
-            f"{data['duration']!r} s at a period of {params.period!r} s is {n_steps:.3g} control steps; "
-            f"at most {MAX_CONTROL_STEPS:,}",
-        )
     init = data["initial_state"]
-    return Case(
+    case = Case(
         name=data["name"],
         description=data["description"],
         reference=data.get("reference"),
@@ -287,54 +399,43 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         plant=dict(data.get("plant", {})),
         source=source,
     )
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A SafeLoader that refuses a key given twice in one mapping (PyYAML keeps the last silently)."""
-
-
-def _construct_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False):
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"key {key!r} appears twice", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+    for level in case.fidelity:
+        where = f"expect.per_fidelity.{level}" if level in per_fidelity else "expect"
+        check_expectation(case.expectation_for(level), where, source)
+        check_level(case, level)
+    return case
 
 
 def read_yaml(path: str | Path) -> Any:
-    """The parsed YAML of a file (a key given twice is refused); CaseError naming the file."""
-    path = Path(path)
-    source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise CaseError(source, None, "no such file") from None
-    except IsADirectoryError:
-        raise CaseError(source, None, "is a directory, not a YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(source, None, f"cannot be read: {exc}") from None
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else None
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise CaseError(source, where, f"malformed YAML: {problem}") from None
+    """The parsed YAML of a file (YAML 1.2, bounded: `safe_yaml.read_yaml`); CaseError naming the file."""
+    return safe_read_yaml(path, CASE_LIMITS, what="YAML file")
 
 
 def load_case(path: str | Path) -> Case:
     """Read and validate one case file."""
-    return parse_case(read_yaml(path), str(Path(path)))
+    return parse_case(safe_read_yaml(path, CASE_LIMITS, what="case file"), str(path))
 
 
 def case_files(directory: str | Path) -> list[Path]:
-    """The case files of a directory, sorted by name."""
+    """The case files of a directory, sorted by name: every entry named *.yaml or *.yml that is
+    not a folder, so that a dangling link or an unreadable file is reported, not skipped."""
     directory = Path(directory)
     if not directory.is_dir():
         raise CaseError(str(directory), None, "no such directory")
-    return sorted(p for p in directory.iterdir() if p.suffix in (".yaml", ".yml") and p.is_file())
+    try:
+        entries = list(directory.iterdir())
+    except OSError as exc:
+        raise CaseError(str(directory), None, f"cannot be listed: {exc.strerror or exc}") from None
+    return sorted(p for p in entries if p.suffix in (".yaml", ".yml") and not p.is_dir())
+
+
+def check_unique_names(cases: list[Case]) -> list[CaseError]:
+    """A CaseError for each case whose name an earlier one already has (names are test ids and file names)."""
+    first: dict[str, Case] = {}
+    errors = []
+    for case in cases:
+        if case.name in first:
+            errors.append(CaseError(case.source, "name", f"{case.name!r} is also the name of {first[case.name].source}"))
+        else:
+            first[case.name] = case
+    return errors

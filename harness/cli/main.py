@@ -12,7 +12,7 @@ from pathlib import Path
 from harness import __version__
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.loader import SHIPPED_CASES, case_files, load_case
-from harness.errors import HarnessError
+from harness.errors import HarnessError, one_line
 from harness.plants import FIDELITY_LEVELS
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -94,6 +94,7 @@ def cmd_run(args) -> int:
 def cmd_suite(args) -> int:
     from rich.progress import Progress
 
+    from harness.cases.loader import check_unique_names
     from harness.errors import CaseError
     from harness.output.report import console, summary_table, write_json
     from harness.sim.runner import run_case
@@ -110,7 +111,13 @@ def cmd_suite(args) -> int:
             cases.append(load_case(f))
         except CaseError as exc:
             bad.append(str(exc))
-            rows.append({"scenario": f.stem, "result": "BAD INPUT", "failed": str(exc)})
+            rows.append({"scenario": f.stem, "source": str(f), "result": "BAD INPUT", "failed": str(exc)})
+    duplicates = check_unique_names(cases)
+    for exc in duplicates:
+        bad.append(str(exc))
+        rows.append({"scenario": f"{exc.source}", "source": exc.source, "result": "BAD INPUT", "failed": str(exc)})
+    duplicated = {exc.source for exc in duplicates}
+    cases = [c for c in cases if c.source not in duplicated]
     for c in cases:
         _warn_gains(c, out)
     jobs = [(c, level) for c in cases for level in _levels(c, args.fidelity)]
@@ -125,22 +132,25 @@ def cmd_suite(args) -> int:
                 row["failed"] = ", ".join(
                     f"{c.name}: expected {c.expected}, got {c.actual}" for c in result.criteria if not c.passed
                 )
-            except HarnessError as exc:
+            except HarnessError as exc:  # bad input found by running (a diverging run, an FMU limit): as `run`, exit 2
+                message = str(exc) if isinstance(exc, CaseError) else f"{case.source}: {exc}"
+                bad.append(message)
                 row = {
                     "scenario": case.name,
+                    "source": case.source,
                     "fidelity": level,
                     "controller": args.controller,
-                    "result": "ERROR",
-                    "failed": str(exc),
+                    "result": "BAD INPUT",
+                    "failed": message,
                 }
             rows.append(row)
             progress.advance(task)
     out.print(summary_table(rows, title=f"suite {directory}"))
     n_pass = sum(r["result"] == "pass" for r in rows)
-    n_fail = len(rows) - n_pass
-    out.print(f"{n_pass} passed, {n_fail} failed")
+    n_fail = sum(r["result"] == "FAIL" for r in rows)
+    out.print(f"{n_pass} passed, {n_fail} failed, {len(bad)} bad input")
     for line in bad:
-        print(f"error: {line}", file=sys.stderr)
+        print(f"error: {one_line(line)}", file=sys.stderr)
     if args.json:
         write_json(rows, args.json)
     if bad:
@@ -219,10 +229,10 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("ignore", category=UserWarning)
             return args.func(args)
     except HarnessError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:  # a file that could not be read or written
-        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc.filename or ''))}: {one_line(str(exc.strerror or exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

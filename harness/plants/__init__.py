@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Protocol
 
+from harness.errors import CaseError
 from harness.registry import resolve
 
 if TYPE_CHECKING:
@@ -16,6 +17,15 @@ if TYPE_CHECKING:
 
 #: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
 FIDELITY_LEVELS = ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field")
+
+#: The MJCF Kobuki's physics time step, s (mjcf/kobuki.xml's <option timestep>; a test keeps them equal).
+PHYSICS_STEP = 0.001
+#: The Kobuki's sensor rate, 50 Hz: mujoco-field's control period whatever the case says.
+FIELD_PERIOD = 0.02
+#: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
+DEFAULT_LATENCY = 0.1
+#: The levels simulated by MuJoCo, one physics step at a time.
+MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 
 _FACTORIES = {
     "kinematic": "harness.plants.kinematic:make_plant",
@@ -49,3 +59,24 @@ class Plant(Protocol):
 def make_plant(fidelity: str, case: Case) -> Plant:
     """The plant of fidelity level `fidelity` for `case`."""
     return resolve(_FACTORIES, fidelity, "fidelity level")(case, fidelity)
+
+
+def control_period(fidelity: str, case_period: float) -> float:
+    """Seconds between controller calls on level `fidelity` for a case whose period is `case_period`."""
+    return FIELD_PERIOD if fidelity == "mujoco-field" else case_period
+
+
+class PeriodError(CaseError, ValueError):
+    """A time that must be a whole multiple of the physics step is not (also a ValueError)."""
+
+
+def steps_in(duration: float, timestep: float, what: str, source: str = "<memory>", field: str | None = None) -> int:
+    """`duration` as a whole number of physics steps; PeriodError (a ValueError) naming both otherwise."""
+    n = round(duration / timestep)
+    if n < 1 or abs(n * timestep - duration) > 1e-9 * max(duration, timestep):
+        raise PeriodError(
+            source,
+            field,
+            f"{what} {duration!r} s is not a whole multiple of the physics time step {timestep!r} s",
+        )
+    return n

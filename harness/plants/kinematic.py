@@ -10,8 +10,16 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from harness.errors import SimulationDiverged
+
 if TYPE_CHECKING:
     from harness.cases.loader import Case
+
+#: A run has diverged when one step turns the robot by more than this (rad): sin and cos of the
+#: half-angle lose all their digits (math.sin raises beyond 1e308), the run means nothing.
+MAX_TURN_PER_STEP = 1e12
+#: ... or when the pose leaves this range (m, rad): the loader admits coordinates up to 1e6 m.
+MAX_POSE = 1e15
 
 
 def unicycle_step(x: float, y: float, theta: float, v: float, omega: float, h: float) -> tuple[float, float, float]:
@@ -30,12 +38,14 @@ class KinematicPlant:
 
     estimates_pose = False
 
-    def __init__(self, x0: float, y0: float, theta0: float, control_period: float) -> None:
+    def __init__(self, x0: float, y0: float, theta0: float, control_period: float, case_name: str = "<case>") -> None:
+        self.case_name = case_name
         self.initial = (x0, y0, theta0)
         self.control_period = control_period
         self.reset()
 
     def reset(self) -> tuple[float, float, float]:
+        self.steps = 0
         self.pose = self.initial
         return self.pose
 
@@ -44,8 +54,18 @@ class KinematicPlant:
 
     def step(self, v: float, omega: float) -> tuple[float, float, float]:
         x, y, theta = self.pose
-        self.pose = unicycle_step(x, y, theta, v, omega, self.control_period)
-        return self.pose
+        if not -MAX_TURN_PER_STEP < omega * self.control_period < MAX_TURN_PER_STEP:  # False for NaN too
+            self._diverged(f"omega = {omega:.3g} rad/s turns the robot {omega * self.control_period:.3g} rad in one step")
+        self.pose = pose = unicycle_step(x, y, theta, v, omega, self.control_period)
+        if not -MAX_POSE < pose[0] + pose[1] + pose[2] < MAX_POSE:
+            self._diverged(
+                f"the pose left the range +-{MAX_POSE:g} (x = {pose[0]:.3g} m, y = {pose[1]:.3g} m, heading = {pose[2]:.3g} rad)"
+            )
+        self.steps += 1
+        return pose
+
+    def _diverged(self, reason: str) -> None:
+        raise SimulationDiverged(self.case_name, self.steps * self.control_period, reason)
 
     def close(self) -> None:
         pass
@@ -53,4 +73,4 @@ class KinematicPlant:
 
 def make_plant(case: Case, fidelity: str = "kinematic") -> KinematicPlant:
     s = case.initial_state
-    return KinematicPlant(s.x, s.y, s.heading, case.controller.period)
+    return KinematicPlant(s.x, s.y, s.heading, case.controller.period, case.name)

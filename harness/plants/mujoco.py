@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 
 from harness.errors import CaseError, HarnessError, SimulationDiverged
+from harness.plants import DEFAULT_LATENCY, FIELD_PERIOD, PeriodError, steps_in  # noqa: F401 (re-exported for callers)
 from harness.plants import kobuki_model as km
 
 if TYPE_CHECKING:
@@ -32,10 +33,6 @@ if TYPE_CHECKING:
 
 LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 
-#: The Kobuki's sensor rate, 50 Hz: mujoco-field's control period whatever the case says.
-FIELD_PERIOD = 0.02
-#: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
-DEFAULT_LATENCY = 0.1
 #: mujoco-field's default noise seed.
 DEFAULT_SEED = 0
 #: Gyro rate noise, rad/s, one standard deviation per 50 Hz sample (a choice: 0.15 deg/s,
@@ -54,10 +51,6 @@ _HALF_BIAS = 0.5 * km.WHEEL_SEPARATION
 _WARNING_NAMES = {
     int(value): name.removeprefix("mjWARN_") for name, value in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
 }
-
-
-class PeriodError(CaseError, ValueError):
-    """A time that must be a whole multiple of the physics step is not (also a ValueError)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,18 +103,6 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
         latency=float(latency) if level == "mujoco-field" else 0.0,
         seed=seed,
     )
-
-
-def steps_in(duration: float, timestep: float, what: str, source: str = "<memory>", field: str | None = None) -> int:
-    """`duration` as a whole number of physics steps; PeriodError (a ValueError) naming both otherwise."""
-    n = round(duration / timestep)
-    if n < 1 or abs(n * timestep - duration) > 1e-9 * max(duration, timestep):
-        raise PeriodError(
-            source,
-            field,
-            f"{what} {duration!r} s is not a whole multiple of the physics time step {timestep!r} s",
-        )
-    return n
 
 
 def heading_of(quat) -> float:
@@ -250,7 +231,8 @@ class MujocoPlant:
         previous = self._heading
         self._heading = heading = previous + math.remainder(yaw - previous, math.tau)
         if not -1e9 < x + y + heading < 1e9:  # False for NaN too; MuJoCo should have warned first
-            self._diverged("the pose is not finite")
+            seen = "not finite" if not math.isfinite(x + y + heading) else "beyond +-1e9"
+            self._diverged(f"the pose is {seen} (x = {x:.3g} m, y = {y:.3g} m, heading = {heading:.3g} rad)")
         self._pose = pose = (x, y, heading)
         if self._field:
             self._odometry(heading - previous)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from harness.backends import Controller, make_controller
-from harness.cases.loader import Case
+from harness.cases.loader import Case, check_level
 from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge, unreachable_stop
 from harness.plants import Plant, make_plant
 
@@ -178,6 +178,7 @@ def run_case(
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
     their FMUs (default: `harness.fmu.build.fmu_dir()`)."""
+    check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     plant = make_plant(fidelity, case)
     try:
         controller = make_controller(backend, case, plant.control_period, fmu_directory)
