@@ -147,15 +147,13 @@ def test_encoder_resolution():
 
 
 def test_period_not_a_multiple_of_the_step_is_a_value_error_naming_both():
-    case = small_case(controller={"k1": 2, "k2": 2.84, "speed": 0.2, "switch_radius": 0.05, "period": 0.0125})
-    with pytest.raises(ValueError, match=r"0\.0125.*0\.001"):
-        make_plant(case, "mujoco")
+    with pytest.raises(ValueError, match=r"0\.0125.*0\.001"):  # at load (the case lists mujoco), or else here
+        make_plant(small_case(controller={"k1": 2, "k2": 2.84, "speed": 0.2, "switch_radius": 0.05, "period": 0.0125}), "mujoco")
 
 
 def test_latency_not_a_multiple_of_the_step_is_refused():
-    case = small_case(plant={"latency": 0.0305})
     with pytest.raises(CaseError, match=r"plant\.latency.*0\.0305.*physics time step 0\.001"):
-        make_plant(case, "mujoco-field")
+        make_plant(small_case(plant={"latency": 0.0305}), "mujoco-field")
 
 
 def test_time_is_counted_in_steps():

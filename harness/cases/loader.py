@@ -400,10 +400,15 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         source=source,
     )
     for level in case.fidelity:
-        where = f"expect.per_fidelity.{level}" if level in per_fidelity else "expect"
-        check_expectation(case.expectation_for(level), where, source)
         check_level(case, level)
     return case
+
+
+def check_claims(case: Case) -> None:
+    """CaseError unless the case's expectation, on each level it runs on, can both fail and hold."""
+    for level in case.fidelity:
+        where = f"expect.per_fidelity.{level}" if level in case.expect_per_fidelity else "expect"
+        check_expectation(case.expectation_for(level), where, case.source)
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -412,8 +417,11 @@ def read_yaml(path: str | Path) -> Any:
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate one case file."""
-    return parse_case(safe_read_yaml(path, CASE_LIMITS, what="case file"), str(path))
+    """Read and validate one case file: a file must also claim something that can fail and hold
+    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure)."""
+    case = parse_case(safe_read_yaml(path, CASE_LIMITS, what="case file"), str(path))
+    check_claims(case)
+    return case
 
 
 def case_files(directory: str | Path) -> list[Path]:
