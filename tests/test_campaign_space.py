@@ -78,7 +78,7 @@ def test_zigzag_segment_count_follows_n_and_expect_can_be_replaced():
 @pytest.mark.parametrize(
     "params, path, fragment",
     [
-        ({"controller.speed": -0.1}, None, "controller.speed: must be > 0"),
+        ({"controller.speed": -0.1}, None, "controller.speed: must be >= 0.001"),
         ({"controller.spede": 0.1}, None, "unknown key (did you mean 'speed'?)"),
         ({"controller.speed.x": 0.1}, None, "controller.speed is a float, not a mapping"),
         ({"path.7.0": 1.0}, None, "path.7: no such element"),

@@ -124,7 +124,7 @@ def test_run_video_simulates_once(monkeypatch, tmp_path):
         "name: video_once\ndescription: a short line\npath: [[0, 0], [0.3, 0]]\n"
         "initial_state: {x: 0, y: 0, heading: 0}\n"
         "controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}\n"
-        "duration: 0.4\nfidelity: [mujoco]\nexpect: {}\n",
+        "duration: 0.4\nfidelity: [mujoco]\nexpect: {goal_reached: false}  # 0.4 s at 0.2 m/s: 0.08 m of 0.3\n",
         encoding="utf-8",
     )
     assert main(["run", str(path), "--video", str(tmp_path / "once.gif")]) == 0
