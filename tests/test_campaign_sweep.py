@@ -96,7 +96,7 @@ def test_sweep_rows_outcomes_and_summary(tmp_path):
     assert rows[(120.0, 0.2)]["outcome"] == "reversed@1"
     assert rows[(120.0, 0.2)]["first_failure_kind"] == "reversed" and rows[(120.0, 0.2)]["predicted"] == "forward reversed"
     bad = rows[(30.0, -0.1)]
-    assert bad["outcome"] == "error" and "controller.speed: must be > 0" in bad["error"]
+    assert bad["outcome"] == "error" and "controller.speed: must be >= 0.001" in bad["error"]
     table = result.summary["condition_32"]["kinematic"]
     assert table["forward"]["forward"] == 3 and table["reversed"]["reversed"] == 1  # segments driven
     with open(tmp_path / "out" / "table.csv") as handle:

@@ -18,9 +18,9 @@ from typing import Any
 
 import jsonschema
 
-from harness.core import metrics
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
+from harness.core import metrics
 from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
@@ -408,7 +408,7 @@ def check_claims(case: Case) -> None:
     """CaseError unless the case's expectation, on each level it runs on, can both fail and hold."""
     for level in case.fidelity:
         where = f"expect.per_fidelity.{level}" if level in case.expect_per_fidelity else "expect"
-        check_expectation(case.expectation_for(level), where, case.source)
+        check_expectation(case.expectation_for(level), where, case.source, len(case.path) - 1)
 
 
 def read_yaml(path: str | Path) -> Any:
