@@ -109,6 +109,18 @@ BAD = {
     "unknown plant key": (variant(plant={"latencyy": 0.1}), "plant.latencyy", "did you mean 'latency'"),
     "not a mapping": (["a", "list"], None, "mapping"),
     "endless duration": (variant(duration=1e9), "duration", "at most 1,000,000"),
+    "seed and seeds": (variant(fidelity=["mujoco-field"], plant={"seed": 1, "seeds": 8}), "plant.seeds", "not both"),
+    "seeds off the field": (variant(plant={"seeds": 8}), "plant.seeds", "only mujoco-field"),
+    "zero seeds": (variant(fidelity=["mujoco-field"], plant={"seeds": 0}), "plant.seeds", ">= 1"),
+    "fraction without seeds": (variant(expect__seed_fraction=0.5), "expect.seed_fraction", "plant.seeds"),
+    "too many waypoints": (variant(expect__waypoints=3), "expect.waypoints", "2 waypoints"),
+    "waypoints word": (variant(expect__waypoints="most"), "expect.waypoints", "all, or their number"),
+    "unknown alternative": (
+        variant(expect__directions=["forward", ["forward", "backwards"]]),
+        "expect.directions[1][1]",
+        "one of",
+    ),
+    "negative path distance": (variant(expect__max_path_distance=-1), "expect.max_path_distance", "> 0"),
 }
 NON_FINITE = {
     "nan speed": ("speed: 0.2", "speed: .nan", "controller.speed"),

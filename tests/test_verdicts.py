@@ -1,12 +1,14 @@
 """Verdicts that cannot be fooled: margins whose sign is the result, missed waypoints, the stop."""
 
 import math
+from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from harness.backends import make_controller
 from harness.cases.loader import SHIPPED_CASES, Expectation, case_files, load_case, parse_case
-from harness.core.metrics import DIRECTIONS, evaluate, judge
+from harness.core.metrics import DIRECTIONS, Criterion, evaluate, judge, population_criteria
 from harness.plants import make_plant
 from harness.sim.runner import run_case, simulate
 
@@ -94,3 +96,57 @@ def test_every_margin_in_the_library_has_the_sign_of_its_result(path):
     assert {c.passed for c in criteria} == {True, False}
     for c in criteria:
         assert c.margin != 0.0 and (c.margin > 0) == c.passed, c
+
+
+def crit(name, passed, margin):
+    return Criterion(name, "x", "y", passed, margin)
+
+
+def test_a_population_holds_on_the_share_it_asks_for_with_the_margin_of_the_deciding_seed():
+    margins = [0.3, -0.1, 0.2, -0.4]  # seeds 0..3: two hold
+    per_seed = [[crit("c", m > 0, m)] for m in margins]
+    (all_of,) = population_criteria(per_seed)
+    assert not all_of.passed and all_of.fraction == 0.5 and all_of.margin == -0.4  # the worst seed
+    (half,) = population_criteria(per_seed, 0.5)
+    assert half.passed and half.margin == 0.2  # the 2nd best: one seed fewer holding and it fails
+    (three,) = population_criteria(per_seed, 0.75)
+    assert not three.passed and three.margin == -0.1
+    assert "on >= 3 of 4" in three.expected
+
+
+def test_a_population_refuses_runs_with_different_criteria():
+    with pytest.raises(ValueError, match="different criteria"):
+        population_criteria([[crit("a", True, 1.0)], [crit("b", True, 1.0)]])
+
+
+FIELD_90 = [SHIPPED_CASES / "turn_090_left_exact.yaml", SHIPPED_CASES / "turn_090_right_exact.yaml"]
+
+
+def with_seed(case, seed):
+    plant = {k: v for k, v in case.plant.items() if k != "seeds"}
+    return replace(case, plant={**plant, "seed": seed})
+
+
+@pytest.mark.parametrize("path", FIELD_90, ids=lambda p: p.stem)
+def test_each_seed_of_a_population_is_the_run_plant_seed_gives(path):
+    """Seeds 0 and 1 (one of each outcome at 90 deg): the population's per-seed runs are the
+    runs `plant.seed` gives, to the bit; so the population of 0-7 passing is seeds 0-7 passing."""
+    case = load_case(path)
+    assert case.plant["seeds"] == 8
+    population = run_case(case, "mujoco-field")
+    assert [seed for seed, _ in population.population] == list(range(8))
+    outcomes = {r.metrics.goal_reached for _, r in population.population}
+    assert outcomes == {True, False}  # a coin toss, as measured: both sides occur
+    for seed in (0, 1):
+        single = run_case(with_seed(case, seed), "mujoco-field")
+        member = population.population[seed][1]
+        assert single.passed and not single.population
+        assert np.array_equal(single.trajectory.x, member.trajectory.x)
+        assert [c.as_dict() for c in single.criteria] == [c.as_dict() for c in member.criteria]
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("path", FIELD_90, ids=lambda p: p.stem)
+def test_the_90_degree_cases_pass_for_every_seed_set_through_plant_seed(path, seed):
+    # 16 runs of 15-30 simulated s: about 8 s in all (0.5 s a run, measured on a loaded machine).
+    assert run_case(with_seed(load_case(path), seed), "mujoco-field").passed

@@ -71,20 +71,23 @@ class Expectation:
     #: "all", or the number of switch circles entered in order.
     waypoints: int | str | None = None
     max_path_distance: float | None = None
+    #: Over a population of seeds: the least share on which each criterion must hold (None: all).
+    seed_fraction: float | None = None
+    #: Fields an override sets to null: not checked on its level, whatever the base says.
+    cleared: tuple[str, ...] = ()
 
     def merged(self, override: Expectation) -> Expectation:
         """This expectation with the fields `override` sets replaced (STL formulas key by key)."""
         stl = self.stl
         if override.stl is not None:
             stl = tuple({**dict(self.stl or ()), **dict(override.stl)}.items())
-        return Expectation(
-            **{
-                f.name: getattr(override, f.name) if getattr(override, f.name) is not None else getattr(self, f.name)
-                for f in fields(Expectation)
-                if f.name != "stl"
-            },
-            stl=stl,
-        )
+        kept = {
+            f.name: getattr(override, f.name) if getattr(override, f.name) is not None else getattr(self, f.name)
+            for f in fields(Expectation)
+            if f.name not in ("stl", "cleared")
+        }
+        kept.update(dict.fromkeys(override.cleared))
+        return Expectation(**kept, stl=stl)
 
 
 @dataclass(frozen=True)
@@ -358,18 +361,31 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             stl=tuple(stl.items()) if stl is not None else None,
             waypoints=waypoints,
             max_path_distance=raw.get("max_path_distance"),
+            seed_fraction=raw.get("seed_fraction"),
+            cleared=tuple(key for key, value in raw.items() if value is None),
         )
 
+    plant = data.get("plant", {})
     raw_expect = data["expect"]
     expect = expectation(raw_expect, "expect")
     per_fidelity = {
         level: expectation(raw, f"expect.per_fidelity.{level}") for level, raw in raw_expect.get("per_fidelity", {}).items()
     }
+    if "seeds" not in plant:
+        for where, e in [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]:
+            if e.seed_fraction is not None:
+                raise CaseError(source, f"{where}.seed_fraction", "needs a population: plant.seeds")
     for level in per_fidelity:
         if level not in data["fidelity"]:
             raise CaseError(
                 source, f"expect.per_fidelity.{level}", f"names a level the case does not run on ({', '.join(data['fidelity'])})"
             )
+
+    if "seeds" in plant:
+        if "seed" in plant:
+            raise CaseError(source, "plant.seeds", "give seed (one run) or seeds (the seeds 0 .. N-1), not both")
+        if "mujoco-field" not in data["fidelity"]:
+            raise CaseError(source, "plant.seeds", "only mujoco-field is stochastic, and the case does not run on it")
 
     ctrl = data["controller"]
     omega_max = ctrl.get("omega_max", KOBUKI_OMEGA_MAX)

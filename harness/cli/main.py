@@ -58,7 +58,7 @@ def _warn_gains(case, out) -> None:
 
 def cmd_run(args) -> int:
     from harness.output.plots import plot_runs
-    from harness.output.report import console, criteria_table, segments_table, write_json
+    from harness.output.report import console, criteria_table, seeds_table, segments_table, write_json
     from harness.sim.runner import run_case
 
     case = load_case(args.file)
@@ -79,6 +79,8 @@ def cmd_run(args) -> int:
     ]
     for result in results:
         out.print(criteria_table(result))
+        if result.population:
+            out.print(seeds_table(result))
         out.print(segments_table(result))
     if args.json:
         write_json([r.as_dict() for r in results], args.json)

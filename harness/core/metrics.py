@@ -157,6 +157,8 @@ class Criterion:
     actual: Any
     passed: bool
     margin: float
+    #: Over a population of seeds: the share of them on which the criterion holds (None: one run).
+    fraction: float | None = None
 
     def __post_init__(self) -> None:
         m = self.margin
@@ -172,6 +174,7 @@ class Criterion:
             "actual": self.actual,
             "passed": self.passed,
             "margin": self.margin,
+            "fraction": self.fraction,
         }
 
 
@@ -402,3 +405,31 @@ def judge(expect, metrics: RunMetrics, speed: float | None = None) -> list[Crite
         else:
             criteria.append(_at_most("time_to_goal", bound, metrics.time_to_goal))
     return criteria
+
+
+def population_criteria(per_seed: Sequence[Sequence[Criterion]], fraction: float = 1.0) -> list[Criterion]:
+    """The criteria of a population of runs (one list per seed, the same names in each).
+
+    A criterion holds when it holds on at least ceil(fraction * N) of the N seeds; its margin
+    is the margin of the seed ranked ceil(fraction * N) from the best (fraction 1: the worst
+    seed's), so its sign is the population's result whenever each seed's sign is its own.
+    """
+    if not per_seed:
+        raise ValueError("a population needs at least one run")
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+    n = len(per_seed)
+    need = max(1, math.ceil(fraction * n - 1e-9))
+    names = [c.name for c in per_seed[0]]
+    out = []
+    for j, name in enumerate(names):
+        column = [run[j] for run in per_seed]
+        if any(c.name != name for c in column) or any(len(run) != len(names) for run in per_seed):
+            raise ValueError(f"the seeds' runs have different criteria (at {name})")
+        holding = sum(c.passed for c in column)
+        margin = sorted((c.margin for c in column), reverse=True)[need - 1]
+        actuals = sorted({str(c.actual) for c in column})
+        actual = column[0].actual if len(actuals) == 1 else " | ".join(actuals)
+        expected = column[0].expected if need == n else f"{column[0].expected} (on >= {need} of {n})"
+        out.append(Criterion(name, expected, actual, holding >= need, margin, fraction=holding / n))
+    return out

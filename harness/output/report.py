@@ -34,11 +34,15 @@ def fmt(value: Any) -> str:
 def criteria_table(result) -> Table:
     """criterion | expected | actual | margin | result, for one run (a runner.RunResult)."""
     verdict = "PASS" if result.passed else "FAIL"
-    table = Table(title=f"{result.case.name} [{result.fidelity}, controller {result.backend}]: {verdict}")
-    for col in ("criterion", "expected", "actual", "margin", "result"):
+    seeds = [seed for seed, _ in result.population]
+    over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
+    table = Table(title=f"{result.case.name} [{result.fidelity}{over}, controller {result.backend}]: {verdict}")
+    columns = ("criterion", "expected", "actual", "margin") + (("seeds holding",) if seeds else ()) + ("result",)
+    for col in columns:
         table.add_column(col)
     for c in result.criteria:
-        table.add_row(c.name, fmt(c.expected), fmt(c.actual), fmt(c.margin), "pass" if c.passed else "FAIL")
+        held = (f"{round(c.fraction * len(seeds))}/{len(seeds)}",) if seeds else ()
+        table.add_row(c.name, fmt(c.expected), fmt(c.actual), fmt(c.margin), *held, "pass" if c.passed else "FAIL")
     stop = result.metrics.stop_reason
     if stop:
         table.caption = stop
@@ -58,9 +62,28 @@ def criteria_text(rows: Iterable[tuple[str, Any, Any, float, bool]]) -> str:
     return "\n".join(out)
 
 
+def seeds_table(result) -> Table:
+    """One row per seed of a population run: its own verdict, outcome and tightest criterion."""
+    table = Table(title="seeds")
+    for col in ("seed", "result", "goal", "directions", "path distance (m)", "tightest criterion (margin)"):
+        table.add_column(col)
+    for seed, r in result.population:
+        tight = min(r.criteria, key=lambda c: c.margin, default=None)
+        table.add_row(
+            str(seed),
+            "pass" if r.passed else "FAIL",
+            fmt(r.metrics.goal_reached),
+            run_lengths([s.direction for s in r.metrics.segments]),
+            fmt(r.metrics.max_path_distance),
+            "-" if tight is None else f"{tight.name} ({fmt(tight.margin)})",
+        )
+    return table
+
+
 def segments_table(result) -> Table:
     m = result.metrics
-    table = Table(title="segments")
+    first = f" (seed {result.population[0][0]})" if result.population else ""
+    table = Table(title="segments" + first)
     columns = (
         "segment",
         "turn in (deg)",

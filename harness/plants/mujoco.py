@@ -80,7 +80,7 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
     if level not in LEVELS:
         raise HarnessError(f"{level!r} is not a MuJoCo level; expected one of {', '.join(LEVELS)}")
     overrides = dict(overrides or {})
-    known = {"friction", "payload", "latency", "seed"}
+    known = {"friction", "payload", "latency", "seed", "seeds"}  # seeds: the run loop's (one seed a run)
     for key in overrides:
         if key not in known:
             raise CaseError(source, f"plant.{key}", f"unknown key; expected one of: {', '.join(sorted(known))}")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,15 @@ import numpy as np
 
 from harness.backends import Controller, make_controller
 from harness.cases.loader import Case, check_level
-from harness.core.metrics import Criterion, RunMetrics, Trajectory, evaluate, judge, unreachable_stop
+from harness.core.metrics import (
+    Criterion,
+    RunMetrics,
+    Trajectory,
+    evaluate,
+    judge,
+    population_criteria,
+    unreachable_stop,
+)
 from harness.plants import Plant, make_plant
 
 Pose = tuple[float, float, float]
@@ -35,6 +43,9 @@ class RunResult:
     trajectory: Trajectory
     metrics: RunMetrics
     criteria: tuple[Criterion, ...]
+    #: A population of seeds (`plant.seeds` on mujoco-field): each seed's own run, in seed
+    #: order; then `trajectory` and `metrics` are the first seed's and `criteria` the population's.
+    population: tuple[tuple[int, RunResult], ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -66,6 +77,17 @@ class RunResult:
             "final_pose": self.final_pose,
             "segments": [s.as_dict() for s in m.segments],
             "criteria": [c.as_dict() for c in self.criteria],
+            "seeds": [
+                {
+                    "seed": seed,
+                    "passed": r.passed,
+                    "goal_reached": r.metrics.goal_reached,
+                    "directions": [s.direction for s in r.metrics.segments],
+                    "max_path_distance": r.metrics.max_path_distance,
+                    "criteria": [c.as_dict() for c in r.criteria],
+                }
+                for seed, r in self.population
+            ],
         }
 
 
@@ -177,8 +199,20 @@ def run_case(
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
-    their FMUs (default: `harness.fmu.build.fmu_dir()`)."""
+    their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
+    seed on mujoco-field and is judged over them (`observers` see the first seed's run)."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
+    seeds = population_seeds(case, fidelity)
+    if seeds:
+        plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
+        runs = tuple(
+            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, backend, obs, fmu_directory))
+            for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
+        )
+        fraction = case.expectation_for(fidelity).seed_fraction or 1.0
+        criteria = population_criteria([r.criteria for _, r in runs], fraction)
+        first = runs[0][1]
+        return RunResult(case, fidelity, backend, first.trajectory, first.metrics, tuple(criteria), runs)
     plant = make_plant(fidelity, case)
     try:
         controller = make_controller(backend, case, plant.control_period, fmu_directory)
@@ -210,6 +244,15 @@ def judged(case: Case, fidelity: str, backend: str, traj: Trajectory) -> RunResu
     if expectation.stl:
         criteria += requirement_criteria(case, expectation.stl, traj)
     return RunResult(case, fidelity, backend, traj, metrics, tuple(criteria))
+
+
+def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:
+    """The seeds a case is judged over on `fidelity`: 0 .. N-1 for `plant.seeds: N` on the
+    stochastic level (mujoco-field), none otherwise (one run)."""
+    n = case.plant.get("seeds")
+    if n is None or fidelity != "mujoco-field":
+        return ()
+    return tuple(range(int(n)))
 
 
 def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criterion]:
