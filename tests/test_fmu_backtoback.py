@@ -1,4 +1,8 @@
-"""Model-in-the-loop against software-in-the-loop: the FMU's run equals the Python one."""
+"""Model-in-the-loop against software-in-the-loop: the FMU's run equals the Python one.
+
+Each case's largest difference is recorded as a property (`--junitxml`); `tfl-harness fmu b2b`
+prints the largest over the library. No test reads another test's results.
+"""
 
 from __future__ import annotations
 
@@ -12,7 +16,6 @@ from harness.fmu.build import FMU_DIR_ENV
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = case_files(ROOT / "test_cases")
-WORST: dict[int, float] = {}
 
 
 @pytest.fixture(scope="session")
@@ -28,7 +31,6 @@ def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fm
     from harness.fmu.check import back_to_back
 
     result = back_to_back(load_case(path), version)
-    WORST[version] = max(WORST.get(version, 0.0), result.max_position_difference)
     record_property("max_position_difference", result.max_position_difference)
     assert result.steps > 1
     assert result.max_position_difference <= 1e-9, result
@@ -57,14 +59,3 @@ def test_the_comparison_can_fail(fmu_dir):
     finally:
         fmu_backend.FMUController._parameters = original
     assert result.max_position_difference > 1e-9
-
-
-def test_report_largest_difference(capsys):
-    """Prints the largest difference found over every shipped case (shown with -s or -rA)."""
-    if not WORST:
-        pytest.skip("the back-to-back tests did not run")
-    print(
-        f"largest back-to-back position difference: FMI 2.0 {WORST.get(2, float('nan')):.3g} m, "
-        f"FMI 3.0 {WORST.get(3, float('nan')):.3g} m over {len(CASES)} cases"
-    )
-    assert max(WORST.values()) <= 1e-9

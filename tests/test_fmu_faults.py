@@ -206,17 +206,23 @@ def test_illegal_call_sequences_are_refused_with_the_states_named(version):
 
 
 def test_unsupported_functions_log_and_return_an_error(version):
+    """Each function the FMU does not support returns fmi*Error (3) and logs its own name."""
     s = Slave(version)
     try:
         s.init()
+        comp = c_void_p(s.fmu.component)
         if version == 2:
-            assert error_status(s.fmu.setTime, 0.0) if hasattr(s.fmu, "setTime") else True
-            f = s.fmu._functions["fmi2GetDirectionalDerivative"]
-            assert f(s.fmu.component, None, 0, None, 0, None, None) == 3
+            calls = {
+                "fmi2SetTime": (comp, c_double(0.0)),
+                "fmi2GetDirectionalDerivative": (comp, None, c_size_t(0), None, c_size_t(0), None, None),
+                "fmi2CancelStep": (comp,),
+            }
         else:
-            f = s.fmu._functions["fmi3EnterEventMode"]
-            assert f(s.fmu.component) == 3
-        assert any("not supported" in m for m in s.log), s.log
+            calls = {"fmi3EnterEventMode": (comp,), "fmi3EnterContinuousTimeMode": (comp,)}
+        for name, args in calls.items():
+            s.log.clear()
+            assert _raw(s, name)(*args) == 3, name
+            assert any(name in m and "not supported" in m for m in s.log), (name, s.log)
     finally:
         s.close()
 
