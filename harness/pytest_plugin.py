@@ -18,6 +18,7 @@ import pytest
 from harness.cases.loader import load_case
 from harness.errors import CaseError, HarnessError
 from harness.output.report import criteria_text
+from harness.plants import FIDELITY_LEVELS
 
 FMU_BACKENDS = ("fmu2", "fmu3")
 PAPER_PREFIX = "paper_"
@@ -32,7 +33,7 @@ class CaseFailed(Exception):
 
 
 def pytest_configure(config) -> None:
-    for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
+    for level in FIDELITY_LEVELS:
         config.addinivalue_line("markers", f"{level.replace('-', '_')}: a case run on the {level} level")
     config.addinivalue_line("markers", "fmu: a case run with a controller FMU")
     # FMUs for the FMU back-end items are built once per session, into a temporary folder.

@@ -38,24 +38,20 @@ def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fm
     assert result.same_outcome, result
 
 
-def test_the_comparison_can_fail(fmu_dir):
+def test_the_comparison_can_fail(fmu_dir, monkeypatch):
     """A controller that differs in the 4th digit of k1 is caught."""
 
+    from harness.backends import fmu as fmu_backend
     from harness.fmu.check import back_to_back
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
-    from harness.backends import fmu as fmu_backend
+    original = fmu_backend.controller_parameters
 
-    original = fmu_backend.FMUController._parameters
+    def skewed(case, fmi_version):
+        params = original(case, fmi_version)
+        params["k1"] *= 1.001
+        return params
 
-    def skewed(self):
-        reals, ints = original(self)
-        reals["k1"] *= 1.001
-        return reals, ints
-
-    fmu_backend.FMUController._parameters = skewed
-    try:
-        result = back_to_back(case, 2)
-    finally:
-        fmu_backend.FMUController._parameters = original
+    monkeypatch.setattr(fmu_backend, "controller_parameters", skewed)
+    result = back_to_back(case, 2)
     assert result.max_position_difference > 1e-9

@@ -7,7 +7,7 @@ register theirs in BENCHMARKS ("module:function"), imported only when the bench 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.errors import HarnessError
@@ -67,25 +67,14 @@ def bench_kinematic() -> list[Figure]:
     ]
 
 
-def run_benchmarks(json_path: str | None = None) -> int:
-    from rich.table import Table
-
-    from harness.output.report import console, write_json
-
-    out = console(stderr=json_path == "-")
+def collect_figures(on_skip=None) -> list[Figure]:
+    """Every registered benchmark's figures; a benchmark that cannot run (no C compiler, say)
+    is skipped and `on_skip(target, error)` told."""
     figures: list[Figure] = []
     for target in BENCHMARKS:
         try:
             figures.extend(load(target, f"benchmark {target}")())
         except HarnessError as exc:
-            out.print(f"skipped {target}: {exc}")
-    table = Table(title="tfl-harness bench")
-    for col in ("figure", "value", "unit", "target", "result"):
-        table.add_column(col)
-    for f in figures:
-        result = "-" if f.passed is None else ("pass" if f.passed else "FAIL")
-        table.add_row(f.name, f"{f.value:.4g}", f.unit, f.target, result)
-    out.print(table)
-    if json_path:
-        write_json([asdict(f) for f in figures], json_path)
-    return 0 if all(f.passed is not False for f in figures) else 1
+            if on_skip is not None:
+                on_skip(target, exc)
+    return figures

@@ -14,6 +14,7 @@ import mujoco
 
 from harness.analysis.bench import Figure, best_of, shipped_case
 from harness.plants import FIDELITY_LEVELS
+from harness.plants import kobuki_model as km
 
 OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
 RATIO_TARGET = 1.10
@@ -43,7 +44,7 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
             plant.reset()
             bare.qpos[:] = plant.data.qpos
             bare.qvel[:] = 0.0
-            bare.ctrl[:] = case.controller.speed / 0.035
+            bare.ctrl[:] = case.controller.speed / km.WHEEL_RADIUS
             step = mujoco.mj_step
             t0 = time.perf_counter()
             for _ in range(n_steps):

@@ -1,7 +1,9 @@
-"""`tfl-harness compare`: one case on every fidelity level, side by side.
+"""One case on every fidelity level, side by side (`tfl-harness compare`).
 
 Pure functions of trajectories (metrics.Trajectory): the distance between two runs at equal
-time and at equal arc length, a table of outcomes, and an overlay plot (matplotlib Agg).
+time and at equal arc length, and each level's outcome against the reference's
+(`compare_results`). The table is `output.report.comparison_table`, the overlay plot
+`output.plots.plot_overlay`, the command `cli.main.cmd_compare`.
 A level whose outcome differs from `kinematic`'s is a finding: the table says so, and the
 case records that level's outcome under `expect.per_fidelity.<level>`.
 """
@@ -10,7 +12,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from harness.plants import FIDELITY_LEVELS
 REFERENCE_LEVEL = "kinematic"
 
 
-def _common_times(a: Trajectory, b: Trajectory) -> np.ndarray:
+def common_times(a: Trajectory, b: Trajectory) -> np.ndarray:
     """The sample times of the coarser of two runs, within the span both cover."""
     coarse, fine = (a, b) if a.period >= b.period else (b, a)
     end = min(float(a.t[-1]), float(b.t[-1]))
@@ -34,7 +35,7 @@ def distance_at_equal_time(a: Trajectory, b: Trajectory) -> np.ndarray:
     The finer run is interpolated linearly; with equal periods the samples coincide
     (t = k * period in both) and nothing is interpolated.
     """
-    t = _common_times(a, b)
+    t = common_times(a, b)
     if t.size == 0:
         return np.zeros(0)
     ax, ay = _at_times(a, t)
@@ -140,97 +141,3 @@ def run_levels(case, levels: Sequence[str] | None = None, backend: str = "python
     from harness.sim.runner import run_case
 
     return [run_case(case, level, backend) for level in (levels or FIDELITY_LEVELS)]
-
-
-def comparison_table(case, rows: Sequence[LevelComparison]):
-    """A rich Table: one row per level."""
-    from rich.table import Table
-
-    from harness.output.report import fmt, run_lengths
-
-    table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
-    for col in (
-        "fidelity",
-        "directions",
-        "goal",
-        "time to goal (s)",
-        "max dev (m)",
-        "dist @ equal t (m)",
-        "dist @ equal s (m)",
-        "outcome",
-        "expectation",
-    ):
-        table.add_column(col, no_wrap=col == "fidelity")
-    for row in rows:
-        outcome = "-" if row.fidelity == REFERENCE_LEVEL else ("CHANGED" if row.changes_outcome else "same")
-        table.add_row(
-            row.fidelity,
-            run_lengths(row.directions),
-            fmt(row.goal_reached),
-            fmt(row.time_to_goal),
-            fmt(row.max_deviation),
-            fmt(row.distance_time),
-            fmt(row.distance_arc),
-            outcome,
-            "pass" if row.passed else "FAIL",
-        )
-    return table
-
-
-def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
-    """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
-    import matplotlib.pyplot as plt
-
-    from harness.output.plots import directions_label, draw_path, draw_trajectory, finish_path_axes, save
-
-    fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
-    draw_path(ax, case)
-    styles = {
-        "kinematic": ("tab:blue", "-", 2.4),
-        "mujoco-ideal": ("tab:orange", "--", 1.6),
-        "mujoco": ("tab:green", "-", 1.3),
-        "mujoco-field": ("tab:red", "-.", 1.3),
-    }
-    ref = next((r for r in results if r.fidelity == REFERENCE_LEVEL), None)
-    for r in results:
-        color, ls, lw = styles.get(r.fidelity, ("tab:purple", "-", 1.2))
-        draw_trajectory(ax, r, f"{r.fidelity}: {directions_label(r)}", color, ls, lw)
-        if ref is not None and r is not ref:
-            t = _common_times(r.trajectory, ref.trajectory)
-            ax_d.semilogy(
-                t,
-                np.maximum(distance_at_equal_time(r.trajectory, ref.trajectory), 1e-6),
-                color=color,
-                ls=ls,
-                label=r.fidelity,
-            )
-    finish_path_axes(ax, case)
-    ax_d.set_xlabel("t (s)")
-    ax_d.set_ylabel(f"distance to {REFERENCE_LEVEL} at equal time (m)")
-    ax_d.axhline(0.02, color="0.5", lw=0.8, ls=":", label="2 cm")
-    ax_d.grid(True, which="both", lw=0.4, alpha=0.5)
-    ax_d.legend(loc="best", fontsize=7)
-    return save(fig, target)
-
-
-def cmd_compare(args) -> int:
-    """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
-    from harness.cases.loader import load_case
-    from harness.output.report import console, write_json
-
-    case = load_case(args.file)
-    out = console(stderr=args.json == "-")
-    results = run_levels(case, FIDELITY_LEVELS, args.controller)
-    rows = compare_results(results)
-    out.print(comparison_table(case, rows))
-    for row in rows:
-        if row.changes_outcome:
-            recorded = row.fidelity in case.expect_per_fidelity
-            note = "recorded in the case's expect.per_fidelity" if recorded else "not recorded in the case: a finding"
-            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {row.goal_reached}): {note}")
-    if args.json:
-        write_json({"scenario": case.name, "source": case.source, "levels": [r.as_dict() for r in rows]}, args.json)
-    if args.plot:
-        plot_overlay(case, results, args.plot)
-        out.print(f"plot written to {args.plot}")
-    return 0 if all(r.passed for r in rows) else 1

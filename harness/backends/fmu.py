@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
-from harness.fmu.model import WP_MAX
+from harness.fmu.model import WP_MAX, controller_parameters
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -125,45 +125,30 @@ class FMUController:
         detail = "; ".join(self.messages[-3:]) or (str(exc) if exc else "")
         return f"{what}: {detail}" if detail else what
 
-    def _parameters(self) -> tuple[dict[str, float], dict[str, int]]:
-        c = self.case.controller
-        reals = {
-            "k1": c.k1,
-            "k2": c.k2,
-            "speed": c.speed,
-            "switch_radius": c.switch_radius,
-            "omega_max": 0.0 if c.omega_max is None else c.omega_max,  # 0: unsaturated
-        }
-        s = self.case.initial_state
-        reals.update(x=s.x, y=s.y, theta=s.heading)
-        return reals, {"n_waypoints": len(self.case.path)}
-
     def _initialize(self) -> None:
-        """Set the case's parameters and leave initialization mode (after instantiate or reset)."""
+        """Set the case's parameters (and the inputs' start values: the initial pose) and leave
+        initialization mode (after instantiate or reset)."""
         from fmpy.fmi1 import FMICallException
 
         slave = self._slave
-        reals, ints = self._parameters()
-        xs = [p[0] for p in self.case.path]
-        ys = [p[1] for p in self.case.path]
+        params = controller_parameters(self.case, self.fmi_version)
+        s = self.case.initial_state
+        reals = {n: v for n, v in params.items() if isinstance(v, float)}
+        reals.update(x=s.x, y=s.y, theta=s.heading)
+        ints = {n: v for n, v in params.items() if isinstance(v, int)}
+        arrays = {n: v for n, v in params.items() if isinstance(v, list)}
         try:
             if self.fmi_version == 2:
                 slave.setupExperiment(startTime=0.0)
                 slave.enterInitializationMode()
-                vrs = [self.vr[n] for n in reals]
-                vals = list(reals.values())
-                for i, (x, y) in enumerate(zip(xs, ys), start=1):
-                    vrs += [self.vr[f"wp_x[{i}]"], self.vr[f"wp_y[{i}]"]]
-                    vals += [x, y]
-                slave.setReal(vrs, vals)
-                slave.setInteger([self.vr["n_waypoints"]], [ints["n_waypoints"]])
+                slave.setReal([self.vr[n] for n in reals], list(reals.values()))
+                slave.setInteger([self.vr[n] for n in ints], list(ints.values()))
                 slave.exitInitializationMode()
             else:
                 slave.enterInitializationMode(startTime=0.0)
                 slave.setFloat64([self.vr[n] for n in reals], list(reals.values()))
-                pad = [0.0] * (64 - len(xs))
-                slave.setFloat64([self.vr["wp_x"], self.vr["wp_y"]], xs + pad + ys + pad)
-                slave.setInt32([self.vr["n_waypoints"]], [ints["n_waypoints"]])
+                slave.setFloat64([self.vr[n] for n in arrays], [v for values in arrays.values() for v in values])
+                slave.setInt32([self.vr[n] for n in ints], list(ints.values()))
                 slave.exitInitializationMode()
         except FMICallException as exc:
             raise BackendError(self._failure(f"the FMU refused the case {self.case.name!r}", exc)) from exc

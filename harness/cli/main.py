@@ -11,7 +11,7 @@ from pathlib import Path
 
 from harness import __version__
 from harness.backends import CONTROLLER_BACKENDS
-from harness.cases.loader import SHIPPED_CASES, case_files, load_case
+from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.errors import HarnessError, one_line
 from harness.plants import FIDELITY_LEVELS
 
@@ -46,10 +46,6 @@ JSON_OUT = output_path(stdout=True)
 PLOT_OUT = output_path(".png", ".svg", ".pdf")
 
 
-def _levels(case, fidelity: str | None) -> tuple[str, ...]:
-    return case.fidelity if fidelity is None else (fidelity,)
-
-
 def _warn_gains(case, out) -> None:
     problem = case.controller.condition_22_violation()
     if problem:
@@ -60,6 +56,7 @@ def cmd_run(args) -> int:
     from harness.output.plots import plot_runs
     from harness.output.report import console, criteria_table, seeds_table, segments_table, write_json
     from harness.sim.runner import run_case
+    from harness.sim.suite import levels_of
 
     case = load_case(args.file)
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
@@ -75,7 +72,7 @@ def cmd_run(args) -> int:
         recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
     results = [
         run_case(case, level, args.controller, observers=[recorder] if level == shown else ())
-        for level in _levels(case, args.fidelity)
+        for level in levels_of(case, args.fidelity)
     ]
     for result in results:
         out.print(criteria_table(result))
@@ -93,77 +90,80 @@ def cmd_run(args) -> int:
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED
 
 
+def cmd_compare(args) -> int:
+    """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
+    from harness.analysis.compare import compare_results, run_levels
+    from harness.output.plots import plot_overlay
+    from harness.output.report import comparison_table, console, write_json
+
+    case = load_case(args.file)
+    out = console(stderr=args.json == "-")
+    results = run_levels(case, FIDELITY_LEVELS, args.controller)
+    rows = compare_results(results)
+    out.print(comparison_table(case, rows))
+    for row in rows:
+        if row.changes_outcome:
+            recorded = row.fidelity in case.expect_per_fidelity
+            note = "recorded in the case's expect.per_fidelity" if recorded else "not recorded in the case: a finding"
+            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {row.goal_reached}): {note}")
+    if args.json:
+        write_json({"scenario": case.name, "source": case.source, "levels": [r.as_dict() for r in rows]}, args.json)
+    if args.plot:
+        plot_overlay(case, results, args.plot)
+        out.print(f"plot written to {args.plot}")
+    return 0 if all(r.passed for r in rows) else 1
+
+
 def cmd_suite(args) -> int:
     from rich.progress import Progress
 
-    from harness.cases.loader import check_unique_names
-    from harness.errors import CaseError
     from harness.output.report import console, summary_table, write_json
-    from harness.sim.runner import run_case
+    from harness.sim.suite import load_suite, run_suite, suite_jobs
 
-    directory = Path(args.dir) if args.dir else SHIPPED_CASES
-    files = case_files(directory)
-    if not files:
-        raise CaseError(str(directory), None, "holds no case files (*.yaml)")
+    suite = load_suite(Path(args.dir) if args.dir else SHIPPED_CASES)
     out = console(stderr=args.json == "-")
-    rows, bad = [], []
-    cases = []
-    for f in files:
-        try:
-            cases.append(load_case(f))
-        except CaseError as exc:
-            bad.append(str(exc))
-            rows.append({"scenario": f.stem, "source": str(f), "result": "BAD INPUT", "failed": str(exc)})
-    duplicates = check_unique_names(cases)
-    for exc in duplicates:
-        bad.append(str(exc))
-        rows.append({"scenario": f"{exc.source}", "source": exc.source, "result": "BAD INPUT", "failed": str(exc)})
-    duplicated = {exc.source for exc in duplicates}
-    cases = [c for c in cases if c.source not in duplicated]
-    for c in cases:
+    for c in suite.cases:
         _warn_gains(c, out)
-    jobs = [(c, level) for c in cases for level in _levels(c, args.fidelity)]
+    jobs = suite_jobs(suite, args.fidelity)
     with Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
-        for case, level in jobs:
-            progress.update(task, description=f"{case.name}[{level}]")
-            try:
-                result = run_case(case, level, args.controller)
-                row = result.as_dict()
-                row["result"] = "pass" if result.passed else "FAIL"
-                row["failed"] = ", ".join(
-                    f"{c.name}: expected {c.expected}, got {c.actual}" for c in result.criteria if not c.passed
-                )
-            except HarnessError as exc:  # bad input found by running (a diverging run, an FMU limit): as `run`, exit 2
-                message = str(exc) if isinstance(exc, CaseError) else f"{case.source}: {exc}"
-                bad.append(message)
-                row = {
-                    "scenario": case.name,
-                    "source": case.source,
-                    "fidelity": level,
-                    "controller": args.controller,
-                    "result": "BAD INPUT",
-                    "failed": message,
-                }
-            rows.append(row)
-            progress.advance(task)
-    out.print(summary_table(rows, title=f"suite {directory}"))
-    n_pass = sum(r["result"] == "pass" for r in rows)
-    n_fail = sum(r["result"] == "FAIL" for r in rows)
-    out.print(f"{n_pass} passed, {n_fail} failed, {len(bad)} bad input")
-    for line in bad:
+
+        def show(done: int, case, level: str) -> None:
+            progress.update(task, description=f"{case.name}[{level}]", completed=done)
+
+        result = run_suite(suite, backend=args.controller, on_job=show, jobs=jobs)
+        progress.update(task, completed=len(jobs))
+    out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
+    out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
+    for line in result.bad:
         print(f"error: {one_line(line)}", file=sys.stderr)
     if args.json:
-        write_json(rows, args.json)
-    if bad:
+        write_json(result.rows, args.json)
+    if result.bad:
         return EXIT_BAD_INPUT
-    return EXIT_OK if n_fail == 0 else EXIT_FAILED
+    return EXIT_OK if result.n_failed == 0 else EXIT_FAILED
 
 
 def cmd_bench(args) -> int:
-    from harness.analysis.bench import run_benchmarks
+    from dataclasses import asdict
 
-    return run_benchmarks(args.json)
+    from rich.table import Table
+
+    from harness.analysis.bench import collect_figures
+    from harness.output.report import console, write_json
+
+    out = console(stderr=args.json == "-")
+    figures = collect_figures(on_skip=lambda target, exc: out.print(f"skipped {target}: {exc}"))
+    table = Table(title="tfl-harness bench")
+    for col in ("figure", "value", "unit", "target", "result"):
+        table.add_column(col)
+    for f in figures:
+        result = "-" if f.passed is None else ("pass" if f.passed else "FAIL")
+        table.add_row(f.name, f"{f.value:.4g}", f.unit, f.target, result)
+    out.print(table)
+    if args.json:
+        write_json([asdict(f) for f in figures], args.json)
+    return EXIT_OK if all(f.passed is not False for f in figures) else EXIT_FAILED
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -184,8 +184,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)",
     )
     run.set_defaults(func=cmd_run)
-
-    from harness.analysis.compare import cmd_compare
 
     compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
     compare.add_argument("file", help="a test-case YAML file")

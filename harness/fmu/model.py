@@ -20,7 +20,18 @@ from harness.paths import data_path
 
 #: The repository's FMU sources (a source checkout or an editable install).
 FMU_SOURCE_DIR = data_path("fmu")
-WP_MAX = 64
+
+
+def c_define(header: Path, name: str) -> int:
+    """The integer value of `#define NAME value` in a C header of the FMU sources."""
+    match = re.search(rf"^#define\s+{name}\s+(\d+)\s*$", header.read_text(encoding="utf-8"), re.MULTILINE)
+    if not match:
+        raise ValueError(f"{header}: no #define {name} <integer>")
+    return int(match.group(1))
+
+
+#: Most waypoints the controller FMU holds: the C core's TFL_MAX_WAYPOINTS, read from its definition.
+WP_MAX = c_define(FMU_SOURCE_DIR / "src" / "tfl_core.h", "TFL_MAX_WAYPOINTS")
 #: The generic sources every model shares, then the model's own (its config.h and model.c).
 COMMON_SOURCES = ("tfl_core.c", "instance.c")
 COMMON_HEADERS = ("tfl_core.h", "model.h")
@@ -247,6 +258,36 @@ def _unicycle() -> Model:
 
 
 MODELS: dict[str, Model] = {m.identifier: m for m in (_controller(), _unicycle())}
+
+
+def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int | list[float]]:
+    """The controller FMU's parameters for `case` (a cases.Case): the one mapping from a case to
+    FMU variables, for the back-ends, the SSP and the Cross-Check files.
+
+    k1, k2, speed, switch_radius, omega_max (0: unsaturated) as floats, n_waypoints as an int,
+    and the waypoints: FMI 2.0 scalars `wp_x[1]`.. `wp_y[n]`, FMI 3.0 arrays `wp_x`, `wp_y` of
+    WP_MAX values, zero-padded.
+    """
+    c = case.controller
+    params: dict[str, float | int | list[float]] = {
+        "k1": float(c.k1),
+        "k2": float(c.k2),
+        "speed": float(c.speed),
+        "switch_radius": float(c.switch_radius),
+        "omega_max": 0.0 if c.omega_max is None else float(c.omega_max),
+        "n_waypoints": len(case.path),
+    }
+    if len(case.path) > WP_MAX:
+        raise ValueError(f"{len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
+    if fmi_version == 2:
+        for i, (x, y) in enumerate(case.path, start=1):
+            params[f"wp_x[{i}]"] = float(x)
+            params[f"wp_y[{i}]"] = float(y)
+    else:
+        pad = [0.0] * (WP_MAX - len(case.path))
+        params["wp_x"] = [float(p[0]) for p in case.path] + pad
+        params["wp_y"] = [float(p[1]) for p in case.path] + pad
+    return params
 
 
 def get_model(identifier: str) -> Model:

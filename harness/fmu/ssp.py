@@ -23,6 +23,7 @@ import numpy as np
 
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
+from harness.fmu.model import controller_parameters
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -59,19 +60,8 @@ _CONNECTORS = {
 
 def case_parameters(case: Case) -> dict[str, dict[str, float | int]]:
     """Per component, the FMU variables (FMI 2.0 names) that configure it for `case`."""
-    c, s = case.controller, case.initial_state
-    ctrl: dict[str, float | int] = {
-        "k1": c.k1,
-        "k2": c.k2,
-        "speed": c.speed,
-        "switch_radius": c.switch_radius,
-        "omega_max": 0.0 if c.omega_max is None else c.omega_max,
-        "n_waypoints": len(case.path),
-    }
-    for i, (x, y) in enumerate(case.path, start=1):
-        ctrl[f"wp_x[{i}]"] = x
-        ctrl[f"wp_y[{i}]"] = y
-    return {CONTROLLER: ctrl, PLANT: {"x0": s.x, "y0": s.y, "theta0": s.heading}}
+    s = case.initial_state
+    return {CONTROLLER: controller_parameters(case, 2), PLANT: {"x0": s.x, "y0": s.y, "theta0": s.heading}}
 
 
 def parameter_set(case: Case):

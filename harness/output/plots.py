@@ -1,7 +1,7 @@
 """Figures in the manner of the paper's: the path, the switch circles, the trajectories.
 
 `draw_path`, `draw_trajectory` and `finish_path_axes` are the pieces; `plot_runs` is the
-figure of `tfl-harness run --plot`, and `compare.plot_overlay` builds on the same pieces.
+figure of `tfl-harness run --plot`, and `plot_overlay` (`tfl-harness compare --plot`) builds on the same pieces.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -80,4 +81,40 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
         label = f"{run.fidelity} / {run.backend}: {directions_label(run)}"
         draw_trajectory(ax, run, label, COLORS[j % len(COLORS)])
     finish_path_axes(ax, case, title)
+    return save(fig, target)
+
+
+def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
+    """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
+    import matplotlib.pyplot as plt
+
+    from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
+
+    fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
+    draw_path(ax, case)
+    styles = {
+        "kinematic": ("tab:blue", "-", 2.4),
+        "mujoco-ideal": ("tab:orange", "--", 1.6),
+        "mujoco": ("tab:green", "-", 1.3),
+        "mujoco-field": ("tab:red", "-.", 1.3),
+    }
+    ref = next((r for r in results if r.fidelity == REFERENCE_LEVEL), None)
+    for r in results:
+        color, ls, lw = styles.get(r.fidelity, ("tab:purple", "-", 1.2))
+        draw_trajectory(ax, r, f"{r.fidelity}: {directions_label(r)}", color, ls, lw)
+        if ref is not None and r is not ref:
+            t = common_times(r.trajectory, ref.trajectory)
+            ax_d.semilogy(
+                t,
+                np.maximum(distance_at_equal_time(r.trajectory, ref.trajectory), 1e-6),
+                color=color,
+                ls=ls,
+                label=r.fidelity,
+            )
+    finish_path_axes(ax, case)
+    ax_d.set_xlabel("t (s)")
+    ax_d.set_ylabel(f"distance to {REFERENCE_LEVEL} at equal time (m)")
+    ax_d.axhline(0.02, color="0.5", lw=0.8, ls=":", label="2 cm")
+    ax_d.grid(True, which="both", lw=0.4, alpha=0.5)
+    ax_d.legend(loc="best", fontsize=7)
     return save(fig, target)

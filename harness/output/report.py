@@ -163,3 +163,36 @@ def write_json(data: Any, target: str) -> None:
         sys.stdout.write(text)
     else:
         Path(target).write_text(text)
+
+
+def comparison_table(case, rows: Sequence):
+    """A rich Table: one row per level (analysis.compare.LevelComparison)."""
+    from harness.analysis.compare import REFERENCE_LEVEL
+
+    table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
+    for col in (
+        "fidelity",
+        "directions",
+        "goal",
+        "time to goal (s)",
+        "max dev (m)",
+        "dist @ equal t (m)",
+        "dist @ equal s (m)",
+        "outcome",
+        "expectation",
+    ):
+        table.add_column(col, no_wrap=col == "fidelity")
+    for row in rows:
+        outcome = "-" if row.fidelity == REFERENCE_LEVEL else ("CHANGED" if row.changes_outcome else "same")
+        table.add_row(
+            row.fidelity,
+            run_lengths(row.directions),
+            fmt(row.goal_reached),
+            fmt(row.time_to_goal),
+            fmt(row.max_deviation),
+            fmt(row.distance_time),
+            fmt(row.distance_arc),
+            outcome,
+            "pass" if row.passed else "FAIL",
+        )
+    return table

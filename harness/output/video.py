@@ -24,9 +24,9 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from harness.errors import HarnessError  # noqa: E402
+from harness.plants import MUJOCO_LEVELS  # noqa: E402
 from harness.sim.runner import Observer  # noqa: E402
 
-MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 VIDEO_SUFFIXES = (".mp4", ".gif")
 FPS = 25
 #: Longest video, s: a longer run plays faster than real time.

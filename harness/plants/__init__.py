@@ -15,8 +15,11 @@ from harness.registry import resolve
 if TYPE_CHECKING:
     from harness.cases.loader import Case
 
+#: The levels simulated by MuJoCo (harness.plants.mujoco), one physics step at a time; the
+#: ones a video can show.
+MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 #: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
-FIDELITY_LEVELS = ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field")
+FIDELITY_LEVELS = ("kinematic", *MUJOCO_LEVELS)
 
 #: The MJCF Kobuki's physics time step, s (mjcf/kobuki.xml's <option timestep>; a test keeps them equal).
 PHYSICS_STEP = 0.001
@@ -24,8 +27,6 @@ PHYSICS_STEP = 0.001
 FIELD_PERIOD = 0.02
 #: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
 DEFAULT_LATENCY = 0.1
-#: The levels simulated by MuJoCo, one physics step at a time.
-MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 
 _FACTORIES = {
     "kinematic": "harness.plants.kinematic:make_plant",

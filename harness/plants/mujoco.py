@@ -25,13 +25,13 @@ import mujoco
 import numpy as np
 
 from harness.errors import CaseError, HarnessError, SimulationDiverged
-from harness.plants import DEFAULT_LATENCY, FIELD_PERIOD, PeriodError, steps_in  # noqa: F401 (re-exported for callers)
+from harness.plants import DEFAULT_LATENCY, FIELD_PERIOD, MUJOCO_LEVELS, PeriodError, steps_in  # noqa: F401 (re-exported for callers)
 from harness.plants import kobuki_model as km
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
 
-LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
+LEVELS = MUJOCO_LEVELS
 
 #: mujoco-field's default noise seed.
 DEFAULT_SEED = 0
