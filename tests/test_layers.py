@@ -12,12 +12,15 @@ import pytest
 
 HARNESS = Path(__file__).resolve().parent.parent / "harness"
 
-#: Per layer, the layers (and top-level modules) it must not import, at module level or inside
-#: a function. Shared helpers (errors, paths, registry) are open to every layer.
+#: The plant models (the `harness.plants` package itself only names the levels and their constants).
+PLANT_MODELS = {"plants.kinematic", "plants.mujoco", "plants.kobuki_model"}
+#: Per layer, the layers (or modules, `layer.module`) it must not import, at module level or
+#: inside a function. Shared helpers (errors, paths, registry) are open to every layer.
 ABOVE = {
-    "cases": {"plants", "backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
+    "cases": PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
+    "requirements": PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
     "plants": {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "backends": {"plants", "sim", "analysis", "output", "cli", "campaign", "pytest_plugin"},
+    "backends": PLANT_MODELS | {"sim", "analysis", "output", "cli", "campaign", "pytest_plugin"},
     "sim": {"analysis", "output", "cli", "campaign", "pytest_plugin"},
     "fmu": {"output", "cli", "campaign", "pytest_plugin"},
     "analysis": {"output", "cli", "campaign", "pytest_plugin"},
@@ -28,7 +31,8 @@ ABOVE = {
 
 
 def harness_imports(path: Path) -> set[str]:
-    """The harness layers (first name below `harness.`) that a source file imports, anywhere in it."""
+    """What a source file imports of the harness, anywhere in it: each layer (first name below
+    `harness.`) and each `layer.module`."""
     layers = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         names = []
@@ -40,6 +44,8 @@ def harness_imports(path: Path) -> set[str]:
             parts = name.split(".")
             if parts[0] == "harness" and len(parts) > 1:
                 layers.add(parts[1])
+                if len(parts) > 2:
+                    layers.add(f"{parts[1]}.{parts[2]}")
     return layers
 
 
@@ -53,7 +59,7 @@ SOURCES = sorted(HARNESS.rglob("*.py"))
 @pytest.mark.parametrize("path", SOURCES, ids=[str(p.relative_to(HARNESS)) for p in SOURCES])
 def test_no_module_imports_a_layer_above_its_own(path):
     layer = layer_of(path)
-    imported = harness_imports(path) - {layer}
+    imported = {name for name in harness_imports(path) if name.split(".")[0] != layer}
     if layer == "core":
         assert imported == set(), f"{path.relative_to(HARNESS)}: the core imports {sorted(imported)}"
     else:
@@ -64,7 +70,7 @@ def test_no_module_imports_a_layer_above_its_own(path):
 def test_the_scan_sees_a_wrong_import(tmp_path):
     bad = tmp_path / "x.py"
     bad.write_text("def f():\n    from harness.cli.main import main\n    import harness.output.report\n", encoding="utf-8")
-    assert harness_imports(bad) == {"cli", "output"}
+    assert harness_imports(bad) == {"cli", "cli.main", "output", "output.report"}
 
 
 def test_importing_the_core_loads_nothing_else():
@@ -80,12 +86,13 @@ def test_importing_the_core_loads_nothing_else():
     assert out == ""
 
 
-def test_importing_the_loader_loads_no_runner_plant_or_output():
+def test_importing_the_loader_loads_no_runner_plant_model_or_output():
     code = (
         "import sys\n"
         "import harness.cases.loader\n"
-        "layers = {m.split('.')[1] for m in sys.modules if m.startswith('harness.')}\n"
-        "print(','.join(sorted(layers & {'plants', 'backends', 'sim', 'fmu', 'analysis', 'output', 'cli'})))\n"
+        "above = ('harness.plants.', 'harness.backends', 'harness.sim', 'harness.fmu', 'harness.analysis',\n"
+        "         'harness.output', 'harness.cli')\n"
+        "print(','.join(sorted(m for m in sys.modules if m.startswith(above))))\n"
         "print('mujoco' in sys.modules, 'fmpy' in sys.modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
