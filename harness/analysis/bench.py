@@ -17,6 +17,7 @@ BENCHMARKS = (
     "harness.analysis.bench:bench_kinematic",
     "harness.analysis.bench_mujoco:bench_mujoco",
     "harness.fmu.check:bench_fmu",
+    "harness.falsify.bench:bench_falsify",
 )
 
 

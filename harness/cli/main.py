@@ -216,6 +216,10 @@ def build_parser() -> argparse.ArgumentParser:
     from harness.cli.fmu import add_fmu_commands
 
     add_fmu_commands(sub)
+
+    from harness.cli.falsify import add_falsify_command
+
+    add_falsify_command(sub)
     return parser
 
 

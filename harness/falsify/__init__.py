@@ -1,0 +1,1 @@
+"""Falsification: search a scenario space for the run of least robustness of a requirement."""

@@ -1,0 +1,172 @@
+"""What a falsification leaves behind: the scenario as a ready case file, the convergence
+plot, the JSON, the terminal table."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from harness.falsify.search import Outcome, summarize
+
+OPTIMIZER_NAMES = {"cma": "CMA-ES (cma package)", "random": "uniform random sampling"}
+
+
+def _case_schema() -> Path:
+    return Path(str(resources.files("harness.cases").joinpath("schema/case.schema.json")))
+
+
+def _number(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else repr(value)
+
+
+def case_text(outcome: Outcome, out_dir: Path) -> str:
+    """The least robust scenario of `outcome` as a case file, with how it was found."""
+    p, best = outcome.problem, outcome.best
+    data = dict(best.scenario.data)
+    key = p.requirement.key
+    verdict = "falsified" if outcome.falsified else "NOT falsified: the least robust scenario found"
+    data["description"] = f"Found by falsification of requirement {key} ({p.source}, seed {outcome.seed}): " + (
+        "the requirement fails here." if outcome.falsified else "the closest call; the requirement holds."
+    )
+    schema_file, folder = _case_schema().resolve(), out_dir.resolve()
+    inside = os.path.commonpath([schema_file, folder]) != os.path.sep
+    schema = os.path.relpath(schema_file, folder) if inside else str(schema_file)
+    space = ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, lo, hi in p.space)
+    here = ", ".join(f"{n} = {_number(best.params[n])}" for n in p.names)
+    lines = [
+        f"# yaml-language-server: $schema={schema}",
+        f"# Written by `tfl-harness falsify {p.source} --seed {outcome.seed} --budget {outcome.budget}"
+        f" --optimizer {outcome.optimizer}`, not by hand:",
+        f"# {OPTIMIZER_NAMES[outcome.optimizer]} on {p.fidelity}, simulation {best.index} of {outcome.evaluations}"
+        f" run (budget {outcome.budget}): robustness of {key} = {best.robustness:.6g}, {verdict}.",
+        f"# Space searched around {os.path.normpath(p.base_file)}: {space}"
+        + (f"; fixed: {dict(p.fixed)}" if p.fixed else "")
+        + ".",
+        f"# This scenario: {here} (full precision below: it reruns to the same robustness).",
+        "# The expectation is the requirement alone, as the base case states it.",
+    ]
+    body = yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=110, allow_unicode=True)
+    return "\n".join(lines) + "\n" + body
+
+
+def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
+    """Robustness per simulation (dots) and the least so far (line), one colour per seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    palette = plt.get_cmap("tab10" if len(outcomes) <= 10 else "tab20")
+    for i, o in enumerate(outcomes):
+        color = palette(i % palette.N)
+        n = np.arange(1, o.evaluations + 1)
+        rho = np.array([e.robustness for e in o.history])
+        ax.plot(n, rho, ".", color=color, ms=4, alpha=0.45)
+        label = f"seed {o.seed}: " + (f"falsified at {o.evaluations}" if o.falsified else f"min {o.best.robustness:.3g}")
+        ax.step(n, np.minimum.accumulate(rho), where="post", color=color, lw=1.5, label=label)
+        if o.falsified:
+            ax.plot(o.evaluations, rho[-1], "x", color=color, ms=9, mew=2)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_yscale("symlog", linthresh=1e-3)
+    p = outcomes[0].problem
+    ax.set_xlabel("simulation")
+    ax.set_ylabel(f"robustness of {p.requirement.key} (symlog)")
+    ax.set_title(f"{p.name}: {OPTIMIZER_NAMES[outcomes[0].optimizer]}, {p.fidelity}; below 0: falsified")
+    ax.grid(True, which="major", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2 if len(outcomes) > 5 else 1, loc="best")
+    fig.tight_layout()
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+
+
+def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, Any]]:
+    """Each search's case file and plot into `out_dir` (and one plot of all seeds for several);
+    the JSON objects of the searches, with the paths written."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records = []
+    for o in outcomes:
+        stem = f"{o.problem.name}_seed{o.seed}"
+        case_file = out_dir / f"{stem}.yaml"
+        plot_file = out_dir / f"{stem}.png"
+        case_file.write_text(case_text(o, out_dir))
+        plot_convergence([o], plot_file)
+        records.append(outcome_dict(o, case_file, plot_file))
+    if len(outcomes) > 1:
+        plot_convergence(outcomes, out_dir / f"{outcomes[0].problem.name}_convergence.png")
+    return records
+
+
+def outcome_dict(o: Outcome, case_file: Path | None = None, plot_file: Path | None = None) -> dict[str, Any]:
+    p, best = o.problem, o.best
+    return {
+        "name": p.name,
+        "source": p.source,
+        "optimizer": o.optimizer,
+        "seed": o.seed,
+        "budget": o.budget,
+        "fidelity": p.fidelity,
+        "controller": p.controller,
+        "requirement": p.requirement.as_dict(),
+        "falsified": o.falsified,
+        "min_robustness": best.robustness,
+        "evaluations": o.evaluations,
+        "restarts": o.restarts,
+        "best": {
+            "evaluation": best.index,
+            "params": best.params,
+            "robustness": best.robustness,
+            "case": None if case_file is None else str(case_file),
+            "plot": None if plot_file is None else str(plot_file),
+        },
+        "history": [e.as_dict() for e in o.history],
+    }
+
+
+def report_dict(outcomes: Sequence[Outcome], records: list[dict[str, Any]], out_dir: Path) -> dict[str, Any]:
+    """One search: its object. Several: the ARCH-COMP figures, and every search."""
+    if len(outcomes) == 1:
+        return records[0]
+    return {
+        "name": outcomes[0].problem.name,
+        "optimizer": outcomes[0].optimizer,
+        "seeds": [o.seed for o in outcomes],
+        **summarize(list(outcomes)).as_dict(),
+        "plot": str(out_dir / f"{outcomes[0].problem.name}_convergence.png"),
+        "runs": records,
+    }
+
+
+def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
+    from rich.table import Table
+
+    p = outcomes[0].problem
+    table = Table(title=f"falsify {p.name}: {p.requirement.key} by {OPTIMIZER_NAMES[outcomes[0].optimizer]} on {p.fidelity}")
+    for col in ("seed", "result", "simulations", "min robustness", "scenario", "case written"):
+        table.add_column(col)
+    for o, r in zip(outcomes, records):
+        here = ", ".join(f"{n.rsplit('.', 1)[-1]}={o.best.params[n]:.4g}" for n in p.names)
+        table.add_row(
+            str(o.seed),
+            "FALSIFIED" if o.falsified else "holds",
+            str(o.evaluations),
+            f"{o.best.robustness:.4g}",
+            here,
+            str(r["best"]["case"]),
+        )
+    return table
+
+
+def summary_line(outcomes: Sequence[Outcome]) -> str:
+    s = summarize(list(outcomes))
+    sims = "-" if s.median_simulations is None else f"mean {s.mean_simulations:.1f}, median {s.median_simulations:g}"
+    return (
+        f"falsified in {s.falsified} of {s.runs} searches (rate {s.rate:.2f}); simulations to falsify: {sims}; "
+        f"least robustness {s.min_robustness:.4g}"
+    )

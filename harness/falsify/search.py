@@ -1,0 +1,212 @@
+"""The search: the scenario of least robustness of a requirement, within a budget of simulations.
+
+The box of the problem is scaled to the unit cube; an optimizer proposes points u in [0, 1]^d,
+each becomes a scenario through `campaign.space.make_scenario` (the same space a campaign
+sweeps), runs on the problem's level, and the robustness of the requirement (its criterion's
+margin) is the objective. The search stops at the first negative robustness (falsified) or
+at the budget.
+
+- `random`: uniform points, the baseline of the ARCH-COMP falsification competition.
+- `cma`: CMA-ES (the `cma` package) from a uniform random start, step size `sigma0` of the
+  cube, bounds [0, 1]; when it stops before the budget (a flat robustness, say: CMA-ES's
+  `tolflatfitness`), it restarts from a new random point.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from harness.campaign.space import Scenario, make_scenario
+from harness.errors import CaseError, HarnessError
+from harness.falsify.problem import Problem
+
+OPTIMIZERS = ("cma", "random")
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    index: int  # 1-based: the number of simulations so far
+    params: dict[str, Any]
+    robustness: float
+    scenario: Scenario
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"evaluation": self.index, "params": self.params, "robustness": self.robustness}
+
+
+@dataclass
+class Outcome:
+    """One search: every evaluation in order, and the least robust one."""
+
+    problem: Problem
+    seed: int
+    optimizer: str
+    budget: int
+    history: list[Evaluation] = field(default_factory=list)
+    restarts: int = 0
+
+    @property
+    def best(self) -> Evaluation:
+        return min(self.history, key=lambda e: e.robustness)
+
+    @property
+    def falsified(self) -> bool:
+        return bool(self.history) and self.best.robustness < 0.0
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.history)
+
+
+class Objective:
+    """u in [0, 1]^d -> (scenario, robustness of the requirement on the problem's level)."""
+
+    def __init__(self, problem: Problem, seed: int) -> None:
+        self.problem = problem
+        self.seed = seed
+        self.count = 0
+
+    def scenario(self, params: dict[str, Any], index: int | str) -> Scenario:
+        p = self.problem
+        return make_scenario(
+            p.base,
+            params,
+            path=p.path,
+            name=f"{p.name}_seed{self.seed}",
+            expect=p.requirement.expect,
+            fidelity=[p.fidelity],
+            source=f"{p.source}[{index}]",
+        )
+
+    def robustness(self, scenario: Scenario) -> float:
+        from harness.sim.runner import run_case
+
+        result = run_case(scenario.case, self.problem.fidelity, self.problem.controller)
+        for c in result.criteria:
+            if c.name == self.problem.requirement.criterion:
+                if c.margin is None:
+                    raise CaseError(
+                        self.problem.source,
+                        "requirement",
+                        f"criterion {c.name!r} has no margin to search on; state it as an STL formula",
+                    )
+                return float(c.margin)
+        raise CaseError(self.problem.source, "requirement", f"no criterion {self.problem.requirement.criterion!r} in the run")
+
+    def __call__(self, u) -> Evaluation:
+        self.count += 1
+        params = self.problem.params(np.clip(np.asarray(u, dtype=float), 0.0, 1.0))
+        scenario = self.scenario(params, self.count)
+        if not scenario.ok:
+            raise HarnessError(f"{scenario.error} (a point of the space the case loader refuses: narrow the space)")
+        return Evaluation(self.count, params, self.robustness(scenario), scenario)
+
+
+def check_space(problem: Problem) -> None:
+    """CaseError when the centre or a corner of the box is a scenario the loader refuses."""
+    objective = Objective(problem, problem.seed)
+    d = len(problem.space)
+    for label, u in (("centre", [0.5] * d), ("low corner", [0.0] * d), ("high corner", [1.0] * d)):
+        sc = objective.scenario(problem.params(u), label)
+        if not sc.ok:
+            raise CaseError(problem.source, "space", f"its {label} is not a valid case: {sc.error}")
+
+
+def _random_points(problem: Problem, rng: np.random.Generator) -> Iterator[np.ndarray]:
+    while True:
+        yield rng.random(len(problem.space))
+
+
+def _cma_points(problem: Problem, rng: np.random.Generator, outcome: Outcome, robustness: list) -> Iterator[np.ndarray]:
+    """Points CMA-ES asks for; it is told each population's robustness (from `robustness`,
+    filled by the caller) before it asks again, and restarted when it stops."""
+    import cma
+
+    d = len(problem.space)
+    if d == 1:
+        raise CaseError(problem.source, "space", "CMA-ES needs at least 2 axes (use optimizer: random for one)")
+    while True:
+        opts = {
+            "bounds": [0.0, 1.0],
+            "seed": int(rng.integers(1, 2**31 - 1)),  # cma takes 0 or None as "seed from the clock"
+            "verbose": -9,
+        }
+        es = cma.CMAEvolutionStrategy(rng.random(d), problem.sigma0, opts)
+        while not es.stop():
+            population = es.ask()
+            del robustness[:]
+            for x in population:
+                yield np.asarray(x)
+            es.tell(population, list(robustness))
+        outcome.restarts += 1
+
+
+def falsify(
+    problem: Problem,
+    seed: int | None = None,
+    budget: int | None = None,
+    optimizer: str | None = None,
+    progress: Callable[[Evaluation], None] | None = None,
+) -> Outcome:
+    """Search `problem`'s space for a negative robustness of its requirement."""
+    seed = problem.seed if seed is None else seed
+    budget = problem.budget if budget is None else budget
+    optimizer = optimizer or problem.optimizer
+    if optimizer not in OPTIMIZERS:
+        raise HarnessError(f"unknown optimizer {optimizer!r}; expected one of: {', '.join(OPTIMIZERS)}")
+    rng = np.random.default_rng(seed)
+    outcome = Outcome(problem, seed, optimizer, budget)
+    objective = Objective(problem, seed)
+    told: list[float] = []
+    points = _random_points(problem, rng) if optimizer == "random" else _cma_points(problem, rng, outcome, told)
+    for u in points:
+        evaluation = objective(u)
+        outcome.history.append(evaluation)
+        told.append(evaluation.robustness)
+        if progress:
+            progress(evaluation)
+        if evaluation.robustness < 0.0 or len(outcome.history) >= budget:
+            break
+    return outcome
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The ARCH-COMP figures of R searches: falsification rate, mean and median simulations
+    to falsify (over the falsified searches)."""
+
+    runs: int
+    falsified: int
+    mean_simulations: float | None
+    median_simulations: float | None
+    min_robustness: float
+
+    @property
+    def rate(self) -> float:
+        return self.falsified / self.runs
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "searches": self.runs,
+            "falsified_searches": self.falsified,
+            "falsification_rate": self.rate,
+            "mean_simulations": self.mean_simulations,
+            "median_simulations": self.median_simulations,
+            "min_robustness": self.min_robustness,
+        }
+
+
+def summarize(outcomes: list[Outcome]) -> Summary:
+    sims = [o.evaluations for o in outcomes if o.falsified]
+    return Summary(
+        runs=len(outcomes),
+        falsified=len(sims),
+        mean_simulations=statistics.fmean(sims) if sims else None,
+        median_simulations=statistics.median(sims) if sims else None,
+        min_robustness=min(o.best.robustness for o in outcomes),
+    )

@@ -1,0 +1,121 @@
+"""Falsification: the search finds the failing scenario, writes it as a case that fails, and
+reports what the issue asks; bad falsification files are refused with one line."""
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from harness.cases.loader import load_case
+from harness.cli.main import main
+from harness.falsify.problem import load_problem
+from harness.falsify.search import falsify, summarize
+from harness.sim.runner import run_case
+
+ROOT = Path(__file__).resolve().parent.parent
+CORNER = ROOT / "falsification" / "corner_reaches_goal.yaml"
+HOLDS = ROOT / "falsification" / "corner_holds_below_60.yaml"
+
+
+def test_cma_falsifies_the_corner_space_and_the_case_it_writes_fails(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["falsify", str(CORNER), "--budget", "40", "--seed", "3", "--out", str(out), "--json", "-"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    for key in ("falsified", "min_robustness", "evaluations", "best", "history"):
+        assert key in report
+    assert report["falsified"] and report["min_robustness"] < 0
+    assert report["evaluations"] == len(report["history"]) <= 40
+    assert report["history"][-1]["robustness"] == report["min_robustness"]  # it stops at the first negative
+    assert all(h["robustness"] >= 0 for h in report["history"][:-1])
+    case_file = Path(report["best"]["case"])
+    assert case_file.exists() and Path(report["best"]["plot"]).stat().st_size > 10_000
+    # A ready case: loads, fails with exit 1, and reruns to the robustness the search saw.
+    assert main(["run", str(case_file)]) == 1
+    case = load_case(case_file)
+    (c,) = [c for c in run_case(case).criteria if c.name == "stl.reaches_goal"]
+    assert c.margin == report["min_robustness"]
+    text = case_file.read_text()
+    assert "tfl-harness falsify" in text and "--seed 3" in text  # how it was found
+    assert set(report["best"]["params"]) == {"path.corner.turn_deg", "initial_state.heading", "controller.speed"}
+
+
+def test_a_holding_space_is_not_falsified_and_its_closest_call_passes(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["falsify", str(HOLDS), "--budget", "8", "--out", str(out), "--json", "-"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert not report["falsified"] and report["evaluations"] == 8 and report["min_robustness"] > 0
+    assert main(["run", report["best"]["case"]]) == 0
+
+
+def test_the_search_is_reproducible_by_seed_and_differs_between_seeds():
+    problem = load_problem(HOLDS)
+    a, b, c = (falsify(problem, seed, 6, "random") for seed in (5, 5, 6))
+    assert [e.params for e in a.history] == [e.params for e in b.history]
+    assert [e.robustness for e in a.history] == [e.robustness for e in b.history]
+    assert [e.params for e in a.history] != [e.params for e in c.history]
+    for e in a.history:  # inside the box
+        assert 0 <= e.params["path.corner.turn_deg"] <= 60 and 0.1 <= e.params["controller.speed"] <= 0.2
+        assert e.params["controller.switch_radius"] == 0.5  # the fixed value
+
+
+def test_repeat_reports_the_arch_comp_figures(tmp_path, capsys):
+    args = ["falsify", str(CORNER), "--budget", "15", "--repeat", "3", "--optimizer", "random", "--out", str(tmp_path)]
+    assert main(args + ["--json", "-"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    runs = report["runs"]
+    assert [r["seed"] for r in runs] == [0, 1, 2] and report["searches"] == 3
+    sims = sorted(r["evaluations"] for r in runs if r["falsified"])
+    assert report["falsified_searches"] == len(sims) and report["falsification_rate"] == len(sims) / 3
+    assert report["mean_simulations"] == pytest.approx(sum(sims) / len(sims))
+    assert report["median_simulations"] == sims[len(sims) // 2]
+    assert (tmp_path / "corner_reaches_goal_convergence.png").exists()
+    for seed in (0, 1, 2):
+        assert (tmp_path / f"corner_reaches_goal_seed{seed}.yaml").exists()
+
+
+def test_summary_of_searches():
+    problem = load_problem(CORNER)
+    outcomes = [falsify(problem, seed, 10, "random") for seed in (0, 1)]
+    s = summarize(outcomes)
+    assert s.runs == 2 and s.falsified == sum(o.falsified for o in outcomes)
+    assert s.min_robustness == min(e.robustness for o in outcomes for e in o.history)
+
+
+def write(tmp_path, **changes):
+    data = yaml.safe_load(CORNER.read_text())
+    data["base"] = str(ROOT / "test_cases" / "turn_060_left.yaml")
+    for key, value in changes.items():
+        if value is None:
+            data.pop(key)
+        else:
+            data[key] = value
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(data))
+    return f
+
+
+@pytest.mark.parametrize(
+    "changes, field",
+    [
+        ({"requirement": "reaches_gaol"}, "requirement"),
+        ({"requirement": "always (path_dist <= 1)"}, "requirement"),
+        ({"requirement": {"near": "always (x <="}}, "requirement"),
+        ({"space": {"controller.speed": [0.6, 0.1], "path.corner.turn_deg": [0, 1]}}, "space.controller.speed"),
+        ({"space": {"path.corner.angle": [0, 1], "controller.speed": [0.1, 0.2]}}, "space.path.corner.angle"),
+        ({"space": {"controller.speed": [-1.0, 0.2], "path.corner.turn_deg": [0, 1]}}, "space"),
+        ({"budget": 0}, "budget"),
+        ({"optimizer": "nelder"}, "optimizer"),
+        ({"seed": None}, "seed"),
+        ({"budgte": 3}, "budgte"),
+        ({"base": "no_such_case.yaml"}, None),
+    ],
+)
+def test_a_bad_falsification_file_exits_2_with_one_line_naming_the_field(tmp_path, capsys, changes, field):
+    f = write(tmp_path, **changes)
+    assert main(["falsify", str(f), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("error: ")
+    if field:
+        assert f"{f}: {field}" in err
