@@ -2,6 +2,7 @@
 reports what the issue asks; bad falsification files are refused with one line."""
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -119,3 +120,56 @@ def test_a_bad_falsification_file_exits_2_with_one_line_naming_the_field(tmp_pat
     assert err.startswith("error: ")
     if field:
         assert f"{f}: {field}" in err
+
+
+MISSED = ROOT / "falsification" / "corner_missed_below_90.yaml"
+
+
+def assert_missed_waypoint(case_file):
+    """The written case is the missed-waypoint mode: below 90 deg, nothing reverses, no goal."""
+    case = load_case(case_file)
+    result = run_case(case)
+    assert not result.metrics.goal_reached
+    assert all(s.direction != "reversed" for s in result.metrics.segments)
+    assert 0 < result.metrics.segments[1].turn_angle_deg < 90
+
+
+def test_cma_finds_the_missed_waypoint_mode_below_90_deg(tmp_path, capsys):
+    assert main(["falsify", str(MISSED), "--seed", "5", "--budget", "20", "--out", str(tmp_path), "--json", "-"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["falsified"]
+    assert_missed_waypoint(report["best"]["case"])
+
+
+FULL = pytest.mark.skipif(
+    os.environ.get("TFL_FALSIFY_FULL") != "1", reason="the README's falsification results (minutes): set TFL_FALSIFY_FULL=1"
+)
+
+
+def repeat10(file, tmp_path, capsys, optimizer="cma"):
+    main(["falsify", str(file), "--repeat", "10", "--optimizer", optimizer, "--out", str(tmp_path / optimizer), "--json", "-"])
+    return json.loads(capsys.readouterr().out)
+
+
+@FULL
+def test_readme_corner_space_cma_and_random_falsify_every_seed(tmp_path, capsys):
+    cma, rnd = repeat10(CORNER, tmp_path, capsys), repeat10(CORNER, tmp_path, capsys, "random")
+    assert cma["falsification_rate"] == 1.0 and rnd["falsification_rate"] == 1.0
+    for r in cma["runs"]:
+        assert main(["run", r["best"]["case"]]) == 1
+
+
+@FULL
+def test_readme_holding_space_is_never_falsified(tmp_path, capsys):
+    report = repeat10(HOLDS, tmp_path, capsys)
+    assert report["falsified_searches"] == 0 and report["min_robustness"] > 0
+    assert all(r["min_robustness"] > 0 for r in report["runs"])
+
+
+@FULL
+def test_readme_missed_waypoint_mode_is_found_unaided(tmp_path, capsys):
+    report = repeat10(MISSED, tmp_path, capsys)
+    assert report["falsified_searches"] >= 9
+    for r in report["runs"]:
+        if r["falsified"]:
+            assert_missed_waypoint(r["best"]["case"])
