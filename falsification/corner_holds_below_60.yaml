@@ -12,9 +12,11 @@ fixed:
 space:
   path.corner.turn_deg: [0, 60]
   controller.speed: [0.1, 0.2]
-requirement:
-  # The goal circle is the switch circle of the last waypoint: r = 0.5 here (fixed above).
-  reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.5))"
+# The base case's goal_reached criterion: its margin (issue 7) is r - |xi1| at the goal, how far the
+# robot was from passing beside the goal circle. (An STL goal formula's robustness in a run that
+# reaches the goal is only how deep the last sample lands in the circle, at most speed * period:
+# see the README.)
+requirement: goal_reached
 optimizer: cma
 budget: 100
 seed: 0

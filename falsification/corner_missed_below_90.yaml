@@ -12,7 +12,9 @@ space:
   path.corner.turn_deg: [0, 89]
   path.corner.leg_out: [0.3, 1.5]
   controller.speed: [0.1, 0.6]
-requirement: reaches_goal                 # the base case's expect.stl.reaches_goal (r = 0.05)
+# The base case's goal_reached criterion: its margin (issue 7) is r - |xi1| at the goal, so it slopes
+# toward a miss; expect.stl.reaches_goal's robustness does not (see the README).
+requirement: goal_reached
 optimizer: cma
 budget: 300
 seed: 0

@@ -130,7 +130,7 @@ def assert_missed_waypoint(case_file):
     case = load_case(case_file)
     result = run_case(case)
     assert not result.metrics.goal_reached
-    assert all(s.direction != "reversed" for s in result.metrics.segments)
+    assert [s.direction for s in result.metrics.segments] == ["forward", "missed"]
     assert 0 < result.metrics.segments[1].turn_angle_deg < 90
 
 

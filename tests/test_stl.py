@@ -10,8 +10,8 @@ import yaml
 from harness.cases.loader import SHIPPED_CASES, case_files, load_case, parse_case
 from harness.cli.main import main
 from harness.core.geometry import build_segments
-from harness.core.metrics import Trajectory
-from harness.core.signals import SIGNALS, polyline_distance, run_signals
+from harness.core.metrics import Trajectory, distance_to_polyline
+from harness.core.signals import SIGNALS, run_signals
 from harness.errors import CaseError
 from harness.requirements.stl import FormulaError, check_formula, robustness
 from harness.sim.runner import run_case
@@ -106,6 +106,14 @@ def test_a_bound_the_level_period_does_not_divide_is_refused_at_run_time(tmp_pat
         requirement_criteria(case, case.expect.stl, slow)
 
 
+def test_a_time_window_beyond_the_run_is_refused_not_judged(tmp_path, capsys):
+    # turn_060_left reaches its goal at 15.3 s; rtamt's robustness over [40, 50] s is -inf.
+    f = case_with_stl(tmp_path, {"late": "eventually[40:50] (x >= 0)"})
+    assert main(["run", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert "expect.stl.late" in err and "before the formula's time window" in err
+
+
 def test_a_wrong_stl_expectation_fails_the_run(tmp_path, capsys):
     f = case_with_stl(
         tmp_path, {"reaches_goal": "eventually (goal_distance <= 0.05)"}, ROOT / "test_cases" / "turn_120_left.yaml"
@@ -152,7 +160,7 @@ def test_signals_by_hand():
 
 def test_polyline_distance_takes_the_nearest_segment_and_its_ends():
     segs = build_segments([[0, 0], [1, 0], [1, 1]])
-    d = polyline_distance(segs, np.array([-0.3, 2.0, 0.5, 1.5]), np.array([0.4, 2.0, 0.4, 0.5]))
+    d = distance_to_polyline(segs, np.array([-0.3, 2.0, 0.5, 1.5]), np.array([0.4, 2.0, 0.4, 0.5]))
     np.testing.assert_allclose(d, [0.5, math.hypot(1, 1), 0.4, 0.5])
 
 

@@ -69,6 +69,15 @@ class Scenario:
         return self.error is None
 
 
+def family_key_problem(name: str) -> str | None:
+    """What is wrong with dotted parameter `name` as a key of a path family (None: nothing)."""
+    head, _, rest = name.partition(".")
+    family, _, key = rest.partition(".")
+    if head == "path" and family in PATH_FAMILIES and key not in PATH_FAMILIES[family]:
+        return f"unknown key of path family {family}; expected one of: {', '.join(PATH_FAMILIES[family])}"
+    return None
+
+
 def read_base(base: str | Path | Mapping[str, Any], base_dir: str | Path | None = None) -> dict[str, Any]:
     """The base case as a mapping: the file read (relative to `base_dir`), or a copy of the mapping.
 

@@ -18,11 +18,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import jsonschema
 import numpy as np
 
-from harness.campaign.space import PATH_FAMILIES, Scenario, make_scenario, read_base
-from harness.cases.loader import _describe, _first_error, read_yaml
+from harness.campaign.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
+from harness.cases.loader import read_yaml, validate
 from harness.errors import CaseError
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
@@ -130,33 +129,22 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
-    schema = load_schema()
-    errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
-    if errors:
-        error = _first_error(errors)
-        path = list(error.absolute_path)
-        if error.validator == "oneOf" and path[:1] == ["sample"]:
-            raise CaseError(
-                source, "sample", f"must be grid, {{random: N, seed: S}} or {{lhs: N, seed: S}}, got {error.instance!r}"
-            )
-        if error.validator == "oneOf" and path[:1] == ["axes"]:
-            raise CaseError(
-                source,
-                ".".join(map(str, path)),
-                f"must be {{values: [...]}} or {{linspace: [start, stop, count]}}, got {error.instance!r}",
-            )
-        field_name, message = _describe(error, schema)
-        raise CaseError(source, field_name, message)
+    validate(
+        data,
+        load_schema(),
+        source,
+        one_of={
+            "sample": "must be grid, {random: N, seed: S} or {lhs: N, seed: S}",
+            "axes": "must be {values: [...]} or {linspace: [start, stop, count]}",
+        },
+    )
     axes = []
     for name, spec in data["axes"].items():
+        problem = family_key_problem(name)
+        if problem:
+            raise CaseError(source, f"axes.{name}", problem)
         head, _, rest = name.partition(".")
-        family, _, key = rest.partition(".")
-        if head == "path" and family in PATH_FAMILIES and key not in PATH_FAMILIES[family]:
-            raise CaseError(
-                source,
-                f"axes.{name}",
-                f"unknown key of path family {family}; expected one of: {', '.join(PATH_FAMILIES[family])}",
-            )
+        family = rest.partition(".")[0]
         if head == "path" and family in PATH_FAMILIES and data.get("path") and family not in data["path"]:
             raise CaseError(source, f"axes.{name}", f"the campaign's path family is {next(iter(data['path']))}, not {family}")
         if "values" in spec:

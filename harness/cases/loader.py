@@ -185,13 +185,21 @@ def _first_error(errors) -> jsonschema.ValidationError:
     return sorted(errors, key=lambda e: (list(map(str, e.absolute_path)), -len(e.absolute_path)))[0]
 
 
-def validate(data: Any, schema: dict, source: str) -> None:
-    """CaseError naming `source` and the field of the first violation of the JSON Schema `schema`."""
+def validate(data: Any, schema: dict, source: str, one_of: Mapping[str, str] | None = None) -> None:
+    """CaseError naming `source` and the field of the first violation of the JSON Schema `schema`.
+
+    `one_of`: for a top-level key whose value is one of several forms (a JSON Schema oneOf),
+    what to say instead of the validator's words ("must be ..."), followed by what was given."""
     check_numbers(data, source)
     errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
-    if errors:
-        field_name, message = _describe(_first_error(errors), schema)
-        raise CaseError(source, field_name, message)
+    if not errors:
+        return
+    error = _first_error(errors)
+    path = list(error.absolute_path)
+    if error.validator == "oneOf" and one_of and path[:1] and path[0] in one_of:
+        raise CaseError(source, ".".join(map(str, path)), f"{one_of[path[0]]}, got {error.instance!r}")
+    field_name, message = _describe(error, schema)
+    raise CaseError(source, field_name, message)
 
 
 def _allowed(direction) -> set[str]:

@@ -10,24 +10,19 @@ import argparse
 from pathlib import Path
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 1")
-    return value
+def _whole(minimum: int):
+    """An argparse type for a whole number >= `minimum`."""
 
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= {minimum}")
+        return value
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= 0")
-    return value
+    return check
 
 
 def cmd_falsify(args) -> int:
@@ -64,9 +59,9 @@ def add_falsify_command(sub) -> None:
 
     p = sub.add_parser("falsify", help="search a scenario space for a run that violates a requirement (STL robustness)")
     p.add_argument("file", help="a falsification YAML file")
-    p.add_argument("--budget", type=_positive, help="simulations at most per search (default: the file's)")
-    p.add_argument("--seed", type=_seed, help="seed of the (first) search (default: the file's)")
-    p.add_argument("--repeat", type=_positive, default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
+    p.add_argument("--budget", type=_whole(1), help="simulations at most per search (default: the file's)")
+    p.add_argument("--seed", type=_whole(0), help="seed of the (first) search (default: the file's)")
+    p.add_argument("--repeat", type=_whole(1), default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="override the file's optimizer (random: the baseline)")
     p.add_argument(
         "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"

@@ -214,7 +214,7 @@ def unreachable_stop(
     return stop
 
 
-def _distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Distance of each point to the path (the union of the segments, ends included)."""
     best = np.full(x.shape, np.inf)
     for seg in segments:
@@ -329,7 +329,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
         max_deviation=max(forward_devs) if forward_devs else None,
         distance=distance,
         duration=float(traj.t[-1]),
-        max_path_distance=float(np.max(_distance_to_polyline(segments, traj.x, traj.y))),
+        max_path_distance=float(np.max(distance_to_polyline(segments, traj.x, traj.y))),
         waypoints_entered=entered,
         goal_margin=float(goal_margin),
         distance_left=float(left),

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from harness.core.geometry import Segment
-from harness.core.metrics import Trajectory
+from harness.core.metrics import Trajectory, distance_to_polyline
 
 #: Every signal by name, with its unit and meaning (the README's table is this one).
 SIGNALS: dict[str, str] = {
@@ -37,29 +37,11 @@ SIGNALS: dict[str, str] = {
 }
 
 
-#: Points x segments evaluated at once by polyline_distance.
-_BLOCK_ELEMENTS = 1 << 18
-
-
 def _segment_arrays(segments: Sequence[Segment]) -> dict[str, np.ndarray]:
     fields = ("mx", "my", "vx", "vy", "d", "n", "heading", "length")
     out = {f: np.array([getattr(s, f) for s in segments]) for f in fields}
     out["x0"] = np.array([s.start[0] for s in segments])
     out["y0"] = np.array([s.start[1] for s in segments])
-    return out
-
-
-def polyline_distance(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Distance of each point (x[k], y[k]) to the nearest point of the path's segments."""
-    s = _segment_arrays(segments)
-    out = np.empty(len(x))
-    block = max(1, _BLOCK_ELEMENTS // len(segments))  # bounds the memory of long paths and runs
-    for i in range(0, len(x), block):
-        # (points, segments): the projection onto each segment, clamped to its ends.
-        dx = x[i : i + block, None] - s["x0"][None, :]
-        dy = y[i : i + block, None] - s["y0"][None, :]
-        along = np.clip(dx * s["mx"] + dy * s["my"], 0.0, s["length"])
-        out[i : i + block] = np.min(np.hypot(dx - along * s["mx"], dy - along * s["my"]), axis=1)
     return out
 
 
@@ -90,7 +72,7 @@ def run_signals(segments: Sequence[Segment], traj: Trajectory) -> dict[str, np.n
         "omega": np.asarray(traj.omega, dtype=float),
         "xi1": s["vx"][a] * x + s["vy"][a] * y + s["d"][a],
         "heading_error": heading_error,
-        "path_distance": polyline_distance(segments, x, y),
+        "path_distance": distance_to_polyline(segments, x, y),
         "goal_distance": np.hypot(x - gx, y - gy),
         "progress": progress,
         "progress_rate": rate,

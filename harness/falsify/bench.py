@@ -8,8 +8,9 @@ import time
 from harness.analysis.bench import Figure
 from harness.cases.loader import SHIPPED_CASES, Expectation
 
-#: The shipped holding space (falsification/corner_holds_below_60.yaml), inline so that the
-#: bench runs from an installed package too: it is never falsified, so every run spends its budget.
+#: The box of the shipped holding space (falsification/corner_holds_below_60.yaml) with an STL
+#: goal requirement (so the rtamt monitor is in the loop), inline so that the bench runs from an
+#: installed package too: it is never falsified, so every search spends its budget.
 PROBLEM = {
     "name": "bench_corner",
     "base": "turn_060_left.yaml",

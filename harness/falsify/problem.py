@@ -6,9 +6,9 @@ optimizer, the budget of simulations, the seed and the level. The JSON Schema
 `schema/falsify.schema.json` checks the file; every problem is a CaseError naming the file and
 the field (exit 2 in the CLI).
 
-The requirement is one of: a key of the base case's `expect.stl`; a criterion of the base case
-that has a margin (`goal_reached`, `max_deviation`, `time_to_goal`, when they carry one); an
-inline formula (named `requirement`); or `{key: formula}`. Its robustness is the quantity the
+The requirement is one of: a key of the base case's `expect.stl`; a criterion the base case
+expects (`goal_reached`, `max_deviation`, `max_path_distance`, `time_to_goal`, `waypoints`: its
+margin is the robustness); an inline formula (named `requirement`); or `{key: formula}`. Its robustness is the quantity the
 search minimises; negative is a counterexample.
 """
 
@@ -22,16 +22,20 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import jsonschema
-
-from harness.campaign.space import PATH_FAMILIES, read_base
-from harness.cases.loader import _describe, _first_error, read_yaml
+from harness.campaign.space import family_key_problem, read_base
+from harness.cases.loader import read_yaml, validate
 from harness.errors import CaseError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 
 SCHEMA_RESOURCE = "schema/falsify.schema.json"
 #: Criteria of a base case a requirement may name, and the `expect` key that sets each.
-CRITERION_FIELDS = {"goal_reached": "goal_reached", "max_deviation": "max_deviation", "time_to_goal": "time_to_goal_max"}
+CRITERION_FIELDS = {
+    "goal_reached": "goal_reached",
+    "max_deviation": "max_deviation",
+    "max_path_distance": "max_path_distance",
+    "time_to_goal": "time_to_goal_max",
+    "waypoints": "waypoints",
+}
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -115,28 +119,16 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
     """A validated Problem from parsed YAML `data`; CaseError naming `source` and the field."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
-    schema = load_schema()
-    errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
-    if errors:
-        error = _first_error(errors)
-        if error.validator == "oneOf" and list(error.absolute_path) == ["requirement"]:
-            raise CaseError(source, "requirement", f"must be a formula, a key or {{key: formula}}, got {error.instance!r}")
-        field_name, message = _describe(error, schema)
-        raise CaseError(source, field_name, message)
+    validate(data, load_schema(), source, one_of={"requirement": "must be a formula, a key or {key: formula}"})
     space = []
     for name, (low, high) in data["space"].items():
         if not low < high:
             raise CaseError(
                 source, f"space.{name}", f"needs low < high, got [{low!r}, {high!r}] (a single value goes under fixed)"
             )
-        head, _, rest = name.partition(".")
-        family, _, key = rest.partition(".")
-        if head == "path" and family in PATH_FAMILIES and key not in PATH_FAMILIES[family]:
-            raise CaseError(
-                source,
-                f"space.{name}",
-                f"unknown key of path family {family}; expected one of: {', '.join(PATH_FAMILIES[family])}",
-            )
+        problem = family_key_problem(name)
+        if problem:
+            raise CaseError(source, f"space.{name}", problem)
         space.append((name, float(low), float(high)))
     base_file = str(Path(base_dir) / data["base"])
     base = read_base(data["base"], base_dir)

@@ -74,10 +74,16 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
         if o.falsified:
             ax.plot(o.evaluations, rho[-1], "x", color=color, ms=9, mew=2)
     ax.axhline(0.0, color="k", lw=0.8)
-    ax.set_yscale("symlog", linthresh=1e-3)
+    every = np.array([e.robustness for o in outcomes for e in o.history])
+    scale = "linear"
+    if every.min() < 0.0:
+        # Negative robustness can be orders of magnitude beyond the positive: symmetric log,
+        # linear within a thousandth of the largest magnitude.
+        scale = "symlog"
+        ax.set_yscale("symlog", linthresh=max(1e-9, 1e-3 * float(np.max(np.abs(every)))))
     p = outcomes[0].problem
     ax.set_xlabel("simulation")
-    ax.set_ylabel(f"robustness of {p.requirement.key} (symlog)")
+    ax.set_ylabel(f"robustness of {p.requirement.key}" + (" (symlog)" if scale == "symlog" else ""))
     ax.set_title(f"{p.name}: {OPTIMIZER_NAMES[outcomes[0].optimizer]}, {p.fidelity}; below 0: falsified")
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7, ncol=2 if len(outcomes) > 5 else 1, loc="best")

@@ -89,12 +89,6 @@ class Objective:
         result = run_case(scenario.case, self.problem.fidelity, self.problem.controller)
         for c in result.criteria:
             if c.name == self.problem.requirement.criterion:
-                if c.margin is None:
-                    raise CaseError(
-                        self.problem.source,
-                        "requirement",
-                        f"criterion {c.name!r} has no margin to search on; state it as an STL formula",
-                    )
                 return float(c.margin)
         raise CaseError(self.problem.source, "requirement", f"no criterion {self.problem.requirement.criterion!r} in the run")
 

@@ -128,8 +128,14 @@ def robustness(formula: str, signals: Mapping[str, np.ndarray], period: float) -
 
 
 def stl_criterion(key: str, formula: str, signals: Mapping[str, np.ndarray], period: float) -> Criterion:
-    """The criterion `stl.KEY`: the formula, its robustness, holds iff the robustness is >= 0."""
+    """The criterion `stl.KEY`: the formula, its robustness, holds iff the robustness is >= 0.
+
+    FormulaError when the robustness is infinite: rtamt's value for a time window that lies
+    beyond the end of the run, where the run says nothing either way."""
     rho = robustness(formula, signals, period)
+    if not math.isfinite(rho):
+        end = float(signals["t"][-1])
+        raise FormulaError(f"robustness {rho}: the run ends at t = {end:g} s, before the formula's time window")
     return Criterion(CRITERION_PREFIX + key, formula, round(rho, 6), rho >= 0.0, margin=rho)
 
 
