@@ -18,6 +18,9 @@ BENCHMARKS = (
     "harness.analysis.bench_mujoco:bench_mujoco",
     "harness.fmu.check:bench_fmu",
     "harness.falsify.bench:bench_falsify",
+    "harness.campaign.bench:bench_batch",
+    "harness.campaign.bench:bench_dask",
+    "harness.campaign.bench:bench_corner_map",
 )
 
 

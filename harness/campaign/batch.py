@@ -145,7 +145,8 @@ def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, act
     return None
 
 
-def _run_chunk(cases: Sequence[Case]) -> list[RunResult]:
+def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult]:
+    """The runs of `cases` in one C call; `judge=False` stops after the loop (for the bench)."""
     lib = load_library()
     n = len(cases)
     n_wp = np.array([len(c.path) for c in cases], dtype=np.int32)
@@ -172,6 +173,8 @@ def _run_chunk(cases: Sequence[Case]) -> list[RunResult]:
     status = np.empty(n, dtype=np.int32)
     lib.tfl_batch_run(n, n_wp, wp_x, wp_y, params, pose, period, n_steps, stride, xs, ys, ths, vs, ws, act, length, goal, status)
     results = []
+    if not judge:
+        return results
     for i, case in enumerate(cases):
         if status[i] != 0:  # the loader refuses what the C core refuses: this is a bug, not an input
             raise BackendError(f"case {case.name!r}: the batch engine refused it (tfl_core error {int(status[i])})")

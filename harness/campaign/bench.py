@@ -1,0 +1,122 @@
+"""Benchmarks of the campaign engines (in `tfl-harness bench`), each a ratio measured in one run.
+
+- batch / scalar kinematic: control periods per second of `batch.run_batch` over 1000 random
+  corner scenarios against `runner.run_case` over 100 of them (the same work per run: the
+  loop, the metrics, the criteria), and of the loops alone (the C loop against `simulate`);
+- Dask 2 workers / 1 worker: scenarios per second of a `mujoco` sweep on a 2-worker
+  `LocalCluster` over a 1-worker one (workers warmed up first: imports and model build);
+- the shipped corner map's wall time, whole (`sweep`: plan, runs, table, summary, map).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from harness.analysis.bench import Figure, best_of
+
+
+def _random_corners(n: int, seed: int, duration: float = 30.0) -> list:
+    """n scenarios (space.Scenario) of one corner: turn 0-180 deg, the corner map's speeds and radii."""
+    from harness.campaign.space import make_scenario, read_base
+    from harness.cases.loader import SHIPPED_CASES
+
+    base = read_base(SHIPPED_CASES / "turn_085_left.yaml")
+    base["duration"] = duration
+    rng = np.random.default_rng(seed)
+    cases = []
+    for i in range(n):
+        params = {
+            "path.corner.turn_deg": rng.uniform(0, 180),
+            "controller.speed": rng.choice([0.1, 0.2, 0.3, 0.5]),
+            "controller.switch_radius": rng.choice([0.05, 0.5]),
+        }
+        path = {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}}
+        cases.append(make_scenario(base, params, path=path, expect={"goal_reached": True}, name=f"bench.{i}"))
+    return cases
+
+
+def bench_batch() -> list[Figure]:
+    from harness.backends import make_controller
+    from harness.campaign.batch import run_batch
+    from harness.plants import make_plant
+    from harness.sim.runner import case_stop, run_case, simulate
+
+    cases = [s.case for s in _random_corners(1000, seed=1)]
+    scalar_cases = cases[:100]
+    run_batch(cases[:10])  # compile and load the library outside the timing
+    runs = run_batch(cases)
+    batch_steps = sum(len(r.trajectory) for r in runs)
+    scalar_steps = sum(len(r.trajectory) for r in run_batch(scalar_cases))
+    batch_time = best_of(lambda: run_batch(cases), repeats=2)
+    scalar_time = best_of(lambda: [run_case(c) for c in scalar_cases], repeats=2)
+
+    def loops():
+        for case in scalar_cases:
+            simulate(make_plant("kinematic", case), make_controller("python", case), case.duration, (), case_stop(case))
+
+    from harness.campaign import batch as engine
+
+    loop_time = best_of(loops, repeats=2)
+    c_time = best_of(lambda: engine._run_chunk(cases, judge=False), repeats=2)
+    batch_rate, scalar_rate = batch_steps / batch_time, scalar_steps / scalar_time
+    ratio = batch_rate / scalar_rate
+    loop_ratio = (batch_steps / c_time) / (scalar_steps / loop_time)
+    return [
+        Figure("sweep: batch kinematic control periods per second (1000 scenarios, judged)", batch_rate, "1/s"),
+        Figure("sweep: scalar kinematic control periods per second (run_case)", scalar_rate, "1/s"),
+        Figure("sweep: batch kinematic / scalar kinematic (runs judged)", ratio, "x", ">= 20", ratio >= 20),
+        Figure("sweep: batch C loop / scalar simulate loop (no metrics)", loop_ratio, "x"),
+    ]
+
+
+def bench_dask() -> list[Figure]:
+    from distributed import wait
+
+    from harness.campaign.engine import Job, _client, run_job
+
+    scenarios = _random_corners(24, seed=2, duration=10.0)
+    jobs = [Job(i, s.params, "mujoco", "python", s.data, None) for i, s in enumerate(scenarios)]
+    rates = {}
+    for n in (1, 2):
+        client, cluster = _client(n, None)
+        try:
+            # warm up every worker: imports, the MJCF model, the first run
+            wait(
+                [
+                    client.submit(run_job, jobs[k], pure=False, workers=[w])
+                    for k, w in enumerate(client.scheduler_info()["workers"])
+                ]
+            )
+            start = time.perf_counter()
+            futures = [client.submit(run_job, job, pure=False) for job in jobs]
+            wait(futures)
+            rates[n] = len(jobs) / (time.perf_counter() - start)
+        finally:
+            client.close()
+            cluster.close()
+    ratio = rates[2] / rates[1]
+    return [
+        Figure("sweep: dask mujoco scenarios per second, 1 worker (10 s runs)", rates[1], "1/s"),
+        Figure("sweep: dask 2 workers / 1 worker", ratio, "x", ">= 1.6", ratio >= 1.6),
+    ]
+
+
+def bench_corner_map() -> list[Figure]:
+    from harness.campaign.spec import load_campaign
+    from harness.campaign.sweep import sweep
+    from harness.paths import data_path
+
+    campaign = load_campaign(data_path("campaigns") / "corner_map.yaml")
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        result = sweep(campaign, Path(tmp) / "out")
+        wall = time.perf_counter() - start
+    return [
+        Figure(
+            f"sweep: corner map wall time ({len(result.rows)} kinematic runs of 30 s, table and map)", wall, "s", "< 5", wall < 5
+        )
+    ]
