@@ -147,3 +147,19 @@ def test_resume_refuses_another_campaigns_folder(tmp_path):
     other = write_campaign(tmp_path, axes={"controller.speed": {"values": [0.1]}})
     with pytest.raises(CaseError, match="another campaign"):
         sweep(load_campaign(other), out, draw=False)
+
+
+def test_shipped_corner_map_shows_what_the_readme_says(tmp_path):
+    """README, "The shipped campaigns": the 90 deg boundary, and the missed corners at 0.5 m/s, r = 0.05."""
+    assert main(["sweep", str(CAMPAIGNS / "corner_map.yaml"), "--out", str(tmp_path / "out")]) == 0
+    with open(tmp_path / "out" / "table.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 73 * 4 * 2
+    for r in rows:
+        turn, speed, radius = (float(r[k]) for k in ("path.corner.turn_deg", "controller.speed", "controller.switch_radius"))
+        if turn > 90:
+            assert r["outcome"] == "reversed@1", r
+        elif speed == 0.5 and radius == 0.05 and turn >= 65:
+            assert r["outcome"] == "missed@1", r
+        else:
+            assert r["outcome"] == "goal", r
