@@ -126,6 +126,8 @@ def test_any_key_anywhere_gives_one_line(tmp_path, key):
         node = data
         for p in where:
             node = node[p]
+        if key in node:  # a key the case already has ('x' in initial_state): not an unknown key
+            continue
         node[key] = 1
         f = tmp_path / "k.yaml"
         f.write_text(yaml.safe_dump(data))
