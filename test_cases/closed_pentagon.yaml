@@ -16,4 +16,7 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward, forward, forward, forward]
-  max_deviation: 0.06
+  # Each of the five 72 deg corners switches r = 0.05 m before it, r sin(72 deg) = 0.0476 m off the
+  # next side; no overshoot (condition (22)); plus 1 mm. Measured 0.0471 (kinematic), 0.0439-0.0471 (MuJoCo).
+  max_deviation: 0.0486
+  waypoints: all

@@ -75,4 +75,8 @@ expect:
     forward, forward, forward, forward, forward, forward, forward, forward, forward, forward, forward,
     forward, forward, forward, forward, forward, forward, forward, forward, forward, forward, forward,
     forward, forward, forward, forward, forward]
-  max_deviation: 0.08
+  # Not derived: on 0.25 m legs at 0.3 m/s the robot does not settle between switches, so the
+  # r sin(turn) bound of a single corner does not apply. Measured 0.0529 (kinematic), 0.0519-0.0531
+  # (MuJoCo levels); the bound is that plus 5 mm.
+  max_deviation: 0.058
+  waypoints: all

@@ -15,4 +15,7 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: false
   directions: [forward, reversed]
-  max_deviation: 0.1
+  # Over the first segment (the forward one): the start is on it, 4.2 deg off its direction.
+  # Not derived: measured 0.0190 (kinematic), 0.0196-0.0287 (MuJoCo levels); bound that plus 1 cm.
+  max_deviation: 0.039
+  waypoints: 1

@@ -15,7 +15,11 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: false
   directions: [forward, reversed]
-  max_deviation: 0.1
+  # Over the first segment (the forward one): the start is on it, heading along it, so it stays
+  # on it; 1 mm covers mujoco-field's odometry (measured 0.1 mm; 0 on the other levels). The
+  # reversal is the second direction's criterion; waypoint 2 is never entered.
+  max_deviation: 0.001
+  waypoints: 1
   stl:
     # The goal circle (r = controller.switch_radius = 0.05) is never entered: the paper's Fig. 7.
     misses_goal: "always (goal_distance > 0.05)"

@@ -16,7 +16,10 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward, forward]
-  max_deviation: 0.05
+  # The sharper corner (45 deg) switches r = 0.05 m before it, r sin(45 deg) = 0.0354 m off the next
+  # segment; no overshoot (condition (22)); plus 1 mm. Measured 0.0354 (kinematic), 0.0323-0.0353 (MuJoCo).
+  max_deviation: 0.0364
+  waypoints: all
   stl:
     # The goal is the last waypoint's switch circle, r = controller.switch_radius = 0.05; within the 40 s run.
     # goal_distance alone is fooled by a path that ends near where it passes earlier: segments_left

@@ -12,4 +12,6 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward]
-  max_deviation: 0.15
+  # Not derived (the saturated law turns at 180 deg/s while it drifts off): measured 0.0555 (kinematic,
+  # mujoco-ideal), 0.0524 (mujoco), 0.0351 (mujoco-field: the latency); the bound is that plus 5 mm.
+  max_deviation: 0.061

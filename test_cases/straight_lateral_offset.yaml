@@ -12,4 +12,10 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward]
+  # The start is 0.5 m off; MuJoCo's settling on the wheels adds 3e-7 m: 0.1 mm covers it.
   max_deviation: 0.5001
+  stl:
+    # With k2 > 2 sqrt(k1) the offset decays without overshoot: xi1 stays on the start's (left)
+    # side. Measured: it ends 4.5-6.0 mm left of the line at the goal on every level; an overshoot
+    # to the right fails (tests/test_verdicts.py runs the case with k2 breaking condition (22)).
+    no_overshoot: "always (xi1 >= 0)"

@@ -13,4 +13,8 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward]
-  max_deviation: 0.06
+  # The switch happens on the first line r = 0.05 m before the corner, r sin(30 deg) = 0.0250 m off
+  # the second line, from where the robot converges without overshoot (condition (22)): the bound is
+  # that, plus 1 mm. Measured: 0.0250 (kinematic, mujoco-ideal), less on mujoco and mujoco-field.
+  max_deviation: 0.026
+  waypoints: all

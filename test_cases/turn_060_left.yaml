@@ -13,7 +13,11 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward]
-  max_deviation: 0.06
+  # The switch happens on the first line r = 0.05 m before the corner, r sin(60 deg) = 0.0433 m off
+  # the second line, from where the robot converges without overshoot (condition (22)): the bound is
+  # that, plus 1 mm. Measured: 0.0433 (kinematic, mujoco-ideal), less on mujoco and mujoco-field.
+  max_deviation: 0.0444
+  waypoints: all
   stl:
     # The goal is the last waypoint's switch circle, r = controller.switch_radius = 0.05.
     # goal_distance alone is fooled by a path that ends near where it passes earlier: segments_left

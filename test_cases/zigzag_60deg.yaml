@@ -19,4 +19,9 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward, forward, forward, forward, forward, forward, forward, forward]
-  max_deviation: 0.06
+  # At each switch the robot is within r = 0.05 m of the corner, so within r of the next leg's
+  # line: the bound is r. A single settled corner would give r sin(60 deg) = 0.0433, but 0.8 m legs
+  # at 0.2 m/s are shorter than the loop's settling (slow pole of s^2 + k2 s + V k1: 6.7 s, 1.3 m),
+  # so the robot reaches each corner still off the line. Measured 0.0474-0.0480 on every level.
+  max_deviation: 0.05
+  waypoints: all

@@ -150,3 +150,38 @@ def test_each_seed_of_a_population_is_the_run_plant_seed_gives(path):
 def test_the_90_degree_cases_pass_for_every_seed_set_through_plant_seed(path, seed):
     # 16 runs of 15-30 simulated s: about 8 s in all (0.5 s a run, measured on a loaded machine).
     assert run_case(with_seed(load_case(path), seed), "mujoco-field").passed
+
+
+def test_an_overshoot_to_the_other_side_fails_the_lateral_offset_case():
+    case = load_case(SHIPPED_CASES / "straight_lateral_offset.yaml")
+    assert run_case(case).passed
+    # k2 = 1 < 2 sqrt(k1): underdamped, so the robot crosses the line before settling.
+    swinging = replace(case, controller=replace(case.controller, k2=1.0))
+    result = run_case(swinging)
+    by_name = {c.name: c for c in result.criteria}
+    assert not by_name["stl.no_overshoot"].passed and by_name["stl.no_overshoot"].margin < 0
+    assert by_name["max_deviation"].passed  # the old bound alone was fooled: the start is the largest offset
+
+
+def corner_case(turn_deg: float, leg_out: float, speed: float):
+    h = math.radians(turn_deg)
+    data = {
+        "name": "corner",
+        "description": "probe",
+        "path": [[0.0, 0.0], [1.5, 0.0], [1.5 + leg_out * math.cos(h), leg_out * math.sin(h)]],
+        "initial_state": {"x": 0.0, "y": 0.0, "heading": 0.0},
+        "controller": {"k1": 2, "k2": 2.84, "speed": speed, "switch_radius": 0.05},
+        "duration": 30,
+        "fidelity": ["kinematic"],
+        "expect": {},
+    }
+    return parse_case(data)
+
+
+def test_the_frontier_in_the_readme_at_half_a_metre_per_second():
+    """README's frontier (campaigns/missed_frontier.yaml): with a 0.5 m outgoing leg at 0.5 m/s,
+    29 deg is the smallest whole-degree turn that misses; at 0.2 m/s nothing below 90 deg does."""
+    below, at = run_case(corner_case(28, 0.5, 0.5)).metrics, run_case(corner_case(29, 0.5, 0.5)).metrics
+    assert below.goal_reached and [s.direction for s in at.segments] == ["forward", "missed"]
+    assert at.segments[1].closest_approach > 0.05 > below.segments[1].closest_approach
+    assert run_case(corner_case(89, 0.5, 0.2)).metrics.goal_reached

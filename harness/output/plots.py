@@ -28,9 +28,10 @@ def draw_path(ax, case) -> None:
     ax.plot(px, py, "k--", lw=1.2, label="planned path", zorder=2)
     ax.plot(px, py, "ko", ms=4, zorder=3)
     r = case.controller.switch_radius
+    # Waypoint k is path[k] (p0 the start), as in the reports ("waypoint 2 unreachable") and geometry.py.
     for i, (x, y) in enumerate(case.path):
         ax.add_patch(Circle((x, y), r, fill=False, ec="tab:gray", lw=0.8, ls=":", zorder=2))
-        ax.annotate(f"p{i + 1}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8, color="0.3")
+        ax.annotate(f"p{i}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8, color="0.3")
 
 
 def draw_trajectory(ax, run, label: str, color: str, ls: str = "-", lw: float = 1.6) -> None:
