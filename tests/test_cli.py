@@ -20,6 +20,7 @@ def failing_copy(tmp_path, src=FIG8, name="fig8_wrong.yaml"):
     data = yaml.safe_load(src.read_text())
     data["name"] = "fig8_wrong"
     data["expect"]["goal_reached"] = False  # the robot does reach it
+    data["expect"].pop("waypoints", None)  # "all" with goal false is refused as impossible, not run
     f = tmp_path / name
     f.write_text(yaml.safe_dump(data))
     return f
