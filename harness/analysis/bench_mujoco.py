@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import time
 
-import mujoco
-
 from harness.analysis.bench import Figure, best_of, shipped_case
-from harness.plants import FIDELITY_LEVELS
+from harness.plants import FIDELITY_LEVELS, import_mujoco
 from harness.plants import kobuki_model as km
+
+mujoco = import_mujoco()
 
 OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
 RATIO_TARGET = 1.10

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
-from harness.fmu.model import WP_MAX, controller_parameters
+from harness.fmu.model import check_case_fits, controller_parameters
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -64,8 +64,7 @@ class FMUController:
         period: float | None = None,
         fmu_directory: Path | None = None,
     ):
-        if len(case.path) > WP_MAX:
-            raise BackendError(f"{case.source}: path: {len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
+        check_case_fits(case)
         self.case = case
         self.fmi_version = fmi_version
         self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL, fmu_directory)

@@ -16,6 +16,7 @@ from harness.campaign.engine import run_campaign
 from harness.campaign.maps import draw_map, summarise, write_summary
 from harness.campaign.rows import to_csv, write_parquet
 from harness.campaign.spec import Campaign
+from harness.output.atomic import write_text
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = Non
     levels = tuple(fidelity or campaign.fidelity)
     rows = run_campaign(campaign, out, fidelity=levels, **options)
     files = [out / "table.csv"]
-    (out / "table.csv").write_text(to_csv(rows, campaign.axis_names))
+    write_text(out / "table.csv", to_csv(rows, campaign.axis_names))
     if write_parquet(rows, campaign.axis_names, out / "table.parquet"):
         files.append(out / "table.parquet")
     summary = summarise(rows, levels)

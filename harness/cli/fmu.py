@@ -2,7 +2,22 @@
 
 from __future__ import annotations
 
+import argparse
+import math
 from pathlib import Path
+
+from harness.errors import HarnessError
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0 (NaN, infinities, zero and negatives refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    return value
 
 
 def cmd_fmu_build(args) -> int:
@@ -11,6 +26,8 @@ def cmd_fmu_build(args) -> int:
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
     out = Path(args.out) if args.out else fmu_dir()
+    if out.exists() and not out.is_dir():
+        raise HarnessError(f"--out {out}: is a file; give a folder")
     for path in build_all(versions, out, models):
         print(path)
     return 0
@@ -23,6 +40,10 @@ def cmd_fmu_ssp(args) -> int:
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
+    if out.is_dir():
+        raise HarnessError(f"--out {out}: is a folder; give a file PATH.ssp")
+    if out.suffix.lower() != ".ssp":
+        raise HarnessError(f"--out {out}: expected a file ending in .ssp")
     path = build_ssp(case, out)
     print(path)
     if args.run:
@@ -38,6 +59,8 @@ def cmd_fmu_crosscheck(args) -> int:
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "cross-check" / case.name
+    if out.exists() and not out.is_dir():
+        raise HarnessError(f"--out {out}: is a file; give a folder")
     for path in export_cross_check(case, out):
         print(path)
     return 0
@@ -55,6 +78,8 @@ def cmd_fmu_b2b(args) -> int:
     for col in ("case", "FMI", "steps", "max |dp| (m)", "max |dcmd|", "same segments", "same outcome", "result"):
         table.add_column(col)
     results = back_to_back_all(Path(args.dir) if args.dir else None, versions)
+    if not results:
+        raise HarnessError(f"{args.dir}: holds no case files (*.yaml)")
     for r in results:
         table.add_row(
             r.case,
@@ -107,5 +132,7 @@ def add_fmu_commands(sub) -> None:
     b2b = fsub.add_parser("b2b", help="back-to-back: every case's FMU trajectory against the Python controller's")
     b2b.add_argument("dir", nargs="?", help="directory of case files (default: the shipped test_cases/)")
     b2b.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
-    b2b.add_argument("--tolerance", type=float, default=1e-9, help="largest position difference allowed, m (default 1e-9)")
+    b2b.add_argument(
+        "--tolerance", type=positive_float, default=1e-9, help="largest position difference allowed, m (default 1e-9)"
+    )
     b2b.set_defaults(func=cmd_fmu_b2b)

@@ -5,6 +5,8 @@ that the MuJoCo and FMU parts add). Exit codes: 0 every expectation holds, 1 one
 from __future__ import annotations
 
 import argparse
+import errno
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -223,24 +225,88 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Options that name a file the command writes; checked against the inputs and each other.
+OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out")
+#: Arguments that name a file the command reads.
+INPUT_ARGUMENTS = ("file",)
+#: Exit status when standard output goes away (a closed pipe: `tfl-harness suite | head`), as for SIGPIPE.
+EXIT_BROKEN_PIPE = 128 + 13
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
+def check_outputs(args) -> None:
+    """HarnessError when an output would overwrite an input case or another output of the same command."""
+    outputs = [
+        (f"--{name}", Path(value))
+        for name in OUTPUT_OPTIONS
+        if isinstance(value := getattr(args, name, None), str) and value != "-"
+    ]
+    inputs = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]
+    for i, (option, path) in enumerate(outputs):
+        for _, source in inputs:
+            if _same_file(path, source):
+                raise HarnessError(f"{option} {path}: is the input case file {source}; it would be overwritten")
+        for other, other_path in outputs[:i]:
+            if _same_file(path, other_path):
+                raise HarnessError(f"{option} {path}: is also the target of {other}; each output needs its own file")
+
+
 def main(argv: list[str] | None = None) -> int:
+    from harness.output.atomic import terminate_as_exception
+
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad argument (already reported, code 2)
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    if sys.stdout is None:  # started with standard output closed (`>&-`)
+        if getattr(args, "json", None) == "-":
+            print("error: --json -: standard output is closed", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        sys.stdout = open(os.devnull, "w")  # the tables have nowhere to go; files and the exit code still do
+    terminate_as_exception()
     try:
+        check_outputs(args)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", category=UserWarning)
-            return args.func(args)
+            code = args.func(args)
+        try:
+            sys.stdout.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as exc:  # e.g. > /dev/full
+            print(f"error: standard output: {exc.strerror or exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        return code
     except HarnessError as exc:
         print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        return _stdout_gone()
     except OSError as exc:  # a file that could not be read or written
-        print(f"error: {one_line(str(exc.filename or ''))}: {one_line(str(exc.strerror or exc))}", file=sys.stderr)
+        if exc.errno == errno.EPIPE:
+            return _stdout_gone()
+        where = one_line(str(exc.filename)) if exc.filename else "standard output"  # no file name: a console write
+        print(f"error: {where}: {one_line(str(exc.strerror or exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def _stdout_gone() -> int:
+    """Standard output was closed under us: no traceback, no flush error at exit, not exit 1."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+    return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

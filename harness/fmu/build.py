@@ -117,7 +117,11 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{spec.identifier}.fmu"
-    with tempfile.TemporaryDirectory(prefix=f".{spec.identifier}-fmi{fmi_version}-", dir=out_dir) as tmp:
+    from harness.output.atomic import atomic_path
+
+    # The build folder lives in the system's temporary folder, not in `out_dir`: a killed build
+    # leaves nothing there; the FMU itself reaches `out_dir` through atomic_path.
+    with tempfile.TemporaryDirectory(prefix=f"tfl-{spec.identifier}-fmi{fmi_version}-") as tmp:
         tmp = Path(tmp)
         unzipdir = tmp / "fmu"
         stage_sources(spec, fmi_version, unzipdir)
@@ -127,9 +131,8 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
         binaries = list((unzipdir / "binaries").glob(f"*/{spec.identifier}.*"))
         if not binaries:
             raise BackendError(f"building {spec.identifier} (FMI {fmi_version}) produced no binary")
-        partial = tmp / f"{spec.identifier}.fmu"
-        create_zip_archive(str(partial), str(unzipdir))
-        os.replace(partial, target)  # atomic: a reader never sees half an FMU
+        with atomic_path(target) as partial:  # a reader never sees half an FMU
+            create_zip_archive(str(partial), str(unzipdir))
     return target
 
 

@@ -454,3 +454,11 @@ def model_description(model: Model, fmi_version: int) -> str:
     if fmi_version == 3:
         return model_description_3(model)
     raise ValueError(f"FMI version must be 2 or 3, got {fmi_version!r}")
+
+
+def check_case_fits(case) -> None:
+    """CaseError unless the controller FMU can hold `case` (a cases.Case): at most WP_MAX waypoints."""
+    from harness.errors import CaseError
+
+    if len(case.path) > WP_MAX:
+        raise CaseError(case.source, "path", f"{len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")

@@ -14,6 +14,7 @@ FMU driven by the Python run's poses: `TFLController_in.csv` (the inputs per ste
 from __future__ import annotations
 
 import csv
+import io
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -132,16 +133,19 @@ def system_structure(case: Case) -> str:
 
 def build_ssp(case: Case, path: Path, fmu_directory: Path | None = None) -> Path:
     """Write the SSP of `case` to `path` (FMI 2.0 FMUs: fmpy's SSP runner takes FMI 1/2)."""
+    from harness.fmu.model import check_case_fits
+
+    check_case_fits(case)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     ctrl = ensure_fmu(2, "TFLController", fmu_directory)
     plant = ensure_fmu(2, "Unicycle", fmu_directory)
-    partial = path.with_suffix(".ssp.partial")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+    from harness.output.atomic import atomic_path
+
+    with atomic_path(path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", system_structure(case))
         zf.write(ctrl, "resources/TFLController.fmu")
         zf.write(plant, "resources/Unicycle.fmu")
-    partial.replace(path)
     return path
 
 
@@ -200,9 +204,11 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
     written to `<model>_parameters.csv` and the procedure to `README.txt`.
     """
     from harness.backends.python import PythonController
+    from harness.fmu.model import check_case_fits
     from harness.plants.kinematic import KinematicPlant
     from harness.sim.runner import simulate
 
+    check_case_fits(case)
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     s, period = case.initial_state, case.controller.period
@@ -224,21 +230,32 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
         directory / f"{model}_parameters.csv",
         directory / "README.txt",
     ]
-    with open(paths[0], "w", newline="") as f:
-        w_ = csv.writer(f)
-        w_.writerow(["time", "x", "y", "theta"])
-        w_.writerows([[repr(c) for c in r] for r in rows_in])
-    with open(paths[1], "w", newline="") as f:
-        w_ = csv.writer(f)
-        w_.writerow(["time", "v", "omega", "cross_track_error", "active_segment", "goal_reached"])
-        w_.writerows([[repr(r[0]), repr(r[1]), repr(r[2]), repr(r[3]), str(r[4]), str(r[5])] for r in rows_ref])
-    paths[2].write_text(f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {period!r}\nRelTol, 1e-9\n", encoding="utf-8")
-    with open(paths[3], "w", newline="") as f:
-        w_ = csv.writer(f)
-        w_.writerow(["name", "value"])
-        for name, value in case_parameters(case)[CONTROLLER].items():
-            w_.writerow([name, value if isinstance(value, int) else repr(value)])
-    paths[4].write_text(
+    from harness.output.atomic import write_text
+
+    def csv_text(header, rows) -> str:
+        buffer = io.StringIO()
+        w_ = csv.writer(buffer)
+        w_.writerow(header)
+        w_.writerows(rows)
+        return buffer.getvalue()
+
+    params = [
+        [name, value if isinstance(value, int) else repr(value)] for name, value in case_parameters(case)[CONTROLLER].items()
+    ]
+    # Every text is made before the first file is written; each file is then written whole (atomic_path).
+    texts = [
+        csv_text(["time", "x", "y", "theta"], [[repr(c) for c in r] for r in rows_in]),
+        csv_text(
+            ["time", "v", "omega", "cross_track_error", "active_segment", "goal_reached"],
+            [[repr(r[0]), repr(r[1]), repr(r[2]), repr(r[3]), str(r[4]), str(r[5])] for r in rows_ref],
+        ),
+        f"StartTime, 0.0\nStopTime, {stop!r}\nStepSize, {period!r}\nRelTol, 1e-9\n",
+        csv_text(["name", "value"], params),
+    ]
+    for path, text in zip(paths, texts):
+        write_text(path, text)
+    write_text(
+        paths[4],
         f"FMI Cross-Check style files for {model}.fmu, case {case.name!r} ({case.source}).\n"
         f"Set the parameters of {model}_parameters.csv (FMI 2.0 names; FMI 3.0: wp_x/wp_y are arrays\n"
         "of 64, zero-padded), then co-simulate with the step size of _ref.opt, setting the inputs of\n"

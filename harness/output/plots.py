@@ -68,9 +68,14 @@ def finish_path_axes(ax, case, title: str | None = None) -> None:
 
 def save(fig, target: str | Path) -> Path:
     fig.tight_layout()
+    from harness.output.atomic import atomic_path
+
     target = Path(target)
-    fig.savefig(target)
-    plt.close(fig)
+    try:
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
     return target
 
 

@@ -2,21 +2,30 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import sys
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
 
+class _Console(Console):
+    """rich's Console, but a closed pipe is a BrokenPipeError for the command to handle
+    (rich's own exits with status 1, which means "an expectation failed" here)."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError(errno.EPIPE, "standard output is closed")
+
+
 def console(stderr: bool = False) -> Console:
     """A console that keeps tables readable when output goes to a file or a CI log."""
     stream = sys.stderr if stderr else sys.stdout
-    probe = Console(file=stream)
-    return probe if probe.is_terminal else Console(file=stream, width=160, no_color=True)
+    probe = _Console(file=stream)
+    return probe if probe.is_terminal else _Console(file=stream, width=160, no_color=True)
 
 
 def fmt(value: Any) -> str:
@@ -162,7 +171,9 @@ def write_json(data: Any, target: str) -> None:
     if target == "-":
         sys.stdout.write(text)
     else:
-        Path(target).write_text(text)
+        from harness.output.atomic import write_text
+
+        write_text(target, text)
 
 
 def comparison_table(case, rows: Sequence):

@@ -20,12 +20,13 @@ from pathlib import Path
 if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from harness.errors import HarnessError  # noqa: E402
-from harness.plants import MUJOCO_LEVELS  # noqa: E402
+from harness.plants import MUJOCO_LEVELS, import_mujoco  # noqa: E402
 from harness.sim.runner import Observer  # noqa: E402
+
+mujoco = import_mujoco()
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 FPS = 25
@@ -178,17 +179,20 @@ def render_frames(
 def write_video(frames: Sequence[np.ndarray], target: str | Path, fps: float) -> Path:
     import imageio.v2 as imageio
 
+    from harness.output.atomic import atomic_path
+
     target = Path(target)
-    if target.suffix.lower() == ".gif":
-        # GIFs are big: every second frame at half size.
-        small = [f[::2, ::2] for f in frames[::2]]
-        imageio.mimsave(target, small, duration=1000.0 * 2 / fps, loop=0)
-    else:
-        with imageio.get_writer(
-            target, fps=fps, codec="libx264", quality=7, macro_block_size=8, ffmpeg_log_level="error", pixelformat="yuv420p"
-        ) as writer:
-            for f in frames:
-                writer.append_data(f)
+    with atomic_path(target) as tmp:  # an interrupted encoder leaves nothing, not an MP4 without its index
+        if target.suffix.lower() == ".gif":
+            # GIFs are big: every second frame at half size.
+            small = [f[::2, ::2] for f in frames[::2]]
+            imageio.mimsave(tmp, small, duration=1000.0 * 2 / fps, loop=0)
+        else:
+            with imageio.get_writer(
+                tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8, ffmpeg_log_level="error", pixelformat="yuv420p"
+            ) as writer:
+                for f in frames:
+                    writer.append_data(f)
     return target
 
 

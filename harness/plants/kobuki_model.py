@@ -19,9 +19,10 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
-
 from harness.paths import data_path
+from harness.plants import import_mujoco
+
+mujoco = import_mujoco()
 
 #: The model file, at the repository's top level.
 KOBUKI_XML = data_path("mjcf") / "kobuki.xml"

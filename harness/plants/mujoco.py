@@ -21,12 +21,21 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numpy as np
 
 from harness.errors import CaseError, HarnessError, SimulationDiverged
-from harness.plants import DEFAULT_LATENCY, FIELD_PERIOD, MUJOCO_LEVELS, PeriodError, steps_in  # noqa: F401 (re-exported for callers)
+from harness.plants import (  # noqa: F401 (re-exported for callers)
+    DEFAULT_LATENCY,
+    FIELD_PERIOD,
+    MUJOCO_LEVELS,
+    MUJOCO_WARNINGS,
+    PeriodError,
+    import_mujoco,
+    steps_in,
+)
 from harness.plants import kobuki_model as km
+
+mujoco = import_mujoco()
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -170,6 +179,7 @@ class MujocoPlant:
     def reset(self) -> tuple[float, float, float]:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        MUJOCO_WARNINGS.clear()  # a diverged run quotes its own warning, not an earlier run's
         x0, y0, th0 = self.initial
         settled = self._settled
         tilt = settled[3:7]
@@ -273,6 +283,8 @@ class MujocoPlant:
         if reason is None:
             raised = [f"{_WARNING_NAMES.get(i, i)} x{n}" for i, n in enumerate(self._warnings.tolist()) if n]
             reason = "MuJoCo warning " + ", ".join(raised) if raised else "MuJoCo warning"
+            if MUJOCO_WARNINGS:
+                reason += f": {MUJOCO_WARNINGS[-1]}"
         raise SimulationDiverged(self.case_name, self.time, reason)
 
     def close(self) -> None:

@@ -1,0 +1,103 @@
+"""Atomic outputs: every file the harness writes appears whole or not at all.
+
+`with atomic_path(target) as tmp:` yields a temporary name in the target's own folder (same
+file system, same suffix, so that writers choosing a format by suffix still do); when the
+block ends normally the temporary file is renamed onto `target` (os.replace: atomic on POSIX),
+on any exception, KeyboardInterrupt included, it is removed. `terminate_as_exception()` turns
+SIGTERM into an exception, so that a killed command cleans up as an interrupted one does.
+A target that exists and is not a regular file (/dev/null, a FIFO, /dev/full) is written in
+place: renaming over a device is not what anyone asked for.
+
+Errors name the path the user gave, never the temporary one: a `HarnessError`.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import signal
+import stat
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from harness.errors import HarnessError
+
+
+class Terminated(SystemExit):
+    """SIGTERM, raised as an exception so that every `finally` and `atomic_path` cleans up."""
+
+
+def terminate_as_exception() -> None:
+    """Install a SIGTERM handler raising `Terminated` (exit status 143) in the main thread."""
+
+    def handler(signum, frame):
+        raise Terminated(128 + signal.SIGTERM)
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave the default
+        pass
+
+
+def _special(target: Path) -> bool:
+    try:
+        return not stat.S_ISREG(os.stat(target).st_mode) and not stat.S_ISDIR(os.stat(target).st_mode)
+    except OSError:
+        return False
+
+
+def temporary_name(target: Path) -> Path:
+    """A hidden name beside `target` with the same suffix: `.NAME.tmp-XXXXXXXX.SUFFIX`."""
+    return target.with_name(f".{target.stem}.tmp-{secrets.token_hex(4)}{target.suffix}")
+
+
+@contextmanager
+def atomic_path(target: str | Path) -> Iterator[Path]:
+    """A temporary path to write `target` through (see the module's docstring)."""
+    target = Path(target)
+    if _special(target):
+        try:
+            yield target
+        except OSError as exc:
+            raise HarnessError(f"{target}: cannot write: {exc.strerror or exc}") from None
+        return
+    tmp = temporary_name(target)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except OSError as exc:
+        raise HarnessError(f"{target}: cannot write: {exc.strerror or exc}") from None
+    finally:
+        _remove(tmp)
+
+
+def _remove(path: Path) -> None:
+    try:
+        if path.is_dir() and not path.is_symlink():
+            import shutil
+
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink()
+    except FileNotFoundError:
+        pass
+    except OSError:
+        pass
+
+
+def write_text(target: str | Path, text: str, encoding: str = "utf-8") -> Path:
+    """Write `text` to `target` atomically."""
+    with atomic_path(target) as tmp:
+        with open(tmp, "w", encoding=encoding, newline="") as f:
+            f.write(text)
+            f.flush()
+    return Path(target)
+
+
+def write_bytes(target: str | Path, data: bytes) -> Path:
+    """Write `data` to `target` atomically."""
+    with atomic_path(target) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data)
+    return Path(target)
