@@ -203,8 +203,8 @@ def test_every_writer_interrupted_leaves_no_file(tmp_path, monkeypatch):
 
     import matplotlib.figure
 
+    from harness import atomic
     from harness.cases.loader import load_case
-    from harness.output import atomic
     from harness.output.plots import plot_runs
     from harness.output.report import write_json
     from harness.sim.runner import run_case
@@ -254,9 +254,9 @@ def test_every_writer_interrupted_leaves_no_file(tmp_path, monkeypatch):
 
 
 def test_crosscheck_interrupted_leaves_whole_files_only(tmp_path, monkeypatch):
+    from harness import atomic
     from harness.cases.loader import load_case
     from harness.fmu import ssp
-    from harness.output import atomic
 
     calls = []
     real_replace = os.replace
@@ -292,7 +292,7 @@ def test_a_killed_fmu_build_leaves_nothing_in_out(tmp_path, monkeypatch):
 WRITER = textwrap.dedent(
     """
     import sys, time
-    from harness.output.atomic import atomic_path, terminate_as_exception
+    from harness.atomic import atomic_path, terminate_as_exception
     terminate_as_exception()
     with atomic_path(sys.argv[1]) as tmp:
         with open(tmp, "w") as f:

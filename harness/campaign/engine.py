@@ -106,7 +106,7 @@ def _check_meta(campaign: Campaign, out: Path) -> None:
                 f"holds the rows of another campaign ({old.get('name')!r} from {old.get('source')}); choose another --out",
             )
         return
-    from harness.output.atomic import write_text
+    from harness.atomic import write_text
 
     write_text(path, json.dumps(meta, indent=2) + "\n")
 

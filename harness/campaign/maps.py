@@ -217,7 +217,7 @@ def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequ
     fig.legend(
         handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(4, len(handles)), fontsize=8, frameon=False
     )
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
@@ -277,7 +277,7 @@ def summary_text(summary: Mapping[str, Any]) -> str:
 
 def write_summary(summary: Mapping[str, Any], out: Path) -> str:
     text = summary_text(summary)
-    from harness.output.atomic import write_text
+    from harness.atomic import write_text
 
     write_text(out / "summary.txt", text)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")

@@ -148,7 +148,7 @@ def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) 
             arrays[name] = pa.array(values)
         except (pa.ArrowInvalid, pa.ArrowTypeError):  # an axis of mixed types (numbers and null/strings)
             arrays[name] = pa.array([None if v is None else str(v) for v in values])
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         pq.write_table(pa.table(arrays), tmp)

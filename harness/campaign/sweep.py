@@ -12,11 +12,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.atomic import write_text
 from harness.campaign.engine import run_campaign
 from harness.campaign.maps import draw_map, summarise, write_summary
 from harness.campaign.rows import to_csv, write_parquet
 from harness.campaign.spec import Campaign
-from harness.output.atomic import write_text
 
 
 @dataclass(frozen=True)

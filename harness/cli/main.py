@@ -258,7 +258,7 @@ def check_outputs(args) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from harness.output.atomic import terminate_as_exception
+    from harness.atomic import terminate_as_exception
 
     try:
         args = build_parser().parse_args(argv)

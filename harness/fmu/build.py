@@ -117,7 +117,7 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{spec.identifier}.fmu"
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     # The build folder lives in the system's temporary folder, not in `out_dir`: a killed build
     # leaves nothing there; the FMU itself reaches `out_dir` through atomic_path.

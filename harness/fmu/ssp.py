@@ -140,7 +140,7 @@ def build_ssp(case: Case, path: Path, fmu_directory: Path | None = None) -> Path
     path.parent.mkdir(parents=True, exist_ok=True)
     ctrl = ensure_fmu(2, "TFLController", fmu_directory)
     plant = ensure_fmu(2, "Unicycle", fmu_directory)
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     with atomic_path(path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", system_structure(case))
@@ -230,7 +230,7 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
         directory / f"{model}_parameters.csv",
         directory / "README.txt",
     ]
-    from harness.output.atomic import write_text
+    from harness.atomic import write_text
 
     def csv_text(header, rows) -> str:
         buffer = io.StringIO()

@@ -68,7 +68,7 @@ def finish_path_axes(ax, case, title: str | None = None) -> None:
 
 def save(fig, target: str | Path) -> Path:
     fig.tight_layout()
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     target = Path(target)
     try:

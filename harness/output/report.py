@@ -171,7 +171,7 @@ def write_json(data: Any, target: str) -> None:
     if target == "-":
         sys.stdout.write(text)
     else:
-        from harness.output.atomic import write_text
+        from harness.atomic import write_text
 
         write_text(target, text)
 

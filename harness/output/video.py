@@ -179,7 +179,7 @@ def render_frames(
 def write_video(frames: Sequence[np.ndarray], target: str | Path, fps: float) -> Path:
     import imageio.v2 as imageio
 
-    from harness.output.atomic import atomic_path
+    from harness.atomic import atomic_path
 
     target = Path(target)
     with atomic_path(target) as tmp:  # an interrupted encoder leaves nothing, not an MP4 without its index
