@@ -1,16 +1,21 @@
-"""pytest collection of the YAML test-case library, after pytest's own non-Python example.
+"""pytest collection of YAML test cases, after pytest's own non-Python example; registered
+through the `pytest11` entry point, so any repo with tfl-harness installed gets it.
 
-Every `test_cases/*.yaml` becomes one item per fidelity level it lists, with the Python
-controller (`name[level]`), and one per FMU back-end on the kinematic level
-(`name[kinematic-fmu2]`); the paper's cases run with every back-end on every level they
-list. A failing item reports its criteria table, not a traceback.
+Which YAML files are cases is the user's choice, not a folder's name: a file is a case when
+it lies under a folder (or matches a glob) of the ini option `tfl_harness_cases`, relative to
+the ini file, or when its first line declares the case schema
+(`# yaml-language-server: $schema=.../case.schema.json`). Each case becomes one item per
+fidelity level it lists, with the Python controller (`name[level]`), and one per FMU back-end
+on the kinematic level (`name[kinematic-fmu2]`); the paper's cases run with every back-end on
+every level they list. A failing item reports its criteria table, not a traceback; every item
+records each criterion's expected and actual values, margin and verdict as JUnit properties
+(`pytest --junitxml`). The FMUs are found in (or built into) the ini option
+`tfl_harness_fmu_dir`, else the harness's default folder; the plugin sets no environment variable.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
+import re
 from pathlib import Path
 
 import pytest
@@ -32,24 +37,65 @@ class CaseFailed(Exception):
         self.result = result
 
 
+#: The first line of a case file that declares the case schema (the editor's language server reads it too).
+SCHEMA_LINE = re.compile(r"^#\s*yaml-language-server:\s*\$schema=\S*case\.schema\.json\s*$")
+CASE_SUFFIXES = (".yaml", ".yml")
+
+
+def pytest_addoption(parser) -> None:
+    parser.addini(
+        "tfl_harness_cases",
+        type="linelist",
+        default=[],
+        help="folders or globs (relative to the ini file) whose YAML files are tfl-harness cases",
+    )
+    parser.addini(
+        "tfl_harness_fmu_dir",
+        default="",
+        help="folder of the controller FMUs (built there on first use); default: the harness's build folder",
+    )
+
+
 def pytest_configure(config) -> None:
     for level in FIDELITY_LEVELS:
         config.addinivalue_line("markers", f"{level.replace('-', '_')}: a case run on the {level} level")
     config.addinivalue_line("markers", "fmu: a case run with a controller FMU")
-    # FMUs for the FMU back-end items are built once per session, into a temporary folder.
-    if "TFL_HARNESS_FMU_DIR" not in os.environ:
-        config._tfl_fmu_dir = os.environ["TFL_HARNESS_FMU_DIR"] = tempfile.mkdtemp(prefix="tfl-harness-fmu-")
+    base = config.inipath.parent if config.inipath else config.rootpath
+    config.stash[_CASE_FILES] = case_files_of(base, config.getini("tfl_harness_cases"))
+    fmu_dir = config.getini("tfl_harness_fmu_dir")
+    config.stash[_FMU_DIR] = (base / fmu_dir).resolve() if fmu_dir else None
 
 
-def pytest_unconfigure(config) -> None:
-    made = getattr(config, "_tfl_fmu_dir", None)
-    if made and os.environ.get("TFL_HARNESS_FMU_DIR") == made:
-        del os.environ["TFL_HARNESS_FMU_DIR"]
-        shutil.rmtree(made, ignore_errors=True)
+_CASE_FILES = pytest.StashKey[frozenset]()
+_FMU_DIR = pytest.StashKey["Path | None"]()
+
+
+def case_files_of(base: Path, entries) -> frozenset:
+    """The YAML files the `tfl_harness_cases` entries name: a folder's files at any depth, a glob's matches."""
+    found = set()
+    for entry in entries:
+        if any(c in entry for c in "*?["):
+            matches = base.glob(entry)
+        else:
+            folder = (base / entry).resolve()
+            matches = (p for suffix in CASE_SUFFIXES for p in folder.rglob(f"*{suffix}"))
+        found.update(p.resolve() for p in matches if p.suffix in CASE_SUFFIXES and p.is_file())
+    return frozenset(found)
+
+
+def declares_case_schema(path: Path) -> bool:
+    """True when the file's first line names the case schema."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return bool(SCHEMA_LINE.match(f.readline().strip()))
+    except OSError:
+        return False
 
 
 def pytest_collect_file(parent, file_path: Path):
-    if file_path.suffix in (".yaml", ".yml") and file_path.parent.name == "test_cases":
+    if file_path.suffix not in CASE_SUFFIXES:
+        return None
+    if file_path.resolve() in parent.config.stash[_CASE_FILES] or declares_case_schema(file_path):
         return CaseFile.from_parent(parent, path=file_path)
     return None
 
@@ -60,6 +106,22 @@ def item_ids(case) -> list[tuple[str, str]]:
     levels = case.fidelity if case.name.startswith(PAPER_PREFIX) else ("kinematic",)
     pairs += [(level, backend) for backend in FMU_BACKENDS for level in levels]
     return pairs
+
+
+def junit_properties(result) -> list[tuple[str, object]]:
+    """(name, value) pairs for `pytest --junitxml`: the run's verdict and, per criterion, its
+    expected and actual values, margin and verdict (`<criterion>.margin`, ...)."""
+    props: list[tuple[str, object]] = [("passed", result.passed)]
+    for c in result.criteria:
+        props += [
+            (f"{c.name}.expected", c.expected),
+            (f"{c.name}.actual", c.actual),
+            (f"{c.name}.margin", c.margin),
+            (f"{c.name}.passed", c.passed),
+        ]
+        if c.fraction is not None:
+            props.append((f"{c.name}.fraction", c.fraction))
+    return props
 
 
 class CaseFile(pytest.File):
@@ -91,7 +153,8 @@ class CaseItem(pytest.Item):
     def runtest(self) -> None:
         from harness.sim.runner import run_case
 
-        result = run_case(self.case, self.fidelity, self.backend)
+        result = run_case(self.case, self.fidelity, self.backend, fmu_directory=self.config.stash[_FMU_DIR])
+        self.user_properties.extend(junit_properties(result))
         if not result.passed:
             raise CaseFailed(result)
 

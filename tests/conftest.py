@@ -6,6 +6,37 @@ before any test module imports it: with no display, offscreen rendering goes thr
 """
 
 import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import pytest
 
 if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def pytest_configure(config) -> None:
+    """This repo's test session builds the FMUs once, into a temporary folder that every test
+    and the case items share (the harness's default, build/fmu, stays untouched)."""
+    from harness.fmu.build import FMU_DIR_ENV
+
+    if not os.environ.get(FMU_DIR_ENV):
+        config._tfl_fmu_dir = os.environ[FMU_DIR_ENV] = tempfile.mkdtemp(prefix="tfl-harness-fmu-")
+
+
+def pytest_unconfigure(config) -> None:
+    from harness.fmu.build import FMU_DIR_ENV
+
+    made = getattr(config, "_tfl_fmu_dir", None)
+    if made and os.environ.get(FMU_DIR_ENV) == made:
+        del os.environ[FMU_DIR_ENV]
+        shutil.rmtree(made, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def fmu_dir() -> Path:
+    """The session's folder of built FMUs."""
+    from harness.fmu.build import fmu_dir as configured
+
+    return configured()

@@ -6,23 +6,14 @@ prints the largest over the library. No test reads another test's results.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
 from harness.cases.loader import case_files, load_case
-from harness.fmu.build import FMU_DIR_ENV
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = case_files(ROOT / "test_cases")
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory) -> Path:
-    if not os.environ.get(FMU_DIR_ENV):
-        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
-    return Path(os.environ[FMU_DIR_ENV])
 
 
 @pytest.mark.parametrize("version", [2, 3])

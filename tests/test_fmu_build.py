@@ -13,17 +13,10 @@ from pathlib import Path
 import pytest
 
 from harness.errors import BackendError
-from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
+from harness.fmu.build import ensure_fmu
 from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description
 
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory) -> Path:
-    if not os.environ.get(FMU_DIR_ENV):  # the harness plugin sets it; standalone runs build here
-        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
-    return Path(os.environ[FMU_DIR_ENV])
 
 
 @pytest.fixture(scope="session")

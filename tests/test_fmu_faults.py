@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import os
 import random
 from ctypes import c_double, c_int, c_size_t, c_uint, c_void_p
 from pathlib import Path
@@ -13,17 +12,10 @@ import numpy as np
 import pytest
 
 from harness.cases.loader import load_case
-from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
+from harness.fmu.build import ensure_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG8 = ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml"
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory) -> Path:
-    if not os.environ.get(FMU_DIR_ENV):
-        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
-    return Path(os.environ[FMU_DIR_ENV])
 
 
 class Slave:

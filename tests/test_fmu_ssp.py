@@ -4,24 +4,16 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from harness.cases.loader import load_case
-from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
+from harness.fmu.build import ensure_fmu
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ["paper_fig56_simulation_obtuse", "paper_fig7_kobuki_obtuse", "paper_fig8_kobuki_acute"]
-
-
-@pytest.fixture(scope="session")
-def fmu_dir(tmp_path_factory) -> Path:
-    if not os.environ.get(FMU_DIR_ENV):
-        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
-    return Path(os.environ[FMU_DIR_ENV])
 
 
 @pytest.mark.parametrize("name", PAPER)

@@ -89,7 +89,7 @@ def fmu_directory(tmp_path_factory) -> Path:
 
 
 @pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
-def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_directory):
+def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_dir):
     """mujoco-field runs at 50 Hz whatever the case's period (0.01 s here): the FMU steps with it."""
 
     class Clocks(Observer):
@@ -103,7 +103,7 @@ def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_d
     case = load_case(CASES / "paper_fig8_kobuki_acute.yaml")
     assert case.controller.period == 0.01
     clocks = Clocks()
-    result = run_case(case, "mujoco-field", backend, observers=[clocks], fmu_directory=fmu_directory)
+    result = run_case(case, "mujoco-field", backend, observers=[clocks], fmu_directory=fmu_dir)
     fmu_t, plant_t = np.array(clocks.pairs).T
     assert len(fmu_t) == len(result.trajectory) > 100
     assert fmu_t[-1] == pytest.approx(result.trajectory.t[-1] + 0.02)
