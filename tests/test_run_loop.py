@@ -130,3 +130,55 @@ def test_run_video_simulates_once(monkeypatch, tmp_path):
     assert main(["run", str(path), "--video", str(tmp_path / "once.gif")]) == 0
     assert len(calls) == 1
     assert (tmp_path / "once.gif").read_bytes()[:3] == b"GIF"
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_run_trajectory_writes_every_control_step(tmp_path, suffix):
+    import csv
+
+    from harness.cli.main import main
+
+    source = CASES / "paper_fig8_kobuki_acute.yaml"
+    target = tmp_path / f"traj{suffix}"
+    assert main(["run", str(source), "--fidelity", "mujoco-field", "--trajectory", str(target)]) == 0
+    if suffix == ".csv":
+        with open(target, newline="") as f:
+            rows = list(csv.DictReader(f))
+        column = {name: [row[name] for row in rows] for name in rows[0]}
+    else:
+        import pyarrow.parquet as pq
+
+        column = {name: [str(v) for v in values] for name, values in pq.read_table(target).to_pydict().items()}
+    tr = run_case(load_case(source), "mujoco-field").trajectory  # seeded: the same run
+    assert list(column) == [
+        "fidelity", "controller", "t", "x", "y", "theta", "v", "omega", "active_segment", "xi1",
+        "x_measured", "y_measured", "theta_measured",
+    ]  # fmt: skip
+    assert len(column["t"]) == len(tr)
+    assert set(column["fidelity"]) == {"mujoco-field"}
+    assert [float(v) for v in column["x"]] == tr.x.tolist()
+    assert [float(v) for v in column["theta_measured"]] == tr.measured[:, 2].tolist()
+    assert [int(v) for v in column["active_segment"]] == tr.active.tolist()
+    assert [float(v) for v in column["xi1"]] == tr.cross_track(load_case(source).segments).tolist()
+
+
+def test_run_trajectory_leaves_the_measured_pose_empty_where_the_level_has_none(tmp_path):
+    import csv
+
+    from harness.cli.main import main
+
+    target = tmp_path / "both.csv"
+    main(["run", str(CASES / "turn_030_left.yaml"), "--trajectory", str(target)])
+    with open(target, newline="") as f:
+        rows = list(csv.DictReader(f))
+    levels = {row["fidelity"] for row in rows}
+    assert levels == {"kinematic", "mujoco-ideal", "mujoco", "mujoco-field"}
+    assert {row["x_measured"] for row in rows if row["fidelity"] != "mujoco-field"} == {""}
+    assert all(row["x_measured"] != "" for row in rows if row["fidelity"] == "mujoco-field")
+
+
+def test_run_trajectory_refuses_another_suffix(tmp_path, capsys):
+    from harness.cli.main import main
+
+    assert main(["run", str(CASES / "turn_030_left.yaml"), "--trajectory", str(tmp_path / "t.txt")]) == 2
+    assert "expected a file ending in .csv or .parquet" in capsys.readouterr().err

@@ -56,7 +56,7 @@ def _warn_gains(case, out) -> None:
 
 def cmd_run(args) -> int:
     from harness.output.plots import plot_runs
-    from harness.output.report import console, criteria_table, seeds_table, segments_table, write_json
+    from harness.output.report import console, criteria_table, seeds_table, segments_table, write_json, write_trajectory
     from harness.sim.runner import run_case
     from harness.sim.suite import levels_of
 
@@ -83,6 +83,9 @@ def cmd_run(args) -> int:
         out.print(segments_table(result))
     if args.json:
         write_json([r.as_dict() for r in results], args.json)
+    if args.trajectory:
+        write_trajectory(results, args.trajectory)
+        out.print(f"trajectory written to {args.trajectory}")
     if args.plot:
         plot_runs(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
@@ -179,6 +182,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
     run.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="draw path, switch circles and trajectory")
+    run.add_argument(
+        "--trajectory",
+        metavar="PATH.csv|PATH.parquet",
+        type=output_path(".csv", ".parquet"),
+        help="write every control step of each run (t, pose, command, active segment, xi1, the pose seen)",
+    )
     run.add_argument(
         "--video",
         metavar="PATH.mp4|PATH.gif",

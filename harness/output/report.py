@@ -176,6 +176,51 @@ def write_json(data: Any, target: str) -> None:
         write_text(target, text)
 
 
+TRAJECTORY_SUFFIXES = (".csv", ".parquet")
+
+
+def trajectory_columns(results: Sequence) -> dict[str, list]:
+    """Every control step of each run (runner.RunResults) as columns: `fidelity`, `controller`,
+    then Trajectory.signals (t, x, y, theta, v, omega, active_segment, xi1 and, where a run's
+    level estimates the pose, x_measured, y_measured, theta_measured; empty for the others)."""
+    per_run = [(r, r.trajectory.signals(r.case.segments)) for r in results]
+    names: list[str] = []
+    for _, signals in per_run:
+        names += [n for n in signals if n not in names]
+    columns: dict[str, list] = {"fidelity": [], "controller": [], **{n: [] for n in names}}
+    for r, signals in per_run:
+        n = len(r.trajectory)
+        columns["fidelity"] += [r.fidelity] * n
+        columns["controller"] += [r.backend] * n
+        for name in names:
+            values = signals.get(name)
+            columns[name] += [None] * n if values is None else values.tolist()
+    return columns
+
+
+def write_trajectory(results: Sequence, target: str | Path) -> Path:
+    """Write every control step of `results` to `target`: CSV (floats in full precision, an
+    empty cell where a run has no such signal) or Parquet (by its suffix)."""
+    target = Path(target)
+    columns = trajectory_columns(results)
+    partial = target.with_name(f".{target.name}.partial")
+    if target.suffix.lower() == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        pq.write_table(pa.table(columns), partial)
+    else:
+        import csv
+
+        with open(partial, "w", newline="", encoding="utf-8") as f:
+            writer = csv.writer(f)
+            writer.writerow(columns)
+            for row in zip(*columns.values()):
+                writer.writerow("" if v is None else repr(v) if isinstance(v, float) else v for v in row)
+    partial.replace(target)  # a reader never sees half a file
+    return target
+
+
 def comparison_table(case, rows: Sequence):
     """A rich Table: one row per level (analysis.compare.LevelComparison)."""
     from harness.analysis.compare import REFERENCE_LEVEL
