@@ -16,16 +16,18 @@ HARNESS = Path(__file__).resolve().parent.parent / "harness"
 PLANT_MODELS = {"plants.kinematic", "plants.mujoco", "plants.kobuki_model"}
 #: Per layer, the layers (or modules, `layer.module`) it must not import, at module level or
 #: inside a function. Shared helpers (errors, paths, registry) are open to every layer.
+_ABOVE_CASES = PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"}
 ABOVE = {
-    "cases": PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "requirements": PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "plants": {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "backends": PLANT_MODELS | {"sim", "analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "sim": {"analysis", "output", "cli", "campaign", "pytest_plugin"},
-    "fmu": {"output", "cli", "campaign", "pytest_plugin"},
-    "analysis": {"output", "cli", "campaign", "pytest_plugin"},
-    "output": {"cli", "campaign", "pytest_plugin"},
-    "campaign": {"cli", "pytest_plugin"},
+    "cases": _ABOVE_CASES,
+    "requirements": _ABOVE_CASES,
+    "plants": {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
+    "backends": PLANT_MODELS | {"sim", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
+    "sim": {"analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
+    "fmu": {"output", "cli", "campaign", "falsify", "pytest_plugin"},
+    "analysis": {"output", "cli", "campaign", "falsify", "pytest_plugin"},
+    "output": {"cli", "campaign", "falsify", "pytest_plugin"},
+    "campaign": {"cli", "falsify", "pytest_plugin"},
+    "falsify": {"cli", "pytest_plugin"},
     "cli": {"pytest_plugin"},
 }
 
