@@ -6,6 +6,7 @@ import errno
 import json
 import sys
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 from rich.console import Console
@@ -201,23 +202,24 @@ def trajectory_columns(results: Sequence) -> dict[str, list]:
 def write_trajectory(results: Sequence, target: str | Path) -> Path:
     """Write every control step of `results` to `target`: CSV (floats in full precision, an
     empty cell where a run has no such signal) or Parquet (by its suffix)."""
+    from harness.atomic import atomic_path
+
     target = Path(target)
     columns = trajectory_columns(results)
-    partial = target.with_name(f".{target.name}.partial")
-    if target.suffix.lower() == ".parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+    with atomic_path(target) as tmp:  # a reader never sees half a file
+        if target.suffix.lower() == ".parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
 
-        pq.write_table(pa.table(columns), partial)
-    else:
-        import csv
+            pq.write_table(pa.table(columns), tmp)
+        else:
+            import csv
 
-        with open(partial, "w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(columns)
-            for row in zip(*columns.values()):
-                writer.writerow("" if v is None else repr(v) if isinstance(v, float) else v for v in row)
-    partial.replace(target)  # a reader never sees half a file
+            with open(tmp, "w", newline="", encoding="utf-8") as f:
+                writer = csv.writer(f)
+                writer.writerow(columns)
+                for row in zip(*columns.values()):
+                    writer.writerow("" if v is None else repr(v) if isinstance(v, float) else v for v in row)
     return target
 
 
