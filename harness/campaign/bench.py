@@ -102,7 +102,30 @@ def bench_dask() -> list[Figure]:
     return [
         Figure("sweep: dask mujoco scenarios per second, 1 worker (10 s runs)", rates[1], "1/s"),
         Figure("sweep: dask 2 workers / 1 worker", ratio, "x", ">= 1.6", ratio >= 1.6),
+        Figure("machine: 2 processes / 1 process on pure Python arithmetic (what the other load leaves)", _cpu_ceiling(), "x"),
     ]
+
+
+def _count(n: int) -> int:
+    total = 0
+    for i in range(n):
+        total += i
+    return total
+
+
+def _cpu_ceiling() -> float:
+    """Throughput of 2 processes over 1 on the same pure-CPU work, now: the ceiling of any
+    2-worker speed-up on this machine while others use it (2.0 on an idle 2-core machine)."""
+    import multiprocessing
+
+    times = {}
+    for n in (1, 2):
+        with multiprocessing.get_context("spawn").Pool(n) as pool:
+            pool.map(_count, [1000] * n)  # started and warm
+            start = time.perf_counter()
+            pool.map(_count, [3_000_000] * 4)
+            times[n] = time.perf_counter() - start
+    return times[1] / times[2]
 
 
 def bench_corner_map() -> list[Figure]:
