@@ -163,3 +163,12 @@ def test_shipped_corner_map_shows_what_the_readme_says(tmp_path):
             assert r["outcome"] == "missed@1", r
         else:
             assert r["outcome"] == "goal", r
+
+
+def test_maps_of_a_random_sample_and_of_a_value_axis_that_is_not_a_number(tmp_path):
+    axes = {"path.corner.turn_deg": {"linspace": [0, 180, 2]}, "controller.omega_max": {"values": [None, 3.14159]}}
+    campaign = load_campaign(write_campaign(tmp_path, axes=axes, sample={"lhs": 40, "seed": 2}))
+    result = sweep(campaign, tmp_path / "lhs")
+    assert (tmp_path / "lhs" / "map.png").stat().st_size > 10_000
+    outcomes = {r["outcome"] for r in result.rows}
+    assert "goal" in outcomes and "reversed@1" in outcomes

@@ -201,6 +201,9 @@ def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequ
             ax.set_ylabel(axis_label(yname) if yname else "", fontsize=8)
             if not xnum:
                 ax.set_xticks(xpos, [str(v) for v in xvals], fontsize=7)
+                ax.set_xlim(-0.5, len(xpos) - 0.5)
+            if yname and not ynum:
+                ax.set_ylim(-0.5, len(ypos) - 0.5)
             if yname and not ynum or (yname and len(ypos) <= 8):
                 ax.set_yticks(ypos, [f"{v:g}" if isinstance(v, float) else str(v) for v in yvals], fontsize=7)
             if not yname:
