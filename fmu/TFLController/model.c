@@ -1,5 +1,6 @@
 /* TFLController's variables and step: a thin adapter around tfl_core. */
 #include <math.h>
+#include <string.h>
 #include "model.h"
 
 void model_defaults(ModelData *m) {
@@ -269,4 +270,49 @@ Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], s
         return Error;
     }
     return unknown(comp, "Boolean", vr);
+}
+
+/* ---------------------------------------------------------------- a saved state, field by field */
+
+static int state_refused(ModelInstance *comp, const char *function, const char *what) {
+    logError(comp, "%s: the FMU state is not one this FMU can be in: %s", function, what);
+    return 0;
+}
+
+static int flag(int value) { return value == 0 || value == 1; }
+
+int model_state_valid(ModelInstance *comp, const char *function, const InstanceState *s) {
+    const ModelData *m = &s->data;
+    TflPath path;
+    int i, bad = -1;
+    int stepping = (s->state & (StepMode | Terminated)) != 0;
+    int last = m->n_waypoints - 2; /* the last segment, from 0 */
+    if (!(m->x - m->x == 0.0 && m->y - m->y == 0.0 && m->theta - m->theta == 0.0))
+        return state_refused(comp, function, "an input (x, y, theta) is not finite");
+    if (tfl_params_check(&m->params) != TFL_OK)
+        return state_refused(comp, function, tfl_error_string(tfl_params_check(&m->params)));
+    if (m->n_waypoints < 2 || m->n_waypoints > WP_MAX) return state_refused(comp, function, "n_waypoints out of 2..64");
+    for (i = 0; i < WP_MAX; i++)
+        if (!(m->wp_x[i] - m->wp_x[i] == 0.0 && m->wp_y[i] - m->wp_y[i] == 0.0))
+            return state_refused(comp, function, "a waypoint is not finite");
+    if (!finite_output(&m->out)) return state_refused(comp, function, "an output (v, omega, cross_track_error) is not finite");
+    if (!flag(m->out.goal_reached) || !flag(m->supervisor.goal_reached))
+        return state_refused(comp, function, "goal_reached is neither 0 nor 1");
+    if (m->out.active < 0 || m->out.active > WP_MAX - 2 || m->supervisor.active < 0 || m->supervisor.active > WP_MAX - 2)
+        return state_refused(comp, function, "the active segment is out of 1..63");
+    /* Before exitInitializationMode the path is not built yet and the outputs are recomputed by
+     * every getter (the parameters may change in between); after it, everything must agree. */
+    if (!stepping) return 1;
+    if (tfl_path_build(&path, m->wp_x, m->wp_y, m->n_waypoints, &bad) != TFL_OK)
+        return state_refused(comp, function, "its waypoints make no path");
+    if (m->path.n_segments != path.n_segments ||
+        memcmp(m->path.seg, path.seg, (size_t)path.n_segments * sizeof path.seg[0]) != 0)
+        return state_refused(comp, function, "its path is not the one its waypoints give");
+    if (m->supervisor.active > last) return state_refused(comp, function, "the active segment is past the last");
+    if (m->out.v != 0.0 && m->out.v != m->params.speed) return state_refused(comp, function, "v is neither 0 nor speed");
+    if (m->params.omega_max > 0.0 && !(fabs(m->out.omega) <= m->params.omega_max))
+        return state_refused(comp, function, "|omega| exceeds omega_max");
+    if (m->out.active != m->supervisor.active || m->out.goal_reached != m->supervisor.goal_reached)
+        return state_refused(comp, function, "its outputs disagree with its supervisor");
+    return 1;
 }

@@ -103,3 +103,16 @@ Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], s
     (void)values; (void)nValues; (void)index;
     return unknown(comp, "Boolean", vr);
 }
+
+int model_state_valid(ModelInstance *comp, const char *function, const InstanceState *s) {
+    const ModelData *m = &s->data;
+    const double all[] = {m->v, m->omega, m->x, m->y, m->theta, m->x0, m->y0, m->theta0};
+    size_t i;
+    for (i = 0; i < sizeof all / sizeof all[0]; i++) {
+        if (!(all[i] - all[i] == 0.0)) {
+            logError(comp, "%s: the FMU state is not one this FMU can be in: a variable is not finite", function);
+            return 0;
+        }
+    }
+    return 1;
+}

@@ -24,7 +24,7 @@
 #define MASK_fmi2Status (StepMode | Terminated | ModelError)
 
 #define BEGIN(function, mask)                                   \
-    ModelInstance *comp = (ModelInstance *)c;                   \
+    ModelInstance *comp = instance_of(c);                   \
     if (!comp) return fmi2Error;                                \
     if (!checkState(comp, function, mask)) return fmi2Error;
 
@@ -43,7 +43,7 @@ static fmi2Status finish(ModelInstance *comp, Status status) {
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
-    ModelInstance *comp = (ModelInstance *)c;
+    ModelInstance *comp = instance_of(c);
     if (!comp) return fmi2Error;
     logError(comp, "%s is not supported: %s", function, why);
     comp->s.state = ModelError;
@@ -90,10 +90,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-    ModelInstance *comp = (ModelInstance *)c;
-    if (!comp) return;
-    free(comp->instanceName);
-    free(comp);
+    instance_free(c);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,

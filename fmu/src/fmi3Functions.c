@@ -16,7 +16,7 @@
 #define MASK_FMUState (Instantiated | InitializationMode | StepMode | Terminated | ModelError)
 
 #define BEGIN(function, mask)                                   \
-    ModelInstance *comp = (ModelInstance *)instance;            \
+    ModelInstance *comp = instance_of(instance);             \
     if (!comp) return fmi3Error;                                \
     if (!checkState(comp, function, mask)) return fmi3Error;
 
@@ -34,7 +34,7 @@ static fmi3Status finish(ModelInstance *comp, Status status) {
 }
 
 static fmi3Status unsupported(fmi3Instance instance, const char *function, const char *why) {
-    ModelInstance *comp = (ModelInstance *)instance;
+    ModelInstance *comp = instance_of(instance);
     if (!comp) return fmi3Error;
     logError(comp, "%s is not supported: %s", function, why);
     comp->s.state = ModelError;
@@ -129,10 +129,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 }
 
 void fmi3FreeInstance(fmi3Instance instance) {
-    ModelInstance *comp = (ModelInstance *)instance;
-    if (!comp) return;
-    free(comp->instanceName);
-    free(comp);
+    instance_free(instance);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,

@@ -118,12 +118,27 @@ void instance_reset(ModelInstance *comp) {
     model_defaults(&comp->s.data);
 }
 
+/* 1 when t + h is finite and later than t; else logs (the time would overflow, or not move). */
+static int time_advances(ModelInstance *comp, const char *function, double t, double h) {
+    double next = t + h;
+    if (!(next - next == 0.0)) {
+        logError(comp, "%s: the time would overflow: %.17g + %.17g is not finite", function, t, h);
+        return 0;
+    }
+    if (!(next > t)) {
+        logError(comp, "%s: communicationStepSize %.17g is below the resolution of the time %.17g", function, h, t);
+        return 0;
+    }
+    return 1;
+}
+
 Status instance_do_step(ModelInstance *comp, const char *function, double t, double h) {
     Status status;
     if (!(h > 0.0) || !(h - h == 0.0)) {
         logError(comp, "%s: expected a finite communicationStepSize > 0 but got %g", function, h);
         return Error;
     }
+    if (!time_advances(comp, function, t, h)) return Error;
     if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
         logError(comp, "%s: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g", function,
                  comp->s.time, t);
@@ -170,11 +185,44 @@ ModelInstance *instance_new(ModelInstance *logger, const char *function, const c
     comp->logCallback = logger->logCallback;
     comp->environment = logger->environment;
     instance_reset(comp);
+    comp->magic = INSTANCE_MAGIC;
     logEvent(comp, "%s: instance %s of %s", function, instanceName, MODEL_IDENTIFIER_STRING);
     return comp;
 }
 
+ModelInstance *instance_of(void *c) {
+    ModelInstance *comp = (ModelInstance *)c;
+    return comp && comp->magic == INSTANCE_MAGIC ? comp : NULL;
+}
+
+void instance_free(void *c) {
+    ModelInstance *comp = instance_of(c);
+    if (!comp) return;
+    *(volatile unsigned *)&comp->magic = 0; /* volatile: a store before free() is otherwise dropped */
+    free(comp->instanceName);
+    comp->instanceName = NULL;
+    free(comp);
+}
+
 /* ---------------------------------------------------------------- FMU state */
+
+static int finite_number(double value) { return value - value == 0.0; }
+
+/* The instance-level fields of a saved state (its FMI state and times), then the model's. */
+static int instance_state_valid(ModelInstance *comp, const char *function, const InstanceState *s) {
+    switch (s->state) {
+    case Instantiated: case InitializationMode: case StepMode: case Terminated: case ModelError: break;
+    default:
+        logError(comp, "%s: the FMU state holds no valid instance state (%d)", function, (int)s->state);
+        return 0;
+    }
+    if (!finite_number(s->time) || !finite_number(s->startTime) || s->time < s->startTime) {
+        logError(comp, "%s: the FMU state's time %g (start %g) is not a finite time after the start", function, s->time,
+                 s->startTime);
+        return 0;
+    }
+    return model_state_valid(comp, function, s);
+}
 
 SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state) {
     const SavedState *saved = (const SavedState *)state;
@@ -205,7 +253,7 @@ int fmu_state_get(ModelInstance *comp, const char *function, void **state) {
 
 int fmu_state_set(ModelInstance *comp, const char *function, const void *state) {
     const SavedState *saved = fmu_state_valid(comp, function, state);
-    if (!saved) return 0;
+    if (!saved || !instance_state_valid(comp, function, &saved->s)) return 0;
     comp->s = saved->s;
     return 1;
 }
@@ -213,6 +261,7 @@ int fmu_state_set(ModelInstance *comp, const char *function, const void *state) 
 int fmu_state_free(ModelInstance *comp, const char *function, void **state) {
     if (!state) return 1;
     if (*state && !fmu_state_valid(comp, function, *state)) return 0;
+    if (*state) *(volatile unsigned *)&((SavedState *)*state)->magic = 0; /* a second free of a copy is refused */
     free(*state);
     *state = NULL;
     return 1;
@@ -241,7 +290,7 @@ int fmu_state_deserialize(ModelInstance *comp, const char *function, const void 
         return 0;
     }
     memcpy(&copy, buffer, sizeof copy);
-    if (!fmu_state_valid(comp, function, &copy)) return 0;
+    if (!fmu_state_valid(comp, function, &copy) || !instance_state_valid(comp, function, &copy.s)) return 0;
     if (*state && !fmu_state_valid(comp, function, *state)) return 0;
     if (!*state) *state = calloc(1, sizeof(SavedState));
     if (!*state) {

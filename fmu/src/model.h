@@ -49,7 +49,17 @@ typedef struct ModelInstance {
     void (*logCallback)(void); /* the importer's logger, called by `log` */
     void *environment;         /* the importer's component environment */
     InstanceState s;
+    unsigned magic;            /* INSTANCE_MAGIC while the instance lives; cleared on free */
 } ModelInstance;
+
+/* Cheap guards against caller misuse the FMU can see: an instance's and a saved state's
+ * magic numbers are cleared when they are freed, so that a second free or a call after
+ * free of the same pointer is refused (while the memory is not reused: see the README). */
+#define INSTANCE_MAGIC 0x544C4649u
+/* `c` as an instance of this FMU, or NULL when it is NULL or not a live instance. */
+FMU_INTERNAL ModelInstance *instance_of(void *c);
+/* FreeInstance: clears the magic number, frees the instance (a dead one is left alone). */
+FMU_INTERNAL void instance_free(void *c);
 
 /* Logging (instance.c): errors always, events only when logging is on. The message
  * must not contain a percent sign (an FMI 2.0 logger formats it). */
@@ -126,6 +136,10 @@ Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], s
 Status model_exit_initialization(ModelInstance *comp);
 /* Advance from s.time by h (> 0) seconds. */
 Status model_do_step(ModelInstance *comp, double h);
+
+/* A saved state's model data, checked field by field as the setters and the steps would
+ * have left it (model.c): 1, or 0 having logged the first field that is wrong. */
+int model_state_valid(ModelInstance *comp, const char *function, const InstanceState *s);
 
 /* Helpers for model.c: the state a setter runs in, with a message naming the variable. */
 FMU_INTERNAL int settable_parameter(ModelInstance *comp, const char *name);

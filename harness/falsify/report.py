@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from harness.atomic import write_text
 from harness.falsify.search import Outcome, summarize
 
 OPTIMIZER_NAMES = {"cma": "CMA-ES (cma package)", "random": "uniform random sampling"}
@@ -88,8 +89,13 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7, ncol=2 if len(outcomes) > 5 else 1, loc="best")
     fig.tight_layout()
-    fig.savefig(target, dpi=110)
-    plt.close(fig)
+    from harness.atomic import atomic_path
+
+    try:
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, Any]]:
@@ -101,7 +107,7 @@ def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, 
         stem = f"{o.problem.name}_seed{o.seed}"
         case_file = out_dir / f"{stem}.yaml"
         plot_file = out_dir / f"{stem}.png"
-        case_file.write_text(case_text(o, out_dir))
+        write_text(case_file, case_text(o, out_dir))
         plot_convergence([o], plot_file)
         records.append(outcome_dict(o, case_file, plot_file))
     if len(outcomes) > 1:

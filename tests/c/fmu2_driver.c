@@ -127,6 +127,27 @@ int main(void) {
     CHECK(fmi2DeSerializeFMUstate(a, bytes, size, &copy) == fmi2OK);
     CHECK(fmi2SetFMUstate(a, copy) == fmi2OK);
     CHECK(fmi2DeSerializeFMUstate(a, bytes, size - 1, &copy) == fmi2Error);
+    /* corrupted states, field by field and at random: refused (or harmless), never read out of bounds */
+    {
+        char *bad = (char *)malloc(size);
+        size_t k, at;
+        int refused = 0;
+        for (k = 0; k < 2000; k++) {
+            fmi2FMUstate other = NULL;
+            memcpy(bad, bytes, size);
+            at = (size_t)(uniform() * (double)(size - 8));
+            if (uniform() < 0.5) at = uniform() < 0.5 ? at % 64 : size - 8 - at % 64; /* the instance state, the outputs */
+            if (uniform() < 0.5) { double v = random_value(); memcpy(bad + at, &v, sizeof v); }
+            else { int v = (int)((uniform() - 0.5) * 4e6); memcpy(bad + at, &v, sizeof v); }
+            if (fmi2DeSerializeFMUstate(a, bad, size, &other) != fmi2OK) { refused++; continue; }
+            if (fmi2SetFMUstate(a, other) == fmi2OK && fmi2GetReal(a, out_vr, 3, out) == fmi2OK)
+                CHECK(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]));
+            CHECK(fmi2FreeFMUstate(a, &other) == fmi2OK);
+        }
+        CHECK(refused > 0);
+        free(bad);
+        CHECK(fmi2SetFMUstate(a, copy) == fmi2OK);
+    }
     free(bytes);
     CHECK(fmi2FreeFMUstate(a, &copy) == fmi2OK && copy == NULL);
     CHECK(fmi2FreeFMUstate(a, &saved) == fmi2OK && saved == NULL);

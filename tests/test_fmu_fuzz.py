@@ -1,0 +1,244 @@
+"""The controller FMU under hostile use: deserialized states checked field by field, the time
+that would overflow, calls after free, and a fuzzer of random call sequences, values and
+serialized states in subprocesses (no signal, no NaN read with status OK, RSS flat).
+
+The default run fuzzes 10 000 cycles per FMI version (about 10 s each); the long run,
+100 000 per version: `TFL_FUZZ_LONG=1 pytest tests/test_fmu_fuzz.py -k long`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import struct
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from harness.fmu.build import ensure_fmu
+
+#: RSS may move by a page or a few between two readings; a leak of one FMU state per cycle
+#: (about 6 KB) over the 9000 measured cycles would be 50 MB.
+RSS_FLAT = 2 << 20
+
+
+def run_fuzz(version: int, cycles: int, seed: int) -> dict:
+    fmu = ensure_fmu(version)
+    argv = [sys.executable, "-m", "harness.fmu.fuzz", "--fmi", str(version), "--cycles", str(cycles), "--seed", str(seed)]
+    proc = subprocess.run([*argv, "--fmu", str(fmu)], capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, f"the fuzzed FMU died (status {proc.returncode}): {proc.stderr[-2000:]}"
+    return json.loads(proc.stdout)
+
+
+def check_report(report: dict, cycles: int) -> None:
+    assert report["nan_with_ok"] == [], report["nan_with_ok"][:3]
+    assert report["rss_growth"] < RSS_FLAT, report
+    # the fuzzer reached what it is meant to reach: steps, outputs read, states both refused and accepted
+    assert report["outputs_read"] > cycles
+    assert 0 < report["states_refused"] < report["states_deserialized"]
+    assert report["refused"] > 0 and report["messages"] >= report["refused"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fuzz_10000_cycles(version):
+    check_report(run_fuzz(version, 10_000, seed=version), 10_000)
+
+
+@pytest.mark.skipif(not os.environ.get("TFL_FUZZ_LONG"), reason="the long fuzz run (minutes): set TFL_FUZZ_LONG=1")
+@pytest.mark.parametrize("version", [2, 3])
+def test_fuzz_long_100000_cycles(version):
+    check_report(run_fuzz(version, 100_000, seed=100 + version), 100_000)
+
+
+# --- serialized states, field by field -----------------------------------------------------------
+
+PARAMS = {"k1": 1.125, "k2": 3.375, "speed": 0.3125, "switch_radius": 0.4375, "omega_max": 3.25}
+
+
+class Slave:
+    """The FMI 2.0 or 3.0 controller FMU through fmpy, with its log kept."""
+
+    def __init__(self, version: int) -> None:
+        from fmpy import extract, read_model_description
+
+        self.version = version
+        self.unzipdir = extract(str(ensure_fmu(version)))
+        md = read_model_description(self.unzipdir)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        kwargs = dict(guid=md.guid, unzipDirectory=self.unzipdir, modelIdentifier="TFLController", instanceName="t")
+        self.log: list[str] = []
+        if version == 2:
+            from fmpy import calloc, free
+            from fmpy.fmi2 import (
+                FMU2Slave,
+                fmi2CallbackAllocateMemoryTYPE,
+                fmi2CallbackFreeMemoryTYPE,
+                fmi2CallbackFunctions,
+                fmi2CallbackLoggerTYPE,
+            )
+
+            self.s = FMU2Slave(**kwargs)
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: self.log.append(msg.decode()))
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            self.cb = cb
+            self.s.instantiate(callbacks=cb)
+        else:
+            from fmpy.fmi3 import FMU3Slave
+
+            self.s = FMU3Slave(**kwargs)
+            self.s.instantiate(logMessage=lambda env, status, cat, msg: self.log.append(msg.decode()))
+
+    def set_real(self, names_values: dict) -> None:
+        setter = self.s.setReal if self.version == 2 else self.s.setFloat64
+        setter([self.vr[n] for n in names_values], list(names_values.values()))
+
+    def stepping(self) -> None:
+        """Parameters, a 3-waypoint path, initialization and two steps."""
+        self.set_real(PARAMS)
+        xs, ys = [0.0, 2.0, 2.0], [0.0, 0.0, 2.0]
+        if self.version == 2:
+            self.s.setInteger([self.vr["n_waypoints"]], [3])
+            self.set_real({f"wp_x[{i + 1}]": x for i, x in enumerate(xs)} | {f"wp_y[{i + 1}]": y for i, y in enumerate(ys)})
+            self.s.setupExperiment()
+            self.s.enterInitializationMode()
+        else:
+            self.s.setInt32([self.vr["n_waypoints"]], [3])
+            self.s.setFloat64([self.vr["wp_x"], self.vr["wp_y"]], xs + [0.0] * 61 + ys + [0.0] * 61)
+            self.s.enterInitializationMode()
+        self.s.exitInitializationMode()
+        self.set_real({"x": 0.1, "y": 0.2, "theta": 0.3})
+        self.s.doStep(0.0, 0.01)
+        self.s.doStep(0.01, 0.01)
+
+    def serialized(self) -> bytes:
+        st = self.s.getFMUstate() if self.version == 2 else self.s.getFMUState()
+        data = self.s.serializeFMUstate(st) if self.version == 2 else self.s.serializeFMUState(st)
+        (self.s.freeFMUstate if self.version == 2 else self.s.freeFMUState)(st)
+        return data
+
+    def deserialize(self, data: bytes):
+        return (self.s.deSerializeFMUstate if self.version == 2 else self.s.deserializeFMUState)(data)
+
+    def outputs(self) -> list[float]:
+        getter = self.s.getReal if self.version == 2 else self.s.getFloat64
+        return getter([self.vr["v"], self.vr["omega"], self.vr["cross_track_error"]])
+
+
+def offsets(data: bytes) -> dict[str, int]:
+    """Where the fields lie in a serialized state (found by the parameters' distinct values; the
+    layout of model.h / config.h: params, n_waypoints, wp_x[64], wp_y[64], path, supervisor, out)."""
+    at = {name: data.index(struct.pack("<d", value)) for name, value in PARAMS.items()}
+    n_segments = at["omega_max"] + 8 + 8 + 2 * 64 * 8
+    out = len(data) - 32  # v, omega, xi1, active, goal_reached
+    return at | {
+        "n_segments": n_segments,
+        "supervisor.active": out - 8,
+        "out.v": out,
+        "out.omega": out + 8,
+        "out.active": out + 24,
+        "state": 16,  # after the magic number and the size
+        "time": 32,
+    }
+
+
+def patch(data: bytes, at: int, fmt: str, value) -> bytes:
+    return data[:at] + struct.pack(fmt, value) + data[at + struct.calcsize(fmt) :]
+
+
+BAD_STATES = {
+    "active +1e6": [("supervisor.active", "<i", 10**6), ("out.active", "<i", 10**6)],
+    "active -1e6": [("supervisor.active", "<i", -(10**6)), ("out.active", "<i", -(10**6))],
+    "no segments, huge radius": [("n_segments", "<i", 0), ("switch_radius", "<d", 1e300)],
+    "active past the last": [("supervisor.active", "<i", 2), ("out.active", "<i", 2)],
+    "NaN output": [("out.omega", "<d", math.nan)],
+    "negative omega_max": [("omega_max", "<d", -1.0)],
+    "infinite switch radius": [("switch_radius", "<d", math.inf)],
+    "omega beyond omega_max": [("out.omega", "<d", 100.0)],
+    "v neither 0 nor speed": [("out.v", "<d", 7.0)],
+    "no such instance state": [("state", "<i", 12345)],
+    "infinite time": [("time", "<d", math.inf)],
+    "one segment bit": [("n_segments", "<i", 1)],
+}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("label", sorted(BAD_STATES))
+def test_a_bad_deserialized_state_is_an_error_with_a_log_line(version, label):
+    from fmpy.fmi1 import FMICallException
+
+    fmu = Slave(version)
+    fmu.stepping()
+    good = fmu.serialized()
+    where = offsets(good)
+    bad = good
+    for name, fmt, value in BAD_STATES[label]:
+        bad = patch(bad, where[name], fmt, value)
+    assert bad != good
+    fmu.log.clear()
+    with pytest.raises(FMICallException):
+        fmu.deserialize(bad)
+    assert any("FMU state" in line for line in fmu.log), fmu.log
+    # the untouched state still goes in, and gives finite outputs
+    state = fmu.deserialize(good)
+    (fmu.s.setFMUstate if version == 2 else fmu.s.setFMUState)(state)
+    assert all(math.isfinite(v) for v in fmu.outputs())
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_time_that_would_overflow_is_an_error(version):
+    from fmpy.fmi1 import FMICallException
+
+    fmu = Slave(version)
+    fmu.stepping()
+    fmu.s.doStep(0.02, 1e308)
+    with pytest.raises(FMICallException):
+        fmu.s.doStep(0.02 + 1e308, 1e308)
+    assert any("overflow" in line for line in fmu.log), fmu.log[-3:]
+    fmu = Slave(version)
+    fmu.stepping()
+    with pytest.raises(FMICallException):
+        fmu.s.doStep(0.02, 1e-320)  # the time would not move
+    assert any("resolution" in line for line in fmu.log), fmu.log[-3:]
+
+
+AFTER_FREE = textwrap.dedent(
+    """
+    import sys
+    from tests.test_fmu_fuzz import Slave
+    version = int(sys.argv[1])
+    fmu = Slave(version)
+    fmu.stepping()
+    s = fmu.s
+    free = s.fmi2FreeInstance if version == 2 else s.fmi3FreeInstance
+    st = s.getFMUstate() if version == 2 else s.getFMUState()
+    import ctypes
+    copy = ctypes.c_void_p(st.value)
+    (s.fmi2FreeFMUstate if version == 2 else s.fmi3FreeFMUState)(s.component, ctypes.byref(st))
+    try:  # a second free of the same state, through a copy of the pointer
+        (s.fmi2FreeFMUstate if version == 2 else s.fmi3FreeFMUState)(s.component, ctypes.byref(copy))
+        print("second free of the state accepted")
+    except Exception:
+        print("second free of the state refused")
+    free(s.component)
+    free(s.component)  # a second free of the instance: ignored
+    try:
+        s.doStep(0.02, 0.01)
+        print("doStep after free accepted")
+    except Exception:
+        print("doStep after free refused")
+    """
+)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_second_free_and_a_step_after_free_are_refused(version):
+    """The magic numbers cleared on free catch these while the memory is not reused (README)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.run([sys.executable, "-c", AFTER_FREE, str(version)], capture_output=True, text=True, cwd=root, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.split("\n")[:2] == ["second free of the state refused", "doStep after free refused"], proc.stdout
