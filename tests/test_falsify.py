@@ -173,3 +173,13 @@ def test_readme_missed_waypoint_mode_is_found_unaided(tmp_path, capsys):
     for r in report["runs"]:
         if r["falsified"]:
             assert_missed_waypoint(r["best"]["case"])
+
+
+def test_an_inline_formula_is_the_requirement_and_the_written_case_states_it(tmp_path, capsys):
+    f = write(tmp_path, requirement="always (path_distance <= 20)", budget=2, optimizer="random")
+    assert main(["falsify", str(f), "--out", str(tmp_path / "o"), "--json", "-"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["requirement"]["criterion"] == "stl.requirement" and not report["falsified"]
+    case = load_case(report["best"]["case"])
+    assert dict(case.expect.stl) == {"requirement": "always (path_distance <= 20)"}
+    assert case.expect.goal_reached is None  # the requirement alone

@@ -84,9 +84,15 @@ class Objective:
         )
 
     def robustness(self, scenario: Scenario) -> float:
+        from harness.campaign import batch
         from harness.sim.runner import run_case
 
-        result = run_case(scenario.case, self.problem.fidelity, self.problem.controller)
+        p, case = self.problem, scenario.case
+        if p.controller == "python" and batch.supports(case, p.fidelity):
+            # The campaigns' batch engine (the C core), equal to the scalar run at every step.
+            (result,) = batch.run_batch([case])
+        else:
+            result = run_case(case, p.fidelity, p.controller)
         for c in result.criteria:
             if c.name == self.problem.requirement.criterion:
                 return float(c.margin)
