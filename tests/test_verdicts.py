@@ -137,6 +137,10 @@ def test_each_seed_of_a_population_is_the_run_plant_seed_gives(path):
     assert [seed for seed, _ in population.population] == list(range(8))
     outcomes = {r.metrics.goal_reached for _, r in population.population}
     assert outcomes == {True, False}  # a coin toss, as measured: both sides occur
+    for _, r in population.population:
+        # Condition (32) on the heading the controller saw decides the boundary, seed by seed.
+        second = r.metrics.segments[1]
+        assert (second.heading_margin_deg > 0) == (second.direction == "forward") == (second.predicted_direction == "forward")
     for seed in (0, 1):
         single = run_case(with_seed(case, seed), "mujoco-field")
         member = population.population[seed][1]

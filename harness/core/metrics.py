@@ -99,6 +99,11 @@ class SegmentMetrics:
     closest_approach: float | None = None
     #: s: when it came closest.
     closest_at: float | None = None
+    #: m: where (x, y) it came closest, as the controller saw it.
+    closest_point: tuple[float, float] | None = None
+    #: deg: 90 minus the heading error when the segment became active: condition (32)'s
+    #: margin (positive: predicts forward); None if never active.
+    heading_margin_deg: float | None = None
     #: m, >= 0: how far the run was from another direction (see `evaluate`).
     direction_margin: float = 0.0
     switch_radius: float | None = None
@@ -117,6 +122,8 @@ class SegmentMetrics:
             "closest_approach": self.closest_approach,
             "closest_approach_radii": radii,
             "closest_at": self.closest_at,
+            "closest_point": None if self.closest_point is None else list(self.closest_point),
+            "heading_margin_deg": self.heading_margin_deg,
             "direction_margin": self.direction_margin,
         }
 
@@ -254,23 +261,28 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
         i = seg.index
         turn = None if i == 0 else math.degrees(turn_angle(segments[i - 1], seg))
         idx = np.flatnonzero(active == i)
-        closest = closest_at = None
+        closest = closest_at = kc = None
+        heading_margin = None
         if idx.size:
             max_dev = float(np.max(np.abs(seg.vx * traj.x[idx] + seg.vy * traj.y[idx] + seg.d)))
             k0 = int(idx[0])
-            predicted = predict_direction(float(traj.theta[k0]), seg)
+            # Judged on the heading the controller saw: it is the one the law acts on (on
+            # mujoco-field the estimate's sign decides a 90 deg corner, the true heading's does not).
+            predicted = predict_direction(float(sth[k0]), seg)
+            heading_margin = 90.0 - abs(math.degrees(wrap_angle(float(sth[k0]) - seg.heading)))
             activated_at = round(float(traj.t[k0]), 9)  # t = k * period: drop the last-bit noise
             ex, ey = seg.end
             gap = np.hypot(sx[idx] - ex, sy[idx] - ey)
             j = int(np.argmin(gap))
-            closest, closest_at = float(gap[j]), round(float(traj.t[idx[j]]), 9)
+            kc = int(idx[j])
+            closest, closest_at = float(gap[j]), round(float(traj.t[kc]), 9)
         else:
             max_dev = None
             activated_at = None
             # Never driven: the prediction for a robot settled on the previous segment.
             predicted = "forward" if turn is None or abs(turn) < 90.0 else "reversed"
             if i == 0:
-                predicted = predict_direction(float(traj.theta[0]), seg)
+                predicted = predict_direction(float(sth[0]), seg)
         if i < entered:
             # Left through its end waypoint's switch circle: the step where the switch happened.
             k = traj.goal_step if (goal and i == last_active) else int(np.argmax(active > i))
@@ -278,6 +290,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
             at_switch = float(math.hypot(sx[k] - seg.end[0], sy[k] - seg.end[1]))
             if closest is None or at_switch <= closest:
+                kc = k
                 closest, closest_at = at_switch, round(float(traj.t[k]), 9)
         elif i > last_active:
             direction = "not_reached"
@@ -311,6 +324,8 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
                 activated_at,
                 closest_approach=closest,
                 closest_at=closest_at,
+                closest_point=None if kc is None else (float(sx[kc]), float(sy[kc])),
+                heading_margin_deg=heading_margin,
                 direction_margin=float(margin),
                 switch_radius=r,
             )

@@ -84,6 +84,7 @@ class RunResult:
                     "goal_reached": r.metrics.goal_reached,
                     "directions": [s.direction for s in r.metrics.segments],
                     "max_path_distance": r.metrics.max_path_distance,
+                    "segments": [s.as_dict() for s in r.metrics.segments],
                     "criteria": [c.as_dict() for c in r.criteria],
                 }
                 for seed, r in self.population
