@@ -37,8 +37,6 @@ COLUMNS = (
     "margins",
     "error",
 )
-#: The seed mujoco-field draws its noise from when the case sets none (harness.plants.mujoco).
-DEFAULT_FIELD_SEED = 0
 
 
 def outcome_of(directions: Sequence[str], goal_reached: bool) -> tuple[str, int | None, str | None]:
@@ -79,12 +77,19 @@ def run_row(
         "directions": " ".join(directions),
         # condition (32) per segment: at the start (segment 0), then at each corner
         "predicted": " ".join(s["predicted_direction"] for s in run["segments"]),
-        "seed": int(plant.get("seed", DEFAULT_FIELD_SEED)) if level == "mujoco-field" else None,
+        "seed": _field_seed(plant) if level == "mujoco-field" else None,
         "min_margin": min(margins.values()) if margins else None,
         "margins": margins,
     }
     row.update({k: v for k, v in run.items() if k not in row})
     return row
+
+
+def _field_seed(plant: Mapping[str, Any]) -> int:
+    """The seed of mujoco-field's noise in a run of a case with `plant` overrides."""
+    from harness.plants.mujoco import DEFAULT_SEED
+
+    return int(plant.get("seed", DEFAULT_SEED))
 
 
 def error_row(index: int, params: Mapping[str, Any], level: str, controller: str, error: str) -> dict[str, Any]:
