@@ -192,3 +192,43 @@ def test_ensure_fmu_builds_once_and_rebuilds_when_stale(fmu_dir, built):
     assert ensure_fmu(2) == path and path.stat().st_mtime_ns == mtime  # cached
     with pytest.raises(BackendError):
         ensure_fmu(5)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("model", ["TFLController", "Unicycle"])
+def test_every_output_and_initial_unknown_declares_its_dependencies(model, version):
+    """Without them a tool assumes each output depends on every input: OMSimulator then finds a
+    spurious algebraic loop in the SSP. After a step nothing feeds through; in initialization
+    the controller's outputs follow its inputs and parameters, the plant's its initial pose."""
+    import xml.etree.ElementTree as ET
+
+    from harness.fmu.model import get_model, model_description
+
+    spec = get_model(model)
+    root = ET.fromstring(model_description(spec, version))
+    structure = root.find("ModelStructure")
+    if version == 2:
+        variables = root.find("ModelVariables").findall("ScalarVariable")
+        by_key = {str(i): v.get("name") for i, v in enumerate(variables, start=1)}
+        causality = {v.get("name"): v.get("causality") for v in variables}
+        outputs = structure.find("Outputs").findall("Unknown")
+        initial = structure.find("InitialUnknowns").findall("Unknown")
+        key = "index"
+    else:
+        by_key = {v.get("valueReference"): v.get("name") for v in root.find("ModelVariables")}
+        causality = {v.get("name"): v.get("causality") for v in root.find("ModelVariables")}
+        outputs = structure.findall("Output")
+        initial = structure.findall("InitialUnknown")
+        key = "valueReference"
+    declared_outputs = sorted(by_key[u.get(key)] for u in outputs)
+    assert declared_outputs == sorted(n for n, c in causality.items() if c == "output")
+    assert sorted(by_key[u.get(key)] for u in initial) == declared_outputs
+    for u in outputs:
+        assert u.get("dependencies") == ""
+    for u in initial:
+        deps = [by_key[d] for d in u.get("dependencies").split()]
+        assert deps and all(causality[d] in ("input", "parameter") for d in deps)
+        if model == "Unicycle":
+            assert deps == [by_key[u.get(key)] + "0"]  # x from x0, ...
+        else:
+            assert {"x", "y", "theta", "k1", "n_waypoints"} <= {d.split("[")[0] for d in deps}

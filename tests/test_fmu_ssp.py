@@ -45,6 +45,18 @@ def test_ssd_validates_against_the_ssp_schema(fmu_dir, tmp_path):
     assert len(ssd.system.connections) == 5
 
 
+def test_ssd_carries_the_step_size_where_omsimulator_reads_it():
+    import xml.etree.ElementTree as ET
+
+    from harness.fmu.ssp import OMS_NAMESPACE, system_structure
+
+    case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
+    root = ET.fromstring(system_structure(case))
+    ssd = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+    master = root.find(f"{ssd}System/{ssd}Annotations/*/{{{OMS_NAMESPACE}}}Annotations/*/{{{OMS_NAMESPACE}}}FixedStepMaster")
+    assert master is not None and float(master.get("stepSize")) == case.controller.period == 0.01
+
+
 @pytest.mark.parametrize("version", [2, 3])
 def test_plant_fmu_equals_the_python_unicycle_bit_for_bit(version, fmu_dir):
     from fmpy import extract, read_model_description

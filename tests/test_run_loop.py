@@ -182,3 +182,27 @@ def test_run_trajectory_refuses_another_suffix(tmp_path, capsys):
 
     assert main(["run", str(CASES / "turn_030_left.yaml"), "--trajectory", str(tmp_path / "t.txt")]) == 2
     assert "expected a file ending in .csv or .parquet" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
+def test_fmu_time_is_counted_in_steps_not_accumulated(backend, fmu_dir):
+    """After k steps of h from 0 the FMU says k * h exactly; adding h k times would drift."""
+
+    class Clock(Observer):
+        def start(self, plant, controller):
+            self.controller, self.times = controller, []
+
+        def step(self, k, pose, measured, command):
+            self.times.append(self.controller.fmu_time())
+
+    case = load_case(CASES / "paper_fig56_simulation_obtuse.yaml")  # 8000 steps of 0.01 s
+    clock = Clock()
+    run_case(case, "kinematic", backend, observers=[clock], fmu_directory=fmu_dir)
+    h = case.controller.period
+    counted = [(k + 1) * h for k in range(len(clock.times))]
+    assert clock.times == counted
+    summed, t = [], 0.0
+    for _ in counted:
+        t += h
+        summed.append(t)
+    assert summed != counted  # the test tells the two apart

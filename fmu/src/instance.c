@@ -115,6 +115,9 @@ void instance_reset(ModelInstance *comp) {
     comp->s.state = Instantiated;
     comp->s.startTime = 0.0;
     comp->s.time = 0.0;
+    comp->s.stepStart = 0.0;
+    comp->s.stepSize = 0.0;
+    comp->s.steps = 0;
     model_defaults(&comp->s.data);
 }
 
@@ -145,7 +148,15 @@ Status instance_do_step(ModelInstance *comp, const char *function, double t, dou
         return Error;
     }
     status = model_do_step(comp, h);
-    if (status <= Warning) comp->s.time = t + h;
+    if (status <= Warning) {
+        if (comp->s.steps == 0 || h != comp->s.stepSize) { /* the first step, or a new step size */
+            comp->s.stepStart = comp->s.time;
+            comp->s.stepSize = h;
+            comp->s.steps = 0;
+        }
+        comp->s.steps++;
+        comp->s.time = comp->s.stepStart + (double)comp->s.steps * h;
+    }
     return status;
 }
 

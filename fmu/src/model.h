@@ -38,6 +38,11 @@ typedef struct {
     ModelState state;
     double startTime;
     double time;
+    /* time = stepStart + steps * stepSize, counted in steps as the Reference FMUs do (never
+     * accumulated: 5000 steps of 1 ms end at 5.0 s); a step of another size restarts the count. */
+    double stepStart;
+    double stepSize;
+    unsigned long long steps;
     ModelData data;
 } InstanceState;
 
@@ -83,8 +88,8 @@ FMU_INTERNAL int instance_set_debug_logging(ModelInstance *comp, const char *fun
 /* Reset: back to state Instantiated at time 0 with the model's defaults. */
 FMU_INTERNAL void instance_reset(ModelInstance *comp);
 /* DoStep from t by h: Error (logged) unless h is finite and > 0 and t is the instance's
- * time (within 1e-9 relative); else the model's step, the time advanced to t + h when that
- * returns OK or Warning. The wrapper moves the instance to the error state on Error. */
+ * time (within 1e-9 relative); else the model's step, the time advanced by one step of h
+ * (stepStart + steps * h) when that returns OK or Warning. The wrapper moves the instance to the error state on Error. */
 FMU_INTERNAL Status instance_do_step(ModelInstance *comp, const char *function, double t, double h);
 /* Instantiate: `logger` (on the caller's stack) carries the importer's logger for the
  * messages logged before the instance exists. instance_prepare fills it in and returns 1

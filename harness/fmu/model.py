@@ -61,6 +61,16 @@ class Model:
     step_size: float
     stop_time: float
     units: tuple[str, ...] = field(default=("m", "rad", "m/s", "rad/s", "s", "1/s", "1/s2"))
+    #: Per output, the variables its initial value is computed from (None: every input and
+    #: parameter). The outputs after a step depend on no input (no direct feedthrough).
+    initial_dependencies: tuple[tuple[str, tuple[str, ...]], ...] | None = None
+
+    def initial_knowns(self, output: str) -> list[Variable]:
+        """The inputs and parameters the initial value of `output` depends on, in table order."""
+        named = dict(self.initial_dependencies or ())
+        if output in named:
+            return [v for v in self.variables if v.name in named[output]]
+        return [v for v in self.variables if v.causality in ("input", "parameter")]
 
     @property
     def directory(self) -> Path:
@@ -237,6 +247,7 @@ def _unicycle() -> Model:
     P = dict(causality="parameter", variability="fixed", initial="exact")
     return Model(
         identifier="Unicycle",
+        initial_dependencies=(("x", ("x0",)), ("y", ("y0",)), ("theta", ("theta0",))),
         description=(
             "Kinematic unicycle, eq. (1) of Cardoso et al. (2021), integrated exactly over each "
             "communication step with (v, omega) held."
@@ -374,7 +385,13 @@ def model_description_2(model: Model) -> str:
         lines.append(f'      <Unknown index="{index_of[v.name]}" dependencies=""/>')
     lines += ["    </Outputs>", "    <InitialUnknowns>"]
     for v in outputs:
-        lines.append(f'      <Unknown index="{index_of[v.name]}"/>')
+        # In initialization mode the outputs follow the inputs and parameters (see model.c).
+        knowns = [
+            index_of[k.name] if k.size is None else index_of[f"{k.name}[{i + 1}]"]
+            for k in model.initial_knowns(v.name)
+            for i in range(k.size or 1)
+        ]
+        lines.append(f'      <Unknown index="{index_of[v.name]}" dependencies="{" ".join(map(str, sorted(knowns)))}"/>')
     lines += ["    </InitialUnknowns>", "  </ModelStructure>", "</fmiModelDescription>", ""]
     return "\n".join(lines)
 
@@ -428,7 +445,8 @@ def model_description_3(model: Model) -> str:
     for v in outputs:
         lines.append(f'    <Output valueReference="{v.vr}" dependencies=""/>')
     for v in outputs:
-        lines.append(f'    <InitialUnknown valueReference="{v.vr}"/>')
+        knowns = " ".join(str(k.vr) for k in model.initial_knowns(v.name))
+        lines.append(f'    <InitialUnknown valueReference="{v.vr}" dependencies="{knowns}"/>')
     lines += ["  </ModelStructure>", "</fmiModelDescription>", ""]
     return "\n".join(lines)
 

@@ -30,6 +30,8 @@ if TYPE_CHECKING:
     from harness.cases.loader import Case
 
 CONTROLLER, PLANT = "ctrl", "plant"
+#: OMSimulator's annotation namespace (its fixed-step master's step size).
+OMS_NAMESPACE = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
 #: (start element, connector, end element, connector): the loop of the SSP.
 CONNECTIONS = (
     (CONTROLLER, "v", PLANT, "v"),
@@ -91,6 +93,7 @@ def system_structure(case: Case) -> str:
         '<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
         '  xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"',
         '  xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"',
+        f'  xmlns:oms="{OMS_NAMESPACE}"',
         f'  version="1.0" name={quoteattr(case.name)} generationTool="tfl-harness">',
         '  <ssd:System name="loop" description="TFL controller FMU driving the kinematic unicycle FMU">',
         "    <ssd:Elements>",
@@ -123,6 +126,16 @@ def system_structure(case: Case) -> str:
         lines.append(f'      <ssd:Connection startElement="{a}" startConnector="{ac}" endElement="{b}" endConnector="{bc}"/>')
     lines += [
         "    </ssd:Connections>",
+        # SSP 1.0 has no step size; OMSimulator reads its fixed-step master's from this annotation.
+        "    <ssd:Annotations>",
+        '      <ssc:Annotation type="org.openmodelica">',
+        "        <oms:Annotations>",
+        "          <oms:SimulationInformation>",
+        f'            <oms:FixedStepMaster description="oms-ma" stepSize="{case.controller.period!r}"/>',
+        "          </oms:SimulationInformation>",
+        "        </oms:Annotations>",
+        "      </ssc:Annotation>",
+        "    </ssd:Annotations>",
         "  </ssd:System>",
         f'  <ssd:DefaultExperiment startTime="0" stopTime="{case.duration!r}"/>',
         "</ssd:SystemStructureDescription>",
