@@ -232,6 +232,13 @@ static int instance_state_valid(ModelInstance *comp, const char *function, const
                  s->startTime);
         return 0;
     }
+    /* The step count: time = stepStart + steps * stepSize, from a start within [startTime, time]. */
+    if (s->steps > 0 && (!finite_number(s->stepStart) || !(s->stepSize > 0.0) || !finite_number(s->stepSize) ||
+                         s->stepStart < s->startTime || s->stepStart + (double)s->steps * s->stepSize != s->time)) {
+        logError(comp, "%s: the FMU state's step count (%llu steps of %g from %g) does not give its time %g", function,
+                 s->steps, s->stepSize, s->stepStart, s->time);
+        return 0;
+    }
     return model_state_valid(comp, function, s);
 }
 
