@@ -28,11 +28,13 @@ class CaseError(HarnessError):
 class SimulationDiverged(HarnessError):
     """A plant's simulation blew up (NaN, solver warnings, the robot flipped over)."""
 
-    def __init__(self, case: str, time: float, reason: str) -> None:
+    def __init__(self, case: str, time: float, reason: str, source: str | None = None) -> None:
         self.case = case
         self.time = time
         self.reason = reason
-        super().__init__(f"case {case!r} diverged at t = {time:.4f} s: {reason}")
+        self.source = None if source is None else one_line(str(source))
+        where = f"{self.source}: " if self.source and self.source != "<memory>" else ""
+        super().__init__(f"{where}case {case!r} diverged at t = {time:.4f} s: {reason}")
 
 
 class BackendError(HarnessError):

@@ -370,6 +370,17 @@ def test_real_work_is_capped_per_level_at_load(tmp_path, capsys, fidelity, perio
     assert_bad_input(capsys, f, "duration", words)
 
 
+def test_the_cap_counts_every_seed_of_a_population(tmp_path, capsys):
+    data = with_value(["duration"], 100)
+    data.update(fidelity=["mujoco-field"], plant={"seeds": 64}, expect={"goal_reached": True})
+    f = tmp_path / "seeds.yaml"
+    f.write_text(yaml.safe_dump(data))
+    assert_bad_input(capsys, f, "duration", "64 seeds x 100")  # 64 x 100 000 steps
+    data["plant"]["seeds"] = 40  # 4 000 000: within the cap
+    f.write_text(yaml.safe_dump(data))
+    assert load_case(f).plant["seeds"] == 40
+
+
 def test_the_cap_also_holds_for_a_level_given_on_the_command_line(tmp_path, capsys):
     data = with_value(["duration"], 6000)
     data["controller"]["period"] = 0.01

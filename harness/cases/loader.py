@@ -270,7 +270,7 @@ def check_expectation(expect: Expectation, where: str, source: str, n_segments: 
 def check_level(case: Case, fidelity: str) -> None:
     """CaseError unless `case` makes a meaningful run of bounded work on level `fidelity`:
     at least one control step, at most MAX_CONTROL_STEPS of them and (MuJoCo levels) at most
-    MAX_PHYSICS_STEPS physics steps, times that are whole multiples of the physics step, and
+    MAX_PHYSICS_STEPS physics steps over all its runs (plant.seeds), times that are whole multiples of the physics step, and
     (mujoco-field) a latency that some command outlives."""
     source = case.source
     period = control_period(fidelity, case.controller.period)
@@ -289,12 +289,14 @@ def check_level(case: Case, fidelity: str) -> None:
         )
     if fidelity not in MUJOCO_LEVELS:
         return
-    n_physics = case.duration / PHYSICS_STEP
+    runs = int(case.plant.get("seeds", 1)) if fidelity == "mujoco-field" else 1  # a population: one run per seed
+    n_physics = runs * case.duration / PHYSICS_STEP
     if n_physics > MAX_PHYSICS_STEPS:
+        times = f"{runs} seeds x " if runs > 1 else ""
         raise CaseError(
             source,
             "duration",
-            f"{case.duration!r} s is {n_physics:.3g} physics steps of {PHYSICS_STEP:g} s on {fidelity}; "
+            f"{times}{case.duration!r} s is {n_physics:.3g} physics steps of {PHYSICS_STEP:g} s on {fidelity}; "
             f"at most {MAX_PHYSICS_STEPS:,}",
         )
     if fidelity != "mujoco-field":

@@ -38,8 +38,11 @@ class KinematicPlant:
 
     estimates_pose = False
 
-    def __init__(self, x0: float, y0: float, theta0: float, control_period: float, case_name: str = "<case>") -> None:
+    def __init__(
+        self, x0: float, y0: float, theta0: float, control_period: float, case_name: str = "<case>", source: str | None = None
+    ) -> None:
         self.case_name = case_name
+        self.source = source
         self.initial = (x0, y0, theta0)
         self.control_period = control_period
         self.reset()
@@ -65,7 +68,7 @@ class KinematicPlant:
         return pose
 
     def _diverged(self, reason: str) -> None:
-        raise SimulationDiverged(self.case_name, self.steps * self.control_period, reason)
+        raise SimulationDiverged(self.case_name, self.steps * self.control_period, reason, self.source)
 
     def close(self) -> None:
         pass
@@ -73,4 +76,4 @@ class KinematicPlant:
 
 def make_plant(case: Case, fidelity: str = "kinematic") -> KinematicPlant:
     s = case.initial_state
-    return KinematicPlant(s.x, s.y, s.heading, case.controller.period, case.name)
+    return KinematicPlant(s.x, s.y, s.heading, case.controller.period, case.name, case.source)

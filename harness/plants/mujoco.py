@@ -138,6 +138,7 @@ class MujocoPlant:
         self.level = params.level
         self.estimates_pose = params.field  # odometry and gyro; the other levels see the true pose
         self.case_name = case_name
+        self.source = source
         self.initial = tuple(float(v) for v in initial)
         self.timestep = float(model.opt.timestep)
         field = "controller.period" if not params.field else None
@@ -173,7 +174,7 @@ class MujocoPlant:
         mujoco.mj_resetData(m, d)
         mujoco.mj_step(m, d, round(_SETTLE_TIME / self.timestep))
         if self._warnings.any() or not np.isfinite(d.qpos).all():
-            raise SimulationDiverged(self.case_name, 0.0, "the robot does not come to rest on its wheels")
+            raise SimulationDiverged(self.case_name, 0.0, "the robot does not come to rest on its wheels", self.source)
         return self._base_qpos.copy()
 
     def reset(self) -> tuple[float, float, float]:
@@ -285,7 +286,7 @@ class MujocoPlant:
             reason = "MuJoCo warning " + ", ".join(raised) if raised else "MuJoCo warning"
             if MUJOCO_WARNINGS:
                 reason += f": {MUJOCO_WARNINGS[-1]}"
-        raise SimulationDiverged(self.case_name, self.time, reason)
+        raise SimulationDiverged(self.case_name, self.time, reason, self.source)
 
     def close(self) -> None:
         pass

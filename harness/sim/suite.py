@@ -96,7 +96,8 @@ def run_job(case: Case, level: str, backend: str = "python", fmu_directory: Path
     try:
         result = run_case(case, level, backend, fmu_directory=fmu_directory)
     except HarnessError as exc:
-        message = str(exc) if isinstance(exc, CaseError) else f"{case.source}: {exc}"
+        named = isinstance(exc, CaseError) or str(exc).startswith(f"{case.source}: ")
+        message = str(exc) if named else f"{case.source}: {exc}"
         return {
             "scenario": case.name,
             "source": case.source,
