@@ -80,6 +80,13 @@ def test_bad_campaign_exits_2_with_one_line(tmp_path, capsys):
     assert err.count("\n") == 0 and "small.yaml: sample:" in err
 
 
+def test_a_campaign_whose_every_scenario_is_refused_exits_2(tmp_path, capsys):
+    path = write_campaign(tmp_path, axes={"controller.spede": {"values": [0.1, 0.2]}})
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "every scenario was refused" in err and "controller.spede: unknown key" in err
+
+
 def test_sweep_rows_outcomes_and_summary(tmp_path):
     campaign = load_campaign(
         write_campaign(

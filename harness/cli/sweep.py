@@ -63,8 +63,11 @@ def cmd_sweep(args) -> int:
             on_row=lambda row: progress.advance(task),
             on_plan=on_plan,
         )
-    screen.print(result.summary_text, end="")
     errors = [r for r in result.rows if r.get("error")]
+    if result.rows and len(errors) == len(result.rows):
+        # nothing ran: the campaign itself is wrong (an axis name mistyped, a value out of range)
+        raise CaseError(campaign.source, None, f"every scenario was refused; the first: {errors[0]['error']}")
+    screen.print(result.summary_text, end="")
     if errors:
         screen.print(f"{len(errors)} runs with an error, the first: {errors[0]['error']}")
     screen.print(f"{len(result.rows)} rows; written to {out}/: {', '.join(p.name for p in result.files)}")
