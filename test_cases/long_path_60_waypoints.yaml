@@ -79,4 +79,8 @@ expect:
   # r sin(turn) bound of a single corner does not apply. Measured 0.0529 (kinematic), 0.0519-0.0531
   # (MuJoCo levels); the bound is that plus 5 mm.
   max_deviation: 0.058
+  # Every circle entered, but waypoint 8 only just: r - |xi1| at its switch is 0.45 mm on
+  # kinematic, 0.28 mm on mujoco-ideal, 0.86 mm on mujoco, 3.4 mm on mujoco-field (the margin
+  # of direction[7]). The case lies on the frontier of "Condition (32) is not enough": 0.25 m legs
+  # at 0.3 m/s; a little faster and it would miss.
   waypoints: all

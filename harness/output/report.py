@@ -78,14 +78,13 @@ def seeds_table(result) -> Table:
     for col in ("seed", "result", "goal", "directions", "path distance (m)", "tightest criterion (margin)"):
         table.add_column(col)
     for seed, r in result.population:
-        tight = min(r.criteria, key=lambda c: c.margin, default=None)
         table.add_row(
             str(seed),
             "pass" if r.passed else "FAIL",
             fmt(r.metrics.goal_reached),
             run_lengths([s.direction for s in r.metrics.segments]),
             fmt(r.metrics.max_path_distance),
-            "-" if tight is None else f"{tight.name} ({fmt(tight.margin)})",
+            tightest([c.as_dict() for c in r.criteria]),
         )
     return table
 
@@ -137,6 +136,14 @@ def run_lengths(words: Sequence[str]) -> str:
     return ", ".join(w if n == 1 else f"{w} x{n}" for w, n in groups)
 
 
+def tightest(criteria: Sequence[dict[str, Any]]) -> str:
+    """'name (margin)' of the criterion with the smallest margin: the one nearest to flipping."""
+    if not criteria:
+        return "-"
+    c = min(criteria, key=lambda c: c["margin"])
+    return f"{c['name']} ({fmt(c['margin'])})"
+
+
 def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table:
     table = Table(title=title)
     for col in (
@@ -148,6 +155,7 @@ def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table
         "time to goal (s)",
         "max dev (m)",
         "directions",
+        "min margin",
         "failed criteria",
     ):
         table.add_column(col, no_wrap=col in ("case", "fidelity"))
@@ -161,6 +169,7 @@ def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table
             fmt(r.get("time_to_goal")),
             fmt(r.get("max_deviation")),
             run_lengths([s["direction"] for s in r.get("segments", [])]),
+            fmt(min((c["margin"] for c in r.get("criteria", [])), default=None)),
             r.get("failed", ""),
         )
     return table
