@@ -82,5 +82,5 @@ expect:
   # Every circle entered, but waypoint 8 only just: r - |xi1| at its switch is 0.45 mm on
   # kinematic, 0.28 mm on mujoco-ideal, 0.86 mm on mujoco, 3.4 mm on mujoco-field (the margin
   # of direction[7]). The case lies on the frontier of "Condition (32) is not enough": 0.25 m legs
-  # at 0.3 m/s; a little faster and it would miss.
+  # at 0.3 m/s; at 0.32 m/s (kinematic, measured) it misses waypoint 7 and stops there.
   waypoints: all
