@@ -19,6 +19,7 @@ import textwrap
 import pytest
 
 from harness.fmu.build import ensure_fmu
+from harness.fmu.fuzz import open_slave
 
 #: RSS may move by a page or a few between two readings; a leak of one FMU state per cycle
 #: (about 6 KB) over the 9000 measured cycles would be 50 MB.
@@ -68,30 +69,9 @@ class Slave:
         self.unzipdir = extract(str(ensure_fmu(version)))
         md = read_model_description(self.unzipdir)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        kwargs = dict(guid=md.guid, unzipDirectory=self.unzipdir, modelIdentifier="TFLController", instanceName="t")
         self.log: list[str] = []
-        if version == 2:
-            from fmpy import calloc, free
-            from fmpy.fmi2 import (
-                FMU2Slave,
-                fmi2CallbackAllocateMemoryTYPE,
-                fmi2CallbackFreeMemoryTYPE,
-                fmi2CallbackFunctions,
-                fmi2CallbackLoggerTYPE,
-            )
-
-            self.s = FMU2Slave(**kwargs)
-            cb = fmi2CallbackFunctions()
-            cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: self.log.append(msg.decode()))
-            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-            self.cb = cb
-            self.s.instantiate(callbacks=cb)
-        else:
-            from fmpy.fmi3 import FMU3Slave
-
-            self.s = FMU3Slave(**kwargs)
-            self.s.instantiate(logMessage=lambda env, status, cat, msg: self.log.append(msg.decode()))
+        self.s = open_slave(version, self.unzipdir, md, lambda message: self.log.append(message.decode()))
+        self.s.instantiate_again()
 
     def set_real(self, names_values: dict) -> None:
         setter = self.s.setReal if self.version == 2 else self.s.setFloat64
