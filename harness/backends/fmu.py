@@ -1,7 +1,9 @@
 """The FMU back-ends: the controller as an FMI 2.0 or FMI 3.0 co-simulation FMU, via fmpy.
 
-The FMU is found at `$TFL_HARNESS_FMU_DIR/fmi<v>/TFLController.fmu` (default
-`<repo>/build/fmu`) and built there when missing (`harness.fmu.build.ensure_fmu`).
+The FMU is found at `<dir>/fmi<v>/TFLController.fmu`, `<dir>` the folder passed in
+(`fmu_directory`), else `$TFL_HARNESS_FMU_DIR`, else `<repo>/build/fmu` in a checkout or the
+user's cache for a wheel, and built there when missing (`harness.fmu.build.ensure_fmu`).
+The communication step is the run loop's period, passed in (`period`).
 Set-up goes through fmpy's FMU2Slave / FMU3Slave; each control step is three-to-five bare
 calls into the FMU's functions (set the pose, doStep, get the command) with ctypes
 arrays prepared once, so the FMU-in-the-loop run costs little more than the Python one.

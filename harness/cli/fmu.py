@@ -112,7 +112,8 @@ def add_fmu_commands(sub) -> None:
     build.add_argument(
         "--out",
         metavar="DIR",
-        help="output folder (default: $TFL_HARNESS_FMU_DIR or build/fmu); "
+        help="output folder (default: $TFL_HARNESS_FMU_DIR, else build/fmu in a checkout, "
+        "~/.cache/tfl-harness/<version>/fmu for an installed wheel); "
         "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu",
     )
     build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
@@ -120,13 +121,13 @@ def add_fmu_commands(sub) -> None:
 
     ssp = fsub.add_parser("ssp", help="write an SSP connecting the controller FMU and the unicycle FMU for a case")
     ssp.add_argument("file", help="a test-case YAML file")
-    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: build/fmu/ssp/<case>.ssp)")
+    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>.ssp)")
     ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
     ssp.set_defaults(func=cmd_fmu_ssp)
 
     cc = fsub.add_parser("crosscheck", help="export a case as FMI Cross-Check style files (_in.csv, _ref.csv, _ref.opt)")
     cc.add_argument("file", help="a test-case YAML file")
-    cc.add_argument("--out", metavar="DIR", help="output folder (default: build/fmu/cross-check/<case>)")
+    cc.add_argument("--out", metavar="DIR", help="output folder (default: <FMU folder>/cross-check/<case>)")
     cc.set_defaults(func=cmd_fmu_crosscheck)
 
     b2b = fsub.add_parser("b2b", help="back-to-back: every case's FMU trajectory against the Python controller's")
