@@ -27,6 +27,8 @@ from harness.errors import CaseError
 from harness.paths import data_path
 from harness.plants import DEFAULT_LATENCY, MUJOCO_LEVELS, PHYSICS_STEP, control_period, steps_in
 
+#: The corner strategy's keys under `controller:` (ControllerParams fields of the same names).
+CORNER_KEYS = ("corner", "rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
 DIRECTIONS = (*metrics.DIRECTIONS, "any")
 #: A run records every control step; beyond this many it would take minutes and gigabytes.
 MAX_CONTROL_STEPS = 1_000_000
@@ -163,6 +165,8 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
         return where, f"must be of type {expected}, got {type(error.instance).__name__} {show(error.instance)}"
     if v == "exclusiveMinimum":
         return where, f"must be > {error.validator_value:g}, got {show(error.instance)}"
+    if v == "exclusiveMaximum":
+        return where, f"must be < {error.validator_value:g}, got {show(error.instance)}"
     if v == "minimum":
         return where, f"must be >= {error.validator_value:g}, got {show(error.instance)}"
     if v == "maximum":
@@ -407,9 +411,12 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             switch_radius=float(ctrl["switch_radius"]),
             period=float(ctrl.get("period", 0.01)),
             omega_max=None if omega_max is None else float(omega_max),
+            **{k: ctrl[k] if k == "corner" else float(ctrl[k]) for k in CORNER_KEYS if k in ctrl},
         )
     except ValueError as exc:
-        raise CaseError(source, "controller", str(exc)) from None
+        # The message starts with the field's name (ControllerParams' checks).
+        name = str(exc).split(" ", 1)[0]
+        raise CaseError(source, f"controller.{name}" if name in ctrl else "controller", str(exc)) from None
     init = data["initial_state"]
     case = Case(
         name=data["name"],

@@ -5,6 +5,12 @@ tau = (cos theta, sin theta). With e = theta - psi_i this is -(k1 xi1 + k2 sin e
 singular at e = +-90 deg: a denominator below DENOMINATOR_FLOOR in magnitude is replaced by
 +DENOMINATOR_FLOOR (the forward side) so that omega stays finite, then omega is saturated at
 omega_max (None: unsaturated).
+
+Beyond the paper, `ControllerParams.corner` chooses what the supervisor does when the heading
+is far from where the law wants it (at a corner of more than 45 deg, a start heading in U-):
+`none` (the paper: the law alone), `rotate` (stop and turn in place, as Nav2's Regulated Pure
+Pursuit `use_rotate_to_heading` and its Rotation Shim controller do) or `arc` (the same turn
+made while driving on at `speed`). See `corner_control_step`.
 """
 
 from __future__ import annotations
@@ -14,12 +20,16 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from harness.core.geometry import Segment
+from harness.core.geometry import Segment, wrap_angle
 
 #: |V_i^T R tau| below this is replaced by +DENOMINATOR_FLOOR, so omega is never inf or NaN.
 DENOMINATOR_FLOOR = 1e-9
 #: The Kobuki's maximum rotational speed, 180 deg/s.
 KOBUKI_OMEGA_MAX = math.pi
+#: Corner strategies; the index is the code of the FMU parameter `corner` (TFL_CORNER_* in C).
+CORNER_STRATEGIES = ("none", "rotate", "arc")
+#: Degrees to radians, written as the C core writes it (bit-equal constants).
+DEG = math.pi / 180.0
 
 
 class GainWarning(UserWarning):
@@ -36,14 +46,32 @@ class ControllerParams:
     switch_radius: float
     period: float = 0.01
     omega_max: float | None = KOBUKI_OMEGA_MAX
+    #: Corner strategy, one of CORNER_STRATEGIES. The rest is theirs (Nav2's defaults):
+    corner: str = "none"
+    #: Turn when the heading error to the law's rest heading exceeds this at a segment's
+    #: activation, or in U- (Nav2 rotate_to_heading_min_angle 0.785 rad).
+    rotate_above_deg: float = 45.0
+    rotate_speed: float = 1.8  # rad/s (Nav2 rotate_to_heading_angular_vel)
+    rotate_accel: float = 3.2  # rad/s^2 (Nav2 max_angular_accel)
+    #: Hand back to the law below this error (the Rotation Shim's 0.3925 rad hysteresis).
+    rotate_until_deg: float = 22.5
 
     def __post_init__(self) -> None:
-        for name in ("k1", "k2", "speed", "switch_radius", "period"):
+        for name in ("k1", "k2", "speed", "switch_radius", "period", "rotate_speed", "rotate_accel"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         if self.omega_max is not None and not (math.isfinite(self.omega_max) and self.omega_max > 0.0):
             raise ValueError(f"omega_max must be a finite number > 0 or None, got {self.omega_max!r}")
+        if self.corner not in CORNER_STRATEGIES:
+            raise ValueError(f"corner must be one of {', '.join(CORNER_STRATEGIES)}, got {self.corner!r}")
+        if not (0.0 < self.rotate_above_deg < 180.0):
+            raise ValueError(f"rotate_above_deg must be in (0, 180), got {self.rotate_above_deg!r}")
+        if not (0.0 < self.rotate_until_deg < 90.0 and self.rotate_until_deg <= self.rotate_above_deg):
+            raise ValueError(
+                f"rotate_until_deg must be in (0, 90) and at most rotate_above_deg ({self.rotate_above_deg!r}), "
+                f"got {self.rotate_until_deg!r}"
+            )
 
     @property
     def meets_condition_22(self) -> bool:
@@ -126,3 +154,104 @@ def control_step(
         return 0.0, 0.0, active, True, xi1
     omega = tfl_omega(seg, x, y, theta, params.k1, params.k2, params.omega_max)
     return params.speed, omega, active, False, xi1
+
+
+def corner_control_step(
+    segments: Sequence[Segment],
+    params: ControllerParams,
+    active: int,
+    goal_reached: bool,
+    checked: int,
+    turning: bool,
+    last_omega: float,
+    x: float,
+    y: float,
+    theta: float,
+    period: float,
+) -> tuple[float, float, int, bool, float, int, bool]:
+    """One step of the supervisor with a corner strategy (`rotate` or `arc`):
+    (v, omega, active, goal_reached, xi1, checked, turning).
+
+    The state beyond `control_step`'s: `checked`, the last segment whose activation was
+    looked at (-1 before the first step); `turning`, a turn is under way; `last_omega`, the
+    previous command's omega (the acceleration limit starts from it).
+
+    The reference heading is the law's rest heading, where its numerator vanishes:
+    sin e* = -k1 xi1 / k2 (e = heading error to the segment), clipped to within
+    90 deg - rotate_until_deg of the segment's direction. On the line it is the segment's
+    direction; far from it (|xi1| >= k2 / k1) it points at the line as steeply as a turn may
+    end inside U+, so a turn never fights the saturated law's approach at 90 deg.
+    A turn starts when a segment becomes active (the first step, every switch) with the
+    error to e* above rotate_above_deg, or when the law sees the robot in U- (cos e below
+    -DENOMINATOR_FLOOR, where the law itself takes the reverse side) with that error above
+    rotate_above_deg, while the law turns it deeper into U- (its omega, of the sign of
+    k1 xi1 + k2 sin e there, has the sign of sin e): far from the line the saturated law
+    turns a U- heading back toward 90 deg, and a turn would fight it.
+    The turn goes toward e* the short way at up to rotate_speed (and omega_max), omega
+    changing by at most rotate_accel * period a step, and never faster than it can still
+    stop at e*: |omega| <= -a h + sqrt((a h)^2 + 2 a |error|), which leaves an error of at
+    least omega^2 / (2 a) after the step (no overshoot). It ends when the error is below
+    rotate_until_deg; the law resumes in that step. `rotate` stands still while turning
+    (v = 0); `arc` drives on along an arc of radius switch_radius / 2 (v = |omega| r / 2, at
+    most `speed`), so that it ends within switch_radius of where it began.
+    """
+    if not goal_reached:
+        active, goal_reached = supervise(segments, active, x, y, params.switch_radius)
+    seg = segments[active]
+    xi1 = seg.vx * x + seg.vy * y + seg.d
+    if goal_reached:
+        return 0.0, 0.0, active, True, xi1, checked, False
+    c = math.cos(theta)
+    s = math.sin(theta)
+    sin_e = seg.vx * c + seg.vy * s
+    cos_e = seg.vy * c - seg.vx * s
+    e = math.atan2(sin_e, cos_e)
+    q = -(params.k1 * xi1) / params.k2
+    limit = math.pi / 2.0 - params.rotate_until_deg * DEG
+    rest = math.asin(q) if -1.0 < q < 1.0 else (math.pi / 2.0 if q >= 1.0 else -math.pi / 2.0)
+    if rest > limit:
+        rest = limit
+    elif rest < -limit:
+        rest = -limit
+    error = wrap_angle(rest - e)
+    size = abs(error)
+    above = params.rotate_above_deg * DEG
+    if active != checked:
+        checked = active
+        if size > above:
+            turning = True
+    elif not turning and cos_e <= -DENOMINATOR_FLOOR and (params.k1 * xi1 + params.k2 * sin_e) * sin_e > 0.0 and size > above:
+        turning = True
+    if turning and size < params.rotate_until_deg * DEG:
+        turning = False
+    if not turning:
+        omega = tfl_omega(seg, x, y, theta, params.k1, params.k2, params.omega_max)
+        return params.speed, omega, active, False, xi1, checked, False
+    a = params.rotate_accel
+    ah = a * period
+    stop = -ah + math.sqrt(ah * ah + 2.0 * a * size)
+    want = params.rotate_speed
+    if params.omega_max is not None and params.omega_max < want:
+        want = params.omega_max
+    if stop < want:
+        want = stop
+    if error < 0.0:
+        want = -want
+    omega = want
+    if omega > last_omega + ah:
+        omega = last_omega + ah
+    elif omega < last_omega - ah:
+        omega = last_omega - ah
+    # Never faster toward e* than it can still stop there (this wins over the acceleration limit).
+    if error >= 0.0:
+        if omega > stop:
+            omega = stop
+    elif omega < -stop:
+        omega = -stop
+    if params.corner == "rotate":
+        v = 0.0
+    else:  # an arc of radius switch_radius / 2: it ends within switch_radius of where it began
+        v = abs(omega) * (0.5 * params.switch_radius)
+        if v > params.speed:
+            v = params.speed
+    return v, omega, active, False, xi1, checked, True
