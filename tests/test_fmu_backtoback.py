@@ -11,17 +11,20 @@ from pathlib import Path
 import pytest
 
 from harness.cases.loader import case_files, load_case
+from harness.core.controller import CORNER_STRATEGIES
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = case_files(ROOT / "test_cases")
 
 
 @pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("corner", CORNER_STRATEGIES)
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
-def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, version, fmu_dir, record_property):
+def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, corner, version, fmu_dir, record_property):
+    """Every shipped case with each corner strategy (the case's own and the others)."""
     from harness.fmu.check import back_to_back
 
-    result = back_to_back(load_case(path), version)
+    result = back_to_back(load_case(path).with_controller(corner=corner), version)
     record_property("max_position_difference", result.max_position_difference)
     assert result.steps > 1
     assert result.max_position_difference <= 1e-9, result

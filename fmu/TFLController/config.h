@@ -34,6 +34,12 @@ typedef enum {
     vr_switch_radius = 23,
     vr_omega_max = 24,
     vr_n_waypoints = 25,
+    /* corner strategy (beyond the paper) */
+    vr_corner = 26,
+    vr_rotate_above_deg = 27,
+    vr_rotate_speed = 28,
+    vr_rotate_accel = 29,
+    vr_rotate_until_deg = 30,
     /* FMI 2.0: wp_x[i] (i = 1..64) has vr_wp_x + i - 1; FMI 3.0: one array of 64 */
     vr_wp_x = 100,
     vr_wp_y = 200

@@ -13,6 +13,11 @@ void model_defaults(ModelData *m) {
     m->params.speed = 1.0;
     m->params.switch_radius = 0.5;
     m->params.omega_max = 3.141592653589793;
+    m->params.corner = TFL_CORNER_NONE;
+    m->params.rotate_above_deg = 45.0;
+    m->params.rotate_speed = 1.8;
+    m->params.rotate_accel = 3.2;
+    m->params.rotate_until_deg = 22.5;
     m->n_waypoints = 2;
     for (i = 0; i < WP_MAX; i++) {
         m->wp_x[i] = 0.0;
@@ -20,8 +25,7 @@ void model_defaults(ModelData *m) {
     }
     m->wp_x[1] = 10.0; /* default path: (0, 0) to (10, 0) */
     m->path.n_segments = 0;
-    m->supervisor.active = 0;
-    m->supervisor.goal_reached = 0;
+    tfl_supervisor_reset(&m->supervisor);
     m->out.v = 0.0;
     m->out.omega = 0.0;
     m->out.xi1 = 0.0;
@@ -42,7 +46,12 @@ static Status prepare(ModelInstance *comp, TflPath *path) {
     if (code != TFL_OK) {
         double value = code == TFL_BAD_K1 ? m->params.k1 : code == TFL_BAD_K2 ? m->params.k2
                      : code == TFL_BAD_SPEED ? m->params.speed
-                     : code == TFL_BAD_SWITCH_RADIUS ? m->params.switch_radius : m->params.omega_max;
+                     : code == TFL_BAD_SWITCH_RADIUS ? m->params.switch_radius
+                     : code == TFL_BAD_OMEGA_MAX ? m->params.omega_max
+                     : code == TFL_BAD_CORNER ? (double)m->params.corner
+                     : code == TFL_BAD_ROTATE_ABOVE ? m->params.rotate_above_deg
+                     : code == TFL_BAD_ROTATE_SPEED ? m->params.rotate_speed
+                     : code == TFL_BAD_ROTATE_ACCEL ? m->params.rotate_accel : m->params.rotate_until_deg;
         logError(comp, "invalid parameter: %s, got %g", tfl_error_string(code), value);
         return Error;
     }
@@ -66,13 +75,14 @@ static int finite_output(const TflOutput *o) {
     return o->v - o->v == 0.0 && o->omega - o->omega == 0.0 && o->xi1 - o->xi1 == 0.0;
 }
 
-/* One control step from the current inputs; commits the supervisor and outputs only
- * when they are finite (huge inputs can overflow the cross-track error). */
-static Status control(ModelInstance *comp, const TflPath *path, TflSupervisor *sup) {
+/* One control step from the current inputs, h seconds after the previous one; commits the
+ * supervisor and outputs only when they are finite (huge inputs can overflow the
+ * cross-track error). */
+static Status control(ModelInstance *comp, const TflPath *path, TflSupervisor *sup, double h) {
     ModelData *m = &comp->s.data;
     TflSupervisor next = *sup;
     TflOutput out;
-    tfl_control_step(path, &m->params, &next, m->x, m->y, m->theta, &out);
+    tfl_control_step(path, &m->params, &next, m->x, m->y, m->theta, h, &out);
     if (!finite_output(&out)) {
         logError(comp, "the command for the pose (%g, %g, %g) is not finite (v = %g, omega = %g, "
                  "cross_track_error = %g): expected inputs of a sensible size", m->x, m->y, m->theta,
@@ -84,34 +94,44 @@ static Status control(ModelInstance *comp, const TflPath *path, TflSupervisor *s
     return OK;
 }
 
+/* The first step's h for the outputs before any doStep: the default experiment's step. */
+#define INITIAL_STEP 0.01
+
 /* In initialization mode the outputs are those the current inputs and parameters give. */
 static Status refresh_initial(ModelInstance *comp) {
     TflPath path;
-    TflSupervisor sup = {0, 0};
+    TflSupervisor sup;
     Status status;
     if (comp->s.state != InitializationMode) return OK;
     status = prepare(comp, &path);
     if (status != OK) return status;
-    return control(comp, &path, &sup);
+    tfl_supervisor_reset(&sup);
+    return control(comp, &path, &sup, INITIAL_STEP);
 }
 
 Status model_exit_initialization(ModelInstance *comp) {
     ModelData *m = &comp->s.data;
+    TflSupervisor first;
     Status status = prepare(comp, &m->path);
     if (status != OK) return status;
-    m->supervisor.active = 0;
-    m->supervisor.goal_reached = 0;
-    status = control(comp, &m->path, &m->supervisor);
+    tfl_supervisor_reset(&m->supervisor);
+    /* The initial outputs from a copy: the first doStep is the first control step, and a
+     * corner strategy's turn must not be started twice from the same pose. */
+    first = m->supervisor;
+    status = control(comp, &m->path, &first, INITIAL_STEP);
     if (status == OK)
-        logEvent(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g",
+        logEvent(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g, "
+                 "corner = %d (rotate_above_deg = %g, rotate_speed = %g, rotate_accel = %g, rotate_until_deg = %g)",
                  m->n_waypoints, m->params.k1, m->params.k2, m->params.speed, m->params.switch_radius,
-                 m->params.omega_max);
+                 m->params.omega_max, m->params.corner, m->params.rotate_above_deg, m->params.rotate_speed,
+                 m->params.rotate_accel, m->params.rotate_until_deg);
     return status;
 }
 
 Status model_do_step(ModelInstance *comp, double h) {
-    (void)h; /* a sampled controller: one control step per communication step, whatever its size */
-    return control(comp, &comp->s.data.path, &comp->s.data.supervisor);
+    /* a sampled controller: one control step per communication step, whatever its size;
+     * h is the time since the last one (a corner strategy's acceleration limit uses it) */
+    return control(comp, &comp->s.data.path, &comp->s.data.supervisor, h);
 }
 
 static int waypoint_element(ModelInstance *comp, unsigned vr, unsigned base) {
@@ -144,6 +164,10 @@ Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size
     case vr_speed: values[(*index)++] = m->params.speed; return OK;
     case vr_switch_radius: values[(*index)++] = m->params.switch_radius; return OK;
     case vr_omega_max: values[(*index)++] = m->params.omega_max; return OK;
+    case vr_rotate_above_deg: values[(*index)++] = m->params.rotate_above_deg; return OK;
+    case vr_rotate_speed: values[(*index)++] = m->params.rotate_speed; return OK;
+    case vr_rotate_accel: values[(*index)++] = m->params.rotate_accel; return OK;
+    case vr_rotate_until_deg: values[(*index)++] = m->params.rotate_until_deg; return OK;
     default: break;
     }
     if (comp->fmiVersion == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
@@ -204,6 +228,10 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
     case vr_speed: return set_param(comp, "speed", &m->params.speed, value);
     case vr_switch_radius: return set_param(comp, "switch_radius", &m->params.switch_radius, value);
     case vr_omega_max: return set_param(comp, "omega_max", &m->params.omega_max, value);
+    case vr_rotate_above_deg: return set_param(comp, "rotate_above_deg", &m->params.rotate_above_deg, value);
+    case vr_rotate_speed: return set_param(comp, "rotate_speed", &m->params.rotate_speed, value);
+    case vr_rotate_accel: return set_param(comp, "rotate_accel", &m->params.rotate_accel, value);
+    case vr_rotate_until_deg: return set_param(comp, "rotate_until_deg", &m->params.rotate_until_deg, value);
     case vr_time: case vr_v: case vr_omega: case vr_cross_track_error:
         logError(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
         return Error;
@@ -219,6 +247,7 @@ Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nV
     if (*index >= nValues) return unknown(comp, "Integer/Int32 (array full)", vr);
     switch (vr) {
     case vr_n_waypoints: values[(*index)++] = m->n_waypoints; return OK;
+    case vr_corner: values[(*index)++] = m->params.corner; return OK;
     case vr_active_segment: {
         Status status = refresh_initial(comp);
         if (status != OK) return status;
@@ -242,6 +271,14 @@ Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], siz
             return Error;
         }
         m->n_waypoints = value;
+        return OK;
+    case vr_corner:
+        if (!settable_parameter(comp, "corner")) return Error;
+        if (value < 0 || value >= TFL_CORNER_COUNT) {
+            logError(comp, "corner: expected 0 (none), 1 (rotate) or 2 (arc) but got %d", value);
+            return Error;
+        }
+        m->params.corner = value;
         return OK;
     case vr_active_segment:
         logError(comp, "active_segment is an output: it cannot be set");

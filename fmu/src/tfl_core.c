@@ -17,6 +17,11 @@ const char *tfl_error_string(int error) {
     case TFL_BAD_SPEED: return "speed must be a finite number > 0";
     case TFL_BAD_SWITCH_RADIUS: return "switch_radius must be a finite number > 0";
     case TFL_BAD_OMEGA_MAX: return "omega_max must be a finite number >= 0 (0: unsaturated)";
+    case TFL_BAD_CORNER: return "corner must be 0 (none), 1 (rotate) or 2 (arc)";
+    case TFL_BAD_ROTATE_ABOVE: return "rotate_above_deg must be in (0, 180)";
+    case TFL_BAD_ROTATE_SPEED: return "rotate_speed must be a finite number > 0";
+    case TFL_BAD_ROTATE_ACCEL: return "rotate_accel must be a finite number > 0";
+    case TFL_BAD_ROTATE_UNTIL: return "rotate_until_deg must be in (0, 90) and at most rotate_above_deg";
     default: return "unknown error";
     }
 }
@@ -67,6 +72,12 @@ int tfl_params_check(const TflParams *p) {
     if (!positive_finite(p->speed)) return TFL_BAD_SPEED;
     if (!positive_finite(p->switch_radius)) return TFL_BAD_SWITCH_RADIUS;
     if (!(is_finite(p->omega_max) && p->omega_max >= 0.0)) return TFL_BAD_OMEGA_MAX;
+    if (p->corner < 0 || p->corner >= TFL_CORNER_COUNT) return TFL_BAD_CORNER;
+    if (!(p->rotate_above_deg > 0.0 && p->rotate_above_deg < 180.0)) return TFL_BAD_ROTATE_ABOVE;
+    if (!positive_finite(p->rotate_speed)) return TFL_BAD_ROTATE_SPEED;
+    if (!positive_finite(p->rotate_accel)) return TFL_BAD_ROTATE_ACCEL;
+    if (!(p->rotate_until_deg > 0.0 && p->rotate_until_deg < 90.0 && p->rotate_until_deg <= p->rotate_above_deg))
+        return TFL_BAD_ROTATE_UNTIL;
     return TFL_OK;
 }
 
@@ -108,8 +119,83 @@ void tfl_supervise(const TflPath *path, int *active, int *goal_reached,
     *active = a;
 }
 
+void tfl_supervisor_reset(TflSupervisor *sup) {
+    sup->active = 0;
+    sup->goal_reached = 0;
+    sup->checked = -1;
+    sup->turning = 0;
+    sup->omega = 0.0;
+}
+
+/* wrap_angle of harness/core/geometry.py: the angle in (-pi, pi]. */
+static double wrap_angle(double angle) {
+    double wrapped = remainder(angle, 2.0 * TFL_PI);
+    return wrapped == -TFL_PI ? TFL_PI : wrapped;
+}
+
+/* The corner strategies' step after the supervisor, in corner_control_step's operation order
+ * (harness/core/controller.py, whose docstring says why each step is there). */
+static void corner_step(const TflSegment *seg, const TflParams *p, TflSupervisor *sup,
+                        double x, double y, double theta, double h, TflOutput *out) {
+    double c = cos(theta), s = sin(theta);
+    double sin_e = seg->vx * c + seg->vy * s;
+    double cos_e = seg->vy * c - seg->vx * s;
+    double e = atan2(sin_e, cos_e);
+    double q = -(p->k1 * out->xi1) / p->k2;
+    double limit = TFL_PI / 2.0 - p->rotate_until_deg * TFL_DEG;
+    double rest = (-1.0 < q && q < 1.0) ? asin(q) : (q >= 1.0 ? TFL_PI / 2.0 : -TFL_PI / 2.0);
+    double error, size, above, a, ah, stop, want, omega, v;
+    if (rest > limit)
+        rest = limit;
+    else if (rest < -limit)
+        rest = -limit;
+    error = wrap_angle(rest - e);
+    size = fabs(error);
+    above = p->rotate_above_deg * TFL_DEG;
+    if (sup->active != sup->checked) {
+        sup->checked = sup->active;
+        if (size > above) sup->turning = 1;
+    } else if (!sup->turning && cos_e <= -TFL_DENOMINATOR_FLOOR && (p->k1 * out->xi1 + p->k2 * sin_e) * sin_e > 0.0 &&
+               size > above) {
+        sup->turning = 1;
+    }
+    if (sup->turning && size < p->rotate_until_deg * TFL_DEG) sup->turning = 0;
+    if (!sup->turning) {
+        out->omega = tfl_omega(seg, x, y, theta, p->k1, p->k2, p->omega_max);
+        out->v = p->speed;
+        sup->omega = out->omega;
+        return;
+    }
+    a = p->rotate_accel;
+    ah = a * h;
+    stop = -ah + sqrt(ah * ah + 2.0 * a * size);
+    want = p->rotate_speed;
+    if (p->omega_max > 0.0 && p->omega_max < want) want = p->omega_max;
+    if (stop < want) want = stop;
+    if (error < 0.0) want = -want;
+    omega = want;
+    if (omega > sup->omega + ah)
+        omega = sup->omega + ah;
+    else if (omega < sup->omega - ah)
+        omega = sup->omega - ah;
+    if (error >= 0.0) {
+        if (omega > stop) omega = stop;
+    } else if (omega < -stop) {
+        omega = -stop;
+    }
+    if (p->corner == TFL_CORNER_ROTATE) {
+        v = 0.0;
+    } else {
+        v = fabs(omega) * (0.5 * p->switch_radius);
+        if (v > p->speed) v = p->speed;
+    }
+    out->v = v;
+    out->omega = omega;
+    sup->omega = omega;
+}
+
 void tfl_control_step(const TflPath *path, const TflParams *params, TflSupervisor *sup,
-                      double x, double y, double theta, TflOutput *out) {
+                      double x, double y, double theta, double h, TflOutput *out) {
     const TflSegment *seg;
     if (!sup->goal_reached)
         tfl_supervise(path, &sup->active, &sup->goal_reached, x, y, params->switch_radius);
@@ -120,6 +206,12 @@ void tfl_control_step(const TflPath *path, const TflParams *params, TflSuperviso
     if (sup->goal_reached) {
         out->v = 0.0;
         out->omega = 0.0;
+        sup->turning = 0;
+        sup->omega = 0.0;
+        return;
+    }
+    if (params->corner != TFL_CORNER_NONE) {
+        corner_step(seg, params, sup, x, y, theta, h, out);
         return;
     }
     out->omega = tfl_omega(seg, x, y, theta, params->k1, params->k2, params->omega_max);

@@ -14,6 +14,17 @@
 
 #define TFL_MAX_WAYPOINTS 64
 #define TFL_DENOMINATOR_FLOOR 1e-9
+#define TFL_PI 3.141592653589793
+/* Degrees to radians, as harness/core/controller.py's DEG. */
+#define TFL_DEG (TFL_PI / 180.0)
+
+/* Corner strategies: the FMU parameter `corner`; the index in Python's CORNER_STRATEGIES. */
+typedef enum {
+    TFL_CORNER_NONE = 0,    /* the paper's supervisor: the law alone */
+    TFL_CORNER_ROTATE = 1,  /* stop and turn in place toward the law's rest heading */
+    TFL_CORNER_ARC = 2,     /* the same turn on an arc of radius switch_radius / 2 */
+    TFL_CORNER_COUNT = 3
+} TflCorner;
 
 typedef struct {
     double ex, ey;   /* end point p_{i+1} */
@@ -31,11 +42,20 @@ typedef struct {
 typedef struct {
     double k1, k2, speed, switch_radius;
     double omega_max;          /* > 0: |omega| saturated at it; 0: unsaturated */
+    int corner;                /* a TflCorner */
+    double rotate_above_deg;   /* (0, 180): a turn starts above this heading error */
+    double rotate_speed;       /* > 0, rad/s */
+    double rotate_accel;       /* > 0, rad/s^2 */
+    double rotate_until_deg;   /* (0, 90) and <= rotate_above_deg: the turn ends below it */
 } TflParams;
 
 typedef struct {
     int active;                /* active segment, from 0 */
     int goal_reached;          /* latched once the last waypoint is reached */
+    /* corner strategies only (see tfl_control_step): */
+    int checked;               /* the last segment whose activation was looked at; -1 at first */
+    int turning;               /* 1 while a turn is under way */
+    double omega;              /* the previous command's omega */
 } TflSupervisor;
 
 typedef struct {
@@ -54,7 +74,12 @@ typedef enum {
     TFL_BAD_K2,
     TFL_BAD_SPEED,
     TFL_BAD_SWITCH_RADIUS,
-    TFL_BAD_OMEGA_MAX
+    TFL_BAD_OMEGA_MAX,
+    TFL_BAD_CORNER,
+    TFL_BAD_ROTATE_ABOVE,
+    TFL_BAD_ROTATE_SPEED,
+    TFL_BAD_ROTATE_ACCEL,
+    TFL_BAD_ROTATE_UNTIL
 } TflError;
 
 /* Human-readable text of an error code (a static string). */
@@ -76,9 +101,14 @@ double tfl_omega(const TflSegment *seg, double x, double y, double theta,
 void tfl_supervise(const TflPath *path, int *active, int *goal_reached,
                    double x, double y, double switch_radius);
 
-/* One control step: updates the supervisor and writes the command. */
+/* The supervisor's state before the first step. */
+void tfl_supervisor_reset(TflSupervisor *sup);
+
+/* One control step, h seconds after the previous one: updates the supervisor and writes the
+ * command. With a corner strategy, the same steps as harness/core/controller.py's
+ * corner_control_step (h is its `period`); without one, h is not used. */
 void tfl_control_step(const TflPath *path, const TflParams *params, TflSupervisor *sup,
-                      double x, double y, double theta, TflOutput *out);
+                      double x, double y, double theta, double h, TflOutput *out);
 
 /* The exact solution of the kinematic unicycle, eq. (1), after h seconds with (v, omega)
  * held: the same formula as harness/plants/kinematic.py. */

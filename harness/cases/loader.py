@@ -6,6 +6,7 @@ Every problem is a `CaseError` naming the file and the field, e.g.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
 import re
@@ -112,6 +113,10 @@ class Case:
     @cached_property
     def segments(self) -> tuple[Segment, ...]:
         return build_segments(self.path)
+
+    def with_controller(self, **changes: Any) -> Case:
+        """This case with controller settings replaced (e.g. `corner="rotate"`), validated."""
+        return dataclasses.replace(self, controller=dataclasses.replace(self.controller, **changes))
 
     def expectation_for(self, fidelity: str) -> Expectation:
         override = self.expect_per_fidelity.get(fidelity)

@@ -75,7 +75,7 @@ def cmd_fmu_b2b(args) -> int:
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     out = console()
     table = Table(title=f"back-to-back: FMU against the Python controller, kinematic level, tolerance {args.tolerance:g} m")
-    for col in ("case", "FMI", "steps", "max |dp| (m)", "max |dcmd|", "same segments", "same outcome", "result"):
+    for col in ("case", "corner", "FMI", "steps", "max |dp| (m)", "max |dcmd|", "same segments", "same outcome", "result"):
         table.add_column(col)
     results = back_to_back_all(Path(args.dir) if args.dir else None, versions)
     if not results:
@@ -83,6 +83,7 @@ def cmd_fmu_b2b(args) -> int:
     for r in results:
         table.add_row(
             r.case,
+            r.corner,
             str(r.fmi_version),
             str(r.steps),
             f"{r.max_position_difference:.3g}",
@@ -94,7 +95,8 @@ def cmd_fmu_b2b(args) -> int:
     out.print(table)
     worst = max(results, key=lambda r: r.max_position_difference)
     out.print(
-        f"largest difference found: {worst.max_position_difference:.3g} m ({worst.case}, FMI {worst.fmi_version}) "
+        f"largest difference found: {worst.max_position_difference:.3g} m "
+        f"({worst.case}, corner {worst.corner}, FMI {worst.fmi_version}) "
         f"over {sum(r.steps for r in results)} control steps"
     )
     n_ok = sum(r.ok(args.tolerance) for r in results)

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from harness.core.controller import CORNER_STRATEGIES
+
 if TYPE_CHECKING:
     from harness.cases.loader import Case
 
@@ -22,6 +24,7 @@ if TYPE_CHECKING:
 class BackToBack:
     case: str
     fmi_version: int
+    corner: str  # the corner strategy both controllers ran
     steps: int
     max_position_difference: float  # m, over every control step
     max_command_difference: float  # max |dv|, |domega| over every step
@@ -47,15 +50,16 @@ def back_to_back(case: Case, fmi_version: int, fmu_directory: Path | None = None
     same_outcome = ra.metrics.goal_reached == rb.metrics.goal_reached and [seg.direction for seg in ra.metrics.segments] == [
         seg.direction for seg in rb.metrics.segments
     ]
-    return BackToBack(case.name, fmi_version, n, dpos, dcmd, same_active, same_outcome)
+    return BackToBack(case.name, fmi_version, case.controller.corner, n, dpos, dcmd, same_active, same_outcome)
 
 
-def back_to_back_all(directory=None, versions=(2, 3)) -> list[BackToBack]:
-    """`back_to_back` for every case of `directory` (default: the shipped library) and FMI version."""
+def back_to_back_all(directory=None, versions=(2, 3), corners=CORNER_STRATEGIES) -> list[BackToBack]:
+    """`back_to_back` for every case of `directory` (default: the shipped library), FMI version
+    and corner strategy (each case run with its `controller.corner` set to each)."""
     from harness.cases.loader import SHIPPED_CASES, case_files, load_case
 
     cases = [load_case(f) for f in case_files(directory or SHIPPED_CASES)]
-    return [back_to_back(case, v) for case in cases for v in versions]
+    return [back_to_back(case.with_controller(corner=c), v) for case in cases for c in corners for v in versions]
 
 
 def bench_fmu() -> list:
@@ -122,6 +126,12 @@ def bench_fmu() -> list:
         figures.append(Figure(f"{backend} run / python run (kinematic, {case.name})", ratio, "x", "<= 3", ratio <= 3.0))
     worst = max(r.max_position_difference for r in back_to_back_all())
     figures.append(
-        Figure("largest back-to-back position difference, every shipped case, FMI 2 and 3", worst, "m", "<= 1e-9", worst <= 1e-9)
+        Figure(
+            "largest back-to-back position difference, every shipped case and corner strategy, FMI 2 and 3",
+            worst,
+            "m",
+            "<= 1e-9",
+            worst <= 1e-9,
+        )
     )
     return figures

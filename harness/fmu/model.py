@@ -16,6 +16,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from harness import __version__
+from harness.core.controller import CORNER_STRATEGIES
 from harness.paths import data_path
 
 #: The repository's FMU sources (a source checkout or an editable install).
@@ -220,6 +221,51 @@ def _controller() -> Model:
                 "n_waypoints", 25, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P
             ),
             Variable(
+                "corner",
+                26,
+                "Integer",
+                description="corner strategy: " + ", ".join(f"{i} {name}" for i, name in enumerate(CORNER_STRATEGIES)),
+                start=0,
+                min=0,
+                max=len(CORNER_STRATEGIES) - 1,
+                **P,
+            ),
+            Variable(
+                "rotate_above_deg",
+                27,
+                "Real",
+                description="a turn starts above this heading error (at activation, or in U-), in (0, 180)",
+                start=45.0,
+                unit="deg",
+                min=0.0,
+                max=180.0,
+                **P,
+            ),
+            Variable(
+                "rotate_speed", 28, "Real", description="the turn's angular speed, > 0", start=1.8, unit="rad/s", min=0.0, **P
+            ),
+            Variable(
+                "rotate_accel",
+                29,
+                "Real",
+                description="the turn's angular acceleration and deceleration, > 0",
+                start=3.2,
+                unit="rad/s2",
+                min=0.0,
+                **P,
+            ),
+            Variable(
+                "rotate_until_deg",
+                30,
+                "Real",
+                description="the turn ends below this heading error, in (0, 90) and at most rotate_above_deg",
+                start=22.5,
+                unit="deg",
+                min=0.0,
+                max=90.0,
+                **P,
+            ),
+            Variable(
                 "wp_x",
                 100,
                 "Real",
@@ -275,7 +321,8 @@ def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int |
     """The controller FMU's parameters for `case` (a cases.Case): the one mapping from a case to
     FMU variables, for the back-ends, the SSP and the Cross-Check files.
 
-    k1, k2, speed, switch_radius, omega_max (0: unsaturated) as floats, n_waypoints as an int,
+    k1, k2, speed, switch_radius, omega_max (0: unsaturated) and the corner strategy's reals as
+    floats, n_waypoints and corner (the index in CORNER_STRATEGIES) as ints,
     and the waypoints: FMI 2.0 scalars `wp_x[1]`.. `wp_y[n]`, FMI 3.0 arrays `wp_x`, `wp_y` of
     WP_MAX values, zero-padded.
     """
@@ -287,6 +334,11 @@ def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int |
         "switch_radius": float(c.switch_radius),
         "omega_max": 0.0 if c.omega_max is None else float(c.omega_max),
         "n_waypoints": len(case.path),
+        "corner": CORNER_STRATEGIES.index(c.corner),
+        "rotate_above_deg": float(c.rotate_above_deg),
+        "rotate_speed": float(c.rotate_speed),
+        "rotate_accel": float(c.rotate_accel),
+        "rotate_until_deg": float(c.rotate_until_deg),
     }
     if len(case.path) > WP_MAX:
         raise ValueError(f"{len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
@@ -326,6 +378,8 @@ def _units_xml(model: Model, indent: str) -> list[str]:
         "s": 's="1"',
         "1/s": 's="-1"',
         "1/s2": 's="-2"',
+        "rad/s2": 'rad="1" s="-2"',
+        "deg": 'rad="1" factor="0.017453292519943295"',
     }
     lines = [f"{indent}<UnitDefinitions>"]
     for u in used:

@@ -50,8 +50,8 @@ static fmi2Component make(const char *name) {
 
 static void core_checks(void) {
     TflPath path;
-    TflParams p = {2.0, 2.84, 1.0, 0.5, 3.141592653589793};
-    TflSupervisor sup = {0, 0};
+    TflParams p = {2.0, 2.84, 1.0, 0.5, 3.141592653589793, TFL_CORNER_NONE, 45.0, 1.8, 3.2, 22.5};
+    TflSupervisor sup;
     TflOutput out;
     double xs[3] = {0.0, 10.0, 10.0}, ys[3] = {0.0, 0.0, 10.0};
     double dup[3] = {0.0, 0.0, 1.0};
@@ -62,12 +62,21 @@ static void core_checks(void) {
     CHECK(tfl_path_build(&path, xs, ys, 65, &bad) == TFL_TOO_MANY_WAYPOINTS);
     CHECK(tfl_path_build(&path, xs, ys, 3, &bad) == TFL_OK);
     CHECK(tfl_params_check(&p) == TFL_OK);
-    for (i = 0; i < 100000; i++) {
+    tfl_supervisor_reset(&sup);
+    for (i = 0; i < 300000; i++) {
         double x = (uniform() - 0.5) * 40, y = (uniform() - 0.5) * 40, th = (uniform() - 0.5) * 20;
-        tfl_control_step(&path, &p, &sup, x, y, th, &out);
+        p.corner = i % TFL_CORNER_COUNT; /* every strategy, from every state the others leave */
+        tfl_control_step(&path, &p, &sup, x, y, th, 0.01, &out);
         CHECK(isfinite(out.omega) && fabs(out.omega) <= p.omega_max);
+        CHECK(isfinite(out.v) && out.v >= 0.0 && out.v <= p.speed);
         CHECK(out.active >= 0 && out.active < path.n_segments);
     }
+    p.corner = TFL_CORNER_COUNT;
+    CHECK(tfl_params_check(&p) == TFL_BAD_CORNER);
+    p.corner = TFL_CORNER_ROTATE;
+    p.rotate_until_deg = 50.0; /* above rotate_above_deg */
+    CHECK(tfl_params_check(&p) == TFL_BAD_ROTATE_UNTIL);
+    p.rotate_until_deg = 22.5;
     p.k1 = -1.0;
     CHECK(tfl_params_check(&p) == TFL_BAD_K1);
 }

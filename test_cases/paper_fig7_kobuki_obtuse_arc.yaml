@@ -1,0 +1,23 @@
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
+# The paper's Kobuki run of Fig. 7 (92.86 deg corner, which reverses with corner: none) with a corner strategy.
+# Speed and switch radius are not stated in the paper: 0.2 m/s and 0.05 m chosen (see shared notes).
+# controller.corner: arc: at each activation with a heading error above 45 deg the robot turns on an arc of radius switch_radius / 2 toward the law's rest heading (1.8 rad/s, 3.2 rad/s^2, until 22.5 deg).
+# max_deviation 0.1: the arc begins within r of the waypoint and swings out by at most its diameter r, so |xi1| <= 2 r (measured at most 0.0499 m over the four levels, mujoco-field seeds 0-7).
+# time_to_goal_max 10.5 s = path length 1.501 m / speed 0.2 m/s + each turn above 45 deg at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.03 s) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 7.90 s, mujoco-ideal 7.90 s, mujoco 7.94 s, mujoco-field 8.52 s (slowest seed).
+name: paper_fig7_kobuki_obtuse_arc
+description: 'Fig. 7 of the paper with controller.corner arc: the obtuse corner that reverses with the
+  paper''s supervisor is followed to the goal.'
+reference: Cardoso et al. 2021, Fig. 7
+path:
+- [0.0, 0.0]
+- [0.5, 0.0]
+- [0.45, 1.0]
+initial_state: {x: 0.0, y: 0.0, heading: 0.0}
+controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05, corner: arc}
+duration: 30
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
+expect:
+  goal_reached: true
+  directions: [forward, forward]
+  max_deviation: 0.1
+  time_to_goal_max: 10.5

@@ -1,0 +1,21 @@
+# yaml-language-server: $schema=../harness/cases/schema/case.schema.json
+# Started 2 m off a straight line (beyond k2/k1 = 1.42 m), heading away from it: with corner: none every level reverses
+# (README, 'Far from the path'). The turn must not fight the saturated law's 90-deg approach: tests/test_corner.py counts the turns.
+# controller.corner: arc: at each activation with a heading error above 45 deg the robot turns on an arc of radius switch_radius / 2 toward the law's rest heading (1.8 rad/s, 3.2 rad/s^2, until 22.5 deg).
+# max_deviation 2.05: the arc begins within r of the waypoint and swings out by at most its diameter r, so |xi1| <= 2 r: here the start's 2 m offset instead, plus the arc's r (measured at most 2.0252 m over the four levels, mujoco-field seeds 0-7).
+# time_to_goal_max 67.1 s = path length 12.828 m (with an approach of at most 2.828 m) / speed 0.2 m/s + each turn above 45 deg at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.00 s) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 57.32 s, mujoco-ideal 57.18 s, mujoco 57.54 s, mujoco-field 57.22 s (slowest seed).
+path:
+- [0.0, 0.0]
+- [10.0, 0.0]
+initial_state: {x: 0.0, y: 2.0, heading: 1.570796326795}
+controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05, corner: arc}
+duration: 70
+name: start_2m_off_heading_away_arc
+description: 'Started 2 m off the line heading away from it, with controller.corner arc: it turns toward
+  the line at the start, and once more at most when the law leaves its 90 deg boundary into U-.'
+fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
+expect:
+  goal_reached: true
+  directions: [forward]
+  max_deviation: 2.05
+  time_to_goal_max: 67.1
