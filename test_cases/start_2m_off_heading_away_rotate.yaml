@@ -13,7 +13,10 @@ duration: 70
 name: start_2m_off_heading_away_rotate
 description: 'Started 2 m off the line heading away from it, with controller.corner rotate: it turns toward
   the line at the start, and once more at most when the law leaves its 90 deg boundary into U-.'
-fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
+# No mujoco-ideal: the law leaves its 90-deg boundary on the side the last sample happened to be on (README,
+# "Far from the path"), so a 1e-10 difference changes when the second turn comes: 17 cm from kinematic at equal
+# time (rotate), beyond the 2 cm tests/test_mujoco_plant.py holds mujoco-ideal to; the outcome is the same.
+fidelity: [kinematic, mujoco, mujoco-field]
 expect:
   goal_reached: true
   directions: [forward]

@@ -128,7 +128,7 @@ def test_fmu_back_to_back_command_reports_the_largest_difference(tmp_path, capsy
     import re
 
     worst = float(re.search(r"largest difference found: (\S+) m", out).group(1))
-    assert worst <= 1e-9 and "1 passed, 0 failed" in out
+    assert worst <= 1e-9 and "3 passed, 0 failed" in out  # one case, each of the 3 corner strategies
 
 
 @pytest.mark.parametrize(

@@ -112,14 +112,15 @@ def test_cross_check_files_replay_through_the_fmu(fmu_dir, tmp_path):
     path = ensure_fmu(2)
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
+    types = {v.name: v.type for v in md.modelVariables}
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="TFLController", instanceName="cc")
     fmu.instantiate()
     fmu.setupExperiment(startTime=0)
     fmu.enterInitializationMode()
     with open(tmp_path / "TFLController_parameters.csv") as f:
         for row in csv.DictReader(f):
-            if row["name"] == "n_waypoints":
-                fmu.setInteger([vr["n_waypoints"]], [int(row["value"])])
+            if types[row["name"]] == "Integer":  # n_waypoints, corner: typed by the model description
+                fmu.setInteger([vr[row["name"]]], [int(row["value"])])
             else:
                 fmu.setReal([vr[row["name"]]], [float(row["value"])])
     fmu.exitInitializationMode()
