@@ -10,6 +10,7 @@ import pytest
 from harness.campaign.batch import MAX_WAYPOINTS, run_batch, supports
 from harness.campaign.space import make_scenario, read_base
 from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.core.controller import CORNER_STRATEGIES
 from harness.errors import BackendError
 from harness.sim.runner import run_case
 
@@ -17,7 +18,8 @@ BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
 
 
 def random_scenarios(n: int, seed: int):
-    """Corners and zig-zags with random gains, speeds, radii, saturation, periods and starts."""
+    """Corners and zig-zags with random gains, speeds, radii, saturation, periods, starts and
+    corner strategies."""
     rng = np.random.default_rng(seed)
     cases = []
     for i in range(n):
@@ -38,7 +40,18 @@ def random_scenarios(n: int, seed: int):
             "initial_state.y": rng.uniform(-1, 1),
             "initial_state.heading": rng.uniform(-math.pi, math.pi),
             "duration": rng.uniform(2, 15),
+            "controller.corner": str(rng.choice(CORNER_STRATEGIES)),
         }
+        if rng.random() < 0.3:  # the corner strategies' own settings too
+            above = rng.uniform(10, 170)
+            params.update(
+                {
+                    "controller.rotate_above_deg": above,
+                    "controller.rotate_until_deg": rng.uniform(1, min(above, 89)),
+                    "controller.rotate_speed": rng.uniform(0.3, 4),
+                    "controller.rotate_accel": rng.uniform(0.5, 10),
+                }
+            )
         scenario = make_scenario(BASE, params, path=path, expect={}, name=f"random_{i}")
         assert scenario.ok, scenario.error
         cases.append(scenario.case)
@@ -60,8 +73,9 @@ def test_batch_equals_scalar_at_every_step_over_random_scenarios():
         assert b.metrics == s.metrics, case.name
         assert [c.passed for c in b.criteria] == [c.passed for c in s.criteria]
         outcomes.add(tuple(seg.direction for seg in s.metrics.segments[:2]))
-    # the sample covers the outcomes a campaign maps, not only goals
+    # the sample covers the outcomes a campaign maps, not only goals, and every strategy
     assert {("forward", "forward"), ("forward", "reversed")} <= outcomes
+    assert {c.controller.corner for c in cases} == set(CORNER_STRATEGIES)
 
 
 def test_batch_runs_the_shipped_kinematic_cases_as_the_scalar_engine():

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.cases.loader import Case
-from harness.core.controller import ControllerParams
+from harness.core.controller import CORNER_STRATEGIES, ControllerParams
 from harness.core.metrics import Trajectory
 from harness.errors import BackendError
 from harness.paths import build_dir, data_path
@@ -46,7 +46,8 @@ _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
 _OPT_FLAGS = "-O2"
 _library = None
 _DEFAULT_PARAMS = {f.name: f.default for f in dataclasses.fields(ControllerParams) if f.default is not dataclasses.MISSING}
-_LAW_FIELDS = ("k1", "k2", "speed", "switch_radius", "period", "omega_max")
+_LAW_FIELDS = ("k1", "k2", "speed", "switch_radius", "period", "omega_max", "corner")
+_LAW_FIELDS += ("rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
 
 
 def _core_sources() -> tuple[Path, Path, Path]:
@@ -158,7 +159,18 @@ def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult]:
         wp_y[i, : len(pts)] = pts[:, 1]
     params = np.array(
         [
-            [c.controller.k1, c.controller.k2, c.controller.speed, c.controller.switch_radius, c.controller.omega_max or 0.0]
+            [
+                c.controller.k1,
+                c.controller.k2,
+                c.controller.speed,
+                c.controller.switch_radius,
+                c.controller.omega_max or 0.0,
+                CORNER_STRATEGIES.index(c.controller.corner),  # TFL_BATCH_PARAMS (10) per scenario
+                c.controller.rotate_above_deg,
+                c.controller.rotate_speed,
+                c.controller.rotate_accel,
+                c.controller.rotate_until_deg,
+            ]
             for c in cases
         ]
     )

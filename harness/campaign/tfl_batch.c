@@ -8,8 +8,12 @@
  */
 #include "tfl_core.h"
 
+#define TFL_BATCH_PARAMS 10
+
 /* Run n scenarios. Scenario i has n_wp[i] waypoints at wp_x/wp_y[i * TFL_MAX_WAYPOINTS + j],
- * params[5 i ..] = k1, k2, speed, switch_radius, omega_max (0: unsaturated), pose[3 i ..] =
+ * params[TFL_BATCH_PARAMS i ..] = k1, k2, speed, switch_radius, omega_max (0: unsaturated),
+ * corner (a TflCorner, as a double), rotate_above_deg, rotate_speed, rotate_accel,
+ * rotate_until_deg; pose[3 i ..] =
  * x, y, theta at t = 0, its period and n_steps. Rows go to x..active[i * stride + k]
  * (stride >= n_steps[i] + 1); length[i] = rows written, goal_step[i] = the row where the
  * goal was reached or -1. status[i] = TFL_OK or the tfl_core error code of the scenario. */
@@ -22,7 +26,8 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
     for (int i = 0; i < n; i++) {
         TflPath path;
         TflParams p;
-        TflSupervisor sup = {0, 0};
+        TflSupervisor sup;
+        const double *q = params + (long)TFL_BATCH_PARAMS * i;
         TflOutput out;
         int bad;
         long row = (long)i * stride;
@@ -36,16 +41,22 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
                                    wp_y + (long)i * TFL_MAX_WAYPOINTS, n_wp[i], &bad);
         if (status[i] != TFL_OK)
             continue;
-        p.k1 = params[5 * i];
-        p.k2 = params[5 * i + 1];
-        p.speed = params[5 * i + 2];
-        p.switch_radius = params[5 * i + 3];
-        p.omega_max = params[5 * i + 4];
+        p.k1 = q[0];
+        p.k2 = q[1];
+        p.speed = q[2];
+        p.switch_radius = q[3];
+        p.omega_max = q[4];
+        p.corner = (int)q[5];
+        p.rotate_above_deg = q[6];
+        p.rotate_speed = q[7];
+        p.rotate_accel = q[8];
+        p.rotate_until_deg = q[9];
+        tfl_supervisor_reset(&sup);
         status[i] = tfl_params_check(&p);
         if (status[i] != TFL_OK)
             continue;
         for (k = 0; k <= n_steps[i]; k++) {
-            tfl_control_step(&path, &p, &sup, x, y, theta, &out);
+            tfl_control_step(&path, &p, &sup, x, y, theta, h, &out);
             x_out[row + k] = x;
             y_out[row + k] = y;
             theta_out[row + k] = theta;
