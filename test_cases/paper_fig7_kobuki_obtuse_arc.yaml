@@ -3,7 +3,7 @@
 # Speed and switch radius are not stated in the paper: 0.2 m/s and 0.05 m chosen (see shared notes).
 # controller.corner: arc: at each activation with a heading error above 45 deg the robot turns on an arc of radius switch_radius / 2 toward the law's rest heading (1.8 rad/s, 3.2 rad/s^2, until 22.5 deg).
 # max_deviation 0.1: the arc begins within r of the waypoint and swings out by at most its diameter r, so |xi1| <= 2 r (measured at most 0.0499 m over the four levels, mujoco-field seeds 0-7).
-# time_to_goal_max 10.5 s = path length 1.501 m / speed 0.2 m/s + each turn above 45 deg at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.03 s) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 7.90 s, mujoco-ideal 7.90 s, mujoco 7.94 s, mujoco-field 8.52 s (slowest seed).
+# time_to_goal_max 10.5 s = path length 1.501 m / speed 0.2 m/s + each turn at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.03 s; turns above 45 deg) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 7.90 s, mujoco-ideal 7.90 s, mujoco 7.94 s, mujoco-field 8.24 s (slowest seed).
 name: paper_fig7_kobuki_obtuse_arc
 description: 'Fig. 7 of the paper with controller.corner arc: the obtuse corner that reverses with the
   paper''s supervisor is followed to the goal.'
@@ -21,3 +21,4 @@ expect:
   directions: [forward, forward]
   max_deviation: 0.1
   time_to_goal_max: 10.5
+plant: {seeds: 8}

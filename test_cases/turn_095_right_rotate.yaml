@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../harness/cases/schema/case.schema.json
 # turn_095_right (reverses with corner: none, condition (32)) with a corner strategy.
 # controller.corner: rotate: at each activation with a heading error above 45 deg the robot stops and turns in place toward the law's rest heading (1.8 rad/s, 3.2 rad/s^2, until 22.5 deg).
-# max_deviation 0.05: the turn happens inside the switch circle, within r of the waypoint, so |xi1| <= r on the new segment, and the law started within 22.5 deg of its rest heading does not grow it (measured at most 0.0498 m over the four levels, mujoco-field seeds 0-7).
-# time_to_goal_max 18.0 s = path length 3.000 m / speed 0.2 m/s + each turn above 45 deg at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.05 s) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 15.47 s, mujoco-ideal 15.47 s, mujoco 15.53 s, mujoco-field 16.16 s (slowest seed).
+# max_deviation 0.05: the turn happens inside the switch circle, within r of the waypoint, so |xi1| <= r on the new segment, and the law started within rotate_until_deg of its rest heading does not grow it (measured at most 0.0498 m over the four levels, mujoco-field seeds 0-7).
+# time_to_goal_max 18.0 s = path length 3.000 m / speed 0.2 m/s + each turn at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.05 s; turns above 45 deg) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); measured kinematic 15.47 s, mujoco-ideal 15.47 s, mujoco 15.53 s, mujoco-field 15.88 s (slowest seed).
 name: turn_095_right_rotate
 description: 'One corner of 95 deg to the right with controller.corner rotate: forward to the goal.'
 path:
@@ -18,3 +18,4 @@ expect:
   directions: [forward, forward]
   max_deviation: 0.05
   time_to_goal_max: 18.0
+plant: {seeds: 8}
