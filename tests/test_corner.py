@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 
@@ -15,7 +14,7 @@ from harness.cases.loader import load_case, parse_case
 from harness.core.controller import CORNER_STRATEGIES, DEG, ControllerParams, corner_control_step
 from harness.core.geometry import build_segments, wrap_angle
 from harness.errors import CaseError
-from harness.fmu.build import FMU_DIR_ENV, ensure_fmu
+from harness.fmu.build import ensure_fmu
 from harness.fmu.model import FMU_SOURCE_DIR, get_model
 from harness.plants.kinematic import unicycle_step
 
@@ -173,13 +172,6 @@ def test_python_defaults_are_the_model_description_start_values():
     table = {v.name: v.start for v in get_model("TFLController").variables}
     for name in ("rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg"):
         assert table[name] == getattr(defaults, name), name
-
-
-@pytest.fixture(scope="module")
-def fmu_dir(tmp_path_factory) -> Path:
-    if not os.environ.get(FMU_DIR_ENV):
-        os.environ[FMU_DIR_ENV] = str(tmp_path_factory.getbasetemp() / "fmu")
-    return Path(os.environ[FMU_DIR_ENV])
 
 
 def _slave(version: int):
