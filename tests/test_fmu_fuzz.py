@@ -57,6 +57,8 @@ def test_fuzz_long_100000_cycles(version):
 # --- serialized states, field by field -----------------------------------------------------------
 
 PARAMS = {"k1": 1.125, "k2": 3.375, "speed": 0.3125, "switch_radius": 0.4375, "omega_max": 3.25}
+#: The corner strategy's reals, distinct values too (the strategy stays none: the layout is the point).
+CORNER_PARAMS = {"rotate_above_deg": 44.5, "rotate_speed": 1.875, "rotate_accel": 3.125, "rotate_until_deg": 21.5}
 
 
 class Slave:
@@ -79,7 +81,7 @@ class Slave:
 
     def stepping(self) -> None:
         """Parameters, a 3-waypoint path, initialization and two steps."""
-        self.set_real(PARAMS)
+        self.set_real(PARAMS | CORNER_PARAMS)
         xs, ys = [0.0, 2.0, 2.0], [0.0, 0.0, 2.0]
         if self.version == 2:
             self.s.setInteger([self.vr["n_waypoints"]], [3])
@@ -111,13 +113,19 @@ class Slave:
 
 def offsets(data: bytes) -> dict[str, int]:
     """Where the fields lie in a serialized state (found by the parameters' distinct values; the
-    layout of model.h / config.h: params, n_waypoints, wp_x[64], wp_y[64], path, supervisor, out)."""
-    at = {name: data.index(struct.pack("<d", value)) for name, value in PARAMS.items()}
-    n_segments = at["omega_max"] + 8 + 8 + 2 * 64 * 8
+    layout of model.h / config.h: params (the law's, corner and its padding, the corner reals),
+    n_waypoints, wp_x[64], wp_y[64], path, supervisor (active, goal_reached, checked, turning,
+    omega), out)."""
+    at = {name: data.index(struct.pack("<d", value)) for name, value in (PARAMS | CORNER_PARAMS).items()}
+    n_segments = at["rotate_until_deg"] + 8 + 8 + 2 * 64 * 8
     out = len(data) - 32  # v, omega, xi1, active, goal_reached
     return at | {
+        "corner": at["omega_max"] + 8,
         "n_segments": n_segments,
-        "supervisor.active": out - 8,
+        "supervisor.active": out - 24,
+        "supervisor.checked": out - 16,
+        "supervisor.turning": out - 12,
+        "supervisor.omega": out - 8,
         "out.v": out,
         "out.omega": out + 8,
         "out.active": out + 24,
@@ -143,6 +151,13 @@ BAD_STATES = {
     "no such instance state": [("state", "<i", 12345)],
     "infinite time": [("time", "<d", math.inf)],
     "one segment bit": [("n_segments", "<i", 1)],
+    "no such corner strategy": [("corner", "<i", 7)],
+    "turn ends above where it starts": [("rotate_until_deg", "<d", 60.0)],
+    "turn flag 2": [("supervisor.turning", "<i", 2)],
+    "checked past the active segment": [("supervisor.checked", "<i", 1)],
+    "checked -2": [("supervisor.checked", "<i", -2)],
+    "NaN last omega": [("supervisor.omega", "<d", math.nan)],
+    "last omega beyond omega_max": [("supervisor.omega", "<d", 50.0)],
 }
 
 

@@ -337,6 +337,13 @@ int model_state_valid(ModelInstance *comp, const char *function, const InstanceS
         return state_refused(comp, function, "goal_reached is neither 0 nor 1");
     if (m->out.active < 0 || m->out.active > WP_MAX - 2 || m->supervisor.active < 0 || m->supervisor.active > WP_MAX - 2)
         return state_refused(comp, function, "the active segment is out of 1..63");
+    /* the corner strategy's state (tfl_core.h) */
+    if (!flag(m->supervisor.turning)) return state_refused(comp, function, "the turn flag is neither 0 nor 1");
+    if (m->supervisor.checked < -1 || m->supervisor.checked > WP_MAX - 2)
+        return state_refused(comp, function, "the segment whose activation was checked is out of 0..63 (or -1)");
+    if (!(m->supervisor.omega - m->supervisor.omega == 0.0) ||
+        (m->params.omega_max > 0.0 && !(fabs(m->supervisor.omega) <= m->params.omega_max)))
+        return state_refused(comp, function, "the last omega of the turn is not finite or exceeds omega_max");
     /* Before exitInitializationMode the path is not built yet and the outputs are recomputed by
      * every getter (the parameters may change in between); after it, everything must agree. */
     if (!stepping) return 1;
@@ -346,7 +353,13 @@ int model_state_valid(ModelInstance *comp, const char *function, const InstanceS
         memcmp(m->path.seg, path.seg, (size_t)path.n_segments * sizeof path.seg[0]) != 0)
         return state_refused(comp, function, "its path is not the one its waypoints give");
     if (m->supervisor.active > last) return state_refused(comp, function, "the active segment is past the last");
-    if (m->out.v != 0.0 && m->out.v != m->params.speed) return state_refused(comp, function, "v is neither 0 nor speed");
+    if (m->supervisor.checked > m->supervisor.active)
+        return state_refused(comp, function, "the segment whose activation was checked is past the active one");
+    if (m->params.corner == TFL_CORNER_ARC) {
+        if (!(m->out.v >= 0.0 && m->out.v <= m->params.speed)) return state_refused(comp, function, "v is not in 0..speed");
+    } else if (m->out.v != 0.0 && m->out.v != m->params.speed) {
+        return state_refused(comp, function, "v is neither 0 nor speed");
+    }
     if (m->params.omega_max > 0.0 && !(fabs(m->out.omega) <= m->params.omega_max))
         return state_refused(comp, function, "|omega| exceeds omega_max");
     if (m->out.active != m->supervisor.active || m->out.goal_reached != m->supervisor.goal_reached)
