@@ -23,7 +23,7 @@ expect:
   waypoints: all
   # The robot cuts the corner inside waypoint 1's circle, so it is never farther than r = 0.05 m
   # from the path there; after the switch it converges onto the second line without overshoot
-  # (condition (22)). Measured: 0.045 m on kinematic, mujoco-ideal and mujoco.
+  # (condition (22)). Measured: 0.039 m (kinematic), 0.040 (mujoco-ideal), 0.043 (mujoco).
   max_path_distance: 0.05
   # Finding of the MuJoCo levels: on the boundary the outcome is the sign of the heading error
   # when the segment switches. mujoco-ideal (-1.2e-10 rad) and mujoco (-2.8e-16 rad) lie inside
