@@ -11,7 +11,7 @@ from harness.campaign.batch import MAX_WAYPOINTS, run_batch, supports
 from harness.campaign.space import make_scenario, read_base
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.core.controller import CORNER_STRATEGIES
-from harness.errors import BackendError
+from harness.errors import BackendError, SimulationDiverged
 from harness.sim.runner import run_case
 
 BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
@@ -94,3 +94,23 @@ def test_batch_refuses_what_it_cannot_run_exactly():
     assert not supports(long_path)
     with pytest.raises(BackendError, match="not a batch-engine case"):
         run_batch([case, long_path])
+
+
+def test_a_run_the_scalar_engine_refuses_as_diverged_is_refused_alike():
+    # unsaturated, started exactly perpendicular 1 km off: the first omega is -1e14 rad/s
+    params = {
+        "initial_state.heading": math.pi / 2,
+        "initial_state.y": 1000.0,
+        "controller.k1": 100.0,
+        "controller.k2": 30.0,
+        "controller.omega_max": None,
+    }
+    case = make_scenario(BASE, params).case
+    with pytest.raises(SimulationDiverged) as scalar:
+        run_case(case)
+    with pytest.raises(SimulationDiverged) as batch:
+        run_batch([case])
+    assert str(batch.value) == str(scalar.value)
+    fine = load_case(SHIPPED_CASES / "turn_085_left.yaml")
+    kept = run_batch([case, fine], keep_diverged=True)
+    assert isinstance(kept[0], SimulationDiverged) and kept[1].passed

@@ -33,8 +33,9 @@ import numpy as np
 from harness.cases.loader import Case
 from harness.core.controller import CORNER_STRATEGIES, ControllerParams
 from harness.core.metrics import Trajectory
-from harness.errors import BackendError
+from harness.errors import BackendError, SimulationDiverged
 from harness.paths import build_dir, data_path
+from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
 #: The C core's fixed path capacity (TFL_MAX_WAYPOINTS in tfl_core.h).
@@ -146,7 +147,30 @@ def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, act
     return None
 
 
-def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult]:
+def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
+    """The SimulationDiverged the scalar engine raises for this run, or None.
+
+    The kinematic plant refuses a step that turns the robot absurdly far or leaves the pose's
+    range (`plants.kinematic`); numpy finds the first step that can, and the plant itself,
+    put at that step's state, decides and words it."""
+    h = case.controller.period
+    turn = omega[:-1] * h
+    after = x[1:] + y[1:] + theta[1:]
+    with np.errstate(invalid="ignore"):
+        bad = ~((-MAX_TURN_PER_STEP < turn) & (turn < MAX_TURN_PER_STEP)) | ~((-MAX_POSE < after) & (after < MAX_POSE))
+    if not bad.any():
+        return None
+    k = int(np.argmax(bad))
+    plant = make_plant(case)
+    plant.pose, plant.steps = (float(x[k]), float(y[k]), float(theta[k])), k
+    try:
+        plant.step(float(v[k]), float(omega[k]))
+    except SimulationDiverged as exc:
+        return exc
+    return None
+
+
+def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult | SimulationDiverged]:
     """The runs of `cases` in one C call; `judge=False` stops after the loop (for the bench)."""
     lib = load_library()
     n = len(cases)
@@ -197,6 +221,11 @@ def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult]:
             if stop is not None:
                 m = stop[0] + 1  # the scalar loop ends after recording the step that stops it
                 stop_reason = stop_message(stop[0], case.controller.period, stop[1])
+        # before the stop (the loop checks it before it advances), the plant may have refused a step
+        diverged = _divergence(case, xs[i, :m], ys[i, :m], ths[i, :m], vs[i, :m], ws[i, :m])
+        if diverged is not None:
+            results.append(diverged)
+            continue
         traj = Trajectory(
             period=case.controller.period,
             t=np.arange(m) * case.controller.period,
@@ -213,12 +242,15 @@ def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult]:
     return results
 
 
-def run_batch(cases: Sequence[Case]) -> list[RunResult]:
-    """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's."""
+def run_batch(cases: Sequence[Case], keep_diverged: bool = False) -> list[RunResult | SimulationDiverged]:
+    """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
+
+    A run the scalar engine stops with SimulationDiverged raises it, as `run_case` would; with
+    `keep_diverged` the exception takes the run's place in the list and the others go on."""
     for case in cases:
         if not supports(case):
             raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.campaign.batch.supports)")
-    results: list[RunResult] = []
+    results: list[RunResult | SimulationDiverged] = []
     start = 0
     while start < len(cases):
         # as many scenarios as fit CHUNK_BYTES at the longest run among them (6 arrays of 8 bytes)
@@ -230,6 +262,11 @@ def run_batch(cases: Sequence[Case]) -> list[RunResult]:
                 break
             longest = steps
             stop += 1
-        results.extend(_run_chunk(cases[start:stop]))
+        chunk = _run_chunk(cases[start:stop])
+        if not keep_diverged:
+            for result in chunk:
+                if isinstance(result, SimulationDiverged):
+                    raise result
+        results.extend(chunk)
         start = stop
     return results

@@ -184,8 +184,11 @@ def run_campaign(
                 futures = [client.submit(run_job, job, pure=False) for job in remote]
             for start in range(0, len(batched), BATCH_CHUNK):
                 chunk = batched[start : start + BATCH_CHUNK]
-                for (job, case), result in zip(chunk, batch.run_batch([c for _, c in chunk])):
-                    row = run_row(job.index, job.params, job.level, job.controller, "batch", result.as_dict(), case.plant)
+                for (job, case), result in zip(chunk, batch.run_batch([c for _, c in chunk], keep_diverged=True)):
+                    if isinstance(result, HarnessError):  # diverged, as the scalar engine's run would
+                        row = error_row(job.index, job.params, job.level, job.controller, str(result))
+                    else:
+                        row = run_row(job.index, job.params, job.level, job.controller, "batch", result.as_dict(), case.plant)
                     if not record(row):
                         return _rows(done, wanted)
             if futures:
