@@ -3,7 +3,7 @@
 - batch / scalar kinematic: control periods per second of `batch.run_batch` over 1000 random
   corner scenarios against `runner.run_case` over 100 of them (the same work per run: the
   loop, the metrics, the criteria), and of the loops alone (the C loop against `simulate`);
-- Dask 2 workers / 1 worker: scenarios per second of a `mujoco` sweep on a 2-worker
+- Dask 2 workers / 1 worker: scenarios per second of a `mujoco` sweep (40 runs of 20 s) on a 2-worker
   `LocalCluster` over a 1-worker one (workers warmed up first: imports and model build);
 - the shipped corner map's wall time, whole (`sweep`: plan, runs, table, summary, map).
 """
@@ -78,7 +78,7 @@ def bench_dask() -> list[Figure]:
 
     from harness.campaign.engine import Job, _client, run_job
 
-    scenarios = _random_corners(24, seed=2, duration=10.0)
+    scenarios = _random_corners(40, seed=2, duration=20.0)
     jobs = [Job(i, s.params, "mujoco", "python", s.data, None) for i, s in enumerate(scenarios)]
     rates = {}
     for n in (1, 2):
@@ -100,7 +100,7 @@ def bench_dask() -> list[Figure]:
             cluster.close()
     ratio = rates[2] / rates[1]
     return [
-        Figure("sweep: dask mujoco scenarios per second, 1 worker (10 s runs)", rates[1], "1/s"),
+        Figure("sweep: dask mujoco scenarios per second, 1 worker (40 runs of 20 s)", rates[1], "1/s"),
         Figure("sweep: dask 2 workers / 1 worker", ratio, "x", ">= 1.6", ratio >= 1.6),
         Figure("machine: 2 processes / 1 process on pure Python arithmetic (what the other load leaves)", _cpu_ceiling(), "x"),
     ]
