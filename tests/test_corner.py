@@ -245,3 +245,16 @@ def test_fmu_state_holds_the_turn(version, fmu_dir):
         free(restored)
     finally:
         ctl.close()
+
+
+def test_the_falsifier_still_finds_a_missed_goal_with_rotate(tmp_path):
+    """The finding of README "Beyond the paper": above its 45-deg threshold, with Nav2's 22.5-deg
+    hand-back, rotate still misses goals at speed on short legs; the search finds one."""
+    from harness.cli.main import main
+
+    assert (
+        main(["falsify", str(ROOT / "falsification" / "corner_rotate_above_45.yaml"), "--budget", "60", "--out", str(tmp_path)])
+        == 1
+    )
+    written = sorted(tmp_path.glob("*.yaml"))
+    assert written and main(["run", str(written[0]), "--fidelity", "kinematic"]) == 1
