@@ -258,3 +258,25 @@ def test_the_falsifier_still_finds_a_missed_goal_with_rotate(tmp_path):
     )
     written = sorted(tmp_path.glob("*.yaml"))
     assert written and main(["run", str(written[0]), "--fidelity", "kinematic"]) == 1
+
+
+def test_the_strategies_corner_map_reaches_every_goal_where_none_fails():
+    """README "Beyond the paper", at a coarser grid (every 10 deg, the corner map's speeds, r = 0.05):
+    rotate and arc reach the goal in every scenario; none reverses from 100 deg and misses some."""
+    from harness.campaign.batch import run_batch
+    from harness.campaign.space import make_scenario
+
+    outcomes = {}
+    for corner in CORNER_STRATEGIES:
+        cases = []
+        for turn in range(0, 181, 10):
+            for speed in (0.1, 0.2, 0.3, 0.5):
+                params = {"path.corner.turn_deg": turn, "controller.speed": speed, "controller.corner": corner, "duration": 40}
+                path = {"corner": {"turn_deg": 0, "leg_in": 1.5, "leg_out": 1.5}}
+                scenario = make_scenario(
+                    ROOT / "test_cases" / "turn_085_left.yaml", params, path=path, expect={"goal_reached": True}
+                )
+                cases.append(scenario.case)
+        outcomes[corner] = [r.metrics.goal_reached for r in run_batch(cases)]
+    assert all(outcomes["rotate"]) and all(outcomes["arc"])
+    assert sum(outcomes["none"]) < len(outcomes["none"]) * 0.6
