@@ -221,15 +221,75 @@ def unreachable_stop(
     return stop
 
 
+#: Relative slack between a squared distance dx*dx + dy*dy and the square of np.hypot(dx, dy):
+#: both are within a few ulps (1e-15) of the exact value; 1e-9 is a million times that.
+_SQUARE_SLACK = 1e-9
+#: Below this squared distance (m^2), dx*dx may lose its relative precision (subnormals):
+#: the pruned searches then take every point.
+_SQUARE_FLOOR = 1e-200
+
+
+def _offsets_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(dx, dy), each (segments x points): from each segment's nearest point to each point."""
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    table = np.array([(s.mx, s.my, s.n, s.length, s.start[0], s.start[1]) for s in segments]).T
+    mx, my, n, length, x0, y0 = (col.reshape((-1,) + (1,) * x.ndim) for col in table)
+    along = np.minimum(np.maximum(mx * x + my * y + n, 0.0), length)  # np.clip's arithmetic
+    return x - (x0 + along * mx), y - (y0 + along * my)
+
+
 def distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Distance of each point to the path (the union of the segments, ends included)."""
-    best = np.full(x.shape, np.inf)
-    for seg in segments:
-        along = np.clip(seg.mx * x + seg.my * y + seg.n, 0.0, seg.length)
-        px = seg.start[0] + along * seg.mx
-        py = seg.start[1] + along * seg.my
-        np.minimum(best, np.hypot(x - px, y - py), out=best)
-    return best
+    """Distance of each point to the path (the union of the segments, ends included).
+
+    All segments at once, as (segments x points) arrays: per point and segment the same
+    arithmetic as one segment at a time, so the same bits in far fewer numpy calls."""
+    return np.hypot(*_offsets_to_polyline(segments, x, y)).min(axis=0)
+
+
+def max_distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> float:
+    """max(distance_to_polyline(segments, x, y)), the same bits, without a hypot per point.
+
+    np.hypot costs ten times a multiply: the squared distances pick the few points that can
+    be the farthest (within `_SQUARE_SLACK` of the largest), and only those get the exact
+    distance. Where the squares cannot be trusted (not finite, or tiny), every point does."""
+    dx, dy = _offsets_to_polyline(segments, x, y)
+    square = (dx * dx + dy * dy).min(axis=0)
+    top = square.max()
+    if np.isfinite(top) and top > _SQUARE_FLOOR:
+        near = np.flatnonzero(square >= top * (1.0 - _SQUARE_SLACK))
+        dx, dy = dx[:, near], dy[:, near]
+    return float(np.hypot(dx, dy).min(axis=0).max())
+
+
+def _closest(dx: np.ndarray, dy: np.ndarray) -> tuple[int, float]:
+    """(j, np.hypot(dx[j], dy[j])) of the first j where np.hypot(dx, dy) is smallest (np.argmin),
+    the same bits, computing np.hypot only where the squared distance can be the smallest."""
+    square = dx * dx + dy * dy
+    low = square.min()
+    if np.isfinite(low) and low > _SQUARE_FLOOR:
+        near = np.flatnonzero(square <= low * (1.0 + _SQUARE_SLACK))
+    else:
+        near = np.arange(dx.size)
+    gap = np.hypot(dx[near], dy[near])
+    j = int(gap.argmin())
+    return int(near[j]), float(gap[j])
+
+
+def _steps_per_segment(active: np.ndarray, n_segments: int) -> list[tuple[slice | np.ndarray, range | np.ndarray]]:
+    """For each segment, the steps it was active at: (what indexes a per-step array, their numbers).
+
+    Where `active` never decreases (the supervisor only moves on: every run of the harness),
+    slices and ranges, so the per-segment arrays are views rather than gathered copies; else
+    index arrays (np.flatnonzero). Either way the same steps in the same order."""
+    if (active[1:] >= active[:-1]).all():
+        bounds = np.searchsorted(active, np.arange(n_segments + 1)).tolist()
+        steps = range(active.size)
+        return [(slice(a, b), steps[a:b]) for a, b in zip(bounds, bounds[1:])]
+    out = []
+    for i in range(n_segments):
+        idx = np.flatnonzero(active == i)
+        out.append((idx, idx))
+    return out
 
 
 def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float) -> RunMetrics:
@@ -257,14 +317,16 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     window = max(2, int(round(ADVANCING_WINDOW / traj.period)))
     out = []
     later_margin = 0.0
+    per_segment = _steps_per_segment(active, len(segments))
     for seg in segments:
         i = seg.index
         turn = None if i == 0 else math.degrees(turn_angle(segments[i - 1], seg))
-        idx = np.flatnonzero(active == i)
+        steps, idx = per_segment[i]
         closest = closest_at = kc = None
         heading_margin = None
-        if idx.size:
-            max_dev = float(np.max(np.abs(seg.vx * traj.x[idx] + seg.vy * traj.y[idx] + seg.d)))
+        if len(idx):
+            xi1 = seg.vx * traj.x[steps] + seg.vy * traj.y[steps] + seg.d
+            max_dev = float(np.abs(xi1, out=xi1).max())
             k0 = int(idx[0])
             # Judged on the heading the controller saw: it is the one the law acts on (on
             # mujoco-field the estimate's sign decides a 90 deg corner, the true heading's does not).
@@ -272,10 +334,9 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             heading_margin = 90.0 - abs(math.degrees(wrap_angle(float(sth[k0]) - seg.heading)))
             activated_at = round(float(traj.t[k0]), 9)  # t = k * period: drop the last-bit noise
             ex, ey = seg.end
-            gap = np.hypot(sx[idx] - ex, sy[idx] - ey)
-            j = int(np.argmin(gap))
+            j, closest = _closest(sx[steps] - ex, sy[steps] - ey)
             kc = int(idx[j])
-            closest, closest_at = float(gap[j]), round(float(traj.t[kc]), 9)
+            closest_at = round(float(traj.t[kc]), 9)
         else:
             max_dev = None
             activated_at = None
@@ -285,7 +346,10 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
                 predicted = predict_direction(float(sth[0]), seg)
         if i < entered:
             # Left through its end waypoint's switch circle: the step where the switch happened.
-            k = traj.goal_step if (goal and i == last_active) else int(np.argmax(active > i))
+            if goal and i == last_active:
+                k = traj.goal_step
+            else:  # the first step of a later segment
+                k = idx.stop if isinstance(idx, range) else int(np.argmax(active > i))
             direction = "forward"
             margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
             at_switch = float(math.hypot(sx[k] - seg.end[0], sy[k] - seg.end[1]))
@@ -296,8 +360,8 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             direction = "not_reached"
             margin = later_margin
         else:
-            eta = seg.mx * sx[idx] + seg.my * sy[idx] + seg.n
-            beyond = float(np.max(eta)) - (seg.length + r)
+            eta = seg.mx * sx[steps] + seg.my * sy[steps] + seg.n
+            beyond = float(eta.max()) - (seg.length + r)
             recent = float(eta[-1] - eta[max(0, eta.size - window)])
             net = float(eta[-1] - eta[0])
             if beyond > 0.0:
@@ -331,7 +395,8 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             )
         )
     forward_devs = [s.max_deviation for s in out if s.direction == "forward" and s.max_deviation is not None]
-    distance = float(np.sum(np.hypot(np.diff(traj.x), np.diff(traj.y))))
+    x, y = traj.x, traj.y
+    distance = float(np.hypot(x[1:] - x[:-1], y[1:] - y[:-1]).sum())  # np.diff's arithmetic
     if goal:
         goal_margin, left = out[-1].direction_margin, 0.0
     else:
@@ -344,7 +409,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
         max_deviation=max(forward_devs) if forward_devs else None,
         distance=distance,
         duration=float(traj.t[-1]),
-        max_path_distance=float(np.max(distance_to_polyline(segments, traj.x, traj.y))),
+        max_path_distance=max_distance_to_polyline(segments, x, y),
         waypoints_entered=entered,
         goal_margin=float(goal_margin),
         distance_left=float(left),
