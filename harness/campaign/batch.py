@@ -32,7 +32,7 @@ import numpy as np
 
 from harness.cases.loader import Case
 from harness.core.controller import CORNER_STRATEGIES, ControllerParams
-from harness.core.metrics import Trajectory
+from harness.core.metrics import Trajectory, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
 from harness.paths import build_dir, data_path
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
@@ -49,6 +49,11 @@ _library = None
 _DEFAULT_PARAMS = {f.name: f.default for f in dataclasses.fields(ControllerParams) if f.default is not dataclasses.MISSING}
 _LAW_FIELDS = ("k1", "k2", "speed", "switch_radius", "period", "omega_max", "corner")
 _LAW_FIELDS += ("rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
+#: (name, default) of the settings beyond the law's; a field without a default gets a value
+#: no setting equals.
+_OTHER_SETTINGS = tuple(
+    (f.name, _DEFAULT_PARAMS.get(f.name, object())) for f in dataclasses.fields(ControllerParams) if f.name not in _LAW_FIELDS
+)
 
 
 def _core_sources() -> tuple[Path, Path, Path]:
@@ -116,11 +121,7 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     if fidelity != "kinematic" or len(case.path) > MAX_WAYPOINTS:
         return False
     params = case.controller
-    return all(
-        getattr(params, f.name) == _DEFAULT_PARAMS.get(f.name, object())
-        for f in dataclasses.fields(params)
-        if f.name not in _LAW_FIELDS
-    )
+    return all(getattr(params, name) == default for name, default in _OTHER_SETTINGS)
 
 
 def n_control_steps(duration: float, period: float) -> int:
@@ -135,12 +136,19 @@ def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, act
 
     The predicate itself (`runner.case_stop`) decides, called in step order; numpy only skips
     the steps where it cannot hold: it needs the robot past its active segment's end circle
-    (eta > l + r, `metrics.waypoint_unreachable`), here with a margin of 1e-9 m to spare."""
+    (eta > l + r, `metrics.waypoint_unreachable`), here with a margin of 1e-9 m to spare;
+    segment by segment, over the steps each was active at."""
+    r = case.controller.switch_radius
+    past = []
+    for seg, (steps, idx) in zip(case.segments, steps_per_segment(active, len(case.segments))):
+        eta = seg.mx * x[steps] + seg.my * y[steps] + seg.n
+        if eta.size and eta.max() > seg.length + r - 1e-9:
+            hits = np.flatnonzero(eta > seg.length + r - 1e-9)
+            past.append(hits + idx.start if isinstance(idx, range) else idx[hits])
+    if not past:
+        return None
     stop = case_stop(case)
-    segs = case.segments
-    mx, my, n, length = (np.array([getattr(s, f) for s in segs])[active] for f in ("mx", "my", "n", "length"))
-    eta = mx * x + my * y + n
-    for k in np.flatnonzero(eta > length + case.controller.switch_radius - 1e-9):
+    for k in np.sort(np.concatenate(past)):
         reason = stop(int(active[k]), float(x[k]), float(y[k]), float(theta[k]))
         if reason is not None:
             return int(k), reason
@@ -156,6 +164,11 @@ def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
     h = case.controller.period
     turn = omega[:-1] * h
     after = x[1:] + y[1:] + theta[1:]
+    if not turn.size:
+        return None
+    # every step within both bounds (the extremes are; NaN fails the test): nothing to find
+    if -MAX_TURN_PER_STEP < turn.min() and turn.max() < MAX_TURN_PER_STEP and -MAX_POSE < after.min() and after.max() < MAX_POSE:
+        return None
     with np.errstate(invalid="ignore"):
         bad = ~((-MAX_TURN_PER_STEP < turn) & (turn < MAX_TURN_PER_STEP)) | ~((-MAX_POSE < after) & (after < MAX_POSE))
     if not bad.any():

@@ -229,36 +229,38 @@ _SQUARE_SLACK = 1e-9
 _SQUARE_FLOOR = 1e-200
 
 
-def _offsets_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(dx, dy), each (segments x points): from each segment's nearest point to each point."""
-    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
-    table = np.array([(s.mx, s.my, s.n, s.length, s.start[0], s.start[1]) for s in segments]).T
-    mx, my, n, length, x0, y0 = (col.reshape((-1,) + (1,) * x.ndim) for col in table)
-    along = np.minimum(np.maximum(mx * x + my * y + n, 0.0), length)  # np.clip's arithmetic
-    return x - (x0 + along * mx), y - (y0 + along * my)
-
-
 def distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Distance of each point to the path (the union of the segments, ends included).
-
-    All segments at once, as (segments x points) arrays: per point and segment the same
-    arithmetic as one segment at a time, so the same bits in far fewer numpy calls."""
-    return np.hypot(*_offsets_to_polyline(segments, x, y)).min(axis=0)
+    """Distance of each point to the path (the union of the segments, ends included)."""
+    best = np.full(x.shape, np.inf)
+    for seg in segments:
+        along = np.clip(seg.mx * x + seg.my * y + seg.n, 0.0, seg.length)
+        px = seg.start[0] + along * seg.mx
+        py = seg.start[1] + along * seg.my
+        np.minimum(best, np.hypot(x - px, y - py), out=best)
+    return best
 
 
 def max_distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> float:
     """max(distance_to_polyline(segments, x, y)), the same bits, without a hypot per point.
 
-    np.hypot costs ten times a multiply: the squared distances pick the few points that can
-    be the farthest (within `_SQUARE_SLACK` of the largest), and only those get the exact
-    distance. Where the squares cannot be trusted (not finite, or tiny), every point does."""
-    dx, dy = _offsets_to_polyline(segments, x, y)
-    square = (dx * dx + dy * dy).min(axis=0)
+    np.hypot costs ten times a multiply: the squared distances (the same offsets from each
+    segment's nearest point) pick the few points that can be the farthest, within
+    `_SQUARE_SLACK` of the largest, and only those get `distance_to_polyline`. Where the
+    squares cannot be trusted (not finite, or tiny), every point does."""
+    square = None
+    for seg in segments:
+        along = seg.mx * x + seg.my * y + seg.n
+        np.minimum(np.maximum(along, 0.0, out=along), seg.length, out=along)  # np.clip's arithmetic
+        dx = x - (seg.start[0] + along * seg.mx)
+        dy = y - (seg.start[1] + along * seg.my)
+        dx *= dx
+        dx += dy * dy
+        square = dx if square is None else np.minimum(square, dx, out=square)
     top = square.max()
     if np.isfinite(top) and top > _SQUARE_FLOOR:
         near = np.flatnonzero(square >= top * (1.0 - _SQUARE_SLACK))
-        dx, dy = dx[:, near], dy[:, near]
-    return float(np.hypot(dx, dy).min(axis=0).max())
+        x, y = x[near], y[near]
+    return float(distance_to_polyline(segments, x, y).max())
 
 
 def _closest(dx: np.ndarray, dy: np.ndarray) -> tuple[int, float]:
@@ -275,7 +277,7 @@ def _closest(dx: np.ndarray, dy: np.ndarray) -> tuple[int, float]:
     return int(near[j]), float(gap[j])
 
 
-def _steps_per_segment(active: np.ndarray, n_segments: int) -> list[tuple[slice | np.ndarray, range | np.ndarray]]:
+def steps_per_segment(active: np.ndarray, n_segments: int) -> list[tuple[slice | np.ndarray, range | np.ndarray]]:
     """For each segment, the steps it was active at: (what indexes a per-step array, their numbers).
 
     Where `active` never decreases (the supervisor only moves on: every run of the harness),
@@ -317,7 +319,7 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     window = max(2, int(round(ADVANCING_WINDOW / traj.period)))
     out = []
     later_margin = 0.0
-    per_segment = _steps_per_segment(active, len(segments))
+    per_segment = steps_per_segment(active, len(segments))
     for seg in segments:
         i = seg.index
         turn = None if i == 0 else math.degrees(turn_angle(segments[i - 1], seg))
