@@ -158,3 +158,50 @@ def test_a_criterion_refuses_a_margin_that_contradicts_it(margin, passed):
 def test_zero_margin_is_the_boundary_either_way():
     assert Criterion("probe", 1, 1, True, 0.0).margin == 0.0
     assert Criterion("probe", 1, 1, False, 0.0).margin == 0.0
+
+
+def _random_walks(seed, n_cases=300):
+    """Paths and walks over many scales, some rounded (ties: equal distances at many points)."""
+    rng = np.random.default_rng(seed)
+    for k in range(n_cases):
+        pts = rng.normal(size=(int(rng.integers(2, 8)), 2)) * rng.choice([1e-3, 1.0, 1e5])
+        n = int(rng.integers(1, 400))
+        scale = rng.choice([1e-4, 0.01, 1.0, 1e5])
+        x, y = (np.cumsum(rng.normal(size=n)) * scale for _ in range(2))
+        if k % 4 == 0:
+            x, y = np.round(x, 2), np.round(y, 2)
+        yield build_segments(pts.tolist()), x, y
+
+
+def test_max_distance_to_polyline_is_the_largest_distance_bit_for_bit():
+    from harness.core.metrics import distance_to_polyline, max_distance_to_polyline
+
+    for segs, x, y in _random_walks(1):
+        assert max_distance_to_polyline(segs, x, y) == float(np.max(distance_to_polyline(segs, x, y)))
+    segs = build_segments([[0, 0], [1, 0]])  # on the path everywhere: the squares are 0, every point counts
+    assert max_distance_to_polyline(segs, np.linspace(0, 1, 50), np.zeros(50)) == 0.0
+    assert math.isnan(max_distance_to_polyline(segs, np.array([0.0, np.nan]), np.zeros(2)))
+
+
+def test_closest_is_np_argmin_of_np_hypot_bit_for_bit():
+    from harness.core.metrics import _closest
+
+    for _, x, y in _random_walks(2):
+        dx, dy = x - 0.3, y + 0.1
+        gap = np.hypot(dx, dy)
+        j = int(np.argmin(gap))  # the first of equal smallest ones, as np.argmin
+        assert _closest(dx, dy) == (j, float(gap[j]))
+    assert _closest(np.zeros(3), np.zeros(3)) == (0, 0.0)
+
+
+def test_steps_per_segment_are_the_steps_each_segment_was_active_at():
+    from harness.core.metrics import steps_per_segment
+
+    rng = np.random.default_rng(3)
+    steps = np.arange(40)
+    for k in range(200):
+        active = rng.integers(0, 4, size=40)
+        if k % 2:
+            active = np.sort(active)  # the runs' case: views of the arrays
+        for i, (where, numbers) in enumerate(steps_per_segment(active, 4)):
+            assert list(steps[where]) == list(numbers) == list(np.flatnonzero(active == i))
