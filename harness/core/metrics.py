@@ -243,24 +243,31 @@ def distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarr
 def max_distance_to_polyline(segments: Sequence[Segment], x: np.ndarray, y: np.ndarray) -> float:
     """max(distance_to_polyline(segments, x, y)), the same bits, without a hypot per point.
 
-    np.hypot costs ten times a multiply: the squared distances (the same offsets from each
+    np.hypot costs ten times a multiply: the squared distances (of the same offsets from each
     segment's nearest point) pick the few points that can be the farthest, within
-    `_SQUARE_SLACK` of the largest, and only those get `distance_to_polyline`. Where the
-    squares cannot be trusted (not finite, or tiny), every point does."""
+    `_SQUARE_SLACK` of the largest, and only those get np.hypot of their offsets, as
+    `distance_to_polyline` computes them. Where the squares cannot be trusted (not finite,
+    or tiny), every point does."""
+    offsets = []
     square = None
     for seg in segments:
         along = seg.mx * x + seg.my * y + seg.n
         np.minimum(np.maximum(along, 0.0, out=along), seg.length, out=along)  # np.clip's arithmetic
         dx = x - (seg.start[0] + along * seg.mx)
         dy = y - (seg.start[1] + along * seg.my)
-        dx *= dx
-        dx += dy * dy
-        square = dx if square is None else np.minimum(square, dx, out=square)
+        offsets.append((dx, dy))
+        here = dx * dx
+        here += dy * dy
+        square = here if square is None else np.minimum(square, here, out=square)
     top = square.max()
+    near = slice(None)
     if np.isfinite(top) and top > _SQUARE_FLOOR:
         near = np.flatnonzero(square >= top * (1.0 - _SQUARE_SLACK))
-        x, y = x[near], y[near]
-    return float(distance_to_polyline(segments, x, y).max())
+    best = None
+    for dx, dy in offsets:
+        here = np.hypot(dx[near], dy[near])
+        best = here if best is None else np.minimum(best, here, out=best)
+    return float(best.max())
 
 
 def _closest(dx: np.ndarray, dy: np.ndarray) -> tuple[int, float]:
