@@ -18,8 +18,8 @@ import textwrap
 
 import pytest
 
+from harness.backends.fmu import open_slave
 from harness.fmu.build import ensure_fmu
-from harness.fmu.fuzz import open_slave
 
 #: RSS may move by a page or a few between two readings; a leak of one FMU state per cycle
 #: (about 6 KB) over the 9000 measured cycles would be 50 MB.
@@ -72,7 +72,7 @@ class Slave:
         md = read_model_description(self.unzipdir)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.log: list[str] = []
-        self.s = open_slave(version, self.unzipdir, md, lambda message: self.log.append(message.decode()))
+        self.s = open_slave(version, self.unzipdir, md, lambda status, message: self.log.append(message.decode()), "fuzz")
         self.s.instantiate_again()
 
     def set_real(self, names_values: dict) -> None:

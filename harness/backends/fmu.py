@@ -54,6 +54,40 @@ def load_fmu(path: Path):
     return _EXTRACTED[key]
 
 
+def open_slave(fmi_version: int, unzipdir: str, md, on_message, instance_name: str):
+    """fmpy's FMU2Slave / FMU3Slave of the extracted FMU, every log message passed to
+    `on_message(status, message)`. `slave.instantiate_again()` makes an instance, again after the last
+    one was freed with the bare fmi2FreeInstance / fmi3FreeInstance: fmpy's freeInstance
+    also unloads the library."""
+    co = md.coSimulation
+    kwargs = dict(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=co.modelIdentifier, instanceName=instance_name)
+    if fmi_version == 2:
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        slave = FMU2Slave(**kwargs)
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, message: on_message(status, message))
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        slave.instantiate_again = lambda: slave.instantiate(callbacks=cb)  # cb lives as long as the slave
+    else:
+        from fmpy.fmi3 import FMU3Slave
+
+        slave = FMU3Slave(**kwargs)
+        def log_message(env, status, category, message):
+            on_message(status, message)
+
+        slave.instantiate_again = lambda: slave.instantiate(logMessage=log_message)
+    return slave
+
+
 class FMUController:
     """The supervised TFL controller of the FMU, one instance per controller."""
 
@@ -89,33 +123,9 @@ class FMUController:
     def _open(self, instance_name: str) -> None:
         from fmpy.fmi1 import FMICallException
 
-        co = self.md.coSimulation
-        kwargs = dict(
-            guid=self.md.guid, unzipDirectory=self.unzipdir, modelIdentifier=co.modelIdentifier, instanceName=instance_name
-        )
         try:
-            if self.fmi_version == 2:
-                from fmpy import calloc, free
-                from fmpy.fmi2 import (
-                    FMU2Slave,
-                    fmi2CallbackAllocateMemoryTYPE,
-                    fmi2CallbackFreeMemoryTYPE,
-                    fmi2CallbackFunctions,
-                    fmi2CallbackLoggerTYPE,
-                )
-
-                slave = FMU2Slave(**kwargs)
-                cb = fmi2CallbackFunctions()
-                cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: self._log(status, msg))
-                cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-                cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-                self._callbacks = cb  # kept alive as long as the instance
-                slave.instantiate(callbacks=cb)
-            else:
-                from fmpy.fmi3 import FMU3Slave
-
-                slave = FMU3Slave(**kwargs)
-                slave.instantiate(logMessage=lambda env, status, cat, msg: self._log(status, msg))
+            slave = open_slave(self.fmi_version, self.unzipdir, self.md, self._log, instance_name)
+            slave.instantiate_again()
         except (FMICallException, Exception) as exc:
             raise BackendError(self._failure(f"cannot instantiate the FMI {self.fmi_version} FMU {self.path}", exc)) from exc
         self._slave = slave

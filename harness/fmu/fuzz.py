@@ -28,6 +28,8 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from harness.backends.fmu import open_slave
+
 VALUES = (
     math.nan,
     math.inf,
@@ -105,37 +107,6 @@ def corrupt(data: bytes, rng: random.Random) -> bytes:
     return bytes(buf)
 
 
-def open_slave(fmi_version: int, unzipdir: str, md, on_message):
-    """fmpy's FMU2Slave / FMU3Slave of the extracted FMU, every log message passed to
-    `on_message(bytes)`. `slave.instantiate_again()` makes an instance, again after the last
-    one was freed with the bare fmi2FreeInstance / fmi3FreeInstance: fmpy's freeInstance
-    also unloads the library."""
-    co = md.coSimulation
-    kwargs = dict(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=co.modelIdentifier, instanceName="fuzz")
-    if fmi_version == 2:
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            FMU2Slave,
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-
-        slave = FMU2Slave(**kwargs)
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, message: on_message(message))
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        slave.instantiate_again = lambda: slave.instantiate(callbacks=cb)  # cb lives as long as the slave
-    else:
-        from fmpy.fmi3 import FMU3Slave
-
-        slave = FMU3Slave(**kwargs)
-        slave.instantiate_again = lambda: slave.instantiate(logMessage=lambda env, status, cat, message: on_message(message))
-    return slave
-
-
 class _Driver:
     """One FMU, opened once; `cycle()` runs one random call sequence on a fresh instance."""
 
@@ -155,12 +126,12 @@ class _Driver:
         self.ints = [v.valueReference for v in by_type.get("Integer", []) + by_type.get("Int32", [])]
         self.outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
         self.arrays = {v.valueReference: 64 for v in md.modelVariables if getattr(v, "dimensions", None)}
-        self.slave = open_slave(fmi_version, self.unzipdir, md, self._quiet)
+        self.slave = open_slave(fmi_version, self.unzipdir, md, self._quiet, instance_name="fuzz")
         from fmpy.fmi1 import FMICallException
 
         self.Refused = FMICallException
 
-    def _quiet(self, message: bytes) -> None:
+    def _quiet(self, status: int, message: bytes) -> None:
         self.report.messages += 1
 
     def call(self, fn, *args):
