@@ -1,10 +1,13 @@
 """A campaign's map and summary: where the controller works, and how condition (32) and the levels agree.
 
 `map.png`: the outcome of every run over the first two axes, a colour per outcome (goal,
-reversed / missed / not reached at segment k, timeout, error), condition (32)'s boundary (the
-line between scenarios it predicts forward on every segment and the others) drawn over it; one
-column per level, one row per combination of the further axes (grid campaigns), and a last
-column with the disagreements between each level and `kinematic`.
+reversed / missed / not reached at segment k, timeout, error), and condition (32)'s boundary
+dashed over it: the zero of its margin for the scenario as specified (the robot at its start
+heading, then settled on each incoming leg), interpolated between cells, so a corner's line lies
+on 90 deg and a start heading's on +-90 deg. One panel per level and per combination of the
+further axes of a grid, a last column with the cells where a level's outcome differs from
+`kinematic`'s. Noise seeds (`plant.seed` as a further axis) share a cell: it shows most seeds'
+outcome, hatched where they disagree; a level without noise is drawn once (see `plan_map`).
 
 `summary`: condition (32) against the simulation, per level: every segment a run drove (it
 was activated), its predicted direction (at activation) against the observed one; and each
@@ -18,12 +21,14 @@ import json
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from harness.campaign.spec import Campaign
+from harness.core.geometry import wrap_angle
 
 #: Units of the parameters a campaign sweeps (by the last part of the dotted name).
 UNITS = {
@@ -85,13 +90,6 @@ def _outcome_order(outcome: str) -> tuple:
     return order.get(kind, 6), int(k or 0)
 
 
-def _predicted_forward(row: Mapping[str, Any]) -> float:
-    """1 when condition (32) predicts forward on every segment of the run, else 0 (nan: no run)."""
-    if row.get("error") or not row.get("segments"):
-        return math.nan
-    return float(all(s["predicted_direction"] == "forward" for s in row["segments"]))
-
-
 def _positions(values: Sequence[Any]) -> tuple[np.ndarray, list[Any], bool]:
     """Plot coordinates of an axis's values: the numbers themselves, or indices for other values."""
     distinct = list(dict.fromkeys(values))
@@ -108,120 +106,301 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
 
 
-def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequence[str], path: Path) -> None:
-    """Write the campaign's map (see the module's docstring) to `path`."""
+#: The axis whose values are noise seeds: when it is a further axis of a grid, its runs of one
+#: scenario share a cell (see `plan_map`).
+SEED_AXIS = "plant.seed"
+#: Colours of the disagreement panel (none of them an outcome's): the levels agree, then one per
+#: set of levels that differ from the reference, in the order the sets occur.
+AGREE_COLOUR = "#f2f2f2"
+DIFFER_COLOURS = ("#ff9f1c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
+SEEDS_HATCH = "xxx"
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One panel of a map: `column` (a level, or "disagreement") over the scenarios of `facet`
+    (the values of the plan's facet axes), at `row`, `col` of the figure."""
+
+    row: int
+    col: int
+    column: str
+    facet: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class MapPlan:
+    """The panels of a map.
+
+    Several levels: a row of panels per combination of `facet_axes` (the further axes of a grid
+    with more than one value), a column per level and a last one of disagreements with
+    `reference`. One level: its panels wrapped, a column per value of the last facet axis.
+    Further axes of one value are no facet: `constants` names them (the figure's title).
+    `pooled_axis` (the seed axis, a further axis of a grid) is no facet either: a cell of a level's
+    panel holds every seed's run of its scenario, coloured by most seeds' outcome and hatched
+    where the seeds disagree. A level that takes no seed (kinematic, mujoco) has the same run for
+    every seed: one panel, not one per seed.
+    """
+
+    facet_axes: tuple[str, ...]
+    constants: tuple[tuple[str, Any], ...]
+    pooled_axis: str | None
+    reference: str | None
+    panels: tuple[Panel, ...]
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return max(p.row for p in self.panels) + 1, max(p.col for p in self.panels) + 1
+
+
+def plan_map(campaign: Campaign, levels: Sequence[str]) -> MapPlan:
+    """The panels `draw_map` draws for `campaign` run on `levels` (see MapPlan)."""
+    names = campaign.axis_names
+    further = names[2:] if campaign.sample == "grid" else ()
+    pooled = SEED_AXIS if SEED_AXIS in further else None
+    grids = {n: campaign.axes[names.index(n)].grid() for n in further if n != pooled}
+    facet_axes = tuple(n for n, values in grids.items() if len(values) > 1)
+    constants = tuple((n, values[0]) for n, values in grids.items() if len(values) == 1)
+    facets = list(itertools.product(*(grids[n] for n in facet_axes))) or [()]
+    if len(levels) > 1:
+        reference = "kinematic" if "kinematic" in levels else levels[0]
+        columns = (*levels, "disagreement")
+        panels = [Panel(r, c, column, facet) for r, facet in enumerate(facets) for c, column in enumerate(columns)]
+    else:
+        reference = None
+        width = len(grids[facet_axes[-1]]) if facet_axes else 1
+        width = width if width <= 4 else min(3, len(facets))
+        panels = [Panel(k // width, k % width, levels[0], facet) for k, facet in enumerate(facets)]
+    return MapPlan(facet_axes, constants, pooled, reference, tuple(panels))
+
+
+def settled_margin_deg(case: Any) -> float:
+    """Condition (32)'s margin (deg) on the worst segment of `case`, for a robot that starts at its
+    initial heading and arrives settled on each incoming leg: 90 minus the heading error at each
+    activation (`metrics.evaluate`'s heading_margin_deg), positive exactly where
+    `metrics.predict_direction` says forward on every segment. It is linear in a turn angle and
+    in the start heading, so where it crosses zero between two cells is the boundary itself
+    (90 deg for a corner), not the midpoint between the cells."""
+    heading = case.initial_state.heading
+    worst = math.inf
+    for seg in case.segments:
+        worst = min(worst, 90.0 - abs(math.degrees(wrap_angle(heading - seg.heading))))
+        heading = seg.heading
+    return worst
+
+
+def scenario_margins(campaign: Campaign, params: Mapping[int, Mapping[str, Any]]) -> dict[int, float]:
+    """`settled_margin_deg` of each scenario (index -> params), nan for one the loader refuses."""
+    out = {}
+    for index, values in params.items():
+        scenario = campaign.scenario(index, values)
+        out[index] = settled_margin_deg(scenario.case) if scenario.ok else math.nan
+    return out
+
+
+def condition_boundary(xs: np.ndarray, ys: np.ndarray, margin: np.ndarray) -> list[np.ndarray]:
+    """The lines (arrays of x, y points) where condition (32) changes its prediction: the zero
+    level of `margin` (deg, shape len(ys) x len(xs), nan where unknown) over the cell centres xs,
+    ys, linearly interpolated, carried straight out to the cells' outer edges."""
+    import contourpy
+
+    ex, ey = _edges(xs), _edges(ys)
+    cx = np.concatenate([[ex[0]], xs, [ex[-1]]])
+    cy = np.concatenate([[ey[0]], ys, [ey[-1]]])
+    padded = np.ma.masked_invalid(np.pad(np.asarray(margin, dtype=float), 1, mode="edge"))
+    if padded.count() == 0:
+        return []
+    lines = contourpy.contour_generator(cx, cy, padded, line_type="Separate").lines(0.0)
+    return [np.asarray(line) for line in lines if len(line) > 1]
+
+
+def _angle_ticks(axis: Any, name: str, values: np.ndarray) -> None:
+    """Ticks of an angle axis at round angles (90 deg, pi/2 among them: condition (32)'s)."""
+    unit = UNITS.get(_short(name))
+    span = float(values.max() - values.min()) if len(values) else 0.0
+    if unit == "deg" and span >= 120.0:
+        axis.set_ticks(np.arange(math.ceil(values.min() / 30.0), math.floor(values.max() / 30.0) + 1) * 30.0)
+    elif unit == "rad" and span >= math.pi:
+        low, high = values.min() / (0.5 * math.pi), values.max() / (0.5 * math.pi)
+        quarters = np.arange(math.ceil(low - 1e-9), math.floor(high + 1e-9) + 1)
+        names = {-2: "-\u03c0", -1: "-\u03c0/2", 0: "0", 1: "\u03c0/2", 2: "\u03c0"}
+        axis.set_ticks(quarters * 0.5 * math.pi, [names.get(int(q), f"{q:g}\u03c0/2") for q in quarters])
+
+
+def _cell(outcomes: Sequence[str]) -> tuple[str, bool]:
+    """The outcome a cell shows for the runs of one scenario (one per seed), and whether they
+    disagree: most runs' outcome; on a tie the worse (a seed that fails is not hidden)."""
+    counts = Counter(outcomes)
+    top = max(counts.values())
+    shown = max((o for o, n in counts.items() if n == top), key=_outcome_order)
+    return shown, len(counts) > 1
+
+
+def _seeds_text(seeds: Sequence[Any]) -> str:
+    seeds = [str(s) for s in sorted(set(seeds))]
+    return "seed " + seeds[0] if len(seeds) == 1 else "seeds " + ", ".join(seeds[:-1]) + " and " + seeds[-1]
+
+
+def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequence[str]):
+    """The campaign's map (see the module's docstring) as a matplotlib figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch, Rectangle
 
+    plan = plan_map(campaign, levels)
     names = campaign.axis_names
     xname = names[0]
     yname = names[1] if len(names) > 1 else None
     grid = campaign.sample == "grid"
-    extra = names[2:] if grid else ()
-    facets = list(itertools.product(*(campaign.axes[names.index(n)].grid() for n in extra))) or [()]
-    columns = list(levels) + (["disagreement"] if len(levels) > 1 else [])
     by_key = {(r["index"], r["level"]): r for r in rows}
     indices = sorted({r["index"] for r in rows})
     params = {r["index"]: r["params"] for r in rows}
+    margins = scenario_margins(campaign, params)
     outcomes = sorted({r["outcome"] for r in rows}, key=_outcome_order)
     code = {o: i for i, o in enumerate(outcomes)}
     cmap = ListedColormap([outcome_colour(o) for o in outcomes])
 
-    xs_all = [params[i][xname] for i in indices]
-    ys_all = [params[i][yname] for i in indices] if yname else [0.0] * len(indices)
-    xpos, xvals, xnum = _positions(xs_all)
-    ypos, yvals, ynum = _positions(ys_all)
+    # scenarios up to the pooled (seed) axis: the runs one cell holds
+    groups: dict[tuple, list[int]] = {}
+    for i in indices:
+        key = tuple((n, params[i].get(n)) for n in names if n != plan.pooled_axis)
+        groups.setdefault(key, []).append(i)
+    cells = list(groups.values())
+
+    xpos, xvals, xnum = _positions([params[g[0]][xname] for g in cells])
+    ypos, yvals, ynum = _positions([params[g[0]][yname] for g in cells] if yname else [0.0] * len(cells))
     xmap = dict(zip(xvals, xpos))
     ymap = dict(zip(yvals, ypos))
 
+    differ_sets: list[frozenset] = []
+    hatched_any = False
+    rows_n, cols_n = plan.shape
     fig, axes = plt.subplots(
-        len(facets), len(columns), figsize=(4.2 * len(columns) + 0.8, 3.3 * len(facets) + 1.4), squeeze=False
+        rows_n, cols_n, figsize=(4.2 * cols_n + 0.8, 3.3 * rows_n + 1.0), squeeze=False, layout="constrained"
     )
-    for r, facet in enumerate(facets):
-        members = [i for i in indices if all(params[i].get(n) == v for n, v in zip(extra, facet))]
-        for c, column in enumerate(columns):
-            ax = axes[r][c]
-            if column == "disagreement":
-                values = []
-                for i in members:
-                    ref = by_key.get((i, "kinematic"))
-                    others = [by_key.get((i, lv)) for lv in levels if lv != "kinematic"]
-                    n_diff = sum(1 for o in others if o and ref and o["outcome"] != ref["outcome"])
-                    values.append(float(n_diff))
-                title = "levels differing from kinematic"
-                colour = ListedColormap(["#f2f2f2", "#ff9f1c", "#d62728", "#6a0dad"][: max(2, len(levels))])
-                vmax = max(1, len(levels) - 1)
-            else:
-                values = [float(code[by_key[(i, column)]["outcome"]]) if (i, column) in by_key else math.nan for i in members]
-                title = column
-                colour, vmax = cmap, len(outcomes) - 1
-            px = np.array([xmap[params[i][xname]] for i in members])
-            py = np.array([ymap[params[i][yname]] for i in members]) if yname else np.zeros(len(members))
-            if grid:
-                image = np.full((len(ypos), len(xpos)), np.nan)
-                pred = np.full((len(ypos), len(xpos)), np.nan)
-                xi = {v: k for k, v in enumerate(xpos)}
-                yi = {v: k for k, v in enumerate(ypos)}
-                for i, x, y, v in zip(members, px, py, values):
-                    image[yi[y], xi[x]] = v
-                    ref = by_key.get((i, "kinematic")) or by_key.get((i, column)) or by_key.get((i, levels[0]))
-                    pred[yi[y], xi[x]] = _predicted_forward(ref) if ref else math.nan
-                ax.pcolormesh(_edges(xpos), _edges(ypos), np.ma.masked_invalid(image), cmap=colour, vmin=-0.5, vmax=vmax + 0.5)
-                if np.nanmin(pred, initial=1) < 0.5 < np.nanmax(pred, initial=0) and len(xpos) > 1 and len(ypos) > 1:
-                    # cell centres plus the outer edges (values repeated), so the line spans the panel
-                    ex, ey = _edges(xpos), _edges(ypos)
-                    cx = np.concatenate([[ex[0]], xpos, [ex[-1]]])
-                    cy = np.concatenate([[ey[0]], ypos, [ey[-1]]])
-                    padded = np.pad(pred, 1, mode="edge")
-                    ax.contour(cx, cy, padded, levels=[0.5], colors="k", linewidths=1.6, linestyles="--")
-                elif np.nanmin(pred, initial=1) < 0.5 < np.nanmax(pred, initial=0):
-                    # one row: the boundary is where the prediction changes along x
-                    row_pred = pred[0]
-                    for k in range(len(xpos) - 1):
-                        if row_pred[k] != row_pred[k + 1]:
-                            ax.axvline(0.5 * (xpos[k] + xpos[k + 1]), color="k", lw=1.6, ls="--")
-            else:
-                ax.scatter(px, py, c=values, cmap=colour, vmin=-0.5, vmax=vmax + 0.5, s=14, marker="s", linewidths=0)
-                pred = np.array(
-                    [_predicted_forward(by_key.get((i, "kinematic")) or by_key.get((i, column)) or {}) for i in members]
-                )
-                ok = np.isfinite(pred)
-                if ok.sum() > 3 and 0 < np.nansum(pred) < ok.sum():
-                    try:
-                        ax.tricontour(px[ok], py[ok], pred[ok], levels=[0.5], colors="k", linewidths=1.6, linestyles="--")
-                    except (ValueError, RuntimeError):  # collinear points: no triangulation
-                        pass
-            facet_text = ", ".join(f"{_short(n)} = {_value_text(n, v)}" for n, v in zip(extra, facet))
-            ax.set_title(title + (f"\n{facet_text}" if facet_text else ""), fontsize=9)
-            ax.set_xlabel(axis_label(xname), fontsize=8)
-            ax.set_ylabel(axis_label(yname) if yname else "", fontsize=8)
-            if not xnum:
-                ax.set_xticks(xpos, [str(v) for v in xvals], fontsize=7)
-                ax.set_xlim(-0.5, len(xpos) - 0.5)
-            if yname and not ynum:
-                ax.set_ylim(-0.5, len(ypos) - 0.5)
-            if yname and not ynum or (yname and len(ypos) <= 8):
-                ax.set_yticks(ypos, [f"{v:g}" if isinstance(v, float) else str(v) for v in yvals], fontsize=7)
-            if not yname:
-                ax.set_yticks([])
-            ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(plan.panels) :]:  # a wrapped single level's last row may be short
+        ax.set_visible(False)
+    for panel in plan.panels:
+        column, facet = panel.column, panel.facet
+        ax = axes[panel.row][panel.col]
+        members = [g for g in cells if all(params[g[0]].get(n) == v for n, v in zip(plan.facet_axes, facet))]
+        px = np.array([xmap[params[g[0]][xname]] for g in members])
+        py = np.array([ymap[params[g[0]][yname]] for g in members]) if yname else np.zeros(len(members))
+        values, hatched = [], []
+        if column == "disagreement":
+            others = [lv for lv in levels if lv != plan.reference]
+            for g in members:
+                every, some = set(), set()
+                for lv in others:
+                    pairs = [(by_key.get((i, plan.reference)), by_key.get((i, lv))) for i in g]
+                    diff = [a["outcome"] != b["outcome"] for a, b in pairs if a and b]
+                    if any(diff):
+                        some.add(lv)
+                    if diff and all(diff):
+                        every.add(lv)
+                found = frozenset(some)
+                if found and found not in differ_sets:
+                    differ_sets.append(found)
+                values.append(float(differ_sets.index(found) + 1) if found else 0.0)
+                hatched.append(some != every)
+            title = f"levels whose outcome differs from {plan.reference}'s"
+            if plan.pooled_axis:
+                title += "\n(seed by seed; hatched: on some seeds only)"
+            colour, vmax = ListedColormap([AGREE_COLOUR, *DIFFER_COLOURS]), len(DIFFER_COLOURS)
+        else:
+            seeds, n_split = set(), 0
+            for g in members:
+                runs = [by_key[(i, column)] for i in g if (i, column) in by_key]
+                seeds.update(run.get("seed") for run in runs if run.get("seed") is not None)
+                if not runs:
+                    values.append(math.nan)
+                    hatched.append(False)
+                    continue
+                shown, split = _cell([run["outcome"] for run in runs])
+                values.append(float(code[shown]))
+                hatched.append(split)
+                n_split += split
+            title = column
+            if seeds:
+                title += f", {_seeds_text(seeds)}"
+            if plan.pooled_axis and (seeds or n_split):
+                title += f"\nseeds disagree on {n_split} of {len(members)} scenarios (hatched)"
+            colour, vmax = cmap, len(outcomes) - 1
+        hatched_any = hatched_any or any(hatched)
+        pred = np.array([margins.get(g[0], math.nan) for g in members])
+        if grid:
+            image = np.full((len(ypos), len(xpos)), np.nan)
+            margin = np.full((len(ypos), len(xpos)), np.nan)
+            xi = {v: k for k, v in enumerate(xpos)}
+            yi = {v: k for k, v in enumerate(ypos)}
+            ex, ey = _edges(xpos), _edges(ypos)
+            for x, y, v, m, h in zip(px, py, values, pred, hatched):
+                image[yi[y], xi[x]] = v
+                margin[yi[y], xi[x]] = m
+                if h:
+                    k, j = xi[x], yi[y]
+                    box = Rectangle((ex[k], ey[j]), ex[k + 1] - ex[k], ey[j + 1] - ey[j], fill=False, lw=0.8, ec="k")
+                    box.set(hatch=SEEDS_HATCH, zorder=3)  # over the mesh and the boundary
+                    ax.add_patch(box)
+            ax.pcolormesh(ex, ey, np.ma.masked_invalid(image), cmap=colour, vmin=-0.5, vmax=vmax + 0.5)
+            for line in condition_boundary(xpos, ypos, margin):
+                ax.plot(line[:, 0], line[:, 1], color="k", lw=1.6, ls="--")
+        else:
+            ax.scatter(px, py, c=values, cmap=colour, vmin=-0.5, vmax=vmax + 0.5, s=14, marker="s", linewidths=0)
+            ok = np.isfinite(pred)
+            if ok.sum() > 3 and np.nanmin(pred) < 0.0 < np.nanmax(pred):
+                try:
+                    ax.tricontour(px[ok], py[ok], pred[ok], levels=[0.0], colors="k", linewidths=1.6, linestyles="--")
+                except (ValueError, RuntimeError):  # collinear points: no triangulation
+                    pass
+        facet_text = ", ".join(f"{_short(n)} = {_value_text(n, v)}" for n, v in zip(plan.facet_axes, facet))
+        ax.set_title(title + (f"\n{facet_text}" if facet_text else ""), fontsize=9)
+        ax.set_xlabel(axis_label(xname), fontsize=8)
+        ax.set_ylabel(axis_label(yname) if yname else "", fontsize=8)
+        if not xnum:
+            ax.set_xticks(xpos, [str(v) for v in xvals], fontsize=7)
+            ax.set_xlim(-0.5, len(xpos) - 0.5)
+        if yname and not ynum:
+            ax.set_ylim(-0.5, len(ypos) - 0.5)
+        if yname and not ynum or (yname and len(ypos) <= 8):
+            ax.set_yticks(ypos, [f"{v:g}" if isinstance(v, float) else str(v) for v in yvals], fontsize=7)
+        if not yname:
+            ax.set_yticks([])
+        if xnum:
+            _angle_ticks(ax.xaxis, xname, xpos)
+        if yname and ynum and len(ypos) > 8:
+            _angle_ticks(ax.yaxis, yname, ypos)
+        ax.tick_params(labelsize=7)
     handles = [Patch(color=outcome_colour(o), label=o.replace("@", " at segment ")) for o in outcomes]
-    handles.append(plt.Line2D([], [], color="k", ls="--", lw=1.6, label="condition (32) boundary"))
-    if len(levels) > 1:
-        handles += [Patch(color="#f2f2f2", label="levels agree"), Patch(color="#ff9f1c", label="1 level differs")]
-        if len(levels) > 2:
-            handles.append(Patch(color="#d62728", label="2 levels differ"))
-    fig.suptitle(f"campaign {campaign.name}: outcome per scenario", fontsize=11)
-    fig.tight_layout()
-    fig.legend(
-        handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(4, len(handles)), fontsize=8, frameon=False
+    handles.append(
+        plt.Line2D([], [], color="k", ls="--", lw=1.6, label="condition (32)'s boundary (robot settled on each incoming leg)")
     )
+    if hatched_any:
+        label = "seeds disagree (colour: most seeds' outcome, a tie the worse)"
+        handles.append(Patch(fc="white", ec="k", hatch=SEEDS_HATCH, label=label))
+    if plan.reference:
+        handles.append(Patch(color=AGREE_COLOUR, label=f"same outcome as {plan.reference}"))
+        handles += [
+            Patch(color=DIFFER_COLOURS[k], label="differs: " + ", ".join(lv for lv in levels if lv in found))
+            for k, found in enumerate(differ_sets)
+        ]
+    constants = ", ".join(f"{_short(n)} = {_value_text(n, v)}" for n, v in plan.constants)
+    fig.suptitle(f"campaign {campaign.name}: outcome per scenario" + (f" ({constants})" if constants else ""), fontsize=11)
+    fig.legend(
+        handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(3, len(handles)), fontsize=8, frameon=False
+    )
+    return fig
+
+
+def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequence[str], path: Path) -> None:
+    """Write the campaign's map (see the module's docstring) to `path`."""
+    import matplotlib.pyplot as plt
+
     from harness.atomic import atomic_path
 
+    fig = map_figure(campaign, rows, levels)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
     plt.close(fig)
