@@ -375,7 +375,14 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
         ax.tick_params(labelsize=7)
     handles = [Patch(color=outcome_colour(o), label=o.replace("@", " at segment ")) for o in outcomes]
     handles.append(
-        plt.Line2D([], [], color="k", ls="--", lw=1.6, label="condition (32)'s boundary (robot settled on each incoming leg)")
+        plt.Line2D(
+            [],
+            [],
+            color="k",
+            ls="--",
+            lw=1.6,
+            label="condition (32)'s boundary (from the start heading, then settled on each leg)",
+        )
     )
     if hatched_any:
         label = "seeds disagree (colour: most seeds' outcome, a tie the worse)"
