@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import pytest
 import yaml
@@ -413,6 +414,144 @@ def test_vacuous_and_impossible_expectations_are_refused(tmp_path, capsys, expec
     f = tmp_path / "e.yaml"
     f.write_text(yaml.safe_dump(data))
     assert_bad_input(capsys, f, field, words)
+
+
+# --- bounds that cannot fail ----------------------------------------------------------------
+# BASE's path [0,0] -> [1,0] -> [1,1]; LONG starts on it, at 0.2 m/s for 30 s: 6 m of travel
+# (the kinematic reach has a relative 1e-9 for rounding: 6.000000006 m).
+LONG = with_value(["duration"], 30)
+
+
+def bounded(expect, **changes):
+    data = with_value(["expect"], expect, base=LONG)
+    data.update(changes)
+    return data
+
+
+OFF = {"x": 0, "y": 0.5, "heading": 0}
+BOTH = ["kinematic", "mujoco"]  # 0.5 m from the path, 1 m from the second segment's line x = 1
+
+
+@pytest.mark.parametrize(
+    "data, field, words",
+    [
+        # The lead's example: on the path, 0.2 m/s x 30 s, a bound of 1000 m.
+        (bounded({"max_path_distance": 1000}), "expect.max_path_distance", ["can never fail", "6 m on kinematic"]),
+        (bounded({"max_path_distance": 6.501}, initial_state=OFF), "expect.max_path_distance", ["6.5 m on kinematic"]),
+        (bounded({"max_deviation": 7.001}, initial_state=OFF), "expect.max_deviation", ["7 m on kinematic", "line"]),
+        (bounded({"goal_reached": True, "time_to_goal_max": 30}), "expect.time_to_goal_max", ["30 s on kinematic"]),
+        (bounded({"waypoints": "all", "time_to_goal_max": 31}), "expect.time_to_goal_max", ["waypoints: all"]),
+        # mujoco-field samples at 50 Hz: 30.01 s ends at 30 s.
+        (
+            bounded({"goal_reached": True, "time_to_goal_max": 30}, duration=30.01, fidelity=["mujoco-field"]),
+            "expect.time_to_goal_max",
+            ["30 s on mujoco-field"],
+        ),
+        # An override is judged on its own level.
+        (
+            bounded({"max_path_distance": 1, "per_fidelity": {"kinematic": {"max_path_distance": 6.01}}}, fidelity=BOTH),
+            "expect.per_fidelity.kinematic.max_path_distance",
+            ["6 m on kinematic"],
+        ),
+        # The base, where every level it is judged on cannot exceed it (mujoco has its own).
+        (
+            bounded({"max_path_distance": 6.01, "per_fidelity": {"mujoco": {"max_path_distance": 1}}}, fidelity=BOTH),
+            "expect.max_path_distance",
+            ["6 m on kinematic"],
+        ),
+        # On MuJoCo: 2 x the wheels' 0.7 m/s for 30 s = 42 m.
+        (bounded({"max_path_distance": 42.01}, fidelity=["kinematic", "mujoco"]), "expect.max_path_distance", ["42 m on mujoco"]),
+    ],
+)
+def test_a_bound_that_cannot_fail_is_refused_naming_the_field_and_the_reach(tmp_path, capsys, data, field, words):
+    f = tmp_path / "b.yaml"
+    f.write_text(yaml.safe_dump(data))
+    assert_bad_input(capsys, f, field, "at or above the largest value the run can reach", *words)
+
+
+@pytest.mark.parametrize(
+    "data",
+    [
+        bounded({"max_path_distance": 5.99}),
+        bounded({"max_path_distance": 6.49}, initial_state=OFF),
+        bounded({"max_deviation": 6.99}, initial_state=OFF),
+        bounded({"goal_reached": True, "time_to_goal_max": 29.99}),
+        # Without the goal asserted elsewhere, a time bound at the duration asserts the goal: a claim.
+        bounded({"time_to_goal_max": 30}),
+        bounded({"directions": ["forward", "forward"], "time_to_goal_max": 30}),
+        # Beyond kinematic's 6 m but within mujoco's 42 m: a claim on mujoco.
+        bounded({"max_path_distance": 10}, fidelity=["kinematic", "mujoco"]),
+        bounded({"max_path_distance": 41.9}, fidelity=["mujoco-field"]),
+        # The base's 7 m is only judged on mujoco (kinematic clears it).
+        bounded(
+            {"max_path_distance": 7, "per_fidelity": {"kinematic": {"max_path_distance": None, "goal_reached": True}}},
+            fidelity=["kinematic", "mujoco"],
+        ),
+        # mujoco-ideal with an unsaturated turn rate: its wheels have no bound.
+        with_value(["controller", "omega_max"], None, base=bounded({"max_path_distance": 1e5}, fidelity=["mujoco-ideal"])),
+    ],
+)
+def test_a_bound_just_below_the_reach_loads(tmp_path, data):
+    f = tmp_path / "b.yaml"
+    f.write_text(yaml.safe_dump(data))
+    load_case(f)
+
+
+def test_the_command_refuses_the_leads_vacuous_case_with_exit_2_and_no_traceback(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    f = tmp_path / "vacuous.yaml"
+    f.write_text(yaml.safe_dump(bounded({"max_path_distance": 1000})))
+    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+    proc = subprocess.run([exe, "run", str(f)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"{f}: expect.max_path_distance: 1000 m can never fail" in lines[0], lines
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    turn=st.floats(-179, 179),
+    legs=st.tuples(st.floats(0.2, 2.0), st.floats(0.2, 2.0)),
+    straight=st.booleans(),
+    start=st.tuples(st.floats(-1.5, 1.5), st.floats(-1.5, 1.5), st.floats(-3.2, 3.2)),
+    speed=st.floats(0.05, 1.0),
+    duration=st.floats(0.5, 12.0),
+    corner=st.sampled_from(["none", "rotate", "arc"]),
+    above=st.floats(0.0, 1.0),
+)
+def test_no_kinematic_run_exceeds_the_reach_so_a_bound_at_or_above_it_never_fails(
+    turn, legs, straight, start, speed, duration, corner, above
+):
+    """The reach is an upper bound: on random straight and corner cases the kinematic run's
+    path distance, deviation and time to goal never exceed it, and bounds at or above it hold
+    (the time bound whenever the goal, which the case asserts, is reached)."""
+    import math
+
+    from harness.cases.loader import Expectation, bound_ceiling
+    from harness.core.metrics import judge
+    from harness.sim.runner import run_case
+
+    a = math.radians(turn)
+    path = [[-legs[0], 0.0], [0.0, 0.0]] + ([] if straight else [[legs[1] * math.cos(a), legs[1] * math.sin(a)]])
+    data = with_value(["expect"], {"goal_reached": True}, base=BASE)
+    data.update(path=path, duration=duration, initial_state={"x": start[0], "y": start[1], "heading": start[2]})
+    data["controller"].update(speed=speed, corner=corner)
+    case = parse_case(data, "random.yaml")
+    result = run_case(case, "kinematic")
+    m = result.metrics
+    ceil = {name: bound_ceiling(case, "kinematic", name) for name in ("max_path_distance", "max_deviation", "time_to_goal_max")}
+    assert m.max_path_distance <= ceil["max_path_distance"][0]
+    assert max(s.max_deviation or 0.0 for s in m.segments) <= ceil["max_deviation"][0]
+    assert m.time_to_goal is None or m.time_to_goal <= ceil["time_to_goal_max"][0]
+    bounds = {name: c[0] * (1.0 + above) for name, c in ceil.items()}
+    criteria = {c.name: c for c in judge(Expectation(**bounds), m, speed)}
+    assert criteria["max_path_distance"].passed and criteria["max_deviation"].passed, criteria
+    # The time bound fails only with the goal, which the case asserts (so it adds nothing).
+    assert criteria["time_to_goal"].passed == m.goal_reached, criteria
 
 
 # --- the suite: one rule ---------------------------------------------------------------------

@@ -35,6 +35,7 @@ from harness.core.controller import CORNER_STRATEGIES, ControllerParams
 from harness.core.metrics import Trajectory, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
 from harness.paths import build_dir, data_path
+from harness.plants import control_steps
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
@@ -124,13 +125,6 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     return all(getattr(params, name) == default for name, default in _OTHER_SETTINGS)
 
 
-def n_control_steps(duration: float, period: float) -> int:
-    """The scalar loop's step count (harness.sim.runner.simulate)."""
-    import math
-
-    return int(math.floor(duration / period + 1e-9))
-
-
 def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, active: np.ndarray) -> tuple[int, str] | None:
     """(step, reason) of the first step where the scalar loop's stop predicate ends the run, or None.
 
@@ -213,7 +207,7 @@ def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult | Si
     )
     pose = np.array([[c.initial_state.x, c.initial_state.y, c.initial_state.heading] for c in cases])
     period = np.array([c.controller.period for c in cases])
-    n_steps = np.array([n_control_steps(c.duration, c.controller.period) for c in cases], dtype=np.int64)
+    n_steps = np.array([control_steps(c.duration, c.controller.period) for c in cases], dtype=np.int64)
     stride = int(n_steps.max()) + 1
     xs, ys, ths, vs, ws = (np.empty((n, stride)) for _ in range(5))
     act = np.empty((n, stride), dtype=np.int64)
@@ -268,9 +262,9 @@ def run_batch(cases: Sequence[Case], keep_diverged: bool = False) -> list[RunRes
     while start < len(cases):
         # as many scenarios as fit CHUNK_BYTES at the longest run among them (6 arrays of 8 bytes)
         stop = start + 1
-        longest = n_control_steps(cases[start].duration, cases[start].controller.period) + 1
+        longest = control_steps(cases[start].duration, cases[start].controller.period) + 1
         while stop < len(cases):
-            steps = max(longest, n_control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
+            steps = max(longest, control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
             if (stop - start + 1) * steps * 48 > CHUNK_BYTES:
                 break
             longest = steps

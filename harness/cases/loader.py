@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import jsonschema
+import numpy as np
 
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
@@ -26,7 +27,15 @@ from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
 from harness.paths import data_path
-from harness.plants import DEFAULT_LATENCY, MUJOCO_LEVELS, PHYSICS_STEP, control_period, steps_in
+from harness.plants import (
+    DEFAULT_LATENCY,
+    MUJOCO_LEVELS,
+    PHYSICS_STEP,
+    control_period,
+    control_steps,
+    steps_in,
+    top_speed,
+)
 
 #: The corner strategy's keys under `controller:` (ControllerParams fields of the same names).
 CORNER_KEYS = ("corner", "rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
@@ -447,6 +456,116 @@ def check_claims(case: Case) -> None:
     for level in case.fidelity:
         where = f"expect.per_fidelity.{level}" if level in case.expect_per_fidelity else "expect"
         check_expectation(case.expectation_for(level), where, case.source, len(case.path) - 1)
+    check_bounds(case)
+
+
+@dataclass(frozen=True, slots=True)
+class Reach:
+    """The most a run of a case on one level can show: its last sampled time, s, and how far
+    the robot can get from where it starts, m (None: nothing bounds it on that level)."""
+
+    level: str
+    last_time: float
+    travel: float | None
+    top_speed: float | None
+
+
+def run_reach(case: Case, fidelity: str) -> Reach:
+    """The `Reach` of a run of `case` on `fidelity`: at most top_speed x the run's time
+    (harness.plants.top_speed; the run ends at its last control step, or earlier)."""
+    period = control_period(fidelity, case.controller.period)
+    steps = control_steps(case.duration, period)
+    speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max)
+    last = round(steps * period, 9)  # time_to_goal's arithmetic (metrics.evaluate)
+    return Reach(fidelity, last, None if speed is None else speed * steps * period, speed)
+
+
+def _start_distance(case: Case, name: str) -> tuple[float, str]:
+    """(m, what) for a distance bound `name`: how far the start is from what it bounds.
+
+    The distance to the path (or to a line) is 1-Lipschitz in the robot's position, so it
+    never exceeds its value at the start plus the travel: for max_path_distance the start's
+    distance to the polyline, for max_deviation (|xi1| on the true pose, each segment's
+    line while it is active) the start's largest distance to any segment's line."""
+    x, y = case.initial_state.x, case.initial_state.y
+    if name == "max_path_distance":
+        gap = float(metrics.distance_to_polyline(case.segments, np.array([x]), np.array([y]))[0])
+        return gap, "from the path"
+    gap = max(abs(s.vx * x + s.vy * y + s.d) for s in case.segments)
+    return gap, "from the farthest segment's line"
+
+
+def _goal_asserted(expect: Expectation, n_segments: int) -> str | None:
+    """What in `expect` asserts the goal reached (waypoints: all enters the goal's circle last), or None."""
+    if expect.goal_reached is True:
+        return "goal_reached: true"
+    if expect.waypoints == "all" or expect.waypoints == n_segments:
+        return "waypoints: all"
+    return None
+
+
+def bound_ceiling(case: Case, fidelity: str, name: str) -> tuple[float, str] | None:
+    """(the largest value the bound `name` (one of BOUNDS) can be asked to exceed on `fidelity`, why),
+    or None where nothing caps it so that the bound could never fail.
+
+    time_to_goal_max: a goal is reached at the latest at the run's last sample, so a bound at
+    or above it fails only when the goal is not reached: it asserts the goal and nothing more.
+    That is a claim (it can fail) unless the level's expectation also asserts the goal
+    (goal_reached: true, or every waypoint): only then can the bound never fail."""
+    reach = run_reach(case, fidelity)
+    if name == "time_to_goal_max":
+        why = _goal_asserted(case.expectation_for(fidelity), len(case.path) - 1)
+        if why is None:
+            return None
+        last = reach.last_time
+        return last, f"{last:g} s on {reach.level}: a goal is reached by the run's last sample, and {why} already asserts it"
+    if reach.travel is None:
+        return None
+    start, what = _start_distance(case, name)
+    top = start + reach.travel
+    return top, (
+        f"{top:.6g} m on {reach.level}: {start:.6g} m {what} at the start + {reach.travel:.6g} m of travel "
+        f"(at most {reach.top_speed:.6g} m/s for {reach.last_time:g} s)"
+    )
+
+
+#: The bounds checked against what a run can reach (an upper bound each, in its unit).
+BOUNDS = {"max_path_distance": "m", "max_deviation": "m", "time_to_goal_max": "s"}
+
+
+def check_bounds(case: Case) -> None:
+    """CaseError for a bound that cannot fail: at or above the largest value the run can reach
+    on every level the value is judged on.
+
+    A value in `expect` is judged on the levels whose `per_fidelity` does not set (or clear)
+    that field; a value in `expect.per_fidelity.LEVEL` on LEVEL. The distance bounds use the
+    start's distance plus the travel (`run_reach`, `_start_distance`); `time_to_goal_max`
+    the run's last time when the goal is asserted too (`bound_ceiling`). STL formulas are not
+    checked (bounding a formula's robustness needs its semantics, not a number)."""
+    overrides = case.expect_per_fidelity
+    for name, unit in BOUNDS.items():
+        places = []
+        base_levels = [
+            level
+            for level in case.fidelity
+            if level not in overrides or (getattr(overrides[level], name) is None and name not in overrides[level].cleared)
+        ]
+        if getattr(case.expect, name) is not None and base_levels:
+            places.append(("expect", getattr(case.expect, name), base_levels))
+        for level, override in overrides.items():
+            if getattr(override, name) is not None:
+                places.append((f"expect.per_fidelity.{level}", getattr(override, name), [level]))
+        for where, bound, levels in places:
+            ceilings = [bound_ceiling(case, level, name) for level in levels]
+            if any(c is None for c in ceilings):
+                continue
+            top, why = max(ceilings, key=lambda c: c[0])
+            if bound >= top:
+                raise CaseError(
+                    case.source,
+                    f"{where}.{name}",
+                    f"{bound:g} {unit} can never fail: it is at or above the largest value the run can reach, {why}",
+                )
 
 
 def read_yaml(path: str | Path) -> Any:

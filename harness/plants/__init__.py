@@ -7,6 +7,7 @@ New levels register here by name; the core does not change.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Protocol
 
 from harness.errors import BackendError, CaseError
@@ -27,6 +28,16 @@ PHYSICS_STEP = 0.001
 FIELD_PERIOD = 0.02
 #: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
 DEFAULT_LATENCY = 0.1
+# Published parameters of the Kobuki's base (../shared/notes/kobuki.md has the sources), here
+# rather than in kobuki_model (which imports MuJoCo) so that the loader can bound a run's reach.
+WHEEL_SEPARATION = 0.230  # m, "bias" in kobuki_core diff_drive.cpp
+MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel's speed
+#: How much faster than its fastest wheel's rim the base may move on a MuJoCo level, for
+#: `top_speed`. With no slip the base moves at the mean of its wheels' rim speeds, and a
+#: slipping wheel's friction pulls the base toward its rim speed, never beyond; MuJoCo's soft
+#: contacts are not exact, so a factor of 2 (measured over the shipped library: at most
+#: 1.107 x `speed` over one control period on mujoco-ideal, 1.016 x on mujoco, 1.004 x on mujoco-field).
+MUJOCO_SPEED_SLACK = 2.0
 
 _FACTORIES = {
     "kinematic": "harness.plants.kinematic:make_plant",
@@ -91,6 +102,38 @@ def import_mujoco():
     if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(_on_mujoco_warning)
     return mujoco
+
+
+def top_speed(fidelity: str, speed: float, omega_max: float | None) -> float | None:
+    """m/s: a speed the robot's reference point (the middle of its wheel axle) never exceeds on
+    level `fidelity` under a controller whose forward command is within [0, `speed`] and whose
+    turn rate is within +-`omega_max` (None: unbounded), or None where nothing bounds it.
+
+    - `kinematic`: `speed`, proved: a control step moves the robot along a chord of an arc of
+      length v h, v <= speed (the TFL law commands `speed`, `rotate` 0, `arc` at most `speed`,
+      a reached goal 0), with a relative 1e-9 for the rounding of the chord and its sum;
+    - `mujoco-ideal`: its wheels have no limits, so the fastest rim goes at most
+      speed + omega_max * WHEEL_SEPARATION / 2 (none with omega_max unbounded), times
+      MUJOCO_SPEED_SLACK;
+    - `mujoco`, `mujoco-field`: each wheel's servo is limited to MAX_SPEED (the MJCF's
+      ctrlrange), times MUJOCO_SPEED_SLACK.
+    A physical bound on the MuJoCo levels, not a proof (see MUJOCO_SPEED_SLACK); an unknown
+    level has none."""
+    if fidelity == "kinematic":
+        return speed * (1.0 + 1e-9)
+    if fidelity == "mujoco-ideal":
+        if omega_max is None:
+            return None
+        return MUJOCO_SPEED_SLACK * (speed + 0.5 * WHEEL_SEPARATION * omega_max)
+    if fidelity in ("mujoco", "mujoco-field"):
+        return MUJOCO_SPEED_SLACK * MAX_SPEED
+    return None
+
+
+def control_steps(duration: float, period: float) -> int:
+    """The control steps of a run of `duration` s at `period` s after its first (the run loop,
+    harness.sim.runner.simulate, samples t = k * period for k = 0 .. this)."""
+    return int(math.floor(duration / period + 1e-9))
 
 
 def control_period(fidelity: str, case_period: float) -> float:

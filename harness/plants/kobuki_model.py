@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from harness.paths import data_path
-from harness.plants import import_mujoco
+from harness.plants import MAX_SPEED, WHEEL_SEPARATION, import_mujoco
 
 mujoco = import_mujoco()
 
@@ -29,8 +29,6 @@ KOBUKI_XML = data_path("mjcf") / "kobuki.xml"
 
 # Published parameters (../shared/notes/kobuki.md has the sources).
 WHEEL_RADIUS = 0.035  # m, kobuki_core diff_drive.cpp
-WHEEL_SEPARATION = 0.230  # m, "bias" in kobuki_core diff_drive.cpp
-MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel's speed
 MAX_OMEGA = math.pi  # rad/s, 180 deg/s, Kobuki specification
 TICKS_PER_WHEEL_REV = 52 * 6545 / 132  # 2578.33: 52 per motor revolution, 49.583:1 gearbox
 TICK_TO_RAD = 2.0 * math.pi / TICKS_PER_WHEEL_REV  # 0.002436917, as in diff_drive.cpp

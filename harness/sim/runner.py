@@ -10,7 +10,6 @@ waypoint can no longer be reached, the robot would follow the line for ever).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -29,7 +28,7 @@ from harness.core.metrics import (
     population_criteria,
     unreachable_stop,
 )
-from harness.plants import Plant, make_plant
+from harness.plants import Plant, control_steps, make_plant
 
 Pose = tuple[float, float, float]
 Command = tuple[float, float, int, bool, float]
@@ -131,7 +130,7 @@ def simulate(
     controller_period = getattr(controller, "period", period)
     if controller_period != period:
         raise ValueError(f"the controller steps by {controller_period!r} s but the plant by {period!r} s")
-    n_steps = int(math.floor(duration / period + 1e-9))
+    n_steps = control_steps(duration, period)
     x, y, th = plant.reset()
     controller.reset()
     estimates = bool(getattr(plant, "estimates_pose", False))
