@@ -285,3 +285,39 @@ def test_levels_differ_where_they_should():
 
 def test_plant_is_a_mujoco_plant():
     assert isinstance(make_plant(small_case(), "mujoco-ideal"), MujocoPlant)
+
+
+# --- the reach the loader bounds with ---------------------------------------------------------
+
+
+def test_the_reach_constants_are_the_models_wheel_limits():
+    """harness.plants holds the base's numbers for the loader (which must not import MuJoCo)."""
+    from harness.plants import MAX_SPEED, WHEEL_SEPARATION
+
+    model = km.build_model()
+    for name in km.WHEEL_MOTORS:
+        assert tuple(model.actuator(name).ctrlrange) == pytest.approx((-MAX_SPEED / km.WHEEL_RADIUS, MAX_SPEED / km.WHEEL_RADIUS))
+    left, right = (model.body(n).pos[1] for n in ("wheel_left", "wheel_right"))
+    assert left - right == pytest.approx(WHEEL_SEPARATION)
+
+
+@pytest.mark.parametrize("level", ["mujoco-ideal", "mujoco", "mujoco-field"])
+def test_a_mujoco_run_stays_within_the_reach_the_loader_bounds_with(level):
+    """A start heading away from the path at 0.5 m/s: the robot turns and drives back, its
+    base never faster than harness.plants.top_speed (nor than 1.2 x the command: the factor 2
+    of MUJOCO_SPEED_SLACK is ample), its distance to the path within the loader's ceiling."""
+    from harness.cases.loader import bound_ceiling
+    from harness.plants import top_speed
+
+    case = small_case(
+        initial_state={"x": 0, "y": 0.3, "heading": 2.5},
+        controller={"k1": 2, "k2": 2.84, "speed": 0.5, "switch_radius": 0.05},
+        duration=3,
+        fidelity=[level],
+    )
+    result = run_case(case, level)
+    t = result.trajectory
+    peak = float((np.hypot(np.diff(t.x), np.diff(t.y)) / t.period).max())
+    assert peak <= top_speed(level, 0.5, case.controller.omega_max)
+    assert peak <= 1.2 * 0.5
+    assert result.metrics.max_path_distance <= bound_ceiling(case, level, "max_path_distance")[0]
