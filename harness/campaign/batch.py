@@ -25,14 +25,16 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from harness.cases.loader import Case
 from harness.core.controller import CORNER_STRATEGIES, ControllerParams
-from harness.core.metrics import Trajectory, steps_per_segment
+from harness.core.metrics import RunSteps, SegmentSteps, Trajectory, advancing_window, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
 from harness.paths import build_dir, data_path
 from harness.plants import control_steps
@@ -110,6 +112,10 @@ def load_library() -> ctypes.CDLL:
         lib.tfl_batch_run.restype = None
         lib.tfl_batch_run.argtypes = [ctypes.c_int, i32, f64, f64, f64, f64, f64, i64, ctypes.c_long]
         lib.tfl_batch_run.argtypes += [f64, f64, f64, f64, f64, i64, i64, i64, i32]
+        lib.tfl_batch_reduce.restype = None
+        lib.tfl_batch_reduce.argtypes = [ctypes.c_int, i64, ctypes.c_long, i64, f64, f64, f64, f64, i64, f64]
+        lib.tfl_batch_reduce.argtypes += [ctypes.c_int, i32, f64, f64, i64]
+        lib.tfl_batch_reduce.argtypes += [i64, i64, i64, f64, i64, f64, f64, f64, f64, i64, f64, i32, f64]
         _library = lib
     return _library
 
@@ -125,14 +131,18 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     return all(getattr(params, name) == default for name, default in _OTHER_SETTINGS)
 
 
-def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, active: np.ndarray) -> tuple[int, str] | None:
+def _first_stop(
+    case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, active: np.ndarray, start: int = 0
+) -> tuple[int, str] | None:
     """(step, reason) of the first step where the scalar loop's stop predicate ends the run, or None.
 
     The predicate itself (`runner.case_stop`) decides, called in step order; numpy only skips
     the steps where it cannot hold: it needs the robot past its active segment's end circle
     (eta > l + r, `metrics.waypoint_unreachable`), here with a margin of 1e-9 m to spare;
-    segment by segment, over the steps each was active at."""
+    segment by segment, over the steps each was active at, from step `start` on (before it
+    none is past: the C reduction found the first that is)."""
     r = case.controller.switch_radius
+    x, y, theta, active = x[start:], y[start:], theta[start:], active[start:]
     past = []
     for seg, (steps, idx) in zip(case.segments, steps_per_segment(active, len(case.segments))):
         eta = seg.mx * x[steps] + seg.my * y[steps] + seg.n
@@ -145,8 +155,14 @@ def _first_stop(case: Case, x: np.ndarray, y: np.ndarray, theta: np.ndarray, act
     for k in np.sort(np.concatenate(past)):
         reason = stop(int(active[k]), float(x[k]), float(y[k]), float(theta[k]))
         if reason is not None:
-            return int(k), reason
+            return start + int(k), reason
     return None
+
+
+def _within_bounds(turn_min: float, turn_max: float, pose_min: float, pose_max: float) -> bool:
+    """Every step within the kinematic plant's bounds, given the extremes of omega * h and of
+    x + y + theta (NaN fails the test)."""
+    return -MAX_TURN_PER_STEP < turn_min and turn_max < MAX_TURN_PER_STEP and -MAX_POSE < pose_min and pose_max < MAX_POSE
 
 
 def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
@@ -160,8 +176,8 @@ def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
     after = x[1:] + y[1:] + theta[1:]
     if not turn.size:
         return None
-    # every step within both bounds (the extremes are; NaN fails the test): nothing to find
-    if -MAX_TURN_PER_STEP < turn.min() and turn.max() < MAX_TURN_PER_STEP and -MAX_POSE < after.min() and after.max() < MAX_POSE:
+    # every step within both bounds (the extremes are): nothing to find
+    if _within_bounds(turn.min(), turn.max(), after.min(), after.max()):
         return None
     with np.errstate(invalid="ignore"):
         bad = ~((-MAX_TURN_PER_STEP < turn) & (turn < MAX_TURN_PER_STEP)) | ~((-MAX_POSE < after) & (after < MAX_POSE))
@@ -177,8 +193,27 @@ def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
     return None
 
 
-def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult | SimulationDiverged]:
-    """The runs of `cases` in one C call; `judge=False` stops after the loop (for the bench)."""
+@dataclasses.dataclass
+class _Chunk:
+    """The C loop's output for a chunk of cases (rows of (scenarios x steps) arrays) and its
+    reduction over the whole runs."""
+
+    cases: Sequence[Case]
+    xs: np.ndarray
+    ys: np.ndarray
+    ths: np.ndarray
+    vs: np.ndarray
+    ws: np.ndarray
+    act: np.ndarray
+    length: np.ndarray
+    goal: np.ndarray
+    reduced: _Reduction | None
+
+
+def _simulate(cases: Sequence[Case], reduce: bool = True) -> _Chunk:
+    """The runs of `cases` in one C call, and (`reduce`) their reductions in another. Only
+    numpy and ctypes, which releases the GIL during the calls: a worker thread runs it while
+    the caller's thread judges the previous chunk."""
     lib = load_library()
     n = len(cases)
     n_wp = np.array([len(c.path) for c in cases], dtype=np.int32)
@@ -215,52 +250,147 @@ def _run_chunk(cases: Sequence[Case], judge: bool = True) -> list[RunResult | Si
     goal = np.empty(n, dtype=np.int64)
     status = np.empty(n, dtype=np.int32)
     lib.tfl_batch_run(n, n_wp, wp_x, wp_y, params, pose, period, n_steps, stride, xs, ys, ths, vs, ws, act, length, goal, status)
-    results = []
-    if not judge:
-        return results
     for i, case in enumerate(cases):
         if status[i] != 0:  # the loader refuses what the C core refuses: this is a bug, not an input
             raise BackendError(f"case {case.name!r}: the batch engine refused it (tfl_core error {int(status[i])})")
+    reduced = _Reduction(lib, cases, (xs, ys, ths, ws, act), length) if reduce else None
+    return _Chunk(cases, xs, ys, ths, vs, ws, act, length, goal, reduced)
+
+
+def _judge(chunk: _Chunk) -> list[RunResult | SimulationDiverged]:
+    """The results of a simulated chunk, as the scalar engine's runs: the unreachable stop,
+    the plant's refusals, then `runner.judged` with the C reductions."""
+    cases, xs, ys, ths, vs, ws, act = chunk.cases, chunk.xs, chunk.ys, chunk.ths, chunk.vs, chunk.ws, chunk.act
+    length, goal, reduced = chunk.length, chunk.goal, chunk.reduced
+    # the unreachable stop ends some runs early: reduce those again over the steps they keep
+    stops: dict[int, tuple[int, str]] = {}
+    for i, case in enumerate(cases):
+        past = reduced.first_past[i]
+        if goal[i] < 0 and past >= 0:
+            m = int(length[i])
+            stop = _first_stop(case, xs[i, :m], ys[i, :m], ths[i, :m], act[i, :m], start=past)
+            if stop is not None:
+                stops[i] = stop
+    if stops:
+        kept = length.copy()
+        for i, (k, _) in stops.items():
+            kept[i] = k + 1  # the scalar loop ends after recording the step that stops it
+        reduced = _Reduction(load_library(), cases, (xs, ys, ths, ws, act), kept, which=sorted(stops), previous=reduced)
+        length = kept
+    stride = xs.shape[1]
+    times: dict[float, np.ndarray] = {}
+    results: list[RunResult | SimulationDiverged] = []
+    for i, case in enumerate(cases):
         m = int(length[i])
         stop_reason = None
-        if goal[i] < 0:
-            stop = _first_stop(case, xs[i, :m], ys[i, :m], ths[i, :m], act[i, :m])
-            if stop is not None:
-                m = stop[0] + 1  # the scalar loop ends after recording the step that stops it
-                stop_reason = stop_message(stop[0], case.controller.period, stop[1])
+        if i in stops:
+            stop_reason = stop_message(stops[i][0], case.controller.period, stops[i][1])
         # before the stop (the loop checks it before it advances), the plant may have refused a step
-        diverged = _divergence(case, xs[i, :m], ys[i, :m], ths[i, :m], vs[i, :m], ws[i, :m])
-        if diverged is not None:
-            results.append(diverged)
-            continue
+        if not reduced.ok[i] or not _within_bounds(*reduced.bounds[i]):
+            diverged = _divergence(case, xs[i, :m], ys[i, :m], ths[i, :m], vs[i, :m], ws[i, :m])
+            if diverged is not None:
+                results.append(diverged)
+                continue
+        h = case.controller.period
+        if h not in times:
+            times[h] = np.arange(stride) * h  # the scalar loop's t = k * period, for every run at h
+        # views into the chunk's arrays (each row is contiguous), which the runs then own:
+        # copying them cost a third of the judging
         traj = Trajectory(
-            period=case.controller.period,
-            t=np.arange(m) * case.controller.period,
-            x=xs[i, :m].copy(),
-            y=ys[i, :m].copy(),
-            theta=ths[i, :m].copy(),
-            v=vs[i, :m].copy(),
-            omega=ws[i, :m].copy(),
-            active=act[i, :m].copy(),
+            period=h,
+            t=times[h][:m],
+            x=xs[i, :m],
+            y=ys[i, :m],
+            theta=ths[i, :m],
+            v=vs[i, :m],
+            omega=ws[i, :m],
+            active=act[i, :m],
             goal_step=None if goal[i] < 0 else int(goal[i]),
             stop_reason=stop_reason,
         )
-        results.append(judged(case, "kinematic", "batch", traj))
+        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.run_steps(i, m)))
     return results
 
 
-def run_batch(cases: Sequence[Case], keep_diverged: bool = False) -> list[RunResult | SimulationDiverged]:
-    """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
+_NO_ETA = (None, None, None, None)
 
-    A run the scalar engine stops with SimulationDiverged raises it, as `run_case` would; with
-    `keep_diverged` the exception takes the run's place in the list and the others go on."""
-    for case in cases:
-        if not supports(case):
-            raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.campaign.batch.supports)")
-    results: list[RunResult | SimulationDiverged] = []
+
+class _Reduction:
+    """`metrics.reduce_run` of the chunk's runs (`which`: their indices, default all), by
+    `tfl_batch_reduce` in C over the arrays of the C loop. The batch engine's runs have no
+    pose estimate, so the pose the controller saw is the true one (`Trajectory.seen`).
+    `previous`: an earlier reduction of the same chunk whose other runs stand."""
+
+    def __init__(self, lib, cases: Sequence[Case], arrays, length: np.ndarray, which=None, previous=None) -> None:
+        xs, ys, ths, ws, act = arrays
+        n, stride = xs.shape
+        if previous is None:
+            max_seg = max(len(c.segments) for c in cases)
+            self.max_seg = max_seg
+            self.n_seg = np.array([len(c.segments) for c in cases], dtype=np.int32)
+            table = np.zeros((n, max_seg, 11))
+            for i, case in enumerate(cases):
+                table[i, : len(case.segments)] = [
+                    (g.vx, g.vy, g.d, g.mx, g.my, g.n, g.length, g.start[0], g.start[1], g.end[0], g.end[1])
+                    for g in case.segments
+                ]  # TFL_BATCH_SEG per segment, in tfl_batch_reduce's order
+            self.table = table
+            self.radius = np.array([c.controller.switch_radius for c in cases])
+            self.period = np.array([c.controller.period for c in cases])
+            self.window = np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64)
+            shape = (n, max_seg)
+            self.first, self.count, self.after, self.closest_step = (np.zeros(shape, dtype=np.int64) for _ in range(4))
+            self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
+            self.eta = np.zeros((n, 4))
+            self.path_max = np.zeros(n)
+            self.step_len = np.zeros((n, stride))
+            self.first_past_arr = np.zeros(n, dtype=np.int64)
+            self.bounds_arr = np.zeros((n, 4))
+            self.ok_arr = np.zeros(n, dtype=np.int32)
+            self.scratch = np.zeros(2 * stride)
+        else:
+            self.__dict__.update(previous.__dict__)
+        which = np.arange(n, dtype=np.int64) if which is None else np.asarray(which, dtype=np.int64)
+        lib.tfl_batch_reduce(
+            len(which), which, stride, np.ascontiguousarray(length, dtype=np.int64),
+            xs, ys, ths, ws, act, self.period,
+            self.max_seg, self.n_seg, self.table, self.radius, self.window,
+            self.first, self.count, self.after, self.max_dev, self.closest_step, self.closest, self.eta,
+            self.path_max, self.step_len, self.first_past_arr, self.bounds_arr, self.ok_arr, self.scratch,
+        )  # fmt: skip
+        # Python numbers once per chunk: indexing lists is cheaper than numpy scalars per run
+        self.first_past = self.first_past_arr.tolist()
+        self.ok = self.ok_arr.tolist()
+        self.bounds = self.bounds_arr.tolist()
+        self._lists = None
+
+    def run_steps(self, i: int, m: int) -> RunSteps | None:
+        """Run i's RunSteps over its m steps, or None where C could not stand for numpy."""
+        if not self.ok[i]:
+            return None
+        if self._lists is None:
+            per_segment = (self.first, self.count, self.after, self.max_dev, self.closest_step, self.closest)
+            self._lists = tuple(a.tolist() for a in per_segment)
+            self._eta = self.eta.tolist()
+            self._path = self.path_max.tolist()
+        first, count, after, dev, cst, gap = (a[i] for a in self._lists)
+        ns = int(self.n_seg[i])
+        # eta's numbers: of the segment active at the end only (the last one active: active never decreases)
+        last = max(s for s in range(ns) if first[s] >= 0)
+        segments: list[SegmentSteps | None] = [None] * ns
+        for s in range(ns):
+            if first[s] >= 0:
+                eta = self._eta[i] if s == last else _NO_ETA
+                segments[s] = SegmentSteps(first[s], count[s], dev[s], cst[s], gap[s], *eta)
+        distance = float(self.step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
+        return RunSteps(tuple(segments), tuple(after[:ns]), self._path[i], distance)
+
+
+def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
+    """Consecutive chunks of `cases`, each as many as fit CHUNK_BYTES at its longest run (6
+    arrays of 8 bytes per step)."""
     start = 0
     while start < len(cases):
-        # as many scenarios as fit CHUNK_BYTES at the longest run among them (6 arrays of 8 bytes)
         stop = start + 1
         longest = control_steps(cases[start].duration, cases[start].controller.period) + 1
         while stop < len(cases):
@@ -269,11 +399,55 @@ def run_batch(cases: Sequence[Case], keep_diverged: bool = False) -> list[RunRes
                 break
             longest = steps
             stop += 1
-        chunk = _run_chunk(cases[start:stop])
-        if not keep_diverged:
-            for result in chunk:
-                if isinstance(result, SimulationDiverged):
-                    raise result
-        results.extend(chunk)
+        yield cases[start:stop]
         start = stop
-    return results
+
+
+def default_threads() -> int:
+    """The C threads of the batch engine: one per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def iter_batch(
+    cases: Sequence[Case], keep_diverged: bool = False, threads: int | None = None
+) -> Iterator[RunResult | SimulationDiverged]:
+    """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
+
+    `threads` worker threads (default: one per core) run the C loop and reductions of the next
+    chunks while this thread judges the finished ones in Python; the results do not depend on
+    it (each run is computed alone). A run the scalar engine stops with SimulationDiverged
+    raises it, as `run_case` would; with `keep_diverged` the exception takes the run's place."""
+    for case in cases:
+        if not supports(case):
+            raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.campaign.batch.supports)")
+    threads = default_threads() if threads is None else threads
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    load_library()  # built once, here, rather than by several threads at once
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="tfl-batch") as pool:
+        pending: deque = deque()
+        chunks = _chunks(cases)
+        try:
+            for chunk in chunks:
+                pending.append(pool.submit(_simulate, chunk))
+                if len(pending) > threads:  # this many run while the oldest is judged
+                    yield from _results(_judge(pending.popleft().result()), keep_diverged)
+            while pending:
+                yield from _results(_judge(pending.popleft().result()), keep_diverged)
+        finally:
+            for future in pending:
+                future.cancel()
+
+
+def _results(chunk: list[RunResult | SimulationDiverged], keep_diverged: bool) -> Iterator[RunResult | SimulationDiverged]:
+    for result in chunk:
+        if isinstance(result, SimulationDiverged) and not keep_diverged:
+            raise result
+        yield result
+
+
+def run_batch(
+    cases: Sequence[Case], keep_diverged: bool = False, threads: int | None = None
+) -> list[RunResult | SimulationDiverged]:
+    """`iter_batch`'s results as a list."""
+    return list(iter_batch(cases, keep_diverged, threads))

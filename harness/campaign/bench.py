@@ -2,7 +2,8 @@
 
 - batch / scalar kinematic: control periods per second of `batch.run_batch` over 1000 random
   corner scenarios against `runner.run_case` over 100 of them (the same work per run: the
-  loop, the metrics, the criteria), and of the loops alone (the C loop against `simulate`);
+  loop, the metrics, the criteria), with the engine's C threads (one per core) and with one,
+  and of the loops alone (the C loop against `simulate`, one thread each);
 - Dask 2 workers / 1 worker: scenarios per second of a `mujoco` sweep (40 runs of 20 s) on a 2-worker
   `LocalCluster` over a 1-worker one (workers warmed up first: imports and model build);
 - the shipped corner map's wall time, whole (`sweep`: plan, runs, table, summary, map).
@@ -41,35 +42,37 @@ def _random_corners(n: int, seed: int, duration: float = 30.0) -> list:
 
 def bench_batch() -> list[Figure]:
     from harness.backends import make_controller
-    from harness.campaign.batch import run_batch
+    from harness.campaign import batch as engine
     from harness.plants import make_plant
     from harness.sim.runner import case_stop, run_case, simulate
 
     cases = [s.case for s in _random_corners(1000, seed=1)]
     scalar_cases = cases[:100]
-    run_batch(cases[:10])  # compile and load the library outside the timing
-    runs = run_batch(cases)
+    threads = engine.default_threads()
+    engine.run_batch(cases[:10])  # compile and load the library outside the timing
+    runs = engine.run_batch(cases)
     batch_steps = sum(len(r.trajectory) for r in runs)
-    scalar_steps = sum(len(r.trajectory) for r in run_batch(scalar_cases))
-    batch_time = best_of(lambda: run_batch(cases), repeats=2)
-    scalar_time = best_of(lambda: [run_case(c) for c in scalar_cases], repeats=2)
+    scalar_steps = sum(len(r.trajectory) for r in runs[:100])
+    batch_time = best_of(lambda: engine.run_batch(cases), repeats=3)
+    single_time = best_of(lambda: engine.run_batch(cases, threads=1), repeats=3)
+    scalar_time = best_of(lambda: [run_case(c) for c in scalar_cases], repeats=3)
 
     def loops():
         for case in scalar_cases:
             simulate(make_plant("kinematic", case), make_controller("python", case), case.duration, (), case_stop(case))
 
-    from harness.campaign import batch as engine
-
     loop_time = best_of(loops, repeats=2)
-    c_time = best_of(lambda: engine._run_chunk(cases, judge=False), repeats=2)
+    c_time = best_of(lambda: [engine._simulate(chunk, reduce=False) for chunk in engine._chunks(cases)], repeats=2)
     batch_rate, scalar_rate = batch_steps / batch_time, scalar_steps / scalar_time
     ratio = batch_rate / scalar_rate
+    single = (batch_steps / single_time) / scalar_rate
     loop_ratio = (batch_steps / c_time) / (scalar_steps / loop_time)
     return [
-        Figure("sweep: batch kinematic control periods per second (1000 scenarios, judged)", batch_rate, "1/s"),
+        Figure(f"sweep: batch kinematic control periods per second (1000 runs judged, {threads} C threads)", batch_rate, "1/s"),
         Figure("sweep: scalar kinematic control periods per second (run_case)", scalar_rate, "1/s"),
-        Figure("sweep: batch kinematic / scalar kinematic (runs judged)", ratio, "x", ">= 20", ratio >= 20),
-        Figure("sweep: batch C loop / scalar simulate loop (no metrics)", loop_ratio, "x"),
+        Figure(f"sweep: batch kinematic / scalar kinematic (runs judged, {threads} C threads)", ratio, "x", ">= 20", ratio >= 20),
+        Figure("sweep: batch kinematic / scalar kinematic (runs judged, 1 C thread)", single, "x"),
+        Figure("sweep: batch C loop / scalar simulate loop (no metrics, one thread each)", loop_ratio, "x"),
     ]
 
 

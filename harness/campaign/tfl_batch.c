@@ -6,6 +6,8 @@
  * advances one period. No law here: only the loop, so the batch engine and the FMU share
  * one source of the law, and the Python core agrees with it bit for bit (-ffp-contract=off).
  */
+#include <math.h>
+
 #include "tfl_core.h"
 
 #define TFL_BATCH_PARAMS 10
@@ -72,5 +74,179 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
                 tfl_unicycle_step(&x, &y, &theta, out.v, out.omega, h);
         }
         length[i] = k;
+    }
+}
+
+/* The per-step reductions that harness/core/metrics.py:reduce_run computes of a run (its
+ * RunSteps), for the rows of the scenarios in `which`, in the same arithmetic, so the numbers
+ * are the same bits (the batch-equals-scalar test holds them equal through the metrics).
+ *
+ * Scenario i: rows [i * stride, i * stride + length[i]) of x, y, theta, omega, active; its
+ * segments' numbers at seg[(i * max_seg + s) * TFL_BATCH_SEG ..] = vx, vy, d, mx, my, n,
+ * length, start x, start y, end x, end y (those of harness.core.geometry.Segment); n_seg[i],
+ * switch radius r[i], advancing window (samples) window[i], period h[i].
+ *
+ * Out, per scenario and segment (index i * max_seg + s): first (-1: never active), count,
+ * after (the first step a later segment was active at, length if none), max |xi1|, the
+ * closest step to the end waypoint and its distance (np.hypot), and for the segment active
+ * at the last step only: eta max, first, last and `window` samples before the last.
+ * Per scenario: the largest distance to the path, the step lengths (np.hypot of the
+ * differences) in step_len rows [i * stride, ... + length - 1) for numpy to sum, the first
+ * step where eta on the active segment exceeds its length + r - 1e-9 (-1: none; where the
+ * unreachable stop may fire), and min/max of omega * h over steps [0, length - 1) and of
+ * x + y + theta over [1, length) (the kinematic plant's refusal bounds).
+ * ok[i] = 0 where these cannot stand for numpy's: active not non-decreasing or out of range,
+ * or a number not finite; the caller then reduces that run in Python. `scratch` holds two
+ * rows (2 stride doubles). */
+#define TFL_BATCH_SEG 11
+#define SQUARE_SLACK 1e-9
+#define SQUARE_FLOOR 1e-200
+
+void tfl_batch_reduce(int n_which, const long *which, long stride, const long *length,
+                      const double *x, const double *y, const double *theta,
+                      const double *omega, const long *active, const double *h,
+                      int max_seg, const int *n_seg, const double *seg, const double *r,
+                      const long *window,
+                      long *first, long *count, long *after, double *max_dev,
+                      long *closest_step, double *closest, double *eta_out,
+                      double *path_max, double *step_len, long *first_past,
+                      double *bounds, int *ok, double *scratch) {
+    for (int w = 0; w < n_which; w++) {
+        long i = which[w];
+        long row = i * stride, m = length[i], k;
+        int ns = n_seg[i], s, last;
+        const double *q = seg + (long)i * max_seg * TFL_BATCH_SEG;
+        long *fst = first + i * max_seg, *cnt = count + i * max_seg, *aft = after + i * max_seg;
+        double *dev = max_dev + i * max_seg, *gap = closest + i * max_seg;
+        long *cst = closest_step + i * max_seg;
+        const double *X = x + row, *Y = y + row, *TH = theta + row, *W = omega + row;
+        const long *A = active + row;
+        double *to_path = scratch, *to_end = scratch + stride; /* squared distances, per step */
+        double *e = eta_out + 4 * i, *len = step_len + row;
+        double top = -INFINITY, best = -INFINITY, threshold, low[TFL_MAX_WAYPOINTS];
+        double tmin = INFINITY, tmax = -INFINITY, pmin = INFINITY, pmax = -INFINITY, hi = h[i];
+        int finite = 1;
+
+        ok[i] = 0;
+        first_past[i] = -1;
+        if (m < 1 || ns < 1 || ns > max_seg) continue;
+        for (k = 0; k < m; k++) {
+            if (A[k] < 0 || A[k] >= ns || (k > 0 && A[k] < A[k - 1])) break;
+        }
+        if (k < m) continue;
+        last = (int)A[m - 1];
+        for (s = 0; s < ns; s++) {
+            fst[s] = -1;
+            cnt[s] = 0;
+            dev[s] = -INFINITY;
+            low[s] = INFINITY;
+        }
+        e[0] = -INFINITY;
+        /* one pass over the steps, a segment's steps at a time (active never decreases), in
+         * locals: everything but the np.hypot of the candidates */
+        for (long a = 0, b; a < m; a = b) {
+            const double *g;
+            double dmax = -INFINITY, lo = INFINITY, emax = -INFINITY, past;
+            long fp = -1;
+            s = (int)A[a];
+            for (b = a + 1; b < m && A[b] == s; b++) {}
+            g = q + s * TFL_BATCH_SEG;
+            past = g[6] + r[i] - 1e-9;
+            fst[s] = a;
+            cnt[s] = b - a;
+            for (k = a; k < b; k++) {
+                double xk = X[k], yk = Y[k];
+                double xi1 = fabs(g[0] * xk + g[1] * yk + g[2]);
+                double dx = xk - g[9], dy = yk - g[10];
+                double sq = dx * dx + dy * dy;
+                double eta = g[3] * xk + g[4] * yk + g[5];
+                double to = INFINITY;
+                if (xi1 > dmax) dmax = xi1;
+                to_end[k] = sq;
+                if (sq < lo) lo = sq;
+                if (fp < 0 && eta > past) fp = k;
+                if (eta > emax) emax = eta;
+                for (int t = 0; t < ns; t++) {
+                    const double *u = q + t * TFL_BATCH_SEG;
+                    double along = u[3] * xk + u[4] * yk + u[5], here;
+                    along = along < 0.0 ? 0.0 : along;
+                    along = along > u[6] ? u[6] : along;
+                    dx = xk - (u[7] + along * u[3]);
+                    dy = yk - (u[8] + along * u[4]);
+                    here = dx * dx;
+                    here += dy * dy;
+                    if (here < to || t == 0) to = here;
+                }
+                to_path[k] = to;
+                if (to > top) top = to;
+                if (!(xi1 == xi1) || !(sq == sq) || !(to == to) || !(eta == eta)) finite = 0;
+            }
+            dev[s] = dmax;
+            low[s] = lo;
+            if (fp >= 0 && first_past[i] < 0) first_past[i] = fp;
+            if (s == last) e[0] = emax;
+        }
+        for (k = 0; k + 1 < m; k++) {
+            double turn = W[k] * hi;
+            len[k] = hypot(X[k + 1] - X[k], Y[k + 1] - Y[k]);
+            if (turn < tmin) tmin = turn;
+            if (turn > tmax) tmax = turn;
+            if (!(turn == turn)) finite = 0;
+        }
+        for (k = 1; k < m; k++) {
+            double p = X[k] + Y[k] + TH[k];
+            if (p < pmin) pmin = p;
+            if (p > pmax) pmax = p;
+            if (!(p == p)) finite = 0;
+        }
+        if (!finite) continue;
+        for (s = ns - 1; s >= 0; s--) /* the first step of any later segment (active never decreases) */
+            aft[s] = s + 1 == ns ? m : (fst[s + 1] >= 0 ? fst[s + 1] : aft[s + 1]);
+        /* the closest approach: np.hypot where the squared distance can be the smallest (metrics._closest) */
+        for (s = 0; s < ns; s++) {
+            const double *g = q + s * TFL_BATCH_SEG;
+            long a = fst[s], b = fst[s] + cnt[s];
+            if (a < 0) continue;
+            threshold = (isfinite(low[s]) && low[s] > SQUARE_FLOOR) ? low[s] * (1.0 + SQUARE_SLACK) : INFINITY;
+            gap[s] = INFINITY;
+            cst[s] = a;
+            for (k = a; k < b; k++) {
+                if (to_end[k] <= threshold) {
+                    double d = hypot(X[k] - g[9], Y[k] - g[10]);
+                    if (d < gap[s]) {
+                        gap[s] = d;
+                        cst[s] = k;
+                    }
+                }
+            }
+            if (s == last) {
+                long back = cnt[s] > window[i] ? b - window[i] : a;
+                e[1] = g[3] * X[a] + g[4] * Y[a] + g[5];
+                e[2] = g[3] * X[b - 1] + g[4] * Y[b - 1] + g[5];
+                e[3] = g[3] * X[back] + g[4] * Y[back] + g[5];
+            }
+        }
+        /* the largest distance to the polyline: np.hypot where the squared one can be the
+         * largest (metrics.max_distance_to_polyline) */
+        threshold = (isfinite(top) && top > SQUARE_FLOOR) ? top * (1.0 - SQUARE_SLACK) : -INFINITY;
+        for (k = 0; k < m; k++) {
+            double d = INFINITY;
+            if (!(to_path[k] >= threshold)) continue;
+            for (s = 0; s < ns; s++) {
+                const double *g = q + s * TFL_BATCH_SEG;
+                double along = g[3] * X[k] + g[4] * Y[k] + g[5], here;
+                along = along < 0.0 ? 0.0 : along;
+                along = along > g[6] ? g[6] : along;
+                here = hypot(X[k] - (g[7] + along * g[3]), Y[k] - (g[8] + along * g[4]));
+                if (here < d || s == 0) d = here;
+            }
+            if (d > best) best = d;
+        }
+        path_max[i] = best;
+        bounds[4 * i] = tmin;
+        bounds[4 * i + 1] = tmax;
+        bounds[4 * i + 2] = pmin;
+        bounds[4 * i + 3] = pmax;
+        ok[i] = isfinite(best);
     }
 }

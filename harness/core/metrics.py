@@ -301,8 +301,96 @@ def steps_per_segment(active: np.ndarray, n_segments: int) -> list[tuple[slice |
     return out
 
 
-def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float) -> RunMetrics:
-    """The metrics of trajectory `traj` on the path of `segments`.
+def advancing_window(period: float) -> int:
+    """Samples over which "still advancing along the segment" is judged (`ADVANCING_WINDOW`)."""
+    return max(2, int(round(ADVANCING_WINDOW / period)))
+
+
+@dataclass(frozen=True)
+class SegmentSteps:
+    """What the steps one segment was active at reduce to: every per-step number `evaluate`
+    uses of it. xi1 on the true pose; eta (progress along it) and the distance to its end
+    waypoint on the pose the controller saw."""
+
+    #: the step it became active at, and how many steps it was active
+    first: int
+    count: int
+    #: max |xi1| over its steps
+    max_deviation: float
+    #: the first of its steps at the smallest distance to its end waypoint, and that distance (np.hypot)
+    closest_step: int
+    closest: float
+    #: eta: its largest, at its first step, at its last, and `advancing_window` samples before
+    #: the last (or the first); needed of the segment active at the end only (None elsewhere)
+    eta_max: float | None
+    eta_first: float | None
+    eta_last: float | None
+    eta_back: float | None
+
+
+@dataclass(frozen=True)
+class RunSteps:
+    """A run reduced to the numbers `evaluate` needs: per segment (None: never active), the
+    largest distance to the path (true pose) and the distance travelled (sum of np.hypot of
+    the steps). `reduce_run` computes it; an engine may compute the same numbers its own way
+    (the batch engine: in C) and hand them to `evaluate`."""
+
+    segments: tuple[SegmentSteps | None, ...]
+    #: per segment, the first step at which a later one was active (the run's length if none)
+    after: tuple[int, ...]
+    max_path_distance: float
+    distance: float
+
+
+def reduce_run(segments: Sequence[Segment], traj: Trajectory) -> RunSteps:
+    """The per-step reductions of `traj` on the path of `segments` (see `RunSteps`)."""
+    active = traj.active
+    sx, sy, _ = traj.seen()
+    window = advancing_window(traj.period)
+    last = int(active[-1])
+    out, after = [], []
+    for seg, (steps, idx) in zip(segments, steps_per_segment(active, len(segments))):
+        if isinstance(idx, range):
+            after.append(idx.stop)
+        else:
+            later = np.flatnonzero(active > seg.index)
+            after.append(int(later[0]) if later.size else active.size)
+        if not len(idx):
+            out.append(None)
+            continue
+        xi1 = seg.vx * traj.x[steps] + seg.vy * traj.y[steps] + seg.d
+        ex, ey = seg.end
+        j, closest = _closest(sx[steps] - ex, sy[steps] - ey)
+        eta_max = eta_first = eta_last = eta_back = None
+        if seg.index == last:  # only the segment active at the end is judged by its progress
+            eta = seg.mx * sx[steps] + seg.my * sy[steps] + seg.n
+            eta_max, eta_first, eta_last = float(eta.max()), float(eta[0]), float(eta[-1])
+            eta_back = float(eta[max(0, eta.size - window)])
+        out.append(
+            SegmentSteps(
+                first=int(idx[0]),
+                count=len(idx),
+                max_deviation=float(np.abs(xi1, out=xi1).max()),
+                closest_step=int(idx[j]),
+                closest=closest,
+                eta_max=eta_max,
+                eta_first=eta_first,
+                eta_last=eta_last,
+                eta_back=eta_back,
+            )
+        )
+    x, y = traj.x, traj.y
+    return RunSteps(
+        segments=tuple(out),
+        after=tuple(int(k) for k in after),
+        max_path_distance=max_distance_to_polyline(segments, x, y),
+        distance=float(np.hypot(x[1:] - x[:-1], y[1:] - y[:-1]).sum()),  # np.diff's arithmetic
+    )
+
+
+def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float, steps: RunSteps | None = None) -> RunMetrics:
+    """The metrics of trajectory `traj` on the path of `segments` (`steps`: its reductions,
+    `reduce_run(segments, traj)` when not given).
 
     Direction of segment i (eta: progress along it, l: its length, r: the switch radius):
     - `forward`: left through its end waypoint's switch circle (margin r - |xi1| at the switch:
@@ -317,35 +405,31 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     - `not_reached`: never active, or active and standing (margin: for a later segment, the
       closest approach to the active segment's waypoint minus r).
     """
+    if steps is None:
+        steps = reduce_run(segments, traj)
     r = switch_radius
-    active = traj.active
     sx, sy, sth = traj.seen()
-    last_active = int(active[-1])
+    t = traj.t
+    last_active = int(traj.active[-1])
     goal = traj.goal_step is not None
     entered = last_active + (1 if goal else 0)
-    window = max(2, int(round(ADVANCING_WINDOW / traj.period)))
     out = []
     later_margin = 0.0
-    per_segment = steps_per_segment(active, len(segments))
-    for seg in segments:
+    for seg, reduced in zip(segments, steps.segments):
         i = seg.index
         turn = None if i == 0 else math.degrees(turn_angle(segments[i - 1], seg))
-        steps, idx = per_segment[i]
         closest = closest_at = kc = None
         heading_margin = None
-        if len(idx):
-            xi1 = seg.vx * traj.x[steps] + seg.vy * traj.y[steps] + seg.d
-            max_dev = float(np.abs(xi1, out=xi1).max())
-            k0 = int(idx[0])
+        if reduced is not None:
+            max_dev = reduced.max_deviation
+            k0 = reduced.first
             # Judged on the heading the controller saw: it is the one the law acts on (on
             # mujoco-field the estimate's sign decides a 90 deg corner, the true heading's does not).
             predicted = predict_direction(float(sth[k0]), seg)
             heading_margin = 90.0 - abs(math.degrees(wrap_angle(float(sth[k0]) - seg.heading)))
-            activated_at = round(float(traj.t[k0]), 9)  # t = k * period: drop the last-bit noise
-            ex, ey = seg.end
-            j, closest = _closest(sx[steps] - ex, sy[steps] - ey)
-            kc = int(idx[j])
-            closest_at = round(float(traj.t[kc]), 9)
+            activated_at = round(float(t[k0]), 9)  # t = k * period: drop the last-bit noise
+            kc, closest = reduced.closest_step, reduced.closest
+            closest_at = round(float(t[kc]), 9)
         else:
             max_dev = None
             activated_at = None
@@ -355,29 +439,25 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
                 predicted = predict_direction(float(sth[0]), seg)
         if i < entered:
             # Left through its end waypoint's switch circle: the step where the switch happened.
-            if goal and i == last_active:
-                k = traj.goal_step
-            else:  # the first step of a later segment
-                k = idx.stop if isinstance(idx, range) else int(np.argmax(active > i))
+            k = traj.goal_step if goal and i == last_active else steps.after[i]
             direction = "forward"
             margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
             at_switch = float(math.hypot(sx[k] - seg.end[0], sy[k] - seg.end[1]))
             if closest is None or at_switch <= closest:
                 kc = k
-                closest, closest_at = at_switch, round(float(traj.t[k]), 9)
+                closest, closest_at = at_switch, round(float(t[k]), 9)
         elif i > last_active:
             direction = "not_reached"
             margin = later_margin
         else:
-            eta = seg.mx * sx[steps] + seg.my * sy[steps] + seg.n
-            beyond = float(eta.max()) - (seg.length + r)
-            recent = float(eta[-1] - eta[max(0, eta.size - window)])
-            net = float(eta[-1] - eta[0])
+            beyond = reduced.eta_max - (seg.length + r)
+            recent = reduced.eta_last - reduced.eta_back
+            net = reduced.eta_last - reduced.eta_first
             if beyond > 0.0:
                 direction = "missed"
                 # A run stopped as unreachable has proved the miss: only the circle counts.
                 margin = closest - r if traj.stop_reason else min(beyond, closest - r)
-            elif eta.size > 1 and recent > 0.0:
+            elif reduced.count > 1 and recent > 0.0:
                 direction = "forward"  # still advancing along it when the run ends
                 margin = min(recent, -beyond)
             elif net < -r:
@@ -404,8 +484,6 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
             )
         )
     forward_devs = [s.max_deviation for s in out if s.direction == "forward" and s.max_deviation is not None]
-    x, y = traj.x, traj.y
-    distance = float(np.hypot(x[1:] - x[:-1], y[1:] - y[:-1]).sum())  # np.diff's arithmetic
     if goal:
         goal_margin, left = out[-1].direction_margin, 0.0
     else:
@@ -414,11 +492,11 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
     return RunMetrics(
         segments=tuple(out),
         goal_reached=goal,
-        time_to_goal=round(float(traj.t[traj.goal_step]), 9) if goal else None,
+        time_to_goal=round(float(t[traj.goal_step]), 9) if goal else None,
         max_deviation=max(forward_devs) if forward_devs else None,
-        distance=distance,
-        duration=float(traj.t[-1]),
-        max_path_distance=max_distance_to_polyline(segments, x, y),
+        distance=steps.distance,
+        duration=float(t[-1]),
+        max_path_distance=steps.max_path_distance,
         waypoints_entered=entered,
         goal_margin=float(goal_margin),
         distance_left=float(left),

@@ -22,6 +22,7 @@ from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
     Criterion,
     RunMetrics,
+    RunSteps,
     Trajectory,
     evaluate,
     judge,
@@ -236,9 +237,10 @@ def case_stop(case: Case) -> StopPredicate:
     return unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
 
 
-def judged(case: Case, fidelity: str, backend: str, traj: Trajectory) -> RunResult:
-    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run)."""
-    metrics = evaluate(case.segments, traj, case.controller.switch_radius)
+def judged(case: Case, fidelity: str, backend: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
+    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run;
+    `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
+    metrics = evaluate(case.segments, traj, case.controller.switch_radius, steps)
     expectation = case.expectation_for(fidelity)
     criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
