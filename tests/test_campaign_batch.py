@@ -114,3 +114,75 @@ def test_a_run_the_scalar_engine_refuses_as_diverged_is_refused_alike():
     fine = load_case(SHIPPED_CASES / "turn_085_left.yaml")
     kept = run_batch([case, fine], keep_diverged=True)
     assert isinstance(kept[0], SimulationDiverged) and kept[1].passed
+
+
+def _trajectory(chunk, i: int, m: int):
+    from harness.core.metrics import Trajectory
+
+    h = chunk.cases[i].controller.period
+    return Trajectory(
+        period=h,
+        t=np.arange(m) * h,
+        x=chunk.xs[i, :m],
+        y=chunk.ys[i, :m],
+        theta=chunk.ths[i, :m],
+        v=chunk.vs[i, :m],
+        omega=chunk.ws[i, :m],
+        active=chunk.act[i, :m],
+        goal_step=None if chunk.goal[i] < 0 else int(chunk.goal[i]),
+    )
+
+
+def test_the_c_reductions_are_reduce_runs_bit_for_bit():
+    from harness.campaign import batch
+    from harness.core.metrics import reduce_run
+
+    cases = random_scenarios(200, seed=7)
+    checked = 0
+    for part in batch._chunks(cases):
+        chunk = batch._simulate(part)
+        arrays = (chunk.xs, chunk.ys, chunk.ths, chunk.ws, chunk.act)
+        for i, case in enumerate(part):
+            m = int(chunk.length[i])
+            # over the whole run and over a prefix (what a stop keeps: reduced again in C)
+            for keep in (m, max(1, m // 3)):
+                lengths = chunk.length.copy()
+                lengths[i] = keep
+                again = batch._Reduction(batch.load_library(), part, arrays, lengths, which=[i])
+                steps = again.run_steps(i, keep)
+                assert steps is not None, case.name
+                assert steps == reduce_run(case.segments, _trajectory(chunk, i, keep)), (case.name, keep)
+                checked += 1
+    assert checked == 400
+
+
+def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
+    from harness.campaign import batch
+    from harness.core.metrics import evaluate
+
+    case = load_case(SHIPPED_CASES / "turn_085_left.yaml")
+    chunk = batch._simulate([case])
+    m = int(chunk.length[0])
+    chunk.act[0, m // 2] = 0 if chunk.act[0, m - 1] > 0 else 1  # not non-decreasing: not a supervisor's
+    arrays = (chunk.xs, chunk.ys, chunk.ths, chunk.ws, chunk.act)
+    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0, m) is None
+    chunk.act[0, m // 2] = chunk.act[0, m // 2 - 1]
+    chunk.xs[0, m // 2] = np.nan
+    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0, m) is None
+    # the judging then reduces it itself (evaluate without steps), as the scalar engine does
+    assert math.isnan(evaluate(case.segments, _trajectory(chunk, 0, m), case.controller.switch_radius).max_path_distance)
+
+
+def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
+    from harness.campaign.batch import iter_batch
+
+    cases = random_scenarios(120, seed=11)
+    one = run_batch(cases, threads=1)
+    three = run_batch(cases, threads=3)
+    assert [r.metrics for r in one] == [r.metrics for r in three]
+    assert all(np.array_equal(a.trajectory.x, b.trajectory.x) for a, b in zip(one, three))
+    results = iter_batch(cases, threads=2)
+    assert next(results).metrics == one[0].metrics
+    results.close()  # the consumer stops early (an interrupted sweep): the pool winds down
+    with pytest.raises(ValueError, match="threads"):
+        run_batch(cases[:1], threads=0)

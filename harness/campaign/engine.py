@@ -30,8 +30,6 @@ from harness.errors import CaseError, HarnessError
 
 JOURNAL = "rows.jsonl"
 META = "campaign.json"
-#: Scenarios per call of the batch engine: rows reach the journal at least this often.
-BATCH_CHUNK = 256
 
 
 @dataclass(frozen=True)
@@ -182,15 +180,18 @@ def run_campaign(
             if remote:
                 client, cluster = _client(workers, scheduler)
                 futures = [client.submit(run_job, job, pure=False) for job in remote]
-            for start in range(0, len(batched), BATCH_CHUNK):
-                chunk = batched[start : start + BATCH_CHUNK]
-                for (job, case), result in zip(chunk, batch.run_batch([c for _, c in chunk], keep_diverged=True)):
+            # results stream in as the C threads finish their chunks, and each row is written then
+            results = batch.iter_batch([c for _, c in batched], keep_diverged=True)
+            try:
+                for (job, case), result in zip(batched, results):
                     if isinstance(result, HarnessError):  # diverged, as the scalar engine's run would
                         row = error_row(job.index, job.params, job.level, job.controller, str(result))
                     else:
                         row = run_row(job.index, job.params, job.level, job.controller, "batch", result.as_dict(), case.plant)
                     if not record(row):
                         return _rows(done, wanted)
+            finally:
+                results.close()
             if futures:
                 from distributed import as_completed
 
