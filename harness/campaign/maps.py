@@ -11,7 +11,9 @@ outcome, hatched where they disagree; a level without noise is drawn once (see `
 
 `summary`: condition (32) against the simulation, per level: every segment a run drove (it
 was activated), its predicted direction (at activation) against the observed one; and each
-level's outcomes against `kinematic`'s on the same scenarios.
+level's outcomes against `kinematic`'s on the same scenarios. With a seed axis, a level without
+noise counts each scenario once (its runs at each seed value are one run repeated), the seeded
+level each run (one per seed), compared with kinematic seed by seed (see `summarise`).
 """
 
 from __future__ import annotations
@@ -413,13 +415,71 @@ def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequ
     plt.close(fig)
 
 
+def _scenario_of(row: Mapping[str, Any]) -> tuple:
+    """The scenario a row ran, up to the seed: its parameters other than `SEED_AXIS`."""
+    return tuple(sorted(((k, v) for k, v in row["params"].items() if k != SEED_AXIS), key=lambda kv: kv[0]))
+
+
+def _seed_of(row: Mapping[str, Any]) -> Any:
+    """The noise seed of a run of a seeded level (an error row has none: its seed axis value)."""
+    return row["seed"] if row.get("seed") is not None else row["params"].get(SEED_AXIS)
+
+
+def _same_run(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    return (a["outcome"], a.get("directions"), a.get("predicted")) == (b["outcome"], b.get("directions"), b.get("predicted"))
+
+
+def counted_runs(rows: Sequence[Mapping[str, Any]], level: str, seeded: bool) -> tuple[list[Mapping[str, Any]], int]:
+    """The runs of `level` the summary counts, and how many scenarios' repeats differ.
+
+    A seeded level (its rows carry a `seed`: mujoco-field) counts every run, one per seed. A level
+    without noise ignores the seed axis: its runs of one scenario at each seed value are the same
+    run, counted once (the first, by index); the second number counts the scenarios whose
+    repeats differ all the same (outcome, directions or prediction), which would be a bug."""
+    runs = [r for r in rows if r["level"] == level]
+    if seeded:
+        return runs, 0
+    first: dict[tuple, Mapping[str, Any]] = {}
+    differ: set[tuple] = set()
+    for r in sorted(runs, key=lambda r: r["index"]):
+        key = _scenario_of(r)
+        if key not in first:
+            first[key] = r
+        elif not _same_run(first[key], r):
+            differ.add(key)
+    return list(first.values()), len(differ)
+
+
 def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[str, Any]:
-    """Condition (32) against the simulation per level, and each level against kinematic."""
+    """Condition (32) against the simulation per level, and each level against kinematic.
+
+    What is counted: a scenario is a point of the campaign up to the seed axis (`plant.seed`).
+    A level without noise counts each scenario once whatever the seed axis (see
+    `counted_runs`); the seeded level counts its runs, one per seed. Against kinematic, a level
+    without noise is compared scenario by scenario, the seeded one run by run: each seed's run
+    against kinematic's run of the same scenario (as the map's disagreement panel)."""
+    seeded = {r["level"] for r in rows if r.get("seed") is not None}
+    scenarios = {_scenario_of(r) for r in rows}
+    seed_values = sorted({r["params"][SEED_AXIS] for r in rows if SEED_AXIS in r["params"]})
+    counting: dict[str, dict[str, Any]] = {}
+    counted: dict[str, list[Mapping[str, Any]]] = {}
+    for level in levels:
+        runs, differ = counted_runs(rows, level, level in seeded)
+        counted[level] = runs
+        counting[level] = {
+            "seeded": level in seeded,
+            "unit": "run" if level in seeded else "scenario",
+            "rows": sum(1 for r in rows if r["level"] == level),
+            "counted": len(runs),
+            "scenarios": len({_scenario_of(r) for r in runs}),
+            "seeds": sorted({_seed_of(r) for r in runs if _seed_of(r) is not None}) if level in seeded else [],
+            "repeats_differ": differ,
+        }
     condition: dict[str, dict[str, dict[str, int]]] = {}
     for level in levels:
         counts = Counter()
-        for r in rows:
-            if r["level"] != level or r.get("error"):
+        for r in counted[level]:
+            if r.get("error"):
                 continue
             for s in r["segments"]:
                 if s.get("activated_at") is not None:
@@ -430,34 +490,112 @@ def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
     for level in levels:
         if level == "kinematic" or not ref:
             continue
-        pairs = [(ref[r["index"]]["outcome"], r["outcome"]) for r in rows if r["level"] == level and r["index"] in ref]
-        same = sum(a == b for a, b in pairs)
-        table = Counter((a.partition("@")[0], b.partition("@")[0]) for a, b in pairs)
-        versus[level] = {
-            "scenarios": len(pairs),
+        by_run = level in seeded or "kinematic" in seeded
+        pairs = [(ref[r["index"]], r) for r in counted[level] if r["index"] in ref]
+        same = sum(a["outcome"] == b["outcome"] for a, b in pairs)
+        table = Counter((a["outcome"].partition("@")[0], b["outcome"].partition("@")[0]) for a, b in pairs)
+        entry: dict[str, Any] = {
+            "unit": "run" if by_run else "scenario",
+            "compared": len(pairs),
+            "scenarios": len({_scenario_of(b) for _, b in pairs}),
             "same_outcome": same,
             "confusion": {f"{a} -> {b}": n for (a, b), n in sorted(table.items())},
         }
+        if by_run:
+            per_seed: dict[str, dict[str, int]] = {}
+            differs: dict[tuple, list[bool]] = {}
+            for a, b in pairs:
+                seed = per_seed.setdefault(str(_seed_of(b)), {"compared": 0, "same_outcome": 0})
+                seed["compared"] += 1
+                seed["same_outcome"] += a["outcome"] == b["outcome"]
+                differs.setdefault(_scenario_of(b), []).append(a["outcome"] != b["outcome"])
+            entry["per_seed"] = per_seed
+            entry["scenarios_differing"] = {
+                "on_some_seed": sum(any(d) for d in differs.values()),
+                "on_every_seed": sum(all(d) for d in differs.values()),
+            }
+        versus[level] = entry
     errors = sum(1 for r in rows if r.get("error"))
-    return {"runs": len(rows), "errors": errors, "condition_32": condition, "versus_kinematic": versus}
+    return {
+        "runs": len(rows),
+        "errors": errors,
+        "scenarios": len(scenarios),
+        "seed_axis": SEED_AXIS if seed_values else None,
+        "seed_values": seed_values,
+        "counting": counting,
+        "condition_32": condition,
+        "versus_kinematic": versus,
+    }
+
+
+def _count_text(n: int, one: str) -> str:
+    return f"{n} {one}" + ("" if n == 1 else "s")
+
+
+def _what_counted(c: Mapping[str, Any]) -> str:
+    """How a level's table counts: 'over seeds 0 and 1: 296 runs of 148 scenarios', '148 scenarios'."""
+    if c["seeded"]:
+        seeds = f"over {_seeds_text(c['seeds'])}: " if c["seeds"] else ""
+        return f"{seeds}{_count_text(c['counted'], 'run')} of {_count_text(c['scenarios'], 'scenario')}"
+    return _count_text(c["counted"], "scenario")
 
 
 def summary_text(summary: Mapping[str, Any]) -> str:
-    """The summary as plain text tables."""
-    lines = [f"{summary['runs']} runs, {summary['errors']} errors (scenarios refused or diverged)", ""]
+    """The summary as plain text tables, each saying what it counts."""
+    lines = [f"{summary['runs']} runs, {summary['errors']} errors (scenarios refused or diverged)"]
+    counting = summary["counting"]
+    if summary["seed_values"]:
+        values = summary["seed_values"]
+        shown = ", ".join(str(v) for v in values) if len(values) <= 6 else f"{values[0]} to {values[-1]}"
+        lines.append(
+            f"{_count_text(summary['scenarios'], 'scenario')} (the campaign's points up to {summary['seed_axis']}), "
+            f"{summary['seed_axis']} taking {len(values)} values ({shown})."
+        )
+        repeated = [lv for lv, c in counting.items() if not c["seeded"] and c["rows"] > c["counted"]]
+        if repeated:
+            lines.append(
+                f"{' and '.join(repeated)} take no seed: their runs of a scenario at each seed value are one run "
+                "repeated, counted once below."
+            )
+        noisy = [lv for lv, c in counting.items() if c["seeded"]]
+        if noisy:
+            lines.append(f"{' and '.join(noisy)}: every run counted, one per seed.")
+        for level, c in counting.items():
+            if c["repeats_differ"]:
+                lines.append(
+                    f"WARNING: {level}'s runs differ between seed values on "
+                    f"{_count_text(c['repeats_differ'], 'scenario')} although it takes no seed."
+                )
+    lines.append("")
     for level, table in summary["condition_32"].items():
-        lines.append(f"condition (32) against {level}: segments driven, predicted (rows) vs observed (columns)")
+        lines.append(
+            f"condition (32) against {level} ({_what_counted(counting[level])}): "
+            "segments driven, predicted (rows) vs observed (columns)"
+        )
         lines.append(f"{'':>18}" + "".join(f"{o:>13}" for o in OBSERVED))
         for p in PREDICTED:
             lines.append(f"{'predicted ' + p:>18}" + "".join(f"{table[p][o]:>13}" for o in OBSERVED))
         agree = table["forward"]["forward"] + table["reversed"]["reversed"]
         total = sum(sum(v.values()) for v in table.values())
-        lines.append(f"agreement: {agree} of {total}" + (f" ({100.0 * agree / total:.1f} %)" if total else ""))
+        lines.append(f"agreement: {agree} of {total} segments" + (f" ({100.0 * agree / total:.1f} %)" if total else ""))
         lines.append("")
     for level, v in summary["versus_kinematic"].items():
-        n = v["scenarios"]
+        n = v["compared"]
         pct = f" ({100.0 * v['same_outcome'] / n:.1f} %)" if n else ""
-        lines.append(f"{level} against kinematic: same outcome on {v['same_outcome']} of {n} scenarios{pct}")
+        if v["unit"] == "run":
+            lines.append(
+                f"{level} against kinematic, seed by seed (each run against kinematic's run of its scenario): "
+                f"same outcome on {v['same_outcome']} of {n} runs{pct}"
+            )
+            seeds = "; ".join(f"seed {s}: {c['same_outcome']} of {c['compared']}" for s, c in v["per_seed"].items())
+            differing = v["scenarios_differing"]
+            lines.append(f"    {seeds}")
+            lines.append(
+                f"    differs on some seed in {differing['on_some_seed']} of {_count_text(v['scenarios'], 'scenario')}, "
+                f"on every seed in {differing['on_every_seed']}"
+            )
+        else:
+            lines.append(f"{level} against kinematic: same outcome on {v['same_outcome']} of {n} scenarios{pct}")
         for pair, count in v["confusion"].items():
             lines.append(f"    kinematic {pair}: {count}")
         lines.append("")
