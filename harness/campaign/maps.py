@@ -553,9 +553,10 @@ def summary_text(summary: Mapping[str, Any]) -> str:
         )
         repeated = [lv for lv, c in counting.items() if not c["seeded"] and c["rows"] > c["counted"]]
         if repeated:
+            one = len(repeated) == 1
             lines.append(
-                f"{' and '.join(repeated)} take no seed: their runs of a scenario at each seed value are one run "
-                "repeated, counted once below."
+                f"{' and '.join(repeated)} take{'s' if one else ''} no seed: {'its' if one else 'their'} runs of a "
+                "scenario at each seed value are one run repeated, counted once below."
             )
         noisy = [lv for lv, c in counting.items() if c["seeded"]]
         if noisy:
