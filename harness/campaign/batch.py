@@ -424,11 +424,15 @@ def iter_batch(
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
     load_library()  # built once, here, rather than by several threads at once
+    parts = list(_chunks(cases))
+    if threads == 1 or len(parts) == 1:  # nothing to overlap (a falsifier's single run): no pool
+        for part in parts:
+            yield from _results(_judge(_simulate(part)), keep_diverged)
+        return
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="tfl-batch") as pool:
         pending: deque = deque()
-        chunks = _chunks(cases)
         try:
-            for chunk in chunks:
+            for chunk in parts:
                 pending.append(pool.submit(_simulate, chunk))
                 if len(pending) > threads:  # this many run while the oldest is judged
                     yield from _results(_judge(pending.popleft().result()), keep_diverged)
