@@ -149,7 +149,7 @@ def test_the_c_reductions_are_reduce_runs_bit_for_bit():
                 lengths = chunk.length.copy()
                 lengths[i] = keep
                 again = batch._Reduction(batch.load_library(), part, arrays, lengths, which=[i])
-                steps = again.run_steps(i, keep)
+                steps = again.run_steps(i)
                 assert steps is not None, case.name
                 assert steps == reduce_run(case.segments, _trajectory(chunk, i, keep)), (case.name, keep)
                 checked += 1
@@ -165,10 +165,10 @@ def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
     m = int(chunk.length[0])
     chunk.act[0, m // 2] = 0 if chunk.act[0, m - 1] > 0 else 1  # not non-decreasing: not a supervisor's
     arrays = (chunk.xs, chunk.ys, chunk.ths, chunk.ws, chunk.act)
-    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0, m) is None
+    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0) is None
     chunk.act[0, m // 2] = chunk.act[0, m // 2 - 1]
     chunk.xs[0, m // 2] = np.nan
-    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0, m) is None
+    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0) is None
     # the judging then reduces it itself (evaluate without steps), as the scalar engine does
     assert math.isnan(evaluate(case.segments, _trajectory(chunk, 0, m), case.controller.switch_radius).max_path_distance)
 

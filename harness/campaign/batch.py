@@ -25,6 +25,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -308,11 +309,24 @@ def _judge(chunk: _Chunk) -> list[RunResult | SimulationDiverged]:
             goal_step=None if goal[i] < 0 else int(goal[i]),
             stop_reason=stop_reason,
         )
-        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.run_steps(i, m)))
+        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.run_steps(i)))
     return results
 
 
 _NO_ETA = (None, None, None, None)
+
+
+_thread_buffers = threading.local()
+
+
+def _scratch(name: str, size: int) -> np.ndarray:
+    """A work array of `size` doubles for this thread, reused from chunk to chunk (fresh pages
+    cost a tenth of the reduction)."""
+    buffer = getattr(_thread_buffers, name, None)
+    if buffer is None or buffer.size < size:
+        buffer = np.empty(size)
+        setattr(_thread_buffers, name, buffer)
+    return buffer[:size]
 
 
 class _Reduction:
@@ -343,29 +357,32 @@ class _Reduction:
             self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
             self.eta = np.zeros((n, 4))
             self.path_max = np.zeros(n)
-            self.step_len = np.zeros((n, stride))
             self.first_past_arr = np.zeros(n, dtype=np.int64)
             self.bounds_arr = np.zeros((n, 4))
             self.ok_arr = np.zeros(n, dtype=np.int32)
-            self.scratch = np.zeros(2 * stride)
+            self.distance = [0.0] * n
         else:
             self.__dict__.update(previous.__dict__)
         which = np.arange(n, dtype=np.int64) if which is None else np.asarray(which, dtype=np.int64)
+        length = np.ascontiguousarray(length, dtype=np.int64)
+        step_len = _scratch("step_len", n * stride).reshape(n, stride)
         lib.tfl_batch_reduce(
-            len(which), which, stride, np.ascontiguousarray(length, dtype=np.int64),
+            len(which), which, stride, length,
             xs, ys, ths, ws, act, self.period,
             self.max_seg, self.n_seg, self.table, self.radius, self.window,
             self.first, self.count, self.after, self.max_dev, self.closest_step, self.closest, self.eta,
-            self.path_max, self.step_len, self.first_past_arr, self.bounds_arr, self.ok_arr, self.scratch,
+            self.path_max, step_len, self.first_past_arr, self.bounds_arr, self.ok_arr, _scratch("rows", 2 * stride),
         )  # fmt: skip
+        for i, m in zip(which.tolist(), length[which].tolist()):
+            self.distance[i] = float(step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
         # Python numbers once per chunk: indexing lists is cheaper than numpy scalars per run
         self.first_past = self.first_past_arr.tolist()
         self.ok = self.ok_arr.tolist()
         self.bounds = self.bounds_arr.tolist()
         self._lists = None
 
-    def run_steps(self, i: int, m: int) -> RunSteps | None:
-        """Run i's RunSteps over its m steps, or None where C could not stand for numpy."""
+    def run_steps(self, i: int) -> RunSteps | None:
+        """Run i's RunSteps (over the length it was reduced at), or None where C could not stand for numpy."""
         if not self.ok[i]:
             return None
         if self._lists is None:
@@ -382,8 +399,7 @@ class _Reduction:
             if first[s] >= 0:
                 eta = self._eta[i] if s == last else _NO_ETA
                 segments[s] = SegmentSteps(first[s], count[s], dev[s], cst[s], gap[s], *eta)
-        distance = float(self.step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
-        return RunSteps(tuple(segments), tuple(after[:ns]), self._path[i], distance)
+        return RunSteps(tuple(segments), tuple(after[:ns]), self._path[i], self.distance[i])
 
 
 def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
