@@ -1,15 +1,19 @@
-"""The batch kinematic engine: the `kinematic` level over many cases in one C call.
+"""The batch kinematic engine: the `kinematic` level over many cases in a few C calls.
 
 The law, the supervisor and the unicycle step are the FMU's C core (`fmu/src/tfl_core.c`),
 which agrees with the Python core bit for bit (the back-to-back tests); `tfl_batch.c` adds
-only the run loop of `harness.sim.runner.simulate` around it. The trajectories come back as
-arrays and are judged by the same `evaluate` and `judge` as a scalar run, so a batch run's
-`RunResult` is the scalar one's (a test holds them equal step by step).
+the run loop of `harness.sim.runner.simulate` around it (`tfl_batch_run`) and the per-step
+reductions of `metrics.reduce_run` (`tfl_batch_reduce`: the same arithmetic, the same bits).
+The runs are then judged by the same `evaluate` and `judge` as a scalar run, handed those
+reductions, so a batch run's `RunResult` is the scalar one's (tests hold them equal step by
+step, and the reductions equal bit for bit).
 
-Why C rather than numpy in lock-step: measured on this 2-core machine, a numpy lock-step
-of the law and the unicycle alone (no supervisor, no recording) reaches about 10 M control
-periods per second at 1000 scenarios, 14 times the scalar engine; the C loop reaches about 100
-M/s, and the run's cost is then the metrics (the same per-run `evaluate` as the scalar engine).
+Why C rather than numpy in lock-step: measured on this 2-core machine, a numpy lock-step of
+the law and the unicycle alone (no supervisor, no recording) reaches about 10 M control
+periods per second at 1000 scenarios; the C loop 16-22 M/s (three sin/cos per step bound it),
+its reductions add ~20 ns a step, the Python judging ~40 us a run. `iter_batch` overlaps them:
+worker threads run the C calls of the next chunks (ctypes releases the GIL) while the
+caller's thread judges.
 
 The shared library is compiled on first use with the C compiler the FMUs need (flags of
 `harness.fmu.build.C_FLAGS`), into `<build>/batch/`, keyed by a hash of its sources.
