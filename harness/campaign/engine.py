@@ -8,6 +8,14 @@ scenario's case mapping, so a worker parses it and builds its own plant (MuJoCo 
 controller (FMU instance) there: nothing unpicklable crosses. Results stream back in the
 order they complete.
 
+A level without noise (not `plants.is_stochastic`) ignores the seed axis (`plant.seed`): its
+run of a scenario at every seed value but the first is not a job. `plan` lists it as a repeat
+of the first seed's job, and the table rebuilds its row from that job's row (`rows.repeat_row`,
+`same_as` naming the row it repeats) when it is assembled, never in the journal: the journal
+holds the runs, so its keys, the fingerprint and a resume are as they were, and a journal that
+holds such repeats (an older sweep's) keeps its rows. A scenario the loader refuses is its own
+error row at every seed value (its message names it).
+
 Nothing is lost: each row is appended to `<out>/rows.jsonl` (flushed) as it arrives. A
 rerun with the same `out` reads it, skips the jobs already there and runs the rest; the
 table is written from the journal sorted by job, so it is the same table either way.
@@ -24,9 +32,10 @@ from pathlib import Path
 from typing import Any
 
 from harness.campaign import batch
-from harness.campaign.rows import dumps, error_row, row_key, run_row, sort_rows
+from harness.campaign.rows import dumps, error_row, repeat_row, row_key, run_row, scenario_key, sort_rows
 from harness.campaign.spec import Campaign
 from harness.errors import CaseError, HarnessError
+from harness.plants import is_stochastic
 
 JOURNAL = "rows.jsonl"
 META = "campaign.json"
@@ -46,17 +55,59 @@ class Job:
         return self.index, self.level, self.controller
 
 
-def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: str | None = None) -> list[tuple[Job, Any]]:
-    """Every job of the campaign with its Case (None for an invalid scenario), in table order."""
+@dataclass(frozen=True)
+class Repeat:
+    """A job not run: the same run as job `of` (a level without noise, another seed value).
+    `names` are its own values of the row's fields that name the scenario."""
+
+    job: Job
+    of: tuple[int, str, str]
+    names: Mapping[str, str]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A campaign's jobs to run, each with its Case (None for an invalid scenario), in table
+    order, and its repeats: the rest of the table, one row per point and level."""
+
+    runs: list[tuple[Job, Any]]
+    repeats: list[Repeat]
+
+    @property
+    def keys(self) -> set[tuple[int, str, str]]:
+        """The key of every row of the table."""
+        return {job.key for job, _ in self.runs} | {r.job.key for r in self.repeats}
+
+
+def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: str | None = None) -> Plan:
+    """Every job of the campaign: the runs, and the repeats of a level without noise at every
+    seed value but the first (the first valid point of the same scenario up to the seed)."""
     levels = tuple(fidelity or campaign.fidelity)
     backend = controller or campaign.controller
-    jobs = []
+    runs, repeats = [], []
+    first: dict[tuple, int] = {}  # scenario up to the seed -> its first valid point's index
     for index, params in enumerate(campaign.points()):
         scenario = campaign.scenario(index, params, levels)
+        if scenario.ok:
+            first.setdefault(scenario_key(scenario.params), index)
+        of = first.get(scenario_key(scenario.params)) if scenario.ok else None
         for level in levels:
             job = Job(index, scenario.params, level, backend, scenario.data if scenario.ok else None, scenario.error)
-            jobs.append((job, scenario.case))
-    return jobs
+            if of is not None and of != index and not is_stochastic(level):
+                names = {"scenario": scenario.case.name, "source": _source(job, scenario.case)}
+                repeats.append(Repeat(job, (of, level, backend), names))
+            else:
+                runs.append((job, scenario.case))
+    return Plan(runs, repeats)
+
+
+def _source(job: Job, case: Any) -> str:
+    """The `source` of a run of `job`'s row: its case's (the batch engine), or what `run_job` names it."""
+    return case.source if job.controller == "python" and batch.supports(case, job.level) else _scalar_source(job.index)
+
+
+def _scalar_source(index: int) -> str:
+    return f"scenario {index}"
 
 
 def run_job(job: Job) -> dict[str, Any]:
@@ -65,7 +116,7 @@ def run_job(job: Job) -> dict[str, Any]:
     from harness.sim.runner import run_case
 
     try:
-        case = parse_case(dict(job.data), f"scenario {job.index}")
+        case = parse_case(dict(job.data), _scalar_source(job.index))
         result = run_case(case, job.level, job.controller)
     except HarnessError as exc:  # a diverged simulation, an FMU that refused the scenario
         return error_row(job.index, job.params, job.level, job.controller, str(exc))
@@ -146,10 +197,9 @@ def run_campaign(
     _check_meta(campaign, out)
     jobs = plan(campaign, fidelity, controller)
     done = read_journal(out)
-    wanted = {job.key for job, _ in jobs}
-    todo = [(job, case) for job, case in jobs if job.key not in done]
+    todo = [(job, case) for job, case in jobs.runs if job.key not in done]
     if on_plan:
-        on_plan(len(jobs), len(jobs) - len(todo))
+        on_plan(len(jobs.runs), len(jobs.runs) - len(todo))
     new = 0
 
     with open(out / JOURNAL, "a", encoding="utf-8") as journal:
@@ -169,7 +219,7 @@ def run_campaign(
         for job, case in todo:
             if job.error is not None:
                 if not record(error_row(job.index, job.params, job.level, job.controller, job.error)):
-                    return _rows(done, wanted)
+                    return _rows(done, jobs)
             elif job.controller == "python" and batch.supports(case, job.level):
                 batched.append((job, case))
             else:
@@ -189,7 +239,7 @@ def run_campaign(
                     else:
                         row = run_row(job.index, job.params, job.level, job.controller, "batch", result.as_dict(), case.plant)
                     if not record(row):
-                        return _rows(done, wanted)
+                        return _rows(done, jobs)
             finally:
                 results.close()
             if futures:
@@ -197,7 +247,7 @@ def run_campaign(
 
                 for future in as_completed(futures):
                     if not record(future.result()):
-                        return _rows(done, wanted)
+                        return _rows(done, jobs)
         finally:
             if futures:
                 client.cancel(futures)
@@ -205,8 +255,15 @@ def run_campaign(
                 client.close()
             if cluster is not None:
                 cluster.close()
-    return _rows(done, wanted)
+    return _rows(done, jobs)
 
 
-def _rows(done: Mapping[tuple[int, str, str], dict[str, Any]], wanted: set) -> list[dict[str, Any]]:
-    return sort_rows(row for key, row in done.items() if key in wanted)
+def _rows(done: Mapping[tuple[int, str, str], dict[str, Any]], jobs: Plan) -> list[dict[str, Any]]:
+    """The table's rows: each job's row in the journal, a repeat's rebuilt from the row it
+    repeats (a journal's own row of it, from a sweep that ran it, is kept); `same_as` on every row."""
+    wanted = jobs.keys
+    rows = {key: row for key, row in done.items() if key in wanted}
+    for repeat in jobs.repeats:
+        if repeat.job.key not in rows and repeat.of in done:
+            rows[repeat.job.key] = repeat_row(done[repeat.of], repeat.job.index, repeat.job.params, repeat.names)
+    return sort_rows({**row, "same_as": row.get("same_as")} for row in rows.values())

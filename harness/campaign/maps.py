@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+# SEED_AXIS: when it is a further axis of a grid, its runs of one scenario share a cell (see `plan_map`)
+from harness.campaign.rows import SEED_AXIS, scenario_key
 from harness.campaign.spec import Campaign
 from harness.core.geometry import wrap_angle
 
@@ -108,9 +110,6 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
 
 
-#: The axis whose values are noise seeds: when it is a further axis of a grid, its runs of one
-#: scenario share a cell (see `plan_map`).
-SEED_AXIS = "plant.seed"
 #: Colours of the disagreement panel (none of them an outcome's): the levels agree, then one per
 #: set of levels that differ from the reference, in the order the sets occur.
 AGREE_COLOUR = "#f2f2f2"
@@ -417,7 +416,7 @@ def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequ
 
 def _scenario_of(row: Mapping[str, Any]) -> tuple:
     """The scenario a row ran, up to the seed: its parameters other than `SEED_AXIS`."""
-    return tuple(sorted(((k, v) for k, v in row["params"].items() if k != SEED_AXIS), key=lambda kv: kv[0]))
+    return scenario_key(row["params"])
 
 
 def _seed_of(row: Mapping[str, Any]) -> Any:

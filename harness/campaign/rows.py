@@ -3,19 +3,28 @@
 A row is a JSON object: the scenario's `index` and `params`, `level`, `controller`, `engine`,
 `error` (a scenario the loader refused, or a run that diverged), the campaign's summary of the
 run (`outcome`, `first_failure_segment`, `first_failure_kind`, `directions`, `predicted`,
-`seed`, `min_margin`) and every field of `run --json` (`scenario`, `goal_reached`, `segments`,
-`criteria`, ...). The table (CSV, Parquet) flattens the rows to scalar columns.
+`seed`, `min_margin`), `same_as` (below) and every field of `run --json` (`scenario`,
+`goal_reached`, `segments`, `criteria`, ...). The table (CSV, Parquet) flattens the rows to
+scalar columns.
+
+A level without noise ignores the seed axis (`SEED_AXIS`): its run of a scenario at the other
+seed values is not run again but rebuilt from the first's (`repeat_row`), and `same_as` names
+the index of the row it repeats (None on a row that ran).
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import io
 import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from harness.plants import FIDELITY_LEVELS
+from harness.plants import FIDELITY_LEVELS, is_stochastic
+
+#: The parameter whose values are noise seeds: only a stochastic level's run depends on it.
+SEED_AXIS = "plant.seed"
 
 #: Columns of the table after the axes, in order.
 COLUMNS = (
@@ -36,6 +45,7 @@ COLUMNS = (
     "min_margin",
     "margins",
     "error",
+    "same_as",
 )
 
 
@@ -77,7 +87,7 @@ def run_row(
         "directions": " ".join(directions),
         # condition (32) per segment: at the start (segment 0), then at each corner
         "predicted": " ".join(s["predicted_direction"] for s in run["segments"]),
-        "seed": _field_seed(plant) if level == "mujoco-field" else None,
+        "seed": _field_seed(plant) if is_stochastic(level) else None,
         "min_margin": min(margins.values()) if margins else None,
         "margins": margins,
     }
@@ -86,7 +96,7 @@ def run_row(
 
 
 def _field_seed(plant: Mapping[str, Any]) -> int:
-    """The seed of mujoco-field's noise in a run of a case with `plant` overrides."""
+    """The noise seed of a run on a stochastic level (mujoco-field) of a case with `plant` overrides."""
     from harness.plants.mujoco import DEFAULT_SEED
 
     return int(plant.get("seed", DEFAULT_SEED))
@@ -103,6 +113,23 @@ def error_row(index: int, params: Mapping[str, Any], level: str, controller: str
         "error": error,
         "outcome": "error",
     }
+
+
+def scenario_key(params: Mapping[str, Any]) -> tuple:
+    """A point's parameters up to the seed axis: the scenario a level without noise runs."""
+    return tuple(sorted(((k, v) for k, v in params.items() if k != SEED_AXIS), key=lambda kv: kv[0]))
+
+
+def repeat_row(row: Mapping[str, Any], index: int, params: Mapping[str, Any], names: Mapping[str, str]) -> dict[str, Any]:
+    """Row `row` of a level without noise as the run of scenario `index` at `params` (the same
+    scenario at another seed value), which would repeat it to the bit: its outcome, fields and
+    error (a run that diverged diverges again) are the same; its own `index`, `params` and
+    names (`names`: `scenario`, `source`, the fields that name the scenario) and `same_as`, the
+    index of the row it repeats."""
+    repeat = copy.deepcopy(dict(row))
+    repeat.update(index=index, params=dict(params), same_as=int(row["index"]))
+    repeat.update({k: v for k, v in names.items() if k in row})
+    return repeat
 
 
 def row_key(row: Mapping[str, Any]) -> tuple[int, str, str]:

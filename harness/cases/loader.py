@@ -31,8 +31,10 @@ from harness.plants import (
     DEFAULT_LATENCY,
     MUJOCO_LEVELS,
     PHYSICS_STEP,
+    STOCHASTIC_LEVELS,
     control_period,
     control_steps,
+    is_stochastic,
     steps_in,
     top_speed,
 )
@@ -307,7 +309,7 @@ def check_level(case: Case, fidelity: str) -> None:
         )
     if fidelity not in MUJOCO_LEVELS:
         return
-    runs = int(case.plant.get("seeds", 1)) if fidelity == "mujoco-field" else 1  # a population: one run per seed
+    runs = int(case.plant.get("seeds", 1)) if is_stochastic(fidelity) else 1  # a population: one run per seed
     n_physics = runs * case.duration / PHYSICS_STEP
     if n_physics > MAX_PHYSICS_STEPS:
         times = f"{runs} seeds x " if runs > 1 else ""
@@ -412,8 +414,9 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
     if "seeds" in plant:
         if "seed" in plant:
             raise CaseError(source, "plant.seeds", "give seed (one run) or seeds (the seeds 0 .. N-1), not both")
-        if "mujoco-field" not in data["fidelity"]:
-            raise CaseError(source, "plant.seeds", "only mujoco-field is stochastic, and the case does not run on it")
+        if not any(is_stochastic(level) for level in data["fidelity"]):
+            only = " and ".join(STOCHASTIC_LEVELS)
+            raise CaseError(source, "plant.seeds", f"only {only} is stochastic, and the case does not run on it")
 
     ctrl = data["controller"]
     omega_max = ctrl.get("omega_max", KOBUKI_OMEGA_MAX)

@@ -21,6 +21,9 @@ if TYPE_CHECKING:
 MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
 #: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
 FIDELITY_LEVELS = ("kinematic", *MUJOCO_LEVELS)
+#: The levels with noise: a run depends on the plant's seed (`plant.seed`, `plant.seeds`). Every
+#: other level ignores the seed, and a run of it repeats to the bit.
+STOCHASTIC_LEVELS = ("mujoco-field",)
 
 #: The MJCF Kobuki's physics time step, s (mjcf/kobuki.xml's <option timestep>; a test keeps them equal).
 PHYSICS_STEP = 0.001
@@ -45,6 +48,11 @@ _FACTORIES = {
     "mujoco": "harness.plants.mujoco:make_plant",
     "mujoco-field": "harness.plants.mujoco:make_plant",
 }
+
+
+def is_stochastic(level: str) -> bool:
+    """True for a level whose runs depend on the plant's noise seed (see STOCHASTIC_LEVELS)."""
+    return level in STOCHASTIC_LEVELS
 
 
 class Plant(Protocol):

@@ -29,7 +29,7 @@ from harness.core.metrics import (
     population_criteria,
     unreachable_stop,
 )
-from harness.plants import Plant, control_steps, make_plant
+from harness.plants import Plant, control_steps, is_stochastic, make_plant
 
 Pose = tuple[float, float, float]
 Command = tuple[float, float, int, bool, float]
@@ -252,7 +252,7 @@ def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:
     """The seeds a case is judged over on `fidelity`: 0 .. N-1 for `plant.seeds: N` on the
     stochastic level (mujoco-field), none otherwise (one run)."""
     n = case.plant.get("seeds")
-    if n is None or fidelity != "mujoco-field":
+    if n is None or not is_stochastic(fidelity):
         return ()
     return tuple(range(int(n)))
 
