@@ -102,6 +102,16 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
 #define SQUARE_SLACK 1e-9
 #define SQUARE_FLOOR 1e-200
 
+/* (dx, dy) from the point of segment g nearest to (x, y): metrics.max_distance_to_polyline's
+ * offsets, in its operation order (eta clipped to [0, length], as np.clip) */
+static void offset_from_segment(const double *g, double x, double y, double *dx, double *dy) {
+    double along = g[3] * x + g[4] * y + g[5];
+    along = along < 0.0 ? 0.0 : along;
+    along = along > g[6] ? g[6] : along;
+    *dx = x - (g[7] + along * g[3]);
+    *dy = y - (g[8] + along * g[4]);
+}
+
 void tfl_batch_reduce(int n_which, const long *which, long stride, const long *length,
                       const double *x, const double *y, const double *theta,
                       const double *omega, const long *active, const double *h,
@@ -168,11 +178,8 @@ void tfl_batch_reduce(int n_which, const long *which, long stride, const long *l
                 if (eta > emax) emax = eta;
                 for (int t = 0; t < ns; t++) {
                     const double *u = q + t * TFL_BATCH_SEG;
-                    double along = u[3] * xk + u[4] * yk + u[5], here;
-                    along = along < 0.0 ? 0.0 : along;
-                    along = along > u[6] ? u[6] : along;
-                    dx = xk - (u[7] + along * u[3]);
-                    dy = yk - (u[8] + along * u[4]);
+                    double here;
+                    offset_from_segment(u, xk, yk, &dx, &dy);
                     here = dx * dx;
                     here += dy * dy;
                     if (here < to || t == 0) to = here;
@@ -234,10 +241,9 @@ void tfl_batch_reduce(int n_which, const long *which, long stride, const long *l
             if (!(to_path[k] >= threshold)) continue;
             for (s = 0; s < ns; s++) {
                 const double *g = q + s * TFL_BATCH_SEG;
-                double along = g[3] * X[k] + g[4] * Y[k] + g[5], here;
-                along = along < 0.0 ? 0.0 : along;
-                along = along > g[6] ? g[6] : along;
-                here = hypot(X[k] - (g[7] + along * g[3]), Y[k] - (g[8] + along * g[4]));
+                double dx, dy, here;
+                offset_from_segment(g, X[k], Y[k], &dx, &dy);
+                here = hypot(dx, dy);
                 if (here < d || s == 0) d = here;
             }
             if (d > best) best = d;
