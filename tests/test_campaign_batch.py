@@ -186,3 +186,25 @@ def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
     results.close()  # the consumer stops early (an interrupted sweep): the pool winds down
     with pytest.raises(ValueError, match="threads"):
         run_batch(cases[:1], threads=0)
+
+
+EDGES = {
+    "on the path all along (distance 0: all candidates)": ({}, {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}}),
+    "past the first circle at the start (one step, stopped)": (
+        {"initial_state.x": 3.0},
+        {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}},
+    ),
+    "two steps": ({"duration": 0.01}, {"corner": {"turn_deg": 45.0, "leg_in": 1.5, "leg_out": 1.5}}),
+    "legs shorter than a step": ({"initial_state.heading": math.pi}, {"zigzag": {"n": 8, "leg": 0.04, "turn_deg": 120}}),
+}
+
+
+@pytest.mark.parametrize("name", EDGES)
+def test_the_batch_engine_equals_the_scalar_one_on_edge_runs(name):
+    params, path = EDGES[name]
+    base = {**BASE, "fidelity": ["kinematic"]}
+    case = make_scenario(base, params, path=path, expect={}).case
+    (batch,) = run_batch([case])
+    scalar = run_case(case)
+    assert np.array_equal(batch.trajectory.x, scalar.trajectory.x)
+    assert batch.metrics == scalar.metrics
