@@ -231,7 +231,8 @@ def run_campaign(
                 client, cluster = _client(workers, scheduler)
                 futures = [client.submit(run_job, job, pure=False) for job in remote]
             # results stream in as the C threads finish their chunks, and each row is written then
-            results = batch.iter_batch([c for _, c in batched], keep_diverged=True)
+            # --workers N caps the batch engine's C threads as it does the local Dask workers
+            results = batch.iter_batch([c for _, c in batched], keep_diverged=True, threads=workers)
             try:
                 for (job, case), result in zip(batched, results):
                     if isinstance(result, HarnessError):  # diverged, as the scalar engine's run would

@@ -28,7 +28,12 @@ def add_parser(sub, json_out) -> None:
     sweep.add_argument("--controller", choices=CONTROLLER_BACKENDS, help="controller back-end (default: the campaign's)")
     sweep.add_argument("--out", metavar="DIR", help="output folder (default: sweep-NAME); rerun with the same to resume")
     sweep.add_argument("--json", metavar="PATH", type=json_out, help="write the rows as JSON to PATH ('-' for standard output)")
-    sweep.add_argument("--workers", type=positive_int, metavar="N", help="Dask worker processes (default: one per core)")
+    sweep.add_argument(
+        "--workers",
+        type=positive_int,
+        metavar="N",
+        help="local Dask worker processes and batch-engine C threads (default: one per core)",
+    )
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     sweep.set_defaults(func=cmd_sweep)
 
