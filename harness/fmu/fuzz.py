@@ -1,20 +1,30 @@
-"""A fuzzer of the controller FMU: random call sequences, random values and random serialized
-states against the built FMU (FMI 2.0 or 3.0), in this process.
+"""A fuzzer of the project's FMUs (the controller `TFLController`, the plant `Unicycle`): random
+call sequences, random values and random serialized states against the built FMU (FMI 2.0 or
+3.0), in this process, driven by the FMU's model description (its variables, their types,
+causalities, value references, array sizes and start values), not by a table of one model.
 
-Each cycle instantiates the FMU, makes 5 to 40 calls drawn at random (setters of every variable
-with values from NaN, infinities, huge, tiny, negative and ordinary numbers; n_waypoints from
--1e6 to 1e6; set-up, initialization, steps at the right and the wrong time and of any size,
-terminate, reset, outputs read; FMU states got, set, freed, serialized and deserialized, the
-bytes corrupted on the way: random bytes anywhere, doubles and integers from the pools above
-written at any offset and, more often, into the state's first and last 64 bytes, where its
-instance state, supervisor and outputs lie), then frees what it holds. What it checks: no
-output read with status OK is NaN or infinite (`nan_with_ok`), the process survives (run it
-in a subprocess: a signal kills only that), and the resident memory, measured after a tenth
-of the cycles and at the end, does not grow (`rss_growth`, bytes).
+Each cycle instantiates the FMU, makes 5 to 40 calls drawn at random: setters of every variable
+(outputs and the independent time too, and a value reference no variable has) with values from
+NaN, infinities, huge, tiny, negative and ordinary numbers, integers from -2**31 to 2**31-1;
+now and then a settable variable near its start value, so that steps happen; several value
+references in one call, repeated ones among them, and in FMI 3.0 a count of values that does
+not match; set-up and initialization with a start time (and a stop time) from the same pools;
+steps at the right and the wrong time and of any size; terminate, reset, debug logging with
+known and unknown categories; every variable read; FMU states got, set, freed, serialized and
+deserialized, the bytes corrupted on the way (random bytes anywhere, doubles and integers from
+the pools above written at any offset and, more often, into the state's first and last 64
+bytes, where its instance state and the model's last fields lie); then it frees what it holds.
 
-`python -m harness.fmu.fuzz --fmi 2 --cycles 10000 --seed 1 [--fmu PATH]` prints one JSON
-object: the counts of calls, of calls refused (error status), states deserialized and
-refused, the NaN-with-OK findings and the RSS growth.
+What it checks: no value read with status OK is NaN or infinite (`nan_with_ok`: any variable,
+FMI 2.0's last successful time, FMI 3.0 doStep's lastSuccessfulTime; each finding with the
+cycle's calls up to it), the process survives (run it in a subprocess: a signal kills only
+that), and the resident memory, measured after a tenth of the cycles and at the end, does not
+grow (`rss_growth`, bytes).
+
+`python -m harness.fmu.fuzz --fmi 2 --cycles 10000 --seed 1 [--model Unicycle] [--fmu PATH]`
+prints one JSON object: the counts of calls, of calls refused (error status), states
+deserialized and refused, values read, the NaN-with-OK findings and the RSS growth.
+The model defaults to the controller; `--fmu` defaults to the one built in the harness's FMU folder.
 """
 
 from __future__ import annotations
@@ -29,6 +39,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from harness.backends.fmu import open_slave
+
+#: The FMUs of the project the fuzzer knows how to build (harness.fmu.model.MODELS).
+FUZZED_MODELS = ("TFLController", "Unicycle")
 
 VALUES = (
     math.nan,
@@ -51,6 +64,14 @@ VALUES = (
     64.0,
 )
 INTS = (-(2**31), -1_000_000, -1, 0, 1, 2, 3, 63, 64, 65, 1_000_000, 2**31 - 1)
+STEP_SIZES = (0.01, 0.1, 1.0, 1e308, 1e300, 1e-320, -0.01, math.nan, math.inf)
+#: Start and stop times: ordinary ones and those at the ends of the range, where the time's
+#: arithmetic (start + n * h) overflows or stops moving.
+TIMES = (0.0, 1.0, -1.0, 1e15, -1e308, 1e308, -1e300, 1e300, math.nan, math.inf, -math.inf)
+#: A value reference no variable of either FMU has.
+NO_SUCH_VR = 9999
+#: Debug-logging categories: the two the FMUs define, and ones they do not.
+CATEGORIES = ("logEvents", "logStatusError", "logAll", "", "%s%n")
 
 
 @dataclass
@@ -58,6 +79,7 @@ class FuzzReport:
     fmi_version: int
     cycles: int
     seed: int
+    model: str = "TFLController"
     calls: int = 0
     refused: int = 0
     states_deserialized: int = 0
@@ -79,6 +101,11 @@ def rss_bytes() -> int:
 
 def _value(rng: random.Random) -> float:
     return rng.choice(VALUES) if rng.random() < 0.7 else rng.uniform(-100.0, 100.0)
+
+
+def _time(rng: random.Random) -> float:
+    """A start or stop time: 0 half the time, else one of TIMES."""
+    return 0.0 if rng.random() < 0.5 else rng.choice(TIMES)
 
 
 def corrupt(data: bytes, rng: random.Random) -> bytes:
@@ -107,6 +134,47 @@ def corrupt(data: bytes, rng: random.Random) -> bytes:
     return bytes(buf)
 
 
+@dataclass(frozen=True)
+class _Var:
+    name: str
+    vr: int
+    kind: str  # "real", "int" or "bool"
+    causality: str
+    size: int  # values it takes: 1, or an FMI 3.0 array's length
+    start: float | int | None
+
+
+_KINDS = {"Real": "real", "Float64": "real", "Integer": "int", "Int32": "int", "Boolean": "bool"}
+
+
+def _variables(md) -> list[_Var]:
+    """The model description's variables of the types the FMUs use."""
+    out = []
+    for v in md.modelVariables:
+        kind = _KINDS.get(v.type)
+        if kind is None:
+            continue
+        size = 1
+        for d in getattr(v, "dimensions", None) or ():
+            size *= int(d.start)
+        start = None
+        if v.start is not None and size == 1:
+            text = str(v.start)
+            start = (text.lower() == "true") if kind == "bool" else int(text) if kind == "int" else float(text)
+        out.append(_Var(v.name, v.valueReference, kind, v.causality, size, start))
+    return out
+
+
+def _brief(arg) -> str:
+    if isinstance(arg, (bytes, bytearray)):
+        return f"<{len(arg)} bytes>"
+    if isinstance(arg, list) and len(arg) > 6:
+        return f"[{', '.join(map(repr, arg[:3]))}, ... {len(arg)} values]"
+    if hasattr(arg, "value") and not isinstance(arg, (int, float)):
+        return "<FMU state>"
+    return repr(arg)
+
+
 class _Driver:
     """One FMU, opened once; `cycle()` runs one random call sequence on a fresh instance."""
 
@@ -119,70 +187,131 @@ class _Driver:
         self.unzipdir = extract(str(fmu))
         md = read_model_description(self.unzipdir)
         self.md = md
-        by_type: dict[str, list] = {}
-        for var in md.modelVariables:
-            by_type.setdefault(var.type, []).append(var)
-        self.reals = [v.valueReference for v in by_type.get("Real", []) + by_type.get("Float64", [])]
-        self.ints = [v.valueReference for v in by_type.get("Integer", []) + by_type.get("Int32", [])]
-        self.outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
-        self.arrays = {v.valueReference: 64 for v in md.modelVariables if getattr(v, "dimensions", None)}
+        variables = _variables(md)
+        self.by_kind = {k: [v for v in variables if v.kind == k] for k in ("real", "int", "bool")}
+        self.settable = [v for v in variables if v.causality in ("input", "parameter") and v.size == 1]
         self.slave = open_slave(fmi_version, self.unzipdir, md, self._quiet, instance_name="fuzz")
         from fmpy.fmi1 import FMICallException
 
         self.Refused = FMICallException
+        s, two = self.slave, fmi_version == 2
+        self.get = {"real": s.getReal if two else s.getFloat64, "int": s.getInteger if two else s.getInt32, "bool": s.getBoolean}
+        self.set = {"real": s.setReal if two else s.setFloat64, "int": s.setInteger if two else s.setInt32, "bool": s.setBoolean}
+        self.trace: list = []
+        self.cycle_index = 0
 
     def _quiet(self, status: int, message: bytes) -> None:
         self.report.messages += 1
 
     def call(self, fn, *args):
         self.report.calls += 1
+        self.trace.append((getattr(fn, "__name__", "?"), args))
         try:
             return True, fn(*args)
         except self.Refused:
             self.report.refused += 1
+            self.trace.append("-> refused")
             return False, None
+
+    def finding(self, what: str, values, **extra) -> None:
+        calls = [c if isinstance(c, str) else f"{c[0]}({', '.join(_brief(a) for a in c[1])})" for c in self.trace]
+        self.report.nan_with_ok.append(
+            {"cycle": self.cycle_index, "read": what, "values": [repr(x) for x in values], "calls": calls, **extra}
+        )
+
+    def _values(self, var: _Var, rng: random.Random) -> list:
+        n = var.size
+        if var.kind == "real":
+            return [_value(rng) for _ in range(n)]
+        if var.kind == "int":
+            return [rng.choice(INTS) for _ in range(n)]
+        return [rng.random() < 0.5 for _ in range(n)]
+
+    def _sensible(self, var: _Var, rng: random.Random):
+        """A value near the variable's start, the kind a well-behaved importer sets."""
+        if var.kind == "int":
+            return (var.start or 0) + rng.randint(0, 2)
+        if var.kind == "bool":
+            return bool(var.start)
+        start = var.start or 0.0
+        return start * rng.uniform(0.5, 2.0) if start else rng.uniform(-2.0, 2.0)
+
+    def _any_var(self, kind: str, rng: random.Random) -> _Var:
+        pool = self.by_kind[kind]
+        if not pool or rng.random() < 0.05:
+            return _Var("?", NO_SUCH_VR, kind, "none", 1, None)
+        return rng.choice(pool)
+
+    def read_all(self) -> None:
+        """Every scalar variable, by type; a NaN or infinity read with status OK is a finding."""
+        for kind in ("real", "int", "bool"):
+            scalars = [v for v in self.by_kind[kind] if v.size == 1]
+            if not scalars:
+                continue
+            ok, values = self.call(self.get[kind], [v.vr for v in scalars])
+            if ok and kind == "real":
+                self.report.outputs_read += 1
+                if not all(math.isfinite(x) for x in values):
+                    self.finding(", ".join(v.name for v in scalars), values)
 
     def cycle(self) -> None:
         rng, s, v = self.rng, self.slave, self.v
+        self.trace = []
         s.instantiate_again()
         states: list = []
         t = 0.0
-        get_real = s.getReal if v == 2 else s.getFloat64
-        set_real = s.setReal if v == 2 else s.setFloat64
-        get_int = s.getInteger if v == 2 else s.getInt32
-        set_int = s.setInteger if v == 2 else s.setInt32
         for _ in range(rng.randint(5, 40)):
             op = rng.random()
-            if op < 0.25:
-                vr = rng.choice(self.reals + [9999])
-                n = self.arrays.get(vr, 1)
-                self.call(set_real, [vr], [_value(rng) for _ in range(n)])
-            elif op < 0.30:
-                self.call(set_int, [rng.choice(self.ints + [9999])], [rng.choice(INTS)])
-            elif op < 0.34:
-                # a sensible configuration now and then, so that steps happen
-                self.call(set_int, [self.ints[0]], [rng.randint(2, 4)]) if self.ints else None
-            elif op < 0.42:
+            if op < 0.20:
+                var = self._any_var("real", rng)
+                self.call(self.set["real"], [var.vr], self._values(var, rng))
+            elif op < 0.25:
+                kind = "int" if rng.random() < 0.7 else "bool"
+                var = self._any_var(kind, rng)
+                self.call(self.set[kind], [var.vr], self._values(var, rng))
+            elif op < 0.31:
+                if self.settable:  # a sensible configuration now and then, so that steps happen
+                    var = rng.choice(self.settable)
+                    self.call(self.set[var.kind], [var.vr], [self._sensible(var, rng)])
+            elif op < 0.33:
+                kind = rng.choice(("real", "int", "bool"))
+                vars_ = [self._any_var(kind, rng) for _ in range(rng.randint(1, 6))]
+                values = [x for var in vars_ for x in self._values(var, rng)]
+                if v == 3 and rng.random() < 0.5:  # a count of values that does not match
+                    values = values[:-1] if rng.random() < 0.5 else values + values[:1]
+                vrs = [var.vr for var in vars_]
+                if rng.random() < 0.5:
+                    self.call(self.set[kind], vrs, values)
+                else:
+                    self.call(self.get[kind], vrs, *((len(values),) if v == 3 else ()))
+            elif op < 0.41:
+                start = _time(rng)
+                stop = None if rng.random() < 0.7 else _time(rng)
                 if v == 2:
-                    self.call(s.setupExperiment)
+                    self.call(s.setupExperiment, None, start, stop)
                     self.call(s.enterInitializationMode)
                 else:
-                    self.call(s.enterInitializationMode)
-                self.call(s.exitInitializationMode)
-            elif op < 0.62:
-                h = rng.choice((0.01, 0.1, 1.0, 1e308, 1e-320, -0.01, math.nan, math.inf))
+                    self.call(s.enterInitializationMode, None, start, stop)
+                if self.call(s.exitInitializationMode)[0]:
+                    t = start
+            elif op < 0.59:
+                h = rng.choice(STEP_SIZES)
                 at = t if rng.random() < 0.8 else _value(rng)
-                ok, _ = self.call(s.doStep, at, h)
+                ok, result = self.call(s.doStep, at, h)
                 if ok:
                     t = at + h
+                    if v == 3 and not math.isfinite(result[3]):
+                        self.finding("fmi3DoStep lastSuccessfulTime", [result[3]])
+            elif op < 0.71:
+                self.read_all()
+                if v == 2:
+                    ok, last = self.call(s.getRealStatus, 2)  # fmi2LastSuccessfulTime
+                    if ok and not math.isfinite(last):
+                        self.finding("fmi2GetRealStatus(fmi2LastSuccessfulTime)", [last])
+            elif op < 0.73:
+                self.call(s.terminate)
             elif op < 0.74:
-                vrs = list(self.outputs)
-                ok, values = self.call(get_real, vrs)
-                if ok:
-                    self.report.outputs_read += 1
-                    if not all(math.isfinite(x) for x in values):
-                        self.report.nan_with_ok.append({"values": [repr(x) for x in values]})
-                self.call(get_int, list(self.ints))
+                self.call(s.setDebugLogging, rng.random() < 0.5, rng.sample(CATEGORIES, rng.randint(0, 2)))
             elif op < 0.80:
                 ok, st = self.call(s.getFMUstate if v == 2 else s.getFMUState)
                 if ok:
@@ -199,9 +328,10 @@ class _Driver:
                     if ok:
                         states.append(new)
                         if self.call(s.setFMUstate if v == 2 else s.setFMUState, new)[0]:
-                            ok, values = self.call(get_real, list(self.outputs))
-                            if ok and not all(math.isfinite(x) for x in values):
-                                self.report.nan_with_ok.append({"values": [repr(x) for x in values], "state": bad.hex()})
+                            before = len(self.report.nan_with_ok)
+                            self.read_all()
+                            for found in self.report.nan_with_ok[before:]:
+                                found["state"] = bad.hex()
                     else:
                         self.report.states_refused += 1
             elif op < 0.97:
@@ -214,15 +344,17 @@ class _Driver:
             self.call(s.freeFMUstate if v == 2 else s.freeFMUState, st)
         # fmpy's freeInstance also unloads the library: free the instance only.
         (s.fmi2FreeInstance if v == 2 else s.fmi3FreeInstance)(s.component)
+        self.cycle_index += 1
 
 
-def fuzz(fmi_version: int, cycles: int, seed: int = 0, fmu: Path | None = None) -> FuzzReport:
-    """Run `cycles` random cycles on the controller FMU of `fmi_version` (built if need be)."""
+def fuzz(fmi_version: int, cycles: int, seed: int = 0, fmu: Path | None = None, model: str = "TFLController") -> FuzzReport:
+    """Run `cycles` random cycles on the FMU `model` of `fmi_version` (`fmu`, else the built one,
+    built if need be)."""
     if fmu is None:
         from harness.fmu.build import ensure_fmu
 
-        fmu = ensure_fmu(fmi_version)
-    report = FuzzReport(fmi_version, cycles, seed)
+        fmu = ensure_fmu(fmi_version, model)
+    report = FuzzReport(fmi_version, cycles, seed, model)
     driver = _Driver(fmi_version, Path(fmu), report, random.Random(seed))
     warm = max(1, cycles // 10)
     for _ in range(warm):
@@ -237,11 +369,12 @@ def fuzz(fmi_version: int, cycles: int, seed: int = 0, fmu: Path | None = None) 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m harness.fmu.fuzz", description=__doc__.split("\n")[0])
     parser.add_argument("--fmi", type=int, choices=(2, 3), required=True)
+    parser.add_argument("--model", choices=FUZZED_MODELS, default="TFLController", help="the FMU (default: the controller)")
     parser.add_argument("--cycles", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--fmu", type=Path, help="the FMU (default: built in the harness's FMU folder)")
+    parser.add_argument("--fmu", type=Path, help="the FMU file (default: built in the harness's FMU folder)")
     args = parser.parse_args(argv)
-    report = fuzz(args.fmi, args.cycles, args.seed, args.fmu)
+    report = fuzz(args.fmi, args.cycles, args.seed, args.fmu, args.model)
     json.dump(asdict(report), sys.stdout)
     sys.stdout.write("\n")
     return 0
