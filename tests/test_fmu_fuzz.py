@@ -1,9 +1,11 @@
-"""The controller FMU under hostile use: deserialized states checked field by field, the time
-that would overflow, calls after free, and a fuzzer of random call sequences, values and
-serialized states in subprocesses (no signal, no NaN read with status OK, RSS flat).
+"""The FMUs under hostile use: the controller's deserialized states checked field by field, the
+time that would overflow, calls after free, and a fuzzer of random call sequences, values and
+serialized states over both FMUs (the controller and the Unicycle plant) in subprocesses (no
+signal, no NaN read with status OK, RSS flat).
 
-The default run fuzzes 10 000 cycles per FMI version (about 10 s each); the long run,
-100 000 per version: `TFL_FUZZ_LONG=1 pytest tests/test_fmu_fuzz.py -k long`.
+The default run fuzzes the controller 10 000 cycles per FMI version (about 3 s each) and the
+Unicycle 2000 (under a second each); the long run, 100 000 per version and FMU:
+`TFL_FUZZ_LONG=1 pytest tests/test_fmu_fuzz.py -k long`.
 """
 
 from __future__ import annotations
@@ -21,14 +23,18 @@ import pytest
 from harness.backends.fmu import open_slave
 from harness.fmu.build import ensure_fmu
 
-#: RSS may move by a page or a few between two readings; a leak of one FMU state per cycle
-#: (about 6 KB) over the 9000 measured cycles would be 50 MB.
+#: RSS may move by a page or a few between two readings (0.1-0.3 MB here, once 1.3 MB); a leak
+#: of one FMU state per cycle (about 6 KB) over the 9000 measured cycles of the controller's run
+#: would be 50 MB. The Unicycle's state is 128 bytes: a leak of one per cycle shows in its long
+#: run (11 MB over 90 000 cycles), not in its short one (0.2 MB); both FMUs allocate only in the
+#: shared instance.c, which the controller's run covers.
 RSS_FLAT = 2 << 20
 
 
-def run_fuzz(version: int, cycles: int, seed: int) -> dict:
-    fmu = ensure_fmu(version)
-    argv = [sys.executable, "-m", "harness.fmu.fuzz", "--fmi", str(version), "--cycles", str(cycles), "--seed", str(seed)]
+def run_fuzz(version: int, cycles: int, seed: int, model: str = "TFLController") -> dict:
+    fmu = ensure_fmu(version, model)
+    argv = [sys.executable, "-m", "harness.fmu.fuzz", "--fmi", str(version), "--model", model]
+    argv += ["--cycles", str(cycles), "--seed", str(seed)]
     proc = subprocess.run([*argv, "--fmu", str(fmu)], capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, f"the fuzzed FMU died (status {proc.returncode}): {proc.stderr[-2000:]}"
     return json.loads(proc.stdout)
@@ -41,6 +47,7 @@ def check_report(report: dict, cycles: int) -> None:
     assert report["outputs_read"] > cycles
     assert 0 < report["states_refused"] < report["states_deserialized"]
     assert report["refused"] > 0 and report["messages"] >= report["refused"]
+    assert report["silent_refusals"] == 0, "a call was refused without a log message"
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -48,10 +55,82 @@ def test_fuzz_10000_cycles(version):
     check_report(run_fuzz(version, 10_000, seed=version), 10_000)
 
 
-@pytest.mark.skipif(not os.environ.get("TFL_FUZZ_LONG"), reason="the long fuzz run (minutes): set TFL_FUZZ_LONG=1")
 @pytest.mark.parametrize("version", [2, 3])
-def test_fuzz_long_100000_cycles(version):
-    check_report(run_fuzz(version, 100_000, seed=100 + version), 100_000)
+def test_fuzz_unicycle_2000_cycles(version):
+    report = run_fuzz(version, 2000, seed=version, model="Unicycle")
+    assert report["model"] == "Unicycle"
+    check_report(report, 2000)
+
+
+@pytest.mark.skipif(not os.environ.get("TFL_FUZZ_LONG"), reason="the long fuzz run (minutes): set TFL_FUZZ_LONG=1")
+@pytest.mark.parametrize("model", ["TFLController", "Unicycle"])
+@pytest.mark.parametrize("version", [2, 3])
+def test_fuzz_long_100000_cycles(version, model):
+    check_report(run_fuzz(version, 100_000, seed=100 + version, model=model), 100_000)
+
+
+# --- findings of the fuzzer, one call sequence each ------------------------------------------------
+
+
+def opened(version: int, model: str):
+    """(slave, log) of a fresh instance of `model`, every log message kept."""
+    from fmpy import extract, read_model_description
+
+    unzipdir = extract(str(ensure_fmu(version, model)))
+    md = read_model_description(unzipdir)
+    log: list[str] = []
+    slave = open_slave(version, unzipdir, md, lambda status, message: log.append(message.decode()), "finding")
+    slave.instantiate_again()
+    return slave, log
+
+
+def initialized(slave, version: int, start: float) -> None:
+    if version == 2:
+        slave.setupExperiment(startTime=start)
+        slave.enterInitializationMode()
+    else:
+        slave.enterInitializationMode(startTime=start)
+    slave.exitInitializationMode()
+
+
+@pytest.mark.parametrize("model", ["TFLController", "Unicycle"])
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_step_count_does_not_overflow_the_time(version, model):
+    """Found by the fuzzer on the Unicycle (FMI 3, 10^5 cycles; also FMI 2): start at -1e308,
+    doStep(-1e308, 1e308) to time 0, doStep(0, 1e308). The time was counted as
+    stepStart + 2 * h = -1e308 + 2e308 = inf, with status OK: time, FMI 2's last successful
+    time and FMI 3's lastSuccessfulTime read inf. Now the count restarts where its arithmetic
+    would overflow: time 1e308, the next step refused as an overflow."""
+    from fmpy.fmi1 import FMICallException
+
+    slave, log = opened(version, model)
+    initialized(slave, version, -1e308)
+    slave.doStep(-1e308, 1e308)
+    result = slave.doStep(0.0, 1e308)
+    time = (slave.getReal if version == 2 else slave.getFloat64)([0])[0]
+    last = slave.getRealStatus(2) if version == 2 else result[3]  # fmi2LastSuccessfulTime
+    assert time == last == 1e308
+    # the restarted count is one a saved state may hold: it is serialized and read back
+    get_state = slave.getFMUstate if version == 2 else slave.getFMUState
+    serialize = slave.serializeFMUstate if version == 2 else slave.serializeFMUState
+    deserialize = slave.deSerializeFMUstate if version == 2 else slave.deserializeFMUState
+    (slave.setFMUstate if version == 2 else slave.setFMUState)(deserialize(serialize(get_state())))
+    with pytest.raises(FMICallException):
+        slave.doStep(1e308, 1e308)
+    assert any("overflow" in line for line in log), log[-3:]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_step_count_keeps_counting_on_an_ordinary_grid(version):
+    """The restart above is only where the count overflows: 1000 steps of 1 ms from -1 end at
+    exactly -1 + 1000 * 0.001, not at a sum of 1000 roundings."""
+    slave, _ = opened(version, "Unicycle")
+    initialized(slave, version, -1.0)
+    t = -1.0
+    for _ in range(1000):
+        slave.doStep(t, 0.001)
+        t = (slave.getReal if version == 2 else slave.getFloat64)([0])[0]
+    assert t == -1.0 + 1000 * 0.001
 
 
 # --- serialized states, field by field -----------------------------------------------------------

@@ -137,6 +137,8 @@ static int time_advances(ModelInstance *comp, const char *function, double t, do
 
 Status instance_do_step(ModelInstance *comp, const char *function, double t, double h) {
     Status status;
+    double start, next;
+    unsigned long long n;
     if (!(h > 0.0) || !(h - h == 0.0)) {
         logError(comp, "%s: expected a finite communicationStepSize > 0 but got %g", function, h);
         return Error;
@@ -147,15 +149,29 @@ Status instance_do_step(ModelInstance *comp, const char *function, double t, dou
                  comp->s.time, t);
         return Error;
     }
+    /* The time after the step, counted in steps: stepStart + n * h. The count restarts at the
+     * instance's time on the first step, on a new step size, and where the count's arithmetic
+     * would overflow or not move though time + h does not (n * h beyond the range from a start
+     * near -1e308: the count's time would be infinite with status OK). */
+    start = comp->s.stepStart;
+    n = comp->s.steps + 1;
+    if (comp->s.steps == 0 || h != comp->s.stepSize) { /* the first step, or a new step size */
+        start = comp->s.time;
+        n = 1;
+    }
+    next = start + (double)n * h;
+    if (!(next - next == 0.0) || !(next > comp->s.time)) {
+        if (!time_advances(comp, function, comp->s.time, h)) return Error;
+        start = comp->s.time;
+        n = 1;
+        next = start + h;
+    }
     status = model_do_step(comp, h);
     if (status <= Warning) {
-        if (comp->s.steps == 0 || h != comp->s.stepSize) { /* the first step, or a new step size */
-            comp->s.stepStart = comp->s.time;
-            comp->s.stepSize = h;
-            comp->s.steps = 0;
-        }
-        comp->s.steps++;
-        comp->s.time = comp->s.stepStart + (double)comp->s.steps * h;
+        comp->s.stepStart = start;
+        comp->s.stepSize = h;
+        comp->s.steps = n;
+        comp->s.time = next;
     }
     return status;
 }

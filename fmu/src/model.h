@@ -89,7 +89,8 @@ FMU_INTERNAL int instance_set_debug_logging(ModelInstance *comp, const char *fun
 FMU_INTERNAL void instance_reset(ModelInstance *comp);
 /* DoStep from t by h: Error (logged) unless h is finite and > 0 and t is the instance's
  * time (within 1e-9 relative); else the model's step, the time advanced by one step of h
- * (stepStart + steps * h) when that returns OK or Warning. The wrapper moves the instance to the error state on Error. */
+ * (stepStart + steps * h; the count restarts at the instance's time where that would overflow)
+ * when that returns OK or Warning. The wrapper moves the instance to the error state on Error. */
 FMU_INTERNAL Status instance_do_step(ModelInstance *comp, const char *function, double t, double h);
 /* Instantiate: `logger` (on the caller's stack) carries the importer's logger for the
  * messages logged before the instance exists. instance_prepare fills it in and returns 1

@@ -15,7 +15,8 @@ deserialized, the bytes corrupted on the way (random bytes anywhere, doubles and
 the pools above written at any offset and, more often, into the state's first and last 64
 bytes, where its instance state and the model's last fields lie); then it frees what it holds.
 
-What it checks: no value read with status OK is NaN or infinite (`nan_with_ok`: any variable,
+What it checks: every refused call (error status) logs a message (`silent_refusals` counts
+those that do not); no value read with status OK is NaN or infinite (`nan_with_ok`: any variable,
 FMI 2.0's last successful time, FMI 3.0 doStep's lastSuccessfulTime; each finding with the
 cycle's calls up to it), the process survives (run it in a subprocess: a signal kills only
 that), and the resident memory, measured after a tenth of the cycles and at the end, does not
@@ -82,6 +83,8 @@ class FuzzReport:
     model: str = "TFLController"
     calls: int = 0
     refused: int = 0
+    #: refused calls that logged no message (every refusal should say why)
+    silent_refusals: int = 0
     states_deserialized: int = 0
     states_refused: int = 0
     outputs_read: int = 0
@@ -205,18 +208,21 @@ class _Driver:
 
     def call(self, fn, *args):
         self.report.calls += 1
-        self.trace.append((getattr(fn, "__name__", "?"), args))
+        # the call as text, made now: the trace holds no values array or state object
+        self.trace.append(f"{getattr(fn, '__name__', '?')}({', '.join(map(_brief, args))})")
+        messages = self.report.messages
         try:
             return True, fn(*args)
         except self.Refused:
             self.report.refused += 1
+            if self.report.messages == messages:
+                self.report.silent_refusals += 1
             self.trace.append("-> refused")
             return False, None
 
     def finding(self, what: str, values, **extra) -> None:
-        calls = [c if isinstance(c, str) else f"{c[0]}({', '.join(_brief(a) for a in c[1])})" for c in self.trace]
         self.report.nan_with_ok.append(
-            {"cycle": self.cycle_index, "read": what, "values": [repr(x) for x in values], "calls": calls, **extra}
+            {"cycle": self.cycle_index, "read": what, "values": [repr(x) for x in values], "calls": list(self.trace), **extra}
         )
 
     def _values(self, var: _Var, rng: random.Random) -> list:
