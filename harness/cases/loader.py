@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -460,6 +461,7 @@ def check_claims(case: Case) -> None:
         where = f"expect.per_fidelity.{level}" if level in case.expect_per_fidelity else "expect"
         check_expectation(case.expectation_for(level), where, case.source, len(case.path) - 1)
     check_bounds(case)
+    check_stl(case)
 
 
 @dataclass(frozen=True, slots=True)
@@ -543,8 +545,7 @@ def check_bounds(case: Case) -> None:
     A value in `expect` is judged on the levels whose `per_fidelity` does not set (or clear)
     that field; a value in `expect.per_fidelity.LEVEL` on LEVEL. The distance bounds use the
     start's distance plus the travel (`run_reach`, `_start_distance`); `time_to_goal_max`
-    the run's last time when the goal is asserted too (`bound_ceiling`). STL formulas are not
-    checked (bounding a formula's robustness needs its semantics, not a number)."""
+    the run's last time when the goal is asserted too (`bound_ceiling`). STL formulas: `check_stl`."""
     overrides = case.expect_per_fidelity
     for name, unit in BOUNDS.items():
         places = []
@@ -569,6 +570,133 @@ def check_bounds(case: Case) -> None:
                     f"{where}.{name}",
                     f"{bound:g} {unit} can never fail: it is at or above the largest value the run can reach, {why}",
                 )
+
+
+#: The signals whose range rests on the reach (the travel, or the top speed).
+TRAVEL_SIGNALS = ("x", "y", "xi1", "path_distance", "goal_distance", "progress", "progress_rate")
+#: How much each signal range is widened beyond the reach's arithmetic: relatively, and in
+#: ulps of the largest coordinate, for the rounding of the signals' own arithmetic (a
+#: distance of points 1e6 m from the origin is exact to about 1e-10 m).
+RANGE_SLACK = 1e-9
+COORDINATE_ULPS = 64
+
+
+def signal_ranges(case: Case, fidelity: str) -> dict[str, tuple[float, float]]:
+    """name -> (low, high): an interval holding each signal of harness.core.signals at every
+    sample of every run of `case` on `fidelity` (a signal not listed: any value).
+
+    From the commands (the controller's forward command is within [0, speed], its turn rate
+    within +-omega_max when saturated: control_step, corner_control_step), the run's time
+    (t in [0, its last sample]), the path (heading_error in [-pi, pi], the segment indices),
+    and the reach (`run_reach`): every distance to a fixed line, point or the path is
+    1-Lipschitz in the position, so within its value at the start +- the travel (x, y,
+    xi1 on every segment's line, path_distance, goal_distance, progress), and a step moves at
+    most top_speed x period (progress_rate). On kinematic the heading integrates the turn rate
+    (theta within the start's +- omega_max x the run's time). On the MuJoCo levels the reach is
+    the physical bound of harness.plants.top_speed, as for the distance bounds."""
+    reach = run_reach(case, fidelity)
+    ctrl = case.controller
+    n = len(case.segments)
+    x0, y0 = case.initial_state.x, case.initial_state.y
+    travel = reach.travel
+    scale = max(abs(v) for p in ((x0, y0), *case.path) for v in p) + (travel or 0.0)
+    ulps = COORDINATE_ULPS * np.finfo(float).eps * scale
+    # The controller's own values, exact: its commands are the speed, 0, or clamped to them.
+    exact: dict[str, tuple[float, float]] = {
+        "v": (0.0, ctrl.speed),
+        "heading_error": (-math.pi, math.pi),
+        "active_segment": (0.0, n - 1.0),
+        "segments_left": (0.0, n - 1.0),
+    }
+    if ctrl.omega_max is not None:
+        exact["omega"] = (-ctrl.omega_max, ctrl.omega_max)
+    # Computed from the recorded pose and time: widened for their rounding.
+    computed: dict[str, tuple[float, float]] = {"t": (0.0, reach.last_time)}
+    if ctrl.omega_max is not None and fidelity == "kinematic":
+        turn = ctrl.omega_max * reach.last_time
+        theta0 = case.initial_state.heading
+        computed["theta"] = (theta0 - turn, theta0 + turn)
+    if reach.top_speed is not None:
+        rate = reach.top_speed + ulps / control_period(fidelity, ctrl.period)
+        computed["progress_rate"] = (-rate, rate)
+    if travel is not None:
+        at_start = np.array([x0]), np.array([y0])
+        gx, gy = case.segments[-1].end
+        lines = [s.vx * x0 + s.vy * y0 + s.d for s in case.segments]
+        along = [s.mx * x0 + s.my * y0 + s.n for s in case.segments]
+        path0 = float(metrics.distance_to_polyline(case.segments, *at_start)[0])
+        goal0 = math.hypot(x0 - gx, y0 - gy)
+        computed.update(
+            x=(x0 - travel, x0 + travel),
+            y=(y0 - travel, y0 + travel),
+            xi1=(min(lines) - travel, max(lines) + travel),
+            path_distance=(0.0, path0 + travel),
+            goal_distance=(goal0 - travel, goal0 + travel),
+            progress=(min(along) - travel, max(along) + travel),
+        )
+
+    def widen(value: float, sign: float) -> float:
+        return value + sign * (RANGE_SLACK * (abs(value) + 1.0) + ulps)
+
+    ranges = {"path_distance": (0.0, math.inf), "goal_distance": (0.0, math.inf)}
+    for name, (lo, hi) in computed.items():
+        ranges[name] = (widen(lo, -1.0), widen(hi, 1.0))
+    for name in ("t", "path_distance", "goal_distance"):  # never below 0
+        ranges[name] = (max(0.0, ranges[name][0]), ranges[name][1])
+    return ranges | exact
+
+
+def _stl_places(case: Case) -> list[tuple[str, str, str, list[str]]]:
+    """(field, key, formula, the levels it is judged on) for each STL formula of the case."""
+    overrides = case.expect_per_fidelity
+    places = []
+    for key, formula in case.expect.stl or ():
+        levels = [
+            level
+            for level in case.fidelity
+            if dict(case.expectation_for(level).stl or ()).get(key) == formula
+            and key not in dict((overrides[level].stl if level in overrides else None) or ())
+        ]
+        if levels:
+            places.append(("expect", key, formula, levels))
+    for level, override in overrides.items():
+        for key, formula in override.stl or ():
+            places.append((f"expect.per_fidelity.{level}", key, formula, [level]))
+    return places
+
+
+def check_stl(case: Case) -> None:
+    """CaseError for an STL requirement that cannot fail: whose robustness at t = 0 is >= 0 on
+    every run of every level it is judged on, whatever the robot does within `signal_ranges`
+    (harness.requirements.vacuity: a proof from the ranges, never a guess; a formula that can
+    never hold is a claim, and stays)."""
+    from harness.requirements.stl import FormulaError
+    from harness.requirements.vacuity import formula_variables, robustness_range
+
+    for where, key, formula, levels in _stl_places(case):
+        lows = []
+        for level in levels:
+            ranges = signal_ranges(case, level)
+            try:
+                low = robustness_range(formula, ranges, case.controller.period)[0]
+            except FormulaError:
+                low = -math.inf  # the loader reports the formula itself
+            lows.append((low, level, ranges))
+        low, level, ranges = min(lows, key=lambda item: item[0])
+        if not low >= 0.0:
+            continue
+        used = [name for name in formula_variables(formula, case.controller.period) if name in ranges]
+        within = ", ".join(f"{name} in [{float(ranges[name][0]):.6g}, {float(ranges[name][1]):.6g}]" for name in used)
+        reach = run_reach(case, level)
+        how = ""
+        if reach.travel is not None and set(used) & set(TRAVEL_SIGNALS):
+            how = f" ({reach.travel:.6g} m of travel at most: {reach.top_speed:.6g} m/s for {reach.last_time:g} s)"
+        raise CaseError(
+            case.source,
+            f"{where}.stl.{key}",
+            f"{show(formula, 80)} can never fail: its robustness is at least {low:.6g} on every run on {level}"
+            + (f", where {within}{how}" if within else " (it reads no signal)"),
+        )
 
 
 def read_yaml(path: str | Path) -> Any:
