@@ -1,11 +1,14 @@
 """STL requirements: the signals by hand, rtamt's robustness by hand, bad formulas, and the library."""
 
+import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from hypothesis import assume, event, given, settings
+from hypothesis import strategies as st
 
 from harness.cases.loader import SHIPPED_CASES, case_files, load_case, parse_case
 from harness.cli.main import main
@@ -214,3 +217,296 @@ def test_per_fidelity_stl_replaces_by_key():
     merged = dict(case.expectation_for("mujoco").stl)
     assert merged["no_reversal"] == "always (progress_rate >= -0.05)"
     assert merged["reaches_goal"] == dict(case.expect.stl)["reaches_goal"]
+
+
+# --- requirements that cannot fail ------------------------------------------------------------
+# PROBE: the path [0,0] -> [1,0] -> [1,1] from its start, at 0.2 m/s for 30 s: 6 m of travel
+# (path_distance <= 6 m, |xi1| <= 7 m: 1 m from the second segment's line x = 1 at the start).
+PROBE = {
+    "name": "probe",
+    "description": "a probe",
+    "path": [[0, 0], [1, 0], [1, 1]],
+    "initial_state": {"x": 0, "y": 0, "heading": 0},
+    "controller": {"k1": 2, "k2": 2.84, "speed": 0.2, "switch_radius": 0.05},
+    "duration": 30,
+    "fidelity": ["kinematic"],
+}
+
+
+def probe(stl, per_fidelity=None, **changes):
+    data = json.loads(json.dumps(PROBE)) | changes
+    data["expect"] = {"stl": stl} | ({"per_fidelity": per_fidelity} if per_fidelity else {})
+    return data
+
+
+def write(tmp_path, data):
+    f = tmp_path / "probe.yaml"
+    f.write_text(yaml.safe_dump(data))
+    return f
+
+
+@pytest.mark.parametrize(
+    "formula, words",
+    [
+        ("always (path_distance <= 1000)", ["at least 994", "path_distance in [0, 6]", "0.2 m/s for 30 s"]),
+        ("always (path_distance <= 1000 or xi1 > 3)", ["at least 994", "xi1 in [-6, 7]"]),
+        ("not (always (path_distance > 1000))", ["at least 994"]),
+        ("always[0:20] (path_distance <= 6.01)", ["at least 0.00999"]),
+        ("always (v <= 0.2)", ["at least 0", "v in [0, 0.2]"]),
+        # The verdict is robustness >= 0: a strict bound is judged as its closure, and
+        # `!==` (robustness |a - b|) never fails.
+        ("always (v < 0.2)", ["v in [0, 0.2]"]),
+        ("always (x !== 3)", ["at least 0"]),
+        ("always (abs(omega) <= 3.2)", ["omega in [-3.14159, 3.14159]"]),
+        ("always (heading_error >= -3.1416)", ["heading_error in"]),
+        ("always (1 <= 2)", ["reads no signal"]),
+        ("(xi1 <= 0) until (always (goal_distance <= 8))", ["goal_distance in [0, 7.41421]"]),
+        ("eventually (active_segment <= 1)", ["active_segment in [0, 1]"]),
+        ("always (t <= 31)", ["t in [0, 30]"]),
+        ("eventually[0:20] (v <= 0.2)", ["v in [0, 0.2]"]),  # [0:b] holds the start's sample
+        ("always[1:2] (v <= 0.2)", ["at least 0"]),  # a sample in the window, or +inf
+        ("next (v <= 0.2)", ["at least 0"]),
+        ("always (path_distance - abs(x) * 0 <= 7) implies always (v >= 0)", ["at least 0"]),
+    ],
+)
+def test_a_requirement_that_cannot_fail_is_refused(tmp_path, capsys, formula, words):
+    f = write(tmp_path, probe({"near": formula}))
+    assert main(["run", str(f)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    assert f"{f}: expect.stl.near: " in err and "can never fail" in err, err
+    for w in words:
+        assert w in err, err
+
+
+@pytest.mark.parametrize(
+    "formula",
+    [
+        "always (path_distance <= 5)",
+        # At the reach itself: within the ranges' rounding margin, so not refused.
+        "always (path_distance <= 6)",
+        "eventually (path_distance <= 0.01)",
+        "always (path_distance <= 1000) and always (xi1 <= 3)",
+        "always (v <= 0.19)",
+        "always (v > 0.1)",  # v is 0 once the goal is reached
+        "always (t <= 30)",
+        "always (heading_error <= 3.14)",
+        "eventually[1:2] (v <= 0.2)",  # the window may hold no sample (-inf) for all the check knows
+        "not (eventually (v <= 0.2))",  # can never hold: a claim (that fails), left alone
+        # Cannot fail either, but intervals do not see it: pow is not bounded, and x - x is
+        # bounded as the difference of two independent values in [-6, 6].
+        "always (pow(v, 2) <= 1)",
+        "always (x == x + 0)",
+    ],
+)
+def test_a_requirement_that_can_fail_loads(tmp_path, formula):
+    load_case(write(tmp_path, probe({"near": formula})))
+
+
+def test_the_leads_example_exits_2_on_the_command_with_one_line(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    f = write(tmp_path, probe({"near": "always (path_distance <= 1000)"}))
+    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+    proc = subprocess.run([exe, "run", str(f)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"{f}: expect.stl.near: 'always (path_distance <= 1000)' can never fail" in lines[0], lines
+
+
+BOTH = ["kinematic", "mujoco"]  # mujoco's reach: 2 x the wheels' 0.7 m/s for 30 s = 42 m
+
+
+@pytest.mark.parametrize(
+    "data, field",
+    [
+        # An override is judged on its own level.
+        (
+            probe({"near": "always (path_distance <= 1)"}, {"kinematic": {"stl": {"near": "always (path_distance <= 7)"}}}, fidelity=BOTH),
+            "expect.per_fidelity.kinematic.stl.near",
+        ),
+        # The base, where every level it is judged on cannot fail it (mujoco has its own).
+        (
+            probe({"near": "always (path_distance <= 7)"}, {"mujoco": {"stl": {"near": "always (path_distance <= 1)"}}}, fidelity=BOTH),
+            "expect.stl.near",
+        ),
+        (probe({"near": "always (path_distance <= 43)"}, fidelity=BOTH), "expect.stl.near"),
+    ],
+)
+def test_a_requirement_that_cannot_fail_on_the_levels_it_is_judged_on_is_refused(tmp_path, capsys, data, field):
+    f = write(tmp_path, data)
+    assert main(["run", str(f)]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}: {field}: " in err and "can never fail" in err, err
+
+
+@pytest.mark.parametrize(
+    "data",
+    [
+        # 7 m cannot fail on kinematic (6 m) but can on mujoco (42 m).
+        probe({"near": "always (path_distance <= 7)"}, fidelity=BOTH),
+        # The base's vacuous formula is judged nowhere: each level replaces it.
+        probe(
+            {"near": "always (path_distance <= 1000)"},
+            {level: {"stl": {"near": "always (path_distance <= 1)"}} for level in BOTH},
+            fidelity=BOTH,
+        ),
+        # mujoco-ideal with an unsaturated turn rate: nothing bounds its travel.
+        probe({"near": "always (path_distance <= 1e5)"}, fidelity=["mujoco-ideal"])
+        | {"controller": PROBE["controller"] | {"omega_max": None}},
+    ],
+)
+def test_a_requirement_that_can_fail_on_some_level_loads(tmp_path, data):
+    load_case(write(tmp_path, data))
+
+
+def test_every_shipped_stl_requirement_can_fail():
+    with_stl = [f for f in case_files(SHIPPED_CASES) if "stl" in f.read_text()]
+    assert len(with_stl) >= 5
+    for f in with_stl:
+        load_case(f)
+
+
+# Random formulas over x and v, built from every operator rtamt's offline monitor evaluates.
+# Time bounds are multiples of PERIOD; traces are short, so that windows pass their ends.
+PERIOD = 0.01
+TERMS = ["x", "v", "abs(x)", "x + v", "2 * v", "x - v", "x * v", "x / 2", "sqrt(v)", "exp(v)", "pow(v, 2)"]
+COMPARE = ["<=", "<", ">=", ">", "==", "!=="]
+WINDOWS = ["", "[0:0.02]", "[0:0.1]", "[0.01:0.03]", "[0.03:0.05]"]
+UNARY = ["not", "always", "eventually", "historically", "once", "next", "prev", "rise", "fall"]
+TIMED = ["always", "eventually", "historically", "once"]
+BINARY = ["and", "or", "implies", "iff", "xor"]
+TIMED_BINARY = ["until", "since", "unless"]
+
+
+def formulas(constants):
+    atom = st.builds(lambda t, op, c: f"{t} {op} {c}", st.sampled_from(TERMS), st.sampled_from(COMPARE), constants)
+
+    def grow(inner):
+        return st.one_of(
+            st.builds(lambda op, f: f"{op} ({f})", st.sampled_from(UNARY), inner),
+            st.builds(lambda op, w, f: f"{op}{w} ({f})", st.sampled_from(TIMED), st.sampled_from(WINDOWS), inner),
+            st.builds(lambda a, op, b: f"({a}) {op} ({b})", inner, st.sampled_from(BINARY), inner),
+            st.builds(
+                lambda a, op, w, b: f"({a}) {op}{w or '[0:0.05]' if op == 'unless' else w} ({b})",
+                inner,
+                st.sampled_from(TIMED_BINARY),
+                st.sampled_from(WINDOWS),
+                inner,
+            ),
+        )
+
+    return st.recursive(atom, grow, max_leaves=5)
+
+
+X_RANGE, V_RANGE = (-1.0, 2.0), (0.0, 0.5)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    formula=formulas(st.sampled_from([-1.0, 0.0, 0.25, 0.5, 1.0, 2.0, 3.0])),
+    trace=st.lists(st.tuples(st.floats(*X_RANGE), st.floats(*V_RANGE)), min_size=2, max_size=9),
+)
+def test_the_robustness_range_holds_rtamts_value_at_every_sample(formula, trace):
+    """Against rtamt itself: on traces within the ranges, every sample's robustness (not only
+    t = 0's) lies within the interval the check computes, near the trace's ends too."""
+    from harness.requirements.stl import _compiled, _evaluate, _period_ns
+    from harness.requirements.vacuity import node_range
+
+    try:
+        spec = _compiled(formula, _period_ns(PERIOD))
+    except FormulaError:
+        return  # a value, not a requirement (e.g. `x xor v`)
+    lo, hi = node_range(spec.ast.specs[-1], {"x": X_RANGE, "v": V_RANGE})
+    n = len(trace)
+    data = {name: [0.0] * n for name in SIGNALS} | {"time": [k * PERIOD for k in range(n)]}
+    data["x"] = [p[0] for p in trace]
+    data["v"] = [p[1] for p in trace]
+    try:
+        values = [value for _, value in _evaluate(spec, data)]
+    except (ValueError, OverflowError, ZeroDivisionError):
+        return  # the monitor's own arithmetic failed (no verdict at all)
+    # NaN (inf - inf, e.g. iff of two empty windows) is no verdict: the criterion refuses a
+    # robustness that is not finite, and min/max pass it on or drop it for the other operand.
+    for value in values:
+        assert math.isnan(value) or lo <= value <= hi, (formula, trace, (lo, hi), values)
+
+
+# Formulas over a run's real signals, each constant placed relative to the signal's range on
+# the case (below, within, at or beyond it) so that many of them cannot fail.
+RUN_SIGNALS = ["path_distance", "xi1", "v", "omega", "goal_distance", "progress", "heading_error", "t", "x", "theta", "progress_rate"]
+
+
+def formula_trees():
+    atom = st.tuples(st.just("atom"), st.sampled_from(RUN_SIGNALS), st.sampled_from(COMPARE[:4]), st.sampled_from([-0.5, 0.0, 0.3, 0.9, 1.0, 1.2]))
+
+    def grow(inner):
+        return st.one_of(
+            st.tuples(st.just("unary"), st.sampled_from(["not", "always", "eventually", "always[0:1]", "eventually[0.5:2]"]), inner),
+            st.tuples(st.just("binary"), st.sampled_from(["and", "or", "implies", "until", "until[0:1]"]), inner, inner),
+        )
+
+    return st.recursive(atom, grow, max_leaves=4)
+
+
+def render(tree, ranges) -> str:
+    kind = tree[0]
+    if kind == "atom":
+        _, name, op, frac = tree
+        lo, hi = ranges.get(name, (-10.0, 10.0))
+        lo, hi = max(lo, -10.0), min(hi, 10.0)
+        return f"{name} {op} {lo + frac * (hi - lo):.6f}" if op in ("<=", "<") else f"{name} {op} {hi - frac * (hi - lo):.6f}"
+    if kind == "unary":
+        return f"{tree[1]} ({render(tree[2], ranges)})"
+    return f"({render(tree[2], ranges)}) {tree[1]} ({render(tree[3], ranges)})"
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    tree=formula_trees(),
+    turn=st.floats(-170, 170),
+    start=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.floats(-3.2, 3.2)),
+    speed=st.floats(0.05, 1.0),
+    duration=st.floats(0.5, 6.0),
+    corner=st.sampled_from(["none", "rotate", "arc"]),
+)
+def test_no_kinematic_run_breaks_a_requirement_the_check_refuses(tree, turn, start, speed, duration, corner):
+    """Soundness on real runs: on random corner cases, the run's robustness lies within the
+    interval the check computes, so a formula it refuses (its low end >= 0) holds."""
+    from harness.cases.loader import signal_ranges
+    from harness.requirements.vacuity import robustness_range
+
+    a = math.radians(turn)
+    data = json.loads(json.dumps(PROBE))
+    data.update(
+        path=[[-1.0, 0.0], [0.0, 0.0], [math.cos(a), math.sin(a)]],
+        duration=duration,
+        initial_state={"x": start[0], "y": start[1], "heading": start[2]},
+        expect={"goal_reached": True},
+    )
+    data["controller"].update(speed=speed, corner=corner)
+    case = parse_case(data, "random.yaml")
+    ranges = signal_ranges(case, "kinematic")
+    formula = render(tree, ranges)
+    lo, hi = robustness_range(formula, ranges, case.controller.period)
+    result = run_case(case, "kinematic")
+    assume(len(result.trajectory.t) > 1)  # a run that ends where it starts: see the next test
+    signals = run_signals(case.segments, result.trajectory)
+    for name, (low, high) in ranges.items():
+        assert low <= signals[name].min() and signals[name].max() <= high, name
+    rho = robustness(formula, signals, case.controller.period)
+    assert lo <= rho <= hi, (formula, lo, rho, hi)
+    event("refused" if lo >= 0.0 else "loads")
+    if lo >= 0.0:
+        assert rho >= 0.0
+
+
+def test_a_run_of_a_single_sample_is_reported_not_a_traceback(tmp_path, capsys):
+    # It starts within the goal's switch circle: the run ends at step 0, which rtamt cannot monitor.
+    data = probe({"near": "always (path_distance <= 0.5)"}, path=[[0, 0], [1, 0]], initial_state={"x": 1, "y": 0, "heading": 0})
+    assert main(["run", str(write(tmp_path, data))]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "single sample" in err, err

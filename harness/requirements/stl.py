@@ -121,6 +121,10 @@ def check_formula(formula: str, period: float) -> None:
 def robustness(formula: str, signals: Mapping[str, np.ndarray], period: float) -> float:
     """The robustness of `formula` at t = 0 over `signals` (name -> one sample per control step)."""
     spec = _compiled(formula, _period_ns(period))
+    if len(signals["t"]) < 2:
+        # rtamt 0.4.10's offline monitor fails (UnboundLocalError) on a single sample: a run
+        # that ends at its start, e.g. one that starts within the goal's switch circle.
+        raise FormulaError("the run has a single sample (it ends where it starts): rtamt cannot monitor it")
     dataset: dict[str, Any] = {"time": [float(t) for t in signals["t"]]}
     for name in SIGNALS:
         dataset[name] = np.asarray(signals[name], dtype=float).tolist()
