@@ -325,12 +325,20 @@ BOTH = ["kinematic", "mujoco"]  # mujoco's reach: 2 x the wheels' 0.7 m/s for 30
     [
         # An override is judged on its own level.
         (
-            probe({"near": "always (path_distance <= 1)"}, {"kinematic": {"stl": {"near": "always (path_distance <= 7)"}}}, fidelity=BOTH),
+            probe(
+                {"near": "always (path_distance <= 1)"},
+                {"kinematic": {"stl": {"near": "always (path_distance <= 7)"}}},
+                fidelity=BOTH,
+            ),
             "expect.per_fidelity.kinematic.stl.near",
         ),
         # The base, where every level it is judged on cannot fail it (mujoco has its own).
         (
-            probe({"near": "always (path_distance <= 7)"}, {"mujoco": {"stl": {"near": "always (path_distance <= 1)"}}}, fidelity=BOTH),
+            probe(
+                {"near": "always (path_distance <= 7)"},
+                {"mujoco": {"stl": {"near": "always (path_distance <= 1)"}}},
+                fidelity=BOTH,
+            ),
             "expect.stl.near",
         ),
         (probe({"near": "always (path_distance <= 43)"}, fidelity=BOTH), "expect.stl.near"),
@@ -437,15 +445,34 @@ def test_the_robustness_range_holds_rtamts_value_at_every_sample(formula, trace)
 
 # Formulas over a run's real signals, each constant placed relative to the signal's range on
 # the case (below, within, at or beyond it) so that many of them cannot fail.
-RUN_SIGNALS = ["path_distance", "xi1", "v", "omega", "goal_distance", "progress", "heading_error", "t", "x", "theta", "progress_rate"]
+RUN_SIGNALS = [
+    "path_distance",
+    "xi1",
+    "v",
+    "omega",
+    "goal_distance",
+    "progress",
+    "heading_error",
+    "t",
+    "x",
+    "theta",
+    "progress_rate",
+]
 
 
 def formula_trees():
-    atom = st.tuples(st.just("atom"), st.sampled_from(RUN_SIGNALS), st.sampled_from(COMPARE[:4]), st.sampled_from([-0.5, 0.0, 0.3, 0.9, 1.0, 1.2]))
+    atom = st.tuples(
+        st.just("atom"),
+        st.sampled_from(RUN_SIGNALS),
+        st.sampled_from(COMPARE[:4]),
+        st.sampled_from([-0.5, 0.0, 0.3, 0.9, 1.0, 1.2]),
+    )
 
     def grow(inner):
         return st.one_of(
-            st.tuples(st.just("unary"), st.sampled_from(["not", "always", "eventually", "always[0:1]", "eventually[0.5:2]"]), inner),
+            st.tuples(
+                st.just("unary"), st.sampled_from(["not", "always", "eventually", "always[0:1]", "eventually[0.5:2]"]), inner
+            ),
             st.tuples(st.just("binary"), st.sampled_from(["and", "or", "implies", "until", "until[0:1]"]), inner, inner),
         )
 
