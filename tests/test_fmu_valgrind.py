@@ -1,4 +1,5 @@
-"""valgrind finds no leak or invalid access in a C driver of the core and the FMI 2.0 wrapper."""
+"""valgrind finds no leak or invalid access in C drivers of the FMI 2.0 wrapper with each model: the
+controller (and the core) and the Unicycle plant."""
 
 from __future__ import annotations
 
@@ -10,21 +11,18 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
-SOURCES = [
-    ROOT / "fmu/src/tfl_core.c",
-    ROOT / "fmu/src/instance.c",
-    ROOT / "fmu/src/fmi2Functions.c",
-    ROOT / "fmu/TFLController/model.c",
-    ROOT / "tests/c/fmu2_driver.c",
-]
+COMMON = [ROOT / "fmu/src/tfl_core.c", ROOT / "fmu/src/instance.c", ROOT / "fmu/src/fmi2Functions.c"]
+#: Per model: its folder (config.h, model.c) and its driver.
+DRIVERS = {"TFLController": "tests/c/fmu2_driver.c", "Unicycle": "tests/c/unicycle_driver.c"}
 
 
-@pytest.fixture(scope="module")
-def driver(tmp_path_factory) -> Path:
+@pytest.fixture(scope="module", params=sorted(DRIVERS))
+def driver(request, tmp_path_factory) -> Path:
+    model = request.param
     cc = shutil.which("gcc") or shutil.which("cc")
     if not cc:
         pytest.skip("no C compiler (gcc/cc) on this machine")
-    exe = tmp_path_factory.mktemp("driver") / "fmu2_driver"
+    exe = tmp_path_factory.mktemp("driver") / f"{model}_driver"
     subprocess.run(
         [
             cc,
@@ -36,9 +34,9 @@ def driver(tmp_path_factory) -> Path:
             "-Wextra",
             "-Werror",
             f"-I{ROOT / 'fmu/src'}",
-            f"-I{ROOT / 'fmu/TFLController'}",
+            f"-I{ROOT / 'fmu' / model}",
             f"-I{HEADERS}",
-            *map(str, SOURCES),
+            *map(str, COMMON + [ROOT / "fmu" / model / "model.c", ROOT / DRIVERS[model]]),
             "-o",
             str(exe),
             "-lm",

@@ -2,36 +2,9 @@
  * tests/test_fmu_valgrind.py: every path a master can take (bad inputs, illegal calls,
  * FMU state round trips, reset, two instances, instantiate/free cycles) without a leak or
  * an invalid access. Exit code 0 when every check holds. */
-#include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include "fmi2Functions.h"
+#include "driver_common.h"
 #include "tfl_core.h"
 #include "config.h"
-
-static int failures = 0;
-static int messages = 0;
-#define CHECK(cond) do { if (!(cond)) { fprintf(stderr, "line %d: check failed: %s\n", __LINE__, #cond); failures++; } } while (0)
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    (void)env; (void)name; (void)status; (void)category;
-    if (message && *message) messages++;
-}
-
-static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-
-static unsigned long long rng = 88172645463325252ULL;
-static double uniform(void) { rng ^= rng << 13; rng ^= rng >> 7; rng ^= rng << 17; return (double)(rng >> 11) / 9007199254740992.0; }
-
-static double random_value(void) {
-    double u = uniform();
-    if (u < 0.02) return NAN;
-    if (u < 0.04) return u < 0.03 ? INFINITY : -INFINITY;
-    if (u < 0.06) return (uniform() - 0.5) * 1e308;
-    return (uniform() - 0.5) * 20.0;
-}
 
 static fmi2Component make(const char *name) {
     fmi2Component c = fmi2Instantiate(name, fmi2CoSimulation, INSTANTIATION_TOKEN, "", &callbacks, fmi2False, fmi2False);
@@ -46,6 +19,14 @@ static fmi2Component make(const char *name) {
     CHECK(fmi2SetInteger(c, nvr, 1, n) == fmi2OK);
     CHECK(fmi2ExitInitializationMode(c) == fmi2OK);
     return c;
+}
+
+/* The commands read with status OK are finite (a failed read is no finding). */
+static int finite_commands(fmi2Component a) {
+    const fmi2ValueReference out_vr[] = {vr_v, vr_omega, vr_cross_track_error};
+    fmi2Real out[3];
+    if (fmi2GetReal(a, out_vr, 3, out) != fmi2OK) return 1;
+    return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
 }
 
 static void core_checks(void) {
@@ -89,9 +70,7 @@ int main(void) {
     fmi2Integer act;
     fmi2Boolean goal;
     fmi2Component a, b;
-    fmi2FMUstate saved = NULL, copy = NULL;
-    size_t size = 0;
-    char *bytes;
+    fmi2FMUstate saved = NULL;
     int i, errors = 0;
     double t = 0.0;
 
@@ -125,41 +104,11 @@ int main(void) {
             CHECK(fmi2GetFMUstate(a, &saved) == fmi2OK);
         } else {
             errors++;
-            CHECK(fmi2SetFMUstate(a, saved) == fmi2OK); /* roll back to the last good step */
-            CHECK(fmi2GetRealStatus(a, fmi2LastSuccessfulTime, &t) == fmi2OK);
+            roll_back(a, saved, &t);
         }
     }
     CHECK(errors > 0);
-    CHECK(fmi2SerializedFMUstateSize(a, saved, &size) == fmi2OK && size > 0);
-    bytes = (char *)malloc(size);
-    CHECK(fmi2SerializeFMUstate(a, saved, bytes, size) == fmi2OK);
-    CHECK(fmi2DeSerializeFMUstate(a, bytes, size, &copy) == fmi2OK);
-    CHECK(fmi2SetFMUstate(a, copy) == fmi2OK);
-    CHECK(fmi2DeSerializeFMUstate(a, bytes, size - 1, &copy) == fmi2Error);
-    /* corrupted states, field by field and at random: refused (or harmless), never read out of bounds */
-    {
-        char *bad = (char *)malloc(size);
-        size_t k, at;
-        int refused = 0;
-        for (k = 0; k < 2000; k++) {
-            fmi2FMUstate other = NULL;
-            memcpy(bad, bytes, size);
-            at = (size_t)(uniform() * (double)(size - 8));
-            if (uniform() < 0.5) at = uniform() < 0.5 ? at % 64 : size - 8 - at % 64; /* the instance state, the outputs */
-            if (uniform() < 0.5) { double v = random_value(); memcpy(bad + at, &v, sizeof v); }
-            else { int v = (int)((uniform() - 0.5) * 4e6); memcpy(bad + at, &v, sizeof v); }
-            if (fmi2DeSerializeFMUstate(a, bad, size, &other) != fmi2OK) { refused++; continue; }
-            if (fmi2SetFMUstate(a, other) == fmi2OK && fmi2GetReal(a, out_vr, 3, out) == fmi2OK)
-                CHECK(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]));
-            CHECK(fmi2FreeFMUstate(a, &other) == fmi2OK);
-        }
-        CHECK(refused > 0);
-        free(bad);
-        CHECK(fmi2SetFMUstate(a, copy) == fmi2OK);
-    }
-    free(bytes);
-    CHECK(fmi2FreeFMUstate(a, &copy) == fmi2OK && copy == NULL);
-    CHECK(fmi2FreeFMUstate(a, &saved) == fmi2OK && saved == NULL);
+    state_round_trips(a, &saved, finite_commands);
 
     /* two instances do not share state */
     b = make("b");
