@@ -1,6 +1,7 @@
-"""A fuzzer of the project's FMUs (the controller `TFLController`, the plant `Unicycle`): random
-call sequences, random values and random serialized states against the built FMU (FMI 2.0 or
-3.0), in this process, driven by the FMU's model description (its variables, their types,
+"""A fuzzer of the project's FMUs, the controller (TFLController) and the plant (Unicycle).
+
+Random call sequences, random values and random serialized states against the built FMU (FMI 2.0
+or 3.0), in this process, driven by the FMU's model description (its variables, their types,
 causalities, value references, array sizes and start values), not by a table of one model.
 
 Each cycle instantiates the FMU, makes 5 to 40 calls drawn at random: setters of every variable
