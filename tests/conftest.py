@@ -40,3 +40,32 @@ def fmu_dir() -> Path:
     from harness.fmu.build import fmu_dir as configured
 
     return configured()
+
+
+def _console_script() -> str:
+    import sys
+
+    return shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+
+
+@pytest.fixture
+def console_script() -> str:
+    """The installed `tfl-harness` command (the venv's, when the venv is not on PATH)."""
+    return _console_script()
+
+
+@pytest.fixture
+def refused_on_the_command():
+    """run(path, expected): `tfl-harness run path` must exit 2 with one line on stderr that
+    contains `expected`, and no traceback; returns that line."""
+    import subprocess
+
+    def run(path: Path, expected: str) -> str:
+        proc = subprocess.run([_console_script(), "run", str(path)], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, proc.stderr
+        assert "Traceback" not in proc.stderr + proc.stdout
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and expected in lines[0], lines
+        return lines[0]
+
+    return run

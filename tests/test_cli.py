@@ -3,7 +3,6 @@
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -104,9 +103,8 @@ def test_bad_arguments_exit_2(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
-def test_console_script_is_installed():
-    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
-    proc = subprocess.run([exe, "run", str(FIG7), "--fidelity", "kinematic"], capture_output=True, text=True)
+def test_console_script_is_installed(console_script):
+    proc = subprocess.run([console_script, "run", str(FIG7), "--fidelity", "kinematic"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "paper_fig7_kobuki_obtuse" in proc.stdout
 

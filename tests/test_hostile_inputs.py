@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 
 import pytest
 import yaml
@@ -497,19 +496,10 @@ def test_a_bound_just_below_the_reach_loads(tmp_path, data):
     load_case(f)
 
 
-def test_the_command_refuses_the_leads_vacuous_case_with_exit_2_and_no_traceback(tmp_path):
-    import shutil
-    import subprocess
-    import sys
-
+def test_the_command_refuses_the_leads_vacuous_case_with_exit_2_and_no_traceback(tmp_path, refused_on_the_command):
     f = tmp_path / "vacuous.yaml"
     f.write_text(yaml.safe_dump(bounded({"max_path_distance": 1000})))
-    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
-    proc = subprocess.run([exe, "run", str(f)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr + proc.stdout
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and f"{f}: expect.max_path_distance: 1000 m can never fail" in lines[0], lines
+    refused_on_the_command(f, f"{f}: expect.max_path_distance: 1000 m can never fail")
 
 
 @settings(max_examples=40, deadline=None)

@@ -303,18 +303,9 @@ def test_a_requirement_that_can_fail_loads(tmp_path, formula):
     load_case(write(tmp_path, probe({"near": formula})))
 
 
-def test_the_leads_example_exits_2_on_the_command_with_one_line(tmp_path):
-    import shutil
-    import subprocess
-    import sys
-
+def test_the_leads_example_exits_2_on_the_command_with_one_line(tmp_path, refused_on_the_command):
     f = write(tmp_path, probe({"near": "always (path_distance <= 1000)"}))
-    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
-    proc = subprocess.run([exe, "run", str(f)], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    assert "Traceback" not in proc.stderr + proc.stdout
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and f"{f}: expect.stl.near: 'always (path_distance <= 1000)' can never fail" in lines[0], lines
+    refused_on_the_command(f, f"{f}: expect.stl.near: 'always (path_distance <= 1000)' can never fail")
 
 
 BOTH = ["kinematic", "mujoco"]  # mujoco's reach: 2 x the wheels' 0.7 m/s for 30 s = 42 m
