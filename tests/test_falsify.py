@@ -184,3 +184,83 @@ def test_an_inline_formula_is_the_requirement_and_the_written_case_states_it(tmp
     case = load_case(report["best"]["case"])
     assert dict(case.expect.stl) == {"requirement": "always (path_distance <= 2)"}
     assert case.expect.goal_reached is None  # the requirement alone
+
+
+# The colleague's example: 0.6 m/s for 30 s travels 18 m at most, so no scenario of the corner
+# space can take the robot 20 m from the path (the loader refuses such a case: check_stl).
+CANNOT_FAIL = "always (path_distance <= 20)"
+
+
+def test_a_requirement_that_cannot_fail_anywhere_stops_after_the_probe_with_one_line(tmp_path, console_script):
+    import subprocess
+
+    from harness.errors import CaseError
+    from harness.falsify.search import VACUITY_PROBE
+
+    f = write(tmp_path, requirement=CANNOT_FAIL, budget=200)
+    proc = subprocess.run(
+        [console_script, "falsify", str(f), "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"error: {f}: requirement: cannot fail on any of the {VACUITY_PROBE} scenarios tried")
+    assert "expect.stl.requirement" in line and "can never fail" in line  # the loader's reason for the first
+    assert not list((tmp_path / "o").glob("*.yaml"))  # no case written
+    seen = []
+    with pytest.raises(CaseError):
+        falsify(load_problem(f), progress=seen.append)
+    assert len(seen) == VACUITY_PROBE  # not the budget of 200
+    assert all(e.vacuous for e in seen)
+
+
+def test_a_closest_call_where_the_requirement_cannot_fail_is_reported_and_no_case_is_written(tmp_path, capsys):
+    f = write(tmp_path, requirement=CANNOT_FAIL, budget=5)  # fewer than the probe: the search runs out its budget
+    out = tmp_path / "o"
+    (out / "corner_reaches_goal_seed0.yaml").parent.mkdir()
+    (out / "corner_reaches_goal_seed0.yaml").write_text("an older run's case")
+    assert main(["falsify", str(f), "--out", str(out), "--json", str(tmp_path / "r.json")]) == 0
+    printed = capsys.readouterr().out
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["evaluations"] == report["vacuous_evaluations"] == 5
+    assert report["vacuous"].startswith("expect.stl.requirement: ") and "can never fail" in report["vacuous"]
+    assert report["best"]["case"] is None and not list(out.glob("*.yaml"))
+    assert "cannot fail on the closest-call scenario of seed 0" in " ".join(printed.split())
+    assert "cannot fail" in printed.split("falsified in")[0]  # the table's result column
+
+
+def test_a_requirement_vacuous_in_part_of_the_space_is_searched_and_what_it_writes_loads(tmp_path, capsys):
+    # Below 90 deg nothing reverses and the robot stays within a few cm of the path: 6 m holds
+    # everywhere, and cannot fail below 0.2 m/s (30 s x 0.2 m/s = 6 m of travel), a fifth of the speeds.
+    space = {"path.corner.turn_deg": [0, 60], "initial_state.heading": [-0.5, 0.5], "controller.speed": [0.1, 0.6]}
+    f = write(tmp_path, requirement="always (path_distance <= 6)", space=space, budget=40, optimizer="random")
+    for seed in (0, 1):
+        assert main(["falsify", str(f), "--seed", str(seed), "--out", str(tmp_path / "o"), "--json", "-"]) == 0
+        report = json.loads(capsys.readouterr().out)
+        assert report["evaluations"] == 40 and 0 < report["vacuous_evaluations"] < 40
+        vacuous = {h["evaluation"] for h in report["history"] if h["params"]["controller.speed"] < 0.2}
+        assert report["vacuous_evaluations"] == len(vacuous)
+        if report["vacuous"] is None:
+            case = load_case(report["best"]["case"])
+            assert case.controller.speed == report["best"]["params"]["controller.speed"]
+        else:
+            assert report["best"]["case"] is None and report["best"]["params"]["controller.speed"] < 0.2
+
+
+@pytest.mark.parametrize("spec", sorted((ROOT / "falsification").glob("*.yaml")), ids=lambda p: p.stem)
+def test_the_shipped_requirements_can_fail_on_every_scenario_tried_and_their_cases_load(spec, tmp_path, capsys):
+    main(["falsify", str(spec), "--budget", "6", "--out", str(tmp_path), "--json", "-"])
+    report = json.loads(capsys.readouterr().out)
+    assert report["vacuous"] is None and report["vacuous_evaluations"] == 0
+    load_case(report["best"]["case"])
+
+
+def test_a_written_case_the_loader_refuses_for_another_reason_is_a_bug_that_surfaces(tmp_path, monkeypatch):
+    import harness.falsify.search as search
+
+    # Blind the search to vacuity: the loader's refusal of the written case is then unexplained.
+    monkeypatch.setattr(search, "vacuity", lambda case: None)
+    f = write(tmp_path, requirement=CANNOT_FAIL, budget=3)
+    with pytest.raises(RuntimeError, match="a case the loader refuses: .*can never fail"):
+        main(["falsify", str(f), "--out", str(tmp_path / "o")])
+    assert not list((tmp_path / "o").glob("*.yaml"))

@@ -12,7 +12,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from harness.atomic import write_text
+from harness.atomic import atomic_path
+from harness.cases.loader import load_case
+from harness.errors import CaseError
 from harness.falsify.search import Outcome, summarize
 
 OPTIMIZER_NAMES = {"cma": "CMA-ES (cma package)", "random": "uniform random sampling"}
@@ -89,13 +91,29 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7, ncol=2 if len(outcomes) > 5 else 1, loc="best")
     fig.tight_layout()
-    from harness.atomic import atomic_path
-
     try:
         with atomic_path(target) as tmp:
             fig.savefig(tmp, dpi=110)
     finally:
         plt.close(fig)
+
+
+def write_case(outcome: Outcome, case_file: Path, out_dir: Path) -> str | None:
+    """Write the least robust scenario of `outcome` to `case_file` if `load_case` accepts it;
+    else, when the loader refuses it because its requirement cannot fail there, write nothing
+    (and remove an older file of that name) and return the loader's reason. Any other refusal
+    is the falsifier's bug: RuntimeError."""
+    with atomic_path(case_file) as tmp:
+        tmp.write_text(case_text(outcome, out_dir), encoding="utf-8")
+        try:
+            load_case(tmp)
+            return None
+        except CaseError as exc:
+            reason = f"{exc.field}: {exc.message}"
+            if reason != outcome.vacuous:
+                raise RuntimeError(f"the falsifier wrote {case_file}, a case the loader refuses: {exc}") from exc
+    case_file.unlink(missing_ok=True)  # atomic_path left the target alone: not an older run's case
+    return reason
 
 
 def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, Any]]:
@@ -107,9 +125,9 @@ def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, 
         stem = f"{o.problem.name}_seed{o.seed}"
         case_file = out_dir / f"{stem}.yaml"
         plot_file = out_dir / f"{stem}.png"
-        write_text(case_file, case_text(o, out_dir))
+        vacuous = write_case(o, case_file, out_dir)
         plot_convergence([o], plot_file)
-        records.append(outcome_dict(o, case_file, plot_file))
+        records.append(outcome_dict(o, None if vacuous else case_file, plot_file))
     if len(outcomes) > 1:
         plot_convergence(outcomes, out_dir / f"{outcomes[0].problem.name}_convergence.png")
     return records
@@ -130,6 +148,10 @@ def outcome_dict(o: Outcome, case_file: Path | None = None, plot_file: Path | No
         "min_robustness": best.robustness,
         "evaluations": o.evaluations,
         "restarts": o.restarts,
+        # The loader's reason the requirement cannot fail on the least robust scenario (no case
+        # written), or None; and on how many of the scenarios evaluated it cannot.
+        "vacuous": o.vacuous,
+        "vacuous_evaluations": o.vacuous_evaluations,
         "best": {
             "evaluation": best.index,
             "params": best.params,
@@ -166,11 +188,11 @@ def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
         here = ", ".join(f"{n.rsplit('.', 1)[-1]}={o.best.params[n]:.4g}" for n in p.names)
         table.add_row(
             str(o.seed),
-            "FALSIFIED" if o.falsified else "holds",
+            "FALSIFIED" if o.falsified else "cannot fail" if o.vacuous else "holds",
             str(o.evaluations),
             f"{o.best.robustness:.4g}",
             here,
-            str(r["best"]["case"]),
+            f"none: vacuous: {o.vacuous}" if o.vacuous else str(r["best"]["case"]),
         )
     return table
 
@@ -178,7 +200,12 @@ def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
 def summary_line(outcomes: Sequence[Outcome]) -> str:
     s = summarize(list(outcomes))
     sims = "-" if s.median_simulations is None else f"mean {s.mean_simulations:.1f}, median {s.median_simulations:g}"
-    return (
+    line = (
         f"falsified in {s.falsified} of {s.runs} searches (rate {s.rate:.2f}); simulations to falsify: {sims}; "
         f"least robustness {s.min_robustness:.4g}"
     )
+    vacuous = [o for o in outcomes if o.vacuous]
+    if vacuous:
+        seeds = ("seed " if len(vacuous) == 1 else "seeds ") + ", ".join(str(o.seed) for o in vacuous)
+        line += f"; the requirement cannot fail on the closest-call scenario of {seeds} (no case written): {vacuous[0].vacuous}"
+    return line

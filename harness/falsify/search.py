@@ -6,6 +6,13 @@ sweeps), runs on the problem's level, and the robustness of the requirement (its
 margin) is the objective. The search stops at the first negative robustness (falsified) or
 at the budget.
 
+Each evaluated scenario is also checked for a requirement that cannot fail there (the
+loader's `check_bounds` and `check_stl`, which `load_case` runs): `Evaluation.vacuous`. When
+the first `VACUITY_PROBE` scenarios all are, the search stops with a CaseError on the file's
+`requirement` rather than spend its budget on a requirement that cannot fail (the signal
+ranges are not monotone in every parameter of a space, a path's turn say, so no corner
+proves it for the whole space: this is evidence, not a proof).
+
 - `random`: uniform points, the baseline of the ARCH-COMP falsification competition.
 - `cma`: CMA-ES (the `cma` package) from a uniform random start, step size `sigma0` of the
   cube, bounds [0, 1]; when it stops before the budget (a flat robustness, say: CMA-ES's
@@ -26,6 +33,8 @@ from harness.errors import CaseError, HarnessError
 from harness.falsify.problem import Problem
 
 OPTIMIZERS = ("cma", "random")
+#: The search stops (CaseError) when this many first scenarios all have a requirement that cannot fail.
+VACUITY_PROBE = 20
 
 
 @dataclass(frozen=True)
@@ -34,6 +43,7 @@ class Evaluation:
     params: dict[str, Any]
     robustness: float
     scenario: Scenario
+    vacuous: str | None = None  # the loader's reason the requirement cannot fail on this scenario
 
     def as_dict(self) -> dict[str, Any]:
         return {"evaluation": self.index, "params": self.params, "robustness": self.robustness}
@@ -61,6 +71,28 @@ class Outcome:
     @property
     def evaluations(self) -> int:
         return len(self.history)
+
+    @property
+    def vacuous(self) -> str | None:
+        """The loader's reason the requirement cannot fail on the least robust scenario, or None."""
+        return self.best.vacuous if self.history else None
+
+    @property
+    def vacuous_evaluations(self) -> int:
+        return sum(e.vacuous is not None for e in self.history)
+
+
+def vacuity(case) -> str | None:
+    """The loader's reason (`field: message`) why the requirement of `case` cannot fail, or None:
+    its checks of bounds and STL formulas that can never fail, as `load_case` runs them."""
+    from harness.cases.loader import check_bounds, check_stl
+
+    try:
+        check_bounds(case)
+        check_stl(case)
+    except CaseError as exc:
+        return f"{exc.field}: {exc.message}"
+    return None
 
 
 class Objective:
@@ -104,7 +136,7 @@ class Objective:
         scenario = self.scenario(params, self.count)
         if not scenario.ok:
             raise HarnessError(f"{scenario.error} (a point of the space the case loader refuses: narrow the space)")
-        return Evaluation(self.count, params, self.robustness(scenario), scenario)
+        return Evaluation(self.count, params, self.robustness(scenario), scenario, vacuity(scenario.case))
 
 
 def check_space(problem: Problem) -> None:
@@ -170,6 +202,13 @@ def falsify(
         told.append(evaluation.robustness)
         if progress:
             progress(evaluation)
+        if len(outcome.history) == VACUITY_PROBE and outcome.vacuous_evaluations == VACUITY_PROBE:
+            raise CaseError(
+                problem.source,
+                "requirement",
+                f"cannot fail on any of the {VACUITY_PROBE} scenarios tried (seed {seed}); the first: "
+                f"{outcome.history[0].vacuous}",
+            )
         if evaluation.robustness < 0.0 or len(outcome.history) >= budget:
             break
     return outcome
