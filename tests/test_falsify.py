@@ -176,7 +176,7 @@ def test_readme_missed_waypoint_mode_is_found_unaided(tmp_path, capsys):
 
 
 def test_an_inline_formula_is_the_requirement_and_the_written_case_states_it(tmp_path, capsys):
-    # 2 m: it can fail (0.6 m/s for 30 s reaches 18 m), a vacuous formula (20 m) is refused in the written case.
+    # 2 m: it can fail (0.6 m/s for 30 s reaches 18 m); 20 m cannot (CANNOT_FAIL below).
     f = write(tmp_path, requirement="always (path_distance <= 2)", budget=2, optimizer="random")
     assert main(["falsify", str(f), "--out", str(tmp_path / "o"), "--json", "-"]) == 0
     report = json.loads(capsys.readouterr().out)
