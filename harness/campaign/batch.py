@@ -280,7 +280,7 @@ def _judge(chunk: _Chunk) -> list[RunResult | SimulationDiverged]:
         kept = length.copy()
         for i, (k, _) in stops.items():
             kept[i] = k + 1  # the scalar loop ends after recording the step that stops it
-        reduced = _Reduction(load_library(), cases, (xs, ys, ths, ws, act), kept, which=sorted(stops), previous=reduced)
+        reduced.reduce(kept, which=sorted(stops))
         length = kept
     stride = xs.shape[1]
     times: dict[float, np.ndarray] = {}
@@ -337,40 +337,42 @@ class _Reduction:
     """`metrics.reduce_run` of the chunk's runs (`which`: their indices, default all), by
     `tfl_batch_reduce` in C over the arrays of the C loop. The batch engine's runs have no
     pose estimate, so the pose the controller saw is the true one (`Trajectory.seen`).
-    `previous`: an earlier reduction of the same chunk whose other runs stand."""
+    `reduce` does it again for some runs over other lengths (those a stop cut short)."""
 
-    def __init__(self, lib, cases: Sequence[Case], arrays, length: np.ndarray, which=None, previous=None) -> None:
-        xs, ys, ths, ws, act = arrays
+    def __init__(self, lib, cases: Sequence[Case], arrays, length: np.ndarray, which=None) -> None:
+        n = len(cases)
+        self._lib, self._arrays = lib, arrays
+        max_seg = max(len(c.segments) for c in cases)
+        self.max_seg = max_seg
+        self.n_seg = np.array([len(c.segments) for c in cases], dtype=np.int32)
+        table = np.zeros((n, max_seg, 11))
+        for i, case in enumerate(cases):
+            table[i, : len(case.segments)] = [
+                (g.vx, g.vy, g.d, g.mx, g.my, g.n, g.length, g.start[0], g.start[1], g.end[0], g.end[1]) for g in case.segments
+            ]  # TFL_BATCH_SEG per segment, in tfl_batch_reduce's order
+        self.table = table
+        self.radius = np.array([c.controller.switch_radius for c in cases])
+        self.period = np.array([c.controller.period for c in cases])
+        self.window = np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64)
+        shape = (n, max_seg)
+        self.first, self.count, self.after, self.closest_step = (np.zeros(shape, dtype=np.int64) for _ in range(4))
+        self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
+        self.eta = np.zeros((n, 4))
+        self.path_max = np.zeros(n)
+        self.first_past_arr = np.zeros(n, dtype=np.int64)
+        self.bounds_arr = np.zeros((n, 4))
+        self.ok_arr = np.zeros(n, dtype=np.int32)
+        self.distance = [0.0] * n
+        self.reduce(length, which)
+
+    def reduce(self, length: np.ndarray, which=None) -> None:
+        """Reduce the runs `which` (default all) over their first `length[i]` steps."""
+        xs, ys, ths, ws, act = self._arrays
         n, stride = xs.shape
-        if previous is None:
-            max_seg = max(len(c.segments) for c in cases)
-            self.max_seg = max_seg
-            self.n_seg = np.array([len(c.segments) for c in cases], dtype=np.int32)
-            table = np.zeros((n, max_seg, 11))
-            for i, case in enumerate(cases):
-                table[i, : len(case.segments)] = [
-                    (g.vx, g.vy, g.d, g.mx, g.my, g.n, g.length, g.start[0], g.start[1], g.end[0], g.end[1])
-                    for g in case.segments
-                ]  # TFL_BATCH_SEG per segment, in tfl_batch_reduce's order
-            self.table = table
-            self.radius = np.array([c.controller.switch_radius for c in cases])
-            self.period = np.array([c.controller.period for c in cases])
-            self.window = np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64)
-            shape = (n, max_seg)
-            self.first, self.count, self.after, self.closest_step = (np.zeros(shape, dtype=np.int64) for _ in range(4))
-            self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
-            self.eta = np.zeros((n, 4))
-            self.path_max = np.zeros(n)
-            self.first_past_arr = np.zeros(n, dtype=np.int64)
-            self.bounds_arr = np.zeros((n, 4))
-            self.ok_arr = np.zeros(n, dtype=np.int32)
-            self.distance = [0.0] * n
-        else:
-            self.__dict__.update(previous.__dict__)
         which = np.arange(n, dtype=np.int64) if which is None else np.asarray(which, dtype=np.int64)
         length = np.ascontiguousarray(length, dtype=np.int64)
         step_len = _scratch("step_len", n * stride).reshape(n, stride)
-        lib.tfl_batch_reduce(
+        self._lib.tfl_batch_reduce(
             len(which), which, stride, length,
             xs, ys, ths, ws, act, self.period,
             self.max_seg, self.n_seg, self.table, self.radius, self.window,
@@ -379,7 +381,7 @@ class _Reduction:
         )  # fmt: skip
         for i, m in zip(which.tolist(), length[which].tolist()):
             self.distance[i] = float(step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
-        # Python numbers once per chunk: indexing lists is cheaper than numpy scalars per run
+        # Python numbers once per reduction: indexing lists is cheaper than numpy scalars per run
         self.first_past = self.first_past_arr.tolist()
         self.ok = self.ok_arr.tolist()
         self.bounds = self.bounds_arr.tolist()

@@ -382,7 +382,7 @@ def reduce_run(segments: Sequence[Segment], traj: Trajectory) -> RunSteps:
     x, y = traj.x, traj.y
     return RunSteps(
         segments=tuple(out),
-        after=tuple(int(k) for k in after),
+        after=tuple(after),
         max_path_distance=max_distance_to_polyline(segments, x, y),
         distance=float(np.hypot(x[1:] - x[:-1], y[1:] - y[:-1]).sum()),  # np.diff's arithmetic
     )
