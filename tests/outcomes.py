@@ -62,7 +62,7 @@ def snapshot(quick: bool) -> dict:
             if quick and path.stem not in QUICK_CAMPAIGNS:
                 continue
             rows = _cli("sweep", str(path), "--out", str(tmp / path.stem), out=tmp / f"{path.stem}.json")
-            out["campaigns"][path.stem] = {f"{r['index']}[{r['fidelity']},{r['controller']}]": _row_outcome(r) for r in rows}
+            out["campaigns"][path.stem] = {f"{r['index']}[{r.get('fidelity', r.get('level'))},{r['controller']}]": _row_outcome(r) for r in rows}
         for path in sorted((ROOT / "falsification").glob("*.yaml")):
             res = _cli("falsify", str(path), "--budget", str(FALSIFY_BUDGET), "--seed", "0", "--out", str(tmp / "f"), out=tmp / "f.json")
             out["falsifications"][path.stem] = {
