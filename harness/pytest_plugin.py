@@ -20,10 +20,10 @@ from pathlib import Path
 
 import pytest
 
+from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
 from harness.errors import CaseError, HarnessError
 from harness.output.report import criteria_text
-from harness.plants import FIDELITY_LEVELS
 
 FMU_BACKENDS = ("fmu2", "fmu3")
 PAPER_PREFIX = "paper_"

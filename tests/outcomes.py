@@ -27,7 +27,12 @@ RELATIVE = 1e-9
 
 
 def _cli(*args: str, out: Path) -> object:
-    proc = subprocess.run([sys.executable, "-c", "import sys; from harness.cli import main; sys.exit(main())", *args, "--json", str(out)], cwd=ROOT, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", "import sys; from harness.cli.main import main; sys.exit(main())", *args, "--json", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     if proc.returncode not in (0, 1):
         raise RuntimeError(f"tfl-harness {' '.join(args)}: exit {proc.returncode}: {proc.stderr.strip()[-2000:]}")
     return json.loads(out.read_text())
@@ -62,9 +67,13 @@ def snapshot(quick: bool) -> dict:
             if quick and path.stem not in QUICK_CAMPAIGNS:
                 continue
             rows = _cli("sweep", str(path), "--out", str(tmp / path.stem), out=tmp / f"{path.stem}.json")
-            out["campaigns"][path.stem] = {f"{r['index']}[{r.get('fidelity', r.get('level'))},{r['controller']}]": _row_outcome(r) for r in rows}
+            out["campaigns"][path.stem] = {
+                f"{r['index']}[{r.get('fidelity', r.get('level'))},{r['controller']}]": _row_outcome(r) for r in rows
+            }
         for path in sorted((ROOT / "falsification").glob("*.yaml")):
-            res = _cli("falsify", str(path), "--budget", str(FALSIFY_BUDGET), "--seed", "0", "--out", str(tmp / "f"), out=tmp / "f.json")
+            res = _cli(
+                "falsify", str(path), "--budget", str(FALSIFY_BUDGET), "--seed", "0", "--out", str(tmp / "f"), out=tmp / "f.json"
+            )
             out["falsifications"][path.stem] = {
                 "falsified": res["falsified"],
                 "evaluations": res["evaluations"],

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from harness.campaign.batch import MAX_WAYPOINTS, run_batch, supports
-from harness.campaign.space import make_scenario, read_base
 from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.cases.space import make_scenario, read_base
 from harness.core.controller import CORNER_STRATEGIES
 from harness.errors import BackendError, SimulationDiverged
+from harness.sim.batch import MAX_WAYPOINTS, run_batch, supports
 from harness.sim.runner import run_case
 
 BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
@@ -134,8 +134,8 @@ def _trajectory(chunk, i: int, m: int):
 
 
 def test_the_c_reductions_are_reduce_runs_bit_for_bit():
-    from harness.campaign import batch
     from harness.core.metrics import reduce_run
+    from harness.sim import batch
 
     cases = random_scenarios(200, seed=7)
     checked = 0
@@ -157,8 +157,8 @@ def test_the_c_reductions_are_reduce_runs_bit_for_bit():
 
 
 def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
-    from harness.campaign import batch
     from harness.core.metrics import evaluate
+    from harness.sim import batch
 
     case = load_case(SHIPPED_CASES / "turn_085_left.yaml")
     chunk = batch._simulate([case])
@@ -174,7 +174,7 @@ def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
 
 
 def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
-    from harness.campaign.batch import iter_batch
+    from harness.sim.batch import iter_batch
 
     cases = random_scenarios(120, seed=11)
     one = run_batch(cases, threads=1)

@@ -11,7 +11,7 @@ import distributed
 import yaml
 
 from harness.cases.loader import parse_case
-from harness.cli import main
+from harness.cli.main import main
 from harness.paths import data_path
 from harness.sim.runner import run_case
 

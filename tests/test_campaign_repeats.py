@@ -10,14 +10,14 @@ from pathlib import Path
 import pytest
 import yaml
 
-from harness.campaign import batch
 from harness.campaign.engine import JOURNAL, _rows, plan, read_journal, run_campaign, run_job
 from harness.campaign.rows import dumps, error_row, run_row
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import sweep
-from harness.cli import main
+from harness.cases.levels import FIDELITY_LEVELS, STOCHASTIC_LEVELS, is_stochastic
+from harness.cli.main import main
 from harness.paths import data_path
-from harness.plants import FIDELITY_LEVELS, STOCHASTIC_LEVELS, is_stochastic
+from harness.sim import batch
 
 BASE = str(data_path("test_cases") / "turn_085_left.yaml")
 LEVELS = ["kinematic", "mujoco-ideal", "mujoco-field"]

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from harness.campaign.space import family_waypoints, make_scenario, read_base
 from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.cases.space import family_waypoints, make_scenario, read_base
 
 BASE = SHIPPED_CASES / "turn_085_left.yaml"
 

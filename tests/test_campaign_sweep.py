@@ -12,7 +12,7 @@ import yaml
 from harness.campaign.engine import JOURNAL, run_campaign
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import sweep
-from harness.cli import main
+from harness.cli.main import main
 from harness.errors import CaseError
 from harness.paths import data_path
 

@@ -263,8 +263,8 @@ def test_the_falsifier_still_finds_a_missed_goal_with_rotate(tmp_path):
 def test_the_strategies_corner_map_reaches_every_goal_where_none_fails():
     """README "Beyond the paper", at a coarser grid (every 10 deg, the corner map's speeds, r = 0.05):
     rotate and arc reach the goal in every scenario; none reverses from 100 deg and misses some."""
-    from harness.campaign.batch import run_batch
-    from harness.campaign.space import make_scenario
+    from harness.cases.space import make_scenario
+    from harness.sim.batch import run_batch
 
     outcomes = {}
     for corner in CORNER_STRATEGIES:

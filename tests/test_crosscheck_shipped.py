@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from harness.cases.loader import load_case
-from harness.fmu.ssp import export_cross_check
+from harness.fmu_tools.ssp import export_cross_check
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = ROOT / "fmu" / "cross-check" / "paper_fig8_kobuki_acute"

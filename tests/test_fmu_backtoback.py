@@ -22,7 +22,7 @@ CASES = case_files(ROOT / "test_cases")
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
 def test_fmu_trajectory_equals_python_within_1e9_at_every_step(path, corner, version, fmu_dir, record_property):
     """Every shipped case with each corner strategy (the case's own and the others)."""
-    from harness.fmu.check import back_to_back
+    from harness.fmu_tools.check import back_to_back
 
     result = back_to_back(load_case(path).with_controller(corner=corner), version)
     record_property("max_position_difference", result.max_position_difference)
@@ -36,7 +36,7 @@ def test_the_comparison_can_fail(fmu_dir, monkeypatch):
     """A controller that differs in the 4th digit of k1 is caught."""
 
     from harness.backends import fmu as fmu_backend
-    from harness.fmu.check import back_to_back
+    from harness.fmu_tools.check import back_to_back
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     original = fmu_backend.controller_parameters

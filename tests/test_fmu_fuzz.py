@@ -33,7 +33,7 @@ RSS_FLAT = 2 << 20
 
 def run_fuzz(version: int, cycles: int, seed: int, model: str = "TFLController") -> dict:
     fmu = ensure_fmu(version, model)
-    argv = [sys.executable, "-m", "harness.fmu.fuzz", "--fmi", str(version), "--model", model]
+    argv = [sys.executable, "-m", "harness.fmu_tools.fuzz", "--fmi", str(version), "--model", model]
     argv += ["--cycles", str(cycles), "--seed", str(seed)]
     proc = subprocess.run([*argv, "--fmu", str(fmu)], capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, f"the fuzzed FMU died (status {proc.returncode}): {proc.stderr[-2000:]}"

@@ -18,7 +18,7 @@ PAPER = ["paper_fig56_simulation_obtuse", "paper_fig7_kobuki_obtuse", "paper_fig
 
 @pytest.mark.parametrize("name", PAPER)
 def test_ssp_reproduces_the_kinematic_outcome_of_the_paper_cases(name, fmu_dir, tmp_path):
-    from harness.fmu.ssp import build_ssp, simulate_case_ssp, ssp_outcome
+    from harness.fmu_tools.ssp import build_ssp, simulate_case_ssp, ssp_outcome
     from harness.sim.runner import run_case
 
     case = load_case(ROOT / "test_cases" / f"{name}.yaml")
@@ -37,7 +37,7 @@ def test_ssp_reproduces_the_kinematic_outcome_of_the_paper_cases(name, fmu_dir, 
 def test_ssd_validates_against_the_ssp_schema(fmu_dir, tmp_path):
     from fmpy.ssp.ssd import read_ssd
 
-    from harness.fmu.ssp import build_ssp
+    from harness.fmu_tools.ssp import build_ssp
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     ssd = read_ssd(str(build_ssp(case, tmp_path / "x.ssp")), validate=True)
@@ -48,7 +48,7 @@ def test_ssd_validates_against_the_ssp_schema(fmu_dir, tmp_path):
 def test_ssd_carries_the_step_size_where_omsimulator_reads_it():
     import xml.etree.ElementTree as ET
 
-    from harness.fmu.ssp import OMS_NAMESPACE, system_structure
+    from harness.fmu_tools.ssp import OMS_NAMESPACE, system_structure
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     root = ET.fromstring(system_structure(case))
@@ -101,7 +101,7 @@ def test_cross_check_files_replay_through_the_fmu(fmu_dir, tmp_path):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    from harness.fmu.ssp import export_cross_check
+    from harness.fmu_tools.ssp import export_cross_check
 
     case = load_case(ROOT / "test_cases" / "paper_fig8_kobuki_acute.yaml")
     files = export_cross_check(case, tmp_path)

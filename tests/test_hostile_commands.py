@@ -244,7 +244,7 @@ def test_every_writer_interrupted_leaves_no_file(tmp_path, monkeypatch):
         def write(self, *a, **k):
             raise Interrupt
 
-    from harness.fmu import ssp
+    from harness.fmu_tools import ssp
 
     monkeypatch.setattr(ssp.zipfile, "ZipFile", HalfZip)
     monkeypatch.setattr(ssp, "ensure_fmu", lambda *a, **k: FIG8)
@@ -256,7 +256,7 @@ def test_every_writer_interrupted_leaves_no_file(tmp_path, monkeypatch):
 def test_crosscheck_interrupted_leaves_whole_files_only(tmp_path, monkeypatch):
     from harness import atomic
     from harness.cases.loader import load_case
-    from harness.fmu import ssp
+    from harness.fmu_tools import ssp
 
     calls = []
     real_replace = os.replace

@@ -1,9 +1,17 @@
-"""The layers import one way: core imports nothing else of the harness, the loader no
-runner or output, the output no command line (harness/__init__.py lists the layers)."""
+"""The layers import one way, and no module imports itself round a circle.
+
+A layer is a subpackage of `harness` (harness/__init__.py draws them); each may import its
+own layer and the layers below it, never one above, and never a peer (`campaign` and
+`falsify` are peers: both stand on `sim` and `cases`, neither on the other). An import is
+any `import` or `from ... import` anywhere in a file (inside a function too, and under
+TYPE_CHECKING), and any "harness.module:attribute" string (the lazy registries name
+modules that way).
+"""
 
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -12,67 +20,146 @@ import pytest
 
 HARNESS = Path(__file__).resolve().parent.parent / "harness"
 
-#: The plant models (the `harness.plants` package itself only names the levels and their constants).
-PLANT_MODELS = {"plants.kinematic", "plants.mujoco", "plants.kobuki_model"}
-#: Per layer, the layers (or modules, `layer.module`) it must not import, at module level or
-#: inside a function. Shared helpers (errors, paths, registry) are open to every layer.
-_ABOVE_CASES = PLANT_MODELS | {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"}
-ABOVE = {
-    "cases": _ABOVE_CASES,
-    "requirements": _ABOVE_CASES,
-    "plants": {"backends", "sim", "fmu", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
-    "backends": PLANT_MODELS | {"sim", "analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
-    "sim": {"analysis", "output", "cli", "campaign", "falsify", "pytest_plugin"},
-    "fmu": {"output", "cli", "campaign", "falsify", "pytest_plugin"},
-    "analysis": {"output", "cli", "campaign", "falsify", "pytest_plugin"},
-    "output": {"cli", "campaign", "falsify", "pytest_plugin"},
-    "campaign": {"cli", "falsify", "pytest_plugin"},
-    "falsify": {"cli", "pytest_plugin"},
-    "cli": {"pytest_plugin"},
-}
+#: Bottom to top; a tuple is a rank of peers. Shared helpers (errors, paths, registry,
+#: atomic, the package's own __init__) are open to every layer.
+LAYERS = (
+    "core",
+    "requirements",
+    "cases",
+    "plants",
+    "fmu",
+    "backends",
+    "sim",
+    "analysis",
+    "fmu_tools",
+    "output",
+    ("campaign", "falsify"),
+    "cli",
+    "pytest_plugin",
+)
+SHARED = {"errors", "paths", "registry", "atomic", "__init__"}
+RANK = {name: i for i, rank in enumerate(LAYERS) for name in ((rank,) if isinstance(rank, str) else rank)}
+#: A registry entry: "harness.module.path:attribute".
+REGISTRY_STRING = re.compile(r"^(harness(?:\.\w+)+):\w+$")
 
 
-def harness_imports(path: Path) -> set[str]:
-    """What a source file imports of the harness, anywhere in it: each layer (first name below
-    `harness.`) and each `layer.module`."""
-    layers = set()
+def module_name(path: Path) -> str:
+    parts = path.relative_to(HARNESS.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {module_name(p): p for p in sorted(HARNESS.rglob("*.py"))}
+
+
+def imported_names(path: Path) -> set[str]:
+    """Every dotted name a source file imports of the harness (`harness.x.y`, and for
+    `from harness.x import y` also `harness.x.y`), registry strings included."""
+    names = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        names = []
         if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
+            names.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
-            parts = name.split(".")
-            if parts[0] == "harness" and len(parts) > 1:
-                layers.add(parts[1])
-                if len(parts) > 2:
-                    layers.add(f"{parts[1]}.{parts[2]}")
-    return layers
+            names.add(node.module)
+            names.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and (m := REGISTRY_STRING.match(node.value)):
+            names.add(m.group(1))
+    return {n for n in names if n == "harness" or n.startswith("harness.")}
 
 
-def layer_of(path: Path) -> str:
-    return path.relative_to(HARNESS).parts[0].removesuffix(".py")
+def imported_modules(path: Path) -> set[str]:
+    """The harness modules a file imports: each name resolved to the longest module it names
+    (`from harness.a import b` is module harness.a.b where b is one, else harness.a)."""
+    out = set()
+    for name in imported_names(path):
+        while name not in MODULES and "." in name:
+            name = name.rsplit(".", 1)[0]
+        if name in MODULES:
+            out.add(name)
+    return out
 
 
-SOURCES = sorted(HARNESS.rglob("*.py"))
+def layer_of(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
 
 
-@pytest.mark.parametrize("path", SOURCES, ids=[str(p.relative_to(HARNESS)) for p in SOURCES])
-def test_no_module_imports_a_layer_above_its_own(path):
-    layer = layer_of(path)
-    imported = {name for name in harness_imports(path) if name.split(".")[0] != layer}
-    if layer == "core":
-        assert imported == set(), f"{path.relative_to(HARNESS)}: the core imports {sorted(imported)}"
-    else:
-        wrong = imported & ABOVE.get(layer, set())
-        assert not wrong, f"{path.relative_to(HARNESS)} ({layer}) imports {sorted(wrong)}"
+@pytest.mark.parametrize("module", sorted(MODULES), ids=sorted(MODULES))
+def test_no_module_imports_a_layer_above_its_own_or_a_peer(module):
+    layer = layer_of(module)
+    if layer in SHARED:
+        allowed = {layer} | SHARED
+        wrong = {m for m in imported_modules(MODULES[module]) if layer_of(m) not in allowed}
+        assert not wrong, f"{module} (a shared helper) imports {sorted(wrong)}"
+        return
+    assert layer in RANK, f"{module}: layer {layer!r} is not in LAYERS; place it"
+    wrong = set()
+    for other in imported_modules(MODULES[module]):
+        theirs = layer_of(other)
+        if theirs == layer or theirs in SHARED:
+            continue
+        if RANK[theirs] >= RANK[layer]:  # above, or a peer
+            wrong.add(other)
+    assert not wrong, f"{module} ({layer}) imports {sorted(wrong)}"
 
 
-def test_the_scan_sees_a_wrong_import(tmp_path):
+def cycles() -> list[list[str]]:
+    """The import circles among the harness's modules (Tarjan's strongly connected components)."""
+    graph = {m: imported_modules(p) - {m} for m, p in MODULES.items()}
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+    counter = [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_circle():
+    assert cycles() == []
+
+
+def test_the_scan_sees_a_wrong_import_a_registry_string_and_a_circle(tmp_path, monkeypatch):
     bad = tmp_path / "x.py"
-    bad.write_text("def f():\n    from harness.cli.main import main\n    import harness.output.report\n", encoding="utf-8")
-    assert harness_imports(bad) == {"cli", "cli.main", "output", "output.report"}
+    bad.write_text(
+        'def f():\n    from harness.cli.main import main\n    import harness.output.report\n'
+        'X = {"a": "harness.sim.engine:run"}\n',
+        encoding="utf-8",
+    )
+    assert imported_modules(bad) == {"harness.cli.main", "harness.output.report", "harness.sim.engine"}
+    fake = dict(MODULES)
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("from harness.fake.b import g\n", encoding="utf-8")
+    b.write_text('F = "harness.fake.a:f"\n', encoding="utf-8")
+    fake.update({"harness.fake.a": a, "harness.fake.b": b})
+    monkeypatch.setattr(sys.modules[__name__], "MODULES", fake)
+    assert ["harness.fake.a", "harness.fake.b"] in cycles()
+
+
+def test_every_layer_is_placed():
+    layers = {layer_of(m) for m in MODULES} - SHARED
+    assert layers <= set(RANK), sorted(layers - set(RANK))
 
 
 def test_importing_the_core_loads_nothing_else():
@@ -92,10 +179,17 @@ def test_importing_the_loader_loads_no_runner_plant_model_or_output():
     code = (
         "import sys\n"
         "import harness.cases.loader\n"
-        "above = ('harness.plants.', 'harness.backends', 'harness.sim', 'harness.fmu', 'harness.analysis',\n"
+        "above = ('harness.plants', 'harness.backends', 'harness.sim', 'harness.fmu', 'harness.analysis',\n"
         "         'harness.output', 'harness.cli')\n"
         "print(','.join(sorted(m for m in sys.modules if m.startswith(above))))\n"
         "print('mujoco' in sys.modules, 'fmpy' in sys.modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
     assert out == ["", "False False"]
+
+
+def test_a_sweep_or_a_falsification_never_picks_an_engine():
+    """`sim.engine.engine_for` is the one place that chooses batch or scalar: nothing else
+    calls the batch engine's `supports`."""
+    callers = [m for m, p in MODULES.items() if "supports(" in p.read_text(encoding="utf-8") and m != "harness.sim.batch"]
+    assert callers == ["harness.sim.engine"]

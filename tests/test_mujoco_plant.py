@@ -10,10 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
+import harness.plants.kobuki_model as km
+from harness.cases.levels import FIELD_PERIOD
 from harness.cases.loader import load_case, parse_case
 from harness.errors import CaseError, SimulationDiverged
-from harness.plants import kobuki_model as km
-from harness.plants.mujoco import FIELD_PERIOD, MujocoPlant, heading_of, level_params, make_plant
+from harness.plants.mujoco import MujocoPlant, heading_of, level_params, make_plant
 from harness.sim.runner import run_case
 
 CASES = Path(__file__).resolve().parent.parent / "test_cases"
@@ -292,7 +293,7 @@ def test_plant_is_a_mujoco_plant():
 
 def test_the_reach_constants_are_the_models_wheel_limits():
     """harness.plants holds the base's numbers for the loader (which must not import MuJoCo)."""
-    from harness.plants import MAX_SPEED, WHEEL_SEPARATION
+    from harness.cases.levels import MAX_SPEED, WHEEL_SEPARATION
 
     model = km.build_model()
     for name in km.WHEEL_MOTORS:
@@ -304,10 +305,10 @@ def test_the_reach_constants_are_the_models_wheel_limits():
 @pytest.mark.parametrize("level", ["mujoco-ideal", "mujoco", "mujoco-field"])
 def test_a_mujoco_run_stays_within_the_reach_the_loader_bounds_with(level):
     """A start heading away from the path at 0.5 m/s: the robot turns and drives back, its
-    base never faster than harness.plants.top_speed (nor than 1.2 x the command: the factor 2
+    base never faster than harness.cases.levels.top_speed (nor than 1.2 x the command: the factor 2
     of MUJOCO_SPEED_SLACK is ample), its distance to the path within the loader's ceiling."""
+    from harness.cases.levels import top_speed
     from harness.cases.loader import bound_ceiling
-    from harness.plants import top_speed
 
     case = small_case(
         initial_state={"x": 0, "y": 0.3, "heading": 2.5},

@@ -1,7 +1,7 @@
 """`tfl-harness bench`: performance figures, each a ratio or a rate measured in one run.
 
-Each benchmark is a function returning a list of `Figure`s; the parts of the project
-register theirs in BENCHMARKS ("module:function"), imported only when the bench runs.
+Each benchmark is a function returning a list of `Figure`s; the command line names them
+(`harness.cli.bench.BENCHMARKS`, "module:function") and `collect_figures` runs them.
 """
 
 from __future__ import annotations
@@ -12,16 +12,7 @@ from dataclasses import dataclass
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.errors import HarnessError
 from harness.registry import load
-
-BENCHMARKS = (
-    "harness.analysis.bench:bench_kinematic",
-    "harness.analysis.bench_mujoco:bench_mujoco",
-    "harness.fmu.check:bench_fmu",
-    "harness.falsify.bench:bench_falsify",
-    "harness.campaign.bench:bench_batch",
-    "harness.campaign.bench:bench_dask",
-    "harness.campaign.bench:bench_corner_map",
-)
+from harness.sim.runner import run_case
 
 
 @dataclass(frozen=True)
@@ -60,8 +51,6 @@ def timed_runs(fn, min_seconds: float = 1.0, min_runs: int = 3) -> tuple[float, 
 
 def bench_kinematic() -> list[Figure]:
     """Control periods per second of the kinematic level, metrics recorded (run_case whole)."""
-    from harness.sim.runner import run_case
-
     case = shipped_case("paper_fig56_simulation_obtuse")
     steps = len(run_case(case).trajectory)
     per_run, _ = timed_runs(lambda: run_case(case))
@@ -71,11 +60,11 @@ def bench_kinematic() -> list[Figure]:
     ]
 
 
-def collect_figures(on_skip=None) -> list[Figure]:
-    """Every registered benchmark's figures; a benchmark that cannot run (no C compiler, say)
+def collect_figures(benchmarks, on_skip=None) -> list[Figure]:
+    """The figures of every benchmark of `benchmarks` ("module:function"); a benchmark that cannot run (no C compiler, say)
     is skipped and `on_skip(target, error)` told."""
     figures: list[Figure] = []
-    for target in BENCHMARKS:
+    for target in benchmarks:
         try:
             figures.extend(load(target, f"benchmark {target}")())
         except HarnessError as exc:

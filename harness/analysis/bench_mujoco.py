@@ -1,4 +1,4 @@
-"""Benchmarks of the MuJoCo levels, registered in harness.analysis.bench.BENCHMARKS.
+"""Benchmarks of the MuJoCo levels, registered in harness.cli.bench.BENCHMARKS.
 
 - The harness's overhead: the closed loop at the `mujoco` level (runner.simulate with the
   Python controller) against a bare `for _ in range(n): mujoco.mj_step(model, data)` over
@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import time
 
+import harness.plants.kobuki_model as km
 from harness.analysis.bench import Figure, best_of, shipped_case
-from harness.plants import FIDELITY_LEVELS, import_mujoco
-from harness.plants import kobuki_model as km
+from harness.cases.levels import FIDELITY_LEVELS
+from harness.plants.mujoco_lib import import_mujoco
 
 mujoco = import_mujoco()
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from harness.cases.levels import FIDELITY_LEVELS
 from harness.core.metrics import Trajectory
-from harness.plants import FIDELITY_LEVELS
 
 REFERENCE_LEVEL = "kinematic"
 

@@ -22,8 +22,8 @@ from harness.analysis.bench import Figure, best_of
 
 def _random_corners(n: int, seed: int, duration: float = 30.0) -> list:
     """n scenarios (space.Scenario) of one corner: turn 0-180 deg, the corner map's speeds and radii."""
-    from harness.campaign.space import make_scenario, read_base
     from harness.cases.loader import SHIPPED_CASES
+    from harness.cases.space import make_scenario, read_base
 
     base = read_base(SHIPPED_CASES / "turn_085_left.yaml")
     base["duration"] = duration
@@ -42,8 +42,8 @@ def _random_corners(n: int, seed: int, duration: float = 30.0) -> list:
 
 def bench_batch() -> list[Figure]:
     from harness.backends import make_controller
-    from harness.campaign import batch as engine
     from harness.plants import make_plant
+    from harness.sim import batch as engine
     from harness.sim.runner import case_stop, run_case, simulate
 
     cases = [s.case for s in _random_corners(1000, seed=1)]

@@ -1,14 +1,14 @@
-"""Running a campaign: the batch engine for `kinematic` with the Python controller, Dask for the rest.
+"""Running a campaign: every job through `harness.sim.engine`, its scalar runs on Dask.
 
-Every (scenario, level, controller) run is a job. Jobs the batch engine can run exactly
-(`batch.supports`) run in this process, a chunk at a time; every other job is a task on a
+Every (scenario, level, controller) run is a job. `sim.engine` picks each job's engine: the
+batch engine's run in this process, a chunk at a time; every scalar run is a task on a
 `dask.distributed` cluster: a `LocalCluster` of one single-threaded worker process per core
 (or `workers`), or the cluster at `scheduler` (``tcp://host:8786``). A task carries the
 scenario's case mapping, so a worker parses it and builds its own plant (MuJoCo model) and
 controller (FMU instance) there: nothing unpicklable crosses. Results stream back in the
 order they complete.
 
-A level without noise (not `plants.is_stochastic`) ignores the seed axis (`plant.seed`): its
+A level without noise (not `levels.is_stochastic`) ignores the seed axis (`plant.seed`): its
 run of a scenario at every seed value but the first is not a job. `plan` lists it as a repeat
 of the first seed's job, and the table rebuilds its row from that job's row (`rows.repeat_row`,
 `same_as` naming the row it repeats) when it is assembled, never in the journal: the journal
@@ -25,17 +25,21 @@ table is written from the journal sorted by job, so it is the same table either 
 from __future__ import annotations
 
 import json
+import logging
 import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from harness.campaign import batch
+from harness.atomic import write_text
 from harness.campaign.rows import dumps, error_row, repeat_row, row_key, run_row, scenario_key, sort_rows
 from harness.campaign.spec import Campaign
+from harness.cases.levels import is_stochastic
+from harness.cases.loader import parse_case
 from harness.errors import CaseError, HarnessError
-from harness.plants import is_stochastic
+from harness.sim.engine import Run, run_cases
+from harness.sim.runner import RunResult, run_case
 
 JOURNAL = "rows.jsonl"
 META = "campaign.json"
@@ -49,6 +53,7 @@ class Job:
     controller: str
     data: Mapping[str, Any] | None  # the case mapping (None: the scenario is invalid)
     error: str | None
+    source: str = ""  # the scenario's source (`campaign.yaml[index]`), in its errors and rows
 
     @property
     def key(self) -> tuple[int, str, str]:
@@ -92,31 +97,20 @@ def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: 
             first.setdefault(scenario_key(scenario.params), index)
         of = first.get(scenario_key(scenario.params)) if scenario.ok else None
         for level in levels:
-            job = Job(index, scenario.params, level, backend, scenario.data if scenario.ok else None, scenario.error)
+            source = f"{campaign.source}[{index}]"
+            job = Job(index, scenario.params, level, backend, scenario.data if scenario.ok else None, scenario.error, source)
             if of is not None and of != index and not is_stochastic(level):
-                names = {"scenario": scenario.case.name, "source": _source(job, scenario.case)}
+                names = {"scenario": scenario.case.name, "source": source}
                 repeats.append(Repeat(job, (of, level, backend), names))
             else:
                 runs.append((job, scenario.case))
     return Plan(runs, repeats)
 
 
-def _source(job: Job, case: Any) -> str:
-    """The `source` of a run of `job`'s row: its case's (the batch engine), or what `run_job` names it."""
-    return case.source if job.controller == "python" and batch.supports(case, job.level) else _scalar_source(job.index)
-
-
-def _scalar_source(index: int) -> str:
-    return f"scenario {index}"
-
-
 def run_job(job: Job) -> dict[str, Any]:
     """One job on the scalar engine (what a Dask worker runs): parse the case, run it, the row."""
-    from harness.cases.loader import parse_case
-    from harness.sim.runner import run_case
-
     try:
-        case = parse_case(dict(job.data), _scalar_source(job.index))
+        case = parse_case(dict(job.data), job.source)
         result = run_case(case, job.level, job.controller)
     except HarnessError as exc:  # a diverged simulation, an FMU that refused the scenario
         return error_row(job.index, job.params, job.level, job.controller, str(exc))
@@ -155,16 +149,12 @@ def _check_meta(campaign: Campaign, out: Path) -> None:
                 f"holds the rows of another campaign ({old.get('name')!r} from {old.get('source')}); choose another --out",
             )
         return
-    from harness.atomic import write_text
-
     write_text(path, json.dumps(meta, indent=2) + "\n")
 
 
 def _client(workers: int | None, scheduler: str | None):
     """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster."""
-    import logging
-
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster  # heavy (about 1 s): only a sweep with scalar runs needs it
 
     if scheduler:
         try:
@@ -176,6 +166,35 @@ def _client(workers: int | None, scheduler: str | None):
     return Client(cluster), cluster
 
 
+class _DaskExecutor:
+    """The scalar runs of a campaign as Dask tasks (`run_job`, which returns the row): the
+    cluster starts on the first call (none when every run is the batch engine's)."""
+
+    def __init__(self, jobs: list[Job], workers: int | None, scheduler: str | None) -> None:
+        self.jobs, self.workers, self.scheduler = jobs, workers, scheduler
+        self.client = self.cluster = None
+        self.futures: dict[Any, int] = {}
+
+    def __call__(self, indices: list[int]):
+        self.client, self.cluster = _client(self.workers, self.scheduler)
+        self.futures = {self.client.submit(run_job, self.jobs[i], pure=False): i for i in indices}
+        return self._finished()
+
+    def _finished(self):
+        from distributed import as_completed  # see _client
+
+        for future in as_completed(list(self.futures)):
+            yield self.futures[future], future.result()
+
+    def close(self) -> None:
+        if self.futures:
+            self.client.cancel(list(self.futures))
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
 def run_campaign(
     campaign: Campaign,
     out: Path,
@@ -183,6 +202,7 @@ def run_campaign(
     fidelity: Iterable[str] | None = None,
     controller: str | None = None,
     workers: int | None = None,
+    threads: int | None = None,
     scheduler: str | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
     on_plan: Callable[[int, int], None] | None = None,
@@ -190,6 +210,8 @@ def run_campaign(
 ) -> list[dict[str, Any]]:
     """Run every job of `campaign` not yet in `out`'s journal; return all its rows, sorted.
 
+    `workers`: the local Dask worker processes of the scalar runs (default one per core);
+    `threads`: the batch engine's C threads (default one per core).
     `on_plan(total, done)` is called once the jobs are known, `on_row(row)` for each new row.
     `stop_after` ends the sweep after that many new rows (an interruption, for tests)."""
     out = Path(out)
@@ -215,47 +237,29 @@ def run_campaign(
                 on_row(row)
             return stop_after is None or new < stop_after
 
-        batched, remote = [], []
+        runnable = []
         for job, case in todo:
             if job.error is not None:
                 if not record(error_row(job.index, job.params, job.level, job.controller, job.error)):
                     return _rows(done, jobs)
-            elif job.controller == "python" and batch.supports(case, job.level):
-                batched.append((job, case))
             else:
-                remote.append(job)
-
-        client = cluster = futures = None
+                runnable.append((job, case))
+        executor = _DaskExecutor([job for job, _ in runnable], workers, scheduler)
+        runs = run_cases([Run(case, job.level, job.controller) for job, case in runnable], threads=threads, scalar=executor)
         try:
-            if remote:
-                client, cluster = _client(workers, scheduler)
-                futures = [client.submit(run_job, job, pure=False) for job in remote]
-            # results stream in as the C threads finish their chunks, and each row is written then
-            # --workers N caps the batch engine's C threads as it does the local Dask workers
-            results = batch.iter_batch([c for _, c in batched], keep_diverged=True, threads=workers)
-            try:
-                for (job, case), result in zip(batched, results):
-                    if isinstance(result, HarnessError):  # diverged, as the scalar engine's run would
-                        row = error_row(job.index, job.params, job.level, job.controller, str(result))
-                    else:
-                        row = run_row(job.index, job.params, job.level, job.controller, "batch", result.as_dict(), case.plant)
-                    if not record(row):
-                        return _rows(done, jobs)
-            finally:
-                results.close()
-            if futures:
-                from distributed import as_completed
-
-                for future in as_completed(futures):
-                    if not record(future.result()):
-                        return _rows(done, jobs)
+            for i, engine, outcome in runs:
+                job, case = runnable[i]
+                if isinstance(outcome, RunResult):
+                    row = run_row(job.index, job.params, job.level, job.controller, engine, outcome.as_dict(), case.plant)
+                elif isinstance(outcome, HarnessError):  # diverged, as the scalar engine's run would
+                    row = error_row(job.index, job.params, job.level, job.controller, str(outcome))
+                else:  # a Dask worker's row
+                    row = outcome
+                if not record(row):
+                    return _rows(done, jobs)
         finally:
-            if futures:
-                client.cancel(futures)
-            if client is not None:
-                client.close()
-            if cluster is not None:
-                cluster.close()
+            runs.close()
+            executor.close()
     return _rows(done, jobs)
 
 

@@ -21,7 +21,7 @@ import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from harness.plants import FIDELITY_LEVELS, is_stochastic
+from harness.cases.levels import DEFAULT_SEED, FIDELITY_LEVELS, is_stochastic
 
 #: The parameter whose values are noise seeds: only a stochastic level's run depends on it.
 SEED_AXIS = "plant.seed"
@@ -97,7 +97,6 @@ def run_row(
 
 def _field_seed(plant: Mapping[str, Any]) -> int:
     """The noise seed of a run on a stochastic level (mujoco-field) of a case with `plant` overrides."""
-    from harness.plants.mujoco import DEFAULT_SEED
 
     return int(plant.get("seed", DEFAULT_SEED))
 

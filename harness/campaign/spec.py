@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from harness.campaign.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.cases.loader import read_yaml, validate
+from harness.cases.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"

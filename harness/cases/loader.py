@@ -21,14 +21,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
-from harness.cases.safe_yaml import read_yaml as safe_read_yaml
-from harness.core import metrics
-from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
-from harness.core.geometry import Segment, build_segments
-from harness.errors import CaseError
-from harness.paths import data_path
-from harness.plants import (
+from harness.cases.levels import (
     DEFAULT_LATENCY,
     MUJOCO_LEVELS,
     PHYSICS_STEP,
@@ -39,6 +32,13 @@ from harness.plants import (
     steps_in,
     top_speed,
 )
+from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
+from harness.cases.safe_yaml import read_yaml as safe_read_yaml
+from harness.core import metrics
+from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
+from harness.core.geometry import Segment, build_segments
+from harness.errors import CaseError
+from harness.paths import data_path
 
 #: The corner strategy's keys under `controller:` (ControllerParams fields of the same names).
 CORNER_KEYS = ("corner", "rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
@@ -477,7 +477,7 @@ class Reach:
 
 def run_reach(case: Case, fidelity: str) -> Reach:
     """The `Reach` of a run of `case` on `fidelity`: at most top_speed x the run's time
-    (harness.plants.top_speed; the run ends at its last control step, or earlier)."""
+    (harness.cases.levels.top_speed; the run ends at its last control step, or earlier)."""
     period = control_period(fidelity, case.controller.period)
     steps = control_steps(case.duration, period)
     speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max)
@@ -593,7 +593,7 @@ def signal_ranges(case: Case, fidelity: str) -> dict[str, tuple[float, float]]:
     xi1 on every segment's line, path_distance, goal_distance, progress), and a step moves at
     most top_speed x period (progress_rate). On kinematic the heading integrates the turn rate
     (theta within the start's +- omega_max x the run's time). On the MuJoCo levels the reach is
-    the physical bound of harness.plants.top_speed, as for the distance bounds."""
+    the physical bound of harness.cases.levels.top_speed, as for the distance bounds."""
     reach = run_reach(case, fidelity)
     ctrl = case.controller
     n = len(case.segments)

@@ -1,5 +1,2 @@
-"""The command line `tfl-harness`: parses arguments and calls the modules that do the work."""
-
-from harness.cli.main import main
-
-__all__ = ["main"]
+"""The command line `tfl-harness` (entry point `harness.cli.main:main`): parses arguments and
+calls the modules that do the work; one module per command (`register` adds its parser)."""

@@ -6,23 +6,9 @@ counterexample: the requirement does not hold everywhere), 2 on bad input.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-
-def _whole(minimum: int):
-    """An argparse type for a whole number >= `minimum`."""
-
-    def check(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= {minimum}")
-        return value
-
-    return check
+from harness.cli.common import JSON_OUT, whole_number
 
 
 def cmd_falsify(args) -> int:
@@ -53,15 +39,14 @@ def cmd_falsify(args) -> int:
     return 1 if any(o.falsified for o in outcomes) else 0
 
 
-def add_falsify_command(sub) -> None:
-    from harness.cli.main import JSON_OUT
+def register(sub) -> None:
     from harness.falsify.search import OPTIMIZERS
 
     p = sub.add_parser("falsify", help="search a scenario space for a run that violates a requirement (STL robustness)")
     p.add_argument("file", help="a falsification YAML file")
-    p.add_argument("--budget", type=_whole(1), help="simulations at most per search (default: the file's)")
-    p.add_argument("--seed", type=_whole(0), help="seed of the (first) search (default: the file's)")
-    p.add_argument("--repeat", type=_whole(1), default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
+    p.add_argument("--budget", type=whole_number(1), help="simulations at most per search (default: the file's)")
+    p.add_argument("--seed", type=whole_number(0), help="seed of the (first) search (default: the file's)")
+    p.add_argument("--repeat", type=whole_number(1), default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="override the file's optimizer (random: the baseline)")
     p.add_argument(
         "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"

@@ -2,22 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
-import math
 from pathlib import Path
 
+from harness.cli.common import positive_float
 from harness.errors import HarnessError
-
-
-def positive_float(text: str) -> float:
-    """An argparse type: a finite number > 0 (NaN, infinities, zero and negatives refused)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
-    return value
 
 
 def cmd_fmu_build(args) -> int:
@@ -36,7 +24,7 @@ def cmd_fmu_build(args) -> int:
 def cmd_fmu_ssp(args) -> int:
     from harness.cases.loader import load_case
     from harness.fmu.build import fmu_dir
-    from harness.fmu.ssp import build_ssp, simulate_case_ssp, ssp_outcome
+    from harness.fmu_tools.ssp import build_ssp, simulate_case_ssp, ssp_outcome
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
@@ -55,7 +43,7 @@ def cmd_fmu_ssp(args) -> int:
 def cmd_fmu_crosscheck(args) -> int:
     from harness.cases.loader import load_case
     from harness.fmu.build import fmu_dir
-    from harness.fmu.ssp import export_cross_check
+    from harness.fmu_tools.ssp import export_cross_check
 
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "cross-check" / case.name
@@ -69,7 +57,7 @@ def cmd_fmu_crosscheck(args) -> int:
 def cmd_fmu_b2b(args) -> int:
     from rich.table import Table
 
-    from harness.fmu.check import back_to_back_all
+    from harness.fmu_tools.check import back_to_back_all
     from harness.output.report import console
 
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
@@ -104,8 +92,8 @@ def cmd_fmu_b2b(args) -> int:
     return 0 if n_ok == len(results) else 1
 
 
-def add_fmu_commands(sub) -> None:
-    """Add `fmu build|ssp|crosscheck` to the CLI's subparsers."""
+def register(sub) -> None:
+    """Add `fmu build|ssp|crosscheck|b2b` to the CLI's subparsers."""
     fmu = sub.add_parser("fmu", help="build the controller FMUs, the SSP, FMI Cross-Check files")
     fsub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=type(fmu))
 

@@ -2,24 +2,14 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from harness.backends import CONTROLLER_BACKENDS
-from harness.plants import FIDELITY_LEVELS
+from harness.cases.levels import FIDELITY_LEVELS
+from harness.cli.common import JSON_OUT, whole_number
 
 
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return value
-
-
-def add_parser(sub, json_out) -> None:
+def register(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a campaign: every scenario of a sweep, its table, map and summary")
     sweep.add_argument("file", help="a campaign YAML file (see campaigns/)")
     sweep.add_argument(
@@ -27,12 +17,15 @@ def add_parser(sub, json_out) -> None:
     )
     sweep.add_argument("--controller", choices=CONTROLLER_BACKENDS, help="controller back-end (default: the campaign's)")
     sweep.add_argument("--out", metavar="DIR", help="output folder (default: sweep-NAME); rerun with the same to resume")
-    sweep.add_argument("--json", metavar="PATH", type=json_out, help="write the rows as JSON to PATH ('-' for standard output)")
+    sweep.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the rows as JSON to PATH ('-' for standard output)")
     sweep.add_argument(
         "--workers",
-        type=positive_int,
+        type=whole_number(1),
         metavar="N",
-        help="local Dask worker processes and batch-engine C threads (default: one per core)",
+        help="local Dask worker processes for the runs off the batch engine (default: one per core)",
+    )
+    sweep.add_argument(
+        "--threads", type=whole_number(1), metavar="N", help="the batch engine's C threads (default: one per core)"
     )
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     sweep.set_defaults(func=cmd_sweep)
@@ -64,6 +57,7 @@ def cmd_sweep(args) -> int:
             fidelity=args.fidelity,
             controller=args.controller,
             workers=args.workers,
+            threads=args.threads,
             scheduler=args.scheduler,
             on_row=lambda row: progress.advance(task),
             on_plan=on_plan,

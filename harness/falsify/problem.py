@@ -22,8 +22,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from harness.campaign.space import family_key_problem, read_base
 from harness.cases.loader import read_yaml, validate
+from harness.cases.space import family_key_problem, read_base
 from harness.errors import CaseError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 

@@ -1,10 +1,10 @@
 """The search: the scenario of least robustness of a requirement, within a budget of simulations.
 
 The box of the problem is scaled to the unit cube; an optimizer proposes points u in [0, 1]^d,
-each becomes a scenario through `campaign.space.make_scenario` (the same space a campaign
-sweeps), runs on the problem's level, and the robustness of the requirement (its criterion's
-margin) is the objective. The search stops at the first negative robustness (falsified) or
-at the budget.
+each becomes a scenario through `cases.space.make_scenario` (the same space a campaign
+sweeps), runs on the problem's level (`sim.engine.run`: the batch engine where it can), and
+the robustness of the requirement (its criterion's margin) is the objective. The search
+stops at the first negative robustness (falsified) or at the budget.
 
 Each evaluated scenario is also checked for a requirement that cannot fail there (the
 loader's `check_bounds` and `check_stl`, which `load_case` runs): `Evaluation.vacuous`. When
@@ -28,9 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from harness.campaign.space import Scenario, make_scenario
+from harness.cases.space import Scenario, make_scenario
 from harness.errors import CaseError, HarnessError
 from harness.falsify.problem import Problem
+from harness.sim import engine
 
 OPTIMIZERS = ("cma", "random")
 #: The search stops (CaseError) when this many first scenarios all have a requirement that cannot fail.
@@ -116,15 +117,8 @@ class Objective:
         )
 
     def robustness(self, scenario: Scenario) -> float:
-        from harness.campaign import batch
-        from harness.sim.runner import run_case
-
-        p, case = self.problem, scenario.case
-        if p.controller == "python" and batch.supports(case, p.fidelity):
-            # The campaigns' batch engine (the C core), equal to the scalar run at every step.
-            (result,) = batch.run_batch([case])
-        else:
-            result = run_case(case, p.fidelity, p.controller)
+        p = self.problem
+        result = engine.run(scenario.case, p.fidelity, p.controller)
         for c in result.criteria:
             if c.name == self.problem.requirement.criterion:
                 return float(c.margin)

@@ -22,8 +22,9 @@ if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.envi
 
 import numpy as np  # noqa: E402
 
+from harness.cases.levels import MUJOCO_LEVELS
 from harness.errors import HarnessError  # noqa: E402
-from harness.plants import MUJOCO_LEVELS, import_mujoco  # noqa: E402
+from harness.plants.mujoco_lib import import_mujoco  # noqa: E402
 from harness.sim.runner import Observer  # noqa: E402
 
 mujoco = import_mujoco()
@@ -146,7 +147,7 @@ def render_frames(
     reason = gl_unavailable_reason()
     if reason:
         raise RenderingUnavailable(reason)
-    from harness.plants import kobuki_model as km
+    import harness.plants.kobuki_model as km
 
     data = mujoco.MjData(model)
     base = model.body(km.BASE_BODY).id

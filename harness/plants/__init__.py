@@ -2,45 +2,16 @@
 
 A plant owns the robot's state and its timing; the run loop asks it for the pose the
 controller sees (`measure`), hands it the command, and records the true pose it returns.
-New levels register here by name; the core does not change.
+New levels register here by name (their names and timing are `harness.cases.levels`); the
+core does not change.
 """
 
 from __future__ import annotations
 
-import math
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
-from harness.errors import BackendError, CaseError
+from harness.cases.loader import Case
 from harness.registry import resolve
-
-if TYPE_CHECKING:
-    from harness.cases.loader import Case
-
-#: The levels simulated by MuJoCo (harness.plants.mujoco), one physics step at a time; the
-#: ones a video can show.
-MUJOCO_LEVELS = ("mujoco-ideal", "mujoco", "mujoco-field")
-#: Fidelity levels, from the ideal model to the robot as the paper's experiment ran it.
-FIDELITY_LEVELS = ("kinematic", *MUJOCO_LEVELS)
-#: The levels with noise: a run depends on the plant's seed (`plant.seed`, `plant.seeds`). Every
-#: other level ignores the seed, and a run of it repeats to the bit.
-STOCHASTIC_LEVELS = ("mujoco-field",)
-
-#: The MJCF Kobuki's physics time step, s (mjcf/kobuki.xml's <option timestep>; a test keeps them equal).
-PHYSICS_STEP = 0.001
-#: The Kobuki's sensor rate, 50 Hz: mujoco-field's control period whatever the case says.
-FIELD_PERIOD = 0.02
-#: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
-DEFAULT_LATENCY = 0.1
-# Published parameters of the Kobuki's base (../shared/notes/kobuki.md has the sources), here
-# rather than in kobuki_model (which imports MuJoCo) so that the loader can bound a run's reach.
-WHEEL_SEPARATION = 0.230  # m, "bias" in kobuki_core diff_drive.cpp
-MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel's speed
-#: How much faster than its fastest wheel's rim the base may move on a MuJoCo level, for
-#: `top_speed`. With no slip the base moves at the mean of its wheels' rim speeds, and a
-#: slipping wheel's friction pulls the base toward its rim speed, never beyond; MuJoCo's soft
-#: contacts are not exact, so a factor of 2 (measured over the shipped library: at most
-#: 1.107 x `speed` over one control period on mujoco-ideal, 1.016 x on mujoco, 1.004 x on mujoco-field).
-MUJOCO_SPEED_SLACK = 2.0
 
 _FACTORIES = {
     "kinematic": "harness.plants.kinematic:make_plant",
@@ -48,11 +19,6 @@ _FACTORIES = {
     "mujoco": "harness.plants.mujoco:make_plant",
     "mujoco-field": "harness.plants.mujoco:make_plant",
 }
-
-
-def is_stochastic(level: str) -> bool:
-    """True for a level whose runs depend on the plant's noise seed (see STOCHASTIC_LEVELS)."""
-    return level in STOCHASTIC_LEVELS
 
 
 class Plant(Protocol):
@@ -79,87 +45,3 @@ class Plant(Protocol):
 def make_plant(fidelity: str, case: Case) -> Plant:
     """The plant of fidelity level `fidelity` for `case`."""
     return resolve(_FACTORIES, fidelity, "fidelity level")(case, fidelity)
-
-
-#: MuJoCo's warnings of this process, newest last (a few kept): captured by the handler
-#: `import_mujoco` installs, so that none is printed and no MUJOCO_LOG.TXT is written in the
-#: user's folder; a diverged run quotes the last one in its one line.
-MUJOCO_WARNINGS: list[str] = []
-
-
-def _on_mujoco_warning(message: str) -> None:
-    MUJOCO_WARNINGS.append(" ".join(str(message).split()))
-    del MUJOCO_WARNINGS[:-8]
-
-
-def import_mujoco():
-    """The `mujoco` module with its warnings captured (MUJOCO_WARNINGS); BackendError in one
-    line when MuJoCo cannot start: MUJOCO_GL set to a value it rejects, or to osmesa or egl
-    where that library is missing."""
-    import os
-
-    try:
-        import mujoco
-    except Exception as exc:  # RuntimeError (a bad value), AttributeError/ImportError (a missing GL library)
-        gl = os.environ.get("MUJOCO_GL")
-        where = f"with MUJOCO_GL={gl!r}" if gl is not None else "here"
-        first = (str(exc).strip().splitlines() or [""])[0]
-        raise BackendError(
-            f"MuJoCo cannot start {where}: {type(exc).__name__}: {first} (MUJOCO_GL: egl, osmesa, glfw or unset)"
-        ) from None
-    if mujoco.get_mju_user_warning() is None:
-        mujoco.set_mju_user_warning(_on_mujoco_warning)
-    return mujoco
-
-
-def top_speed(fidelity: str, speed: float, omega_max: float | None) -> float | None:
-    """m/s: a speed the robot's reference point (the middle of its wheel axle) never exceeds on
-    level `fidelity` under a controller whose forward command is within [0, `speed`] and whose
-    turn rate is within +-`omega_max` (None: unbounded), or None where nothing bounds it.
-
-    - `kinematic`: `speed`, proved: a control step moves the robot along a chord of an arc of
-      length v h, v <= speed (the TFL law commands `speed`, `rotate` 0, `arc` at most `speed`,
-      a reached goal 0), with a relative 1e-9 for the rounding of the chord and its sum;
-    - `mujoco-ideal`: its wheels have no limits, so the fastest rim goes at most
-      speed + omega_max * WHEEL_SEPARATION / 2 (none with omega_max unbounded), times
-      MUJOCO_SPEED_SLACK;
-    - `mujoco`, `mujoco-field`: each wheel's servo is limited to MAX_SPEED (the MJCF's
-      ctrlrange), times MUJOCO_SPEED_SLACK.
-    A physical bound on the MuJoCo levels, not a proof (see MUJOCO_SPEED_SLACK); an unknown
-    level has none."""
-    if fidelity == "kinematic":
-        return speed * (1.0 + 1e-9)
-    if fidelity == "mujoco-ideal":
-        if omega_max is None:
-            return None
-        return MUJOCO_SPEED_SLACK * (speed + 0.5 * WHEEL_SEPARATION * omega_max)
-    if fidelity in ("mujoco", "mujoco-field"):
-        return MUJOCO_SPEED_SLACK * MAX_SPEED
-    return None
-
-
-def control_steps(duration: float, period: float) -> int:
-    """The control steps of a run of `duration` s at `period` s after its first (the run loop,
-    harness.sim.runner.simulate, samples t = k * period for k = 0 .. this)."""
-    return int(math.floor(duration / period + 1e-9))
-
-
-def control_period(fidelity: str, case_period: float) -> float:
-    """Seconds between controller calls on level `fidelity` for a case whose period is `case_period`."""
-    return FIELD_PERIOD if fidelity == "mujoco-field" else case_period
-
-
-class PeriodError(CaseError, ValueError):
-    """A time that must be a whole multiple of the physics step is not (also a ValueError)."""
-
-
-def steps_in(duration: float, timestep: float, what: str, source: str = "<memory>", field: str | None = None) -> int:
-    """`duration` as a whole number of physics steps; PeriodError (a ValueError) naming both otherwise."""
-    n = round(duration / timestep)
-    if n < 1 or abs(n * timestep - duration) > 1e-9 * max(duration, timestep):
-        raise PeriodError(
-            source,
-            field,
-            f"{what} {duration!r} s is not a whole multiple of the physics time step {timestep!r} s",
-        )
-    return n

@@ -19,8 +19,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from harness.cases.levels import MAX_SPEED, WHEEL_SEPARATION
 from harness.paths import data_path
-from harness.plants import MAX_SPEED, WHEEL_SEPARATION, import_mujoco
+from harness.plants.mujoco_lib import import_mujoco
 
 mujoco = import_mujoco()
 

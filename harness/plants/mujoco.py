@@ -23,17 +23,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import harness.plants.kobuki_model as km
+from harness.cases.levels import DEFAULT_LATENCY, DEFAULT_SEED, FIELD_PERIOD, MUJOCO_LEVELS, steps_in
 from harness.errors import CaseError, HarnessError, SimulationDiverged
-from harness.plants import (  # noqa: F401 (re-exported for callers)
-    DEFAULT_LATENCY,
-    FIELD_PERIOD,
-    MUJOCO_LEVELS,
-    MUJOCO_WARNINGS,
-    PeriodError,
-    import_mujoco,
-    steps_in,
-)
-from harness.plants import kobuki_model as km
+from harness.plants.mujoco_lib import MUJOCO_WARNINGS, import_mujoco
 
 mujoco = import_mujoco()
 
@@ -42,8 +35,6 @@ if TYPE_CHECKING:
 
 LEVELS = MUJOCO_LEVELS
 
-#: mujoco-field's default noise seed.
-DEFAULT_SEED = 0
 #: Gyro rate noise, rad/s, one standard deviation per 50 Hz sample (a choice: 0.15 deg/s,
 #: a MEMS gyro's 0.03 deg/s/sqrt(Hz) over the 25 Hz band; the Kobuki's is not published).
 GYRO_NOISE = 0.0026

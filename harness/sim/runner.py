@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from harness.backends import Controller, make_controller
+from harness.cases.levels import control_steps, is_stochastic
 from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
     Criterion,
@@ -29,7 +30,7 @@ from harness.core.metrics import (
     population_criteria,
     unreachable_stop,
 )
-from harness.plants import Plant, control_steps, is_stochastic, make_plant
+from harness.plants import Plant, make_plant
 
 Pose = tuple[float, float, float]
 Command = tuple[float, float, int, bool, float]

@@ -37,12 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
+from harness.cases.levels import control_steps
 from harness.cases.loader import Case
 from harness.core.controller import CORNER_STRATEGIES, ControllerParams
 from harness.core.metrics import RunSteps, SegmentSteps, Trajectory, advancing_window, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
 from harness.paths import build_dir, data_path
-from harness.plants import control_steps
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
@@ -441,7 +441,7 @@ def iter_batch(
     raises it, as `run_case` would; with `keep_diverged` the exception takes the run's place."""
     for case in cases:
         if not supports(case):
-            raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.campaign.batch.supports)")
+            raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.sim.batch.supports)")
     threads = default_threads() if threads is None else threads
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")

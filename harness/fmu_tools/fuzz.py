@@ -23,7 +23,7 @@ cycle's calls up to it), the process survives (run it in a subprocess: a signal 
 that), and the resident memory, measured after a tenth of the cycles and at the end, does not
 grow (`rss_growth`, bytes).
 
-`python -m harness.fmu.fuzz --fmi 2 --cycles 10000 --seed 1 [--model Unicycle] [--fmu PATH]`
+`python -m harness.fmu_tools.fuzz --fmi 2 --cycles 10000 --seed 1 [--model Unicycle] [--fmu PATH]`
 prints one JSON object: the counts of calls, of calls refused (error status), states
 deserialized and refused, values read, the NaN-with-OK findings and the RSS growth.
 The model defaults to the controller; `--fmu` defaults to the one built in the harness's FMU folder.
@@ -374,7 +374,7 @@ def fuzz(fmi_version: int, cycles: int, seed: int = 0, fmu: Path | None = None, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m harness.fmu.fuzz", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m harness.fmu_tools.fuzz", description=__doc__.split("\n")[0])
     parser.add_argument("--fmi", type=int, choices=(2, 3), required=True)
     parser.add_argument("--model", choices=FUZZED_MODELS, default="TFLController", help="the FMU (default: the controller)")
     parser.add_argument("--cycles", type=int, default=1000)

@@ -1,0 +1,48 @@
+"""`tfl-harness bench`: every part's performance figures, in one table.
+
+BENCHMARKS names each part's benchmark ("module:function"), imported only when the bench
+runs; the command line sits above every layer, so it may name them all (the layer test
+reads these strings as imports).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+from harness.analysis.bench import collect_figures
+from harness.cli.common import EXIT_FAILED, EXIT_OK, JSON_OUT
+
+BENCHMARKS = (
+    "harness.analysis.bench:bench_kinematic",
+    "harness.analysis.bench_mujoco:bench_mujoco",
+    "harness.fmu_tools.check:bench_fmu",
+    "harness.falsify.bench:bench_falsify",
+    "harness.campaign.bench:bench_batch",
+    "harness.campaign.bench:bench_dask",
+    "harness.campaign.bench:bench_corner_map",
+)
+
+
+def cmd_bench(args) -> int:
+    from rich.table import Table
+
+    from harness.output.report import console, write_json
+
+    out = console(stderr=args.json == "-")
+    figures = collect_figures(BENCHMARKS, on_skip=lambda target, exc: out.print(f"skipped {target}: {exc}"))
+    table = Table(title="tfl-harness bench")
+    for col in ("figure", "value", "unit", "target", "result"):
+        table.add_column(col)
+    for f in figures:
+        result = "-" if f.passed is None else ("pass" if f.passed else "FAIL")
+        table.add_row(f.name, f"{f.value:.4g}", f.unit, f.target, result)
+    out.print(table)
+    if args.json:
+        write_json([asdict(f) for f in figures], args.json)
+    return EXIT_OK if all(f.passed is not False for f in figures) else EXIT_FAILED
+
+
+def register(sub) -> None:
+    bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")
+    bench.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the figures as JSON ('-' for standard output)")
+    bench.set_defaults(func=cmd_bench)

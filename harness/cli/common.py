@@ -1,0 +1,64 @@
+"""What every command of `tfl-harness` shares: the exit codes, the parser class, and the
+argparse types that check an argument before anything runs (numbers, output files)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, as for every other bad input
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def whole_number(minimum: int):
+    """An argparse type for a whole number >= `minimum`."""
+
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= {minimum}")
+        return value
+
+    return check
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0 (NaN, infinities, zero and negatives refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a finite number > 0")
+    return value
+
+
+def output_path(*suffixes: str, stdout: bool = False):
+    """An argparse type for a file the command writes: its folder must exist (and its suffix
+    be one of `suffixes`), so that a typo is refused before anything runs."""
+
+    def check(text: str) -> str:
+        if stdout and text == "-":
+            return text
+        path = Path(text)
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{text}: expected a file ending in {' or '.join(suffixes)}")
+        if not path.parent.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file")
+        return text
+
+    return check
+
+
+JSON_OUT = output_path(stdout=True)
+PLOT_OUT = output_path(".png", ".svg", ".pdf")
