@@ -104,7 +104,7 @@ def item_ids(case) -> list[tuple[str, str]]:
     """(fidelity, back-end) pairs a case is tested with."""
     pairs = [(level, "python") for level in case.fidelity]
     levels = case.fidelity if case.name.startswith(PAPER_PREFIX) else ("kinematic",)
-    pairs += [(level, backend) for backend in FMU_BACKENDS for level in levels]
+    pairs += [(level, controller) for controller in FMU_BACKENDS for level in levels]
     return pairs
 
 
@@ -131,19 +131,19 @@ class CaseFile(pytest.File):
         except CaseError as exc:
             yield BadCaseItem.from_parent(self, name=self.path.stem, error=exc)
             return
-        for level, backend in item_ids(case):
-            label = level if backend == "python" else f"{level}-{backend}"
-            yield CaseItem.from_parent(self, name=f"{case.name}[{label}]", case=case, fidelity=level, backend=backend)
+        for level, controller in item_ids(case):
+            label = level if controller == "python" else f"{level}-{controller}"
+            yield CaseItem.from_parent(self, name=f"{case.name}[{label}]", case=case, fidelity=level, controller=controller)
 
 
 class CaseItem(pytest.Item):
-    def __init__(self, *, case, fidelity: str, backend: str, **kwargs) -> None:
+    def __init__(self, *, case, fidelity: str, controller: str, **kwargs) -> None:
         super().__init__(**kwargs)
         self.case = case
         self.fidelity = fidelity
-        self.backend = backend
+        self.controller = controller
         self.add_marker(getattr(pytest.mark, fidelity.replace("-", "_")))
-        if backend != "python":
+        if controller != "python":
             self.add_marker(pytest.mark.fmu)
             from harness.fmu.model import WP_MAX
 
@@ -153,7 +153,7 @@ class CaseItem(pytest.Item):
     def runtest(self) -> None:
         from harness.sim.runner import run_case
 
-        result = run_case(self.case, self.fidelity, self.backend, fmu_directory=self.config.stash[_FMU_DIR])
+        result = run_case(self.case, self.fidelity, self.controller, fmu_directory=self.config.stash[_FMU_DIR])
         self.user_properties.extend(junit_properties(result))
         if not result.passed:
             raise CaseFailed(result)
@@ -162,7 +162,7 @@ class CaseItem(pytest.Item):
         if isinstance(excinfo.value, CaseFailed):
             r = excinfo.value.result
             rows = [(c.name, c.expected, c.actual, c.margin, c.passed) for c in r.criteria]
-            return f"{self.case.source}: {r.case.name} on {r.fidelity} with controller {r.backend}\n" + criteria_text(rows)
+            return f"{self.case.source}: {r.case.name} on {r.fidelity} with controller {r.controller}\n" + criteria_text(rows)
         if isinstance(excinfo.value, HarnessError):
             return f"{self.case.source}: {excinfo.value}"
         return super().repr_failure(excinfo, style)

@@ -82,7 +82,7 @@ def test_sweep_runs_on_a_separate_scheduler_and_worker(tmp_path, monkeypatch):
         assert main(["sweep", str(campaign), "--scheduler", address, "--out", str(out), "--json", str(target)]) == 0
         rows = json.loads(target.read_text())
         assert [r["outcome"] for r in rows] == ["goal", "reversed@1"]
-        assert all(r["engine"] == "scalar" and r["level"] == "mujoco-ideal" for r in rows)
+        assert all(r["engine"] == "scalar" and r["fidelity"] == "mujoco-ideal" for r in rows)
         # the worker's run is the run this process makes of the same scenario
         journal = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
         assert len(journal) == 2

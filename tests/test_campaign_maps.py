@@ -45,7 +45,7 @@ def fake_rows(campaign, levels, flip=None):
             if (index, level) == flip:
                 outcome = "missed@1"
             seed = params.get("plant.seed", 7) if level == "mujoco-field" else None
-            rows.append({"index": index, "params": params, "level": level, "outcome": outcome, "seed": seed})
+            rows.append({"index": index, "params": params, "fidelity": level, "outcome": outcome, "seed": seed})
     return rows
 
 

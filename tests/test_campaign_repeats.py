@@ -55,11 +55,11 @@ def test_only_mujoco_field_is_stochastic():
 def test_plan_runs_a_level_without_noise_at_the_first_seed_only(tmp_path):
     campaign = seed_campaign(tmp_path, seeds=(0, 1, 2))  # 2 scenarios x 3 seeds = 6 points
     jobs = plan(campaign)
-    runs = [(job.index, job.level) for job, _ in jobs.runs]
+    runs = [(job.index, job.fidelity) for job, _ in jobs.runs]
     first = {0, 3}  # the points at seed 0 (the seed axis varies fastest)
     assert sorted(i for i, level in runs if level != "mujoco-field") == sorted([*first, *first])
     assert sorted(i for i, level in runs if level == "mujoco-field") == list(range(6))
-    repeats = {(r.job.index, r.job.level): r.of[0] for r in jobs.repeats}
+    repeats = {(r.job.index, r.job.fidelity): r.of[0] for r in jobs.repeats}
     assert repeats == {(i, level): 3 * (i // 3) for i in range(6) if i not in first for level in ("kinematic", "mujoco-ideal")}
     assert len(jobs.keys) == 6 * 3  # the table keeps a row per point and level
 
@@ -70,8 +70,8 @@ def test_rebuilt_rows_are_the_rows_running_them_gives(tmp_path):
     assert len(result.rows) == 4 * 3
     journal = read_journal(tmp_path / "out")
     assert len(journal) == 2 * 2 + 4  # kinematic and mujoco-ideal at seed 0, mujoco-field at both
-    rows = {(r["index"], r["level"]): r for r in result.rows}
-    repeats = {(r.job.index, r.job.level): r for r in plan(campaign).repeats}
+    rows = {(r["index"], r["fidelity"]): r for r in result.rows}
+    repeats = {(r.job.index, r.job.fidelity): r for r in plan(campaign).repeats}
     assert set(repeats) == {(1, "kinematic"), (1, "mujoco-ideal"), (3, "kinematic"), (3, "mujoco-ideal")}
     for (index, level), row in rows.items():
         assert row["same_as"] == (index - 1 if (index, level) in repeats else None)
@@ -129,8 +129,8 @@ def test_an_old_journal_that_ran_the_repeats_keeps_its_rows(tmp_path):
     rows = sweep(campaign, old, workers=1, draw=False, on_row=seen.append).rows
     assert seen == [] and len(rows) == len(new) == 8
     assert all(r["same_as"] is None for r in rows)
-    assert [r["engine"] for r in rows if r["level"] == "kinematic"] == ["batch", "scalar", "batch", "scalar"]
-    fields = ("index", "params", "level", "outcome", "directions", "predicted", "goal_reached", "segments")
+    assert [r["engine"] for r in rows if r["fidelity"] == "kinematic"] == ["batch", "scalar", "batch", "scalar"]
+    fields = ("index", "params", "fidelity", "outcome", "directions", "predicted", "goal_reached", "segments")
     assert [{k: r[k] for k in fields} for r in rows] == [{k: json.loads(dumps(r))[k] for k in fields} for r in new]
     assert (old / "summary.json").read_text() == (tmp_path / "new" / "summary.json").read_text()
 

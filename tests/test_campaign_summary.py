@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from harness.campaign.maps import summarise, summary_text
+from harness.campaign.maps import summarize, summary_text
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import sweep
 from harness.paths import data_path
@@ -46,7 +46,7 @@ def fake_rows(campaign, levels, flips=()):
                 {
                     "index": index,
                     "params": params,
-                    "level": level,
+                    "fidelity": level,
                     "outcome": outcome,
                     "seed": seed,
                     "segments": segments,
@@ -71,7 +71,7 @@ def index_of(campaign, turn, speed, seed):
 
 def test_a_level_without_noise_counts_each_scenario_once_and_the_seeded_level_each_run(tmp_path):
     campaign = corner_campaign(tmp_path, seeds=[0, 1, 2])  # 7 x 2 = 14 scenarios, 42 points
-    summary = summarise(fake_rows(campaign, LEVELS), LEVELS)
+    summary = summarize(fake_rows(campaign, LEVELS), LEVELS)
     assert summary["runs"] == 3 * 42 and summary["scenarios"] == 14 and summary["seed_values"] == [0, 1, 2]
     for level in ("kinematic", "mujoco"):
         counting = summary["counting"][level]
@@ -96,7 +96,7 @@ def test_the_seeded_level_is_compared_with_kinematic_seed_by_seed(tmp_path):
         (index_of(campaign, 60.0, 0.5, 1), "mujoco-field"),  # one seed of one scenario
         *((index_of(campaign, 30.0, 0.2, s), "mujoco-field") for s in (0, 1, 2)),  # every seed of another
     }
-    versus = summarise(fake_rows(campaign, LEVELS, flips), LEVELS)["versus_kinematic"]
+    versus = summarize(fake_rows(campaign, LEVELS, flips), LEVELS)["versus_kinematic"]
     field = versus["mujoco-field"]
     assert (field["unit"], field["compared"], field["scenarios"], field["same_outcome"]) == ("run", 42, 14, 42 - 4)
     assert field["per_seed"] == {
@@ -113,7 +113,7 @@ def test_the_seeded_level_is_compared_with_kinematic_seed_by_seed(tmp_path):
         "same_outcome": 14,
         "confusion": {"goal -> goal": 6, "reversed -> reversed": 8},
     }
-    text = summary_text(summarise(fake_rows(campaign, LEVELS, flips), LEVELS))
+    text = summary_text(summarize(fake_rows(campaign, LEVELS, flips), LEVELS))
     assert "same outcome on 38 of 42 runs (90.5 %)" in text
     assert "seed 0: 13 of 14; seed 1: 12 of 14; seed 2: 13 of 14" in text
     assert "differs on some seed in 2 of 14 scenarios, on every seed in 1" in text
@@ -123,7 +123,7 @@ def test_the_seeded_level_is_compared_with_kinematic_seed_by_seed(tmp_path):
 def test_repeats_of_a_level_without_noise_that_differ_are_reported(tmp_path):
     campaign = corner_campaign(tmp_path, seeds=[0, 1])
     flips = {(index_of(campaign, 60.0, 0.2, 1), "mujoco")}  # its seed-1 repeat differs: a bug to show
-    summary = summarise(fake_rows(campaign, LEVELS, flips), LEVELS)
+    summary = summarize(fake_rows(campaign, LEVELS, flips), LEVELS)
     assert summary["counting"]["mujoco"]["repeats_differ"] == 1
     assert summary["counting"]["kinematic"]["repeats_differ"] == 0
     assert "WARNING: mujoco's runs differ between seed values on 1 scenario" in summary_text(summary)
@@ -131,7 +131,7 @@ def test_repeats_of_a_level_without_noise_that_differ_are_reported(tmp_path):
 
 def test_without_a_seed_axis_every_run_is_a_scenario(tmp_path):
     campaign = corner_campaign(tmp_path)
-    summary = summarise(fake_rows(campaign, LEVELS), LEVELS)
+    summary = summarize(fake_rows(campaign, LEVELS), LEVELS)
     assert summary["seed_values"] == [] and summary["scenarios"] == 14
     assert all(c["counted"] == 14 for c in summary["counting"].values())
     assert summary["versus_kinematic"]["mujoco-field"]["per_seed"] == {"7": {"compared": 14, "same_outcome": 14}}

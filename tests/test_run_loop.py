@@ -67,9 +67,9 @@ def test_a_controller_with_another_period_is_refused():
     from harness.plants import make_plant
 
     case = load_case(CASES / "paper_fig7_kobuki_obtuse.yaml")
-    plant = make_plant("mujoco-field", case)  # 50 Hz whatever the case says (0.01 s)
+    plant = make_plant(case, "mujoco-field")  # 50 Hz whatever the case says (0.01 s)
     with pytest.raises(ValueError, match="controller steps by 0.01 s but the plant by 0.02 s"):
-        runner.simulate(plant, make_controller("python", case), case.duration)
+        runner.simulate(plant, make_controller(case, "python"), case.duration)
 
 
 def test_final_pose_in_the_json():
@@ -88,8 +88,8 @@ def fmu_directory(tmp_path_factory) -> Path:
     return Path(os.environ.get(FMU_DIR_ENV) or tmp_path_factory.getbasetemp() / "fmu")
 
 
-@pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
-def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_dir):
+@pytest.mark.parametrize("controller", ["fmu2", "fmu3"])
+def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(controller, fmu_dir):
     """mujoco-field runs at 50 Hz whatever the case's period (0.01 s here): the FMU steps with it."""
 
     class Clocks(Observer):
@@ -103,7 +103,7 @@ def test_fmu_time_equals_plant_time_at_every_step_at_mujoco_field(backend, fmu_d
     case = load_case(CASES / "paper_fig8_kobuki_acute.yaml")
     assert case.controller.period == 0.01
     clocks = Clocks()
-    result = run_case(case, "mujoco-field", backend, observers=[clocks], fmu_directory=fmu_dir)
+    result = run_case(case, "mujoco-field", controller, observers=[clocks], fmu_directory=fmu_dir)
     fmu_t, plant_t = np.array(clocks.pairs).T
     assert len(fmu_t) == len(result.trajectory) > 100
     assert fmu_t[-1] == pytest.approx(result.trajectory.t[-1] + 0.02)
@@ -184,8 +184,8 @@ def test_run_trajectory_refuses_another_suffix(tmp_path, capsys):
     assert "expected a file ending in .csv or .parquet" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
-def test_fmu_time_is_counted_in_steps_not_accumulated(backend, fmu_dir):
+@pytest.mark.parametrize("controller", ["fmu2", "fmu3"])
+def test_fmu_time_is_counted_in_steps_not_accumulated(controller, fmu_dir):
     """After k steps of h from 0 the FMU says k * h exactly; adding h k times would drift."""
 
     class Clock(Observer):
@@ -197,7 +197,7 @@ def test_fmu_time_is_counted_in_steps_not_accumulated(backend, fmu_dir):
 
     case = load_case(CASES / "paper_fig56_simulation_obtuse.yaml")  # 8000 steps of 0.01 s
     clock = Clock()
-    run_case(case, "kinematic", backend, observers=[clock], fmu_directory=fmu_dir)
+    run_case(case, "kinematic", controller, observers=[clock], fmu_directory=fmu_dir)
     h = case.controller.period
     counted = [(k + 1) * h for k in range(len(clock.times))]
     assert clock.times == counted

@@ -53,7 +53,7 @@ def test_the_missed_zigzag_is_reported_missed_and_the_old_verdict_fails():
 
 def test_the_stop_is_sound_the_unstopped_run_never_enters_the_circle():
     case = missing_zigzag(directions=["forward", "missed"] + ["not_reached"] * 37)
-    plant, controller = make_plant("kinematic", case), make_controller("python", case)
+    plant, controller = make_plant(case, "kinematic"), make_controller(case, "python")
     traj = simulate(plant, controller, case.duration)  # no stop predicate: 60 s
     assert traj.stop_reason is None and traj.active.max() == 1 and traj.goal_step is None
     ex, ey = case.segments[1].end

@@ -30,7 +30,7 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
 
     case = shipped_case(case_name)
     plant = make_plant(case, "mujoco")
-    controller = make_controller("python", case)
+    controller = make_controller(case, "python")
     simulate(plant, controller, case.duration)  # warm-up, and the number of steps
     n_steps = plant.steps
     model = plant.model

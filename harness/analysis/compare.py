@@ -136,8 +136,8 @@ def compare_results(results: Sequence) -> list[LevelComparison]:
     return out
 
 
-def run_levels(case, levels: Sequence[str] | None = None, backend: str = "python") -> list:
+def run_levels(case, levels: Sequence[str] | None = None, controller: str = "python") -> list:
     """`case` run on each of `levels` (default: all four), as runner.RunResults."""
     from harness.sim.runner import run_case
 
-    return [run_case(case, level, backend) for level in (levels or FIDELITY_LEVELS)]
+    return [run_case(case, level, controller) for level in (levels or FIDELITY_LEVELS)]

@@ -40,9 +40,9 @@ class Controller(Protocol):
         """Release what the back-end holds (an FMU instance, a library)."""
 
 
-def make_controller(backend: str, case: Case, period: float | None = None, fmu_directory: Path | None = None) -> Controller:
-    """The controller of back-end `backend` for `case`, stepped every `period` s (default: the
+def make_controller(case: Case, controller: str, period: float | None = None, fmu_directory: Path | None = None) -> Controller:
+    """The controller of back-end `controller` for `case`, stepped every `period` s (default: the
     case's `controller.period`; the run loop passes its plant's, e.g. mujoco-field's 50 Hz).
     `fmu_directory`: where the FMU back-ends find (or build) their FMUs (default: `fmu_dir()`)."""
-    factory = resolve(_FACTORIES, backend, "controller back-end")
+    factory = resolve(_FACTORIES, controller, "controller back-end")
     return factory(case, case.controller.period if period is None else period, fmu_directory)

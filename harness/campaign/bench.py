@@ -59,7 +59,7 @@ def bench_batch() -> list[Figure]:
 
     def loops():
         for case in scalar_cases:
-            simulate(make_plant("kinematic", case), make_controller("python", case), case.duration, (), case_stop(case))
+            simulate(make_plant(case, "kinematic"), make_controller(case, "python"), case.duration, (), case_stop(case))
 
     loop_time = best_of(loops, repeats=2)
     c_time = best_of(lambda: [engine._simulate(chunk, reduce=False) for chunk in engine._chunks(cases)], repeats=2)

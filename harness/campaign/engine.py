@@ -49,7 +49,7 @@ META = "campaign.json"
 class Job:
     index: int
     params: Mapping[str, Any]
-    level: str
+    fidelity: str
     controller: str
     data: Mapping[str, Any] | None  # the case mapping (None: the scenario is invalid)
     error: str | None
@@ -57,7 +57,7 @@ class Job:
 
     @property
     def key(self) -> tuple[int, str, str]:
-        return self.index, self.level, self.controller
+        return self.index, self.fidelity, self.controller
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,7 @@ def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: 
     """Every job of the campaign: the runs, and the repeats of a level without noise at every
     seed value but the first (the first valid point of the same scenario up to the seed)."""
     levels = tuple(fidelity or campaign.fidelity)
-    backend = controller or campaign.controller
+    chosen = controller or campaign.controller
     runs, repeats = [], []
     first: dict[tuple, int] = {}  # scenario up to the seed -> its first valid point's index
     for index, params in enumerate(campaign.points()):
@@ -98,10 +98,10 @@ def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: 
         of = first.get(scenario_key(scenario.params)) if scenario.ok else None
         for level in levels:
             source = f"{campaign.source}[{index}]"
-            job = Job(index, scenario.params, level, backend, scenario.data if scenario.ok else None, scenario.error, source)
+            job = Job(index, scenario.params, level, chosen, scenario.data if scenario.ok else None, scenario.error, source)
             if of is not None and of != index and not is_stochastic(level):
                 names = {"scenario": scenario.case.name, "source": source}
-                repeats.append(Repeat(job, (of, level, backend), names))
+                repeats.append(Repeat(job, (of, level, chosen), names))
             else:
                 runs.append((job, scenario.case))
     return Plan(runs, repeats)
@@ -111,10 +111,10 @@ def run_job(job: Job) -> dict[str, Any]:
     """One job on the scalar engine (what a Dask worker runs): parse the case, run it, the row."""
     try:
         case = parse_case(dict(job.data), job.source)
-        result = run_case(case, job.level, job.controller)
+        result = run_case(case, job.fidelity, job.controller)
     except HarnessError as exc:  # a diverged simulation, an FMU that refused the scenario
-        return error_row(job.index, job.params, job.level, job.controller, str(exc))
-    return run_row(job.index, job.params, job.level, job.controller, "scalar", result.as_dict(), case.plant)
+        return error_row(job.index, job.params, job.fidelity, job.controller, str(exc))
+    return run_row(job.index, job.params, job.fidelity, job.controller, "scalar", result.as_dict(), case.plant)
 
 
 def read_journal(out: Path) -> dict[tuple[int, str, str], dict[str, Any]]:
@@ -130,6 +130,8 @@ def read_journal(out: Path) -> dict[tuple[int, str, str], dict[str, Any]]:
                 row = json.loads(line)
             except json.JSONDecodeError:
                 continue
+            if isinstance(row, dict) and "level" in row and "fidelity" not in row:
+                row["fidelity"] = row.pop("level")  # a journal written before rows named it `fidelity`
             rows[row_key(row)] = row
     return rows
 
@@ -240,19 +242,19 @@ def run_campaign(
         runnable = []
         for job, case in todo:
             if job.error is not None:
-                if not record(error_row(job.index, job.params, job.level, job.controller, job.error)):
+                if not record(error_row(job.index, job.params, job.fidelity, job.controller, job.error)):
                     return _rows(done, jobs)
             else:
                 runnable.append((job, case))
         executor = _DaskExecutor([job for job, _ in runnable], workers, scheduler)
-        runs = run_cases([Run(case, job.level, job.controller) for job, case in runnable], threads=threads, scalar=executor)
+        runs = run_cases([Run(case, job.fidelity, job.controller) for job, case in runnable], threads=threads, scalar=executor)
         try:
             for i, engine, outcome in runs:
                 job, case = runnable[i]
                 if isinstance(outcome, RunResult):
-                    row = run_row(job.index, job.params, job.level, job.controller, engine, outcome.as_dict(), case.plant)
+                    row = run_row(job.index, job.params, job.fidelity, job.controller, engine, outcome.as_dict(), case.plant)
                 elif isinstance(outcome, HarnessError):  # diverged, as the scalar engine's run would
-                    row = error_row(job.index, job.params, job.level, job.controller, str(outcome))
+                    row = error_row(job.index, job.params, job.fidelity, job.controller, str(outcome))
                 else:  # a Dask worker's row
                     row = outcome
                 if not record(row):

@@ -13,7 +13,7 @@ outcome, hatched where they disagree; a level without noise is drawn once (see `
 was activated), its predicted direction (at activation) against the observed one; and each
 level's outcomes against `kinematic`'s on the same scenarios. With a seed axis, a level without
 noise counts each scenario once (its runs at each seed value are one run repeated), the seeded
-level each run (one per seed), compared with kinematic seed by seed (see `summarise`).
+level each run (one per seed), compared with kinematic seed by seed (see `summarize`).
 """
 
 from __future__ import annotations
@@ -255,7 +255,7 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
     xname = names[0]
     yname = names[1] if len(names) > 1 else None
     grid = campaign.sample == "grid"
-    by_key = {(r["index"], r["level"]): r for r in rows}
+    by_key = {(r["index"], r["fidelity"]): r for r in rows}
     indices = sorted({r["index"] for r in rows})
     params = {r["index"]: r["params"] for r in rows}
     margins = scenario_margins(campaign, params)
@@ -435,7 +435,7 @@ def counted_runs(rows: Sequence[Mapping[str, Any]], level: str, seeded: bool) ->
     without noise ignores the seed axis: its runs of one scenario at each seed value are the same
     run, counted once (the first, by index); the second number counts the scenarios whose
     repeats differ all the same (outcome, directions or prediction), which would be a bug."""
-    runs = [r for r in rows if r["level"] == level]
+    runs = [r for r in rows if r["fidelity"] == level]
     if seeded:
         return runs, 0
     first: dict[tuple, Mapping[str, Any]] = {}
@@ -449,7 +449,7 @@ def counted_runs(rows: Sequence[Mapping[str, Any]], level: str, seeded: bool) ->
     return list(first.values()), len(differ)
 
 
-def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[str, Any]:
+def summarize(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[str, Any]:
     """Condition (32) against the simulation per level, and each level against kinematic.
 
     What is counted: a scenario is a point of the campaign up to the seed axis (`plant.seed`).
@@ -457,7 +457,7 @@ def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
     `counted_runs`); the seeded level counts its runs, one per seed. Against kinematic, a level
     without noise is compared scenario by scenario, the seeded one run by run: each seed's run
     against kinematic's run of the same scenario (as the map's disagreement panel)."""
-    seeded = {r["level"] for r in rows if r.get("seed") is not None}
+    seeded = {r["fidelity"] for r in rows if r.get("seed") is not None}
     scenarios = {_scenario_of(r) for r in rows}
     seed_values = sorted({r["params"][SEED_AXIS] for r in rows if SEED_AXIS in r["params"]})
     counting: dict[str, dict[str, Any]] = {}
@@ -468,7 +468,7 @@ def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
         counting[level] = {
             "seeded": level in seeded,
             "unit": "run" if level in seeded else "scenario",
-            "rows": sum(1 for r in rows if r["level"] == level),
+            "rows": sum(1 for r in rows if r["fidelity"] == level),
             "counted": len(runs),
             "scenarios": len({_scenario_of(r) for r in runs}),
             "seeds": sorted({_seed_of(r) for r in runs if _seed_of(r) is not None}) if level in seeded else [],
@@ -485,7 +485,7 @@ def summarise(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
                     counts[(s["predicted_direction"], s["direction"])] += 1
         condition[level] = {p: {o: counts[(p, o)] for o in OBSERVED} for p in PREDICTED}
     versus: dict[str, dict[str, Any]] = {}
-    ref = {r["index"]: r for r in rows if r["level"] == "kinematic"}
+    ref = {r["index"]: r for r in rows if r["fidelity"] == "kinematic"}
     for level in levels:
         if level == "kinematic" or not ref:
             continue

@@ -1,6 +1,6 @@
 """A campaign's rows: one per (scenario, level, controller) run, and the table they make.
 
-A row is a JSON object: the scenario's `index` and `params`, `level`, `controller`, `engine`,
+A row is a JSON object: the scenario's `index` and `params`, `fidelity`, `controller`, `engine`,
 `error` (a scenario the loader refused, or a run that diverged), the campaign's summary of the
 run (`outcome`, `first_failure_segment`, `first_failure_kind`, `directions`, `predicted`,
 `seed`, `min_margin`), `same_as` (below) and every field of `run --json` (`scenario`,
@@ -28,7 +28,7 @@ SEED_AXIS = "plant.seed"
 
 #: Columns of the table after the axes, in order.
 COLUMNS = (
-    "level",
+    "fidelity",
     "controller",
     "seed",
     "outcome",
@@ -77,7 +77,7 @@ def run_row(
     row = {
         "index": index,
         "params": dict(params),
-        "level": level,
+        "fidelity": level,
         "controller": controller,
         "engine": engine,
         "error": None,
@@ -106,7 +106,7 @@ def error_row(index: int, params: Mapping[str, Any], level: str, controller: str
     return {
         "index": index,
         "params": dict(params),
-        "level": level,
+        "fidelity": level,
         "controller": controller,
         "engine": None,
         "error": error,
@@ -132,13 +132,13 @@ def repeat_row(row: Mapping[str, Any], index: int, params: Mapping[str, Any], na
 
 
 def row_key(row: Mapping[str, Any]) -> tuple[int, str, str]:
-    return int(row["index"]), str(row["level"]), str(row["controller"])
+    return int(row["index"]), str(row["fidelity"]), str(row["controller"])
 
 
 def sort_rows(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """Rows in table order: scenario, then level from kinematic up, then controller."""
     order = {name: i for i, name in enumerate(FIDELITY_LEVELS)}
-    return sorted((dict(r) for r in rows), key=lambda r: (int(r["index"]), order.get(r["level"], 99), r["controller"]))
+    return sorted((dict(r) for r in rows), key=lambda r: (int(r["index"]), order.get(r["fidelity"], 99), r["controller"]))
 
 
 def flat(row: Mapping[str, Any], axes: Sequence[str]) -> dict[str, Any]:

@@ -14,7 +14,7 @@ from typing import Any
 
 from harness.atomic import write_text
 from harness.campaign.engine import run_campaign
-from harness.campaign.maps import draw_map, summarise, write_summary
+from harness.campaign.maps import draw_map, summarize, write_summary
 from harness.campaign.rows import to_csv, write_parquet
 from harness.campaign.spec import Campaign
 
@@ -39,7 +39,7 @@ def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = Non
     write_text(out / "table.csv", to_csv(rows, campaign.axis_names))
     if write_parquet(rows, campaign.axis_names, out / "table.parquet"):
         files.append(out / "table.parquet")
-    summary = summarise(rows, levels)
+    summary = summarize(rows, levels)
     text = write_summary(summary, out)
     files += [out / "summary.txt", out / "summary.json"]
     if draw:

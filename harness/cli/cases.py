@@ -100,7 +100,7 @@ def cmd_suite(args) -> int:
         def show(done: int, case, level: str) -> None:
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
-        result = run_suite(suite, backend=args.controller, on_job=show, jobs=jobs)
+        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs)
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")

@@ -83,11 +83,11 @@ def bench_fmu() -> list:
 
         return best_of(steps) / n * 1e6
 
-    us_py = per_step(make_controller("python", case))
+    us_py = per_step(make_controller(case, "python"))
     costs = {}
-    for backend in ("fmu2", "fmu3"):
-        ctl = make_controller(backend, case)
-        costs[backend] = per_step(ctl)
+    for controller in ("fmu2", "fmu3"):
+        ctl = make_controller(case, controller)
+        costs[controller] = per_step(ctl)
         ctl.close()
     # The floor: three bare ctypes calls, prepared ctypes arrays, no argtypes conversion, into
     # a trivial C function of the same arity (the FMU's fmi2GetString of no variable).
@@ -108,22 +108,22 @@ def bench_fmu() -> list:
     floor = best_of(three_calls) / n * 1e6
     ctl.close()
     figures.append(Figure("Python controller, one step", us_py, "us"))
-    for backend, us in costs.items():
-        figures.append(Figure(f"{backend.upper()} controller, one co-simulation step (set, doStep, 3 gets)", us, "us"))
+    for controller, us in costs.items():
+        figures.append(Figure(f"{controller.upper()} controller, one co-simulation step (set, doStep, 3 gets)", us, "us"))
     figures.append(Figure("floor: 3 bare ctypes calls into a trivial C function, prepared args", floor, "us"))
 
-    def run(backend):
-        ctl = make_controller(backend, case)
-        plant = make_plant("kinematic", case)
+    def run(controller):
+        ctl = make_controller(case, controller)
+        plant = make_plant(case, "kinematic")
         try:
             return timed_runs(lambda: simulate(plant, ctl, case.duration), min_seconds=0.5)[0]
         finally:
             ctl.close()
 
     t_py = run("python")
-    for backend in ("fmu2", "fmu3"):
-        ratio = run(backend) / t_py
-        figures.append(Figure(f"{backend} run / python run (kinematic, {case.name})", ratio, "x", "<= 3", ratio <= 3.0))
+    for controller in ("fmu2", "fmu3"):
+        ratio = run(controller) / t_py
+        figures.append(Figure(f"{controller} run / python run (kinematic, {case.name})", ratio, "x", "<= 3", ratio <= 3.0))
     worst = max(r.max_position_difference for r in back_to_back_all())
     figures.append(
         Figure(

@@ -84,7 +84,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
     fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
     draw_path(ax, case)
     for j, run in enumerate(runs):
-        label = f"{run.fidelity} / {run.backend}: {directions_label(run)}"
+        label = f"{run.fidelity} / {run.controller}: {directions_label(run)}"
         draw_trajectory(ax, run, label, COLORS[j % len(COLORS)])
     finish_path_axes(ax, case, title)
     return save(fig, target)

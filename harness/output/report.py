@@ -46,7 +46,7 @@ def criteria_table(result) -> Table:
     verdict = "PASS" if result.passed else "FAIL"
     seeds = [seed for seed, _ in result.population]
     over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
-    table = Table(title=f"{result.case.name} [{result.fidelity}{over}, controller {result.backend}]: {verdict}")
+    table = Table(title=f"{result.case.name} [{result.fidelity}{over}, controller {result.controller}]: {verdict}")
     columns = ("criterion", "expected", "actual", "margin") + (("seeds holding",) if seeds else ()) + ("result",)
     for col in columns:
         table.add_column(col)
@@ -201,7 +201,7 @@ def trajectory_columns(results: Sequence) -> dict[str, list]:
     for r, signals in per_run:
         n = len(r.trajectory)
         columns["fidelity"] += [r.fidelity] * n
-        columns["controller"] += [r.backend] * n
+        columns["controller"] += [r.controller] * n
         for name in names:
             values = signals.get(name)
             columns[name] += [None] * n if values is None else values.tolist()

@@ -215,7 +215,7 @@ def make_video(
     case,
     fidelity: str,
     target: str | Path,
-    backend: str = "python",
+    controller: str = "python",
     width: int = 1024,
     height: int = 576,
     speed: float | None = None,
@@ -227,7 +227,7 @@ def make_video(
     if fidelity not in MUJOCO_LEVELS:
         raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)}), got {fidelity!r}")
     recorder = FrameRecorder(case, speed)
-    run_case(case, fidelity, backend, observers=[recorder])
+    run_case(case, fidelity, controller, observers=[recorder])
     return recorder.write(case, target, width, height)
 
 

@@ -42,6 +42,6 @@ class Plant(Protocol):
         """Release what the plant holds."""
 
 
-def make_plant(fidelity: str, case: Case) -> Plant:
+def make_plant(case: Case, fidelity: str) -> Plant:
     """The plant of fidelity level `fidelity` for `case`."""
     return resolve(_FACTORIES, fidelity, "fidelity level")(case, fidelity)

@@ -40,7 +40,8 @@ Command = tuple[float, float, int, bool, float]
 class RunResult:
     case: Case
     fidelity: str
-    backend: str
+    #: The controller back-end that ran it (`python`, `fmu2`, `fmu3`; `batch` for the batch engine's Python core).
+    controller: str
     trajectory: Trajectory
     metrics: RunMetrics
     criteria: tuple[Criterion, ...]
@@ -64,7 +65,7 @@ class RunResult:
             "scenario": self.case.name,
             "source": self.case.source,
             "fidelity": self.fidelity,
-            "controller": self.backend,
+            "controller": self.controller,
             "passed": self.passed,
             "goal_reached": m.goal_reached,
             "time_to_goal": m.time_to_goal,
@@ -193,11 +194,11 @@ def simulate(
 def run_case(
     case: Case,
     fidelity: str = "kinematic",
-    backend: str = "python",
+    controller: str = "python",
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
 ) -> RunResult:
-    """Run `case` on fidelity level `fidelity` with controller back-end `backend`, and judge it.
+    """Run `case` on fidelity level `fidelity` with controller back-end `controller`, and judge it.
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
@@ -208,23 +209,23 @@ def run_case(
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
         runs = tuple(
-            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, backend, obs, fmu_directory))
+            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory))
             for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
         )
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
-        return RunResult(case, fidelity, backend, first.trajectory, first.metrics, tuple(criteria), runs)
-    plant = make_plant(fidelity, case)
+        return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs)
+    plant = make_plant(case, fidelity)
     try:
-        controller = make_controller(backend, case, plant.control_period, fmu_directory)
+        stepper = make_controller(case, controller, plant.control_period, fmu_directory)
         try:
-            traj = simulate(plant, controller, case.duration, observers, case_stop(case))
+            traj = simulate(plant, stepper, case.duration, observers, case_stop(case))
         finally:
-            controller.close()
+            stepper.close()
     finally:
         plant.close()
-    return judged(case, fidelity, backend, traj)
+    return judged(case, fidelity, controller, traj)
 
 
 def stop_message(k: int, period: float, reason: str) -> str:
@@ -238,7 +239,7 @@ def case_stop(case: Case) -> StopPredicate:
     return unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
 
 
-def judged(case: Case, fidelity: str, backend: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
+def judged(case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
     """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run;
     `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
     metrics = evaluate(case.segments, traj, case.controller.switch_radius, steps)
@@ -246,7 +247,7 @@ def judged(case: Case, fidelity: str, backend: str, traj: Trajectory, steps: Run
     criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
         criteria += requirement_criteria(case, expectation.stl, traj)
-    return RunResult(case, fidelity, backend, traj, metrics, tuple(criteria))
+    return RunResult(case, fidelity, controller, traj, metrics, tuple(criteria))
 
 
 def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:

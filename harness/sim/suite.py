@@ -87,14 +87,14 @@ def suite_jobs(suite: Suite, fidelity: str | None = None) -> list[tuple[Case, st
     return [(case, level) for case in suite.cases for level in levels_of(case, fidelity)]
 
 
-def run_job(case: Case, level: str, backend: str = "python", fmu_directory: Path | None = None) -> Row:
+def run_job(case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None) -> Row:
     """One run's row: the run's JSON form with `result` (pass / FAIL) and `failed` (what did not
     hold). A run that cannot be made (it diverged, an FMU limit) is bad input found by running,
     as for `run`: a BAD INPUT row naming the file."""
     from harness.sim.runner import run_case
 
     try:
-        result = run_case(case, level, backend, fmu_directory=fmu_directory)
+        result = run_case(case, level, controller, fmu_directory=fmu_directory)
     except HarnessError as exc:
         named = isinstance(exc, CaseError) or str(exc).startswith(f"{case.source}: ")
         message = str(exc) if named else f"{case.source}: {exc}"
@@ -102,7 +102,7 @@ def run_job(case: Case, level: str, backend: str = "python", fmu_directory: Path
             "scenario": case.name,
             "source": case.source,
             "fidelity": level,
-            "controller": backend,
+            "controller": controller,
             "result": BAD_INPUT,
             "failed": message,
         }
@@ -115,7 +115,7 @@ def run_job(case: Case, level: str, backend: str = "python", fmu_directory: Path
 def run_suite(
     suite: Suite,
     fidelity: str | None = None,
-    backend: str = "python",
+    controller: str = "python",
     on_job: Callable[[int, Case, str], None] | None = None,
     jobs: Sequence[tuple[Case, str]] | None = None,
 ) -> SuiteResult:
@@ -124,5 +124,5 @@ def run_suite(
     for done, (case, level) in enumerate(suite_jobs(suite, fidelity) if jobs is None else jobs):
         if on_job is not None:
             on_job(done, case, level)
-        result.rows.append(run_job(case, level, backend))
+        result.rows.append(run_job(case, level, controller))
     return result
