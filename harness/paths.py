@@ -7,7 +7,10 @@ are read from the repo's top level. One function decides, so nothing else knows 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+from harness import __version__
 
 _PACKAGE = Path(__file__).resolve().parent
 _PACKAGED = _PACKAGE / "_data"
@@ -31,9 +34,5 @@ def build_dir() -> Path:
     whose own folder may not be writable."""
     if not is_packaged():
         return _REPO / "build"
-    import os
-
     cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    from harness import __version__
-
     return Path(cache) / "tfl-harness" / __version__

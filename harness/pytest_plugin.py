@@ -23,7 +23,9 @@ import pytest
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
 from harness.errors import CaseError, HarnessError
+from harness.fmu.model import WP_MAX
 from harness.output.report import criteria_text
+from harness.sim.runner import run_case
 
 FMU_BACKENDS = ("fmu2", "fmu3")
 PAPER_PREFIX = "paper_"
@@ -145,14 +147,11 @@ class CaseItem(pytest.Item):
         self.add_marker(getattr(pytest.mark, fidelity.replace("-", "_")))
         if controller != "python":
             self.add_marker(pytest.mark.fmu)
-            from harness.fmu.model import WP_MAX
 
             if len(case.path) > WP_MAX:
                 self.add_marker(pytest.mark.skip(reason=f"{len(case.path)} waypoints: the controller FMU holds at most {WP_MAX}"))
 
     def runtest(self) -> None:
-        from harness.sim.runner import run_case
-
         result = run_case(self.case, self.fidelity, self.controller, fmu_directory=self.config.stash[_FMU_DIR])
         self.user_properties.extend(junit_properties(result))
         if not result.passed:

@@ -12,8 +12,11 @@ import time
 
 import harness.plants.kobuki_model as km
 from harness.analysis.bench import Figure, best_of, shipped_case
+from harness.backends import make_controller
 from harness.cases.levels import FIDELITY_LEVELS
+from harness.plants.mujoco import make_plant
 from harness.plants.mujoco_lib import import_mujoco
+from harness.sim.runner import run_case, simulate
 
 mujoco = import_mujoco()
 
@@ -24,10 +27,6 @@ REPEATS = 5
 
 def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
     """(ratio, harness s, bare s, physics steps): the best of `repeats` interleaved timings."""
-    from harness.backends import make_controller
-    from harness.plants.mujoco import make_plant
-    from harness.sim.runner import simulate
-
     case = shipped_case(case_name)
     plant = make_plant(case, "mujoco")
     controller = make_controller(case, "python")
@@ -60,8 +59,6 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
 
 def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:
     """Simulated seconds per wall-clock second of run_case (model build and metrics included)."""
-    from harness.sim.runner import run_case
-
     case = shipped_case(case_name)
     simulated = float(run_case(case, level).trajectory.t[-1])  # also the warm-up
     return simulated / best_of(lambda: run_case(case, level))

@@ -17,6 +17,7 @@ import numpy as np
 
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.core.metrics import Trajectory
+from harness.sim.runner import run_case
 
 REFERENCE_LEVEL = "kinematic"
 
@@ -138,6 +139,4 @@ def compare_results(results: Sequence) -> list[LevelComparison]:
 
 def run_levels(case, levels: Sequence[str] | None = None, controller: str = "python") -> list:
     """`case` run on each of `levels` (default: all four), as runner.RunResults."""
-    from harness.sim.runner import run_case
-
     return [run_case(case, level, controller) for level in (levels or FIDELITY_LEVELS)]

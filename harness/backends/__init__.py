@@ -6,14 +6,11 @@ and `close`, so a new back-end registers here by name and the core does not chan
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from pathlib import Path
+from typing import Protocol
 
+from harness.cases.loader import Case
 from harness.registry import resolve
-
-if TYPE_CHECKING:
-    from pathlib import Path
-
-    from harness.cases.loader import Case
 
 CONTROLLER_BACKENDS = ("python", "fmu2", "fmu3")
 

@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from harness.atomic import atomic_path, write_text
+
 # SEED_AXIS: when it is a further axis of a grid, its runs of one scenario share a cell (see `plan_map`)
 from harness.campaign.rows import SEED_AXIS, scenario_key
 from harness.campaign.spec import Campaign
@@ -74,7 +76,7 @@ def _value_text(name: str, value: Any) -> str:
 
 def outcome_colour(outcome: str):
     """A colour per outcome: green goal; reds reversed, blues missed, greys not reached, by segment."""
-    import matplotlib
+    import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     if outcome == "goal":
         return "#2ca02c"
@@ -202,7 +204,7 @@ def condition_boundary(xs: np.ndarray, ys: np.ndarray, margin: np.ndarray) -> li
     """The lines (arrays of x, y points) where condition (32) changes its prediction: the zero
     level of `margin` (deg, shape len(ys) x len(xs), nan where unknown) over the cell centres xs,
     ys, linearly interpolated, carried straight out to the cells' outer edges."""
-    import contourpy
+    import contourpy  # matplotlib's own contouring library: imported with it, only when a map is drawn
 
     ex, ey = _edges(xs), _edges(ys)
     cx = np.concatenate([[ex[0]], xs, [ex[-1]]])
@@ -243,12 +245,12 @@ def _seeds_text(seeds: Sequence[Any]) -> str:
 
 def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequence[str]):
     """The campaign's map (see the module's docstring) as a matplotlib figure."""
-    import matplotlib
+    import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch, Rectangle
+    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
+    from matplotlib.colors import ListedColormap  # heavy (0.3-0.5 s): imported only when a figure is drawn
+    from matplotlib.patches import Patch, Rectangle  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     plan = plan_map(campaign, levels)
     names = campaign.axis_names
@@ -404,9 +406,7 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
 
 def draw_map(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Sequence[str], path: Path) -> None:
     """Write the campaign's map (see the module's docstring) to `path`."""
-    import matplotlib.pyplot as plt
-
-    from harness.atomic import atomic_path
+    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     fig = map_figure(campaign, rows, levels)
     with atomic_path(path) as tmp:
@@ -604,7 +604,6 @@ def summary_text(summary: Mapping[str, Any]) -> str:
 
 def write_summary(summary: Mapping[str, Any], out: Path) -> str:
     text = summary_text(summary)
-    from harness.atomic import write_text
 
     write_text(out / "summary.txt", text)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")

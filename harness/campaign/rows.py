@@ -21,6 +21,7 @@ import json
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from harness.atomic import atomic_path
 from harness.cases.levels import DEFAULT_SEED, FIDELITY_LEVELS, is_stochastic
 
 #: The parameter whose values are noise seeds: only a stochastic level's run depends on it.
@@ -167,7 +168,7 @@ def to_csv(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> str:
 def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) -> bool:
     """Write the table as Parquet; False when pyarrow is not installed."""
     try:
-        import pyarrow as pa
+        import pyarrow as pa  # heavy (about 0.2 s): only a Parquet output needs it
         import pyarrow.parquet as pq
     except ImportError:
         return False
@@ -179,7 +180,6 @@ def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) 
             arrays[name] = pa.array(values)
         except (pa.ArrowInvalid, pa.ArrowTypeError):  # an axis of mixed types (numbers and null/strings)
             arrays[name] = pa.array([None if v is None else str(v) for v in values])
-    from harness.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         pq.write_table(pa.table(arrays), tmp)

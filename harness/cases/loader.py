@@ -39,6 +39,8 @@ from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
 from harness.paths import data_path
+from harness.requirements.stl import FormulaError, check_formula
+from harness.requirements.vacuity import formula_variables, robustness_range
 
 #: The corner strategy's keys under `controller:` (ControllerParams fields of the same names).
 CORNER_KEYS = ("corner", "rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
@@ -374,8 +376,6 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             )
         stl = raw.get("stl")
         if stl is not None:
-            from harness.requirements.stl import FormulaError, check_formula
-
             for key, formula in stl.items():
                 try:
                     check_formula(formula, float(data["controller"].get("period", 0.01)))
@@ -670,9 +670,6 @@ def check_stl(case: Case) -> None:
     every run of every level it is judged on, whatever the robot does within `signal_ranges`
     (harness.requirements.vacuity: a proof from the ranges, never a guess; a formula that can
     never hold is a claim, and stays)."""
-    from harness.requirements.stl import FormulaError
-    from harness.requirements.vacuity import formula_variables, robustness_range
-
     for where, key, formula, levels in _stl_places(case):
         lows = []
         for level in levels:

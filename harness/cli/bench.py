@@ -9,8 +9,11 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from rich.table import Table
+
 from harness.analysis.bench import collect_figures
 from harness.cli.common import EXIT_FAILED, EXIT_OK, JSON_OUT
+from harness.output.report import console, write_json
 
 BENCHMARKS = (
     "harness.analysis.bench:bench_kinematic",
@@ -24,10 +27,6 @@ BENCHMARKS = (
 
 
 def cmd_bench(args) -> int:
-    from rich.table import Table
-
-    from harness.output.report import console, write_json
-
     out = console(stderr=args.json == "-")
     figures = collect_figures(BENCHMARKS, on_skip=lambda target, exc: out.print(f"skipped {target}: {exc}"))
     table = Table(title="tfl-harness bench")

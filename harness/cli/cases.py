@@ -5,11 +5,27 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from rich.progress import Progress
+
+from harness.analysis.compare import compare_results, run_levels
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path
 from harness.errors import one_line
+from harness.output.plots import plot_overlay, plot_runs
+from harness.output.report import (
+    comparison_table,
+    console,
+    criteria_table,
+    seeds_table,
+    segments_table,
+    summary_table,
+    write_json,
+    write_trajectory,
+)
+from harness.sim.runner import run_case
+from harness.sim.suite import levels_of, load_suite, run_suite, suite_jobs
 
 
 def _warn_gains(case, out) -> None:
@@ -19,21 +35,16 @@ def _warn_gains(case, out) -> None:
 
 
 def cmd_run(args) -> int:
-    from harness.output.plots import plot_runs
-    from harness.output.report import console, criteria_table, seeds_table, segments_table, write_json, write_trajectory
-    from harness.sim.runner import run_case
-    from harness.sim.suite import levels_of
-
     case = load_case(args.file)
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
-        from harness.output.video import check_target
+        from harness.output.video import check_target  # imports MuJoCo (and fails without OpenGL): only --video needs it
 
         check_target(args.video, args.fidelity, case.fidelity)
     out = console(stderr=args.json == "-")
     _warn_gains(case, out)
     recorder = shown = None
     if args.video:  # the frames are kept during the run the table reports: one simulation
-        from harness.output.video import FrameRecorder, video_level
+        from harness.output.video import FrameRecorder, video_level  # see check_target above
 
         recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
     results = [
@@ -61,10 +72,6 @@ def cmd_run(args) -> int:
 
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
-    from harness.analysis.compare import compare_results, run_levels
-    from harness.output.plots import plot_overlay
-    from harness.output.report import comparison_table, console, write_json
-
     case = load_case(args.file)
     out = console(stderr=args.json == "-")
     results = run_levels(case, FIDELITY_LEVELS, args.controller)
@@ -84,11 +91,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_suite(args) -> int:
-    from rich.progress import Progress
-
-    from harness.output.report import console, summary_table, write_json
-    from harness.sim.suite import load_suite, run_suite, suite_jobs
-
     suite = load_suite(Path(args.dir) if args.dir else SHIPPED_CASES)
     out = console(stderr=args.json == "-")
     for c in suite.cases:

@@ -8,17 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rich.progress import Progress
+
 from harness.cli.common import JSON_OUT, whole_number
+from harness.falsify.problem import load_problem
+from harness.falsify.report import report_dict, results_table, summary_line, write_outputs
+from harness.falsify.search import OPTIMIZERS, check_space, falsify
+from harness.output.report import console, write_json
 
 
 def cmd_falsify(args) -> int:
-    from rich.progress import Progress
-
-    from harness.falsify.problem import load_problem
-    from harness.falsify.report import report_dict, results_table, summary_line, write_outputs
-    from harness.falsify.search import check_space, falsify
-    from harness.output.report import console, write_json
-
     problem = load_problem(args.file)
     check_space(problem)
     seed0 = problem.seed if args.seed is None else args.seed
@@ -40,8 +39,6 @@ def cmd_falsify(args) -> int:
 
 
 def register(sub) -> None:
-    from harness.falsify.search import OPTIMIZERS
-
     p = sub.add_parser("falsify", help="search a scenario space for a run that violates a requirement (STL robustness)")
     p.add_argument("file", help="a falsification YAML file")
     p.add_argument("--budget", type=whole_number(1), help="simulations at most per search (default: the file's)")

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rich.table import Table
+
+from harness.cases.loader import load_case
 from harness.cli.common import positive_float
 from harness.errors import HarnessError
+from harness.fmu.build import build_all, fmu_dir
+from harness.fmu_tools.check import back_to_back_all
+from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
+from harness.output.report import console
 
 
 def cmd_fmu_build(args) -> int:
-    from harness.fmu.build import build_all, fmu_dir
-
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
     out = Path(args.out) if args.out else fmu_dir()
@@ -22,10 +27,6 @@ def cmd_fmu_build(args) -> int:
 
 
 def cmd_fmu_ssp(args) -> int:
-    from harness.cases.loader import load_case
-    from harness.fmu.build import fmu_dir
-    from harness.fmu_tools.ssp import build_ssp, simulate_case_ssp, ssp_outcome
-
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
     if out.is_dir():
@@ -41,10 +42,6 @@ def cmd_fmu_ssp(args) -> int:
 
 
 def cmd_fmu_crosscheck(args) -> int:
-    from harness.cases.loader import load_case
-    from harness.fmu.build import fmu_dir
-    from harness.fmu_tools.ssp import export_cross_check
-
     case = load_case(args.file)
     out = Path(args.out) if args.out else fmu_dir() / "cross-check" / case.name
     if out.exists() and not out.is_dir():
@@ -55,11 +52,6 @@ def cmd_fmu_crosscheck(args) -> int:
 
 
 def cmd_fmu_b2b(args) -> int:
-    from rich.table import Table
-
-    from harness.fmu_tools.check import back_to_back_all
-    from harness.output.report import console
-
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     out = console()
     table = Table(title=f"back-to-back: FMU against the Python controller, kinematic level, tolerance {args.tolerance:g} m")

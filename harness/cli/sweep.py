@@ -4,9 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
 from harness.backends import CONTROLLER_BACKENDS
+from harness.campaign.spec import load_campaign
+from harness.campaign.sweep import sweep
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cli.common import JSON_OUT, whole_number
+from harness.errors import CaseError
+from harness.output.report import console, write_json
 
 
 def register(sub) -> None:
@@ -32,13 +38,6 @@ def register(sub) -> None:
 
 
 def cmd_sweep(args) -> int:
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    from harness.campaign.spec import load_campaign
-    from harness.campaign.sweep import sweep
-    from harness.errors import CaseError
-    from harness.output.report import console, write_json
-
     campaign = load_campaign(args.file)
     out = Path(args.out) if args.out else Path(f"sweep-{campaign.name}")
     if out.exists() and not out.is_dir():

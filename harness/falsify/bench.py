@@ -7,6 +7,9 @@ import time
 
 from harness.analysis.bench import Figure
 from harness.cases.loader import SHIPPED_CASES, Expectation
+from harness.falsify.problem import parse_problem
+from harness.falsify.search import falsify
+from harness.sim.runner import run_case
 
 #: The box of the shipped holding space (falsification/corner_holds_below_60.yaml) with an STL
 #: goal requirement (so the rtamt monitor is in the loop), inline so that the bench runs from an
@@ -28,10 +31,6 @@ PROBLEM = {
 def bench_falsify() -> list[Figure]:
     """Simulations per second of `falsify` (scenario, run, rtamt, search), and the share of a
     simulation's time that the STL monitor takes (the same scenarios run with no requirement)."""
-    from harness.falsify.problem import parse_problem
-    from harness.falsify.search import falsify
-    from harness.sim.runner import run_case
-
     problem = parse_problem(PROBLEM, "<bench>", SHIPPED_CASES)
     falsify(problem, 0, 2)  # imports, rtamt's parse
     t0 = time.perf_counter()

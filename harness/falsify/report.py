@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from rich.table import Table
 
 from harness.atomic import atomic_path
 from harness.cases.loader import load_case
@@ -60,10 +61,10 @@ def case_text(outcome: Outcome, out_dir: Path) -> str:
 
 def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
     """Robustness per simulation (dots) and the least so far (line), one colour per seed."""
-    import matplotlib
+    import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     palette = plt.get_cmap("tab10" if len(outcomes) <= 10 else "tab20")
@@ -178,8 +179,6 @@ def report_dict(outcomes: Sequence[Outcome], records: list[dict[str, Any]], out_
 
 
 def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
-    from rich.table import Table
-
     p = outcomes[0].problem
     table = Table(title=f"falsify {p.name}: {p.requirement.key} by {OPTIMIZER_NAMES[outcomes[0].optimizer]} on {p.fidelity}")
     for col in ("seed", "result", "simulations", "min robustness", "scenario", "case written"):

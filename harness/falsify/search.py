@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.cases.loader import check_bounds, check_stl
 from harness.cases.space import Scenario, make_scenario
 from harness.errors import CaseError, HarnessError
 from harness.falsify.problem import Problem
@@ -86,8 +87,6 @@ class Outcome:
 def vacuity(case) -> str | None:
     """The loader's reason (`field: message`) why the requirement of `case` cannot fail, or None:
     its checks of bounds and STL formulas that can never fail, as `load_case` runs them."""
-    from harness.cases.loader import check_bounds, check_stl
-
     try:
         check_bounds(case)
         check_stl(case)
@@ -151,7 +150,7 @@ def _random_points(problem: Problem, rng: np.random.Generator) -> Iterator[np.nd
 def _cma_points(problem: Problem, rng: np.random.Generator, outcome: Outcome, robustness: list) -> Iterator[np.ndarray]:
     """Points CMA-ES asks for; it is told each population's robustness (from `robustness`,
     filled by the caller) before it asks again, and restarted when it stops."""
-    import cma
+    import cma  # imported only by a CMA-ES search (the random one needs none of it)
 
     d = len(problem.space)
     if d == 1:

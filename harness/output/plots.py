@@ -9,13 +9,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
+from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
+from harness.atomic import atomic_path
 from harness.output.report import run_lengths  # noqa: E402
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -68,7 +70,6 @@ def finish_path_axes(ax, case, title: str | None = None) -> None:
 
 def save(fig, target: str | Path) -> Path:
     fig.tight_layout()
-    from harness.atomic import atomic_path
 
     target = Path(target)
     try:
@@ -92,9 +93,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
 
 def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
-    import matplotlib.pyplot as plt
-
-    from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
+    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
     draw_path(ax, case)

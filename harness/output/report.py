@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import errno
 import json
 import sys
@@ -11,6 +12,9 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+
+from harness.analysis.compare import REFERENCE_LEVEL
+from harness.atomic import atomic_path, write_text
 
 
 class _Console(Console):
@@ -181,8 +185,6 @@ def write_json(data: Any, target: str) -> None:
     if target == "-":
         sys.stdout.write(text)
     else:
-        from harness.atomic import write_text
-
         write_text(target, text)
 
 
@@ -211,19 +213,15 @@ def trajectory_columns(results: Sequence) -> dict[str, list]:
 def write_trajectory(results: Sequence, target: str | Path) -> Path:
     """Write every control step of `results` to `target`: CSV (floats in full precision, an
     empty cell where a run has no such signal) or Parquet (by its suffix)."""
-    from harness.atomic import atomic_path
-
     target = Path(target)
     columns = trajectory_columns(results)
     with atomic_path(target) as tmp:  # a reader never sees half a file
         if target.suffix.lower() == ".parquet":
-            import pyarrow as pa
+            import pyarrow as pa  # heavy (about 0.2 s): only a Parquet output needs it
             import pyarrow.parquet as pq
 
             pq.write_table(pa.table(columns), tmp)
         else:
-            import csv
-
             with open(tmp, "w", newline="", encoding="utf-8") as f:
                 writer = csv.writer(f)
                 writer.writerow(columns)
@@ -234,8 +232,6 @@ def write_trajectory(results: Sequence, target: str | Path) -> Path:
 
 def comparison_table(case, rows: Sequence):
     """A rich Table: one row per level (analysis.compare.LevelComparison)."""
-    from harness.analysis.compare import REFERENCE_LEVEL
-
     table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
     for col in (
         "fidelity",

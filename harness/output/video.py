@@ -22,10 +22,15 @@ if "mujoco" not in sys.modules and not os.environ.get("DISPLAY") and not os.envi
 
 import numpy as np  # noqa: E402
 
+import harness.plants.kobuki_model as km
+from harness.atomic import atomic_path
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.errors import HarnessError  # noqa: E402
 from harness.plants.mujoco_lib import import_mujoco  # noqa: E402
-from harness.sim.runner import Observer  # noqa: E402
+from harness.sim.runner import (
+    Observer,  # noqa: E402
+    run_case,
+)
 
 mujoco = import_mujoco()
 
@@ -147,7 +152,6 @@ def render_frames(
     reason = gl_unavailable_reason()
     if reason:
         raise RenderingUnavailable(reason)
-    import harness.plants.kobuki_model as km
 
     data = mujoco.MjData(model)
     base = model.body(km.BASE_BODY).id
@@ -178,9 +182,7 @@ def render_frames(
 
 
 def write_video(frames: Sequence[np.ndarray], target: str | Path, fps: float) -> Path:
-    import imageio.v2 as imageio
-
-    from harness.atomic import atomic_path
+    import imageio.v2 as imageio  # with its ffmpeg: only a video written needs it
 
     target = Path(target)
     with atomic_path(target) as tmp:  # an interrupted encoder leaves nothing, not an MP4 without its index
@@ -222,8 +224,6 @@ def make_video(
 ) -> Path:
     """Run `case` on MuJoCo level `fidelity` and write its video to `target` (.mp4 or .gif).
     (`run --video` does not call this: it adds a FrameRecorder to the run it makes anyway.)"""
-    from harness.sim.runner import run_case
-
     if fidelity not in MUJOCO_LEVELS:
         raise HarnessError(f"a video needs a MuJoCo level ({', '.join(MUJOCO_LEVELS)}), got {fidelity!r}")
     recorder = FrameRecorder(case, speed)

@@ -19,19 +19,17 @@ import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 import harness.plants.kobuki_model as km
 from harness.cases.levels import DEFAULT_LATENCY, DEFAULT_SEED, FIELD_PERIOD, MUJOCO_LEVELS, steps_in
+from harness.cases.loader import Case
 from harness.errors import CaseError, HarnessError, SimulationDiverged
 from harness.plants.mujoco_lib import MUJOCO_WARNINGS, import_mujoco
 
 mujoco = import_mujoco()
-
-if TYPE_CHECKING:
-    from harness.cases.loader import Case
 
 LEVELS = MUJOCO_LEVELS
 

@@ -11,13 +11,11 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from harness.cases.loader import case_files, load_case
+from harness.cases.loader import Case, case_files, check_unique_names, load_case
 from harness.errors import CaseError, HarnessError
-
-if TYPE_CHECKING:
-    from harness.cases.loader import Case
+from harness.sim.runner import run_case
 
 Row = dict[str, Any]
 
@@ -58,8 +56,6 @@ BAD_INPUT = "BAD INPUT"
 def load_suite(directory: str | Path) -> Suite:
     """The case files of `directory`; CaseError when it holds none. A file that does not load,
     or a case whose name an earlier file already has, is a BAD INPUT row and does not run."""
-    from harness.cases.loader import check_unique_names
-
     directory = Path(directory)
     files = case_files(directory)
     if not files:
@@ -91,8 +87,6 @@ def run_job(case: Case, level: str, controller: str = "python", fmu_directory: P
     """One run's row: the run's JSON form with `result` (pass / FAIL) and `failed` (what did not
     hold). A run that cannot be made (it diverged, an FMU limit) is bad input found by running,
     as for `run`: a BAD INPUT row naming the file."""
-    from harness.sim.runner import run_case
-
     try:
         result = run_case(case, level, controller, fmu_directory=fmu_directory)
     except HarnessError as exc:
