@@ -9,16 +9,23 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 import numpy as np
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
 
 from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
 from harness.atomic import atomic_path
-from harness.output.report import run_lengths  # noqa: E402
+from harness.output.report import run_lengths
+
+
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg back-end. Imported here, on the first figure:
+    matplotlib costs 0.3-0.5 s to import, which no command that draws nothing should pay."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
@@ -32,7 +39,7 @@ def draw_path(ax, case) -> None:
     r = case.controller.switch_radius
     # Waypoint k is path[k] (p0 the start), as in the reports ("waypoint 2 unreachable") and geometry.py.
     for i, (x, y) in enumerate(case.path):
-        ax.add_patch(Circle((x, y), r, fill=False, ec="tab:gray", lw=0.8, ls=":", zorder=2))
+        ax.add_patch(pyplot().Circle((x, y), r, fill=False, ec="tab:gray", lw=0.8, ls=":", zorder=2))
         ax.annotate(f"p{i}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8, color="0.3")
 
 
@@ -70,19 +77,18 @@ def finish_path_axes(ax, case, title: str | None = None) -> None:
 
 def save(fig, target: str | Path) -> Path:
     fig.tight_layout()
-
     target = Path(target)
     try:
         with atomic_path(target) as tmp:
             fig.savefig(tmp)
     finally:
-        plt.close(fig)
+        pyplot().close(fig)
     return target
 
 
 def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
     """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into `target`."""
-    fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
+    fig, ax = pyplot().subplots(figsize=(7, 6), dpi=120)
     draw_path(ax, case)
     for j, run in enumerate(runs):
         label = f"{run.fidelity} / {run.controller}: {directions_label(run)}"
@@ -93,7 +99,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
 
 def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     """The path and every level's trajectory in one figure (PNG), plus distance to kinematic over time."""
-    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
+    plt = pyplot()
 
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
     draw_path(ax, case)
