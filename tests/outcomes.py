@@ -2,7 +2,11 @@
 them: a snapshot to hold a change of the harness's internals against.
 
     python tests/outcomes.py snapshot OUT.json [--quick]   # --quick: the kinematic level only
-    python tests/outcomes.py compare OLD.json NEW.json
+    python tests/outcomes.py compare OLD.json[.gz] NEW.json
+
+`tests/data/outcomes_before.json.gz` is the snapshot of the tree before the layers were
+redrawn (every level, campaign and falsification); `tests/test_outcomes.py` holds a part of it
+against the tree as it is, `TFL_OUTCOMES_FULL=1` all of it.
 
 Outcomes (verdicts, directions, goal, a campaign row's outcome, a search's result) must be
 equal; the numbers beside them (deviations, margins, robustness) equal to 1e-9 relative.
@@ -12,6 +16,7 @@ package is laid out inside.
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
 import subprocess
@@ -56,7 +61,9 @@ def _row_outcome(row: dict) -> dict:
     return {k: row.get(k) for k in keep if k in row}
 
 
-def snapshot(quick: bool) -> dict:
+def snapshot(quick: bool, campaigns: tuple[str, ...] | None = None, falsifications: tuple[str, ...] | None = None) -> dict:
+    """The outcomes: `quick`, the kinematic level only (cases, and campaigns of QUICK_CAMPAIGNS);
+    `campaigns`, `falsifications`: only those (file stems), where given."""
     out: dict = {"cases": {}, "campaigns": {}, "falsifications": {}}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -64,13 +71,15 @@ def snapshot(quick: bool) -> dict:
         for run in _cli(*suite, out=tmp / "suite.json"):
             out["cases"][f"{run['scenario']}[{run['fidelity']},{run['controller']}]"] = _run_outcome(run)
         for path in sorted((ROOT / "campaigns").glob("*.yaml")):
-            if quick and path.stem not in QUICK_CAMPAIGNS:
+            if (quick and path.stem not in QUICK_CAMPAIGNS) or (campaigns is not None and path.stem not in campaigns):
                 continue
             rows = _cli("sweep", str(path), "--out", str(tmp / path.stem), out=tmp / f"{path.stem}.json")
             out["campaigns"][path.stem] = {
                 f"{r['index']}[{r.get('fidelity', r.get('level'))},{r['controller']}]": _row_outcome(r) for r in rows
             }
         for path in sorted((ROOT / "falsification").glob("*.yaml")):
+            if falsifications is not None and path.stem not in falsifications:
+                continue
             res = _cli(
                 "falsify", str(path), "--budget", str(FALSIFY_BUDGET), "--seed", "0", "--out", str(tmp / "f"), out=tmp / "f.json"
             )
@@ -81,6 +90,12 @@ def snapshot(quick: bool) -> dict:
                 "history": [h["robustness"] for h in res["history"]],
             }
     return out
+
+
+def load(path: Path) -> dict:
+    """A snapshot file, gzipped (`.gz`) or not."""
+    raw = gzip.decompress(path.read_bytes()) if path.suffix == ".gz" else path.read_bytes()
+    return json.loads(raw)
 
 
 def differences(old, new, where: str = "") -> list[str]:
@@ -105,9 +120,19 @@ def differences(old, new, where: str = "") -> list[str]:
     return [] if old == new else [f"{where}: {old!r}, now {new!r}"]
 
 
-def restrict(snap: dict, like: dict) -> dict:
-    """The parts of `snap` that `like` has (a full snapshot compared with a quick one)."""
-    return {part: {k: v for k, v in snap[part].items() if k in like[part]} for part in like}
+def select(
+    snap: dict, quick: bool, campaigns: tuple[str, ...] | None = None, falsifications: tuple[str, ...] | None = None
+) -> dict:
+    """The part of a full snapshot that `snapshot(quick, campaigns, falsifications)` makes."""
+    return {
+        "cases": {k: v for k, v in snap["cases"].items() if not quick or "[kinematic," in k},
+        "campaigns": {
+            k: v
+            for k, v in snap["campaigns"].items()
+            if (not quick or k in QUICK_CAMPAIGNS) and (campaigns is None or k in campaigns)
+        },
+        "falsifications": {k: v for k, v in snap["falsifications"].items() if falsifications is None or k in falsifications},
+    }
 
 
 def main(argv: list[str]) -> int:
@@ -115,8 +140,9 @@ def main(argv: list[str]) -> int:
         Path(argv[1]).write_text(json.dumps(snapshot("--quick" in argv), indent=1, sort_keys=True) + "\n")
         return 0
     if argv[:1] == ["compare"]:
-        old, new = (json.loads(Path(p).read_text()) for p in argv[1:3])
-        found = differences(restrict(old, new), new)
+        old, new = (load(Path(p)) for p in argv[1:3])
+        quick = all("[kinematic," in k for k in new["cases"])
+        found = differences(select(old, quick, tuple(new["campaigns"]), tuple(new["falsifications"])), new)
         print("\n".join(found) or "the same outcomes")
         return 1 if found else 0
     print(__doc__)
