@@ -21,14 +21,12 @@ BEFORE = HERE / "data" / "outcomes_before.json.gz"
 
 def test_the_outcomes_are_those_before_the_redesign():
     if os.environ.get("TFL_OUTCOMES_FULL"):
-        now = outcomes.snapshot(quick=False)
+        part = {"quick": False}
     else:
-        now = outcomes.snapshot(
-            quick=True, campaigns=("corner_map",), falsifications=("corner_heads_forward", "corner_missed_below_90")
-        )
-    before = outcomes.load(BEFORE)
-    assert sum(len(part) for part in now.values()) > 0
-    assert outcomes.differences(outcomes.restrict(before, now), now) == []
+        part = {"quick": True, "campaigns": ("corner_map",), "falsifications": ("corner_heads_forward", "corner_missed_below_90")}
+    expected = outcomes.select(outcomes.load(BEFORE), **part)
+    assert len(expected["cases"]) >= 40 and all(expected.values())
+    assert outcomes.differences(expected, outcomes.snapshot(**part)) == []
 
 
 def test_the_comparison_sees_a_changed_outcome_and_a_moved_number():
