@@ -34,7 +34,7 @@ void model_defaults(ModelData *m) {
 }
 
 static Status unknown(ModelInstance *comp, const char *type, unsigned vr) {
-    logError(comp, "no %s variable has value reference %u", type, vr);
+    log_error(comp, "no %s variable has value reference %u", type, vr);
     return Error;
 }
 
@@ -52,20 +52,20 @@ static Status prepare(ModelInstance *comp, TflPath *path) {
                      : code == TFL_BAD_ROTATE_ABOVE ? m->params.rotate_above_deg
                      : code == TFL_BAD_ROTATE_SPEED ? m->params.rotate_speed
                      : code == TFL_BAD_ROTATE_ACCEL ? m->params.rotate_accel : m->params.rotate_until_deg;
-        logError(comp, "invalid parameter: %s, got %g", tfl_error_string(code), value);
+        log_error(comp, "invalid parameter: %s, got %g", tfl_error_string(code), value);
         return Error;
     }
     if (m->n_waypoints < 2 || m->n_waypoints > WP_MAX) {
-        logError(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, m->n_waypoints);
+        log_error(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, m->n_waypoints);
         return Error;
     }
     code = tfl_path_build(path, m->wp_x, m->wp_y, m->n_waypoints, &bad);
     if (code != TFL_OK) {
         if (bad >= 0)
-            logError(comp, "invalid path: %s at waypoint %d (wp_x[%d] = %g, wp_y[%d] = %g)",
+            log_error(comp, "invalid path: %s at waypoint %d (wp_x[%d] = %g, wp_y[%d] = %g)",
                      tfl_error_string(code), bad + 1, bad + 1, m->wp_x[bad], bad + 1, m->wp_y[bad]);
         else
-            logError(comp, "invalid path: %s", tfl_error_string(code));
+            log_error(comp, "invalid path: %s", tfl_error_string(code));
         return Error;
     }
     return OK;
@@ -84,7 +84,7 @@ static Status control(ModelInstance *comp, const TflPath *path, TflSupervisor *s
     TflOutput out;
     tfl_control_step(path, &m->params, &next, m->x, m->y, m->theta, h, &out);
     if (!finite_output(&out)) {
-        logError(comp, "the command for the pose (%g, %g, %g) is not finite (v = %g, omega = %g, "
+        log_error(comp, "the command for the pose (%g, %g, %g) is not finite (v = %g, omega = %g, "
                  "cross_track_error = %g): expected inputs of a sensible size", m->x, m->y, m->theta,
                  out.v, out.omega, out.xi1);
         return Error;
@@ -120,7 +120,7 @@ Status model_exit_initialization(ModelInstance *comp) {
     first = m->supervisor;
     status = control(comp, &m->path, &first, INITIAL_STEP);
     if (status == OK)
-        logEvent(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g, "
+        log_event(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g, "
                  "corner = %d (rotate_above_deg = %g, rotate_speed = %g, rotate_accel = %g, rotate_until_deg = %g)",
                  m->n_waypoints, m->params.k1, m->params.k2, m->params.speed, m->params.switch_radius,
                  m->params.omega_max, m->params.corner, m->params.rotate_above_deg, m->params.rotate_speed,
@@ -135,15 +135,15 @@ Status model_do_step(ModelInstance *comp, double h) {
 }
 
 static int waypoint_element(ModelInstance *comp, unsigned vr, unsigned base) {
-    if (comp->fmiVersion == 2 && vr >= base && vr < base + WP_MAX) return (int)(vr - base);
+    if (comp->fmi_version == 2 && vr >= base && vr < base + WP_MAX) return (int)(vr - base);
     return -1;
 }
 
-Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t nValues, size_t *index) {
+Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
     int k;
-    if (*index >= nValues) {
-        logError(comp, "value reference %u: expected room for a value but the array is full (%zu values)", vr, nValues);
+    if (*index >= n_values) {
+        log_error(comp, "value reference %u: expected room for a value but the array is full (%zu values)", vr, n_values);
         return Error;
     }
     switch (vr) {
@@ -170,11 +170,11 @@ Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size
     case vr_rotate_until_deg: values[(*index)++] = m->params.rotate_until_deg; return OK;
     default: break;
     }
-    if (comp->fmiVersion == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
+    if (comp->fmi_version == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
         const double *src = vr == vr_wp_x ? m->wp_x : m->wp_y;
-        if (nValues - *index < WP_MAX) {
-            logError(comp, "%s: expected room for %d values but got %zu", vr == vr_wp_x ? "wp_x" : "wp_y",
-                     WP_MAX, nValues - *index);
+        if (n_values - *index < WP_MAX) {
+            log_error(comp, "%s: expected room for %d values but got %zu", vr == vr_wp_x ? "wp_x" : "wp_y",
+                     WP_MAX, n_values - *index);
             return Error;
         }
         for (k = 0; k < WP_MAX; k++) values[(*index)++] = src[k];
@@ -197,19 +197,19 @@ static Status set_input(ModelInstance *comp, const char *name, double *target, d
     return OK;
 }
 
-Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t nValues, size_t *index) {
+Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
     int k;
     double value;
-    if (*index >= nValues) {
-        logError(comp, "value reference %u: expected a value but the array is exhausted (%zu values)", vr, nValues);
+    if (*index >= n_values) {
+        log_error(comp, "value reference %u: expected a value but the array is exhausted (%zu values)", vr, n_values);
         return Error;
     }
-    if (comp->fmiVersion == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
+    if (comp->fmi_version == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
         const char *name = vr == vr_wp_x ? "wp_x" : "wp_y";
         double *dst = vr == vr_wp_x ? m->wp_x : m->wp_y;
-        if (nValues - *index < WP_MAX) {
-            logError(comp, "%s: expected %d values but got %zu", name, WP_MAX, nValues - *index);
+        if (n_values - *index < WP_MAX) {
+            log_error(comp, "%s: expected %d values but got %zu", name, WP_MAX, n_values - *index);
             return Error;
         }
         if (!settable_parameter(comp, name)) return Error;
@@ -233,7 +233,7 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
     case vr_rotate_accel: return set_param(comp, "rotate_accel", &m->params.rotate_accel, value);
     case vr_rotate_until_deg: return set_param(comp, "rotate_until_deg", &m->params.rotate_until_deg, value);
     case vr_time: case vr_v: case vr_omega: case vr_cross_track_error:
-        logError(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
+        log_error(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
         return Error;
     default: break;
     }
@@ -242,9 +242,9 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
     return unknown(comp, "Real/Float64", vr);
 }
 
-Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
+Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
-    if (*index >= nValues) return unknown(comp, "Integer/Int32 (array full)", vr);
+    if (*index >= n_values) return unknown(comp, "Integer/Int32 (array full)", vr);
     switch (vr) {
     case vr_n_waypoints: values[(*index)++] = m->n_waypoints; return OK;
     case vr_corner: values[(*index)++] = m->params.corner; return OK;
@@ -258,16 +258,16 @@ Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nV
     }
 }
 
-Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
+Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
     int value;
-    if (*index >= nValues) return unknown(comp, "Integer/Int32 (array exhausted)", vr);
+    if (*index >= n_values) return unknown(comp, "Integer/Int32 (array exhausted)", vr);
     value = values[(*index)++];
     switch (vr) {
     case vr_n_waypoints:
         if (!settable_parameter(comp, "n_waypoints")) return Error;
         if (value < 2 || value > WP_MAX) {
-            logError(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, value);
+            log_error(comp, "n_waypoints: expected 2 to %d but got %d", WP_MAX, value);
             return Error;
         }
         m->n_waypoints = value;
@@ -275,20 +275,20 @@ Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], siz
     case vr_corner:
         if (!settable_parameter(comp, "corner")) return Error;
         if (value < 0 || value >= TFL_CORNER_COUNT) {
-            logError(comp, "corner: expected 0 (none), 1 (rotate) or 2 (arc) but got %d", value);
+            log_error(comp, "corner: expected 0 (none), 1 (rotate) or 2 (arc) but got %d", value);
             return Error;
         }
         m->params.corner = value;
         return OK;
     case vr_active_segment:
-        logError(comp, "active_segment is an output: it cannot be set");
+        log_error(comp, "active_segment is an output: it cannot be set");
         return Error;
     default: return unknown(comp, "Integer/Int32", vr);
     }
 }
 
-Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
-    if (*index >= nValues) return unknown(comp, "Boolean (array full)", vr);
+Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index) {
+    if (*index >= n_values) return unknown(comp, "Boolean (array full)", vr);
     if (vr == vr_goal_reached) {
         Status status = refresh_initial(comp);
         if (status != OK) return status;
@@ -298,12 +298,12 @@ Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t 
     return unknown(comp, "Boolean", vr);
 }
 
-Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
+Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index) {
     (void)values;
-    (void)nValues;
+    (void)n_values;
     (void)index;
     if (vr == vr_goal_reached) {
-        logError(comp, "goal_reached is an output: it cannot be set");
+        log_error(comp, "goal_reached is an output: it cannot be set");
         return Error;
     }
     return unknown(comp, "Boolean", vr);
@@ -312,7 +312,7 @@ Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], s
 /* ---------------------------------------------------------------- a saved state, field by field */
 
 static int state_refused(ModelInstance *comp, const char *function, const char *what) {
-    logError(comp, "%s: the FMU state is not one this FMU can be in: %s", function, what);
+    log_error(comp, "%s: the FMU state is not one this FMU can be in: %s", function, what);
     return 0;
 }
 

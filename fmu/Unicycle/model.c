@@ -13,7 +13,7 @@ void model_defaults(ModelData *m) {
 }
 
 static Status unknown(ModelInstance *comp, const char *type, unsigned vr) {
-    logError(comp, "no %s variable has value reference %u", type, vr);
+    log_error(comp, "no %s variable has value reference %u", type, vr);
     return Error;
 }
 
@@ -30,7 +30,7 @@ Status model_do_step(ModelInstance *comp, double h) {
     double x = m->x, y = m->y, theta = m->theta;
     tfl_unicycle_step(&x, &y, &theta, m->v, m->omega, h);
     if (!(x - x == 0.0 && y - y == 0.0 && theta - theta == 0.0)) {
-        logError(comp, "the pose after the step is not finite (x = %g, y = %g, theta = %g)", x, y, theta);
+        log_error(comp, "the pose after the step is not finite (x = %g, y = %g, theta = %g)", x, y, theta);
         return Error;
     }
     m->x = x;
@@ -39,10 +39,10 @@ Status model_do_step(ModelInstance *comp, double h) {
     return OK;
 }
 
-Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t nValues, size_t *index) {
+Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
     double value;
-    if (*index >= nValues) return unknown(comp, "Real/Float64 (array full)", vr);
+    if (*index >= n_values) return unknown(comp, "Real/Float64 (array full)", vr);
     switch (vr) {
     case vr_time: value = comp->s.time; break;
     case vr_v: value = m->v; break;
@@ -66,10 +66,10 @@ static Status set(ModelInstance *comp, const char *name, int parameter, double *
     return OK;
 }
 
-Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t nValues, size_t *index) {
+Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
     double value;
-    if (*index >= nValues) return unknown(comp, "Real/Float64 (array exhausted)", vr);
+    if (*index >= n_values) return unknown(comp, "Real/Float64 (array exhausted)", vr);
     value = values[(*index)++];
     switch (vr) {
     case vr_v: return set(comp, "v", 0, &m->v, value);
@@ -78,29 +78,29 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
     case vr_y0: return set(comp, "y0", 1, &m->y0, value);
     case vr_theta0: return set(comp, "theta0", 1, &m->theta0, value);
     case vr_time: case vr_x: case vr_y: case vr_theta:
-        logError(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
+        log_error(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
         return Error;
     default: return unknown(comp, "Real/Float64", vr);
     }
 }
 
-Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
-    (void)values; (void)nValues; (void)index;
+Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index) {
+    (void)values; (void)n_values; (void)index;
     return unknown(comp, "Integer/Int32", vr);
 }
 
-Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
-    (void)values; (void)nValues; (void)index;
+Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index) {
+    (void)values; (void)n_values; (void)index;
     return unknown(comp, "Integer/Int32", vr);
 }
 
-Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index) {
-    (void)values; (void)nValues; (void)index;
+Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index) {
+    (void)values; (void)n_values; (void)index;
     return unknown(comp, "Boolean", vr);
 }
 
-Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index) {
-    (void)values; (void)nValues; (void)index;
+Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index) {
+    (void)values; (void)n_values; (void)index;
     return unknown(comp, "Boolean", vr);
 }
 
@@ -110,7 +110,7 @@ int model_state_valid(ModelInstance *comp, const char *function, const InstanceS
     size_t i;
     for (i = 0; i < sizeof all / sizeof all[0]; i++) {
         if (!(all[i] - all[i] == 0.0)) {
-            logError(comp, "%s: the FMU state is not one this FMU can be in: a variable is not finite", function);
+            log_error(comp, "%s: the FMU state is not one this FMU can be in: a variable is not finite", function);
             return 0;
         }
     }

@@ -26,7 +26,7 @@
 #define BEGIN(function, mask)                                   \
     ModelInstance *comp = instance_of(c);                   \
     if (!comp) return fmi2Error;                                \
-    if (!checkState(comp, function, mask)) return fmi2Error;
+    if (!check_state(comp, function, mask)) return fmi2Error;
 
 /* BEGIN for a typed getter or setter (arguments vr, nvr, value): also its loop's locals
  * and the check of the arrays. */
@@ -34,7 +34,7 @@
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
-    if (!checkArrays(comp, function, nvr, vr, value)) return finish(comp, Error);
+    if (!check_arrays(comp, function, nvr, vr, value)) return finish(comp, Error);
 
 /* An error status moves the instance to the error state (FMI 2.0, Sec. 2.1.3). */
 static fmi2Status finish(ModelInstance *comp, Status status) {
@@ -45,14 +45,14 @@ static fmi2Status finish(ModelInstance *comp, Status status) {
 static fmi2Status unsupported(fmi2Component c, const char *function, const char *why) {
     ModelInstance *comp = instance_of(c);
     if (!comp) return fmi2Error;
-    logError(comp, "%s is not supported: %s", function, why);
+    log_error(comp, "%s is not supported: %s", function, why);
     comp->s.state = ModelError;
     return fmi2Error;
 }
 
 static void fmi2_log(ModelInstance *comp, Status status, const char *category, const char *message) {
-    fmi2CallbackLogger logger = (fmi2CallbackLogger)comp->logCallback;
-    if (logger) logger(comp->environment, comp->instanceName, (fmi2Status)status, category, message);
+    fmi2CallbackLogger logger = (fmi2CallbackLogger)comp->log_callback;
+    if (logger) logger(comp->environment, comp->instance_name, (fmi2Status)status, category, message);
 }
 
 /* ---------------------------------------------------------------- common functions */
@@ -81,7 +81,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           functions->componentEnvironment))
         return NULL;
     if (fmuType != fmi2CoSimulation) {
-        logError(&logger, "fmi2Instantiate: expected fmuType fmi2CoSimulation (1) but got %d: this FMU does not "
+        log_error(&logger, "fmi2Instantiate: expected fmuType fmi2CoSimulation (1) but got %d: this FMU does not "
                  "implement model exchange", (int)fmuType);
         return NULL;
     }
@@ -99,14 +99,14 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)toleranceDefined;
     (void)tolerance;
     if (!(startTime - startTime == 0.0)) {
-        logError(comp, "fmi2SetupExperiment: expected a finite startTime but got %g", startTime);
+        log_error(comp, "fmi2SetupExperiment: expected a finite startTime but got %g", startTime);
         return finish(comp, Error);
     }
     if (stopTimeDefined && !(stopTime >= startTime)) {
-        logError(comp, "fmi2SetupExperiment: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
+        log_error(comp, "fmi2SetupExperiment: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
         return finish(comp, Error);
     }
-    comp->s.startTime = startTime;
+    comp->s.start_time = startTime;
     comp->s.time = startTime;
     return fmi2OK;
 }
@@ -161,7 +161,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     BEGIN("fmi2GetString", MASK_fmi2Get)
     (void)value;
     if (nvr == 0) return fmi2OK;
-    logError(comp, "fmi2GetString: no String variable has value reference %u", vr ? vr[0] : 0u);
+    log_error(comp, "fmi2GetString: no String variable has value reference %u", vr ? vr[0] : 0u);
     return finish(comp, Error);
 }
 
@@ -187,7 +187,7 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     BEGIN("fmi2SetString", MASK_fmi2Set)
     (void)value;
     if (nvr == 0) return fmi2OK;
-    logError(comp, "fmi2SetString: no String variable has value reference %u", vr ? vr[0] : 0u);
+    log_error(comp, "fmi2SetString: no String variable has value reference %u", vr ? vr[0] : 0u);
     return finish(comp, Error);
 }
 
@@ -199,7 +199,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     BEGIN("fmi2GetFMUstate", MASK_fmi2FMUstate)
     /* A non-NULL *FMUstate is overwritten if it has this FMU's magic number. */
     if (FMUstate && *FMUstate && ((SavedState *)*FMUstate)->magic != FMU_STATE_MAGIC) {
-        logError(comp, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this FMU");
+        log_error(comp, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state of this FMU");
         return fmi2Error;
     }
     return ok_or_error(fmu_state_get(comp, "fmi2GetFMUstate", FMUstate));
@@ -320,7 +320,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
     BEGIN("fmi2GetRealStatus", MASK_fmi2Status)
     if (s != fmi2LastSuccessfulTime || !value) {
-        logError(comp, "fmi2GetRealStatus: expected kind fmi2LastSuccessfulTime (2) but got %d", (int)s);
+        log_error(comp, "fmi2GetRealStatus: expected kind fmi2LastSuccessfulTime (2) but got %d", (int)s);
         return fmi2Error;
     }
     *value = comp->s.time;
@@ -335,7 +335,7 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
     BEGIN("fmi2GetBooleanStatus", MASK_fmi2Status)
     if (s != fmi2Terminated || !value) {
-        logError(comp, "fmi2GetBooleanStatus: expected kind fmi2Terminated (3) but got %d", (int)s);
+        log_error(comp, "fmi2GetBooleanStatus: expected kind fmi2Terminated (3) but got %d", (int)s);
         return fmi2Error;
     }
     *value = fmi2False;

@@ -18,7 +18,7 @@
 #define BEGIN(function, mask)                                   \
     ModelInstance *comp = instance_of(instance);             \
     if (!comp) return fmi3Error;                                \
-    if (!checkState(comp, function, mask)) return fmi3Error;
+    if (!check_state(comp, function, mask)) return fmi3Error;
 
 /* BEGIN for a typed getter or setter (arguments valueReferences, nValueReferences, values):
  * also its loop's locals and the check of the arrays. */
@@ -26,7 +26,7 @@
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
-    if (!checkArrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
+    if (!check_arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
 
 static fmi3Status finish(ModelInstance *comp, Status status) {
     if (status >= Error) comp->s.state = ModelError;
@@ -36,19 +36,19 @@ static fmi3Status finish(ModelInstance *comp, Status status) {
 static fmi3Status unsupported(fmi3Instance instance, const char *function, const char *why) {
     ModelInstance *comp = instance_of(instance);
     if (!comp) return fmi3Error;
-    logError(comp, "%s is not supported: %s", function, why);
+    log_error(comp, "%s is not supported: %s", function, why);
     comp->s.state = ModelError;
     return fmi3Error;
 }
 
 static void fmi3_log(ModelInstance *comp, Status status, const char *category, const char *message) {
-    fmi3LogMessageCallback logger = (fmi3LogMessageCallback)comp->logCallback;
+    fmi3LogMessageCallback logger = (fmi3LogMessageCallback)comp->log_callback;
     if (logger) logger(comp->environment, (fmi3Status)status, category, message);
 }
 
-static fmi3Status count_values(ModelInstance *comp, const char *function, size_t used, size_t nValues, Status status) {
-    if (status <= Warning && used != nValues) {
-        logError(comp, "%s: expected nValues = %zu for these value references but got %zu", function, used, nValues);
+static fmi3Status count_values(ModelInstance *comp, const char *function, size_t used, size_t n_values, Status status) {
+    if (status <= Warning && used != n_values) {
+        log_error(comp, "%s: expected nValues = %zu for these value references but got %zu", function, used, n_values);
         status = Error;
     }
     return finish(comp, status);
@@ -56,9 +56,9 @@ static fmi3Status count_values(ModelInstance *comp, const char *function, size_t
 
 /* For the getters and setters that pass one scalar at a time: 1 if values[index] exists,
  * else logs and returns 0. */
-static int room_for_one(ModelInstance *comp, const char *function, size_t index, size_t nValues) {
-    if (index < nValues) return 1;
-    logError(comp, "%s: expected nValues >= %zu", function, index + 1);
+static int room_for_one(ModelInstance *comp, const char *function, size_t index, size_t n_values) {
+    if (index < n_values) return 1;
+    log_error(comp, "%s: expected nValues >= %zu", function, index + 1);
     return 0;
 }
 
@@ -103,11 +103,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     if (!instance_check_token(&logger, "fmi3InstantiateCoSimulation", "instantiationToken", instantiationToken))
         return NULL;
     if (eventModeUsed) {
-        logError(&logger, "fmi3InstantiateCoSimulation: expected eventModeUsed = false (hasEventMode is false)");
+        log_error(&logger, "fmi3InstantiateCoSimulation: expected eventModeUsed = false (hasEventMode is false)");
         return NULL;
     }
     if (nRequiredIntermediateVariables > 0) {
-        logError(&logger, "fmi3InstantiateCoSimulation: expected no required intermediate variables but got %zu",
+        log_error(&logger, "fmi3InstantiateCoSimulation: expected no required intermediate variables but got %zu",
                  nRequiredIntermediateVariables);
         return NULL;
     }
@@ -137,14 +137,14 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     BEGIN("fmi3EnterInitializationMode", Instantiated)
     (void)toleranceDefined; (void)tolerance;
     if (!(startTime - startTime == 0.0)) {
-        logError(comp, "fmi3EnterInitializationMode: expected a finite startTime but got %g", startTime);
+        log_error(comp, "fmi3EnterInitializationMode: expected a finite startTime but got %g", startTime);
         return finish(comp, Error);
     }
     if (stopTimeDefined && !(stopTime >= startTime)) {
-        logError(comp, "fmi3EnterInitializationMode: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
+        log_error(comp, "fmi3EnterInitializationMode: expected stopTime >= startTime = %g but got %g", startTime, stopTime);
         return finish(comp, Error);
     }
-    comp->s.startTime = startTime;
+    comp->s.start_time = startTime;
     comp->s.time = startTime;
     comp->s.state = InitializationMode;
     return fmi3OK;
@@ -251,7 +251,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
         BEGIN("fmi3" #NAME, MASK)                                                                       \
         (void)values; (void)nValues;                                                                    \
         if (nValueReferences == 0) return fmi3OK;                                                       \
-        logError(comp, "fmi3" #NAME ": no variable of this type has value reference %u",                \
+        log_error(comp, "fmi3" #NAME ": no variable of this type has value reference %u",                \
                  valueReferences ? valueReferences[0] : 0u);                                            \
         return finish(comp, Error);                                                                     \
     }
@@ -280,7 +280,7 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     BEGIN("fmi3GetBinary", MASK_Get)
     (void)valueSizes; (void)values; (void)nValues;
     if (nValueReferences == 0) return fmi3OK;
-    logError(comp, "fmi3GetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
+    log_error(comp, "fmi3GetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
     return finish(comp, Error);
 }
 
@@ -289,7 +289,7 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     BEGIN("fmi3SetBinary", MASK_Set)
     (void)valueSizes; (void)values; (void)nValues;
     if (nValueReferences == 0) return fmi3OK;
-    logError(comp, "fmi3SetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
+    log_error(comp, "fmi3SetBinary: no Binary variable has value reference %u", valueReferences ? valueReferences[0] : 0u);
     return finish(comp, Error);
 }
 
@@ -523,7 +523,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     BEGIN("fmi3DoStep", StepMode)
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!eventHandlingNeeded || !terminateSimulation || !earlyReturn || !lastSuccessfulTime) {
-        logError(comp, "fmi3DoStep: expected non-NULL output arguments");
+        log_error(comp, "fmi3DoStep: expected non-NULL output arguments");
         return finish(comp, Error);
     }
     *eventHandlingNeeded = fmi3False;

@@ -16,22 +16,22 @@ static void emit(ModelInstance *comp, Status status, const char *category, const
     comp->log(comp, status, category, buffer);
 }
 
-void logError(ModelInstance *comp, const char *format, ...) {
+void log_error(ModelInstance *comp, const char *format, ...) {
     va_list args;
     va_start(args, format);
     emit(comp, Error, "logStatusError", format, args);
     va_end(args);
 }
 
-void logEvent(ModelInstance *comp, const char *format, ...) {
+void log_event(ModelInstance *comp, const char *format, ...) {
     va_list args;
-    if (!comp || !comp->loggingOn) return;
+    if (!comp || !comp->logging_on) return;
     va_start(args, format);
     emit(comp, OK, "logEvents", format, args);
     va_end(args);
 }
 
-const char *stateName(ModelState state) {
+const char *state_name(ModelState state) {
     switch (state) {
     case StartAndEnd: return "StartAndEnd";
     case Instantiated: return "Instantiated";
@@ -45,31 +45,31 @@ const char *stateName(ModelState state) {
 
 int settable_parameter(ModelInstance *comp, const char *name) {
     if (comp->s.state & (Instantiated | InitializationMode)) return 1;
-    logError(comp, "%s is a fixed parameter: expected state Instantiated or InitializationMode but was %s",
-             name, stateName(comp->s.state));
+    log_error(comp, "%s is a fixed parameter: expected state Instantiated or InitializationMode but was %s",
+             name, state_name(comp->s.state));
     return 0;
 }
 
 int settable_input(ModelInstance *comp, const char *name) {
     if (comp->s.state & (Instantiated | InitializationMode | StepMode)) return 1;
-    logError(comp, "%s is an input: expected state Instantiated, InitializationMode or StepMode but was %s",
-             name, stateName(comp->s.state));
+    log_error(comp, "%s is an input: expected state Instantiated, InitializationMode or StepMode but was %s",
+             name, state_name(comp->s.state));
     return 0;
 }
 
 int finite_value(ModelInstance *comp, const char *name, double value) {
     if (value - value == 0.0) return 1;
-    logError(comp, "%s: expected a finite number but got %g", name, value);
+    log_error(comp, "%s: expected a finite number but got %g", name, value);
     return 0;
 }
 
-const char *describeMask(int mask, char *buffer, size_t size) {
+const char *describe_mask(int mask, char *buffer, size_t size) {
     static const ModelState all[] = {StartAndEnd, Instantiated, InitializationMode, StepMode, Terminated, ModelError};
     size_t i, used = 0;
     buffer[0] = '\0';
     for (i = 0; i < sizeof all / sizeof all[0]; i++) {
         if (mask & all[i]) {
-            int n = snprintf(buffer + used, size - used, "%s%s", used ? " or " : "", stateName(all[i]));
+            int n = snprintf(buffer + used, size - used, "%s%s", used ? " or " : "", state_name(all[i]));
             if (n < 0 || (size_t)n >= size - used) break;
             used += (size_t)n;
         }
@@ -77,18 +77,18 @@ const char *describeMask(int mask, char *buffer, size_t size) {
     return buffer;
 }
 
-int checkState(ModelInstance *comp, const char *function, int mask) {
+int check_state(ModelInstance *comp, const char *function, int mask) {
     char expected[128];
     if (comp->s.state & mask) return 1;
-    logError(comp, "%s: illegal call sequence: expected state %s but was %s", function,
-             describeMask(mask, expected, sizeof expected), stateName(comp->s.state));
+    log_error(comp, "%s: illegal call sequence: expected state %s but was %s", function,
+             describe_mask(mask, expected, sizeof expected), state_name(comp->s.state));
     comp->s.state = ModelError;
     return 0;
 }
 
-int checkArrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
+int check_arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value) {
     if (n > 0 && (!vr || !value)) {
-        logError(comp, "%s: expected value reference and value arrays but got NULL", function);
+        log_error(comp, "%s: expected value reference and value arrays but got NULL", function);
         return 0;
     }
     return 1;
@@ -96,27 +96,27 @@ int checkArrays(ModelInstance *comp, const char *function, size_t n, const void 
 
 /* ---------------------------------------------------------------- version-neutral FMI functions */
 
-int instance_set_debug_logging(ModelInstance *comp, const char *function, int loggingOn, size_t nCategories,
+int instance_set_debug_logging(ModelInstance *comp, const char *function, int logging_on, size_t n_categories,
                                const char *const categories[]) {
     size_t i;
-    for (i = 0; i < nCategories; i++) {
+    for (i = 0; i < n_categories; i++) {
         if (!categories || !categories[i] ||
             (strcmp(categories[i], "logEvents") != 0 && strcmp(categories[i], "logStatusError") != 0)) {
-            logError(comp, "%s: expected category logEvents or logStatusError but got %s", function,
+            log_error(comp, "%s: expected category logEvents or logStatusError but got %s", function,
                      categories && categories[i] ? categories[i] : "NULL");
             return 0;
         }
     }
-    comp->loggingOn = loggingOn ? 1 : 0;
+    comp->logging_on = logging_on ? 1 : 0;
     return 1;
 }
 
 void instance_reset(ModelInstance *comp) {
     comp->s.state = Instantiated;
-    comp->s.startTime = 0.0;
+    comp->s.start_time = 0.0;
     comp->s.time = 0.0;
-    comp->s.stepStart = 0.0;
-    comp->s.stepSize = 0.0;
+    comp->s.step_start = 0.0;
+    comp->s.step_size = 0.0;
     comp->s.steps = 0;
     model_defaults(&comp->s.data);
 }
@@ -125,11 +125,11 @@ void instance_reset(ModelInstance *comp) {
 static int time_advances(ModelInstance *comp, const char *function, double t, double h) {
     double next = t + h;
     if (!(next - next == 0.0)) {
-        logError(comp, "%s: the time would overflow: %.17g + %.17g is not finite", function, t, h);
+        log_error(comp, "%s: the time would overflow: %.17g + %.17g is not finite", function, t, h);
         return 0;
     }
     if (!(next > t)) {
-        logError(comp, "%s: communicationStepSize %.17g is below the resolution of the time %.17g", function, h, t);
+        log_error(comp, "%s: communicationStepSize %.17g is below the resolution of the time %.17g", function, h, t);
         return 0;
     }
     return 1;
@@ -140,22 +140,22 @@ Status instance_do_step(ModelInstance *comp, const char *function, double t, dou
     double start, next;
     unsigned long long n;
     if (!(h > 0.0) || !(h - h == 0.0)) {
-        logError(comp, "%s: expected a finite communicationStepSize > 0 but got %g", function, h);
+        log_error(comp, "%s: expected a finite communicationStepSize > 0 but got %g", function, h);
         return Error;
     }
     if (!time_advances(comp, function, t, h)) return Error;
     if (!(fabs(t - comp->s.time) <= 1e-9 * (1.0 + fabs(comp->s.time)))) {
-        logError(comp, "%s: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g", function,
+        log_error(comp, "%s: expected currentCommunicationPoint = %.17g (the instance's time) but got %.17g", function,
                  comp->s.time, t);
         return Error;
     }
-    /* The time after the step, counted in steps: stepStart + n * h. The count restarts at the
+    /* The time after the step, counted in steps: step_start + n * h. The count restarts at the
      * instance's time on the first step, on a new step size, and where the count's arithmetic
      * would overflow or not move though time + h does not (n * h beyond the range from a start
      * near -1e308: the count's time would be infinite with status OK). */
-    start = comp->s.stepStart;
+    start = comp->s.step_start;
     n = comp->s.steps + 1;
-    if (comp->s.steps == 0 || h != comp->s.stepSize) { /* the first step, or a new step size */
+    if (comp->s.steps == 0 || h != comp->s.step_size) { /* the first step, or a new step size */
         start = comp->s.time;
         n = 1;
     }
@@ -168,23 +168,23 @@ Status instance_do_step(ModelInstance *comp, const char *function, double t, dou
     }
     status = model_do_step(comp, h);
     if (status <= Warning) {
-        comp->s.stepStart = start;
-        comp->s.stepSize = h;
+        comp->s.step_start = start;
+        comp->s.step_size = h;
         comp->s.steps = n;
         comp->s.time = next;
     }
     return status;
 }
 
-int instance_prepare(ModelInstance *logger, const char *function, const char *instanceName, LogFunction log,
-                     void (*logCallback)(void), void *environment) {
+int instance_prepare(ModelInstance *logger, const char *function, const char *instance_name, LogFunction log,
+                     void (*log_callback)(void), void *environment) {
     memset(logger, 0, sizeof *logger);
-    logger->instanceName = (char *)(instanceName ? instanceName : "?");
+    logger->instance_name = (char *)(instance_name ? instance_name : "?");
     logger->log = log;
-    logger->logCallback = logCallback;
+    logger->log_callback = log_callback;
     logger->environment = environment;
-    if (!instanceName || !*instanceName) {
-        logError(logger, "%s: expected a non-empty instance name", function);
+    if (!instance_name || !*instance_name) {
+        log_error(logger, "%s: expected a non-empty instance name", function);
         return 0;
     }
     return 1;
@@ -192,28 +192,28 @@ int instance_prepare(ModelInstance *logger, const char *function, const char *in
 
 int instance_check_token(ModelInstance *logger, const char *function, const char *what, const char *token) {
     if (token && strcmp(token, INSTANTIATION_TOKEN) == 0) return 1;
-    logError(logger, "%s: expected %s %s but got %s", function, what, INSTANTIATION_TOKEN, token ? token : "NULL");
+    log_error(logger, "%s: expected %s %s but got %s", function, what, INSTANTIATION_TOKEN, token ? token : "NULL");
     return 0;
 }
 
-ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instanceName,
-                            int fmiVersion, int loggingOn) {
+ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instance_name,
+                            int fmi_version, int logging_on) {
     ModelInstance *comp = (ModelInstance *)calloc(1, sizeof(ModelInstance));
-    if (comp) comp->instanceName = (char *)malloc(strlen(instanceName) + 1);
-    if (!comp || !comp->instanceName) {
+    if (comp) comp->instance_name = (char *)malloc(strlen(instance_name) + 1);
+    if (!comp || !comp->instance_name) {
         free(comp);
-        logError(logger, "%s: out of memory", function);
+        log_error(logger, "%s: out of memory", function);
         return NULL;
     }
-    strcpy(comp->instanceName, instanceName);
-    comp->fmiVersion = fmiVersion;
-    comp->loggingOn = loggingOn ? 1 : 0;
+    strcpy(comp->instance_name, instance_name);
+    comp->fmi_version = fmi_version;
+    comp->logging_on = logging_on ? 1 : 0;
     comp->log = logger->log;
-    comp->logCallback = logger->logCallback;
+    comp->log_callback = logger->log_callback;
     comp->environment = logger->environment;
     instance_reset(comp);
     comp->magic = INSTANCE_MAGIC;
-    logEvent(comp, "%s: instance %s of %s", function, instanceName, MODEL_IDENTIFIER_STRING);
+    log_event(comp, "%s: instance %s of %s", function, instance_name, MODEL_IDENTIFIER_STRING);
     return comp;
 }
 
@@ -226,8 +226,8 @@ void instance_free(void *c) {
     ModelInstance *comp = instance_of(c);
     if (!comp) return;
     *(volatile unsigned *)&comp->magic = 0; /* volatile: a store before free() is otherwise dropped */
-    free(comp->instanceName);
-    comp->instanceName = NULL;
+    free(comp->instance_name);
+    comp->instance_name = NULL;
     free(comp);
 }
 
@@ -240,19 +240,19 @@ static int instance_state_valid(ModelInstance *comp, const char *function, const
     switch (s->state) {
     case Instantiated: case InitializationMode: case StepMode: case Terminated: case ModelError: break;
     default:
-        logError(comp, "%s: the FMU state holds no valid instance state (%d)", function, (int)s->state);
+        log_error(comp, "%s: the FMU state holds no valid instance state (%d)", function, (int)s->state);
         return 0;
     }
-    if (!finite_number(s->time) || !finite_number(s->startTime) || s->time < s->startTime) {
-        logError(comp, "%s: the FMU state's time %g (start %g) is not a finite time after the start", function, s->time,
-                 s->startTime);
+    if (!finite_number(s->time) || !finite_number(s->start_time) || s->time < s->start_time) {
+        log_error(comp, "%s: the FMU state's time %g (start %g) is not a finite time after the start", function, s->time,
+                 s->start_time);
         return 0;
     }
-    /* The step count: time = stepStart + steps * stepSize, from a start within [startTime, time]. */
-    if (s->steps > 0 && (!finite_number(s->stepStart) || !(s->stepSize > 0.0) || !finite_number(s->stepSize) ||
-                         s->stepStart < s->startTime || s->stepStart + (double)s->steps * s->stepSize != s->time)) {
-        logError(comp, "%s: the FMU state's step count (%llu steps of %g from %g) does not give its time %g", function,
-                 s->steps, s->stepSize, s->stepStart, s->time);
+    /* The step count: time = step_start + steps * step_size, from a start within [start_time, time]. */
+    if (s->steps > 0 && (!finite_number(s->step_start) || !(s->step_size > 0.0) || !finite_number(s->step_size) ||
+                         s->step_start < s->start_time || s->step_start + (double)s->steps * s->step_size != s->time)) {
+        log_error(comp, "%s: the FMU state's step count (%llu steps of %g from %g) does not give its time %g", function,
+                 s->steps, s->step_size, s->step_start, s->time);
         return 0;
     }
     return model_state_valid(comp, function, s);
@@ -261,7 +261,7 @@ static int instance_state_valid(ModelInstance *comp, const char *function, const
 SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const void *state) {
     const SavedState *saved = (const SavedState *)state;
     if (!saved || saved->magic != FMU_STATE_MAGIC || saved->size != sizeof(SavedState)) {
-        logError(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
+        log_error(comp, "%s: expected an FMU state of this FMU but got %s", function, saved ? "something else" : "NULL");
         return NULL;
     }
     return (SavedState *)saved;
@@ -270,12 +270,12 @@ SavedState *fmu_state_valid(ModelInstance *comp, const char *function, const voi
 int fmu_state_get(ModelInstance *comp, const char *function, void **state) {
     SavedState *saved;
     if (!state) {
-        logError(comp, "%s: expected a pointer to an FMU state but got NULL", function);
+        log_error(comp, "%s: expected a pointer to an FMU state but got NULL", function);
         return 0;
     }
     saved = *state ? (SavedState *)*state : (SavedState *)calloc(1, sizeof(SavedState));
     if (!saved) {
-        logError(comp, "%s: out of memory", function);
+        log_error(comp, "%s: out of memory", function);
         return 0;
     }
     saved->magic = FMU_STATE_MAGIC;
@@ -310,7 +310,7 @@ int fmu_state_size(ModelInstance *comp, const char *function, const void *state,
 int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer, size_t size) {
     if (!fmu_state_valid(comp, function, state) || !buffer) return 0;
     if (size != sizeof(SavedState)) {
-        logError(comp, "%s: expected a buffer of %zu bytes but got %zu", function, sizeof(SavedState), size);
+        log_error(comp, "%s: expected a buffer of %zu bytes but got %zu", function, sizeof(SavedState), size);
         return 0;
     }
     memcpy(buffer, state, sizeof(SavedState));
@@ -320,7 +320,7 @@ int fmu_state_serialize(ModelInstance *comp, const char *function, const void *s
 int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size, void **state) {
     SavedState copy;
     if (!buffer || !state || size != sizeof(SavedState)) {
-        logError(comp, "%s: expected %zu bytes of a serialized state but got %zu", function, sizeof(SavedState), size);
+        log_error(comp, "%s: expected %zu bytes of a serialized state but got %zu", function, sizeof(SavedState), size);
         return 0;
     }
     memcpy(&copy, buffer, sizeof copy);
@@ -328,7 +328,7 @@ int fmu_state_deserialize(ModelInstance *comp, const char *function, const void 
     if (*state && !fmu_state_valid(comp, function, *state)) return 0;
     if (!*state) *state = calloc(1, sizeof(SavedState));
     if (!*state) {
-        logError(comp, "%s: out of memory", function);
+        log_error(comp, "%s: out of memory", function);
         return 0;
     }
     memcpy(*state, &copy, sizeof copy);

@@ -3,6 +3,11 @@
  *
  * The wrapper owns the instance, checks every call against the instance's state and
  * logs; the model only reads and writes its variables and does its steps.
+ *
+ * Names: the project's functions, variables and fields are snake_case, its types CamelCase;
+ * the FMI API (fmi2DoStep, its parameters such as instanceName, fmi2Status) is spelled as the
+ * standard spells it, and the states (Instantiated, StepMode, ...) are named as the standard's
+ * state machine names them.
  */
 #ifndef MODEL_H
 #define MODEL_H
@@ -36,22 +41,22 @@ typedef void (*LogFunction)(struct ModelInstance *comp, Status status, const cha
 /* What an FMU state holds: plain old data, copied with one assignment. */
 typedef struct {
     ModelState state;
-    double startTime;
+    double start_time;
     double time;
-    /* time = stepStart + steps * stepSize, counted in steps as the Reference FMUs do (never
+    /* time = step_start + steps * step_size, counted in steps as the Reference FMUs do (never
      * accumulated: 5000 steps of 1 ms end at 5.0 s); a step of another size restarts the count. */
-    double stepStart;
-    double stepSize;
+    double step_start;
+    double step_size;
     unsigned long long steps;
     ModelData data;
 } InstanceState;
 
 typedef struct ModelInstance {
-    char *instanceName;
-    int fmiVersion;            /* 2 or 3 */
-    int loggingOn;
+    char *instance_name;
+    int fmi_version;            /* 2 or 3 */
+    int logging_on;
     LogFunction log;           /* set by the wrapper */
-    void (*logCallback)(void); /* the importer's logger, called by `log` */
+    void (*log_callback)(void); /* the importer's logger, called by `log` */
     void *environment;         /* the importer's component environment */
     InstanceState s;
     unsigned magic;            /* INSTANCE_MAGIC while the instance lives; cleared on free */
@@ -68,43 +73,43 @@ FMU_INTERNAL void instance_free(void *c);
 
 /* Logging (instance.c): errors always, events only when logging is on. The message
  * must not contain a percent sign (an FMI 2.0 logger formats it). */
-FMU_INTERNAL void logError(ModelInstance *comp, const char *format, ...);
-FMU_INTERNAL void logEvent(ModelInstance *comp, const char *format, ...);
-FMU_INTERNAL const char *stateName(ModelState state);
+FMU_INTERNAL void log_error(ModelInstance *comp, const char *format, ...);
+FMU_INTERNAL void log_event(ModelInstance *comp, const char *format, ...);
+FMU_INTERNAL const char *state_name(ModelState state);
 /* "A or B" for a mask of states. */
-FMU_INTERNAL const char *describeMask(int mask, char *buffer, size_t size);
+FMU_INTERNAL const char *describe_mask(int mask, char *buffer, size_t size);
 /* 1 if the instance is in one of the states of `mask`; else logs "illegal call sequence"
  * with the expected and actual states, moves the instance to the error state and returns 0. */
-FMU_INTERNAL int checkState(ModelInstance *comp, const char *function, int mask);
+FMU_INTERNAL int check_state(ModelInstance *comp, const char *function, int mask);
 /* 1 unless n > 0 and an array is NULL (then logs, 0): the arrays of a typed get or set. */
-FMU_INTERNAL int checkArrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value);
+FMU_INTERNAL int check_arrays(ModelInstance *comp, const char *function, size_t n, const void *vr, const void *value);
 
 /* The version-neutral part of FMI functions (instance.c), the wrappers mapping the result
  * to their fmi2Status / fmi3Status; messages name `function`, the calling FMI function. */
 /* SetDebugLogging: 1 having set the logging flag when every category is logEvents or
  * logStatusError; else logs the first other one (or NULL) and returns 0, the flag unchanged. */
-FMU_INTERNAL int instance_set_debug_logging(ModelInstance *comp, const char *function, int loggingOn,
-                                            size_t nCategories, const char *const categories[]);
+FMU_INTERNAL int instance_set_debug_logging(ModelInstance *comp, const char *function, int logging_on,
+                                            size_t n_categories, const char *const categories[]);
 /* Reset: back to state Instantiated at time 0 with the model's defaults. */
 FMU_INTERNAL void instance_reset(ModelInstance *comp);
 /* DoStep from t by h: Error (logged) unless h is finite and > 0 and t is the instance's
  * time (within 1e-9 relative); else the model's step, the time advanced by one step of h
- * (stepStart + steps * h; the count restarts at the instance's time where that would overflow)
+ * (step_start + steps * h; the count restarts at the instance's time where that would overflow)
  * when that returns OK or Warning. The wrapper moves the instance to the error state on Error. */
 FMU_INTERNAL Status instance_do_step(ModelInstance *comp, const char *function, double t, double h);
 /* Instantiate: `logger` (on the caller's stack) carries the importer's logger for the
  * messages logged before the instance exists. instance_prepare fills it in and returns 1
- * when instanceName is non-empty, else logs and returns 0; instance_check_token returns 1
+ * when instance_name is non-empty, else logs and returns 0; instance_check_token returns 1
  * when token is this model's INSTANTIATION_TOKEN, else logs "expected <what> ..." and 0;
  * instance_new allocates the instance (name copied, logger's callbacks, state Instantiated
  * as after instance_reset), logs the instantiation as an event, and returns it, or NULL
  * (logged) when out of memory. */
-FMU_INTERNAL int instance_prepare(ModelInstance *logger, const char *function, const char *instanceName,
-                                  LogFunction log, void (*logCallback)(void), void *environment);
+FMU_INTERNAL int instance_prepare(ModelInstance *logger, const char *function, const char *instance_name,
+                                  LogFunction log, void (*log_callback)(void), void *environment);
 FMU_INTERNAL int instance_check_token(ModelInstance *logger, const char *function, const char *what,
                                       const char *token);
-FMU_INTERNAL ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instanceName,
-                                         int fmiVersion, int loggingOn);
+FMU_INTERNAL ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instance_name,
+                                         int fmi_version, int logging_on);
 /* Magic number of a saved FMU state. */
 #define FMU_STATE_MAGIC 0x54464C53u
 typedef struct {
@@ -129,15 +134,15 @@ FMU_INTERNAL int fmu_state_serialize(ModelInstance *comp, const char *function, 
 FMU_INTERNAL int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size,
                                        void **state);
 
-/* Per model (model.c). Variables with a dimension (FMI 3.0) take nValues values from
+/* Per model (model.c). Variables with a dimension (FMI 3.0) take n_values values from
  * values[*index], advancing *index; scalars take one. */
 void model_defaults(ModelData *m);
-Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t nValues, size_t *index);
-Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t nValues, size_t *index);
-Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index);
-Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index);
-Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t nValues, size_t *index);
-Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t nValues, size_t *index);
+Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t n_values, size_t *index);
+Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t n_values, size_t *index);
+Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index);
+Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index);
+Status model_get_boolean(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index);
+Status model_set_boolean(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index);
 /* Check the parameters and compute the initial outputs; Error leaves the instance unusable. */
 Status model_exit_initialization(ModelInstance *comp);
 /* Advance from s.time by h (> 0) seconds. */

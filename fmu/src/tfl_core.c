@@ -90,7 +90,7 @@ double tfl_omega(const TflSegment *seg, double x, double y, double theta,
     double den = seg->vy * c - seg->vx * s; /* V^T R_{pi/2} tau */
     double omega;
     if (-TFL_DENOMINATOR_FLOOR < den && den < TFL_DENOMINATOR_FLOOR)
-        den = TFL_DENOMINATOR_FLOOR; /* the U+ side, as harness/controller.py: forward at the singularity */
+        den = TFL_DENOMINATOR_FLOOR; /* the U+ side, as harness/core/controller.py: forward at the singularity */
     omega = -(k1 * xi1 + k2 * xi2) / den;
     if (omega_max > 0.0) {
         if (omega > omega_max) return omega_max;

@@ -2,7 +2,7 @@
  * outputs, law (20) and the switching supervisor, as pure C99 functions.
  *
  * The same definitions, in the same operation order, as the Python reference
- * (harness/geometry.py, harness/controller.py), so that both agree bit for bit
+ * (harness/core/geometry.py, harness/core/controller.py), so that both agree bit for bit
  * when compiled without FMA contraction or fast-math:
  *   m = (p1 - p0) / l,  V = (-m_y, m_x),  d = -V.p0,  n = -m.p0,
  *   xi1 = V.(x, y) + d,  xi2 = V.tau(theta),  den = V.R(pi/2) tau(theta),
