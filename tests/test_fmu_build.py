@@ -1,4 +1,5 @@
-"""The FMUs as built: one source of truth for names, both checkers, sources inside, the CLI."""
+"""The FMUs as built: the variable table the one source of names and value references (XML and
+C), both checkers, sources inside, the CLI."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import pytest
 
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
-from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description
+from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description, variables_header
 
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
 
@@ -24,20 +25,26 @@ def built(fmu_dir) -> dict[tuple[str, int], Path]:
     return {(m, v): ensure_fmu(v, m) for m in MODELS for v in (2, 3)}
 
 
-def c_enum(model: str) -> dict[str, int]:
-    text = (FMU_SOURCE_DIR / model / "config.h").read_text()
-    body = re.search(r"typedef enum \{(.*?)\} ValueReference;", text, re.S).group(1)
+def c_enum(header: str) -> dict[str, int]:
+    body = re.search(r"typedef enum \{(.*?)\} ValueReference;", header, re.S).group(1)
     body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
     return {name: int(value) for name, value in re.findall(r"(vr_\w+)\s*=\s*(\d+)", body)}
 
 
 @pytest.mark.parametrize("model", sorted(MODELS))
-def test_c_enum_python_table_and_model_descriptions_agree(model, built):
+def test_the_value_references_come_from_the_table_alone(model, built):
+    """The FMU's sources/variables.h is what the table gives (its enum the table's names and value
+    references), config.h lists none itself, and the XML holds the table's variables."""
     from fmpy import read_model_description
 
     spec = get_model(model)
-    assert c_enum(model) == spec.c_enum_names()
+    config = (FMU_SOURCE_DIR / model / "config.h").read_text()
+    assert '#include "variables.h"' in config and not re.search(r"\bvr_\w+\s*=", config)
+    assert not (FMU_SOURCE_DIR / model / "variables.h").exists() and not (FMU_SOURCE_DIR / "src" / "variables.h").exists()
+    assert c_enum(variables_header(spec)) == spec.c_enum_names() == {f"vr_{v.name}": v.vr for v in spec.variables}
     for version in (2, 3):
+        with zipfile.ZipFile(built[(model, version)]) as zf:
+            assert zf.read("sources/variables.h").decode() == variables_header(spec)
         md = read_model_description(str(built[(model, version)]))
         by_name = {v.name: v for v in md.modelVariables}
         expected = {v.name: v for v in (spec.scalar_variables() if version == 2 else spec.variables)}
@@ -48,6 +55,94 @@ def test_c_enum_python_table_and_model_descriptions_agree(model, built):
         assert md.guid == spec.token
         assert md.coSimulation.canHandleVariableCommunicationStepSize
         assert md.coSimulation.canGetAndSetFMUstate
+
+
+def test_a_shared_value_reference_in_the_table_is_refused():
+    from dataclasses import replace
+
+    spec = get_model("TFLController")
+    clash = tuple(replace(v, vr=150) if v.name == "wp_y" else v for v in spec.variables)  # inside wp_x's 100..163
+    with pytest.raises(ValueError, match="share value reference 150"):
+        replace(spec, variables=clash)
+
+
+def _accessors(slave, version: int, type_: str):
+    """(get(vr, n), set(vr, values)) of the FMI functions of a variable type, n values of one vr."""
+    if version == 2:
+        get, set_ = {"Real": ("getReal", "setReal"), "Integer": ("getInteger", "setInteger")}.get(
+            type_, ("getBoolean", "setBoolean")
+        )
+        return (lambda vr, n: getattr(slave, get)([vr])), (lambda vr, values: getattr(slave, set_)([vr], values))
+    get, set_ = {"Float64": ("getFloat64", "setFloat64"), "Int32": ("getInt32", "setInt32")}.get(
+        type_, ("getBoolean", "setBoolean")
+    )
+    return (lambda vr, n: getattr(slave, get)([vr], n)), (lambda vr, values: getattr(slave, set_)([vr], values))
+
+
+def _parse(text: str, type_: str):
+    if type_ in ("Integer", "Int32"):
+        return int(text)
+    if type_ == "Boolean":
+        return text == "true"
+    return float(text)
+
+
+@pytest.mark.parametrize("model", sorted(MODELS))
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_c_side_answers_each_value_reference_of_the_xml(model, version, built):
+    """Run time agreement of the XML and the C: every variable of the built FMU's XML, read by its
+    value reference with its type's getter, gives its start value; every settable one, set to a
+    value of its own (all different), reads back that value; and a value reference the XML does
+    not give that type is refused."""
+    from fmpy.fmi1 import FMICallException
+
+    from harness.backends.fmu import load_fmu, open_slave
+
+    md, unzipdir = load_fmu(built[(model, version)])
+    log: list[str] = []
+    slave = open_slave(version, unzipdir, md, lambda status, message: log.append(message), "agree")
+    slave.instantiate_again()
+    if version == 2:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+    else:
+        slave.enterInitializationMode(startTime=0.0)
+    variables = md.modelVariables
+    size = {v.name: int(v.dimensions[0].start) if v.dimensions else 1 for v in variables}
+    try:
+        for v in variables:  # the defaults: each start value where the XML has one
+            get, _ = _accessors(slave, version, v.type)
+            values = get(v.valueReference, size[v.name])
+            assert len(values) == size[v.name], v.name
+            if v.start is not None:
+                assert values == [_parse(t, v.type) for t in v.start.split()], v.name
+        settable = [v for v in variables if v.causality in ("parameter", "input")]
+        chosen, used_ints = {}, set()
+        for i, v in enumerate(settable):
+            if v.type in ("Integer", "Int32"):  # the largest value of its range not taken yet
+                value = next(k for k in range(int(v.max), int(v.min) - 1, -1) if k not in used_ints)
+                used_ints.add(value)
+                chosen[v.name] = [value]
+            else:
+                chosen[v.name] = [1000.0 + 100.0 * i + k for k in range(size[v.name])]
+            _accessors(slave, version, v.type)[1](v.valueReference, chosen[v.name])
+        for v in settable:
+            get, _ = _accessors(slave, version, v.type)
+            assert get(v.valueReference, size[v.name]) == chosen[v.name], v.name
+        assert log == []
+        by_type = {}
+        for v in variables:
+            scalars = 1 if version == 3 else size[v.name]  # FMI 3.0: an array is one value reference
+            by_type.setdefault(v.type, set()).update(range(v.valueReference, v.valueReference + scalars))
+        top = max(v.valueReference for v in variables) + 2
+        for type_, taken in by_type.items():
+            get, _ = _accessors(slave, version, type_)
+            for vr in sorted(set(range(top)) - taken)[:: 7 if version == 2 else 1]:
+                with pytest.raises(FMICallException):
+                    get(vr, 1)
+                assert any(f"value reference {vr}" in m.decode() for m in log[-2:]), (type_, vr, log[-2:])
+    finally:
+        slave.fmi2FreeInstance(slave.component) if version == 2 else slave.fmi3FreeInstance(slave.component)
 
 
 def test_fmi2_waypoints_are_structured_1_based_scalars(built):
@@ -113,8 +208,9 @@ def test_source_fmu_holds_sources_and_a_binary_exporting_every_function(version,
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
         zf.extractall(tmp_path)
-    for src in ("tfl_core.c", "tfl_core.h", "model.c", "config.h", "model.h", "instance.c", f"fmi{version}Functions.c"):
+    for src in ("tfl_core.c", "tfl_core.h", "model.c", "config.h", "variables.h", "model.h", "instance.c"):
         assert f"sources/{src}" in names
+    assert f"sources/fmi{version}Functions.c" in names
     if version == 3:
         assert "sources/buildDescription.xml" in names
     if not os.name == "posix" or not (tmp_path / "binaries" / platform).exists():
@@ -125,31 +221,6 @@ def test_source_fmu_holds_sources_and_a_binary_exporting_every_function(version,
     lib = ctypes.CDLL(str(tmp_path / "binaries" / platform / "TFLController.so"))
     missing = [f for f in functions if not hasattr(lib, f)]
     assert missing == []
-
-
-def test_model_description_start_values_are_the_c_defaults(built):
-    """Start values in the XML (from the Python table) equal what the C code holds after instantiation."""
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave
-
-    path = built[("TFLController", 2)]
-    md = read_model_description(str(path))
-    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="TFLController", instanceName="s")
-    slave.instantiate()
-    slave.setupExperiment(startTime=0)
-    slave.enterInitializationMode()
-    try:
-        for v in md.modelVariables:
-            if v.start is None:
-                continue
-            if v.type == "Real":
-                assert slave.getReal([v.valueReference])[0] == float(v.start), v.name
-            elif v.type == "Integer":
-                assert slave.getInteger([v.valueReference])[0] == int(v.start), v.name
-    finally:
-        slave.exitInitializationMode()
-        slave.terminate()
-        slave.freeInstance()
 
 
 def test_model_description_rejects_an_unknown_fmi_version():

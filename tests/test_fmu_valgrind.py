@@ -1,5 +1,6 @@
 """valgrind finds no leak or invalid access in C drivers of the FMI 2.0 wrapper with each model: the
-controller (and the core) and the Unicycle plant."""
+controller (and the core) and the Unicycle plant, compiled from the FMU's staged sources (those
+of the source FMU, the generated variables.h among them)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from harness.fmu.build import stage_sources
+from harness.fmu.model import get_model
+
 ROOT = Path(__file__).resolve().parent.parent
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
-COMMON = [ROOT / "fmu/src/tfl_core.c", ROOT / "fmu/src/instance.c", ROOT / "fmu/src/fmi2Functions.c"]
-#: Per model: its folder (config.h, model.c) and its driver.
+#: Per model: its driver.
 DRIVERS = {"TFLController": "tests/c/fmu2_driver.c", "Unicycle": "tests/c/unicycle_driver.c"}
 
 
@@ -22,7 +25,10 @@ def driver(request, tmp_path_factory) -> Path:
     cc = shutil.which("gcc") or shutil.which("cc")
     if not cc:
         pytest.skip("no C compiler (gcc/cc) on this machine")
-    exe = tmp_path_factory.mktemp("driver") / f"{model}_driver"
+    folder = tmp_path_factory.mktemp("driver")
+    stage_sources(get_model(model), 2, folder / "fmu")
+    sources = folder / "fmu" / "sources"
+    exe = folder / f"{model}_driver"
     subprocess.run(
         [
             cc,
@@ -33,10 +39,9 @@ def driver(request, tmp_path_factory) -> Path:
             "-Wall",
             "-Wextra",
             "-Werror",
-            f"-I{ROOT / 'fmu/src'}",
-            f"-I{ROOT / 'fmu' / model}",
+            f"-I{sources}",
             f"-I{HEADERS}",
-            *map(str, COMMON + [ROOT / "fmu" / model / "model.c", ROOT / DRIVERS[model]]),
+            *map(str, sorted(sources.glob("*.c")) + [ROOT / DRIVERS[model]]),
             "-o",
             str(exe),
             "-lm",

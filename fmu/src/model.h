@@ -13,7 +13,7 @@
 #define MODEL_H
 
 #include <stddef.h>
-#include "config.h"  /* MODEL_IDENTIFIER, INSTANTIATION_TOKEN, ValueReference, ModelData */
+#include "config.h"  /* MODEL_IDENTIFIER, INSTANTIATION_TOKEN, ValueReference (variables.h), ModelData */
 
 /* What instance.c defines is shared by the translation units of one FMU, not exported
  * from its shared library (only the fmi2/fmi3 functions are). */

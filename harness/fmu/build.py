@@ -4,12 +4,17 @@
 from `harness.fmu.model`, the C sources in `sources/` (so any platform can compile it) and
 `binaries/<platform>/TFLController.so` compiled by `fmpy.build.build_platform_binary`
 (CMake from PATH or from this Python's environment, e.g. PyPI's `cmake`).
-`ensure_fmu` is the cached, lock-protected form the back-ends use.
+`ensure_fmu` is the cached, lock-protected form the back-ends use. The C value references
+(`sources/variables.h`) are generated from the variable table at staging, never kept in the repo.
+
+Also here, for the harness's own small C libraries (the batch engine, the FMU stepper) compiled
+on first use: `c_compiler`, `library_path`, `ensure_library`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import shutil
 import subprocess
@@ -18,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 from harness.errors import BackendError
-from harness.fmu.model import Model, build_description_3, get_model, model_description
+from harness.fmu.model import VARIABLES_HEADER, Model, build_description_3, get_model, model_description, variables_header
 from harness.paths import build_dir
 
 #: Environment variable naming the folder of built FMUs (`<dir>/fmi2/X.fmu`, `<dir>/fmi3/X.fmu`).
@@ -67,6 +72,8 @@ def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
         if not src.is_file():
             raise BackendError(f"FMU source {src} is missing (is this a source checkout of tfl-harness?)")
         shutil.copyfile(src, unzipdir / "sources" / name)
+    # Generated here, so that the table stays the only source (config.h includes it).
+    (unzipdir / "sources" / VARIABLES_HEADER).write_text(variables_header(model), encoding="utf-8")
     if fmi_version == 3:
         (unzipdir / "sources" / "buildDescription.xml").write_text(build_description_3(model), encoding="utf-8")
     doc = unzipdir / "documentation"
@@ -183,3 +190,57 @@ def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLContro
     """Build the FMUs of `models` for each FMI version into `<out>/fmi<v>/`."""
     out = Path(out) if out else fmu_dir()
     return [build_fmu(v, out / f"fmi{v}", m) for m in models for v in versions]
+
+
+# ---------------------------------------------------------------- small C libraries compiled on first use
+
+#: Optimisation of the libraries below (C_FLAGS keep their arithmetic the FMU's).
+LIBRARY_OPT_FLAGS = "-O2"
+
+
+def c_compiler(what: str) -> str:
+    """The C compiler ($CC, cc, gcc or clang: the first found); BackendError "cannot build `what`" when none."""
+    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cc and shutil.which(cc):
+            return cc
+    raise BackendError(f"cannot build {what}: no C compiler found (install gcc or clang, or set CC)")
+
+
+def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS) -> Path:
+    """`<build>/<name>/lib<name>-<hash>.so`: one file per version of `sources` (the .c files and
+    the headers they include) and of the flags."""
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(Path(path).read_bytes())
+    digest.update(f"{C_FLAGS} {opt_flags} {sys.platform}".encode())
+    return build_dir() / name / f"lib{name}-{digest.hexdigest()[:16]}.so"
+
+
+def compile_library(target: Path, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> None:
+    """Compile the .c files of `sources` (their headers' folders on the include path) into the
+    shared library `target`, whole or not at all; BackendError "cannot build `what`" on failure."""
+    sources = [Path(p) for p in sources]
+    includes = sorted({f"-I{p.parent}" for p in sources if p.suffix == ".h"})
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
+    os.close(fd)
+    cmd = [c_compiler(what), *opt_flags.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", *includes]
+    cmd += [str(p) for p in sources if p.suffix == ".c"] + ["-lm", "-o", tmp]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        os.unlink(tmp)
+        raise BackendError(f"cannot build {what}: {exc}") from exc
+    if proc.returncode != 0:
+        os.unlink(tmp)
+        first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
+        raise BackendError(f"cannot build {what}: {cmd[0]} failed: {first}")
+    os.replace(tmp, target)  # whole or not at all, whoever else builds it at the same time
+
+
+def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> Path:
+    """The shared library of `sources` (`library_path`), compiled first when missing."""
+    path = library_path(name, sources, opt_flags)
+    if not path.is_file():
+        compile_library(path, sources, what, opt_flags)
+    return path

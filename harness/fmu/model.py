@@ -1,8 +1,9 @@
-"""The FMUs' variables, one Python table per model, and the model descriptions made from it.
+"""The FMUs' variables, one Python table per model, and what is generated from it.
 
-This table is the Python side of the single source of truth for names and value references:
-the C side is the `ValueReference` enum of `fmu/<Model>/config.h`, and
-`tests/test_fmu_build.py` checks that the enum, this table and the generated XML agree.
+The table is the one source of the variables' names and value references: the model
+descriptions (`model_description`) and the C side's `ValueReference` enum (`variables_header`,
+written as `variables.h` into the FMU's sources/ by `harness.fmu.build.stage_sources` and
+included by `fmu/<Model>/config.h`) are both generated from it, at build time.
 Array variables (the waypoints) are FMI 3.0 arrays with a `<Dimension>`; for FMI 2.0 they
 become structured scalars `wp_x[1]` .. `wp_x[64]` (1-based) with consecutive value references.
 """
@@ -36,6 +37,8 @@ WP_MAX = c_define(FMU_SOURCE_DIR / "src" / "tfl_core.h", "TFL_MAX_WAYPOINTS")
 #: The generic sources every model shares, then the model's own (its config.h and model.c).
 COMMON_SOURCES = ("tfl_core.c", "instance.c")
 COMMON_HEADERS = ("tfl_core.h", "model.h")
+#: The header generated from the table into the FMU's sources/ (`variables_header`).
+VARIABLES_HEADER = "variables.h"
 
 
 @dataclass(frozen=True)
@@ -124,8 +127,44 @@ class Model:
         return out
 
     def c_enum_names(self) -> dict[str, int]:
-        """The names the C enum must hold (`vr_<name>`) and their values."""
+        """The names of the C enum (`vr_<name>`) and their values."""
         return {f"vr_{v.name}": v.vr for v in self.variables}
+
+    def __post_init__(self):
+        # Every FMI 2.0 scalar (an array's elements included) needs a value reference of its own.
+        taken: dict[int, str] = {}
+        for v in self.scalar_variables():
+            if v.vr in taken:
+                raise ValueError(f"{self.identifier}: {v.name} and {taken[v.vr]} share value reference {v.vr}")
+            taken[v.vr] = v.name
+
+
+def variables_header(model: Model) -> str:
+    """`variables.h` of `model`: its value references as the C enum `ValueReference` (`vr_<name>`),
+    generated from the table; an array's name is its first element's value reference."""
+    width = max(len(name) for name in model.c_enum_names()) + len(" = 000,")
+    entries = []
+    for i, v in enumerate(model.variables):
+        entry = f"vr_{v.name} = {v.vr}" + ("," if i < len(model.variables) - 1 else "")
+        what = f"{v.type} {v.causality}"
+        if v.size:
+            what += f", {v.size} elements: FMI 2.0 {v.name}[i] is vr_{v.name} + i - 1"
+        entries.append(f"    {entry:<{width}} /* {what} */")
+    return "\n".join(
+        [
+            f"/* {model.identifier}'s value references. Generated from the variable table of harness/fmu/model.py",
+            " * by harness/fmu/build.py into the FMU's sources/: do not edit (edit the table). */",
+            "#ifndef VARIABLES_H",
+            "#define VARIABLES_H",
+            "",
+            "typedef enum {",
+            *entries,
+            "} ValueReference;",
+            "",
+            "#endif /* VARIABLES_H */",
+            "",
+        ]
+    )
 
 
 def _controller() -> Model:
