@@ -303,3 +303,22 @@ def test_every_output_and_initial_unknown_declares_its_dependencies(model, versi
             assert deps == [by_key[u.get(key)] + "0"]  # x from x0, ...
         else:
             assert {"x", "y", "theta", "k1", "n_waypoints"} <= {d.split("[")[0] for d in deps}
+
+
+def test_a_library_that_does_not_compile_is_a_backend_error_and_leaves_no_file(tmp_path, monkeypatch):
+    import harness.fmu.build as fb
+
+    monkeypatch.setattr(fb, "build_dir", lambda: tmp_path)
+    good, bad = tmp_path / "good.c", tmp_path / "bad.c"
+    good.write_text("int answer(void) { return 42; }\n")
+    bad.write_text("int answer(void) { return 42 }\n")
+    try:
+        fb.c_compiler("x")
+    except BackendError:
+        pytest.skip("no C compiler on this machine")
+    path = fb.ensure_library("good", [good], "the good library")
+    assert path.parent == tmp_path / "good" and ctypes.CDLL(str(path)).answer() == 42
+    assert fb.ensure_library("good", [good], "the good library") == path  # cached: one file per source version
+    with pytest.raises(BackendError, match="cannot build the bad library: .* failed: "):
+        fb.ensure_library("bad", [bad], "the bad library")
+    assert list((tmp_path / "bad").iterdir()) == []

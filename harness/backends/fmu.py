@@ -4,21 +4,24 @@ The FMU is found at `<dir>/fmi<v>/TFLController.fmu`, `<dir>` the folder passed 
 (`fmu_directory`), else `$TFL_HARNESS_FMU_DIR`, else `<repo>/build/fmu` in a checkout or the
 user's cache for a wheel, and built there when missing (`harness.fmu.build.ensure_fmu`).
 The communication step is the run loop's period, passed in (`period`).
-Set-up goes through fmpy's FMU2Slave / FMU3Slave; each control step is three-to-five bare
-calls into the FMU's functions (set the pose, doStep, get the command) with ctypes
-arrays prepared once, so the FMU-in-the-loop run costs little more than the Python one.
+Set-up goes through fmpy's FMU2Slave / FMU3Slave. Each control step is five FMI calls (set the
+pose, doStep, get the command, the active segment, the goal flag) made in one ctypes call by a
+tiny C stepper (`fmu_step.c`, compiled on first use like the batch engine), which calls the
+FMU's exported functions and returns the worst status; without a C compiler the same five calls
+are made from Python, bare ctypes calls with arrays prepared once (about twice the cost).
 """
 
 from __future__ import annotations
 
 import atexit
+import ctypes
 import shutil
-from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
+from ctypes import addressof, byref, c_bool, c_double, c_int, c_int32, c_size_t, c_uint, c_uint32, c_void_p
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from harness.errors import BackendError
-from harness.fmu.build import ensure_fmu
+from harness.fmu.build import ensure_fmu, ensure_library
 from harness.fmu.model import check_case_fits, controller_parameters
 
 if TYPE_CHECKING:
@@ -38,6 +41,56 @@ def _cleanup() -> None:
 
 
 atexit.register(_cleanup)
+
+
+class FmuStep(ctypes.Structure):
+    """The C stepper's FmuStep (fmu_step.c): the FMU's functions, the value references, the step's
+    inputs and outputs."""
+
+    _fields_ = [
+        ("instance", c_void_p),
+        ("set_pose", c_void_p),
+        ("do_step", c_void_p),
+        ("get_command", c_void_p),
+        ("get_active", c_void_p),
+        ("get_goal", c_void_p),
+        ("pose_vr", c_uint32 * 3),
+        ("command_vr", c_uint32 * 3),
+        ("active_vr", c_uint32),
+        ("goal_vr", c_uint32),
+        ("h", c_double),
+        ("pose", c_double * 3),
+        ("command", c_double * 3),
+        ("active", c_int32),
+        ("goal", c_int32),
+        ("last_successful_time", c_double),
+    ]
+
+
+_STEPPER_SOURCE = Path(__file__).resolve().parent / "fmu_step.c"
+_stepper: ctypes.CDLL | BackendError | None = None
+
+
+def load_stepper() -> ctypes.CDLL:
+    """The compiled C stepper, built on first use; BackendError (remembered for the process) when
+    it cannot be built, e.g. without a C compiler."""
+    global _stepper
+    if _stepper is None:
+        try:
+            lib = ctypes.CDLL(str(ensure_library("tflfmustep", [_STEPPER_SOURCE], "the FMU stepper")))
+        except (BackendError, OSError) as exc:
+            _stepper = exc if isinstance(exc, BackendError) else BackendError(f"cannot load the FMU stepper: {exc}")
+        else:
+            layout = (ctypes.c_size_t * 5)()
+            lib.fmu_step_layout(layout)
+            fields = ("pose", "command", "active", "last_successful_time")
+            ours = [ctypes.sizeof(FmuStep)] + [getattr(FmuStep, f).offset for f in fields]
+            if list(layout) != ours:  # a bug, not a missing tool: the two definitions differ
+                raise BackendError(f"fmu_step.c's FmuStep (layout {list(layout)}) is not FmuStep of {__name__} ({ours})")
+            _stepper = lib
+    if isinstance(_stepper, BackendError):
+        raise _stepper
+    return _stepper
 
 
 def load_fmu(path: Path):
@@ -99,10 +152,14 @@ class FMUController:
         instance_name: str = "controller",
         period: float | None = None,
         fmu_directory: Path | None = None,
+        c_stepper: bool = True,
     ):
+        """`c_stepper=False`: the five calls of a step from Python, as without a C compiler (the
+        bench and the tests compare the two)."""
         check_case_fits(case)
         self.case = case
         self.fmi_version = fmi_version
+        self._use_c_stepper = c_stepper
         self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL, fmu_directory)
         self.md, self.unzipdir = load_fmu(self.path)
         self.messages: list[str] = []
@@ -168,7 +225,8 @@ class FMUController:
 
     def _bind(self) -> None:
         """Prepare the per-step calls: fresh function pointers without argtypes (no conversion
-        per call) fed with ctypes objects built once."""
+        per call) fed with ctypes objects built once, and the C stepper making them when it can
+        be built."""
         slave, v = self._slave, self.vr
         dll = slave.dll
         prefix = "fmi2" if self.fmi_version == 2 else "fmi3"
@@ -223,6 +281,35 @@ class FMUController:
             self._get_args = (self._comp, self._out_vr, self._n3, self._out, self._n3)
             self._act_args = (self._comp, self._act_vr, self._n1, self._act, self._n1)
             self._goal_args = (self._comp, self._goal_vr, self._n1, self._goal, self._n1)
+        self._stepper = None
+        if self._use_c_stepper:
+            try:
+                self._bind_stepper()
+            except BackendError:
+                pass  # no C compiler: the five calls from Python (the arrays above)
+
+    def _bind_stepper(self) -> None:
+        """The C stepper's FmuStep for this instance, the FMU's functions of `_bind` in it, and
+        `_in`, `_out`, `_last` as views of its inputs and outputs."""
+        lib = load_stepper()
+        v = self.vr
+        s = FmuStep()
+        s.instance = self._slave.component
+        s.set_pose, s.do_step, s.get_command, s.get_active, s.get_goal = (
+            ctypes.cast(f, c_void_p).value for f in (self._set, self._do, self._get, self._get_int, self._get_bool)
+        )
+        s.pose_vr[:] = (v["x"], v["y"], v["theta"])
+        s.command_vr[:] = (v["v"], v["omega"], v["cross_track_error"])
+        s.active_vr, s.goal_vr = v["active_segment"], v["goal_reached"]
+        s.h = self.period
+        self._step_struct = s  # owns the memory of the views below
+        self._stepper = lib._FuncPtr((f"fmu_step_fmi{self.fmi_version}", lib))
+        self._stepper.restype = c_int
+        self._stepper_args = (c_void_p(addressof(s)), self._t)
+        self._in = (c_double * 3).from_buffer(s, FmuStep.pose.offset)
+        self._out = (c_double * 3).from_buffer(s, FmuStep.command.offset)
+        self._active_goal = (c_int32 * 2).from_buffer(s, FmuStep.active.offset)
+        self._last = c_double.from_buffer(s, FmuStep.last_successful_time.offset)
 
     # ---------------------------------------------------------------- the Controller protocol
 
@@ -244,6 +331,12 @@ class FMUController:
         i[1] = y
         i[2] = theta
         self._t.value = self._k * self.period  # time counted in steps, never accumulated
+        if self._stepper is not None:  # the five calls in one, the worst status returned
+            if self._stepper(*self._stepper_args) > 1:
+                raise BackendError(self._failure(f"the FMU failed at step {self._k} (pose {x!r}, {y!r}, {theta!r})"))
+            self._k += 1
+            o, ag = self._out, self._active_goal
+            return o[0], o[1], ag[0] - 1, ag[1] == 1, o[2]
         if (
             self._set(*self._set_args) > 1
             or self._do(*self._do_args) > 1

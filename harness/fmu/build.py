@@ -206,14 +206,14 @@ def c_compiler(what: str) -> str:
     raise BackendError(f"cannot build {what}: no C compiler found (install gcc or clang, or set CC)")
 
 
-def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS) -> Path:
-    """`<build>/<name>/lib<name>-<hash>.so`: one file per version of `sources` (the .c files and
-    the headers they include) and of the flags."""
+def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
+    """`<build>/<folder or name>/lib<name>-<hash>.so`: one file per version of `sources` (the .c
+    files and the headers they include) and of the flags."""
     digest = hashlib.sha256()
     for path in sources:
         digest.update(Path(path).read_bytes())
     digest.update(f"{C_FLAGS} {opt_flags} {sys.platform}".encode())
-    return build_dir() / name / f"lib{name}-{digest.hexdigest()[:16]}.so"
+    return build_dir() / (folder or name) / f"lib{name}-{digest.hexdigest()[:16]}.so"
 
 
 def compile_library(target: Path, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> None:
@@ -238,9 +238,9 @@ def compile_library(target: Path, sources, what: str, opt_flags: str = LIBRARY_O
     os.replace(tmp, target)  # whole or not at all, whoever else builds it at the same time
 
 
-def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> Path:
+def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
     """The shared library of `sources` (`library_path`), compiled first when missing."""
-    path = library_path(name, sources, opt_flags)
+    path = library_path(name, sources, opt_flags, folder)
     if not path.is_file():
         compile_library(path, sources, what, opt_flags)
     return path
