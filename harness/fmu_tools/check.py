@@ -113,8 +113,8 @@ def bench_fmu() -> list:
     for version, us in costs.items():
         figures.append(
             Figure(
-                f"FMU{version} controller: one co-simulation step (controller.step: set pose, doStep, get command, "
-                "active segment, goal: 5 FMI calls in 1 ctypes call to the C stepper)",
+                f"FMU{version} controller: one co-simulation step, 5 FMI calls (set pose, doStep, get command, "
+                "active segment, goal) in 1 ctypes call (the C stepper)",
                 us,
                 "us",
                 "<= floor + 1 us",
