@@ -9,10 +9,13 @@ import re
 import shutil
 import subprocess
 import zipfile
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
+import harness.fmu.build as fb
+from harness.backends.fmu import load_fmu, open_slave
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
 from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description, variables_header
@@ -58,8 +61,6 @@ def test_the_value_references_come_from_the_table_alone(model, built):
 
 
 def test_a_shared_value_reference_in_the_table_is_refused():
-    from dataclasses import replace
-
     spec = get_model("TFLController")
     clash = tuple(replace(v, vr=150) if v.name == "wp_y" else v for v in spec.variables)  # inside wp_x's 100..163
     with pytest.raises(ValueError, match="share value reference 150"):
@@ -95,8 +96,6 @@ def test_the_c_side_answers_each_value_reference_of_the_xml(model, version, buil
     value of its own (all different), reads back that value; and a value reference the XML does
     not give that type is refused."""
     from fmpy.fmi1 import FMICallException
-
-    from harness.backends.fmu import load_fmu, open_slave
 
     md, unzipdir = load_fmu(built[(model, version)])
     log: list[str] = []
@@ -237,7 +236,6 @@ def test_cli_fmu_build_bad_fmi_value_is_a_one_line_error(capsys):
 
 
 def test_cli_fmu_build_without_cmake_is_a_one_line_error(monkeypatch, tmp_path, capsys):
-    import harness.fmu.build as fb
     from harness.cli.main import main
 
     real_which = shutil.which
@@ -306,8 +304,6 @@ def test_every_output_and_initial_unknown_declares_its_dependencies(model, versi
 
 
 def test_a_library_that_does_not_compile_is_a_backend_error_and_leaves_no_file(tmp_path, monkeypatch):
-    import harness.fmu.build as fb
-
     monkeypatch.setattr(fb, "build_dir", lambda: tmp_path)
     good, bad = tmp_path / "good.c", tmp_path / "bad.c"
     good.write_text("int answer(void) { return 42; }\n")

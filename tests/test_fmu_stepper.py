@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import harness.backends.fmu as backend
+import harness.fmu.build as fb
 from harness.backends.fmu import FMUController
 from harness.cases.loader import load_case
 from harness.errors import BackendError
@@ -70,8 +71,6 @@ def test_a_failing_step_is_the_same_backend_error_with_the_fmus_message(version,
 
 
 def test_without_a_c_compiler_the_controller_makes_the_calls_from_python(monkeypatch, tmp_path, fmu_dir):
-    import harness.fmu.build as fb
-
     case = load_case(FIG8)
     ensure_fmu(2)  # built while the tools are there
     monkeypatch.setattr(backend, "_stepper", None)  # forget the library loaded
