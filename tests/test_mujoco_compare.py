@@ -1,4 +1,4 @@
-"""Comparing fidelity levels (harness/compare.py), the compare command, the MuJoCo bench."""
+"""Comparing fidelity levels (harness/analysis/compare.py), the compare command, the MuJoCo bench."""
 
 from __future__ import annotations
 

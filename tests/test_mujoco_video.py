@@ -1,4 +1,4 @@
-"""Videos of MuJoCo runs (harness/video.py); skipped, with the reason, where OpenGL is missing."""
+"""Videos of MuJoCo runs (harness/output/video.py); skipped, with the reason, where OpenGL is missing."""
 
 from __future__ import annotations
 
