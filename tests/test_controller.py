@@ -7,7 +7,15 @@ import numpy as np
 import pytest
 
 from harness.backends.python import PythonController
-from harness.core.controller import ControllerParams, GainWarning, control_step, supervise, tfl_omega
+from harness.core.controller import (
+    ControllerParams,
+    GainWarning,
+    SupervisorState,
+    control_step,
+    stepper,
+    supervise,
+    tfl_omega,
+)
 from harness.core.geometry import build_segments
 from harness.plants.kinematic import unicycle_step
 
@@ -119,17 +127,76 @@ def test_supervisor_never_goes_back():
 
 def test_control_step_stops_at_goal_and_latches():
     params = ControllerParams(2, 2.84, 0.3, 0.05)
-    v, w, act, goal, _ = control_step(SQUARE, params, 2, False, 0.01, 1.0, math.pi)
+    state = SupervisorState(active=2)
+    v, w, act, goal, _ = control_step(SQUARE, params, state, 0.01, 1.0, math.pi)
     assert (v, w, act, goal) == (0.0, 0.0, 2, True)
+    assert (state.active, state.goal_reached) == (2, True)
     # Far from the goal again, it stays reached.
-    v, w, act, goal, _ = control_step(SQUARE, params, 2, True, 5.0, 5.0, 0.0)
+    v, w, act, goal, _ = control_step(SQUARE, params, state, 5.0, 5.0, 0.0)
     assert (v, w, goal) == (0.0, 0.0, True)
 
 
 def test_control_step_reports_cross_track_error_of_active_segment():
     params = ControllerParams(2, 2.84, 0.3, 0.05)
-    *_, xi1 = control_step(SQUARE, params, 1, False, 1.2, 0.5, math.pi / 2)
+    *_, xi1 = control_step(SQUARE, params, SupervisorState(active=1), 1.2, 0.5, math.pi / 2)
     assert xi1 == pytest.approx(-0.2)  # right of the upward segment x = 1
+
+
+def test_control_step_updates_the_state_it_is_given():
+    params = ControllerParams(2, 2.84, 0.3, 0.05)
+    state = SupervisorState()
+    v, w, act, goal, _ = control_step(SQUARE, params, state, 0.97, 0.0, 0.0)  # within segment 0's end circle
+    assert (act, goal) == (1, False) and (state.active, state.goal_reached) == (1, False)
+    assert v == 0.3 and w == tfl_omega(SQUARE[1], 0.97, 0.0, 0.0, 2, 2.84, math.pi)
+
+
+def test_the_supervisor_state_is_c_s_tfl_supervisor():
+    # fmu/src/tfl_core.h: TflSupervisor's fields, and tfl_supervisor_reset's values
+    state = SupervisorState()
+    assert list(SupervisorState.__slots__) == ["active", "goal_reached", "checked", "turning", "omega"]
+    assert (state.active, state.goal_reached, state.checked, state.turning, state.omega) == (0, False, -1, False, 0.0)
+    state.active, state.goal_reached, state.checked, state.turning, state.omega = 3, True, 2, True, 1.5
+    state.reset()
+    assert state == SupervisorState()
+    with pytest.raises(AttributeError):
+        state.other = 1  # slots: no field beyond C's
+
+
+def _poses(rng, n):
+    """Poses near and on SQUARE (corners, switch circles, the goal), some extreme or not finite."""
+    corners = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+    out = []
+    for _ in range(n):
+        kind = rng.integers(4)
+        if kind == 0:
+            x, y = rng.uniform(-0.5, 1.5, 2)
+        elif kind == 1:  # close to a waypoint, around the switch radius
+            cx, cy = corners[rng.integers(4)]
+            angle, dist = rng.uniform(0, 2 * math.pi), rng.choice([0.0, 0.05, 0.05 * (1 + 1e-16), rng.uniform(0, 0.1)])
+            x, y = cx + dist * math.cos(angle), cy + dist * math.sin(angle)
+        elif kind == 2:
+            x, y = rng.uniform(-1e6, 1e6, 2)
+        else:
+            x, y = rng.choice([math.nan, math.inf, -math.inf, 0.0, 1e300]), rng.uniform(-1, 1)
+        theta = rng.choice([rng.uniform(-10, 10), math.pi / 2, -math.pi / 2, 0.0, math.pi / 2 + 1e-10])
+        out.append((float(x), float(y), float(theta)))
+    return out
+
+
+@pytest.mark.parametrize("omega_max", [math.pi, None, 0.3])
+def test_the_stepper_is_control_step_bit_for_bit(omega_max):
+    """The back-end's step (`stepper`, written out for speed) against `control_step` (supervise +
+    tfl_omega): the same command and state, bit for bit, over random sequences of poses."""
+    rng = np.random.default_rng(4)
+    params = ControllerParams(2, 2.84, 0.3, 0.05, omega_max=omega_max)
+    for _ in range(40):
+        fast, slow = SupervisorState(), SupervisorState()
+        step = stepper(SQUARE, params, fast, 0.01)
+        for x, y, theta in _poses(rng, 30):
+            a = step(x, y, theta)
+            b = control_step(SQUARE, params, slow, x, y, theta)
+            assert repr(a) == repr(b)  # a float's repr is its value exactly, the sign of 0 included
+            assert fast == slow
 
 
 @pytest.mark.parametrize("side", [1.0, -1.0])

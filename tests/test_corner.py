@@ -11,7 +11,7 @@ import pytest
 
 from harness.backends.python import PythonController
 from harness.cases.loader import load_case, parse_case
-from harness.core.controller import CORNER_STRATEGIES, DEG, ControllerParams, corner_control_step
+from harness.core.controller import CORNER_STRATEGIES, DEG, ControllerParams, SupervisorState, control_step, corner_control_step
 from harness.core.geometry import build_segments, wrap_angle
 from harness.errors import CaseError
 from harness.fmu.build import ensure_fmu
@@ -33,7 +33,7 @@ def drive(ctrl: PythonController, pose, n: int, h: float = 0.01):
     rows = []
     for _ in range(n):
         v, w, _, goal, _ = ctrl.step(*pose)
-        rows.append((*pose, v, w, ctrl.turning))
+        rows.append((*pose, v, w, ctrl.state.turning))
         if goal:
             break
         pose = unicycle_step(*pose, v, w, h)
@@ -85,7 +85,9 @@ def test_arc_drives_on_along_an_arc_of_half_the_switch_radius():
 def test_none_is_the_papers_supervisor():
     p = params(corner="none")
     ctrl = PythonController(AXIS, p)
-    assert ctrl.step.__func__ is PythonController.step
+    pose = (0.0, 0.3, 2.5)  # 143 deg off the line's direction: `rotate` would turn in place
+    assert ctrl.step(*pose) == control_step(AXIS, p, SupervisorState(), *pose)
+    assert ctrl.step(*pose)[0] == p.speed and PythonController(AXIS, params()).step(*pose)[0] == 0.0
 
 
 @pytest.mark.parametrize("offset", [2.0, -2.0, 5.0])
@@ -108,8 +110,9 @@ def test_the_u_minus_trigger_needs_the_law_turning_deeper():
     p = params()
     for y, expect in ((3.0, False), (0.1, True)):
         # activation done (checked = 0) with no turn; heading 120 deg to the right of the line
-        out = corner_control_step(AXIS, p, 0, False, 0, False, 0.0, 0.0, y, -2.1, 0.01)
-        assert out[6] is expect, y
+        state = SupervisorState(checked=0)
+        corner_control_step(AXIS, p, state, 0.0, y, -2.1, 0.01)
+        assert state.turning is expect, y
 
 
 def test_validation_of_the_corner_parameters():

@@ -2,8 +2,10 @@
 
 import math
 
+import numpy as np
 import pytest
 
+from harness.errors import SimulationDiverged
 from harness.plants.kinematic import KinematicPlant, unicycle_step
 
 
@@ -44,3 +46,28 @@ def test_plant_reset_restores_initial_state():
     plant.step(1.0, 1.0)
     assert plant.measure() != (1.0, 2.0, 0.3)
     assert plant.reset() == (1.0, 2.0, 0.3)
+
+
+def test_the_plant_steps_as_unicycle_step_bit_for_bit():
+    """KinematicPlant.step writes unicycle_step out (a call less in the run loop): the same
+    pose, bit for bit, over random commands (the series branch, the arc, large turns, signed 0)."""
+    rng = np.random.default_rng(5)
+    for h in (0.01, 0.02, 1e-3, 0.3):
+        plant = KinematicPlant(0.0, 0.0, 0.0, h)
+        pose = plant.reset()
+        for _ in range(2000):
+            v = float(rng.choice([rng.uniform(-2, 2), 0.0, -0.0, 1e-300]))
+            omega = float(rng.choice([rng.uniform(-4, 4), rng.uniform(-1e-2, 1e-2) / h, 0.0, -0.0, 2e-4 / h, 1e3]))
+            expected = unicycle_step(*pose, v, omega, h)
+            pose = plant.step(v, omega)
+            assert repr(pose) == repr(expected)  # a float's repr is its value exactly, the sign of 0 included
+            assert plant.measure() is pose
+
+
+def test_a_diverging_step_is_refused_before_it_counts():
+    plant = KinematicPlant(0.0, 0.0, 0.0, 0.01, "probe")
+    plant.step(0.2, 1.0)
+    with pytest.raises(SimulationDiverged, match=r"t = 0\.0100 s: omega = inf"):
+        plant.step(0.2, math.inf)
+    with pytest.raises(SimulationDiverged, match=r"t = 0\.0100 s: the pose left the range"):
+        plant.step(1e20, 0.0)

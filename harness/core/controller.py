@@ -1,4 +1,6 @@
-"""The TFL law (paper eq. 20) and its switching supervisor (Sec. 4, Fig. 2), as pure functions.
+"""The TFL law (paper eq. 20) and its switching supervisor (Sec. 4, Fig. 2): functions of
+numbers; what the supervisor remembers between steps is a `SupervisorState` (C's
+`TflSupervisor`), which the step functions update.
 
 omega = -(k1 xi1 + k2 xi2) / (V_i^T R_{pi/2} tau(theta)), xi2 = V_i^T tau(theta),
 tau = (cos theta, sin theta). With e = theta - psi_i this is -(k1 xi1 + k2 sin e) / cos e,
@@ -17,13 +19,15 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from math import cos, sin
 
 from harness.core.geometry import Segment, wrap_angle
 
 #: |V_i^T R tau| below this is replaced by +DENOMINATOR_FLOOR, so omega is never inf or NaN.
 DENOMINATOR_FLOOR = 1e-9
+_MINUS_FLOOR = -DENOMINATOR_FLOOR
 #: The Kobuki's maximum rotational speed, 180 deg/s.
 KOBUKI_OMEGA_MAX = math.pi
 #: Corner strategies; the index is the code of the FMU parameter `corner` (TFL_CORNER_* in C).
@@ -93,6 +97,35 @@ class ControllerParams:
             warnings.warn(problem, GainWarning, stacklevel=2)
 
 
+#: A step's command: (v, omega, active segment, goal reached, xi1), C's TflOutput.
+Command = tuple[float, float, int, bool, float]
+
+
+@dataclass(slots=True)
+class SupervisorState:
+    """What the supervisor remembers between steps: C's `TflSupervisor` (fmu/src/tfl_core.h),
+    field for field; a new one, or `reset`, has `tfl_supervisor_reset`'s values."""
+
+    #: the active segment, from 0
+    active: int = 0
+    #: latched once the last waypoint's switch circle is entered
+    goal_reached: bool = False
+    #: corner strategies only: the last segment whose activation was looked at (-1: none yet)
+    checked: int = -1
+    #: corner strategies only: a turn is under way
+    turning: bool = False
+    #: corner strategies only: the previous command's omega (the acceleration limit starts from it)
+    omega: float = 0.0
+
+    def reset(self) -> None:
+        """Back to the first segment, goal not reached (tfl_supervisor_reset)."""
+        self.active = 0
+        self.goal_reached = False
+        self.checked = -1
+        self.turning = False
+        self.omega = 0.0
+
+
 def tfl_omega(seg: Segment, x: float, y: float, theta: float, k1: float, k2: float, omega_max: float | None) -> float:
     """Angular velocity of law (20) for segment `seg`, always finite."""
     c = math.cos(theta)
@@ -134,46 +167,92 @@ def supervise(segments: Sequence[Segment], active: int, x: float, y: float, swit
 
 
 def control_step(
-    segments: Sequence[Segment],
-    params: ControllerParams,
-    active: int,
-    goal_reached: bool,
-    x: float,
-    y: float,
-    theta: float,
-) -> tuple[float, float, int, bool, float]:
-    """One step of the supervised controller: (v, omega, active, goal_reached, xi1).
+    segments: Sequence[Segment], params: ControllerParams, state: SupervisorState, x: float, y: float, theta: float
+) -> Command:
+    """One step of the supervised controller (the paper's: no corner strategy): updates `state`
+    (active segment, goal reached) and returns the command (v, omega, active, goal_reached, xi1).
 
-    The goal, once reached, is kept: the robot stops (v = omega = 0).
+    The goal, once reached, is kept: the robot stops (v = omega = 0). A back-end steps
+    `stepper`'s function, the same arithmetic made cheaper per call.
     """
-    if not goal_reached:
-        active, goal_reached = supervise(segments, active, x, y, params.switch_radius)
+    if not state.goal_reached:
+        state.active, state.goal_reached = supervise(segments, state.active, x, y, params.switch_radius)
+    active = state.active
     seg = segments[active]
     xi1 = seg.vx * x + seg.vy * y + seg.d
-    if goal_reached:
+    if state.goal_reached:
         return 0.0, 0.0, active, True, xi1
     omega = tfl_omega(seg, x, y, theta, params.k1, params.k2, params.omega_max)
     return params.speed, omega, active, False, xi1
 
 
+def stepper(
+    segments: Sequence[Segment], params: ControllerParams, state: SupervisorState, period: float
+) -> Callable[[float, float, float], Command]:
+    """The supervisor's step as a function of the pose alone, updating `state`: `control_step`,
+    or with a corner strategy `corner_control_step` (`period` s between steps).
+
+    For the paper's supervisor it is the run loop's hottest call, so `control_step` is written
+    out over a per-segment table, with the parameters bound: the same operations in the same
+    order (tests/test_controller.py checks the bits), about a third cheaper a step.
+    `supervise` is only called within the active end's switch circle, by its own first test
+    (`not d2 > r2`, true for NaN as there).
+    """
+    if params.corner != "none":
+
+        def corner(x: float, y: float, theta: float) -> Command:
+            return corner_control_step(segments, params, state, x, y, theta, period)
+
+        return corner
+
+    table = [(seg.end[0], seg.end[1], seg.vx, seg.vy, seg.d) for seg in segments]
+    k1, k2, speed, omega_max, r = params.k1, params.k2, params.speed, params.omega_max, params.switch_radius
+    r2 = r * r
+
+    def step(x: float, y: float, theta: float) -> Command:
+        active = state.active
+        ex, ey, vx, vy, d = table[active]
+        if state.goal_reached:
+            return 0.0, 0.0, active, True, vx * x + vy * y + d
+        dx = x - ex
+        dy = y - ey
+        if not dx * dx + dy * dy > r2:
+            state.active, state.goal_reached = active, goal = supervise(segments, active, x, y, r)
+            ex, ey, vx, vy, d = table[active]
+            if goal:
+                return 0.0, 0.0, active, True, vx * x + vy * y + d
+        xi1 = vx * x + vy * y + d
+        # tfl_omega(segments[active], x, y, theta, k1, k2, omega_max)
+        c = cos(theta)
+        s = sin(theta)
+        den = vy * c - vx * s
+        if _MINUS_FLOOR < den < DENOMINATOR_FLOOR:
+            den = DENOMINATOR_FLOOR
+        omega = -(k1 * xi1 + k2 * (vx * c + vy * s)) / den
+        if omega_max is not None:
+            if omega > omega_max:
+                omega = omega_max
+            elif omega < -omega_max:
+                omega = -omega_max
+        return speed, omega, active, False, xi1
+
+    return step
+
+
 def corner_control_step(
     segments: Sequence[Segment],
     params: ControllerParams,
-    active: int,
-    goal_reached: bool,
-    checked: int,
-    turning: bool,
-    last_omega: float,
+    state: SupervisorState,
     x: float,
     y: float,
     theta: float,
     period: float,
-) -> tuple[float, float, int, bool, float, int, bool]:
-    """One step of the supervisor with a corner strategy (`rotate` or `arc`):
-    (v, omega, active, goal_reached, xi1, checked, turning).
+) -> Command:
+    """One step of the supervisor with a corner strategy (`rotate` or `arc`), `period` s after
+    the previous one: updates `state` and returns the command (v, omega, active, goal_reached, xi1).
 
     The state beyond `control_step`'s: `checked`, the last segment whose activation was
-    looked at (-1 before the first step); `turning`, a turn is under way; `last_omega`, the
+    looked at (-1 before the first step); `turning`, a turn is under way; `omega`, the
     previous command's omega (the acceleration limit starts from it).
 
     The reference heading is the law's rest heading, where its numerator vanishes:
@@ -195,12 +274,15 @@ def corner_control_step(
     (v = 0); `arc` drives on along an arc of radius switch_radius / 2 (v = |omega| r / 2, at
     most `speed`), so that it ends within switch_radius of where it began.
     """
+    active, goal_reached = state.active, state.goal_reached
     if not goal_reached:
-        active, goal_reached = supervise(segments, active, x, y, params.switch_radius)
+        state.active, state.goal_reached = active, goal_reached = supervise(segments, active, x, y, params.switch_radius)
     seg = segments[active]
     xi1 = seg.vx * x + seg.vy * y + seg.d
     if goal_reached:
-        return 0.0, 0.0, active, True, xi1, checked, False
+        state.turning = False
+        state.omega = 0.0
+        return 0.0, 0.0, active, True, xi1
     c = math.cos(theta)
     s = math.sin(theta)
     sin_e = seg.vx * c + seg.vy * s
@@ -216,17 +298,19 @@ def corner_control_step(
     error = wrap_angle(rest - e)
     size = abs(error)
     above = params.rotate_above_deg * DEG
-    if active != checked:
-        checked = active
+    turning = state.turning
+    if active != state.checked:
+        state.checked = active
         if size > above:
             turning = True
     elif not turning and cos_e <= -DENOMINATOR_FLOOR and (params.k1 * xi1 + params.k2 * sin_e) * sin_e > 0.0 and size > above:
         turning = True
     if turning and size < params.rotate_until_deg * DEG:
         turning = False
+    state.turning = turning
     if not turning:
-        omega = tfl_omega(seg, x, y, theta, params.k1, params.k2, params.omega_max)
-        return params.speed, omega, active, False, xi1, checked, False
+        state.omega = omega = tfl_omega(seg, x, y, theta, params.k1, params.k2, params.omega_max)
+        return params.speed, omega, active, False, xi1
     a = params.rotate_accel
     ah = a * period
     stop = -ah + math.sqrt(ah * ah + 2.0 * a * size)
@@ -238,6 +322,7 @@ def corner_control_step(
     if error < 0.0:
         want = -want
     omega = want
+    last_omega = state.omega
     if omega > last_omega + ah:
         omega = last_omega + ah
     elif omega < last_omega - ah:
@@ -254,4 +339,5 @@ def corner_control_step(
         v = abs(omega) * (0.5 * params.switch_radius)
         if v > params.speed:
             v = params.speed
-    return v, omega, active, False, xi1, checked, True
+    state.omega = omega
+    return v, omega, active, False, xi1

@@ -209,12 +209,16 @@ def waypoint_unreachable(seg: Segment, x: float, y: float, theta: float, switch_
 def unreachable_stop(
     segments: Sequence[Segment], switch_radius: float, k1: float, k2: float
 ) -> Callable[[int, float, float, float], str | None]:
-    """A stop predicate for the run loop: (active, x, y, theta seen) -> why to stop, or None."""
+    """A stop predicate for the run loop: (active, x, y, theta seen) -> why to stop, or None.
+
+    Called at every control step: it tests the first condition of `waypoint_unreachable`
+    (eta > l + r) itself, from a per-segment table, and asks that function only past the circle."""
     band = k2 / k1
+    beyond = [(s.mx, s.my, s.n, s.length + switch_radius) for s in segments]
 
     def stop(active: int, x: float, y: float, theta: float) -> str | None:
-        seg = segments[active]
-        if not waypoint_unreachable(seg, x, y, theta, switch_radius, band):
+        mx, my, n, far = beyond[active]
+        if mx * x + my * y + n <= far or not waypoint_unreachable(segments[active], x, y, theta, switch_radius, band):
             return None
         return f"waypoint {active + 1} unreachable: past its switch circle and following the line away from it"
 

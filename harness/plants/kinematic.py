@@ -8,6 +8,7 @@ unlike the textbook v/omega form, has no cancellation as omega -> 0.
 from __future__ import annotations
 
 import math
+from math import cos, sin
 from typing import TYPE_CHECKING
 
 from harness.errors import SimulationDiverged
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
 MAX_TURN_PER_STEP = 1e12
 #: ... or when the pose leaves this range (m, rad): the loader admits coordinates up to 1e6 m.
 MAX_POSE = 1e15
+_LOW_TURN, _LOW_POSE = -MAX_TURN_PER_STEP, -MAX_POSE  # bound once: the step is the loop's second hottest call
 
 
 def unicycle_step(x: float, y: float, theta: float, v: float, omega: float, h: float) -> tuple[float, float, float]:
@@ -56,14 +58,24 @@ class KinematicPlant:
         return self.pose
 
     def step(self, v: float, omega: float) -> tuple[float, float, float]:
+        # unicycle_step written out, a call less (tests/test_kinematic.py checks the bits).
         x, y, theta = self.pose
-        if not -MAX_TURN_PER_STEP < omega * self.control_period < MAX_TURN_PER_STEP:  # False for NaN too
-            self._diverged(f"omega = {omega:.3g} rad/s turns the robot {omega * self.control_period:.3g} rad in one step")
-        self.pose = pose = unicycle_step(x, y, theta, v, omega, self.control_period)
-        if not -MAX_POSE < pose[0] + pose[1] + pose[2] < MAX_POSE:
-            self._diverged(
-                f"the pose left the range +-{MAX_POSE:g} (x = {pose[0]:.3g} m, y = {pose[1]:.3g} m, heading = {pose[2]:.3g} rad)"
-            )
+        h = self.control_period
+        turn = omega * h
+        if not _LOW_TURN < turn < MAX_TURN_PER_STEP:  # False for NaN too
+            self._diverged(f"omega = {omega:.3g} rad/s turns the robot {turn:.3g} rad in one step")
+        half = 0.5 * omega * h
+        if -1e-4 < half < 1e-4:
+            chord = v * h * (1.0 - half * half / 6.0)
+        else:
+            chord = v * h * sin(half) / half
+        mid = theta + half
+        x += chord * cos(mid)
+        y += chord * sin(mid)
+        theta += turn
+        self.pose = pose = (x, y, theta)
+        if not _LOW_POSE < x + y + theta < MAX_POSE:
+            self._diverged(f"the pose left the range +-{MAX_POSE:g} (x = {x:.3g} m, y = {y:.3g} m, heading = {theta:.3g} rad)")
         self.steps += 1
         return pose
 
