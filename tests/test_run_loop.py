@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from harness.cases.loader import load_case
+from harness.errors import SimulationDiverged
 from harness.sim import runner
 from harness.sim.runner import Observer, run_case
 
@@ -206,3 +207,157 @@ def test_fmu_time_is_counted_in_steps_not_accumulated(controller, fmu_dir):
         t += h
         summed.append(t)
     assert summed != counted  # the test tells the two apart
+
+
+# --- the stop predicate asked about blocks of steps ------------------------------------------
+
+
+class Line:
+    """A plant that moves 1 m along x a step (x = the step's number), raising at step `fail_at`."""
+
+    control_period = 0.01
+    estimates_pose = False
+
+    def __init__(self, fail_at: int | None = None) -> None:
+        self.fail_at = fail_at
+
+    def reset(self):
+        self.pose = (0.0, 0.0, 0.0)
+        return self.pose
+
+    def measure(self):
+        return self.pose
+
+    def step(self, v, omega):
+        if self.pose[0] + 1 == self.fail_at:
+            raise SimulationDiverged("line", self.fail_at * 0.01, "told to")
+        self.pose = (self.pose[0] + 1.0, 0.0, 0.0)
+        return self.pose
+
+
+class Ahead:
+    """A controller that reaches its goal at step `goal_at` (never: None)."""
+
+    period = 0.01
+
+    def __init__(self, goal_at: int | None = None) -> None:
+        self.goal_at = goal_at
+
+    def reset(self):
+        pass
+
+    def step(self, x, y, theta):
+        return 1.0, 0.0, int(x) // 7, x == self.goal_at, 0.0
+
+
+def beyond(at: float, every_step_a_candidate: bool = False):
+    """A stop predicate that gives a reason from x >= `at` on; its candidates are those steps
+    (or every step: the predicate still decides)."""
+
+    def stop(active, x, y, theta):
+        return f"beyond {at:g} on segment {active}" if x >= at else None
+
+    def candidates(active, x, y):
+        return np.arange(len(x)) if every_step_a_candidate else np.flatnonzero(x >= at)
+
+    stop.candidates = candidates
+    return stop
+
+
+def same_run(a, b) -> bool:
+    fields = ("t", "x", "y", "theta", "v", "omega", "active")
+    same = all(getattr(a, f).dtype == getattr(b, f).dtype and getattr(a, f).tobytes() == getattr(b, f).tobytes() for f in fields)
+    return same and (a.goal_step, a.stop_reason, a.period) == (b.goal_step, b.stop_reason, b.period)
+
+
+@pytest.mark.parametrize("block", [2, 3, 8, 50, 1024])
+@pytest.mark.parametrize("loose", [False, True])
+def test_a_stop_asked_in_blocks_ends_the_run_where_asked_at_every_step(block, loose):
+    """Stops at the first step, at and around block edges, at the last step, with a goal before,
+    at or after it: the same trajectory, goal, stop and reason as asking at every step."""
+    steps = 100  # duration 1 s at 0.01 s: steps 0 .. 100
+    stopped = 0
+    for at in sorted({0, 1, block - 2, block - 1, block, block + 1, 2 * block - 1, 2 * block, 57, steps - 1, steps, steps + 5}):
+        for goal_at in (None, at - 1, at, at + 1, steps):
+            if at < 0 or (goal_at is not None and goal_at < 0):
+                continue
+            every = runner.simulate(Line(), Ahead(goal_at), 1.0, stop=beyond(at, loose))
+            blocks = runner.simulate(Line(), Ahead(goal_at), 1.0, stop=beyond(at, loose), stop_block=block)
+            assert same_run(every, blocks), (at, goal_at)
+            stopped += every.stop_reason is not None
+            if every.stop_reason is not None:
+                assert len(every) == at + 1 and every.goal_step is None
+                assert every.stop_reason.startswith(f"stopped at t = {at * 0.01:.6g} s: beyond")
+    assert stopped >= 10  # the sample holds stops, not only goals and ends
+
+
+def test_an_error_past_a_stop_is_not_the_runs_and_one_before_it_is():
+    """In blocks the plant may be stepped past the stop: an error there is dropped, the stop ends
+    the run as when asked at every step; an error before the stop is raised as then."""
+    ref = runner.simulate(Line(), Ahead(), 1.0, stop=beyond(30))
+    past = runner.simulate(Line(fail_at=40), Ahead(), 1.0, stop=beyond(30), stop_block=64)
+    assert same_run(ref, past) and len(past) == 31
+    right_after = runner.simulate(Line(fail_at=31), Ahead(), 1.0, stop=beyond(30), stop_block=64)
+    assert same_run(ref, right_after)
+    for block in (1, 64):
+        with pytest.raises(SimulationDiverged, match="told to"):
+            runner.simulate(Line(fail_at=30), Ahead(), 1.0, stop=beyond(30), stop_block=block)
+
+
+def test_observers_and_plain_predicates_are_asked_at_every_step():
+    """An observer sees no step past the stop, so with one the predicate is asked at every step; so is
+    a predicate without candidates."""
+    log = Log()
+    tr = runner.simulate(Line(), Ahead(), 1.0, [log], stop=beyond(30), stop_block=64)
+    assert len(tr) == len(log.steps) == 31
+
+    asked = []
+
+    def plain(active, x, y, theta):
+        asked.append(x)
+        return "enough" if x >= 30 else None
+
+    tr = runner.simulate(Line(), Ahead(), 1.0, stop=plain, stop_block=64)
+    assert len(tr) == 31 and asked == [float(k) for k in range(31)]
+
+
+def _stopping_scenarios(n: int):
+    """Random corners after a short leg, start headings and corner strategies: goals, ends, stops."""
+    from harness.cases.space import make_scenario, read_base
+
+    base = read_base(CASES / "turn_045_short_leg_missed.yaml")
+    base.pop("plant")
+    rng = np.random.default_rng(11)
+    for i in range(n):
+        params = {
+            "path.corner.turn_deg": float(rng.uniform(-170, 170)),
+            "controller.speed": float(rng.choice([0.2, 0.5, 1.0])),
+            "controller.switch_radius": float(rng.choice([0.02, 0.05, 0.2])),
+            "controller.corner": str(rng.choice(["none", "none", "rotate", "arc"])),
+            "initial_state.heading": float(rng.uniform(-3, 3)),
+        }
+        path = {"corner": {"turn_deg": 0.0, "leg_in": float(rng.uniform(0.3, 3)), "leg_out": float(rng.uniform(0.2, 2))}}
+        yield make_scenario(base, params, path=path, expect={"goal_reached": True}, name=f"stops.{i}").case
+
+
+def test_kinematic_runs_stop_in_blocks_as_step_by_step():
+    """run_case asks the kinematic level's stop predicate in blocks (runner.STOP_BLOCK): the same
+    runs as asking at every step, over corners that reach the goal, end, or stop unreachable
+    (also in blocks of 64: stops at and past block edges)."""
+    from harness.backends import make_controller
+    from harness.plants import make_plant
+
+    assert runner.stop_block_of("kinematic") == runner.STOP_BLOCK > 1
+    assert all(runner.stop_block_of(level) == 1 for level in ("mujoco-ideal", "mujoco", "mujoco-field"))
+
+    def run(case, block):
+        plant, controller = make_plant(case, "kinematic"), make_controller(case, "python")
+        return runner.simulate(plant, controller, case.duration, (), runner.case_stop(case), block)
+
+    stops = 0
+    for case in _stopping_scenarios(60):
+        every = run(case, 1)
+        assert same_run(every, run_case(case).trajectory)
+        assert same_run(every, run(case, 64))
+        stops += every.stop_reason is not None
+    assert stops >= 10

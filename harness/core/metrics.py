@@ -211,8 +211,9 @@ def unreachable_stop(
 ) -> Callable[[int, float, float, float], str | None]:
     """A stop predicate for the run loop: (active, x, y, theta seen) -> why to stop, or None.
 
-    Called at every control step: it tests the first condition of `waypoint_unreachable`
-    (eta > l + r) itself, from a per-segment table, and asks that function only past the circle."""
+    Its first test, eta > l + r (`waypoint_unreachable`'s), is made from a per-segment table;
+    `stop.candidates(active, x, y)` makes it over arrays of steps (numpy, the same operations,
+    so exactly the steps that pass it), for a loop that asks about many steps at once."""
     band = k2 / k1
     beyond = [(s.mx, s.my, s.n, s.length + switch_radius) for s in segments]
 
@@ -222,6 +223,21 @@ def unreachable_stop(
             return None
         return f"waypoint {active + 1} unreachable: past its switch circle and following the line away from it"
 
+    def candidates(active: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The indexes, in order, of the steps at which `stop` may give a reason (NaN included)."""
+        edges = [0, *(np.flatnonzero(active[1:] != active[:-1]) + 1).tolist(), active.size]
+        found = []
+        for lo, hi in zip(edges, edges[1:]):  # runs of one active segment: its numbers broadcast
+            mx, my, n, far = beyond[active[lo]]
+            eta = x[lo:hi] * mx
+            eta += y[lo:hi] * my
+            eta += n
+            within = eta <= far
+            if not within.all():
+                found.append(np.flatnonzero(~within) + lo)
+        return np.concatenate(found) if found else np.empty(0, dtype=np.intp)
+
+    stop.candidates = candidates  # type: ignore[attr-defined]
     return stop
 
 

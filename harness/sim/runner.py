@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from harness.backends import Controller, make_controller
-from harness.cases.levels import control_steps, is_stochastic
+from harness.cases.levels import MUJOCO_LEVELS, control_steps, is_stochastic
 from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
     Criterion,
@@ -113,8 +113,13 @@ class Observer:
         """After the last step, with the recorded trajectory."""
 
 
-#: A stop predicate: (active segment, pose seen) -> why the run must end now, or None.
+#: A stop predicate: (active segment, pose seen) -> why the run must end now, or None. It may
+#: carry `candidates(active, x, y)` (arrays of steps -> the indexes of those at which it may
+#: give a reason, in order): then `simulate` may ask it about a block of steps at once.
 StopPredicate = Callable[[int, float, float, float], "str | None"]
+
+#: Steps whose stop predicate `run_case` asks about at once on the kinematic level (see `simulate`).
+STOP_BLOCK = 1024
 
 
 def simulate(
@@ -123,12 +128,20 @@ def simulate(
     duration: float,
     observers: Sequence[Observer] = (),
     stop: StopPredicate | None = None,
+    stop_block: int = 1,
 ) -> Trajectory:
     """Close the loop for `duration` seconds (or until the goal, or until `stop` gives a reason),
     recording every control step.
 
     The one run loop of the harness: every run (the suite, back-to-back, Cross-Check export,
     videos) goes through it; `observers` see each step.
+
+    `stop` is asked at every step, in order, until it gives a reason; with `stop_block` > 1, no
+    observer, a plant that does not estimate its pose and a predicate with `candidates`, it is
+    asked every `stop_block` steps about those steps at once, and only at its candidates: the
+    same first step, reason and trajectory, but the plant and the controller may have run up to
+    `stop_block` - 1 steps past it (an error they raise there is not the run's). Asking at every
+    step was 11 % of a kinematic run; past a stop, a MuJoCo level would lose more than that.
     """
     period = plant.control_period
     controller_period = getattr(controller, "period", period)
@@ -142,51 +155,86 @@ def simulate(
     for obs in observers:
         obs.start(plant, controller)
     notify = [obs.step for obs in observers]
-    # One list per signal, floats appended: measured cheaper than lists of tuples (which
-    # also wake the cyclic garbage collector) or numpy arrays filled in place. xi1 is not
-    # recorded (Trajectory.cross_track recomputes it exactly): keeping one more float a
-    # step cost 5 % of the kinematic loop.
-    xs, ys, ths, vs, ws, acts, seen = [], [], [], [], [], [], []
+    blocks = None
+    if stop is not None and stop_block > 1 and not notify and not estimates and hasattr(stop, "candidates"):
+        blocks = _StopBlocks(stop, n_steps + 1)
+    ask = stop if blocks is None else None  # asked at every step
+    due = -1 if blocks is None else stop_block - 1  # the step after which the block up to it is asked about
+    # One list per signal, each number stored in place (preallocated: cheaper than appending,
+    # than lists of tuples, which wake the cyclic garbage collector, or than numpy arrays
+    # filled in place); None marks a step not recorded. xi1 is not recorded
+    # (Trajectory.cross_track recomputes it exactly).
+    size = n_steps + 1
+    xs, ys, ths, vs, ws, acts = [None] * size, [None] * size, [None] * size, [None] * size, [None] * size, [None] * size
+    seen = []
+    n = size
     goal_step = None
     stop_reason = None
-    for k in range(n_steps + 1):
-        if estimates:
-            mx, my, mth = measure()
-            seen.append((mx, my, mth))
-        else:  # the plant's measure() is the true pose (Plant.estimates_pose)
-            mx, my, mth = x, y, th
-        v, w, act, goal, xi1 = control(mx, my, mth)
-        xs.append(x)
-        ys.append(y)
-        ths.append(th)
-        vs.append(v)
-        ws.append(w)
-        acts.append(act)
-        if notify:
-            for hook in notify:
-                hook(k, (x, y, th), (mx, my, mth), (v, w, act, goal, xi1))
-        if goal:
-            goal_step = k
-            break
-        if stop is not None:
-            stop_reason = stop(act, mx, my, mth)
-            if stop_reason is not None:
-                stop_reason = stop_message(k, period, stop_reason)
+    hit = None  # with blocks: (step, reason) where the stop predicate gave one
+    try:
+        for k in range(size):
+            if estimates:
+                mx, my, mth = measure()
+                seen.append((mx, my, mth))
+            else:  # the plant's measure() is the true pose (Plant.estimates_pose)
+                mx, my, mth = x, y, th
+            v, w, act, goal, xi1 = control(mx, my, mth)
+            xs[k] = x
+            ys[k] = y
+            ths[k] = th
+            vs[k] = v
+            ws[k] = w
+            acts[k] = act
+            if notify:
+                for hook in notify:
+                    hook(k, (x, y, th), (mx, my, mth), (v, w, act, goal, xi1))
+            if goal:
+                goal_step = k
+                n = k + 1
                 break
-        if k < n_steps:
-            x, y, th = advance(v, w)
-    n = len(xs)
+            if ask is not None:
+                stop_reason = ask(act, mx, my, mth)
+                if stop_reason is not None:
+                    stop_reason = stop_message(k, period, stop_reason)
+                    n = k + 1
+                    break
+            elif k == due:
+                due += stop_block
+                hit = blocks.ask(acts, xs, ys, ths, k + 1)
+                if hit is not None:
+                    break
+            if k < n_steps:
+                x, y, th = advance(v, w)
+    except Exception:
+        if blocks is None:
+            raise
+        # Past a stop, where the step-by-step order never got: the stop ends the run, not the error.
+        hit = blocks.ask(acts, xs, ys, ths, k + 1 if acts[k] is not None else k)
+        if hit is None:
+            raise
+    else:
+        if blocks is not None and hit is None:  # the steps after the last block (the goal's is not asked about)
+            hit = blocks.ask(acts, xs, ys, ths, k if goal_step is not None else k + 1)
+    if hit is not None:
+        last, reason = hit
+        stop_reason = stop_message(last, period, reason)
+        goal_step = None
+        n = last + 1
+    if blocks is not None:
+        x_, y_, active = blocks.arrays(acts, xs, ys, n)
+    else:
+        x_, y_, active = _array(xs, "d", n), _array(ys, "d", n), _array(acts, "q", n)
     traj = Trajectory(
         period=period,
         t=np.arange(n) * period,
-        x=_array(xs, "d"),
-        y=_array(ys, "d"),
-        theta=_array(ths, "d"),
-        v=_array(vs, "d"),
-        omega=_array(ws, "d"),
-        active=_array(acts, "q"),
+        x=x_,
+        y=y_,
+        theta=_array(ths, "d", n),
+        v=_array(vs, "d", n),
+        omega=_array(ws, "d", n),
+        active=active,
         goal_step=goal_step,
-        measured=np.array(seen, dtype=float).reshape(n, 3) if estimates else None,
+        measured=np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
         stop_reason=stop_reason,
     )
     for obs in observers:
@@ -194,12 +242,57 @@ def simulate(
     return traj
 
 
-def _array(values: list, code: str) -> np.ndarray:
-    """np.array(values) of float64 (`code` "d") or int64 ("q"), the same array (each number's
-    bits copied): struct packs a list of Python numbers straight into it, 2 times faster than
-    np.fromiter and 3 times faster than np.array, which is 10 % of a kinematic run."""
-    out = np.empty(len(values), dtype=np.float64 if code == "d" else np.int64)
-    struct.pack_into(f"{len(values)}{code}", out, 0, *values)
+class _StopBlocks:
+    """`simulate`'s stop predicate asked about blocks of steps: numpy copies of the steps' active
+    segment and (x, y) so far, which become the trajectory's."""
+
+    def __init__(self, stop: StopPredicate, size: int) -> None:
+        self.stop = stop
+        self.active = np.empty(size, dtype=np.int64)
+        self.x = np.empty(size)
+        self.y = np.empty(size)
+        self.checked = 0  # the steps before it have been asked about
+
+    def _copy(self, acts: list, xs: list, ys: list, hi: int) -> None:
+        lo = self.checked
+        if hi > lo:
+            _pack(self.active, lo, "q", acts[lo:hi])
+            _pack(self.x, lo, "d", xs[lo:hi])
+            _pack(self.y, lo, "d", ys[lo:hi])
+
+    def ask(self, acts: list, xs: list, ys: list, ths: list, hi: int) -> tuple[int, str] | None:
+        """(step, reason) of the first step from the last asked about to hi - 1 at which the
+        predicate gives a reason, or None: it is asked only at its candidates among them."""
+        lo = self.checked
+        if hi <= lo:
+            return None
+        self._copy(acts, xs, ys, hi)
+        self.checked = hi
+        chosen = self.stop.candidates(self.active[lo:hi], self.x[lo:hi], self.y[lo:hi])  # type: ignore[attr-defined]
+        for j in chosen.tolist():
+            k = lo + j
+            reason = self.stop(acts[k], xs[k], ys[k], ths[k])
+            if reason is not None:
+                return k, reason
+        return None
+
+    def arrays(self, acts: list, xs: list, ys: list, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, y and the active segment of steps 0 .. n - 1 (asked about or not)."""
+        self._copy(acts, xs, ys, n)
+        return self.x[:n], self.y[:n], self.active[:n]
+
+
+def _pack(out: np.ndarray, at: int, code: str, values: list) -> None:
+    """out[at : at + len(values)] = values, each number's bits copied (see `_array`)."""
+    struct.pack_into(f"{len(values)}{code}", out, at * out.itemsize, *values)
+
+
+def _array(values: list, code: str, n: int) -> np.ndarray:
+    """np.array(values[:n]) of float64 (`code` "d") or int64 ("q"), the same array (each
+    number's bits copied): struct packs a list of Python numbers straight into it, 2 times
+    faster than np.fromiter and 3 times faster than np.array (10 % of a kinematic run)."""
+    out = np.empty(n, dtype=np.float64 if code == "d" else np.int64)
+    _pack(out, 0, code, values[:n])
     return out
 
 
@@ -232,7 +325,7 @@ def run_case(
     try:
         stepper = make_controller(case, controller, plant.control_period, fmu_directory)
         try:
-            traj = simulate(plant, stepper, case.duration, observers, case_stop(case))
+            traj = simulate(plant, stepper, case.duration, observers, case_stop(case), stop_block_of(fidelity))
         finally:
             stepper.close()
     finally:
@@ -243,6 +336,13 @@ def run_case(
 def stop_message(k: int, period: float, reason: str) -> str:
     """What a run stopped at control step k by a stop predicate says."""
     return f"stopped at t = {k * period:.6g} s: {reason}"
+
+
+def stop_block_of(fidelity: str) -> int:
+    """How many steps `run_case` has the stop predicate asked about at once on `fidelity`
+    (`simulate`'s `stop_block`): STOP_BLOCK on the kinematic level, whose steps are cheap, one
+    on the MuJoCo levels, where running past a stop would cost more than asking at every step."""
+    return 1 if fidelity in MUJOCO_LEVELS else STOP_BLOCK
 
 
 def case_stop(case: Case) -> StopPredicate:
