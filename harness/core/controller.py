@@ -206,8 +206,11 @@ def stepper(
         return corner
 
     table = [(seg.end[0], seg.end[1], seg.vx, seg.vy, seg.d) for seg in segments]
-    k1, k2, speed, omega_max, r = params.k1, params.k2, params.speed, params.omega_max, params.switch_radius
+    k1, k2, speed, r = params.k1, params.k2, params.speed, params.switch_radius
     r2 = r * r
+    # Unsaturated: no omega is beyond +-inf (NaN neither), so the test changes nothing.
+    high = math.inf if params.omega_max is None else params.omega_max
+    low = -high
 
     def step(x: float, y: float, theta: float) -> Command:
         active = state.active
@@ -229,11 +232,10 @@ def stepper(
         if _MINUS_FLOOR < den < DENOMINATOR_FLOOR:
             den = DENOMINATOR_FLOOR
         omega = -(k1 * xi1 + k2 * (vx * c + vy * s)) / den
-        if omega_max is not None:
-            if omega > omega_max:
-                omega = omega_max
-            elif omega < -omega_max:
-                omega = -omega_max
+        if omega > high:
+            omega = high
+        elif omega < low:
+            omega = low
         return speed, omega, active, False, xi1
 
     return step

@@ -62,12 +62,12 @@ class KinematicPlant:
         x, y, theta = self.pose
         h = self.control_period
         turn = omega * h
-        if not _LOW_TURN < turn < MAX_TURN_PER_STEP:  # False for NaN too
-            self._diverged(f"omega = {omega:.3g} rad/s turns the robot {turn:.3g} rad in one step")
         half = 0.5 * omega * h
-        if -1e-4 < half < 1e-4:
+        if -1e-4 < half < 1e-4:  # then |turn| < 2.1e-4: no need to look at it
             chord = v * h * (1.0 - half * half / 6.0)
         else:
+            if not _LOW_TURN < turn < MAX_TURN_PER_STEP:  # False for NaN too
+                self._diverged(f"omega = {omega:.3g} rad/s turns the robot {turn:.3g} rad in one step")
             chord = v * h * sin(half) / half
         mid = theta + half
         x += chord * cos(mid)
