@@ -49,14 +49,25 @@ def timed_runs(fn, min_seconds: float = 1.0, min_runs: int = 3) -> tuple[float, 
             return elapsed / runs, runs
 
 
+#: Control periods per second `bench_kinematic` asks of the scalar kinematic run.
+KINEMATIC_TARGET = 700_000
+
+
 def bench_kinematic() -> list[Figure]:
-    """Control periods per second of the kinematic level, metrics recorded (run_case whole)."""
+    """Control periods per second of a scalar kinematic run, whole: `run_case` of the shipped
+    paper_fig56_simulation_obtuse (80 s, 8001 steps: the loop, the metrics, the criteria), in
+    its fastest of 20 runs (each ~12 ms: the least disturbed on a shared machine)."""
     case = shipped_case("paper_fig56_simulation_obtuse")
     steps = len(run_case(case).trajectory)
-    per_run, _ = timed_runs(lambda: run_case(case))
-    rate = steps / per_run
+    rate = steps / best_of(lambda: run_case(case), repeats=20)
     return [
-        Figure("kinematic control periods per second (run_case, metrics recorded)", rate, "1/s", ">= 300000", rate >= 300_000)
+        Figure(
+            "kinematic control periods per second (run_case whole: loop, metrics, criteria)",
+            rate,
+            "1/s",
+            f">= {KINEMATIC_TARGET}",
+            rate >= KINEMATIC_TARGET,
+        )
     ]
 
 
