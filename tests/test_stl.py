@@ -528,3 +528,165 @@ def test_a_run_of_a_single_sample_is_reported_not_a_traceback(tmp_path, capsys):
     assert main(["run", str(write(tmp_path, data))]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and "single sample" in err, err
+
+
+# --- the numpy monitor against rtamt ---------------------------------------------------------
+
+
+def both_monitors(formula: str, signals, period: float):
+    """(rtamt's robustness, the numpy monitor's) at t = 0, each as its repr (a float's repr is its
+    value exactly, the sign of a zero included) or its exception's type; the numpy one None where
+    it leaves the formula or the trace to rtamt."""
+    from harness.requirements.stl import _compiled, _numpy_monitor, _NotCovered, _period_ns, rtamt_robustness
+
+    def outcome(f):
+        try:
+            return repr(f())
+        except _NotCovered:
+            return None
+        except Exception as exc:  # noqa: BLE001 - the monitors must fail alike
+            return type(exc).__name__
+
+    spec = _compiled(formula, _period_ns(period))
+    monitor = _numpy_monitor(formula, _period_ns(period))
+    fast = None if monitor is None else outcome(lambda: monitor.robustness(signals))
+    return outcome(lambda: rtamt_robustness(spec, signals)), fast
+
+
+def shipped_requirements():
+    """(where, formula, a run's signals, its period): every shipped case's expect.stl on its
+    kinematic run, and every falsification's formula on runs at the centre and corners of its box."""
+    from harness.falsify.problem import load_problem
+    from harness.falsify.search import Objective
+
+    for f in case_files(SHIPPED_CASES):
+        case = load_case(f)
+        stl = dict(case.expect.stl or ())
+        for level in case.fidelity:
+            stl.update(dict(case.expectation_for(level).stl or ()))
+        if stl:
+            tr = run_case(case).trajectory
+            for key, formula in stl.items():
+                yield f"{f.name}: {key}", formula, run_signals(case.segments, tr), tr.period
+    for f in sorted((ROOT / "falsification").glob("*.yaml")):
+        problem = load_problem(f)
+        if problem.requirement.formula is None:
+            continue
+        objective = Objective(problem, 0)
+        d = len(problem.space)
+        for i, u in enumerate([np.full(d, 0.5), np.zeros(d), np.ones(d), np.linspace(0.1, 0.9, d)]):
+            case = objective.scenario(problem.params(u), i).case
+            tr = run_case(case, problem.fidelity).trajectory
+            yield f"{f.name}[{i}]", problem.requirement.formula, run_signals(case.segments, tr), tr.period
+
+
+def test_the_numpy_monitor_covers_every_shipped_requirement_with_rtamts_bits():
+    seen = set()
+    for where, formula, signals, period in shipped_requirements():
+        ref, fast = both_monitors(formula, signals, period)
+        assert fast is not None, (where, formula)  # covered: the shipped library does not wait for rtamt
+        assert fast == ref, (where, formula)
+        seen.add(formula)
+    assert len(seen) >= 7
+
+
+VALUES = [0.0, -0.0, 0.0, 0.5, -0.5, 1.0, 2.0, 0.25, math.inf, -math.inf]
+ANY_TERMS = TERMS + ["x / v", "-x", "abs(x - v)", "(x + v) / (v - 2)", "0", "1.5"]
+ANY_WINDOWS = WINDOWS + ["[0:0]", "[0.02:0.02]", "[0:0.08]", "[0:0.3]"]
+
+
+def random_formula(rng, depth: int) -> str:
+    """A formula over x and v of every operator rtamt's offline monitor evaluates."""
+    if depth == 0 or rng.random() < 0.25:
+        return f"{rng.choice(ANY_TERMS)} {rng.choice(COMPARE)} {rng.choice(['-1.0', '0.0', '-0.0', '0.5', '1.0', '3'])}"
+    kind = rng.random()
+    if kind < 0.3:
+        return f"{rng.choice(UNARY)} ({random_formula(rng, depth - 1)})"
+    if kind < 0.6:
+        return f"{rng.choice(TIMED)}{rng.choice(ANY_WINDOWS)} ({random_formula(rng, depth - 1)})"
+    if kind < 0.9:
+        return f"({random_formula(rng, depth - 1)}) {rng.choice(BINARY)} ({random_formula(rng, depth - 1)})"
+    return f"({random_formula(rng, depth - 1)}) {rng.choice(['until', 'since'])} ({random_formula(rng, depth - 1)})"
+
+
+def random_trace(rng, n: int, nan: bool) -> np.ndarray:
+    """Values that tie (0.0 and -0.0 among them), infinities, a NaN now and then, and others."""
+    pool = VALUES + ([math.nan] if nan else [])
+    return np.array([rng.choice(pool) if rng.random() < 0.6 else round(rng.uniform(-2, 2), 2) for _ in range(n)])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_numpy_monitor_gives_rtamts_bits_on_random_formulas_and_traces(seed):
+    """Either the numpy monitor leaves the formula or the trace to rtamt, or it gives rtamt's
+    value bit for bit, or fails as rtamt does; traces are short and long against the windows."""
+    import random
+
+    rng = random.Random(seed)
+    compared = zeros = 0
+    for _ in range(1000):
+        formula = random_formula(rng, rng.randint(1, 4))
+        try:
+            check_formula(formula, PERIOD)
+        except Exception:  # noqa: BLE001 - not a requirement, or rtamt fails on the probe trace
+            continue
+        n = rng.randint(2, 40)
+        signals = made_signals(PERIOD, x=random_trace(rng, n, rng.random() < 0.2), v=random_trace(rng, n, rng.random() < 0.2))
+        ref, fast = both_monitors(formula, signals, PERIOD)
+        if fast is not None:
+            assert fast == ref, (formula, signals["x"].tolist(), signals["v"].tolist())
+            compared += 1
+            zeros += ref in ("0.0", "-0.0")
+    assert compared >= 250 and zeros >= 10
+
+
+@pytest.mark.parametrize(
+    "formula, x, expected",
+    [
+        # Python's min keeps the first of equal values, so the sign of a zero is the first zero's.
+        ("always (x >= 0)", [0.0, -0.0], "0.0"),
+        ("always (x >= 0)", [-0.0, 0.0], "-0.0"),
+        ("always (x >= 0)", [1.0, -0.0, 0.0], "-0.0"),
+        ("eventually (x >= 0)", [-1.0, 0.0, -0.0], "0.0"),
+        ("eventually (x >= 0)", [-1.0, -0.0, 0.0], "-0.0"),
+        ("historically (x >= 0)", [1.0, -0.0, 0.0], "1.0"),
+        ("always (historically (x >= 0))", [1.0, -0.0, 0.0], "-0.0"),
+        ("always (historically (x >= 0))", [1.0, 0.0, -0.0], "0.0"),
+        ("always[0:0.02] (x >= 0)", [3.0, -0.0, 0.0, 1.0], "-0.0"),
+        ("eventually[0.01:0.02] (x >= 0)", [5.0, -0.0, 0.0, 1.0, 9.0], "-0.0"),
+        ("(x >= 0) and (x >= 0)", [-0.0, 1.0], "-0.0"),
+        # min(l, r) is r only when r < l: the left operand's NaN stays, the right one's does not.
+        ("(x >= 0) and (v >= 0)", [math.nan, 1.0], "nan"),
+        ("(v >= 0) and (x >= 0)", [math.nan, 1.0], "0.0"),
+    ],
+)
+def test_the_numpy_monitor_picks_the_zero_and_the_nan_rtamt_picks(formula, x, expected):
+    signals = made_signals(x=x)
+    ref, fast = both_monitors(formula, signals, 0.01)
+    assert ref == fast == expected
+
+
+def test_what_the_numpy_monitor_leaves_to_rtamt():
+    from harness.requirements.stl import _numpy_monitor, _period_ns
+
+    ns = _period_ns(0.01)
+    for formula in ("(x >= 0) until (v >= 1)", "always (next (x >= 0))", "always (sqrt(v) <= 2)", "always[0:1] x"):
+        assert _numpy_monitor(formula, ns) is None, formula
+    # covered formulas, with traces it gives back: a NaN into a running min, a division by zero
+    assert both_monitors("always (x >= 0)", made_signals(x=[1.0, math.nan, 2.0]), 0.01) == ("1.0", None)
+    divided = made_signals(x=[1.0, 1.0], v=[1.0, -1.0])
+    assert both_monitors("always (x / (v + 1) >= 0)", divided, 0.01) == ("ZeroDivisionError", None)
+    assert robustness("always (x >= 0)", made_signals(x=[1.0, math.nan, 2.0]), 0.01) == 1.0  # rtamt's, by way of rtamt
+
+
+def test_a_zero_takes_the_sign_of_the_zero_a_scan_keeps():
+    """The running min / max leaves the sign of a zero result to `_zero_signs` (numpy's accumulate
+    happens to keep the current operand on a tie, as Python's scan does, but promises nothing)."""
+    from harness.requirements.stl import _zero_signs
+
+    values = np.array([2.0, -0.0, 1.0, 0.0, 3.0])
+    out = np.array([0.0, 0.0, 0.0, -0.0, 3.0])
+    _zero_signs(out, values, np.arange(5), first_after=True)  # the first zero from each sample on
+    assert [repr(v) for v in out.tolist()] == ["-0.0", "-0.0", "0.0", "0.0", "3.0"]
+    out = np.array([2.0, 0.0, 0.0, -0.0, 0.0])
+    _zero_signs(out, values, np.arange(5), first_after=False)  # the last zero up to each sample
+    assert [repr(v) for v in out.tolist()] == ["2.0", "-0.0", "-0.0", "0.0", "0.0"]

@@ -119,16 +119,350 @@ def check_formula(formula: str, period: float) -> None:
 
 
 def robustness(formula: str, signals: Mapping[str, np.ndarray], period: float) -> float:
-    """The robustness of `formula` at t = 0 over `signals` (name -> one sample per control step)."""
-    spec = _compiled(formula, _period_ns(period))
+    """The robustness of `formula` at t = 0 over `signals` (name -> one sample per control step):
+    rtamt's value, computed by `_NumpyMonitor` where it covers the formula and the trace, by
+    rtamt otherwise."""
+    period_ns = _period_ns(period)
+    spec = _compiled(formula, period_ns)
     if len(signals["t"]) < 2:
         # rtamt 0.4.10's offline monitor fails (UnboundLocalError) on a single sample: a run
         # that ends at its start, e.g. one that starts within the goal's switch circle.
         raise FormulaError("the run has a single sample (it ends where it starts): rtamt cannot monitor it")
+    fast = _numpy_monitor(formula, period_ns)
+    if fast is not None:
+        try:
+            return fast.robustness(signals)
+        except _NotCovered:
+            pass
+    return rtamt_robustness(spec, signals)
+
+
+def rtamt_robustness(spec, signals: Mapping[str, np.ndarray]) -> float:
+    """rtamt's own robustness at t = 0 of the compiled `spec` over `signals`."""
     dataset: dict[str, Any] = {"time": [float(t) for t in signals["t"]]}
     for name in SIGNALS:
         dataset[name] = np.asarray(signals[name], dtype=float).tolist()
     return float(_evaluate(spec, dataset)[0][1])
+
+
+# --- rtamt's offline monitor in numpy ---------------------------------------------------------
+#
+# rtamt 0.4.10's discrete-time offline monitor (rtamt.semantics.stl.discrete_time.offline.
+# ast_visitor) walks the formula's tree with a Python loop per node and sample: 90 % of a run
+# with STL requirements. _NumpyMonitor computes the same numbers over whole arrays: each
+# arithmetic step is the same IEEE operation on the same operands (numpy's elementwise
+# float64 +, -, *, /, abs, negation), and each min / max picks the element Python's builtins
+# pick: min(a, b) is b if b < a else a (NaN and the sign of a zero follow), a running or
+# windowed min / max of rtamt's loops keeps the first of equal values in its scan order, which
+# only matters for 0.0 against -0.0 (`_zero_signs`). What it does not reproduce it leaves to
+# rtamt: a node kind it does not cover (until, since, next, prev, rise, fall, sqrt, exp, pow, a
+# variable's field), always[a:b] or eventually[a:b] applied to a variable itself (on a short
+# trace rtamt pads the variable's own list, which later reads then see), and on a trace, a NaN
+# entering a running or windowed min / max or a division by zero (rtamt raises).
+# tests/test_stl.py holds it to rtamt's value bit for bit over the shipped requirements and
+# random formulas and traces.
+
+
+class _NotCovered(Exception):
+    """A formula, or a trace, whose robustness rtamt computes itself."""
+
+
+class _NumpyMonitor:
+    """A formula's tree as numpy functions of the signals (name -> float64 array)."""
+
+    def __init__(self, top, interpreter) -> None:
+        self.variables: set[str] = set()
+        self.interpreter = interpreter
+        self.top = self._plan(top)
+
+    def robustness(self, signals: Mapping[str, np.ndarray]) -> float:
+        n = len(signals["t"])
+        env = {name: np.asarray(signals[name], dtype=float) for name in self.variables}
+        if any(a.shape != (n,) for a in env.values()):
+            raise _NotCovered
+        with np.errstate(all="ignore"):  # inf - inf and the like: NaN, as in Python, without a warning
+            return float(self.top(env, n)[0])
+
+    def _plan(self, node):
+        kinds = _node_kinds()
+        kind = kinds.get(type(node))
+        if kind is None:
+            raise _NotCovered
+        return getattr(self, "_" + kind)(node)
+
+    def _children(self, node):
+        return self._plan(node.children[0]), self._plan(node.children[1])
+
+    def _variable(self, node):
+        if node.field:
+            raise _NotCovered
+        name = node.var
+        self.variables.add(name)
+        return lambda env, n: env[name]
+
+    def _constant(self, node):
+        value = node.val
+        if type(value) is not float:
+            raise _NotCovered
+        return lambda env, n: np.full(n, value)
+
+    def _predicate(self, node):
+        from rtamt.semantics.enumerations.comp_oper import StlComparisonOperator as Op
+
+        left, right = self._children(node)
+        op = node.operator.value
+        if op == Op.EQ.value:
+            return lambda env, n: -np.abs(left(env, n) - right(env, n))
+        if op == Op.NEQ.value:
+            return lambda env, n: np.abs(left(env, n) - right(env, n))
+        if op in (Op.LEQ.value, Op.LESS.value):
+            return lambda env, n: right(env, n) - left(env, n)
+        if op in (Op.GEQ.value, Op.GREATER.value):
+            return lambda env, n: left(env, n) - right(env, n)
+        raise _NotCovered
+
+    def _neg(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: -child(env, n)
+
+    def _abs(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: np.abs(child(env, n))
+
+    def _unary(self, node):
+        return (self._plan(node.children[0]),)
+
+    def _add(self, node):
+        left, right = self._children(node)
+        return lambda env, n: left(env, n) + right(env, n)
+
+    def _sub(self, node):
+        left, right = self._children(node)
+        return lambda env, n: left(env, n) - right(env, n)
+
+    def _mul(self, node):
+        left, right = self._children(node)
+        return lambda env, n: left(env, n) * right(env, n)
+
+    def _div(self, node):
+        left, right = self._children(node)
+
+        def div(env, n):
+            a, b = left(env, n), right(env, n)
+            if (b == 0.0).any():  # Python raises ZeroDivisionError there
+                raise _NotCovered
+            return a / b
+
+        return div
+
+    def _and(self, node):  # min(l, r) per sample
+        left, right = self._children(node)
+
+        def conjunction(env, n):
+            a, b = left(env, n), right(env, n)
+            return np.where(b < a, b, a)
+
+        return conjunction
+
+    def _or(self, node):  # max(l, r)
+        left, right = self._children(node)
+
+        def disjunction(env, n):
+            a, b = left(env, n), right(env, n)
+            return np.where(b > a, b, a)
+
+        return disjunction
+
+    def _implies(self, node):  # max(-l, r)
+        left, right = self._children(node)
+
+        def implies(env, n):
+            a, b = -left(env, n), right(env, n)
+            return np.where(b > a, b, a)
+
+        return implies
+
+    def _iff(self, node):
+        left, right = self._children(node)
+        return lambda env, n: -np.abs(left(env, n) - right(env, n))
+
+    def _xor(self, node):
+        left, right = self._children(node)
+        return lambda env, n: np.abs(left(env, n) - right(env, n))
+
+    def _always(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: _running(child(env, n), np.minimum, backward=True)
+
+    def _eventually(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: _running(child(env, n), np.maximum, backward=True)
+
+    def _historically(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: _running(child(env, n), np.minimum, backward=False)
+
+    def _once(self, node):
+        (child,) = self._unary(node)
+        return lambda env, n: _running(child(env, n), np.maximum, backward=False)
+
+    def _window_operand(self, node):
+        child = node.children[0]
+        if _node_kinds().get(type(child)) == "variable":
+            raise _NotCovered  # on a short trace rtamt pads the variable's own list (see above)
+        return self._plan(child)
+
+    def _timed_always(self, node):
+        child = self._window_operand(node)
+        begin, end = self.interpreter.time_unit_transformer(node)
+        return lambda env, n: _windowed(child(env, n), begin, end, np.minimum, math.inf)
+
+    def _timed_eventually(self, node):
+        child = self._window_operand(node)
+        begin, end = self.interpreter.time_unit_transformer(node)
+        return lambda env, n: _windowed(child(env, n), begin, end, np.maximum, -math.inf)
+
+    def _timed_historically(self, node):
+        (child,) = self._unary(node)
+        begin, end = self.interpreter.time_unit_transformer(node)
+        return lambda env, n: _windowed_past(child(env, n), begin, end, np.minimum, math.inf)
+
+    def _timed_once(self, node):
+        (child,) = self._unary(node)
+        begin, end = self.interpreter.time_unit_transformer(node)
+        return lambda env, n: _windowed_past(child(env, n), begin, end, np.maximum, -math.inf)
+
+
+@lru_cache(maxsize=1)
+def _node_kinds() -> dict:
+    """rtamt node class -> the _NumpyMonitor method that plans it."""
+    from rtamt.syntax.node.arithmetic.abs import Abs
+    from rtamt.syntax.node.arithmetic.addition import Addition
+    from rtamt.syntax.node.arithmetic.division import Division
+    from rtamt.syntax.node.arithmetic.multiplication import Multiplication
+    from rtamt.syntax.node.arithmetic.subtraction import Subtraction
+    from rtamt.syntax.node.ltl.always import Always
+    from rtamt.syntax.node.ltl.conjunction import Conjunction
+    from rtamt.syntax.node.ltl.constant import Constant
+    from rtamt.syntax.node.ltl.disjunction import Disjunction
+    from rtamt.syntax.node.ltl.eventually import Eventually
+    from rtamt.syntax.node.ltl.historically import Historically
+    from rtamt.syntax.node.ltl.iff import Iff
+    from rtamt.syntax.node.ltl.implies import Implies
+    from rtamt.syntax.node.ltl.neg import Neg
+    from rtamt.syntax.node.ltl.once import Once
+    from rtamt.syntax.node.ltl.predicate import Predicate
+    from rtamt.syntax.node.ltl.variable import Variable
+    from rtamt.syntax.node.ltl.xor import Xor
+    from rtamt.syntax.node.stl.timed_always import TimedAlways
+    from rtamt.syntax.node.stl.timed_eventually import TimedEventually
+    from rtamt.syntax.node.stl.timed_historically import TimedHistorically
+    from rtamt.syntax.node.stl.timed_once import TimedOnce
+
+    return {
+        Variable: "variable",
+        Constant: "constant",
+        Predicate: "predicate",
+        Neg: "neg",
+        Abs: "abs",
+        Addition: "add",
+        Subtraction: "sub",
+        Multiplication: "mul",
+        Division: "div",
+        Conjunction: "and",
+        Disjunction: "or",
+        Implies: "implies",
+        Iff: "iff",
+        Xor: "xor",
+        Always: "always",
+        Eventually: "eventually",
+        Historically: "historically",
+        Once: "once",
+        TimedAlways: "timed_always",
+        TimedEventually: "timed_eventually",
+        TimedHistorically: "timed_historically",
+        TimedOnce: "timed_once",
+    }
+
+
+def _running(values: np.ndarray, pick, backward: bool) -> np.ndarray:
+    """rtamt's untimed always / eventually (backward) or historically / once (forward): the
+    running min or max (`pick`), each sample against the run so far, keeping the sample on a tie."""
+    if np.isnan(values).any():
+        raise _NotCovered  # a NaN resets Python's running min / max: rtamt computes it
+    if backward:
+        out = pick.accumulate(values[::-1])[::-1].copy()
+    else:
+        out = pick.accumulate(values)
+    # On a tie the scan keeps the current sample: a zero result is the nearest zero in scan order.
+    _zero_signs(out, values, np.arange(values.size), first_after=backward)
+    return out
+
+
+def _windowed(values: np.ndarray, begin: int, end: int, pick, pad: float) -> np.ndarray:
+    """rtamt's always[a:b] (`pick` np.minimum, `pad` inf) or eventually[a:b] (np.maximum, -inf),
+    a, b in samples: visitTimedAlways / visitTimedEventually over whole arrays."""
+    if np.isnan(values).any():
+        raise _NotCovered
+    n = values.size
+    width = end - begin + 1
+    # At sample i: Python's min / max over values[i + a : i + b + 1], cut at the trace's end (the
+    # first of equal values on a tie), and `pad` where the window holds no sample (rtamt pads a
+    # short trace with it, which changes no window's extreme). Windows by van Herk / Gil-Werman.
+    starts = _sliding(np.concatenate([values, np.full(width - 1, pad)]), width, pick, pad)[begin:n]
+    out = np.concatenate([starts, np.full(n - starts.size, pad)])
+    _zero_signs(out[: starts.size], values, np.arange(begin, begin + starts.size), first_after=True)
+    return out
+
+
+def _windowed_past(values: np.ndarray, begin: int, end: int, pick, pad: float) -> np.ndarray:
+    """rtamt's historically[a:b] (np.minimum, inf) or once[a:b] (np.maximum, -inf): at sample i,
+    Python's min / max over `end` pads and the trace, from i to i + b - a (visitTimedHistorically,
+    visitTimedOnce; they pad a new list, not the operand's)."""
+    if np.isnan(values).any():
+        raise _NotCovered
+    n = values.size
+    padded = np.concatenate([np.full(end, pad), values])
+    out = _sliding(padded, end - begin + 1, pick, pad)[:n]
+    _zero_signs(out, padded, np.arange(n), first_after=True)
+    return out
+
+
+def _sliding(values: np.ndarray, width: int, pick, pad: float) -> np.ndarray:
+    """pick.reduce(values[j : j + width]) for every j = 0 .. values.size - width."""
+    m = values.size
+    blocks = -(-m // width)
+    b = np.concatenate([values, np.full(blocks * width - m, pad)]).reshape(blocks, width)
+    prefix = pick.accumulate(b, axis=1).ravel()
+    suffix = pick.accumulate(b[:, ::-1], axis=1)[:, ::-1].ravel()
+    return pick(suffix[: m - width + 1], prefix[width - 1 : m])
+
+
+def _zero_signs(out: np.ndarray, values: np.ndarray, at: np.ndarray, first_after: bool) -> None:
+    """Where `out` is a zero, give it the sign of values' first zero at or after `at`
+    (`first_after`) or of its last zero at or before it: the one a scan that keeps the
+    earlier-seen of equal values picks."""
+    zero = out == 0.0
+    if not zero.any():
+        return
+    index = np.arange(values.size)
+    if first_after:
+        nearest = np.minimum.accumulate(np.where(values == 0.0, index, values.size)[::-1])[::-1]
+    else:
+        nearest = np.maximum.accumulate(np.where(values == 0.0, index, -1))
+    out[zero] = values[nearest[at[zero]]]
+
+
+@lru_cache(maxsize=256)
+def _numpy_monitor(formula: str, period_ns: int) -> _NumpyMonitor | None:
+    """`formula`'s _NumpyMonitor at `period_ns`, or None where rtamt alone computes it."""
+    spec = _compiled(formula, period_ns)
+    if len(spec.ast.specs) != 1:
+        return None
+    try:
+        return _NumpyMonitor(spec.ast.specs[-1], spec.offline_interpreter)
+    except _NotCovered:
+        return None
 
 
 def stl_criterion(key: str, formula: str, signals: Mapping[str, np.ndarray], period: float) -> Criterion:
