@@ -537,7 +537,7 @@ def both_monitors(formula: str, signals, period: float):
     """(rtamt's robustness, the numpy monitor's) at t = 0, each as its repr (a float's repr is its
     value exactly, the sign of a zero included) or its exception's type; the numpy one None where
     it leaves the formula or the trace to rtamt."""
-    from harness.requirements.stl import _compiled, _numpy_monitor, _NotCovered, _period_ns, rtamt_robustness
+    from harness.requirements.stl import _compiled, _NotCovered, _numpy_monitor, _period_ns, rtamt_robustness
 
     def outcome(f):
         try:
