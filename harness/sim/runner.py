@@ -141,7 +141,7 @@ def simulate(
     asked every `stop_block` steps about those steps at once, and only at its candidates: the
     same first step, reason and trajectory, but the plant and the controller may have run up to
     `stop_block` - 1 steps past it (an error they raise there is not the run's). Asking at every
-    step was 11 % of a kinematic run; past a stop, a MuJoCo level would lose more than that.
+    step was 8-11 % of a kinematic run; past a stop, a MuJoCo level would lose more than that.
     """
     period = plant.control_period
     controller_period = getattr(controller, "period", period)
