@@ -39,15 +39,14 @@ import numpy as np
 
 from harness.cases.levels import control_steps
 from harness.cases.loader import Case
-from harness.core.controller import CORNER_STRATEGIES, ControllerParams
+from harness.core.controller import ControllerParams
 from harness.core.metrics import RunSteps, SegmentSteps, Trajectory, advancing_window, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
+from harness.fmu.core_structs import MAX_WAYPOINTS, NOT_TFL_PARAMS, TflParams, tfl_params_array
 from harness.paths import build_dir, data_path
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
-#: The C core's fixed path capacity (TFL_MAX_WAYPOINTS in tfl_core.h).
-MAX_WAYPOINTS = 64
 #: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes): small
 #: enough to stay in cache (measured: 64 MB chunks ran at 7 M steps/s, 2-4 MB at 10-11 M/s).
 CHUNK_BYTES = 4 * 2**20
@@ -55,8 +54,8 @@ _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
 _OPT_FLAGS = "-O2"
 _library = None
 _DEFAULT_PARAMS = {f.name: f.default for f in dataclasses.fields(ControllerParams) if f.default is not dataclasses.MISSING}
-_LAW_FIELDS = ("k1", "k2", "speed", "switch_radius", "period", "omega_max", "corner")
-_LAW_FIELDS += ("rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg")
+#: The settings the C core takes: TflParams' fields, and the period (the step of every call).
+_LAW_FIELDS = frozenset(name for name, _ in TflParams._fields_) | set(NOT_TFL_PARAMS)
 #: (name, default) of the settings beyond the law's; a field without a default gets a value
 #: no setting equals.
 _OTHER_SETTINGS = tuple(
@@ -115,12 +114,10 @@ def load_library() -> ctypes.CDLL:
         ptr = np.ctypeslib.ndpointer
         f64, i32, i64 = (ptr(t, flags="C_CONTIGUOUS") for t in (np.float64, np.int32, np.int64))
         lib.tfl_batch_run.restype = None
-        lib.tfl_batch_run.argtypes = [ctypes.c_int, i32, f64, f64, f64, f64, f64, i64, ctypes.c_long]
+        lib.tfl_batch_run.argtypes = [ctypes.c_int, i32, f64, f64, ctypes.POINTER(TflParams), f64, f64, i64, ctypes.c_long]
         lib.tfl_batch_run.argtypes += [f64, f64, f64, f64, f64, i64, i64, i64, i32]
         lib.tfl_batch_reduce.restype = None
-        lib.tfl_batch_reduce.argtypes = [ctypes.c_int, i64, ctypes.c_long, i64, f64, f64, f64, f64, i64, f64]
-        lib.tfl_batch_reduce.argtypes += [ctypes.c_int, i32, f64, f64, i64]
-        lib.tfl_batch_reduce.argtypes += [i64, i64, i64, f64, i64, f64, f64, f64, f64, i64, f64, i32, f64]
+        lib.tfl_batch_reduce.argtypes = [ctypes.POINTER(TflBatchReduction), ctypes.c_int, i64]
         _library = lib
     return _library
 
@@ -228,23 +225,7 @@ def _simulate(cases: Sequence[Case], reduce: bool = True) -> _Chunk:
         pts = np.asarray(c.path, dtype=np.float64)
         wp_x[i, : len(pts)] = pts[:, 0]
         wp_y[i, : len(pts)] = pts[:, 1]
-    params = np.array(
-        [
-            [
-                c.controller.k1,
-                c.controller.k2,
-                c.controller.speed,
-                c.controller.switch_radius,
-                c.controller.omega_max or 0.0,
-                CORNER_STRATEGIES.index(c.controller.corner),  # TFL_BATCH_PARAMS (10) per scenario
-                c.controller.rotate_above_deg,
-                c.controller.rotate_speed,
-                c.controller.rotate_accel,
-                c.controller.rotate_until_deg,
-            ]
-            for c in cases
-        ]
-    )
+    params = tfl_params_array([c.controller for c in cases])
     pose = np.array([[c.initial_state.x, c.initial_state.y, c.initial_state.heading] for c in cases])
     period = np.array([c.controller.period for c in cases])
     n_steps = np.array([control_steps(c.duration, c.controller.period) for c in cases], dtype=np.int64)
@@ -333,6 +314,61 @@ def _scratch(name: str, size: int) -> np.ndarray:
     return buffer[:size]
 
 
+_P = ctypes.POINTER
+_DOUBLES, _LONGS, _INTS = _P(ctypes.c_double), _P(ctypes.c_long), _P(ctypes.c_int)
+
+
+class TflBatchReduction(ctypes.Structure):
+    """tfl_batch.c's TflBatchReduction: the arrays of `tfl_batch_reduce`, in and out (see there)."""
+
+    _fields_ = [
+        ("stride", ctypes.c_long),
+        ("length", _LONGS),
+        ("x", _DOUBLES),
+        ("y", _DOUBLES),
+        ("theta", _DOUBLES),
+        ("omega", _DOUBLES),
+        ("active", _LONGS),
+        ("period", _DOUBLES),
+        ("radius", _DOUBLES),
+        ("window", _LONGS),
+        ("max_seg", ctypes.c_int),
+        ("n_seg", _INTS),
+        ("seg", _DOUBLES),
+        ("first", _LONGS),
+        ("count", _LONGS),
+        ("after", _LONGS),
+        ("max_dev", _DOUBLES),
+        ("closest_step", _LONGS),
+        ("closest", _DOUBLES),
+        ("eta", _DOUBLES),
+        ("path_max", _DOUBLES),
+        ("step_len", _DOUBLES),
+        ("first_past", _LONGS),
+        ("bounds", _DOUBLES),
+        ("ok", _INTS),
+        ("scratch", _DOUBLES),
+    ]
+
+
+def _pointer(array: np.ndarray, pointer_type) -> ctypes._Pointer:
+    """`array`'s data as a C pointer of `pointer_type`, refused unless it is C-contiguous and of
+    that element type (what ndpointer argtypes would check)."""
+    if not array.flags.c_contiguous or np.ctypeslib.as_ctypes_type(array.dtype) != pointer_type._type_:
+        raise TypeError(f"a C-contiguous array of {pointer_type._type_.__name__} needed, got {array.dtype} {array.flags}")
+    return array.ctypes.data_as(pointer_type)
+
+
+def _struct(struct_type: type[ctypes.Structure], values: dict) -> ctypes.Structure:
+    """A `struct_type` with each field set from values[field name]: numbers as they are, arrays
+    as pointers to their data (the caller keeps the arrays alive)."""
+    out = struct_type()
+    for name, ctype in struct_type._fields_:
+        value = values[name]
+        setattr(out, name, _pointer(value, ctype) if isinstance(value, np.ndarray) else value)
+    return out
+
+
 class _Reduction:
     """`metrics.reduce_run` of the chunk's runs (`which`: their indices, default all), by
     `tfl_batch_reduce` in C over the arrays of the C loop. The batch engine's runs have no
@@ -341,7 +377,9 @@ class _Reduction:
 
     def __init__(self, lib, cases: Sequence[Case], arrays, length: np.ndarray, which=None) -> None:
         n = len(cases)
-        self._lib, self._arrays = lib, arrays
+        xs, ys, ths, ws, act = arrays
+        stride = xs.shape[1]
+        self._lib = lib
         max_seg = max(len(c.segments) for c in cases)
         self.max_seg = max_seg
         self.n_seg = np.array([len(c.segments) for c in cases], dtype=np.int32)
@@ -350,10 +388,6 @@ class _Reduction:
             table[i, : len(case.segments)] = [
                 (g.vx, g.vy, g.d, g.mx, g.my, g.n, g.length, g.start[0], g.start[1], g.end[0], g.end[1]) for g in case.segments
             ]  # TFL_BATCH_SEG per segment, in tfl_batch_reduce's order
-        self.table = table
-        self.radius = np.array([c.controller.switch_radius for c in cases])
-        self.period = np.array([c.controller.period for c in cases])
-        self.window = np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64)
         shape = (n, max_seg)
         self.first, self.count, self.after, self.closest_step = (np.zeros(shape, dtype=np.int64) for _ in range(4))
         self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
@@ -362,23 +396,34 @@ class _Reduction:
         self.first_past_arr = np.zeros(n, dtype=np.int64)
         self.bounds_arr = np.zeros((n, 4))
         self.ok_arr = np.zeros(n, dtype=np.int32)
+        # the arrays the C struct points to, by its field names, kept alive with it
+        self._arrays = {
+            "stride": stride,
+            "x": xs, "y": ys, "theta": ths, "omega": ws, "active": act,
+            "period": np.array([c.controller.period for c in cases]),
+            "radius": np.array([c.controller.switch_radius for c in cases]),
+            "window": np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64),
+            "max_seg": max_seg, "n_seg": self.n_seg, "seg": table,
+            "first": self.first, "count": self.count, "after": self.after, "max_dev": self.max_dev,
+            "closest_step": self.closest_step, "closest": self.closest, "eta": self.eta, "path_max": self.path_max,
+            "first_past": self.first_past_arr, "bounds": self.bounds_arr, "ok": self.ok_arr,
+        }  # fmt: skip
+        self._struct = _struct(TflBatchReduction, {**self._arrays, "length": None, "step_len": None, "scratch": None})
         self.distance = [0.0] * n
         self.reduce(length, which)
 
     def reduce(self, length: np.ndarray, which=None) -> None:
         """Reduce the runs `which` (default all) over their first `length[i]` steps."""
-        xs, ys, ths, ws, act = self._arrays
-        n, stride = xs.shape
+        n = len(self.n_seg)
         which = np.arange(n, dtype=np.int64) if which is None else np.asarray(which, dtype=np.int64)
         length = np.ascontiguousarray(length, dtype=np.int64)
+        stride = self._arrays["stride"]
+        # this thread's work arrays (a chunk is reduced again by the judging thread)
         step_len = _scratch("step_len", n * stride).reshape(n, stride)
-        self._lib.tfl_batch_reduce(
-            len(which), which, stride, length,
-            xs, ys, ths, ws, act, self.period,
-            self.max_seg, self.n_seg, self.table, self.radius, self.window,
-            self.first, self.count, self.after, self.max_dev, self.closest_step, self.closest, self.eta,
-            self.path_max, step_len, self.first_past_arr, self.bounds_arr, self.ok_arr, _scratch("rows", 2 * stride),
-        )  # fmt: skip
+        struct = self._struct
+        struct.length, struct.step_len = _pointer(length, _LONGS), _pointer(step_len, _DOUBLES)
+        struct.scratch = _pointer(_scratch("rows", 2 * stride), _DOUBLES)
+        self._lib.tfl_batch_reduce(ctypes.byref(struct), len(which), which)
         for i, m in zip(which.tolist(), length[which].tolist()):
             self.distance[i] = float(step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
         # Python numbers once per reduction: indexing lists is cheaper than numpy scalars per run

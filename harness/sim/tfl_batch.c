@@ -10,26 +10,21 @@
 
 #include "tfl_core.h"
 
-#define TFL_BATCH_PARAMS 10
-
 /* Run n scenarios. Scenario i has n_wp[i] waypoints at wp_x/wp_y[i * TFL_MAX_WAYPOINTS + j],
- * params[TFL_BATCH_PARAMS i ..] = k1, k2, speed, switch_radius, omega_max (0: unsaturated),
- * corner (a TflCorner, as a double), rotate_above_deg, rotate_speed, rotate_accel,
- * rotate_until_deg; pose[3 i ..] =
- * x, y, theta at t = 0, its period and n_steps. Rows go to x..active[i * stride + k]
- * (stride >= n_steps[i] + 1); length[i] = rows written, goal_step[i] = the row where the
- * goal was reached or -1. status[i] = TFL_OK or the tfl_core error code of the scenario. */
+ * the law's parameters params[i]; pose[3 i ..] = x, y, theta at t = 0, its period and n_steps.
+ * Rows go to x..active[i * stride + k] (stride >= n_steps[i] + 1); length[i] = rows written,
+ * goal_step[i] = the row where the goal was reached or -1. status[i] = TFL_OK or the
+ * tfl_core error code of the scenario. */
 void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_y,
-                   const double *params, const double *pose, const double *period,
+                   const TflParams *params, const double *pose, const double *period,
                    const long *n_steps, long stride,
                    double *x_out, double *y_out, double *theta_out, double *v_out,
                    double *omega_out, long *active_out, long *length, long *goal_step,
                    int *status) {
     for (int i = 0; i < n; i++) {
         TflPath path;
-        TflParams p;
+        const TflParams *p = params + i;
         TflSupervisor sup;
-        const double *q = params + (long)TFL_BATCH_PARAMS * i;
         TflOutput out;
         int bad;
         long row = (long)i * stride;
@@ -43,22 +38,12 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
                                    wp_y + (long)i * TFL_MAX_WAYPOINTS, n_wp[i], &bad);
         if (status[i] != TFL_OK)
             continue;
-        p.k1 = q[0];
-        p.k2 = q[1];
-        p.speed = q[2];
-        p.switch_radius = q[3];
-        p.omega_max = q[4];
-        p.corner = (int)q[5];
-        p.rotate_above_deg = q[6];
-        p.rotate_speed = q[7];
-        p.rotate_accel = q[8];
-        p.rotate_until_deg = q[9];
         tfl_supervisor_reset(&sup);
-        status[i] = tfl_params_check(&p);
+        status[i] = tfl_params_check(p);
         if (status[i] != TFL_OK)
             continue;
         for (k = 0; k <= n_steps[i]; k++) {
-            tfl_control_step(&path, &p, &sup, x, y, theta, h, &out);
+            tfl_control_step(&path, p, &sup, x, y, theta, h, &out);
             x_out[row + k] = x;
             y_out[row + k] = y;
             theta_out[row + k] = theta;
@@ -78,26 +63,47 @@ void tfl_batch_run(int n, const int *n_wp, const double *wp_x, const double *wp_
 }
 
 /* The per-step reductions that harness/core/metrics.py:reduce_run computes of a run (its
- * RunSteps), for the rows of the scenarios in `which`, in the same arithmetic, so the numbers
- * are the same bits (the batch-equals-scalar test holds them equal through the metrics).
- *
- * Scenario i: rows [i * stride, i * stride + length[i]) of x, y, theta, omega, active; its
- * segments' numbers at seg[(i * max_seg + s) * TFL_BATCH_SEG ..] = vx, vy, d, mx, my, n,
- * length, start x, start y, end x, end y (those of harness.core.geometry.Segment); n_seg[i],
- * switch radius r[i], advancing window (samples) window[i], period h[i].
- *
- * Out, per scenario and segment (index i * max_seg + s): first (-1: never active), count,
- * after (the first step a later segment was active at, length if none), max |xi1|, the
- * closest step to the end waypoint and its distance (np.hypot), and for the segment active
- * at the last step only: eta max, first, last and `window` samples before the last.
- * Per scenario: the largest distance to the path, the step lengths (np.hypot of the
- * differences) in step_len rows [i * stride, ... + length - 1) for numpy to sum, the first
- * step where eta on the active segment exceeds its length + r - 1e-9 (-1: none; where the
- * unreachable stop may fire), and min/max of omega * h over steps [0, length - 1) and of
- * x + y + theta over [1, length) (the kinematic plant's refusal bounds).
- * ok[i] = 0 where these cannot stand for numpy's: active not non-decreasing or out of range,
- * or a number not finite; the caller then reduces that run in Python. `scratch` holds two
- * rows (2 stride doubles). */
+ * RunSteps), in the same arithmetic, so the numbers are the same bits (the batch-equals-scalar
+ * test holds them equal through the metrics). Its arrays, in and out; scenario i, its segment s
+ * at index i * max_seg + s. */
+typedef struct {
+    /* in: rows [i * stride, i * stride + length[i]) of the C loop's x, y, theta, omega, active */
+    long stride;
+    const long *length;
+    const double *x, *y, *theta, *omega;
+    const long *active;
+    /* the period, switch radius and advancing window (samples) of each scenario, its n_seg
+     * segments' numbers at seg[(i * max_seg + s) * TFL_BATCH_SEG ..] = vx, vy, d, mx, my, n,
+     * length, start x, start y, end x, end y (those of harness.core.geometry.Segment) */
+    const double *period, *radius;
+    const long *window;
+    int max_seg;
+    const int *n_seg;
+    const double *seg;
+    /* out, per segment: first (-1: never active), count, after (the first step a later segment
+     * was active at, length if none), max |xi1|, the closest step to the end waypoint and its
+     * distance (np.hypot) */
+    long *first, *count, *after;
+    double *max_dev;
+    long *closest_step;
+    double *closest;
+    /* out, per scenario: eta[4 i ..] = max, first, last and `window` samples before the last
+     * of the segment active at the last step; the largest distance to the path; the step
+     * lengths (np.hypot of the differences) in step_len rows [i * stride, ... + length - 1)
+     * for numpy to sum; the first step where eta on the active segment exceeds its
+     * length + r - 1e-9 (-1: none; where the unreachable stop may fire); bounds[4 i ..] =
+     * min/max of omega * h over steps [0, length - 1) and of x + y + theta over [1, length)
+     * (the kinematic plant's refusal bounds); ok[i] = 0 where these cannot stand for numpy's:
+     * active not non-decreasing or out of range, or a number not finite (the caller then
+     * reduces that run in Python) */
+    double *eta, *path_max, *step_len;
+    long *first_past;
+    double *bounds;
+    int *ok;
+    /* work: two rows (2 stride doubles) */
+    double *scratch;
+} TflBatchReduction;
+
 #define TFL_BATCH_SEG 11
 #define SQUARE_SLACK 1e-9
 #define SQUARE_FLOOR 1e-200
@@ -112,15 +118,19 @@ static void offset_from_segment(const double *g, double x, double y, double *dx,
     *dy = y - (g[8] + along * g[4]);
 }
 
-void tfl_batch_reduce(int n_which, const long *which, long stride, const long *length,
-                      const double *x, const double *y, const double *theta,
-                      const double *omega, const long *active, const double *h,
-                      int max_seg, const int *n_seg, const double *seg, const double *r,
-                      const long *window,
-                      long *first, long *count, long *after, double *max_dev,
-                      long *closest_step, double *closest, double *eta_out,
-                      double *path_max, double *step_len, long *first_past,
-                      double *bounds, int *ok, double *scratch) {
+/* Reduce the runs i = which[0 .. n_which) of *red. */
+void tfl_batch_reduce(const TflBatchReduction *red, int n_which, const long *which) {
+    const long stride = red->stride, *length = red->length, *window = red->window;
+    const double *x = red->x, *y = red->y, *theta = red->theta, *omega = red->omega, *h = red->period;
+    const double *r = red->radius, *seg = red->seg;
+    const long *active = red->active;
+    const int max_seg = red->max_seg, *n_seg = red->n_seg;
+    long *first = red->first, *count = red->count, *after = red->after, *closest_step = red->closest_step;
+    long *first_past = red->first_past;
+    double *max_dev = red->max_dev, *closest = red->closest, *eta_out = red->eta, *path_max = red->path_max;
+    double *step_len = red->step_len, *bounds = red->bounds, *scratch = red->scratch;
+    int *ok = red->ok;
+
     for (int w = 0; w < n_which; w++) {
         long i = which[w];
         long row = i * stride, m = length[i], k;
