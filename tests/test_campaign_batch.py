@@ -141,19 +141,29 @@ def test_the_c_reductions_are_reduce_runs_bit_for_bit():
     checked = 0
     for part in batch._chunks(cases):
         chunk = batch._simulate(part)
-        arrays = (chunk.xs, chunk.ys, chunk.ths, chunk.ws, chunk.act)
         for i, case in enumerate(part):
             m = int(chunk.length[i])
-            # over the whole run and over a prefix (what a stop keeps: reduced again in C)
-            for keep in (m, max(1, m // 3)):
-                lengths = chunk.length.copy()
-                lengths[i] = keep
-                again = batch._Reduction(batch.load_library(), part, arrays, lengths, which=[i])
-                steps = again.run_steps(i)
-                assert steps is not None, case.name
-                assert steps == reduce_run(case.segments, _trajectory(chunk, i, keep)), (case.name, keep)
-                checked += 1
-    assert checked == 400
+            # over the whole run (tfl_batch_chunk) and over a prefix (what a stop keeps: tfl_batch_reduce)
+            assert chunk.run_steps(i) == reduce_run(case.segments, _trajectory(chunk, i, m)), case.name
+            keep = max(1, m // 3)
+            lengths = chunk.length.copy()
+            lengths[i] = keep
+            chunk.reduce(batch.load_library(), lengths, [i])
+            steps = chunk.run_steps(i)
+            assert steps is not None, case.name
+            assert steps == reduce_run(case.segments, _trajectory(chunk, i, keep)), (case.name, keep)
+            checked += 1
+    assert checked == 200
+
+
+def test_the_c_sum_is_numpys_bit_for_bit():
+    from harness.sim import batch
+
+    lib = batch.load_library()
+    rng = np.random.default_rng(3)
+    for n in [*range(300), *rng.integers(300, 20000, 40).tolist()]:
+        steps = rng.random(n) * 10.0 ** rng.uniform(-6, 1, n)  # step lengths of many magnitudes
+        assert lib.tfl_batch_sum(steps.ctypes.data_as(batch._DOUBLES), n) == steps.sum(), n
 
 
 def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
@@ -162,13 +172,15 @@ def test_a_run_the_c_reduction_cannot_stand_for_is_reduced_in_python():
 
     case = load_case(SHIPPED_CASES / "turn_085_left.yaml")
     chunk = batch._simulate([case])
+    assert chunk.run_steps(0) is not None
     m = int(chunk.length[0])
     chunk.act[0, m // 2] = 0 if chunk.act[0, m - 1] > 0 else 1  # not non-decreasing: not a supervisor's
-    arrays = (chunk.xs, chunk.ys, chunk.ths, chunk.ws, chunk.act)
-    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0) is None
+    chunk.reduce(batch.load_library(), chunk.length, [0])
+    assert chunk.run_steps(0) is None
     chunk.act[0, m // 2] = chunk.act[0, m // 2 - 1]
     chunk.xs[0, m // 2] = np.nan
-    assert batch._Reduction(batch.load_library(), [case], arrays, chunk.length).run_steps(0) is None
+    chunk.reduce(batch.load_library(), chunk.length, [0])
+    assert chunk.run_steps(0) is None
     # the judging then reduces it itself (evaluate without steps), as the scalar engine does
     assert math.isnan(evaluate(case.segments, _trajectory(chunk, 0, m), case.controller.switch_radius).max_path_distance)
 

@@ -1,8 +1,8 @@
 """The ctypes mirrors of the C structs are the C structs: field for field against the sources,
 byte for byte against the C compiler, and TflParams is ControllerParams by name.
 
-The structs of fmu/src/tfl_core.h (harness.fmu.core_structs) and tfl_batch.c's
-TflBatchReduction (harness.sim.batch) are parsed from the C text (names, C types, order) and
+The structs of fmu/src/tfl_core.h (harness.fmu.core_structs) and tfl_batch.c's TflBatchRun
+and TflBatchReduction (harness.sim.batch) are parsed from the C text (names, C types, order) and
 compared with their Structures; a small C program built with the batch library's compiler and
 flags prints every sizeof and offsetof, compared with ctypes'.
 """
@@ -93,7 +93,7 @@ def batch_structs_of(text: str):
     return parse_structs(text, c_defines(CORE_H.read_text(encoding="utf-8")))
 
 
-BATCH_MIRRORS = {"TflBatchReduction": batch.TflBatchReduction}
+BATCH_MIRRORS = {"TflBatchRun": batch.TflBatchRun, "TflBatchReduction": batch.TflBatchReduction}
 
 
 def test_every_struct_of_the_core_header_is_mirrored_field_for_field():
@@ -103,7 +103,7 @@ def test_every_struct_of_the_core_header_is_mirrored_field_for_field():
     assert c_defines(CORE_H.read_text(encoding="utf-8"))["TFL_MAX_WAYPOINTS"] == core_structs.MAX_WAYPOINTS
 
 
-def test_the_batch_reduction_struct_is_mirrored_field_for_field():
+def test_the_batch_engines_structs_are_mirrored_field_for_field():
     parsed = batch_structs_of(BATCH_C.read_text(encoding="utf-8"))
     assert mismatches(parsed, BATCH_MIRRORS) == []
 
@@ -136,6 +136,8 @@ def test_a_batch_struct_the_structure_does_not_mirror_is_caught():
     assert mismatches(batch_structs_of(text), BATCH_MIRRORS) != []
     text = _renamed(BATCH_C.read_text(encoding="utf-8"), "const long *window;", "const int *window;")
     assert mismatches(batch_structs_of(text), BATCH_MIRRORS) != []
+    text = _renamed(BATCH_C.read_text(encoding="utf-8"), "const TflParams *params;", "const double *params;")
+    assert mismatches(batch_structs_of(text), BATCH_MIRRORS) != []
 
 
 def test_sizes_and_offsets_are_the_c_compilers(tmp_path):
@@ -148,12 +150,12 @@ def test_sizes_and_offsets_are_the_c_compilers(tmp_path):
     probe = tmp_path / "probe.c"
     probe.write_text(
         "#include <stddef.h>\n#include <stdio.h>\n"
-        f'#include "{BATCH_C}"\n'  # TflBatchReduction is declared there; it includes tfl_core.h
+        f'#include "{BATCH_C}"\n'  # the batch structs are declared there; it includes tfl_core.h
         "int main(void) {\n" + "\n".join(lines) + "\n    return 0;\n}\n",
         encoding="utf-8",
     )
     exe = tmp_path / "probe"
-    cmd = [batch._compiler(), *batch._OPT_FLAGS.split(), *C_FLAGS.split(), "-std=c99", f"-I{CORE_H.parent}"]
+    cmd = [batch._compiler(), *batch._EXTRA_FLAGS.split(), *C_FLAGS.split(), "-std=c99", f"-I{CORE_H.parent}"]
     subprocess.run([*cmd, str(probe), str(CORE_C), "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
     printed = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     c_layout = dict(line.split() for line in printed.splitlines())
@@ -191,8 +193,15 @@ def test_tfl_params_takes_each_field_by_name_and_converts_corner_and_omega_max()
         if name not in ("omega_max", "corner"):
             assert getattr(got, name) == getattr(params, name), name
     assert core_structs.tfl_params(dataclasses.replace(params, omega_max=2.0)).omega_max == 2.0
-    many = core_structs.tfl_params_array([params, dataclasses.replace(params, corner="rotate")])
-    assert [p.corner for p in many] == [2, 1]
+    others = [params, dataclasses.replace(params, corner="rotate", omega_max=1.25, k1=0.5)]
+    many = core_structs.tfl_params_array(others)
+    assert many.dtype.itemsize == ctypes.sizeof(core_structs.TflParams)
+    for row, one in zip(many, others):  # the array holds tfl_params of each, field for field
+        single = core_structs.tfl_params(one)
+        assert {name: row[name] for name in many.dtype.names} == {name: getattr(single, name) for name in many.dtype.names}
+    # and in the Structure's layout: C reads it as an array of TflParams
+    as_c = ctypes.cast(many.ctypes.data, ctypes.POINTER(core_structs.TflParams))
+    assert (as_c[1].corner, as_c[1].omega_max, as_c[1].k1) == (1, 1.25, 0.5)
 
 
 def test_the_corner_codes_are_the_strategies_indices():

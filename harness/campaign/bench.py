@@ -70,7 +70,7 @@ def bench_batch() -> list[Figure]:
     return [
         Figure(f"sweep: batch kinematic control periods per second (1000 runs judged, {threads} C threads)", batch_rate, "1/s"),
         Figure("sweep: scalar kinematic control periods per second (run_case)", scalar_rate, "1/s"),
-        Figure(f"sweep: batch kinematic / scalar kinematic (runs judged, {threads} C threads)", ratio, "x", ">= 20", ratio >= 20),
+        Figure(f"sweep: batch kinematic / scalar kinematic (runs judged, {threads} C threads)", ratio, "x", ">= 30", ratio >= 30),
         Figure("sweep: batch kinematic / scalar kinematic (runs judged, 1 C thread)", single, "x"),
         Figure("sweep: batch C loop / scalar simulate loop (no metrics, one thread each)", loop_ratio, "x"),
     ]

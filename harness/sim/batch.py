@@ -29,10 +29,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -42,16 +41,19 @@ from harness.cases.loader import Case
 from harness.core.controller import ControllerParams
 from harness.core.metrics import RunSteps, SegmentSteps, Trajectory, advancing_window, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
-from harness.fmu.core_structs import MAX_WAYPOINTS, NOT_TFL_PARAMS, TflParams, tfl_params_array
+from harness.fmu.core_structs import MAX_WAYPOINTS, NOT_TFL_PARAMS, TFL_PARAMS_DTYPE, TflParams, tfl_params_array
 from harness.paths import build_dir, data_path
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
 #: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes): small
 #: enough to stay in cache (measured: 64 MB chunks ran at 7 M steps/s, 2-4 MB at 10-11 M/s).
-CHUNK_BYTES = 4 * 2**20
+CHUNK_BYTES = 8 * 2**20
 _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
-_OPT_FLAGS = "-O2"
+#: The batch library's flags beyond C_FLAGS (the pool's threads are POSIX threads).
+_EXTRA_FLAGS = "-O2 -pthread"
+#: The most C threads (TFL_POOL_THREADS in tfl_batch.c).
+MAX_THREADS = 128
 _library = None
 _DEFAULT_PARAMS = {f.name: f.default for f in dataclasses.fields(ControllerParams) if f.default is not dataclasses.MISSING}
 #: The settings the C core takes: TflParams' fields, and the period (the step of every call).
@@ -82,7 +84,7 @@ def library_path() -> Path:
     digest = hashlib.sha256()
     for path in _core_sources():
         digest.update(path.read_bytes())
-    digest.update(f"{C_FLAGS} {_OPT_FLAGS} {sys.platform}".encode())
+    digest.update(f"{C_FLAGS} {_EXTRA_FLAGS} {sys.platform}".encode())
     return build_dir() / "batch" / f"libtflbatch-{digest.hexdigest()[:16]}.so"
 
 
@@ -93,7 +95,7 @@ def _build(target: Path) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
     os.close(fd)
-    cmd = [_compiler(), *_OPT_FLAGS.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", f"-I{core_h.parent}"]
+    cmd = [_compiler(), *_EXTRA_FLAGS.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", f"-I{core_h.parent}"]
     cmd += [str(batch_c), str(core_c), "-lm", "-o", tmp]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -111,13 +113,16 @@ def load_library() -> ctypes.CDLL:
         if not path.is_file():
             _build(path)
         lib = ctypes.CDLL(str(path))
-        ptr = np.ctypeslib.ndpointer
-        f64, i32, i64 = (ptr(t, flags="C_CONTIGUOUS") for t in (np.float64, np.int32, np.int64))
-        lib.tfl_batch_run.restype = None
-        lib.tfl_batch_run.argtypes = [ctypes.c_int, i32, f64, f64, ctypes.POINTER(TflParams), f64, f64, i64, ctypes.c_long]
-        lib.tfl_batch_run.argtypes += [f64, f64, f64, f64, f64, i64, i64, i64, i32]
-        lib.tfl_batch_reduce.restype = None
-        lib.tfl_batch_reduce.argtypes = [ctypes.POINTER(TflBatchReduction), ctypes.c_int, i64]
+        run, reduction = ctypes.POINTER(TflBatchRun), ctypes.POINTER(TflBatchReduction)
+        lib.tfl_batch_run.argtypes, lib.tfl_batch_run.restype = [run], None
+        lib.tfl_batch_reduce.argtypes, lib.tfl_batch_reduce.restype = [reduction, ctypes.c_int, _LONGS], ctypes.c_int
+        lib.tfl_batch_chunk.argtypes, lib.tfl_batch_chunk.restype = [run, reduction], ctypes.c_int
+        lib.tfl_batch_sum.argtypes, lib.tfl_batch_sum.restype = [_DOUBLES, ctypes.c_long], ctypes.c_double
+        lib.tfl_batch_pool_start.argtypes, lib.tfl_batch_pool_start.restype = [ctypes.c_int], ctypes.c_void_p
+        lib.tfl_batch_pool_submit.argtypes = [ctypes.c_void_p, run, reduction]
+        lib.tfl_batch_pool_submit.restype = ctypes.c_long
+        lib.tfl_batch_pool_wait.argtypes, lib.tfl_batch_pool_wait.restype = [ctypes.c_void_p, ctypes.c_long], ctypes.c_int
+        lib.tfl_batch_pool_stop.argtypes, lib.tfl_batch_pool_stop.restype = [ctypes.c_void_p], None
         _library = lib
     return _library
 
@@ -161,10 +166,10 @@ def _first_stop(
     return None
 
 
-def _within_bounds(turn_min: float, turn_max: float, pose_min: float, pose_max: float) -> bool:
+def _within_bounds(turn_min, turn_max, pose_min, pose_max):
     """Every step within the kinematic plant's bounds, given the extremes of omega * h and of
-    x + y + theta (NaN fails the test)."""
-    return -MAX_TURN_PER_STEP < turn_min and turn_max < MAX_TURN_PER_STEP and -MAX_POSE < pose_min and pose_max < MAX_POSE
+    x + y + theta (NaN fails the test); numbers or arrays of them."""
+    return (-MAX_TURN_PER_STEP < turn_min) & (turn_max < MAX_TURN_PER_STEP) & (-MAX_POSE < pose_min) & (pose_max < MAX_POSE)
 
 
 def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
@@ -195,131 +200,37 @@ def _divergence(case: Case, x, y, theta, v, omega) -> SimulationDiverged | None:
     return None
 
 
-@dataclasses.dataclass
-class _Chunk:
-    """The C loop's output for a chunk of cases (rows of (scenarios x steps) arrays) and its
-    reduction over the whole runs."""
-
-    cases: Sequence[Case]
-    xs: np.ndarray
-    ys: np.ndarray
-    ths: np.ndarray
-    vs: np.ndarray
-    ws: np.ndarray
-    act: np.ndarray
-    length: np.ndarray
-    goal: np.ndarray
-    reduced: _Reduction | None
-
-
-def _simulate(cases: Sequence[Case], reduce: bool = True) -> _Chunk:
-    """The runs of `cases` in one C call, and (`reduce`) their reductions in another. Only
-    numpy and ctypes, which releases the GIL during the calls: a worker thread runs it while
-    the caller's thread judges the previous chunk."""
-    lib = load_library()
-    n = len(cases)
-    n_wp = np.array([len(c.path) for c in cases], dtype=np.int32)
-    wp_x = np.zeros((n, MAX_WAYPOINTS))
-    wp_y = np.zeros((n, MAX_WAYPOINTS))
-    for i, c in enumerate(cases):
-        pts = np.asarray(c.path, dtype=np.float64)
-        wp_x[i, : len(pts)] = pts[:, 0]
-        wp_y[i, : len(pts)] = pts[:, 1]
-    params = tfl_params_array([c.controller for c in cases])
-    pose = np.array([[c.initial_state.x, c.initial_state.y, c.initial_state.heading] for c in cases])
-    period = np.array([c.controller.period for c in cases])
-    n_steps = np.array([control_steps(c.duration, c.controller.period) for c in cases], dtype=np.int64)
-    stride = int(n_steps.max()) + 1
-    xs, ys, ths, vs, ws = (np.empty((n, stride)) for _ in range(5))
-    act = np.empty((n, stride), dtype=np.int64)
-    length = np.empty(n, dtype=np.int64)
-    goal = np.empty(n, dtype=np.int64)
-    status = np.empty(n, dtype=np.int32)
-    lib.tfl_batch_run(n, n_wp, wp_x, wp_y, params, pose, period, n_steps, stride, xs, ys, ths, vs, ws, act, length, goal, status)
-    for i, case in enumerate(cases):
-        if status[i] != 0:  # the loader refuses what the C core refuses: this is a bug, not an input
-            raise BackendError(f"case {case.name!r}: the batch engine refused it (tfl_core error {int(status[i])})")
-    reduced = _Reduction(lib, cases, (xs, ys, ths, ws, act), length) if reduce else None
-    return _Chunk(cases, xs, ys, ths, vs, ws, act, length, goal, reduced)
-
-
-def _judge(chunk: _Chunk) -> list[RunResult | SimulationDiverged]:
-    """The results of a simulated chunk, as the scalar engine's runs: the unreachable stop,
-    the plant's refusals, then `runner.judged` with the C reductions."""
-    cases, xs, ys, ths, vs, ws, act = chunk.cases, chunk.xs, chunk.ys, chunk.ths, chunk.vs, chunk.ws, chunk.act
-    length, goal, reduced = chunk.length, chunk.goal, chunk.reduced
-    # the unreachable stop ends some runs early: reduce those again over the steps they keep
-    stops: dict[int, tuple[int, str]] = {}
-    for i, case in enumerate(cases):
-        past = reduced.first_past[i]
-        if goal[i] < 0 and past >= 0:
-            m = int(length[i])
-            stop = _first_stop(case, xs[i, :m], ys[i, :m], ths[i, :m], act[i, :m], start=past)
-            if stop is not None:
-                stops[i] = stop
-    if stops:
-        kept = length.copy()
-        for i, (k, _) in stops.items():
-            kept[i] = k + 1  # the scalar loop ends after recording the step that stops it
-        reduced.reduce(kept, which=sorted(stops))
-        length = kept
-    stride = xs.shape[1]
-    times: dict[float, np.ndarray] = {}
-    results: list[RunResult | SimulationDiverged] = []
-    for i, case in enumerate(cases):
-        m = int(length[i])
-        stop_reason = None
-        if i in stops:
-            stop_reason = stop_message(stops[i][0], case.controller.period, stops[i][1])
-        # before the stop (the loop checks it before it advances), the plant may have refused a step
-        if not reduced.ok[i] or not _within_bounds(*reduced.bounds[i]):
-            diverged = _divergence(case, xs[i, :m], ys[i, :m], ths[i, :m], vs[i, :m], ws[i, :m])
-            if diverged is not None:
-                results.append(diverged)
-                continue
-        h = case.controller.period
-        if h not in times:
-            times[h] = np.arange(stride) * h  # the scalar loop's t = k * period, for every run at h
-        # views into the chunk's arrays (each row is contiguous), which the runs then own:
-        # copying them cost a third of the judging
-        traj = Trajectory(
-            period=h,
-            t=times[h][:m],
-            x=xs[i, :m],
-            y=ys[i, :m],
-            theta=ths[i, :m],
-            v=vs[i, :m],
-            omega=ws[i, :m],
-            active=act[i, :m],
-            goal_step=None if goal[i] < 0 else int(goal[i]),
-            stop_reason=stop_reason,
-        )
-        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.run_steps(i)))
-    return results
-
-
-_NO_ETA = (None, None, None, None)
-
-
-_thread_buffers = threading.local()
-
-
-def _scratch(name: str, size: int) -> np.ndarray:
-    """A work array of `size` doubles for this thread, reused from chunk to chunk (fresh pages
-    cost a tenth of the reduction)."""
-    buffer = getattr(_thread_buffers, name, None)
-    if buffer is None or buffer.size < size:
-        buffer = np.empty(size)
-        setattr(_thread_buffers, name, buffer)
-    return buffer[:size]
-
-
 _P = ctypes.POINTER
 _DOUBLES, _LONGS, _INTS = _P(ctypes.c_double), _P(ctypes.c_long), _P(ctypes.c_int)
 
 
+class TflBatchRun(ctypes.Structure):
+    """tfl_batch.c's TflBatchRun: a chunk of scenarios to run (see there)."""
+
+    _fields_ = [
+        ("n", ctypes.c_int),
+        ("n_wp", _INTS),
+        ("wp_x", _DOUBLES),
+        ("wp_y", _DOUBLES),
+        ("params", _P(TflParams)),
+        ("pose", _DOUBLES),
+        ("period", _DOUBLES),
+        ("n_steps", _LONGS),
+        ("stride", ctypes.c_long),
+        ("x", _DOUBLES),
+        ("y", _DOUBLES),
+        ("theta", _DOUBLES),
+        ("v", _DOUBLES),
+        ("omega", _DOUBLES),
+        ("active", _LONGS),
+        ("length", _LONGS),
+        ("goal_step", _LONGS),
+        ("status", _INTS),
+    ]
+
+
 class TflBatchReduction(ctypes.Structure):
-    """tfl_batch.c's TflBatchReduction: the arrays of `tfl_batch_reduce`, in and out (see there)."""
+    """tfl_batch.c's TflBatchReduction: the arrays of the reductions, in and out (see there)."""
 
     _fields_ = [
         ("stride", ctypes.c_long),
@@ -334,7 +245,9 @@ class TflBatchReduction(ctypes.Structure):
         ("window", _LONGS),
         ("max_seg", ctypes.c_int),
         ("n_seg", _INTS),
-        ("seg", _DOUBLES),
+        ("wp_x", _DOUBLES),
+        ("wp_y", _DOUBLES),
+        ("seg_length", _DOUBLES),
         ("first", _LONGS),
         ("count", _LONGS),
         ("after", _LONGS),
@@ -343,114 +256,268 @@ class TflBatchReduction(ctypes.Structure):
         ("closest", _DOUBLES),
         ("eta", _DOUBLES),
         ("path_max", _DOUBLES),
-        ("step_len", _DOUBLES),
+        ("distance", _DOUBLES),
         ("first_past", _LONGS),
         ("bounds", _DOUBLES),
         ("ok", _INTS),
-        ("scratch", _DOUBLES),
     ]
 
 
-def _pointer(array: np.ndarray, pointer_type) -> ctypes._Pointer:
-    """`array`'s data as a C pointer of `pointer_type`, refused unless it is C-contiguous and of
-    that element type (what ndpointer argtypes would check)."""
-    if not array.flags.c_contiguous or np.ctypeslib.as_ctypes_type(array.dtype) != pointer_type._type_:
-        raise TypeError(f"a C-contiguous array of {pointer_type._type_.__name__} needed, got {array.dtype} {array.flags}")
-    return array.ctypes.data_as(pointer_type)
+def _rows(block: np.ndarray, ctype) -> list[int]:
+    """The C addresses of `block`'s rows (block[j]), refused unless the block is C-contiguous
+    `ctype`s: a pointer field of a struct takes an address, made by arithmetic (asking numpy
+    for each array's address cost 2 us a pointer, 4 us a run)."""
+    element = TFL_PARAMS_DTYPE if ctype is TflParams else np.dtype(ctype)
+    if not block.flags.c_contiguous or block.dtype != element:
+        raise TypeError(f"a C-contiguous array of {ctype.__name__} needed, got {block.dtype} {block.flags}")
+    base = block.ctypes.data
+    return [base + j * block.strides[0] for j in range(len(block))] if block.ndim > 1 else [base]
+
+
+_RECORDS: dict[type, np.dtype] = {}
+
+
+def _record(struct: ctypes.Structure) -> np.ndarray:
+    """A numpy record over `struct`'s memory: its fields by name, a pointer as its address."""
+    kind = type(struct)
+    dtype = _RECORDS.get(kind)
+    if dtype is None:
+        fields = kind._fields_
+        formats = [np.uintp if issubclass(t, ctypes._Pointer) else np.dtype(t) for _, t in fields]
+        offsets = [getattr(kind, name).offset for name, _ in fields]
+        layout = {"names": [name for name, _ in fields], "formats": formats, "offsets": offsets}
+        dtype = _RECORDS[kind] = np.dtype({**layout, "itemsize": ctypes.sizeof(kind)})
+    return np.frombuffer(struct, dtype)
 
 
 def _struct(struct_type: type[ctypes.Structure], values: dict) -> ctypes.Structure:
-    """A `struct_type` with each field set from values[field name]: numbers as they are, arrays
-    as pointers to their data (the caller keeps the arrays alive)."""
+    """A `struct_type` with each field values[its name]: a number, or a pointer's address."""
     out = struct_type()
-    for name, ctype in struct_type._fields_:
-        value = values[name]
-        setattr(out, name, _pointer(value, ctype) if isinstance(value, np.ndarray) else value)
+    _record(out)[0] = tuple(values[name] for name, _ in struct_type._fields_)
     return out
 
 
-class _Reduction:
-    """`metrics.reduce_run` of the chunk's runs (`which`: their indices, default all), by
-    `tfl_batch_reduce` in C over the arrays of the C loop. The batch engine's runs have no
-    pose estimate, so the pose the controller saw is the true one (`Trajectory.seen`).
-    `reduce` does it again for some runs over other lengths (those a stop cut short)."""
+_HUGE_PAGE = 2**21
 
-    def __init__(self, lib, cases: Sequence[Case], arrays, length: np.ndarray, which=None) -> None:
+
+def _planes(n: int, stride: int) -> np.ndarray:
+    """The C loop's six (n x stride) output planes (x, y, theta, v, omega and active's int64
+    bits), as one block starting on a 2 MB boundary: numpy asks the kernel for huge pages for
+    arrays of 4 MB and more, and this way each 2 MB of the block is one. Measured: the first
+    touch of fresh 4 KB pages cost 0.5 ms a MB, as much as the C loop writing them; 2 MB pages
+    an eighth of that."""
+    size = 6 * n * stride
+    if size * 8 < _HUGE_PAGE:
+        return np.empty((6, n, stride))
+    raw = np.empty(size + _HUGE_PAGE // 8)
+    start = (-raw.ctypes.data % _HUGE_PAGE) // 8
+    return raw[start : start + size].reshape(6, n, stride)
+
+
+class _Job:
+    """A chunk of cases for one C call: its inputs and outputs in a few numpy blocks, and the
+    TflBatchRun and TflBatchReduction structs that point into them. Built on the caller's
+    thread (Python), computed by `compute` or a pool's thread (C only), judged by `_judge`."""
+
+    def __init__(self, cases: Sequence[Case]) -> None:
         n = len(cases)
-        xs, ys, ths, ws, act = arrays
-        stride = xs.shape[1]
-        self._lib = lib
-        max_seg = max(len(c.segments) for c in cases)
-        self.max_seg = max_seg
-        self.n_seg = np.array([len(c.segments) for c in cases], dtype=np.int32)
-        table = np.zeros((n, max_seg, 11))
-        for i, case in enumerate(cases):
-            table[i, : len(case.segments)] = [
-                (g.vx, g.vy, g.d, g.mx, g.my, g.n, g.length, g.start[0], g.start[1], g.end[0], g.end[1]) for g in case.segments
-            ]  # TFL_BATCH_SEG per segment, in tfl_batch_reduce's order
-        shape = (n, max_seg)
-        self.first, self.count, self.after, self.closest_step = (np.zeros(shape, dtype=np.int64) for _ in range(4))
-        self.max_dev, self.closest = np.zeros(shape), np.zeros(shape)
-        self.eta = np.zeros((n, 4))
-        self.path_max = np.zeros(n)
-        self.first_past_arr = np.zeros(n, dtype=np.int64)
-        self.bounds_arr = np.zeros((n, 4))
-        self.ok_arr = np.zeros(n, dtype=np.int32)
-        # the arrays the C struct points to, by its field names, kept alive with it
-        self._arrays = {
-            "stride": stride,
-            "x": xs, "y": ys, "theta": ths, "omega": ws, "active": act,
-            "period": np.array([c.controller.period for c in cases]),
-            "radius": np.array([c.controller.switch_radius for c in cases]),
-            "window": np.array([advancing_window(c.controller.period) for c in cases], dtype=np.int64),
-            "max_seg": max_seg, "n_seg": self.n_seg, "seg": table,
-            "first": self.first, "count": self.count, "after": self.after, "max_dev": self.max_dev,
-            "closest_step": self.closest_step, "closest": self.closest, "eta": self.eta, "path_max": self.path_max,
-            "first_past": self.first_past_arr, "bounds": self.bounds_arr, "ok": self.ok_arr,
+        self.cases = cases
+        controllers = [c.controller for c in cases]
+        periods = [p.period for p in controllers]
+        n_steps = [_control_steps(c.duration, h) for c, h in zip(cases, periods)]
+        self.stride = stride = max(n_steps) + 1
+        n_wp = [len(c.path) for c in cases]
+        n_seg = [k - 1 for k in n_wp]
+        max_seg = max(n_seg)
+        # per scenario: in n_steps, window; out length, goal_step, first_past
+        longs = np.zeros((5, n), dtype=np.int64)
+        longs[0], longs[1] = n_steps, [_advancing_window(h) for h in periods]
+        self.length, self.goal, self.first_past = longs[2:]
+        ints = np.zeros((4, n), dtype=np.int32)  # in n_wp, n_seg; out status, ok
+        ints[0], ints[1] = n_wp, n_seg
+        self.n_seg, self.status, self.ok = ints[1:]
+        reals = np.zeros((4, n))  # in period, radius; out path_max, distance
+        reals[0], reals[1] = periods, [p.switch_radius for p in controllers]
+        self.path_max, self.distance = reals[2:]
+        pose = np.array([(c.initial_state.x, c.initial_state.y, c.initial_state.heading) for c in cases])
+        self.eta, self.bounds = np.zeros((n, 4)), np.zeros((n, 4))
+        # the waypoints, scattered into rows of MAX_WAYPOINTS in one numpy call
+        wp = np.zeros((2, n, MAX_WAYPOINTS))
+        at = np.repeat(np.arange(0, n * MAX_WAYPOINTS, MAX_WAYPOINTS) - np.cumsum([0, *n_wp[:-1]]), n_wp) + np.arange(sum(n_wp))
+        points = np.fromiter(chain.from_iterable(chain.from_iterable(c.path for c in cases)), np.float64, 2 * len(at))
+        wp.reshape(2, -1)[:, at] = points.reshape(-1, 2).T
+        # per segment: out first, count, after, closest_step; in geometry's segment lengths (math.hypot:
+        # the reductions make the rest of each segment of it in build_segments' arithmetic, the bits of
+        # metrics' Segments), out max_dev, closest
+        seg_longs = np.zeros((4, n, max_seg), dtype=np.int64)
+        self.first, self.count, self.after, self.closest_step = seg_longs
+        seg_reals = np.zeros((3, n, max_seg))
+        at = np.repeat(np.arange(0, n * max_seg, max_seg) - np.cumsum([0, *n_seg[:-1]]), n_seg) + np.arange(sum(n_seg))
+        seg_reals[0].reshape(-1)[at] = [g.length for c in cases for g in c.segments]
+        self.max_dev, self.closest = seg_reals[1:]
+        self.planes = planes = _planes(n, stride)
+        self.xs, self.ys, self.ths, self.vs, self.ws = planes[:5]
+        self.act = planes[5].view(np.int64)
+        params = tfl_params_array(controllers)
+        n_steps_, window, length, goal, first_past = _rows(longs, ctypes.c_long)
+        n_wp_, n_seg_, status, ok = _rows(ints, ctypes.c_int)
+        period, radius, path_max, distance = _rows(reals, ctypes.c_double)
+        wp_x, wp_y = _rows(wp, ctypes.c_double)
+        first, count, after, closest_step = _rows(seg_longs, ctypes.c_long)
+        seg_length, max_dev, closest = _rows(seg_reals, ctypes.c_double)
+        x, y, theta, v, omega, active = _rows(planes, ctypes.c_double)
+        self._blocks = (longs, ints, reals, pose, self.eta, self.bounds, wp, seg_longs, seg_reals, planes, params)
+        values = {
+            "n": n, "n_wp": n_wp_, "wp_x": wp_x, "wp_y": wp_y, "params": _rows(params, TflParams)[0],
+            "pose": _rows(pose, ctypes.c_double)[0], "period": period, "n_steps": n_steps_, "stride": stride,
+            "x": x, "y": y, "theta": theta, "v": v, "omega": omega, "active": active,
+            "length": length, "goal_step": goal, "status": status,
+            "radius": radius, "window": window, "max_seg": max_seg, "n_seg": n_seg_, "seg_length": seg_length,
+            "first": first, "count": count, "after": after, "max_dev": max_dev, "closest_step": closest_step,
+            "closest": closest, "eta": _rows(self.eta, ctypes.c_double)[0], "path_max": path_max, "distance": distance,
+            "first_past": first_past, "bounds": _rows(self.bounds, ctypes.c_double)[0], "ok": ok,
         }  # fmt: skip
-        self._struct = _struct(TflBatchReduction, {**self._arrays, "length": None, "step_len": None, "scratch": None})
-        self.distance = [0.0] * n
-        self.reduce(length, which)
+        self.run = _struct(TflBatchRun, values)
+        self.reduction = _struct(TflBatchReduction, values)
 
-    def reduce(self, length: np.ndarray, which=None) -> None:
-        """Reduce the runs `which` (default all) over their first `length[i]` steps."""
-        n = len(self.n_seg)
-        which = np.arange(n, dtype=np.int64) if which is None else np.asarray(which, dtype=np.int64)
+    def compute(self, lib: ctypes.CDLL, reduce: bool = True) -> None:
+        """Run the chunk (and reduce it) on this thread."""
+        if not reduce:
+            lib.tfl_batch_run(ctypes.byref(self.run))
+        elif lib.tfl_batch_chunk(ctypes.byref(self.run), ctypes.byref(self.reduction)) != 0:
+            raise MemoryError("the batch engine ran out of memory")
+
+    def reduce(self, lib: ctypes.CDLL, length: np.ndarray, which: Sequence[int]) -> None:
+        """Reduce the runs `which` again, over their first `length[i]` steps (those a stop cut short)."""
         length = np.ascontiguousarray(length, dtype=np.int64)
-        stride = self._arrays["stride"]
-        # this thread's work arrays (a chunk is reduced again by the judging thread)
-        step_len = _scratch("step_len", n * stride).reshape(n, stride)
-        struct = self._struct
-        struct.length, struct.step_len = _pointer(length, _LONGS), _pointer(step_len, _DOUBLES)
-        struct.scratch = _pointer(_scratch("rows", 2 * stride), _DOUBLES)
-        self._lib.tfl_batch_reduce(ctypes.byref(struct), len(which), which)
-        for i, m in zip(which.tolist(), length[which].tolist()):
-            self.distance[i] = float(step_len[i, : m - 1].sum())  # numpy's summation, as reduce_run's
-        # Python numbers once per reduction: indexing lists is cheaper than numpy scalars per run
-        self.first_past = self.first_past_arr.tolist()
-        self.ok = self.ok_arr.tolist()
-        self.bounds = self.bounds_arr.tolist()
-        self._lists = None
+        which = np.ascontiguousarray(which, dtype=np.int64)
+        self._blocks += (length,)  # alive while the struct points to it
+        _record(self.reduction)["length"] = _rows(length, ctypes.c_long)[0]
+        if lib.tfl_batch_reduce(ctypes.byref(self.reduction), len(which), which.ctypes.data_as(_LONGS)) != 0:
+            raise MemoryError("the batch engine ran out of memory")
 
     def run_steps(self, i: int) -> RunSteps | None:
         """Run i's RunSteps (over the length it was reduced at), or None where C could not stand for numpy."""
+        return _RunSteps(self).of(i)
+
+
+class _RunSteps:
+    """The RunSteps of a job's runs, from Python lists of its reductions made once (indexing
+    lists is cheaper than numpy scalars, run by run)."""
+
+    def __init__(self, job: _Job) -> None:
+        self.ok = job.ok.tolist()
+        self.first, self.count, self.after = job.first.tolist(), job.count.tolist(), job.after.tolist()
+        self.max_dev, self.closest_step, self.closest = job.max_dev.tolist(), job.closest_step.tolist(), job.closest.tolist()
+        self.n_seg, self.eta = job.n_seg.tolist(), job.eta.tolist()
+        self.path_max, self.distance = job.path_max.tolist(), job.distance.tolist()
+
+    def of(self, i: int) -> RunSteps | None:
         if not self.ok[i]:
             return None
-        if self._lists is None:
-            per_segment = (self.first, self.count, self.after, self.max_dev, self.closest_step, self.closest)
-            self._lists = tuple(a.tolist() for a in per_segment)
-            self._eta = self.eta.tolist()
-            self._path = self.path_max.tolist()
-        first, count, after, dev, cst, gap = (a[i] for a in self._lists)
-        ns = int(self.n_seg[i])
+        ns = self.n_seg[i]
+        first, count, dev, cst, gap = self.first[i], self.count[i], self.max_dev[i], self.closest_step[i], self.closest[i]
         # eta's numbers: of the segment active at the end only (the last one active: active never decreases)
-        last = max(s for s in range(ns) if first[s] >= 0)
-        segments: list[SegmentSteps | None] = [None] * ns
-        for s in range(ns):
-            if first[s] >= 0:
-                eta = self._eta[i] if s == last else _NO_ETA
-                segments[s] = SegmentSteps(first[s], count[s], dev[s], cst[s], gap[s], *eta)
-        return RunSteps(tuple(segments), tuple(after[:ns]), self._path[i], self.distance[i])
+        last = ns - 1
+        while first[last] < 0:
+            last -= 1
+        eta = self.eta[i]
+        segments = tuple(
+            None if first[s] < 0 else SegmentSteps(first[s], count[s], dev[s], cst[s], gap[s], *(eta if s == last else _NO_ETA))
+            for s in range(ns)
+        )
+        return RunSteps(segments, tuple(self.after[i][:ns]), self.path_max[i], self.distance[i])
+
+
+_NO_ETA = (None, None, None, None)
+_CONTROL_STEPS: dict[tuple[float, float], int] = {}
+_WINDOWS: dict[float, int] = {}
+
+
+def _control_steps(duration: float, period: float) -> int:
+    """`levels.control_steps`, remembered: a campaign's runs share a few durations and periods."""
+    key = (duration, period)
+    steps = _CONTROL_STEPS.get(key)
+    if steps is None:
+        steps = _CONTROL_STEPS[key] = control_steps(duration, period)
+    return steps
+
+
+def _advancing_window(period: float) -> int:
+    """`metrics.advancing_window`, remembered."""
+    window = _WINDOWS.get(period)
+    if window is None:
+        window = _WINDOWS[period] = advancing_window(period)
+    return window
+
+
+def _simulate(cases: Sequence[Case], reduce: bool = True) -> _Job:
+    """The runs of `cases` in one C call on this thread, and (`reduce`) their reductions."""
+    job = _Job(cases)
+    job.compute(load_library(), reduce)
+    return job
+
+
+def _judge(job: _Job) -> list[RunResult | SimulationDiverged]:
+    """The results of a computed job, as the scalar engine's runs: the unreachable stop, the
+    plant's refusals, then `runner.judged` with the C reductions."""
+    cases, xs, ys, ths, vs, ws, act = job.cases, job.xs, job.ys, job.ths, job.vs, job.ws, job.act
+    for i in np.flatnonzero(job.status).tolist():  # the loader refuses what the C core refuses: a bug, not an input
+        raise BackendError(f"case {cases[i].name!r}: the batch engine refused it (tfl_core error {int(job.status[i])})")
+    length, goal, first_past = job.length.tolist(), job.goal.tolist(), job.first_past.tolist()
+    # the unreachable stop ends some runs early: reduce those again over the steps they keep
+    stops: dict[int, tuple[int, str]] = {}
+    for i in np.flatnonzero((job.goal < 0) & (job.first_past >= 0)).tolist():
+        m = length[i]
+        stop = _first_stop(cases[i], xs[i, :m], ys[i, :m], ths[i, :m], act[i, :m], start=first_past[i])
+        if stop is not None:
+            stops[i] = stop
+    if stops:
+        kept = job.length.copy()
+        for i, (k, _) in stops.items():
+            kept[i] = k + 1  # the scalar loop ends after recording the step that stops it
+        job.reduce(load_library(), kept, sorted(stops))
+        length = kept.tolist()
+    reduced = _RunSteps(job)
+    # where the plant may have refused a step: a run C could not reduce, or beyond the bounds
+    suspect = ((job.ok == 0) | ~_within_bounds(*job.bounds.T)).tolist()
+    times: dict[float, np.ndarray] = {}
+    results: list[RunResult | SimulationDiverged] = []
+    # a run's rows as slices of the flat planes: cheaper than 2-D indexing, the same views
+    x, y, theta, v, omega, active = (plane.reshape(-1) for plane in (xs, ys, ths, vs, ws, act))
+    stride = job.stride
+    for i, case in enumerate(cases):
+        m = length[i]
+        h = case.controller.period
+        stop_reason = None
+        if i in stops:
+            stop_reason = stop_message(stops[i][0], h, stops[i][1])
+        # before the stop (the loop checks it before it advances), the plant may have refused a step
+        if suspect[i]:
+            diverged = _divergence(case, xs[i, :m], ys[i, :m], ths[i, :m], vs[i, :m], ws[i, :m])
+            if diverged is not None:
+                results.append(diverged)
+                continue
+        t = times.get(h)
+        if t is None:
+            t = times[h] = np.arange(stride) * h  # the scalar loop's t = k * period, for every run at h
+        # views into the job's arrays (each row is contiguous), which the runs then own:
+        # copying them cost a third of the judging
+        a, b = i * stride, i * stride + m
+        traj = Trajectory(
+            period=h,
+            t=t[:m],
+            x=x[a:b],
+            y=y[a:b],
+            theta=theta[a:b],
+            v=v[a:b],
+            omega=omega[a:b],
+            active=active[a:b],
+            goal_step=None if goal[i] < 0 else goal[i],
+            stop_reason=stop_reason,
+        )
+        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.of(i)))
+    return results
 
 
 def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
@@ -459,9 +526,9 @@ def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
     start = 0
     while start < len(cases):
         stop = start + 1
-        longest = control_steps(cases[start].duration, cases[start].controller.period) + 1
+        longest = _control_steps(cases[start].duration, cases[start].controller.period) + 1
         while stop < len(cases):
-            steps = max(longest, control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
+            steps = max(longest, _control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
             if (stop - start + 1) * steps * 48 > CHUNK_BYTES:
                 break
             longest = steps
@@ -471,8 +538,9 @@ def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
 
 
 def default_threads() -> int:
-    """The C threads of the batch engine: one per core this process may use."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    """The C threads of the batch engine: one per core this process may use (at most MAX_THREADS)."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return min(cores, MAX_THREADS)
 
 
 def iter_batch(
@@ -480,34 +548,47 @@ def iter_batch(
 ) -> Iterator[RunResult | SimulationDiverged]:
     """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
 
-    `threads` worker threads (default: one per core) run the C loop and reductions of the next
-    chunks while this thread judges the finished ones in Python; the results do not depend on
-    it (each run is computed alone). A run the scalar engine stops with SimulationDiverged
-    raises it, as `run_case` would; with `keep_diverged` the exception takes the run's place."""
+    `threads` C threads (default: one per core, at most MAX_THREADS) run the loop and the
+    reductions of the next chunks while this thread judges the finished ones in Python; the
+    results do not depend on it (each run is computed alone). A run the scalar engine stops
+    with SimulationDiverged raises it, as `run_case` would; with `keep_diverged` the exception
+    takes the run's place."""
     for case in cases:
         if not supports(case):
             raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.sim.batch.supports)")
     threads = default_threads() if threads is None else threads
-    if threads < 1:
-        raise ValueError(f"threads must be >= 1, got {threads}")
-    load_library()  # built once, here, rather than by several threads at once
+    if not 1 <= threads <= MAX_THREADS:
+        raise ValueError(f"threads must be in 1 .. {MAX_THREADS}, got {threads}")
+    lib = load_library()
     parts = list(_chunks(cases))
     if threads == 1 or len(parts) == 1:  # nothing to overlap (a falsifier's single run): no pool
         for part in parts:
             yield from _results(_judge(_simulate(part)), keep_diverged)
         return
-    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="tfl-batch") as pool:
-        pending: deque = deque()
-        try:
-            for chunk in parts:
-                pending.append(pool.submit(_simulate, chunk))
-                if len(pending) > threads:  # this many run while the oldest is judged
-                    yield from _results(_judge(pending.popleft().result()), keep_diverged)
-            while pending:
-                yield from _results(_judge(pending.popleft().result()), keep_diverged)
-        finally:
-            for future in pending:
-                future.cancel()
+    pool = lib.tfl_batch_pool_start(threads)
+    if not pool:
+        raise BackendError(f"the batch engine could not start {threads} threads")
+    pending: deque[tuple[_Job, int]] = deque()
+    try:
+        for part in parts:
+            job = _Job(part)
+            pending.append((job, lib.tfl_batch_pool_submit(pool, ctypes.byref(job.run), ctypes.byref(job.reduction))))
+            # a chunk queued behind each one running: no thread waits while this one judges
+            if len(pending) >= 2 * threads:
+                yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+        while pending:
+            yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+    finally:
+        lib.tfl_batch_pool_stop(pool)  # the chunks under way finish (their arrays are still alive), no other starts
+
+
+def _finished(lib: ctypes.CDLL, pool: int, job: _Job, ticket: int) -> _Job:
+    """`job` once the pool has computed it (the wait releases the GIL)."""
+    if ticket < 0:
+        raise BackendError("the batch engine's pool refused a chunk (too many queued)")
+    if lib.tfl_batch_pool_wait(pool, ticket) != 0:
+        raise MemoryError("the batch engine ran out of memory")
+    return job
 
 
 def _results(chunk: list[RunResult | SimulationDiverged], keep_diverged: bool) -> Iterator[RunResult | SimulationDiverged]:
