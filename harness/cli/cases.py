@@ -2,36 +2,68 @@
 
 from __future__ import annotations
 
+import shlex
 import sys
+import tempfile
 from pathlib import Path
 
-from rich.progress import Progress
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from harness.analysis.compare import compare_results, run_levels
+from harness.analysis.compare import compare_results
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
-from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path
+from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, REPORT_HELP, REPORT_OUT, output_path
 from harness.errors import one_line
+from harness.output.html import write_runs_report
 from harness.output.plots import plot_overlay, plot_runs
 from harness.output.report import (
+    closing_lines,
     comparison_table,
     console,
     criteria_table,
+    plain,
     seeds_table,
     segments_table,
     summary_table,
     write_json,
     write_trajectory,
 )
+from harness.sim.diagnose import run_dict, worst_moments
 from harness.sim.runner import run_case
-from harness.sim.suite import levels_of, load_suite, run_suite, suite_jobs
+from harness.sim.suite import BAD_INPUT, levels_of, load_suite, run_suite, suite_jobs
+
+
+def worst_of_row(row) -> dict:
+    """The worst moments a suite row carries (its criteria's `worst`), by criterion name."""
+    return {c["name"]: c.get("worst") for c in row.get("criteria", [])}
 
 
 def _warn_gains(case, out) -> None:
     problem = case.controller.condition_22_violation()
     if problem:
         out.print(f"warning: {case.source}: controller: {problem}")
+
+
+def _progress(out) -> Progress:
+    """A progress bar with the count and the time left (kept on a terminal, gone from logs)."""
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn())
+    return Progress(*columns, console=out, transient=not out.is_terminal)
+
+
+def _command_line(argv_name: str, args) -> str:
+    return "tfl-harness " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else f"tfl-harness {argv_name}"
+
+
+def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: ()) -> list:
+    with _progress(out) as progress:
+        task = progress.add_task(f"{case.name}", total=len(levels))
+        results = []
+        for level in levels:
+            progress.update(task, description=f"{case.name}: fidelity {level}")
+            results.append(run_case(case, level, controller, observers=observers_of(level)))
+            progress.advance(task)
+    return results
 
 
 def cmd_run(args) -> int:
@@ -47,34 +79,65 @@ def cmd_run(args) -> int:
         from harness.output.video import FrameRecorder, video_level  # see check_target above
 
         recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
-    results = [
-        run_case(case, level, args.controller, observers=[recorder] if level == shown else ())
-        for level in levels_of(case, args.fidelity)
-    ]
-    for result in results:
-        out.print(criteria_table(result))
+    levels = levels_of(case, args.fidelity)
+    results = _runs_with_progress(out, case, levels, args.controller, lambda level: [recorder] if level == shown else ())
+    worst = [worst_moments(r) for r in results]
+    for result, w in zip(results, worst):
+        out.print(criteria_table(result, w))
         if result.population:
             out.print(seeds_table(result))
         out.print(segments_table(result))
     if args.json:
-        write_json([r.as_dict() for r in results], args.json)
+        write_json([run_dict(r, w) for r, w in zip(results, worst)], args.json)
     if args.trajectory:
         write_trajectory(results, args.trajectory)
         out.print(f"trajectory written to {args.trajectory}")
     if args.plot:
         plot_runs(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
+    media = {}
     if recorder is not None:
-        recorder.write(case, args.video)
+        with _progress(out) as progress:
+            task = progress.add_task(f"rendering the video of fidelity {shown}", total=len(recorder.frames))
+            recorder.write(case, args.video, progress=lambda done, total: progress.update(task, completed=done))
         out.print(f"video written to {args.video}")
+        if args.report:
+            with tempfile.TemporaryDirectory() as tmp:
+                j = list(levels).index(shown)
+                media[j] = {"video": args.video, "stills": recorder.stills(_still_times(results[j], worst[j]), tmp)}
+                _run_report(args, case, results, worst, media)
+    elif args.report:
+        _run_report(args, case, results, worst, media)
+    for line in closing_lines(results):
+        out.print(plain(line))
     return EXIT_OK if all(r.passed for r in results) else EXIT_FAILED
+
+
+def _still_times(result, worst) -> list[float]:
+    """Stills of a video: the start, the worst moment of the first failing criterion (or of the
+    tightest one), and the end."""
+    chosen = sorted(result.criteria, key=lambda c: (c.passed, c.margin))
+    middle = next((worst[c.name]["t"] for c in chosen if worst.get(c.name)), 0.5 * float(result.trajectory.t[-1]))
+    return [0.0, middle, float(result.trajectory.t[-1])]
+
+
+def _run_report(args, case, results, worst, media) -> None:
+    target = write_runs_report(
+        args.report,
+        results,
+        worst,
+        title=f"run {case.name}",
+        command=_command_line("run", args),
+        media=media,
+    )
+    console(stderr=args.json == "-").print(f"report written to {target}/index.html")
 
 
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
     case = load_case(args.file)
     out = console(stderr=args.json == "-")
-    results = run_levels(case, FIDELITY_LEVELS, args.controller)
+    results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller)
     rows = compare_results(results)
     out.print(comparison_table(case, rows))
     for row in rows:
@@ -87,6 +150,21 @@ def cmd_compare(args) -> int:
     if args.plot:
         plot_overlay(case, results, args.plot)
         out.print(f"plot written to {args.plot}")
+    if args.report:
+        worst = [worst_moments(r) for r in results]
+        changed = [f"{row.fidelity} changes the outcome against kinematic." for row in rows if row.changes_outcome]
+        target = write_runs_report(
+            args.report,
+            results,
+            worst,
+            title=f"compare {case.name}",
+            command=_command_line("compare", args),
+            fidelity_panels=True,
+            notes=changed or ["No level changes the outcome against kinematic."],
+        )
+        out.print(f"report written to {target}/index.html")
+    for line in closing_lines(results):
+        out.print(plain(line))
     return 0 if all(r.passed for r in rows) else 1
 
 
@@ -102,7 +180,7 @@ def cmd_suite(args) -> int:
         def show(done: int, case, level: str) -> None:
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
-        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs)
+        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs, keep=bool(args.report))
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
@@ -110,6 +188,18 @@ def cmd_suite(args) -> int:
         print(f"error: {one_line(line)}", file=sys.stderr)
     if args.json:
         write_json(result.rows, args.json)
+    if args.report:
+        with console(stderr=True).status("writing the report"):
+            target = write_runs_report(
+                args.report,
+                result.results,
+                [worst_of_row(r) for r in result.rows if r["result"] != BAD_INPUT],
+                title=f"suite {suite.directory}",
+                command=_command_line("suite", args),
+                bad=[r for r in result.rows if r["result"] == BAD_INPUT],
+                overview=False,
+            )
+        out.print(f"report written to {target}/index.html")
     if result.bad:
         return EXIT_BAD_INPUT
     return EXIT_OK if result.n_failed == 0 else EXIT_FAILED
@@ -134,6 +224,7 @@ def register(sub) -> None:
         type=output_path(".mp4", ".gif"),
         help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)",
     )
+    run.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     run.set_defaults(func=cmd_run)
 
     compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
@@ -145,6 +236,7 @@ def register(sub) -> None:
     compare.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)"
     )
+    compare.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
@@ -154,4 +246,5 @@ def register(sub) -> None:
     suite.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)"
     )
+    suite.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     suite.set_defaults(func=cmd_suite)

@@ -62,3 +62,18 @@ def output_path(*suffixes: str, stdout: bool = False):
 
 JSON_OUT = output_path(stdout=True)
 PLOT_OUT = output_path(".png", ".svg", ".pdf")
+
+
+def report_folder(text: str) -> str:
+    """An argparse type for `--report DIR`: a folder to write (replaced if it holds an older
+    report), whose parent exists; not a file."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a file, not a folder")
+    if not path.resolve().parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
+    return text
+
+
+REPORT_OUT = report_folder
+REPORT_HELP = "write an HTML report into folder DIR (DIR/index.html; opens offline, no server)"

@@ -31,7 +31,7 @@ def build_parser() -> ArgumentParser:
 
 
 #: Options that name a file the command writes; checked against the inputs and each other.
-OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out")
+OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out", "report")
 #: Arguments that name a file the command reads.
 INPUT_ARGUMENTS = ("file",)
 #: Exit status when standard output goes away (a closed pipe: `tfl-harness suite | head`), as for SIGPIPE.

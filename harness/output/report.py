@@ -12,9 +12,11 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from harness.analysis.compare import REFERENCE_LEVEL
 from harness.atomic import atomic_path, write_text
+from harness.core.signals import run_signals
 
 
 class _Console(Console):
@@ -45,18 +47,41 @@ def fmt(value: Any) -> str:
     return str(value)
 
 
-def criteria_table(result) -> Table:
-    """criterion | expected | actual | margin | result, for one run (a runner.RunResult)."""
-    verdict = "PASS" if result.passed else "FAIL"
+def run_label(result) -> str:
+    """'paper_fig7_kobuki_obtuse, fidelity mujoco, controller python' (and the seeds of a population)."""
     seeds = [seed for seed, _ in result.population]
     over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
-    table = Table(title=f"{result.case.name} [{result.fidelity}{over}, controller {result.controller}]: {verdict}")
+    return f"{result.case.name}, fidelity {result.fidelity}{over}, controller {result.controller}"
+
+
+def plain(text: str) -> Text:
+    """`text` as rich shows it, word for word: no markup read in it (`[kinematic]` stays)."""
+    return Text(text)
+
+
+def worst_text(worst: dict[str, Any] | None) -> str:
+    """A worst moment (`sim.diagnose.worst_moments`) in a table cell."""
+    if not worst:
+        return "-"
+    seed = f"seed {worst['seed']}, " if worst.get("seed") is not None else ""
+    return f"{seed}t = {worst['t']:.4g} s, segment {worst['segment']}, ({worst['x']:.3g}, {worst['y']:.3g}) m: {worst['what']}"
+
+
+def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
+    """criterion | expected | actual | margin | result (| worst moment), for one run (a
+    runner.RunResult); `worst`: per criterion name, its worst moment (`sim.diagnose.worst_moments`)."""
+    verdict = "PASS" if result.passed else "FAIL"
+    seeds = [seed for seed, _ in result.population]
+    table = Table(title=plain(f"{run_label(result)}: {verdict}"))
     columns = ("criterion", "expected", "actual", "margin") + (("seeds holding",) if seeds else ()) + ("result",)
+    columns += ("worst moment",) if worst is not None else ()
     for col in columns:
         table.add_column(col)
     for c in result.criteria:
         held = (f"{round(c.fraction * len(seeds))}/{len(seeds)}",) if seeds else ()
-        table.add_row(c.name, fmt(c.expected), fmt(c.actual), fmt(c.margin), *held, "pass" if c.passed else "FAIL")
+        where = (plain(worst_text(worst.get(c.name))),) if worst is not None else ()
+        cells = (plain(c.name), plain(fmt(c.expected)), plain(fmt(c.actual)), fmt(c.margin), *held)
+        table.add_row(*cells, "pass" if c.passed else "FAIL", *where)
     stop = result.metrics.stop_reason
     if stop:
         table.caption = stop
@@ -78,7 +103,7 @@ def criteria_text(rows: Iterable[tuple[str, Any, Any, float, bool]]) -> str:
 
 def seeds_table(result) -> Table:
     """One row per seed of a population run: its own verdict, outcome and tightest criterion."""
-    table = Table(title="seeds")
+    table = Table(title=plain(f"seeds of {run_label(result)}"))
     for col in ("seed", "result", "goal", "directions", "path distance (m)", "tightest criterion (margin)"):
         table.add_column(col)
     for seed, r in result.population:
@@ -96,7 +121,7 @@ def seeds_table(result) -> Table:
 def segments_table(result) -> Table:
     m = result.metrics
     first = f" (seed {result.population[0][0]})" if result.population else ""
-    table = Table(title="segments" + first)
+    table = Table(title=plain(f"segments of {run_label(result).split(', seeds')[0]}{first}"))
     columns = (
         "segment",
         "turn in (deg)",
@@ -149,7 +174,7 @@ def tightest(criteria: Sequence[dict[str, Any]]) -> str:
 
 
 def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table:
-    table = Table(title=title)
+    table = Table(title=plain(title))
     for col in (
         "case",
         "fidelity",
@@ -165,7 +190,7 @@ def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table
         table.add_column(col, no_wrap=col in ("case", "fidelity"))
     for r in rows:
         table.add_row(
-            r["scenario"],
+            plain(r["scenario"]),
             r.get("fidelity", "-"),
             r.get("controller", "-"),
             r["result"],
@@ -174,9 +199,21 @@ def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table
             fmt(r.get("max_deviation")),
             run_lengths([s["direction"] for s in r.get("segments", [])]),
             fmt(min((c["margin"] for c in r.get("criteria", [])), default=None)),
-            r.get("failed", ""),
+            plain(r.get("failed", "")),
         )
     return table
+
+
+def closing_lines(results) -> list[str]:
+    """One line per run ('PASS  NAME, fidelity F, controller C' with its failing criteria), then the count."""
+    lines = []
+    for r in results:
+        failed = [c.name for c in r.criteria if not c.passed]
+        tail = f": failed {', '.join(failed)}" if failed else ""
+        lines.append(f"{'PASS' if r.passed else 'FAIL'}  {run_label(r)}{tail}")
+    n_pass = sum(r.passed for r in results)
+    lines.append(f"{len(results)} run{'s' if len(results) != 1 else ''}, {n_pass} passed, {len(results) - n_pass} failed")
+    return lines
 
 
 def write_json(data: Any, target: str) -> None:
@@ -194,8 +231,15 @@ TRAJECTORY_SUFFIXES = (".csv", ".parquet")
 def trajectory_columns(results: Sequence) -> dict[str, list]:
     """Every control step of each run (runner.RunResults) as columns: `fidelity`, `controller`,
     then Trajectory.signals (t, x, y, theta, v, omega, active_segment, xi1 and, where a run's
-    level estimates the pose, x_measured, y_measured, theta_measured; empty for the others)."""
-    per_run = [(r, r.trajectory.signals(r.case.segments)) for r in results]
+    level estimates the pose, x_measured, y_measured, theta_measured; empty for the others),
+    then every signal STL requirements speak about that is not among them (`core.signals`:
+    heading_error, path_distance, goal_distance, progress, progress_rate, segments_left)."""
+    per_run = []
+    for r in results:
+        signals = r.trajectory.signals(r.case.segments)
+        for name, values in run_signals(r.case.segments, r.trajectory).items():
+            signals.setdefault(name, values)
+        per_run.append((r, signals))
     names: list[str] = []
     for _, signals in per_run:
         names += [n for n in signals if n not in names]
@@ -232,7 +276,7 @@ def write_trajectory(results: Sequence, target: str | Path) -> Path:
 
 def comparison_table(case, rows: Sequence):
     """A rich Table: one row per level (analysis.compare.LevelComparison)."""
-    table = Table(title=f"{case.name}: fidelity levels against {REFERENCE_LEVEL}")
+    table = Table(title=plain(f"{case.name}: fidelity levels against {REFERENCE_LEVEL}"))
     for col in (
         "fidelity",
         "directions",

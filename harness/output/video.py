@@ -70,6 +70,7 @@ class FrameRecorder(Observer):
         self.times: list[float] = []
         self.every = 1
         self.plant = None
+        self.rendered: list[np.ndarray] = []
 
     def start(self, plant, controller) -> None:
         if not hasattr(plant, "model"):
@@ -88,10 +89,24 @@ class FrameRecorder(Observer):
     def fps(self) -> float:
         return 1.0 / (self.every * self.plant.control_period) * self.speed
 
-    def write(self, case, target: str | Path, width: int = 1024, height: int = 576) -> Path:
-        """Render the kept frames and write them to `target` (.mp4 or .gif)."""
-        frames = render_frames(case, self.plant.model, self.frames, self.times, width, height)
-        return write_video(frames, target, self.fps)
+    def write(self, case, target: str | Path, width: int = 1024, height: int = 576, progress=None) -> Path:
+        """Render the kept frames and write them to `target` (.mp4 or .gif); `progress(done, total)`
+        is told after each frame rendered. The frames stay in `rendered` (for stills)."""
+        self.rendered = render_frames(case, self.plant.model, self.frames, self.times, width, height, progress)
+        return write_video(self.rendered, target, self.fps)
+
+    def stills(self, times: Sequence[float], folder: str | Path) -> list[tuple[float, Path]]:
+        """PNG stills of the rendered frames nearest to `times` (s), written into `folder`."""
+        import imageio.v2 as imageio  # with the video: only a video written needs it
+
+        out = []
+        for t in times:
+            k = int(np.argmin(np.abs(np.asarray(self.times) - t)))
+            target = Path(folder) / f"still_{k:05d}.png"
+            with atomic_path(target) as tmp:
+                imageio.imwrite(tmp, self.rendered[k][::2, ::2])
+            out.append((float(self.times[k]), target))
+        return out
 
 
 def _add_segment(scene: mujoco.MjvScene, a, b, width: float, rgba, z: float = _LINE_Z) -> None:
@@ -146,9 +161,16 @@ def _decorate(scene, case, trail: np.ndarray, width: float) -> None:
 
 
 def render_frames(
-    case, model: mujoco.MjModel, qpos_frames: Sequence[np.ndarray], times: Sequence[float], width: int = 1024, height: int = 576
+    case,
+    model: mujoco.MjModel,
+    qpos_frames: Sequence[np.ndarray],
+    times: Sequence[float],
+    width: int = 1024,
+    height: int = 576,
+    progress=None,
 ) -> list[np.ndarray]:
-    """RGB frames of the recorded states, from a camera that follows the base."""
+    """RGB frames of the recorded states, from a camera that follows the base; `progress(done,
+    total)` after each frame (rendering takes about 50 ms a frame on a CPU)."""
     reason = gl_unavailable_reason()
     if reason:
         raise RenderingUnavailable(reason)
@@ -178,6 +200,8 @@ def render_frames(
             renderer.update_scene(data, camera=cam, scene_option=option)
             _decorate(renderer.scene, case, trail_xy[: i + 1], line_width)
             frames.append(renderer.render().copy())
+            if progress is not None:
+                progress(i + 1, len(qpos_frames))
     return frames
 
 

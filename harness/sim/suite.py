@@ -15,7 +15,8 @@ from typing import Any
 
 from harness.cases.loader import Case, case_files, check_unique_names, load_case
 from harness.errors import CaseError, HarnessError
-from harness.sim.runner import run_case
+from harness.sim.diagnose import run_dict
+from harness.sim.runner import RunResult, run_case
 
 Row = dict[str, Any]
 
@@ -36,6 +37,8 @@ class SuiteResult:
 
     directory: Path
     rows: list[Row] = field(default_factory=list)
+    #: with `run_suite(..., keep=True)`: each run's RunResult (a report draws them), in row order
+    results: list[RunResult] = field(default_factory=list)
 
     @property
     def bad(self) -> list[str]:
@@ -83,10 +86,13 @@ def suite_jobs(suite: Suite, fidelity: str | None = None) -> list[tuple[Case, st
     return [(case, level) for case in suite.cases for level in levels_of(case, fidelity)]
 
 
-def run_job(case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None) -> Row:
-    """One run's row: the run's JSON form with `result` (pass / FAIL) and `failed` (what did not
-    hold). A run that cannot be made (it diverged, an FMU limit) is bad input found by running,
-    as for `run`: a BAD INPUT row naming the file."""
+def run_job(
+    case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None, keep: list | None = None
+) -> Row:
+    """One run's row: the run's JSON form (with each criterion's worst moment) with `result`
+    (pass / FAIL) and `failed` (what did not hold). A run that cannot be made (it diverged, an FMU
+    limit) is bad input found by running, as for `run`: a BAD INPUT row naming the file.
+    `keep`: a list the RunResult is appended to (nothing for a BAD INPUT row)."""
     try:
         result = run_case(case, level, controller, fmu_directory=fmu_directory)
     except HarnessError as exc:
@@ -100,7 +106,9 @@ def run_job(case: Case, level: str, controller: str = "python", fmu_directory: P
             "result": BAD_INPUT,
             "failed": message,
         }
-    row = result.as_dict()
+    row = run_dict(result)
+    if keep is not None:
+        keep.append(result)
     row["result"] = "pass" if result.passed else "FAIL"
     row["failed"] = ", ".join(f"{c.name}: expected {c.expected}, got {c.actual}" for c in result.criteria if not c.passed)
     return row
@@ -112,11 +120,13 @@ def run_suite(
     controller: str = "python",
     on_job: Callable[[int, Case, str], None] | None = None,
     jobs: Sequence[tuple[Case, str]] | None = None,
+    keep: bool = False,
 ) -> SuiteResult:
-    """Every run of the suite (or `jobs`); `on_job(runs done, case, level)` is called before each."""
+    """Every run of the suite (or `jobs`); `on_job(runs done, case, level)` is called before each.
+    `keep`: also keep each run's RunResult (`SuiteResult.results`)."""
     result = SuiteResult(suite.directory, list(suite.bad_rows))
     for done, (case, level) in enumerate(suite_jobs(suite, fidelity) if jobs is None else jobs):
         if on_job is not None:
             on_job(done, case, level)
-        result.rows.append(run_job(case, level, controller))
+        result.rows.append(run_job(case, level, controller, keep=result.results if keep else None))
     return result

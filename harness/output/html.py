@@ -1,0 +1,421 @@
+"""The HTML report of a command (`--report DIR`): a folder that opens from the file system.
+
+`DIR/index.html` is the summary (per level and controller: passed / failed and the failing
+criteria; one row per run with each failing criterion's worst moment), then the runs: inline
+for a few, else one page each under `DIR/runs/`. Every script, style and figure is inside
+DIR: `assets/plotly.min.js` (one copy, from the plotly package), `assets/report.js` (draws
+the figures, sorts and filters the tables), `assets/report.css`; figures are JSON inside the
+pages, images beside them. Nothing is fetched from a network, so the folder works as a CI
+artifact and from a laptop alike.
+
+Templates are Jinja2 (`templates/`, autoescaped). The folder is built under a hidden temporary
+name beside DIR and renamed onto it when whole (an older report there is replaced; a folder
+that is not a report is refused), so DIR is a whole report or not there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import secrets
+import shutil
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from harness import __version__
+from harness.core.signals import run_signals
+from harness.errors import HarnessError
+from harness.output import figures as F
+from harness.output.report import fmt, run_lengths
+from harness.requirements.explain import robustness_trace
+from harness.requirements.stl import FormulaError
+
+#: A file in every report folder: what tells a report (which may be replaced) from another folder.
+MARKER = ".tfl-harness-report"
+ASSETS = Path(__file__).parent / "assets"
+TEMPLATES = Path(__file__).parent / "templates"
+#: At most this many runs are drawn inline in index.html; more get a page each.
+INLINE_RUNS = 6
+
+
+def plotly_js() -> Path:
+    """plotly.js as the plotly package ships it (minified, self-contained)."""
+    import plotly  # only for the path of its bundled plotly.min.js (the report writes no figure with it)
+
+    path = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+    if not path.is_file():
+        raise HarnessError(f"plotly.js is missing from the plotly package ({path}); reinstall plotly")
+    return path
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        autoescape=jinja2.select_autoescape(["html"]),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+
+
+def _json(fig: Mapping[str, Any]) -> str:
+    # inside <script type="application/json">: "</" would end the element
+    return json.dumps(fig, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+
+
+def safe_name(text: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)
+
+
+@dataclass
+class Page:
+    """One HTML page: its figures (id -> figure) in the order they are drawn."""
+
+    figures: list[tuple[str, Mapping[str, Any]]] = field(default_factory=list)
+
+    def add(self, prefix: str, fig: Mapping[str, Any]) -> str:
+        fid = f"{safe_name(prefix)}-{len(self.figures)}"
+        self.figures.append((fid, fig))
+        return fid
+
+    def scripts(self) -> list[dict[str, str]]:
+        return [{"id": fid, "json": _json(fig)} for fid, fig in self.figures]
+
+
+def _num(value: Any) -> str:
+    return fmt(value) if value is not None else "-"
+
+
+def _sort_key(value: Any) -> str:
+    return "" if value is None or (isinstance(value, float) and not math.isfinite(value)) else repr(float(value))
+
+
+def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = True, media: Mapping[str, Any] | None = None):
+    """What the run section of the templates shows of one run (a runner.RunResult)."""
+    seeds = [seed for seed, _ in result.population]
+    criteria, failed = [], []
+    for c in result.criteria:
+        w = worst.get(c.name)
+        row = {
+            "name": c.name,
+            "expected": fmt(c.expected),
+            "actual": fmt(c.actual),
+            "margin": f"{c.margin:.4g}",
+            "margin_raw": repr(float(c.margin)),
+            "passed": c.passed,
+            "held": f"{round(c.fraction * len(seeds))}/{len(seeds)}" if seeds and c.fraction is not None else "",
+            "worst_t": f"{w['t']:.4g}" if w else "-",
+            "worst_segment": str(w["segment"]) if w else "-",
+            "worst_xy": f"({w['x']:.3f}, {w['y']:.3f})" if w else "-",
+            "worst": (f"seed {w['seed']}: " if w and w.get("seed") is not None else "") + (w["what"] if w else "-"),
+        }
+        criteria.append(row)
+        if not c.passed:
+            failed.append(row)
+    m = result.metrics
+    segments = []
+    for s in m.segments:
+        closest = "-"
+        if s.closest_approach is not None:
+            closest = f"{s.closest_approach:.4g} m ({s.closest_approach / s.switch_radius:.3g} r) at {s.closest_at:g} s"
+        segments.append(
+            {
+                "index": s.index,
+                "turn": _num(s.turn_angle_deg),
+                "predicted": s.predicted_direction,
+                "direction": s.direction,
+                "max_dev": _num(s.max_deviation),
+                "active_from": _num(s.activated_at),
+                "closest": closest,
+                "heading_margin": _num(s.heading_margin_deg),
+            }
+        )
+    caption = f"waypoints entered in order: {m.waypoints_entered} of {len(m.segments)}"
+    if m.first_waypoint_not_entered is not None:
+        caption += f" (first not entered: waypoint {m.first_waypoint_not_entered})"
+    caption += f"; largest distance to the path: {m.max_path_distance:.4g} m"
+    if result.population:
+        caption += f"; segments, trajectory and plots of seed {result.population[0][0]}"
+    tight = min(result.criteria, key=lambda c: c.margin, default=None)
+    label = f"{result.case.name}-{result.fidelity}-{result.controller}"
+    robustness = stl_traces(result)
+    media = media or {}
+    return {
+        "anchor": safe_name(label),
+        "case": result.case.name,
+        "fidelity": result.fidelity + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""),
+        "controller": result.controller,
+        "passed": result.passed,
+        "settings": F.settings_text(result.case, result.fidelity, result.controller),
+        "description": result.case.description,
+        "reference": getattr(result.case, "reference", None),
+        "criteria": criteria,
+        "failed": failed,
+        "seeds": seeds,
+        "tightest": f"{tight.name} (margin {tight.margin:.3g})" if tight else "",
+        "stop": m.stop_reason,
+        "segments": segments,
+        "segments_caption": caption,
+        "path_fig": page.add(label + "-path", F.path_figure(result.case, [result], {0: worst})) if path_figure else None,
+        "signals_fig": page.add(label + "-signals", F.signals_figure(result, worst, robustness)),
+        "video": media.get("video"),
+        "stills": media.get("stills", []),
+    }
+
+
+def stl_traces(result) -> dict[str, Any]:
+    """Each STL requirement's robustness over time (the formula monitored from each sample on)."""
+    formulas = dict(result.case.expectation_for(result.fidelity).stl or ())
+    if not formulas:
+        return {}
+    signals = run_signals(result.case.segments, result.trajectory)
+    out = {}
+    for key, formula in formulas.items():
+        try:
+            out[key] = robustness_trace(formula, signals, result.trajectory.period)
+        except FormulaError:
+            continue
+    return out
+
+
+def run_row(result, worst: Mapping[str, Any], href: str | None) -> dict[str, Any]:
+    """One row of the runs table: the run and its failing criteria with their worst moments."""
+    failed = []
+    for c in result.criteria:
+        if c.passed:
+            continue
+        w = worst.get(c.name) or {}
+        failed.append(
+            {
+                "name": c.name,
+                "margin": f"{c.margin:.3g}",
+                "worst_t": f"{w['t']:.4g}" if w else "",
+                "worst_segment": str(w.get("segment", "")) if w else "",
+                "what": (f"seed {w['seed']}: " if w.get("seed") is not None else "") + w.get("what", "") if w else "",
+            }
+        )
+    margins = [c.margin for c in result.criteria]
+    m = result.metrics
+    return {
+        "case": result.case.name,
+        "fidelity": result.fidelity,
+        "controller": result.controller,
+        "passed": result.passed,
+        "result": "pass" if result.passed else "FAIL",
+        "goal": fmt(m.goal_reached),
+        "time_to_goal": _num(m.time_to_goal),
+        "directions": run_lengths([s.direction for s in m.segments]),
+        "min_margin": f"{min(margins):.3g}" if margins else "-",
+        "min_margin_raw": _sort_key(min(margins)) if margins else "",
+        "failed": failed,
+        "error": "",
+        "href": href,
+    }
+
+
+def bad_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A run that could not be made (bad input) in the runs table."""
+    return {
+        "case": row.get("scenario", "?"),
+        "fidelity": row.get("fidelity", "-"),
+        "controller": row.get("controller", "-"),
+        "passed": False,
+        "result": "BAD INPUT",
+        "goal": "-",
+        "time_to_goal": "-",
+        "directions": "",
+        "min_margin": "-",
+        "min_margin_raw": "",
+        "failed": [],
+        "error": row.get("failed", ""),
+        "href": None,
+    }
+
+
+def level_groups(results: Sequence, bad: Sequence[Mapping[str, Any]] = ()) -> list[dict[str, Any]]:
+    """Per (fidelity, controller): runs, passed, failed, bad input, and the failing criteria counted."""
+    groups: dict[tuple[str, str], dict[str, Any]] = {}
+    for r in results:
+        g = groups.setdefault((r.fidelity, r.controller), {"runs": 0, "passed": 0, "failed": 0, "bad": 0, "names": {}})
+        g["runs"] += 1
+        g["passed" if r.passed else "failed"] += 1
+        for c in r.criteria:
+            if not c.passed:
+                g["names"][c.name] = g["names"].get(c.name, 0) + 1
+    for row in bad:
+        key = (row.get("fidelity", "-"), row.get("controller", "-"))
+        g = groups.setdefault(key, {"runs": 0, "passed": 0, "failed": 0, "bad": 0, "names": {}})
+        g["runs"] += 1
+        g["bad"] += 1
+    out = []
+    for (fidelity, controller), g in groups.items():
+        names = ", ".join(f"{n} ({k})" for n, k in sorted(g["names"].items(), key=lambda kv: (-kv[1], kv[0]))) or "-"
+        out.append(
+            {
+                "fidelity": fidelity,
+                "controller": controller,
+                **{k: g[k] for k in ("runs", "passed", "failed", "bad")},
+                "criteria": names,
+            }
+        )
+    return out
+
+
+class ReportFolder:
+    """A report being written: files go into a hidden folder beside `target`, renamed onto it by `commit`."""
+
+    def __init__(self, target: str | Path) -> None:
+        self.target = Path(target)
+        if self.target.exists():
+            if not self.target.is_dir():
+                raise HarnessError(f"--report {target}: is a file, not a folder")
+            if any(self.target.iterdir()) and not (self.target / MARKER).is_file():
+                raise HarnessError(f"--report {target}: folder exists and is not a tfl-harness report; choose another")
+        elif not self.target.parent.is_dir():
+            raise HarnessError(f"--report {target}: folder {str(self.target.parent)!r} does not exist")
+        self.tmp = self.target.parent / f".{self.target.name}.tmp-{secrets.token_hex(4)}"
+        self.tmp.mkdir()
+        (self.tmp / "assets").mkdir()
+        (self.tmp / MARKER).write_text("written by tfl-harness --report; the whole folder is replaced on the next report\n")
+        shutil.copyfile(plotly_js(), self.tmp / "assets" / "plotly.min.js")
+        for name in ("report.js", "report.css"):
+            shutil.copyfile(ASSETS / name, self.tmp / "assets" / name)
+        self.env = _environment()
+
+    def path(self, relative: str) -> Path:
+        p = self.tmp / relative
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return p
+
+    def copy(self, source: str | Path, relative: str) -> str:
+        shutil.copyfile(source, self.path(relative))
+        return relative
+
+    def render(self, template: str, relative: str, page: Page, **context) -> None:
+        depth = relative.count("/")
+        text = self.env.get_template(template).render(root="../" * depth, version=__version__, figures=page.scripts(), **context)
+        self.path(relative).write_text(text, encoding="utf-8")
+
+    def commit(self) -> Path:
+        old = None
+        if self.target.exists():
+            old = self.target.parent / f".{self.target.name}.old-{secrets.token_hex(4)}"
+            os.replace(self.target, old)
+        os.replace(self.tmp, self.target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.target
+
+    def abort(self) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def build(target: str | Path, fill: Callable[[ReportFolder], None]) -> Path:
+    """Write a report into `target` with `fill(folder)`: whole or not at all."""
+    folder = ReportFolder(target)
+    try:
+        fill(folder)
+    except BaseException:
+        folder.abort()
+        raise
+    return folder.commit()
+
+
+def _headline(results: Sequence, bad: Sequence = ()) -> str:
+    n = len(results) + len(bad)
+    passed = sum(r.passed for r in results)
+    text = f"{n} run{'s' if n != 1 else ''}: {passed} passed, {len(results) - passed} failed"
+    return text + (f", {len(bad)} bad input" if bad else "")
+
+
+def write_runs_report(
+    target: str | Path,
+    results: Sequence,
+    worst: Sequence[Mapping[str, Any]],
+    *,
+    title: str,
+    command: str,
+    bad: Sequence[Mapping[str, Any]] = (),
+    overview: bool = True,
+    fidelity_panels: bool = False,
+    media: Mapping[int, Mapping[str, Any]] | None = None,
+    notes: Iterable[str] = (),
+    inline: bool | None = None,
+) -> Path:
+    """The report of `run`, `suite` and `compare`: the runs (runner.RunResult) with their worst
+    moments (`worst[i]` of `results[i]`, `sim.diagnose.worst_moments`); `bad`: rows of runs that
+    could not be made. One case's runs get an overview path figure of every level (and, with
+    `fidelity_panels`, compare's distances to kinematic)."""
+    media = media or {}
+    inline = len(results) <= INLINE_RUNS if inline is None else inline
+
+    def fill(folder: ReportFolder) -> None:
+        index = Page()
+        rows, sections = [], []
+        for i, (r, w) in enumerate(zip(results, worst)):
+            name = f"runs/{safe_name(f'{r.case.name}__{r.fidelity}__{r.controller}')}.html"
+            if inline:
+                sections.append(
+                    run_view(r, w, index, path_figure=not overview or len(results) == 1, media=_media(folder, media.get(i), ""))
+                )
+                rows.append(run_row(r, w, f"#{sections[-1]['anchor']}"))
+            else:
+                page = Page()
+                view = run_view(r, w, page, media=_media(folder, media.get(i), "../"))
+                folder.render(
+                    "run.html",
+                    name,
+                    page,
+                    title=f"{r.case.name} · {r.fidelity} · {r.controller}",
+                    command=command,
+                    verdict=r.passed,
+                    run=view,
+                )
+                rows.append(run_row(r, w, name))
+        rows += [bad_row(b) for b in bad]
+        cases = {r.case.name for r in results}
+        overview_fig = fidelity_fig = None
+        if overview and len(cases) == 1 and results:
+            case = results[0].case
+            overview_fig = index.add("overview", F.path_figure(case, results, dict(enumerate(worst))))
+            if fidelity_panels:
+                fidelity_fig = index.add("fidelity", F.fidelity_figure(case, results))
+        passed = all(r.passed for r in results) and not bad
+        folder.render(
+            "runs.html",
+            "index.html",
+            index,
+            title=title,
+            command=command,
+            verdict=passed,
+            headline=_headline(results, bad),
+            groups=level_groups(results, bad),
+            runs=rows,
+            notes=list(notes),
+            sections=sections,
+            overview_fig=overview_fig,
+            overview_title="Every level's trajectory" if len(results) > 1 else "Path",
+            fidelity_fig=fidelity_fig,
+        )
+
+    return build(target, fill)
+
+
+def _media(folder: ReportFolder, media: Mapping[str, Any] | None, root: str) -> dict[str, Any]:
+    """Copy a run's video and stills into the report; their paths as the page sees them."""
+    if not media:
+        return {}
+    out: dict[str, Any] = {}
+    if media.get("video"):
+        src = Path(media["video"])
+        out["video"] = root + folder.copy(src, f"media/{safe_name(src.name)}")
+    stills = []
+    for t, png in media.get("stills", []):
+        stills.append({"t": f"{t:.4g}", "src": root + folder.copy(png, f"media/{safe_name(Path(png).name)}")})
+    out["stills"] = stills
+    return out

@@ -1,0 +1,75 @@
+"""The worst moment of every criterion of a run, computed after it from its trajectory.
+
+`worst_moments(result)` gives, per criterion name, where the run is worst for it: a metric
+criterion's moment from `core.diagnosis`, an STL requirement's from `requirements.explain`
+(its deciding comparison, time and failing stretches). Over a population of seeds, the moment
+is the deciding seed's (the seed whose margin is the population's). `run_dict` is the run's
+JSON (`RunResult.as_dict`) with a `worst` object in each criterion.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from harness.core.diagnosis import Worst, moment, worst_moment
+from harness.core.signals import run_signals
+from harness.requirements.explain import Explanation, explain
+from harness.requirements.stl import CRITERION_PREFIX, FormulaError
+
+
+def stl_explanations(result) -> dict[str, Explanation]:
+    """Each STL criterion of `result` (a runner.RunResult of one run) explained, by criterion name."""
+    formulas = dict(result.case.expectation_for(result.fidelity).stl or ())
+    if not formulas:
+        return {}
+    signals = run_signals(result.case.segments, result.trajectory)
+    out = {}
+    for key, formula in formulas.items():
+        try:
+            out[CRITERION_PREFIX + key] = explain(formula, signals, result.trajectory.period)
+        except FormulaError:  # the criterion itself was refused already; nothing to explain
+            continue
+    return out
+
+
+def _single(result) -> dict[str, dict[str, Any] | None]:
+    case, traj, metrics = result.case, result.trajectory, result.metrics
+    explained = stl_explanations(result)
+    out: dict[str, dict[str, Any] | None] = {}
+    for c in result.criteria:
+        if c.name in explained:
+            e = explained[c.name]
+            w = moment(traj, e.step, e.text())
+            out[c.name] = {**w.as_dict(), "stl": e.as_dict()}
+            continue
+        w: Worst | None = worst_moment(c.name, case.segments, traj, metrics, case.controller.switch_radius)
+        out[c.name] = None if w is None else w.as_dict()
+    return out
+
+
+def worst_moments(result) -> dict[str, dict[str, Any] | None]:
+    """Per criterion name of `result`, its worst moment: {t, segment, x, y, what} (and, for an STL
+    requirement, `stl`: the comparison that decides it, its window and failing stretches), None
+    where no moment decides it. A population: each criterion's deciding seed's, with `seed`."""
+    if not result.population:
+        return _single(result)
+    per_seed = [(seed, run, _single(run)) for seed, run in result.population]
+    out: dict[str, dict[str, Any] | None] = {}
+    for c in result.criteria:
+        chosen = None
+        for seed, run, worst in per_seed:
+            margin = next((x.margin for x in run.criteria if x.name == c.name), None)
+            if margin == c.margin and worst.get(c.name) is not None:
+                chosen = {**worst[c.name], "seed": seed}
+                break
+        out[c.name] = chosen
+    return out
+
+
+def run_dict(result, worst: dict[str, dict[str, Any] | None] | None = None) -> dict[str, Any]:
+    """`result.as_dict()` with `worst` in each criterion (see `worst_moments`)."""
+    worst = worst_moments(result) if worst is None else worst
+    data = result.as_dict()
+    for c in data["criteria"]:
+        c["worst"] = worst.get(c["name"])
+    return data
