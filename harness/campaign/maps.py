@@ -59,9 +59,45 @@ OBSERVED = ("forward", "reversed", "missed", "not_reached")
 PREDICTED = ("forward", "reversed")
 
 
+#: Parameters in words (by the last part of the dotted name; `initial_state.` ones as the start's).
+WORDS = {
+    "turn_deg": "turn at the corner",
+    "leg_in": "incoming leg",
+    "leg_out": "outgoing leg",
+    "leg": "leg length",
+    "n": "number of legs",
+    "speed": "speed",
+    "switch_radius": "switch radius",
+    "period": "control period",
+    "omega_max": "turn-rate limit",
+    "k1": "gain k1",
+    "k2": "gain k2",
+    "heading": "start heading",
+    "duration": "run duration",
+    "latency": "command latency",
+    "payload": "payload",
+    "friction": "wheel friction",
+    "seed": "noise seed",
+    "corner": "corner strategy",
+    "rotate_above_deg": "rotate above",
+    "rotate_until_deg": "rotate until",
+    "rotate_speed": "rotation speed",
+    "rotate_accel": "rotation acceleration",
+}
+
+
+def words(name: str) -> str:
+    """A dotted parameter in words: 'path.corner.turn_deg' -> 'turn at the corner'."""
+    last = name.rsplit(".", 1)[-1]
+    if name.startswith("initial_state.") and last in ("x", "y"):
+        return f"start {last}"
+    return WORDS.get(last, name)
+
+
 def axis_label(name: str) -> str:
+    """'turn at the corner (deg)': the parameter in words and its unit (the dotted name for an unknown one)."""
     unit = UNITS.get(name.rsplit(".", 1)[-1])
-    return f"{name} ({unit})" if unit else name
+    return f"{words(name)} ({unit})" if unit else words(name)
 
 
 def _short(name: str) -> str:
@@ -358,7 +394,11 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
                     ax.tricontour(px[ok], py[ok], pred[ok], levels=[0.0], colors="k", linewidths=1.6, linestyles="--")
                 except (ValueError, RuntimeError):  # collinear points: no triangulation
                     pass
-        facet_text = ", ".join(f"{_short(n)} = {_value_text(n, v)}" for n, v in zip(plan.facet_axes, facet))
+        facet_text = ", ".join(f"{words(n)} = {_value_text(n, v)}" for n, v in zip(plan.facet_axes, facet))
+        if column != "disagreement":
+            shown = Counter(outcomes[int(v)] for v in values if not math.isnan(v))
+            tally = ", ".join(f"{o.replace('@', ' at seg. ')}: {shown[o]}" for o in outcomes if shown[o])
+            title += f"\n{tally} scenarios" if tally else ""
         ax.set_title(title + (f"\n{facet_text}" if facet_text else ""), fontsize=9)
         ax.set_xlabel(axis_label(xname), fontsize=8)
         ax.set_ylabel(axis_label(yname) if yname else "", fontsize=8)
@@ -376,7 +416,8 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
         if yname and ynum and len(ypos) > 8:
             _angle_ticks(ax.yaxis, yname, ypos)
         ax.tick_params(labelsize=7)
-    handles = [Patch(color=outcome_colour(o), label=o.replace("@", " at segment ")) for o in outcomes]
+    totals = Counter(r["outcome"] for r in rows)
+    handles = [Patch(color=outcome_colour(o), label=f"{o.replace('@', ' at segment ')} ({totals[o]} runs)") for o in outcomes]
     handles.append(
         plt.Line2D(
             [],
@@ -396,8 +437,13 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
             Patch(color=DIFFER_COLOURS[k], label="differs: " + ", ".join(lv for lv in levels if lv in found))
             for k, found in enumerate(differ_sets)
         ]
-    constants = ", ".join(f"{_short(n)} = {_value_text(n, v)}" for n, v in plan.constants)
-    fig.suptitle(f"campaign {campaign.name}: outcome per scenario" + (f" ({constants})" if constants else ""), fontsize=11)
+    constants = ", ".join(f"{words(n)} = {_value_text(n, v)}" for n, v in plan.constants)
+    settings = [f"controller {campaign.controller}"]
+    if CORNER_AXIS not in names:
+        settings.append(f"corner strategy {(campaign.base.get('controller') or {}).get('corner') or 'none'}")
+    if constants:
+        settings.append(constants)
+    fig.suptitle(f"campaign {campaign.name}: outcome per scenario ({', '.join(settings)})", fontsize=11)
     fig.legend(
         handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=min(3, len(handles)), fontsize=8, frameon=False
     )
@@ -449,8 +495,33 @@ def counted_runs(rows: Sequence[Mapping[str, Any]], level: str, seeded: bool) ->
     return list(first.values()), len(differ)
 
 
-def summarize(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[str, Any]:
-    """Condition (32) against the simulation per level, and each level against kinematic.
+CORNER_AXIS = "controller.corner"
+
+
+def _strategy(row: Mapping[str, Any], default: str) -> str:
+    """The corner strategy a row ran with: its axis value, else the campaign's base case's."""
+    return str(row.get("params", {}).get(CORNER_AXIS, default) or "none")
+
+
+def expectation_counts(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[str, dict[str, int]]:
+    """Per level: the runs whose campaign `expect` holds, fails, or that ended with an error."""
+    out = {}
+    for level in levels:
+        mine = [r for r in rows if r["fidelity"] == level]
+        errors = sum(1 for r in mine if r.get("error"))
+        holds = sum(1 for r in mine if not r.get("error") and r.get("passed") is True)
+        out[level] = {"runs": len(mine), "holds": holds, "fails": len(mine) - errors - holds, "errors": errors}
+    return out
+
+
+def summarize(
+    rows: Sequence[Mapping[str, Any]],
+    levels: Sequence[str],
+    expect: Mapping[str, Any] | None = None,
+    corner: str = "none",
+) -> dict[str, Any]:
+    """Condition (32) against the simulation per level, and each level against kinematic; the
+    runs that hold and fail the campaign's `expect` per level (every row of the table).
 
     What is counted: a scenario is a point of the campaign up to the seed axis (`plant.seed`).
     A level without noise counts each scenario once whatever the seed axis (see
@@ -475,15 +546,20 @@ def summarize(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
             "repeats_differ": differ,
         }
     condition: dict[str, dict[str, dict[str, int]]] = {}
+    by_strategy: dict[str, dict[str, dict[str, dict[str, int]]]] = {}
+    strategies = sorted({_strategy(r, corner) for r in rows}, key=lambda s: (s != "none", s))
     for level in levels:
         counts = Counter()
+        per: dict[str, Counter] = {s: Counter() for s in strategies}
         for r in counted[level]:
             if r.get("error"):
                 continue
             for s in r["segments"]:
                 if s.get("activated_at") is not None:
                     counts[(s["predicted_direction"], s["direction"])] += 1
+                    per[_strategy(r, corner)][(s["predicted_direction"], s["direction"])] += 1
         condition[level] = {p: {o: counts[(p, o)] for o in OBSERVED} for p in PREDICTED}
+        by_strategy[level] = {k: {p: {o: c[(p, o)] for o in OBSERVED} for p in PREDICTED} for k, c in per.items()}
     versus: dict[str, dict[str, Any]] = {}
     ref = {r["index"]: r for r in rows if r["fidelity"] == "kinematic"}
     for level in levels:
@@ -523,7 +599,11 @@ def summarize(rows: Sequence[Mapping[str, Any]], levels: Sequence[str]) -> dict[
         "seed_values": seed_values,
         "counting": counting,
         "condition_32": condition,
+        "condition_32_by_corner": by_strategy,
+        "corner_strategies": strategies,
         "versus_kinematic": versus,
+        "expect": dict(expect) if expect is not None else None,
+        "expectation": expectation_counts(rows, levels),
     }
 
 
@@ -567,18 +647,34 @@ def summary_text(summary: Mapping[str, Any]) -> str:
                     f"{_count_text(c['repeats_differ'], 'scenario')} although it takes no seed."
                 )
     lines.append("")
-    for level, table in summary["condition_32"].items():
+    lines += expectation_lines(summary)
+    lines.append("")
+    strategies = summary.get("corner_strategies") or ["none"]
+    by_corner = summary.get("condition_32_by_corner") or {}
+    lines.append(
+        "Condition (32) is the paper's prediction for its supervisor with no corner strategy: a segment is driven "
+        "forward iff the heading, when the segment becomes active, lies within 90 deg of it."
+    )
+    if strategies != ["none"]:
         lines.append(
-            f"condition (32) against {level} ({_what_counted(counting[level])}): "
-            "segments driven, predicted (rows) vs observed (columns)"
+            "A corner strategy (rotate, arc) turns the robot toward the new segment before the law drives it, so a "
+            "segment predicted reversed that goes forward is the strategy working, not a disagreement: each strategy "
+            "gets its own table below."
         )
-        lines.append(f"{'':>18}" + "".join(f"{o:>13}" for o in OBSERVED))
-        for p in PREDICTED:
-            lines.append(f"{'predicted ' + p:>18}" + "".join(f"{table[p][o]:>13}" for o in OBSERVED))
-        agree = table["forward"]["forward"] + table["reversed"]["reversed"]
-        total = sum(sum(v.values()) for v in table.values())
-        lines.append(f"agreement: {agree} of {total} segments" + (f" ({100.0 * agree / total:.1f} %)" if total else ""))
-        lines.append("")
+    lines.append("")
+    for level, table in summary["condition_32"].items():
+        tables = [(None, table)] if strategies == ["none"] else [(k, by_corner[level][k]) for k in strategies]
+        for strategy, t in tables:
+            what = "" if strategy is None else f", corner strategy {strategy}"
+            lines.append(
+                f"condition (32) against {level}{what} ({_what_counted(counting[level])}): "
+                "segments driven, predicted (rows) vs observed (columns)"
+            )
+            lines.append(f"{'':>18}" + "".join(f"{o:>13}" for o in OBSERVED))
+            for p in PREDICTED:
+                lines.append(f"{'predicted ' + p:>18}" + "".join(f"{t[p][o]:>13}" for o in OBSERVED))
+            lines.append(_agreement_line(t, strategy))
+            lines.append("")
     for level, v in summary["versus_kinematic"].items():
         n = v["compared"]
         pct = f" ({100.0 * v['same_outcome'] / n:.1f} %)" if n else ""
@@ -600,6 +696,36 @@ def summary_text(summary: Mapping[str, Any]) -> str:
             lines.append(f"    kinematic {pair}: {count}")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _agreement_line(table: Mapping[str, Mapping[str, int]], strategy: str | None) -> str:
+    agree = table["forward"]["forward"] + table["reversed"]["reversed"]
+    total = sum(sum(v.values()) for v in table.values())
+    pct = f" ({100.0 * agree / total:.1f} %)" if total else ""
+    if strategy in (None, "none"):
+        return f"prediction and simulation agree on {agree} of {total} segments{pct}"
+    turned = table["reversed"]["forward"]
+    failed = total - table["forward"]["forward"] - turned
+    return (
+        f"with {strategy}: {turned} segments predicted reversed went forward (the strategy turned the robot first); "
+        f"{table['forward']['forward']} predicted forward went forward; {failed} segments not driven forward"
+    )
+
+
+def expectation_lines(summary: Mapping[str, Any]) -> list[str]:
+    """'expect {goal_reached: true}: kinematic: holds on 285 of 584 runs, fails on 299 (0 errors)'."""
+    counts = summary.get("expectation") or {}
+    if not counts:
+        return []
+    expect = summary.get("expect")
+    shown = ", ".join(f"{k}: {json.dumps(v)}" for k, v in expect.items()) if expect else "the scenarios' expect"
+    lines = [f"the campaign's expect ({{{shown}}}), per level (every run of the table):"]
+    for level, c in counts.items():
+        verdict = "all hold" if c["fails"] == 0 and c["errors"] == 0 else "FAILS"
+        lines.append(
+            f"    {level}: holds on {c['holds']} of {c['runs']} runs, fails on {c['fails']}, {c['errors']} errors: {verdict}"
+        )
+    return lines
 
 
 def write_summary(summary: Mapping[str, Any], out: Path) -> str:

@@ -39,7 +39,8 @@ def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = Non
     write_text(out / "table.csv", to_csv(rows, campaign.axis_names))
     if write_parquet(rows, campaign.axis_names, out / "table.parquet"):
         files.append(out / "table.parquet")
-    summary = summarize(rows, levels)
+    corner = str((campaign.base.get("controller") or {}).get("corner") or "none")
+    summary = summarize(rows, levels, campaign.expect, corner)
     text = write_summary(summary, out)
     files += [out / "summary.txt", out / "summary.json"]
     if draw:

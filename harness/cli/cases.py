@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shlex
 import sys
 import tempfile
 from pathlib import Path
@@ -13,7 +12,17 @@ from harness.analysis.compare import compare_results
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
-from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, REPORT_HELP, REPORT_OUT, output_path
+from harness.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    JSON_OUT,
+    PLOT_OUT,
+    REPORT_HELP,
+    REPORT_OUT,
+    command_line,
+    output_path,
+)
 from harness.errors import one_line
 from harness.output.html import write_runs_report
 from harness.output.plots import plot_overlay, plot_runs
@@ -49,10 +58,6 @@ def _progress(out) -> Progress:
     """A progress bar with the count and the time left (kept on a terminal, gone from logs)."""
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn())
     return Progress(*columns, console=out, transient=not out.is_terminal)
-
-
-def _command_line(argv_name: str, args) -> str:
-    return "tfl-harness " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else f"tfl-harness {argv_name}"
 
 
 def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: ()) -> list:
@@ -127,7 +132,7 @@ def _run_report(args, case, results, worst, media) -> None:
         results,
         worst,
         title=f"run {case.name}",
-        command=_command_line("run", args),
+        command=command_line("run"),
         media=media,
     )
     console(stderr=args.json == "-").print(f"report written to {target}/index.html")
@@ -158,7 +163,7 @@ def cmd_compare(args) -> int:
             results,
             worst,
             title=f"compare {case.name}",
-            command=_command_line("compare", args),
+            command=command_line("compare"),
             fidelity_panels=True,
             notes=changed or ["No level changes the outcome against kinematic."],
         )
@@ -194,8 +199,8 @@ def cmd_suite(args) -> int:
                 args.report,
                 result.results,
                 [worst_of_row(r) for r in result.rows if r["result"] != BAD_INPUT],
-                title=f"suite {suite.directory}",
-                command=_command_line("suite", args),
+                title=f"suite {args.dir or 'of the shipped cases'}",
+                command=command_line("suite"),
                 bad=[r for r in result.rows if r["result"] == BAD_INPUT],
                 overview=False,
             )

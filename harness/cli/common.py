@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
+import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -77,3 +79,9 @@ def report_folder(text: str) -> str:
 
 REPORT_OUT = report_folder
 REPORT_HELP = "write an HTML report into folder DIR (DIR/index.html; opens offline, no server)"
+
+
+def command_line(command: str) -> str:
+    """The command as the user typed it (for a report's header)."""
+    args = sys.argv[1:]
+    return "tfl-harness " + (" ".join(shlex.quote(a) for a in args) if args else command)

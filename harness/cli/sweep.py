@@ -7,12 +7,13 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from harness.backends import CONTROLLER_BACKENDS
+from harness.campaign.report import write_sweep_report
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import sweep
 from harness.cases.levels import FIDELITY_LEVELS
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import EXIT_FAILED, EXIT_OK, JSON_OUT, REPORT_HELP, REPORT_OUT, command_line, whole_number
 from harness.errors import CaseError
-from harness.output.report import console, write_json
+from harness.output.report import console, plain, write_json
 
 
 def register(sub) -> None:
@@ -34,6 +35,7 @@ def register(sub) -> None:
         "--threads", type=whole_number(1), metavar="N", help="the batch engine's C threads (default: one per core)"
     )
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    sweep.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     sweep.set_defaults(func=cmd_sweep)
 
 
@@ -71,4 +73,16 @@ def cmd_sweep(args) -> int:
     screen.print(f"{len(result.rows)} rows; written to {out}/: {', '.join(p.name for p in result.files)}")
     if args.json:
         write_json(result.rows, args.json)
-    return 0
+    if args.report:
+        with screen.status("writing the report"):
+            target = write_sweep_report(args.report, campaign, result, out, command=command_line("sweep"))
+        screen.print(f"report written to {target}/index.html")
+    counts = result.summary["expectation"]
+    fails = sum(c["fails"] for c in counts.values())
+    errored = sum(c["errors"] for c in counts.values())
+    runs = sum(c["runs"] for c in counts.values())
+    verdict = "FAIL" if fails or errored else "PASS"
+    held = runs - fails - errored
+    screen.print(plain(f"{verdict}: the campaign's expect holds on {held} of {runs} runs, fails on {fails}, {errored} errors"))
+    # as pytest: 1 when any run fails the campaign's expect (or could not be made), 0 when all hold
+    return EXIT_FAILED if fails or errored else EXIT_OK

@@ -21,7 +21,7 @@ from harness.core.diagnosis import events
 from harness.core.signals import run_signals
 from harness.requirements.stl import _compiled, _period_ns
 
-MAX_POINTS = 2500
+MAX_POINTS = 1500
 #: Each level's line: colour, dash, width (kinematic thick and solid, under the others).
 LEVEL_STYLES = {
     "kinematic": ("#1f77b4", "solid", 5.0),
@@ -256,7 +256,12 @@ def _stl_thresholds(formula: str, period: float) -> list[tuple[str, float]]:
 #: The panels of the signals figure: signal, label with its unit, scale (rad -> deg where read in deg).
 SIGNAL_PANELS = (
     ("xi1", "xi1: signed distance to the active segment's line", "m", 1.0),
-    ("heading_error", "heading error to the active segment's direction", "deg", 180.0 / math.pi),
+    (
+        "abs_heading_error",
+        "|heading error| to the active segment: below 90 deg heads forward (U+), above it backwards (U-)",
+        "deg",
+        180.0 / math.pi,
+    ),
     ("path_distance", "distance to the planned path", "m", 1.0),
     ("v", "commanded speed v", "m/s", 1.0),
     ("omega", "commanded turn rate omega", "rad/s", 1.0),
@@ -289,8 +294,9 @@ def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: M
     signals = run_signals(case.segments, tr)
     formulas = dict(case.expectation_for(result.fidelity).stl or ())
     panels: list[tuple[str, str, list[tuple[str, np.ndarray, float]], list[float]]] = []
+    signals = {**signals, "abs_heading_error": np.abs(signals["heading_error"])}
     for name, label, unit, scale in SIGNAL_PANELS:
-        panels.append((label, unit, [(name, signals[name], scale)], []))
+        panels.append((label, unit, [(name, signals[name], scale)], [90.0] if name == "abs_heading_error" else []))
     for key, formula in formulas.items():
         try:
             lines = _stl_thresholds(formula, tr.period)
@@ -496,7 +502,7 @@ def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: M
         ("reversal begins", {"color": "#ff7f0e", "width": 2}, None),
         ("rotation in place (shaded)", None, "#c9b3e0"),
         ("switch to the next segment", {"color": "#999", "dash": "dot", "width": 1}, None),
-        ("threshold of an STL comparison", {"color": "#555", "dash": "dash", "width": 1}, None),
+        ("threshold: an STL comparison's constant, or 90 deg", {"color": "#555", "dash": "dash", "width": 1}, None),
     ]
     for name, line, fill in legend:
         trace = {"type": "scatter", "x": [None], "y": [None], "name": name, "xaxis": "x", "yaxis": "y"}

@@ -419,3 +419,4 @@ def _media(folder: ReportFolder, media: Mapping[str, Any] | None, root: str) -> 
         stills.append({"t": f"{t:.4g}", "src": root + folder.copy(png, f"media/{safe_name(Path(png).name)}")})
     out["stills"] = stills
     return out
+

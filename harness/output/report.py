@@ -121,7 +121,8 @@ def seeds_table(result) -> Table:
 def segments_table(result) -> Table:
     m = result.metrics
     first = f" (seed {result.population[0][0]})" if result.population else ""
-    table = Table(title=plain(f"segments of {run_label(result).split(', seeds')[0]}{first}"))
+    label = f"{result.case.name}, fidelity {result.fidelity}, controller {result.controller}"
+    table = Table(title=plain(f"segments of {label}{first}"))
     columns = (
         "segment",
         "turn in (deg)",

@@ -45,6 +45,8 @@ class Explanation:
     window: tuple[float, float]
     violations: list[tuple[float, float, int]] = field(default_factory=list)
     n_violations: int = 0
+    #: the failing stretch that holds the worst moment ((t first, t last, samples)), None when it holds
+    worst_stretch: tuple[float, float, int] | None = None
     signals: tuple[str, ...] = ()
     #: the temporal operator whose window the comparison was judged over (always, eventually, None)
     operator: str | None = None
@@ -56,6 +58,7 @@ class Explanation:
             "window": list(self.window),
             "violations": [list(v) for v in self.violations],
             "n_violations": self.n_violations,
+            "worst_stretch": None if self.worst_stretch is None else list(self.worst_stretch),
             "signals": list(self.signals),
             "operator": self.operator,
         }
@@ -68,9 +71,12 @@ class Explanation:
             return f"{self.predicate}: closest call (robustness {self.robustness:.3g})"
         if self.operator == "eventually":
             return f"{self.predicate} never holds in [{lo:.4g}, {hi:.4g}] s"
-        t0, t1, n = self.violations[0]
-        first = f"for {n} steps from t = {t0:.4g} s to {t1:.4g} s" if n > 1 else f"at t = {t0:.4g} s"
-        more = f" ({self.n_violations} stretches in all)" if self.n_violations > 1 else ""
+        t0, t1, n = self.worst_stretch or self.violations[0]
+        first = f"for {n} steps from t = {t0:.4g} s to {t1:.4g} s" if n > 1 else f"for one step at t = {t0:.4g} s"
+        more = ""
+        if self.n_violations > 1:
+            f0 = self.violations[0]
+            more = f" ({self.n_violations} failing stretches in all, the first from t = {f0[0]:.4g} s)"
         return f"{self.predicate} fails {first}{more}"
 
 
@@ -185,6 +191,14 @@ def explain(formula: str, signals: Mapping[str, np.ndarray], period: float) -> E
     lo, hi = window
     # the stretches that fail, where the requirement fails there (a holding `eventually` has some, and they say nothing)
     runs, count = violation_runs(t[lo : hi + 1], rho[lo : hi + 1]) if rho[k] < 0.0 else ([], 0)
+    stretch = None
+    if runs:
+        a = b = k
+        while a > lo and rho[a - 1] < 0.0:
+            a -= 1
+        while b < hi and rho[b + 1] < 0.0:
+            b += 1
+        stretch = (round(float(t[a]), 9), round(float(t[b]), 9), int(b - a + 1))
     return Explanation(
         formula=formula,
         step=int(k),
@@ -194,6 +208,7 @@ def explain(formula: str, signals: Mapping[str, np.ndarray], period: float) -> E
         window=(round(float(t[lo]), 9), round(float(t[hi]), 9)),
         violations=runs,
         n_violations=count,
+        worst_stretch=stretch,
         signals=tuple(v for v in _variables(node) if v in SIGNALS),
         operator=last,
     )
