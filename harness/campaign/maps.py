@@ -34,70 +34,20 @@ from harness.atomic import atomic_path, write_text
 # SEED_AXIS: when it is a further axis of a grid, its runs of one scenario share a cell (see `plan_map`)
 from harness.campaign.rows import SEED_AXIS, scenario_key
 from harness.campaign.spec import Campaign
+from harness.cases.parameters import UNITS as PARAMETER_UNITS
+from harness.cases.parameters import label as parameter_label
+from harness.cases.parameters import words
 from harness.core.geometry import wrap_angle
 
 #: Units of the parameters a campaign sweeps (by the last part of the dotted name).
-UNITS = {
-    "turn_deg": "deg",
-    "leg_in": "m",
-    "leg_out": "m",
-    "leg": "m",
-    "speed": "m/s",
-    "switch_radius": "m",
-    "period": "s",
-    "omega_max": "rad/s",
-    "k1": "1/m/s\u00b2 at 1 m/s",
-    "k2": "1/s at 1 m/s",
-    "heading": "rad",
-    "x": "m",
-    "y": "m",
-    "duration": "s",
-    "latency": "s",
-    "payload": "kg",
-}
+UNITS = PARAMETER_UNITS
 OBSERVED = ("forward", "reversed", "missed", "not_reached")
 PREDICTED = ("forward", "reversed")
 
 
-#: Parameters in words (by the last part of the dotted name; `initial_state.` ones as the start's).
-WORDS = {
-    "turn_deg": "turn at the corner",
-    "leg_in": "incoming leg",
-    "leg_out": "outgoing leg",
-    "leg": "leg length",
-    "n": "number of legs",
-    "speed": "speed",
-    "switch_radius": "switch radius",
-    "period": "control period",
-    "omega_max": "turn-rate limit",
-    "k1": "gain k1",
-    "k2": "gain k2",
-    "heading": "start heading",
-    "duration": "run duration",
-    "latency": "command latency",
-    "payload": "payload",
-    "friction": "wheel friction",
-    "seed": "noise seed",
-    "corner": "corner strategy",
-    "rotate_above_deg": "rotate above",
-    "rotate_until_deg": "rotate until",
-    "rotate_speed": "rotation speed",
-    "rotate_accel": "rotation acceleration",
-}
-
-
-def words(name: str) -> str:
-    """A dotted parameter in words: 'path.corner.turn_deg' -> 'turn at the corner'."""
-    last = name.rsplit(".", 1)[-1]
-    if name.startswith("initial_state.") and last in ("x", "y"):
-        return f"start {last}"
-    return WORDS.get(last, name)
-
-
 def axis_label(name: str) -> str:
-    """'turn at the corner (deg)': the parameter in words and its unit (the dotted name for an unknown one)."""
-    unit = UNITS.get(name.rsplit(".", 1)[-1])
-    return f"{words(name)} ({unit})" if unit else words(name)
+    """'turn at the corner (deg)': the parameter in words and its unit (`cases.parameters`)."""
+    return parameter_label(name)
 
 
 def _short(name: str) -> str:

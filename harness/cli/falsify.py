@@ -10,7 +10,8 @@ from pathlib import Path
 
 from rich.progress import Progress
 
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import JSON_OUT, REPORT_HELP, REPORT_OUT, command_line, whole_number
+from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
 from harness.falsify.report import report_dict, results_table, summary_line, write_outputs
 from harness.falsify.search import OPTIMIZERS, check_space, falsify
@@ -35,6 +36,10 @@ def cmd_falsify(args) -> int:
     out.print(summary_line(outcomes))
     if args.json:
         write_json(report_dict(outcomes, records, out_dir), args.json)
+    if args.report:
+        with out.status("writing the report"):
+            target = write_falsify_report(args.report, outcomes, records, command_line("falsify"))
+        out.print(f"report written to {target}/index.html")
     return 1 if any(o.falsified for o in outcomes) else 0
 
 
@@ -49,4 +54,5 @@ def register(sub) -> None:
         "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"
     )
     p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the result as JSON ('-' for standard output)")
+    p.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     p.set_defaults(func=cmd_falsify)

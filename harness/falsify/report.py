@@ -15,8 +15,11 @@ from rich.table import Table
 
 from harness.atomic import atomic_path
 from harness.cases.loader import load_case
+from harness.cases.parameters import label as parameter_label
 from harness.errors import CaseError
 from harness.falsify.search import Outcome, summarize
+from harness.requirements.explain import formula_signals
+from harness.sim.runner import run_case
 
 OPTIMIZER_NAMES = {"cma": "CMA-ES (cma package)", "random": "uniform random sampling"}
 
@@ -59,44 +62,183 @@ def case_text(outcome: Outcome, out_dir: Path) -> str:
     return "\n".join(lines) + "\n" + body
 
 
-def plot_convergence(outcomes: Sequence[Outcome], target: Path) -> None:
-    """Robustness per simulation (dots) and the least so far (line), one colour per seed."""
+#: The unit of each criterion's margin (its robustness) by name; an STL formula's is its signals'.
+CRITERION_UNITS = {
+    "goal_reached": "m",
+    "max_deviation": "m",
+    "max_path_distance": "m",
+    "waypoints": "m",
+    "time_to_goal": "s",
+}
+SIGNAL_UNITS = {
+    "t": "s",
+    "x": "m",
+    "y": "m",
+    "theta": "rad",
+    "v": "m/s",
+    "omega": "rad/s",
+    "xi1": "m",
+    "heading_error": "rad",
+    "path_distance": "m",
+    "goal_distance": "m",
+    "progress": "m",
+    "progress_rate": "m/s",
+}
+
+
+def robustness_unit(problem) -> str:
+    """The unit of the requirement's robustness: a criterion's own (m, s), or that of the signals an
+    STL formula compares when they share one ("" when they do not, or are counts)."""
+    req = problem.requirement
+    if req.criterion in CRITERION_UNITS:
+        return CRITERION_UNITS[req.criterion]
+    if req.criterion.startswith("direction["):
+        return "m"
+    if req.formula:
+        try:
+            period = float((problem.base.get("controller") or {}).get("period", 0.01))
+            names = formula_signals(req.formula, period)
+        except Exception:  # noqa: BLE001 - a label only: the search itself reported a bad formula
+            return ""
+        units = {SIGNAL_UNITS.get(n, "") for n in names}
+        return units.pop() if len(units) == 1 else ""
+    return ""
+
+
+def robustness_label(problem) -> str:
+    unit = robustness_unit(problem)
+    return f"robustness of {problem.requirement.key}" + (f" ({unit})" if unit else " (the compared signals' units)")
+
+
+def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -> None:
+    """Three panels: robustness per simulation (dots) and the least so far (line), one colour per
+    seed, on a linear axis in the requirement's unit with whole-number simulation ticks; the
+    samples over the space's first two axes, coloured by robustness, the least robust ringed
+    (a cross where it falsifies); and the least robust run (`best_run`, a runner.RunResult of the
+    first search's best scenario) on its path."""
     import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
+    from matplotlib.colors import TwoSlopeNorm  # heavy (0.3-0.5 s): imported only when a figure is drawn
+    from matplotlib.ticker import MaxNLocator  # heavy (0.3-0.5 s): imported only when a figure is drawn
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    panels = 3 if best_run is not None else 2
+    fig, axes = plt.subplots(1, panels, figsize=(6.2 * panels, 5.0), squeeze=False)
+    ax, ax_s = axes[0][0], axes[0][1]
     palette = plt.get_cmap("tab10" if len(outcomes) <= 10 else "tab20")
+    p = outcomes[0].problem
     for i, o in enumerate(outcomes):
         color = palette(i % palette.N)
         n = np.arange(1, o.evaluations + 1)
         rho = np.array([e.robustness for e in o.history])
-        ax.plot(n, rho, ".", color=color, ms=4, alpha=0.45)
-        label = f"seed {o.seed}: " + (f"falsified at {o.evaluations}" if o.falsified else f"min {o.best.robustness:.3g}")
-        ax.step(n, np.minimum.accumulate(rho), where="post", color=color, lw=1.5, label=label)
+        ax.plot(n, rho, ".", color=color, ms=5, alpha=0.5)
+        label = f"seed {o.seed}: " + (
+            f"falsified at simulation {o.evaluations}" if o.falsified else f"holds, least {o.best.robustness:.3g}"
+        )
+        ax.step(n, np.minimum.accumulate(rho), where="post", color=color, lw=1.6, label=label)
         if o.falsified:
-            ax.plot(o.evaluations, rho[-1], "x", color=color, ms=9, mew=2)
-    ax.axhline(0.0, color="k", lw=0.8)
-    every = np.array([e.robustness for o in outcomes for e in o.history])
-    scale = "linear"
-    if every.min() < 0.0:
-        # Negative robustness can be orders of magnitude beyond the positive: symmetric log,
-        # linear within a thousandth of the largest magnitude.
-        scale = "symlog"
-        ax.set_yscale("symlog", linthresh=max(1e-9, 1e-3 * float(np.max(np.abs(every)))))
-    p = outcomes[0].problem
-    ax.set_xlabel("simulation")
-    ax.set_ylabel(f"robustness of {p.requirement.key}" + (" (symlog)" if scale == "symlog" else ""))
-    ax.set_title(f"{p.name}: {OPTIMIZER_NAMES[outcomes[0].optimizer]}, {p.fidelity}; below 0: falsified")
+            ax.plot(o.evaluations, rho[-1], "x", color=color, ms=10, mew=2.2)
+    ax.axhline(0.0, color="k", lw=0.9)
+    ax.text(0.01, 0.01, "below 0: falsified", transform=ax.get_yaxis_transform(), fontsize=8, va="bottom", color="0.3")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlim(0.5, max(o.evaluations for o in outcomes) + 0.5)
+    ax.set_xlabel("simulation (count)")
+    ax.set_ylabel(robustness_label(p))
+    ax.set_title(
+        f"robustness per simulation (dots) and least so far (line)\n{OPTIMIZER_NAMES[outcomes[0].optimizer]}", fontsize=9
+    )
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(fontsize=7, ncol=2 if len(outcomes) > 5 else 1, loc="best")
+    # the samples over the space
+    names = p.names
+    every = [e for o in outcomes for e in o.history]
+    rho_all = np.array([e.robustness for e in every])
+    xs = np.array([e.params[names[0]] for e in every], dtype=float)
+    ys = np.array([e.params[names[1]] for e in every], dtype=float) if len(names) > 1 else np.zeros(len(every))
+    low, high = float(rho_all.min()), float(rho_all.max())
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=min(low, -1e-9), vmax=max(high, 1e-9))
+    sc = ax_s.scatter(xs, ys, c=rho_all, cmap="RdBu", norm=norm, s=22, edgecolors="0.3", linewidths=0.3)
+    cbar = fig.colorbar(sc, ax=ax_s)
+    cbar.set_label(robustness_label(p), fontsize=8)
+    for o in outcomes:
+        b = o.best
+        bx, by = b.params[names[0]], b.params[names[1]] if len(names) > 1 else 0.0
+        marker = "X" if o.falsified else "o"
+        ax_s.plot(
+            bx,
+            by,
+            marker,
+            ms=13,
+            mfc="none" if not o.falsified else "k",
+            mec="k",
+            mew=1.8,
+            label=("falsifying run" if o.falsified else "least robust run") + (f", seed {o.seed}" if len(outcomes) > 1 else ""),
+            clip_on=False,
+            zorder=5,
+        )
+    (_, xlo, xhi) = p.space[0]
+    ax_s.set_xlim(xlo, xhi)
+    ax_s.set_xlabel(_axis_words(p.space[0][0]))
+    if len(names) > 1:
+        ax_s.set_ylim(p.space[1][1], p.space[1][2])
+        ax_s.set_ylabel(_axis_words(p.space[1][0]))
+    else:
+        ax_s.set_yticks([])
+    more = f" (and {len(names) - 2} more axes)" if len(names) > 2 else ""
+    ax_s.set_title(f"the {len(every)} samples over the space{more}, by robustness", fontsize=9)
+    ax_s.legend(fontsize=7, loc="best")
+    if best_run is not None:
+        _draw_best_run(axes[0][2], outcomes[0], best_run)
+    verdict = "falsified" if any(o.falsified for o in outcomes) else "not falsified"
+    fig.suptitle(f"{p.name}: {p.requirement.key} on {p.fidelity}, controller {p.controller}: {verdict}", fontsize=11)
     fig.tight_layout()
     try:
         with atomic_path(target) as tmp:
             fig.savefig(tmp, dpi=110)
     finally:
         plt.close(fig)
+
+
+def _axis_words(name: str) -> str:
+    return parameter_label(name)
+
+
+def _draw_best_run(ax, outcome: Outcome, run) -> None:
+    """The least robust scenario's run on its path: planned path, switch circles, trajectory."""
+    import matplotlib.pyplot as plt  # heavy (0.3-0.5 s): imported only when a figure is drawn
+
+    case = run.case
+    px, py = [q[0] for q in case.path], [q[1] for q in case.path]
+    ax.plot(px, py, "k--", lw=1.2, label="planned path")
+    r = case.controller.switch_radius
+    for i, (x, y) in enumerate(case.path):
+        ax.add_patch(plt.Circle((x, y), r, fill=False, ec="0.5", lw=0.8, ls=":"))
+        ax.annotate(f"p{i}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7, color="0.3")
+    tr = run.trajectory
+    ax.plot(
+        tr.x,
+        tr.y,
+        color="tab:red" if outcome.falsified else "tab:blue",
+        lw=1.8,
+        label=f"{'falsifying' if outcome.falsified else 'least robust'} run: "
+        + ", ".join(s.direction for s in run.metrics.segments),
+    )
+    ax.plot(tr.x[0], tr.y[0], "o", color="tab:green", ms=7, label="start")
+    ax.plot(tr.x[-1], tr.y[-1], "x", color="k", ms=8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, lw=0.4, alpha=0.6)
+    here = ", ".join(f"{_axis_words(n).split(' (')[0]} {outcome.best.params[n]:.3g}" for n in outcome.problem.names)
+    ax.set_title(f"simulation {outcome.best.index}: robustness {outcome.best.robustness:.3g}\n{here}", fontsize=8)
+    ax.legend(fontsize=7, loc="best")
+
+
+def best_run(outcome: Outcome):
+    """The least robust scenario of `outcome` run again (the scalar engine: the same run as the search's)."""
+    p = outcome.problem
+    return run_case(outcome.best.scenario.case, p.fidelity, p.controller)
 
 
 def write_case(outcome: Outcome, case_file: Path, out_dir: Path) -> str | None:
@@ -127,7 +269,7 @@ def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, 
         case_file = out_dir / f"{stem}.yaml"
         plot_file = out_dir / f"{stem}.png"
         vacuous = write_case(o, case_file, out_dir)
-        plot_convergence([o], plot_file)
+        plot_convergence([o], plot_file, best_run(o))
         records.append(outcome_dict(o, None if vacuous else case_file, plot_file))
     if len(outcomes) > 1:
         plot_convergence(outcomes, out_dir / f"{outcomes[0].problem.name}_convergence.png")

@@ -98,10 +98,12 @@ def formula_signals(formula: str, period: float) -> tuple[str, ...]:
 def _pretty(name: str) -> str:
     """rtamt's node name '(progress_rate)>=(-0.01)' as 'progress_rate >= -0.01'."""
     text = name
-    for op in (">=", "<=", "==", "!==", "!=", ">", "<"):
+    for op in ("!==", ">=", "<=", "==", "!=", ">", "<"):
         if f"){op}(" in text:
             left, right = text.split(f"){op}(", 1)
-            return f"{left.strip('()')} {op} {right.strip('()')}"
+            left = left[1:] if left.startswith("(") else left
+            right = right[:-1] if right.endswith(")") else right
+            return f"{left} {op} {right}"
     return text
 
 
@@ -141,12 +143,16 @@ def robustness_trace(formula: str, signals: Mapping[str, np.ndarray], period: fl
 
 
 def _pick(values: np.ndarray, lo: int, hi: int, least: bool) -> int:
-    """The first index in [lo, hi] of the least (greatest) finite value; lo when none is finite."""
+    """The first index in [lo, hi] of the least (greatest) finite value, within rounding (1e-9
+    relative: a robot reversing at |e| = pi is as wrong at the start as later); lo when none is finite."""
     window = values[lo : hi + 1]
     finite = np.where(np.isfinite(window), window, np.inf if least else -np.inf)
     if not np.isfinite(finite).any():
         return lo
-    return lo + int(np.argmin(finite) if least else np.argmax(finite))
+    best = float(finite.min() if least else finite.max())
+    slack = 1e-9 * max(1.0, abs(best))
+    near = finite <= best + slack if least else finite >= best - slack
+    return lo + int(np.argmax(near))
 
 
 def _bounds(node, k: int, n: int, period: float) -> tuple[int, int]:
