@@ -7,7 +7,7 @@ Each benchmark is a function returning a list of `Figure`s; the command line nam
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.errors import HarnessError
@@ -22,6 +22,37 @@ class Figure:
     unit: str
     target: str = ""
     passed: bool | None = None  # None: reported only, no target
+    #: the target needs a second core that nothing else uses (a 2-worker or 2-thread speed-up)
+    needs_free_core: bool = False
+    #: this figure is the machine's own 2-process / 1-process ratio now (`busy_skip` reads it)
+    machine_ceiling: bool = False
+    #: why the target was not judged (passed is None then), e.g. "machine busy (...)"
+    skipped: str | None = None
+
+
+#: A second core that gives less than this over one (2 processes / 1 process of pure arithmetic,
+#: measured in the same run) cannot show a 2-core target: 1.6 is the lowest such target (Dask 2 / 1).
+BUSY_CEILING = 1.6
+
+
+def is_busy(ceiling: float | None, threshold: float = BUSY_CEILING) -> bool:
+    """True when the machine's measured 2-process / 1-process ratio leaves no free core."""
+    return ceiling is not None and ceiling < threshold
+
+
+def busy_skip(figures: list[Figure], threshold: float = BUSY_CEILING) -> list[Figure]:
+    """The figures with each target that needs a free core and failed marked skipped (passed None)
+    when the run's own machine check says the machine is busy; a target met stays met, and
+    without a machine check nothing changes."""
+    ceiling = next((f.value for f in figures if f.machine_ceiling), None)
+    if not is_busy(ceiling, threshold):
+        return list(figures)
+    out = []
+    for f in figures:
+        if f.needs_free_core and f.passed is False:
+            f = replace(f, passed=None, skipped=f"machine busy (2 processes / 1 process {ceiling:.2f}x < {threshold:g}x)")
+        out.append(f)
+    return out
 
 
 def shipped_case(name: str):
@@ -60,14 +91,17 @@ def bench_kinematic() -> list[Figure]:
     ]
 
 
-def collect_figures(benchmarks, on_skip=None) -> list[Figure]:
+def collect_figures(benchmarks, on_skip=None, on_start=None) -> list[Figure]:
     """The figures of every benchmark of `benchmarks` ("module:function"); a benchmark that cannot run (no C compiler, say)
-    is skipped and `on_skip(target, error)` told."""
+    is skipped and `on_skip(target, error)` told; `on_start(index, target)` before each. Targets that need a
+    free core are judged against the run's own machine check (`busy_skip`)."""
     figures: list[Figure] = []
-    for target in benchmarks:
+    for i, target in enumerate(benchmarks):
+        if on_start is not None:
+            on_start(i, target)
         try:
             figures.extend(load(target, f"benchmark {target}")())
         except HarnessError as exc:
             if on_skip is not None:
                 on_skip(target, exc)
-    return figures
+    return busy_skip(figures)

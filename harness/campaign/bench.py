@@ -70,7 +70,14 @@ def bench_batch() -> list[Figure]:
     return [
         Figure(f"sweep: batch kinematic control periods per second (1000 runs judged, {threads} C threads)", batch_rate, "1/s"),
         Figure("sweep: scalar kinematic control periods per second (run_case)", scalar_rate, "1/s"),
-        Figure(f"sweep: batch kinematic / scalar kinematic (runs judged, {threads} C threads)", ratio, "x", ">= 20", ratio >= 20),
+        Figure(
+            f"sweep: batch kinematic / scalar kinematic (runs judged, {threads} C threads)",
+            ratio,
+            "x",
+            ">= 20",
+            ratio >= 20,
+            needs_free_core=threads > 1,
+        ),
         Figure("sweep: batch kinematic / scalar kinematic (runs judged, 1 C thread)", single, "x"),
         Figure("sweep: batch C loop / scalar simulate loop (no metrics, one thread each)", loop_ratio, "x"),
     ]
@@ -104,8 +111,13 @@ def bench_dask() -> list[Figure]:
     ratio = rates[2] / rates[1]
     return [
         Figure("sweep: dask mujoco scenarios per second, 1 worker (40 runs of 20 s)", rates[1], "1/s"),
-        Figure("sweep: dask 2 workers / 1 worker", ratio, "x", ">= 1.6", ratio >= 1.6),
-        Figure("machine: 2 processes / 1 process on pure Python arithmetic (what the other load leaves)", _cpu_ceiling(), "x"),
+        Figure("sweep: dask 2 workers / 1 worker", ratio, "x", ">= 1.6", ratio >= 1.6, needs_free_core=True),
+        Figure(
+            "machine: 2 processes / 1 process on pure Python arithmetic (what the other load leaves)",
+            _cpu_ceiling(),
+            "x",
+            machine_ceiling=True,
+        ),
     ]
 
 

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from harness.analysis.bench import collect_figures
 from harness.cli.common import EXIT_FAILED, EXIT_OK, JSON_OUT
-from harness.output.report import console, write_json
+from harness.output.report import console, plain, write_json
 
 BENCHMARKS = (
     "harness.analysis.bench:bench_kinematic",
@@ -28,13 +29,25 @@ BENCHMARKS = (
 
 def cmd_bench(args) -> int:
     out = console(stderr=args.json == "-")
-    figures = collect_figures(BENCHMARKS, on_skip=lambda target, exc: out.print(f"skipped {target}: {exc}"))
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=out, transient=True) as progress:
+        task = progress.add_task("bench", total=len(BENCHMARKS))
+
+        def start(i: int, target: str) -> None:
+            progress.update(task, completed=i, description=f"bench {target.split(':')[-1]}")
+
+        figures = collect_figures(
+            BENCHMARKS, on_skip=lambda target, exc: progress.console.print(f"skipped {target}: {exc}"), on_start=start
+        )
+        progress.update(task, completed=len(BENCHMARKS))
     table = Table(title="tfl-harness bench")
     for col in ("figure", "value", "unit", "target", "result"):
         table.add_column(col)
     for f in figures:
         result = "-" if f.passed is None else ("pass" if f.passed else "FAIL")
-        table.add_row(f.name, f"{f.value:.4g}", f.unit, f.target, result)
+        if f.skipped:
+            result = f"skipped: {f.skipped}"
+        table.add_row(plain(f.name), f"{f.value:.4g}", f.unit, f.target, plain(result))
     out.print(table)
     if args.json:
         write_json([asdict(f) for f in figures], args.json)

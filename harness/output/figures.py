@@ -564,8 +564,10 @@ def fidelity_figure(case, results: Sequence):
     layout = _layout(
         f"{case.name}: distance to {REFERENCE_LEVEL}'s trajectory at equal time<br><sub>{settings_text(case)}</sub>",
         xaxis=_axis("t (s)"),
-        yaxis=_axis(f"distance to {REFERENCE_LEVEL} (m, log scale)", type="log"),
+        yaxis=_axis(f"distance to {REFERENCE_LEVEL} (m, log scale)", type="log", exponentformat="power"),
         shapes=shapes,
-        height=420,
+        height=440,
     )
+    layout["legend"] = {"orientation": "h", "y": -0.25, "yanchor": "top", "font": {"size": 11}}
+    layout["margin"] = {"l": 80, "r": 20, "t": 70, "b": 90}
     return {"data": data, "layout": layout}

@@ -13,6 +13,7 @@ import numpy as np
 
 from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
 from harness.atomic import atomic_path
+from harness.core.diagnosis import events
 from harness.output.report import run_lengths
 
 
@@ -28,6 +29,31 @@ def pyplot():
 
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+#: Each level's line (colour, style, width): kinematic thick and solid under the others, so that
+#: levels that coincide stay visible.
+LEVEL_STYLES = {
+    "kinematic": ("tab:blue", "-", 4.0),
+    "mujoco-ideal": ("tab:orange", "--", 2.0),
+    "mujoco": ("tab:green", ":", 2.2),
+    "mujoco-field": ("tab:red", "-.", 1.6),
+}
+
+
+#: How `plot_runs` marks the moments of a run: where a reversal begins, a rotation in place.
+EVENT_MARKS = {"reversal": ("v", "tab:orange", "reversal begins"), "rotation": ("D", "tab:purple", "rotation in place")}
+
+
+def level_style(fidelity: str, j: int = 0) -> tuple[str, str, float]:
+    return LEVEL_STYLES.get(fidelity, (COLORS[(j + 4) % len(COLORS)], "-", 1.6))
+
+
+def settings_title(case, controllers: Sequence[str] = ()) -> str:
+    """'NAME (reference)' over 'controller python, corner none, 0.2 m/s, r = 0.05 m'."""
+    p = case.controller
+    parts = [f"controller {', '.join(dict.fromkeys(controllers))}"] if controllers else []
+    parts += [f"corner {getattr(p, 'corner', None) or 'none'}", f"{p.speed:g} m/s", f"r = {p.switch_radius:g} m"]
+    head = case.name + (f" ({case.reference})" if case.reference else "")
+    return f"{head}\n{', '.join(parts)}"
 
 
 def draw_path(ax, case) -> None:
@@ -87,13 +113,23 @@ def save(fig, target: str | Path) -> Path:
 
 
 def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None) -> Path:
-    """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into `target`."""
-    fig, ax = pyplot().subplots(figsize=(7, 6), dpi=120)
+    """Draw `case`'s path and the trajectories of `runs` (runner.RunResult) into `target`: a line
+    style per level (coinciding levels stay visible), each run's verdict and directions in the
+    legend, where reversals begin and rotations in place happen."""
+    fig, ax = pyplot().subplots(figsize=(7.5, 6.5), dpi=120)
     draw_path(ax, case)
+    seen: set[str] = set()
     for j, run in enumerate(runs):
-        label = f"{run.fidelity} / {run.controller}: {directions_label(run)}"
-        draw_trajectory(ax, run, label, COLORS[j % len(COLORS)])
-    finish_path_axes(ax, case, title)
+        verdict = "PASS" if run.passed else "FAIL"
+        label = f"{run.fidelity} / {run.controller}: {verdict} ({directions_label(run)})"
+        color, ls, lw = level_style(run.fidelity, j)
+        draw_trajectory(ax, run, label, color, ls, lw)
+        for e in events(case.segments, run.trajectory, run.metrics):
+            if e.kind in ("reversal", "rotation"):
+                marker, c, name = EVENT_MARKS[e.kind]
+                ax.plot(e.at.x, e.at.y, marker, color=c, mec="k", mew=0.7, ms=9, zorder=6, label=None if name in seen else name)
+                seen.add(name)
+    finish_path_axes(ax, case, title or settings_title(case, [r.controller for r in runs]))
     return save(fig, target)
 
 
@@ -103,16 +139,11 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
 
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
     draw_path(ax, case)
-    styles = {
-        "kinematic": ("tab:blue", "-", 2.4),
-        "mujoco-ideal": ("tab:orange", "--", 1.6),
-        "mujoco": ("tab:green", "-", 1.3),
-        "mujoco-field": ("tab:red", "-.", 1.3),
-    }
     ref = next((r for r in results if r.fidelity == REFERENCE_LEVEL), None)
-    for r in results:
-        color, ls, lw = styles.get(r.fidelity, ("tab:purple", "-", 1.2))
-        draw_trajectory(ax, r, f"{r.fidelity}: {directions_label(r)}", color, ls, lw)
+    for j, r in enumerate(results):
+        color, ls, lw = level_style(r.fidelity, j)
+        verdict = "PASS" if r.passed else "FAIL"
+        draw_trajectory(ax, r, f"{r.fidelity}: {verdict} ({directions_label(r)})", color, ls, lw)
         if ref is not None and r is not ref:
             t = common_times(r.trajectory, ref.trajectory)
             ax_d.semilogy(
@@ -122,10 +153,11 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
                 ls=ls,
                 label=r.fidelity,
             )
-    finish_path_axes(ax, case)
+    finish_path_axes(ax, case, settings_title(case, [r.controller for r in results]))
+    ax_d.set_title(f"each level's distance to {REFERENCE_LEVEL}'s trajectory at equal time", fontsize=10)
     ax_d.set_xlabel("t (s)")
-    ax_d.set_ylabel(f"distance to {REFERENCE_LEVEL} at equal time (m)")
-    ax_d.axhline(0.02, color="0.5", lw=0.8, ls=":", label="2 cm")
+    ax_d.set_ylabel(f"distance to {REFERENCE_LEVEL} at equal time (m, log scale)")
+    ax_d.axhline(0.02, color="0.5", lw=0.8, ls=":", label="2 cm: what mujoco-ideal is held to against kinematic")
     ax_d.grid(True, which="both", lw=0.4, alpha=0.5)
     ax_d.legend(loc="best", fontsize=7)
     return save(fig, target)
