@@ -115,7 +115,8 @@ def test_sweep_rows_outcomes_and_summary(tmp_path):
 
 def test_json_rows_carry_params_and_the_run_fields(tmp_path):
     target = tmp_path / "rows.json"
-    assert main(["sweep", str(write_campaign(tmp_path)), "--out", str(tmp_path / "o"), "--json", str(target)]) == 0
+    # 120 deg reverses: two of the four runs fail the campaign's expect (the goal), so exit 1
+    assert main(["sweep", str(write_campaign(tmp_path)), "--out", str(tmp_path / "o"), "--json", str(target)]) == 1
     rows = json.loads(target.read_text())
     assert len(rows) == 4
     assert set(rows[0]["params"]) == {"path.corner.turn_deg", "controller.speed"}
@@ -158,7 +159,8 @@ def test_resume_refuses_another_campaigns_folder(tmp_path):
 
 def test_shipped_corner_map_shows_what_the_readme_says(tmp_path):
     """README, "The shipped campaigns": the 90 deg boundary, and the missed corners at 0.5 m/s, r = 0.05."""
-    assert main(["sweep", str(CAMPAIGNS / "corner_map.yaml"), "--out", str(tmp_path / "out")]) == 0
+    # 299 of its 584 runs fail the campaign's expect (the goal): exit 1, as pytest with failures
+    assert main(["sweep", str(CAMPAIGNS / "corner_map.yaml"), "--out", str(tmp_path / "out")]) == 1
     with open(tmp_path / "out" / "table.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert len(rows) == 73 * 4 * 2

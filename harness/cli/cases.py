@@ -203,6 +203,7 @@ def cmd_suite(args) -> int:
                 command=command_line("suite"),
                 bad=[r for r in result.rows if r["result"] == BAD_INPUT],
                 overview=False,
+                inline=False,
             )
         out.print(f"report written to {target}/index.html")
     if result.bad:

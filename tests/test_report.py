@@ -1,0 +1,160 @@
+"""The HTML report (`--report DIR`) of run, suite, compare, sweep and falsify: a folder that opens
+from the file system with nothing from outside it, checked in headless Chromium where it is
+installed (Debian's `chromium`): no JavaScript error, no request outside DIR, not blank, every
+case and level named, a failing case's criterion with the time of its worst moment.
+
+`TFL_REPORT_SCREENSHOT=docs/images/report.png pytest tests/test_report.py -k suite` saves the
+browser's screenshot of the suite report there (the README's picture)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+import yaml
+
+from browser import chromium_path, open_page
+from harness.cli.main import main
+
+ROOT = Path(__file__).resolve().parent.parent
+CASES = ROOT / "test_cases"
+BROWSER = chromium_path()
+needs_browser = pytest.mark.skipif(BROWSER is None, reason="no Chromium installed (Debian: apt-get install chromium)")
+
+
+def small_suite(tmp_path) -> Path:
+    """Two cases: fig. 8 on kinematic and mujoco (holds), fig. 7 expected to go forward (fails)."""
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    fig8 = yaml.safe_load((CASES / "paper_fig8_kobuki_acute.yaml").read_text())
+    fig8["fidelity"] = ["kinematic", "mujoco"]
+    (folder / "fig8.yaml").write_text(yaml.safe_dump(fig8))
+    fig7 = yaml.safe_load((CASES / "paper_fig7_kobuki_obtuse.yaml").read_text())
+    fig7.update(name="fig7_expected_forward", fidelity=["kinematic"])
+    fig7["expect"] = {"directions": ["forward", "forward"], "stl": {"no_reversal": "always (progress_rate >= -0.01)"}}
+    (folder / "fig7.yaml").write_text(yaml.safe_dump(fig7))
+    return folder
+
+
+def no_remote_references(folder: Path) -> None:
+    """No page names a script, style, image or link outside the folder (checked without a browser)."""
+    for page in folder.rglob("*.html"):
+        text = page.read_text()
+        for attr in re.findall(r"""(?:src|href)\s*=\s*["']([^"']+)["']""", text):
+            assert not re.match(r"^[a-z]+:", attr) and not attr.startswith("//"), (page, attr)
+            if not attr.startswith("#"):
+                assert (page.parent / attr.split("#")[0]).resolve().is_file(), (page, attr)
+
+
+def check_in_browser(page: Path, folder: Path, shot: Path):
+    check = open_page(page.resolve().as_uri(), shot)
+    assert check.ready, "report.js never finished"
+    assert not check.exceptions, check.exceptions
+    assert not check.console_errors, check.console_errors
+    assert not check.failed_requests, check.failed_requests
+    root = folder.resolve().as_uri() + "/"
+    outside = [u for u in check.requests if not u.startswith(root)]
+    assert not outside, outside
+    assert len(check.text) > 500, "blank page"
+    assert check.plots == check.figures, (check.plots, check.figures)
+    from PIL import Image  # Pillow comes with matplotlib
+
+    with Image.open(shot) as image:
+        colours = image.convert("RGB").getcolors(maxcolors=1_000_000)
+    assert colours is not None and len(colours) > 50, "the screenshot is blank"
+    return check
+
+
+def test_suite_report(tmp_path, capsys):
+    folder = small_suite(tmp_path)
+    report = tmp_path / "report"
+    assert main(["suite", str(folder), "--report", str(report)]) == 1
+    index = report / "index.html"
+    text = index.read_text()
+    for name in ("fig8", "paper_fig8_kobuki_acute", "fig7_expected_forward", "kinematic", "mujoco"):
+        assert name in text
+    # the failing case's row names its failing criterion and the time of its worst moment
+    runs = re.search(r'<table class="sortable" id="runs">.*?</table>', text, re.S).group(0)
+    row = re.search(r'<tr class="fail">.*?</tr>', runs, re.S).group(0)
+    assert "fig7_expected_forward" in row and "stl.no_reversal" in row and "direction[1]" in row
+    assert re.search(r"at <b>t = 2\.\d+ s</b>", row)  # the reversal begins at the corner, t = 2.25 s
+    pages = sorted((report / "runs").glob("*.html"))
+    assert len(pages) == 3 and (report / "assets" / "plotly.min.js").stat().st_size > 1_000_000
+    no_remote_references(report)
+    if BROWSER is None:
+        pytest.skip("no Chromium installed (Debian: apt-get install chromium): the static checks passed")
+    shot = Path(os.environ.get("TFL_REPORT_SCREENSHOT") or tmp_path / "report.png")
+    check_in_browser(index, report, shot)
+    failing = next(p for p in pages if "fig7_expected_forward" in p.name)
+    check = check_in_browser(failing, report, tmp_path / "run.png")
+    assert "stl.no_reversal" in check.text and "fails for" in check.text and check.plots == 2
+
+
+def test_a_second_report_replaces_the_first_and_another_folder_is_refused(tmp_path, capsys):
+    report = tmp_path / "r"
+    case = CASES / "paper_fig8_kobuki_acute.yaml"
+    assert main(["run", str(case), "--fidelity", "kinematic", "--report", str(report)]) == 0
+    first = (report / "index.html").read_text()
+    assert main(["run", str(CASES / "paper_fig7_kobuki_obtuse.yaml"), "--fidelity", "kinematic", "--report", str(report)]) == 0
+    second = (report / "index.html").read_text()
+    assert "paper_fig8" in first and "paper_fig8" not in second and "paper_fig7" in second
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary folder left
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert main(["run", str(case), "--fidelity", "kinematic", "--report", str(other)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a tfl-harness report" in err and (other / "notes.txt").read_text() == "mine"
+
+
+@needs_browser
+def test_run_report_of_four_levels(tmp_path):
+    report = tmp_path / "r"
+    assert main(["run", str(CASES / "paper_fig7_kobuki_obtuse.yaml"), "--report", str(report)]) == 0
+    no_remote_references(report)
+    check = check_in_browser(report / "index.html", report, tmp_path / "run.png")
+    for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
+        assert f"fidelity {level}" in check.text
+    assert check.plots == 5  # every level's path in one figure, and each level's signals
+
+
+@needs_browser
+def test_sweep_report_of_the_corner_map(tmp_path):
+    report = tmp_path / "r"
+    assert main(["sweep", str(ROOT / "campaigns" / "corner_map.yaml"), "--out", str(tmp_path / "o"), "--report", str(report)]) == 1
+    no_remote_references(report)
+    check = check_in_browser(report / "index.html", report, tmp_path / "sweep.png")
+    assert "holds on 285 of 584 runs" in check.text and "fails on 299" in check.text
+    assert "584 of 584 rows shown" in check.text  # the filter counted every row
+    assert (report / "map.png").is_file()
+
+
+@needs_browser
+def test_falsify_report(tmp_path):
+    report = tmp_path / "r"
+    problem = ROOT / "falsification" / "corner_heads_forward.yaml"
+    code = main(["falsify", str(problem), "--budget", "25", "--out", str(tmp_path / "o"), "--report", str(report)])
+    assert code == 1
+    no_remote_references(report)
+    check = check_in_browser(report / "index.html", report, tmp_path / "falsify.png")
+    assert "falsified in 1 of 1 searches" in check.text and "The falsifying run" in check.text
+    assert check.plots == 4  # convergence, samples over the space, the run's path and signals
+
+
+@needs_browser
+def test_compare_report(tmp_path):
+    report = tmp_path / "r"
+    assert main(["compare", str(CASES / "turn_030_left.yaml"), "--report", str(report)]) == 0
+    check = check_in_browser(report / "index.html", report, tmp_path / "compare.png")
+    assert "distance to kinematic" in check.text or check.plots == 6
+
+
+def test_without_a_browser_the_browser_test_says_why(monkeypatch):
+    import browser
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert browser.chromium_path() is None
