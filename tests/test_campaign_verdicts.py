@@ -51,10 +51,16 @@ def test_an_expect_of_reversal_holds_where_the_corner_reverses(tmp_path, capsys)
 
 def test_condition_32_tables_per_corner_strategy_say_what_they_compare():
     """A strategy that turns before driving makes 'predicted reversed, went forward' its success."""
+
     def row(corner, predicted, observed, passed=True):
         return {
-            "index": 0, "params": {"controller.corner": corner}, "fidelity": "kinematic", "outcome": "goal", "passed": passed,
-            "segments": [{"activated_at": 1.0, "predicted_direction": predicted, "direction": observed}], "error": None,
+            "index": 0,
+            "params": {"controller.corner": corner},
+            "fidelity": "kinematic",
+            "outcome": "goal",
+            "passed": passed,
+            "segments": [{"activated_at": 1.0, "predicted_direction": predicted, "direction": observed}],
+            "error": None,
         }
 
     rows = [row("none", "reversed", "reversed", False), row("rotate", "reversed", "forward"), row("arc", "forward", "forward")]

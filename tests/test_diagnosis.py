@@ -170,7 +170,12 @@ def test_run_names_each_level_and_ends_with_one_line_per_run(capsys):
     for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
         assert f"paper_fig7_kobuki_obtuse, fidelity {level}, controller python: PASS" in out
     tail = out.strip().splitlines()[-5:]
-    assert [line.split("fidelity ")[1].split(",")[0] for line in tail[:4]] == ["kinematic", "mujoco-ideal", "mujoco", "mujoco-field"]
+    assert [line.split("fidelity ")[1].split(",")[0] for line in tail[:4]] == [
+        "kinematic",
+        "mujoco-ideal",
+        "mujoco",
+        "mujoco-field",
+    ]
     assert tail[-1] == "4 runs, 4 passed, 0 failed"
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from browser import chromium_path, open_page
+
 from harness.cli.main import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -125,7 +125,9 @@ def test_run_report_of_four_levels(tmp_path):
 @needs_browser
 def test_sweep_report_of_the_corner_map(tmp_path):
     report = tmp_path / "r"
-    assert main(["sweep", str(ROOT / "campaigns" / "corner_map.yaml"), "--out", str(tmp_path / "o"), "--report", str(report)]) == 1
+    assert (
+        main(["sweep", str(ROOT / "campaigns" / "corner_map.yaml"), "--out", str(tmp_path / "o"), "--report", str(report)]) == 1
+    )
     no_remote_references(report)
     check = check_in_browser(report / "index.html", report, tmp_path / "sweep.png")
     assert "holds on 285 of 584 runs" in check.text and "fails on 299" in check.text
