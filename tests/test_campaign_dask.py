@@ -79,7 +79,8 @@ def test_sweep_runs_on_a_separate_scheduler_and_worker(tmp_path, monkeypatch):
         monkeypatch.setattr(distributed, "LocalCluster", no_local_cluster)
         out = tmp_path / "out"
         target = tmp_path / "rows.json"
-        assert main(["sweep", str(campaign), "--scheduler", address, "--out", str(out), "--json", str(target)]) == 0
+        # exit 1: the reversed run fails the campaign's expect (the goal)
+        assert main(["sweep", str(campaign), "--scheduler", address, "--out", str(out), "--json", str(target)]) == 1
         rows = json.loads(target.read_text())
         assert [r["outcome"] for r in rows] == ["goal", "reversed@1"]
         assert all(r["engine"] == "scalar" and r["fidelity"] == "mujoco-ideal" for r in rows)

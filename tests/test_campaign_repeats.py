@@ -98,7 +98,9 @@ def test_resume_with_a_seed_axis_gives_the_same_table_and_json(tmp_path):
     spec["base"] = {**yaml.safe_load(Path(BASE).read_text()), "duration": 4.0}
     path.write_text(yaml.safe_dump(spec, sort_keys=False))
     whole, part = tmp_path / "whole", tmp_path / "part"
-    assert main(["sweep", str(path), "--out", str(whole), "--workers", "1", "--json", str(tmp_path / "whole.json")]) == 0
+    code = main(["sweep", str(path), "--out", str(whole), "--workers", "1", "--json", str(tmp_path / "whole.json")])
+    failing = 1 if any(not r.get("passed") for r in json.loads((tmp_path / "whole.json").read_text())) else 0
+    assert code == failing  # exit 1 when a run fails the campaign's expect
     campaign = load_campaign(path)
     run_campaign(campaign, part, workers=1, stop_after=2)  # 4 runs: 2 kinematic, 2 mujoco-ideal
     lines = (part / JOURNAL).read_text().splitlines(keepends=True)
@@ -107,7 +109,7 @@ def test_resume_with_a_seed_axis_gives_the_same_table_and_json(tmp_path):
     seen = []
     rows = run_campaign(campaign, part, workers=1, on_row=seen.append)
     assert len(seen) == 3 and len(rows) == 8
-    assert main(["sweep", str(path), "--out", str(part), "--workers", "1", "--json", str(tmp_path / "part.json")]) == 0
+    assert main(["sweep", str(path), "--out", str(part), "--workers", "1", "--json", str(tmp_path / "part.json")]) == failing
     for name in ("table.csv", "summary.txt", "summary.json"):
         assert (part / name).read_text() == (whole / name).read_text()
     assert json.loads((tmp_path / "part.json").read_text()) == json.loads((tmp_path / "whole.json").read_text())

@@ -75,4 +75,4 @@ def test_condition_32_tables_per_corner_strategy_say_what_they_compare():
     assert summary["condition_32_by_corner"]["kinematic"]["none"]["reversed"]["reversed"] == 1
     assert summary["expectation"]["kinematic"] == {"runs": 3, "holds": 2, "fails": 1, "errors": 0}
     plain = summary_text(summarize(rows[:1], ["kinematic"]))
-    assert "prediction and simulation agree on 1 of 1 segments (100.0 %)" in plain and "corner strategy none" not in plain
+    assert "agreement: 1 of 1 segments (100.0 %)" in plain and "corner strategy none" not in plain

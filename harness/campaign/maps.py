@@ -653,7 +653,7 @@ def _agreement_line(table: Mapping[str, Mapping[str, int]], strategy: str | None
     total = sum(sum(v.values()) for v in table.values())
     pct = f" ({100.0 * agree / total:.1f} %)" if total else ""
     if strategy in (None, "none"):
-        return f"prediction and simulation agree on {agree} of {total} segments{pct}"
+        return f"agreement: {agree} of {total} segments{pct}"
     turned = table["reversed"]["forward"]
     failed = total - table["forward"]["forward"] - turned
     return (
