@@ -135,17 +135,18 @@ def open_page(
                     s.pump(0.2)
                 draw = "window.tflReport ? window.tflReport.drawAll() : 0"
                 s.send("Runtime.evaluate", {"expression": draw, "returnByValue": True}, session=sid)
-                s.pump(1.5)
-                counts = s.send(
-                    "Runtime.evaluate",
-                    {
-                        "expression": "JSON.stringify([document.querySelectorAll('.js-plotly-plot').length,"
-                        " document.querySelectorAll('div.fig').length, document.body ? document.body.innerText : ''])",
-                        "returnByValue": True,
-                    },
-                    session=sid,
+                count = (
+                    "JSON.stringify([document.querySelectorAll('.js-plotly-plot .main-svg').length ? "
+                    "document.querySelectorAll('.js-plotly-plot').length : 0,"
+                    " document.querySelectorAll('div.fig').length, document.body ? document.body.innerText : ''])"
                 )
-                check.plots, check.figures, check.text = json.loads(counts["result"]["value"])
+                deadline = time.monotonic() + timeout
+                while True:  # until every figure is drawn (plotly draws asynchronously), or the time is up
+                    s.pump(0.5)
+                    got = s.send("Runtime.evaluate", {"expression": count, "returnByValue": True}, session=sid)
+                    check.plots, check.figures, check.text = json.loads(got["result"]["value"])
+                    if check.plots == check.figures or time.monotonic() > deadline:
+                        break
                 if screenshot is not None:
                     s.send("Runtime.evaluate", {"expression": "window.scrollTo(0, 0)"}, session=sid)
                     s.pump(0.5)

@@ -3,8 +3,9 @@ from the file system with nothing from outside it, checked in headless Chromium 
 installed (Debian's `chromium`): no JavaScript error, no request outside DIR, not blank, every
 case and level named, a failing case's criterion with the time of its worst moment.
 
-`TFL_REPORT_SCREENSHOT=docs/images/report.png pytest tests/test_report.py -k suite` saves the
-browser's screenshot of the suite report there (the README's picture)."""
+`TFL_REPORT_SCREENSHOT=docs/images/report.png pytest tests/test_report.py -k suite_report` saves
+the browser's screenshot of the suite report there (the README's picture), and of its failing
+case's page beside it (`report_run.png`)."""
 
 from __future__ import annotations
 
@@ -68,12 +69,14 @@ def check_in_browser(page: Path, folder: Path, shot: Path):
     return check
 
 
-def test_suite_report(tmp_path, capsys):
+def test_suite_report(tmp_path, capsys, monkeypatch):
     folder = small_suite(tmp_path)
     report = tmp_path / "report"
-    assert main(["suite", str(folder), "--report", str(report)]) == 1
+    monkeypatch.chdir(tmp_path)  # relative folders, as a user types them (and as the README's screenshot shows)
+    assert main(["suite", "cases", "--report", "report"]) == 1
     index = report / "index.html"
     text = index.read_text()
+    assert "tfl-harness suite cases --report report" in text
     for name in ("fig8", "paper_fig8_kobuki_acute", "fig7_expected_forward", "kinematic", "mujoco"):
         assert name in text
     # the failing case's row names its failing criterion and the time of its worst moment
@@ -89,7 +92,8 @@ def test_suite_report(tmp_path, capsys):
     shot = Path(os.environ.get("TFL_REPORT_SCREENSHOT") or tmp_path / "report.png")
     check_in_browser(index, report, shot)
     failing = next(p for p in pages if "fig7_expected_forward" in p.name)
-    check = check_in_browser(failing, report, tmp_path / "run.png")
+    run_shot = shot.with_name(shot.stem + "_run.png") if os.environ.get("TFL_REPORT_SCREENSHOT") else tmp_path / "run.png"
+    check = check_in_browser(failing, report, run_shot)
     assert "stl.no_reversal" in check.text and "fails for" in check.text and check.plots == 2
 
 

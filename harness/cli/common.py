@@ -81,7 +81,11 @@ REPORT_OUT = report_folder
 REPORT_HELP = "write an HTML report into folder DIR (DIR/index.html; opens offline, no server)"
 
 
+#: The arguments of the command being run (`main` sets them), for `command_line`.
+ARGV: list[str] | None = None
+
+
 def command_line(command: str) -> str:
     """The command as the user typed it (for a report's header)."""
-    args = sys.argv[1:]
+    args = ARGV if ARGV is not None else sys.argv[1:]
     return "tfl-harness " + (" ".join(shlex.quote(a) for a in args) if args else command)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from harness import __version__
 from harness.atomic import terminate_as_exception
-from harness.cli import bench, cases, falsify, fmu, sweep
+from harness.cli import bench, cases, common, falsify, fmu, sweep
 from harness.cli.common import EXIT_BAD_INPUT, ArgumentParser
 from harness.errors import HarnessError, one_line
 
@@ -63,6 +63,7 @@ def check_outputs(args) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    common.ARGV = list(sys.argv[1:] if argv is None else argv)  # a report's header shows the command
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad argument (already reported, code 2)
