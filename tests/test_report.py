@@ -70,7 +70,7 @@ def check_in_browser(page: Path, folder: Path, shot: Path):
 
 
 def test_suite_report(tmp_path, capsys, monkeypatch):
-    folder = small_suite(tmp_path)
+    small_suite(tmp_path)  # into tmp_path / "cases"
     report = tmp_path / "report"
     monkeypatch.chdir(tmp_path)  # relative folders, as a user types them (and as the README's screenshot shows)
     assert main(["suite", "cases", "--report", "report"]) == 1
