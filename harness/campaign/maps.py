@@ -497,6 +497,7 @@ def summarize(
         }
     condition: dict[str, dict[str, dict[str, int]]] = {}
     by_strategy: dict[str, dict[str, dict[str, dict[str, int]]]] = {}
+    strategy_runs: dict[str, dict[str, int]] = {}
     strategies = sorted({_strategy(r, corner) for r in rows}, key=lambda s: (s != "none", s))
     for level in levels:
         counts = Counter()
@@ -510,6 +511,7 @@ def summarize(
                     per[_strategy(r, corner)][(s["predicted_direction"], s["direction"])] += 1
         condition[level] = {p: {o: counts[(p, o)] for o in OBSERVED} for p in PREDICTED}
         by_strategy[level] = {k: {p: {o: c[(p, o)] for o in OBSERVED} for p in PREDICTED} for k, c in per.items()}
+        strategy_runs[level] = dict(Counter(_strategy(r, corner) for r in counted[level] if not r.get("error")))
     versus: dict[str, dict[str, Any]] = {}
     ref = {r["index"]: r for r in rows if r["fidelity"] == "kinematic"}
     for level in levels:
@@ -550,6 +552,7 @@ def summarize(
         "counting": counting,
         "condition_32": condition,
         "condition_32_by_corner": by_strategy,
+        "corner_runs": strategy_runs,
         "corner_strategies": strategies,
         "versus_kinematic": versus,
         "expect": dict(expect) if expect is not None else None,
@@ -616,8 +619,12 @@ def summary_text(summary: Mapping[str, Any]) -> str:
         tables = [(None, table)] if strategies == ["none"] else [(k, by_corner[level][k]) for k in strategies]
         for strategy, t in tables:
             what = "" if strategy is None else f", corner strategy {strategy}"
+            counted_text = _what_counted(counting[level])
+            if strategy is not None:
+                n = (summary.get("corner_runs") or {}).get(level, {}).get(strategy, 0)
+                counted_text = f"{_count_text(n, counting[level]['unit'])} with {strategy}, of {counted_text}"
             lines.append(
-                f"condition (32) against {level}{what} ({_what_counted(counting[level])}): "
+                f"condition (32) against {level}{what} ({counted_text}): "
                 "segments driven, predicted (rows) vs observed (columns)"
             )
             lines.append(f"{'':>18}" + "".join(f"{o:>13}" for o in OBSERVED))
