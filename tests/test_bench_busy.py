@@ -35,3 +35,24 @@ def test_without_a_machine_check_nothing_is_skipped():
     out = busy_skip(figures(1.0, 0.9)[:3])
     assert [f.passed for f in out] == [False, False, False]
     assert is_busy(None) is False and is_busy(BUSY_CEILING - 0.01) and not is_busy(BUSY_CEILING)
+
+
+def _busy_benchmark():
+    """A stand-in benchmark: a 2-core target missed on a machine whose second core gives 1.07x."""
+    return figures(1.07, 0.9)
+
+
+def test_bench_prints_skipped_and_exits_0_on_a_busy_machine(monkeypatch, capsys):
+    from harness.cli import bench
+    from harness.cli.main import main
+
+    monkeypatch.setattr(bench, "BENCHMARKS", ("test_bench_busy:_busy_benchmark",))
+    assert main(["bench"]) == 1  # the one-core target (harness / bare) still fails
+    out = capsys.readouterr().out
+    assert out.count("skipped: machine busy (2 processes / 1 process 1.07x < 1.6x)") == 2
+    monkeypatch.setattr(bench, "BENCHMARKS", ("test_bench_busy:_busy_benchmark_one_core_ok",))
+    assert main(["bench"]) == 0
+
+
+def _busy_benchmark_one_core_ok():
+    return [f for f in figures(1.07, 0.9) if f.name != "mujoco: harness / bare"]
