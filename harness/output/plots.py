@@ -43,6 +43,15 @@ LEVEL_STYLES = {
 EVENT_MARKS = {"reversal": ("v", "tab:orange", "reversal begins"), "rotation": ("D", "tab:purple", "rotation in place")}
 
 
+def draw_events(ax, run, seen: set[str]) -> None:
+    """Where `run` begins a reversal and rotates in place; each kind labelled once (`seen`)."""
+    for e in events(run.case.segments, run.trajectory, run.metrics):
+        if e.kind in EVENT_MARKS:
+            marker, c, name = EVENT_MARKS[e.kind]
+            ax.plot(e.at.x, e.at.y, marker, color=c, mec="k", mew=0.7, ms=9, zorder=6, label=None if name in seen else name)
+            seen.add(name)
+
+
 def level_style(fidelity: str, j: int = 0) -> tuple[str, str, float]:
     return LEVEL_STYLES.get(fidelity, (COLORS[(j + 4) % len(COLORS)], "-", 1.6))
 
@@ -124,11 +133,7 @@ def plot_runs(case, runs: Sequence, target: str | Path, title: str | None = None
         label = f"{run.fidelity} / {run.controller}: {verdict} ({directions_label(run)})"
         color, ls, lw = level_style(run.fidelity, j)
         draw_trajectory(ax, run, label, color, ls, lw)
-        for e in events(case.segments, run.trajectory, run.metrics):
-            if e.kind in ("reversal", "rotation"):
-                marker, c, name = EVENT_MARKS[e.kind]
-                ax.plot(e.at.x, e.at.y, marker, color=c, mec="k", mew=0.7, ms=9, zorder=6, label=None if name in seen else name)
-                seen.add(name)
+        draw_events(ax, run, seen)
     finish_path_axes(ax, case, title or settings_title(case, [r.controller for r in runs]))
     return save(fig, target)
 
@@ -140,10 +145,12 @@ def plot_overlay(case, results: Sequence, target: str | Path) -> Path:
     fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(12, 5.5), dpi=120, gridspec_kw={"width_ratios": [1.3, 1]})
     draw_path(ax, case)
     ref = next((r for r in results if r.fidelity == REFERENCE_LEVEL), None)
+    seen: set[str] = set()
     for j, r in enumerate(results):
         color, ls, lw = level_style(r.fidelity, j)
         verdict = "PASS" if r.passed else "FAIL"
         draw_trajectory(ax, r, f"{r.fidelity}: {verdict} ({directions_label(r)})", color, ls, lw)
+        draw_events(ax, r, seen)
         if ref is not None and r is not ref:
             t = common_times(r.trajectory, ref.trajectory)
             ax_d.semilogy(
