@@ -24,7 +24,8 @@ from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
 from harness.errors import CaseError, HarnessError
 from harness.fmu.model import WP_MAX
-from harness.output.report import criteria_text
+from harness.output.report import criteria_text, worst_text
+from harness.sim.diagnose import worst_moments
 from harness.sim.runner import run_case
 
 FMU_BACKENDS = ("fmu2", "fmu3")
@@ -161,7 +162,10 @@ class CaseItem(pytest.Item):
         if isinstance(excinfo.value, CaseFailed):
             r = excinfo.value.result
             rows = [(c.name, c.expected, c.actual, c.margin, c.passed) for c in r.criteria]
-            return f"{self.case.source}: {r.case.name} on {r.fidelity} with controller {r.controller}\n" + criteria_text(rows)
+            worst = worst_moments(r)
+            where = [f"{c.name} is worst at {worst_text(worst.get(c.name))}" for c in r.criteria if not c.passed]
+            head = f"{self.case.source}: {r.case.name} on {r.fidelity} with controller {r.controller}\n"
+            return head + criteria_text(rows) + "".join(f"\n{line}" for line in where)
         if isinstance(excinfo.value, HarnessError):
             return f"{self.case.source}: {excinfo.value}"
         return super().repr_failure(excinfo, style)

@@ -56,6 +56,8 @@ def test_a_users_folder_of_cases_becomes_items_with_junit_properties(user_repo):
     # The failure is the criteria table, with the margin.
     assert "scenarios/nested/line_wrong.yaml: line_wrong on kinematic with controller python" in out
     assert re.search(r"goal_reached +\| false +\| true +\| -0.05 +\| FAIL", out)
+    # and where the failing criterion is worst: the goal circle entered, at the run's end
+    assert re.search(r"goal_reached is worst at t = [\d.]+ s, segment 0, \([\d.]+, [-\de.]+\) m: entered the goal circle", out)
     cases = {tc.get("name"): tc for tc in ET.parse(user_repo.path / "report.xml").getroot().iter("testcase")}
     props = {p.get("name"): p.get("value") for p in cases["line_wrong[kinematic]"].iter("property")}
     assert props["passed"] == "False"
