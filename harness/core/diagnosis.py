@@ -11,7 +11,6 @@ judges it); the position reported is the true one, where the robot was.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -231,6 +230,3 @@ def violation_runs(t: np.ndarray, values: np.ndarray, limit: int = 5) -> tuple[l
     runs = [(round(float(t[a]), 9), round(float(t[b]), 9), int(b - a + 1)) for a, b in zip(starts, ends)]
     return runs[:limit], len(runs)
 
-
-def finite_or_none(value: float) -> float | None:
-    return value if isinstance(value, (int, float)) and math.isfinite(value) else None
