@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
+import sys
 from pathlib import Path
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -62,3 +64,28 @@ def output_path(*suffixes: str, stdout: bool = False):
 
 JSON_OUT = output_path(stdout=True)
 PLOT_OUT = output_path(".png", ".svg", ".pdf")
+
+
+def report_folder(text: str) -> str:
+    """An argparse type for `--report DIR`: a folder to write (replaced if it holds an older
+    report), whose parent exists; not a file."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a file, not a folder")
+    if not path.resolve().parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
+    return text
+
+
+REPORT_OUT = report_folder
+REPORT_HELP = "write an HTML report into folder DIR (DIR/index.html; opens offline, no server)"
+
+
+#: The arguments of the command being run (`main` sets them), for `command_line`.
+ARGV: list[str] | None = None
+
+
+def command_line(command: str) -> str:
+    """The command as the user typed it (for a report's header)."""
+    args = ARGV if ARGV is not None else sys.argv[1:]
+    return "tfl-harness " + (" ".join(shlex.quote(a) for a in args) if args else command)
