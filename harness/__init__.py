@@ -1,13 +1,64 @@
-"""tfl-harness: validation harness for the TFL path-following controller of Cardoso et al. (2021).
+"""tfl-harness: a validation harness for the TFL path-following controller of a Kobuki
+(Cardoso et al. 2021), on a kinematic model, on MuJoCo, and as an FMU.
 
-Layers, each a subpackage, imports running downwards only (`tests/test_layers.py`; the rules
-and the names are in docs/architecture.md), bottom to top:
-`core` (geometry, the TFL law and supervisor, metrics: pure numbers), `requirements` (STL),
-`cases` (the YAML loader and schema, the fidelity levels' table, scenario spaces), `plants`
-(the fidelity levels' models), `fmu` (the FMUs' variable table and build), `backends`
-(controller back-ends), `sim` (the simulation API: the scalar and batch engines), `analysis`
-(level comparison, benchmarks), `fmu_tools` (back-to-back, fuzzing, SSP and Cross-Check),
-`output` (tables, plots, videos), `campaign` and `falsify` (peers), `cli`, and the pytest plugin.
+The Python API is these names, each imported on first use (so `import harness` alone
+loads nothing else; `import harness.cases.loader` loads no simulation):
+
+    import harness
+
+    case = harness.load_case("test_cases/turn_060_left.yaml")
+    result = harness.run_case(case, "kinematic")        # a RunResult
+    result.passed, result.to_dataframe()                  # the trajectory and its STL signals
+    harness.run_suite("test_cases", fidelity="kinematic", keyword="turn and not 095")
+    harness.run_campaign("campaigns/corner_map.yaml").to_dataframe()
+    harness.falsify("falsification/corner_reaches_goal.yaml", budget=50)
+
+`harness.falsify` is also the subpackage of the search (`harness.falsify.search`); called,
+it runs one search. The layers under this facade are described in docs/architecture.md.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from harness._version import __version__
+
+#: The public names: "module:attribute", or a module (the callable package `harness.falsify`).
+_EXPORTS = {
+    "load_case": "harness.cases.loader:load_case",
+    "run_case": "harness.sim.runner:run_case",
+    "run_suite": "harness.api:run_suite",
+    "run_campaign": "harness.api:run_campaign",
+    "falsify": "harness.falsify",
+    "load_campaign": "harness.campaign.spec:load_campaign",
+    "load_falsification": "harness.falsify.problem:load_problem",
+    "Case": "harness.cases.loader:Case",
+    "RunResult": "harness.sim.runner:RunResult",
+    "SuiteResult": "harness.sim.suite:SuiteResult",
+    "SweepResult": "harness.campaign.sweep:SweepResult",
+    "Outcome": "harness.falsify.search:Outcome",
+    "FIDELITY_LEVELS": "harness.cases.levels:FIDELITY_LEVELS",
+    "CONTROLLERS": "harness.backends:CONTROLLER_BACKENDS",
+    "HarnessError": "harness.errors:HarnessError",
+    "CaseError": "harness.errors:CaseError",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    """The public name `name`, imported now (PEP 562): the facade costs nothing until used."""
+    target = _EXPORTS.get(name)
+    if target is None:
+        raise AttributeError(f"module 'harness' has no attribute {name!r}")
+    module, _, attribute = target.partition(":")
+    value = importlib.import_module(module)
+    if attribute:
+        value = getattr(value, attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

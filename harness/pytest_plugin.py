@@ -9,7 +9,8 @@ fidelity level it lists, with the Python controller (`name[level]`), and one per
 on the kinematic level (`name[kinematic-fmu2]`); the paper's cases run with every back-end on
 every level they list. A failing item reports its criteria table, not a traceback; every item
 records each criterion's expected and actual values, margin and verdict as JUnit properties
-(`pytest --junitxml`). The FMUs are found in (or built into) the ini option
+(`pytest --junitxml`). A campaign or a falsification spec among the cases is skipped, with
+the command that runs it as the reason. The FMUs are found in (or built into) the ini option
 `tfl_harness_fmu_dir`, else the harness's default folder; the plugin sets no environment variable.
 """
 
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from harness.cases.kinds import WrongKind
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
 from harness.errors import CaseError, HarnessError
@@ -130,6 +132,9 @@ class CaseFile(pytest.File):
     def collect(self):
         try:
             case = load_case(self.path)
+        except WrongKind as exc:  # a campaign or a falsification spec among the cases: not a test
+            yield OtherKindItem.from_parent(self, name=self.path.stem, error=exc)
+            return
         except CaseError as exc:
             yield BadCaseItem.from_parent(self, name=self.path.stem, error=exc)
             return
@@ -185,3 +190,18 @@ class BadCaseItem(pytest.Item):
 
     def reportinfo(self):
         return self.path, 0, f"case file {self.path.name}"
+
+
+class OtherKindItem(pytest.Item):
+    """A campaign or a falsification spec where cases are collected: skipped, the reason naming
+    what it is and the command that runs it."""
+
+    def __init__(self, *, error: WrongKind, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.add_marker(pytest.mark.skip(reason=f"{error.what}, not a case (run it with {error.command})"))
+
+    def runtest(self) -> None:  # never called: the skip marker skips it
+        pass
+
+    def reportinfo(self):
+        return self.path, 0, f"file {self.path.name}"

@@ -1,8 +1,10 @@
 """The layers import one way, and no module imports itself round a circle.
 
-A layer is a subpackage of `harness` (harness/__init__.py draws them); each may import its
+A layer is a subpackage of `harness` (docs/architecture.md draws them); each may import its
 own layer and the layers below it, never one above, and never a peer (`campaign` and
-`falsify` are peers: both stand on `sim` and `cases`, neither on the other). An import is
+`falsify` are peers: both stand on `sim` and `cases`, neither on the other). On top, the
+public facade: the package's own `__init__` (`import harness`, whose names `harness.api`
+and every layer provide), which nothing inside the package imports. An import is
 any `import` or `from ... import` anywhere in a file (inside a function too, and under
 TYPE_CHECKING), and any "harness.module:attribute" string (the lazy registries name
 modules that way).
@@ -20,8 +22,7 @@ import pytest
 
 HARNESS = Path(__file__).resolve().parent.parent / "harness"
 
-#: Bottom to top; a tuple is a rank of peers. Shared helpers (errors, paths, registry,
-#: atomic, the package's own __init__) are open to every layer.
+#: Bottom to top; a tuple is a rank of peers. `facade` is the package's own __init__.
 LAYERS = (
     "core",
     "requirements",
@@ -36,8 +37,11 @@ LAYERS = (
     ("campaign", "falsify"),
     "cli",
     "pytest_plugin",
+    "api",
+    "facade",
 )
-SHARED = {"errors", "paths", "registry", "atomic", "__init__"}
+#: Shared helpers, open to every layer.
+SHARED = {"errors", "paths", "registry", "atomic", "_version"}
 RANK = {name: i for i, rank in enumerate(LAYERS) for name in ((rank,) if isinstance(rank, str) else rank)}
 #: A registry entry: "harness.module.path:attribute".
 REGISTRY_STRING = re.compile(r"^(harness(?:\.\w+)+):\w+$")
@@ -80,7 +84,7 @@ def imported_modules(path: Path) -> set[str]:
 
 def layer_of(module: str) -> str:
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 else "__init__"
+    return parts[1] if len(parts) > 1 else "facade"
 
 
 @pytest.mark.parametrize("module", sorted(MODULES), ids=sorted(MODULES))
@@ -148,6 +152,9 @@ def test_the_scan_sees_a_wrong_import_a_registry_string_and_a_circle(tmp_path, m
         encoding="utf-8",
     )
     assert imported_modules(bad) == {"harness.cli.main", "harness.output.report", "harness.sim.engine"}
+    facade = tmp_path / "f.py"
+    facade.write_text("from harness import run_case\n", encoding="utf-8")
+    assert imported_modules(facade) == {"harness"} and layer_of("harness") == "facade"
     fake = dict(MODULES)
     a, b = tmp_path / "a.py", tmp_path / "b.py"
     a.write_text("from harness.fake.b import g\n", encoding="utf-8")
@@ -167,12 +174,32 @@ def test_importing_the_core_loads_nothing_else():
     code = (
         "import sys\n"
         "import harness.core.geometry, harness.core.controller, harness.core.metrics\n"
-        "bad = [m for m in sys.modules if m.startswith('harness.') and not m.startswith('harness.core')]\n"
+        "bad = [m for m in sys.modules if m.startswith('harness.') and not m.startswith(('harness.core', 'harness._version'))]\n"
         "bad += [m for m in ('mujoco', 'fmpy', 'yaml', 'jsonschema', 'rich', 'matplotlib', 'pytest') if m in sys.modules]\n"
         "print(','.join(sorted(bad)))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == ""
+
+
+def test_nothing_inside_the_package_imports_the_facade():
+    """`harness/__init__.py` names every layer: a module importing it would import them all."""
+    importers = sorted(m for m, p in MODULES.items() if m != "harness" and "harness" in imported_modules(p))
+    assert importers == []
+
+
+def test_importing_the_facade_loads_nothing_else():
+    """`import harness` loads the version alone; a public name loads its own module when first used."""
+    code = (
+        "import sys\n"
+        "import harness\n"
+        "print(','.join(sorted(m for m in sys.modules if m.startswith('harness'))))\n"
+        "print(','.join(m for m in ('numpy', 'yaml', 'mujoco', 'pandas', 'rich', 'pytest') if m in sys.modules))\n"
+        "harness.load_case\n"
+        "print('harness.sim' in sys.modules, 'harness.cases.loader' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out == ["harness,harness._version", "", "False True"]
 
 
 def test_importing_the_loader_loads_no_runner_plant_model_or_output():

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
@@ -175,4 +176,6 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
 def load_campaign(path: str | Path) -> Campaign:
     """Read and validate a campaign file."""
     path = Path(path)
-    return parse_campaign(read_yaml(path), str(path), path.parent)
+    data = read_yaml(path)
+    check_kind(data, str(path), CAMPAIGN)
+    return parse_campaign(data, str(path), path.parent)

@@ -7,6 +7,7 @@ run, sorted), `map.png`, `summary.txt` and `summary.json`.
 
 from __future__ import annotations
 
+import html
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,17 +16,42 @@ from typing import Any
 from harness.atomic import write_text
 from harness.campaign.engine import run_campaign
 from harness.campaign.maps import draw_map, summarize, write_summary
-from harness.campaign.rows import to_csv, write_parquet
+from harness.campaign.rows import COLUMNS, flat, to_csv, write_parquet
 from harness.campaign.spec import Campaign
 
 
 @dataclass(frozen=True)
 class SweepResult:
+    """A sweep's rows (one per run, sorted: see `harness.campaign.rows`), its levels, its
+    summary (`summary_text`: what `summary.txt` says) and the files written."""
+
     rows: list[dict[str, Any]]
     levels: tuple[str, ...]
     summary: dict[str, Any]
     summary_text: str
     files: tuple[Path, ...]
+    #: The campaign's name and its axes (the table's columns after `index`).
+    name: str = ""
+    axes: tuple[str, ...] = ()
+
+    @property
+    def errors(self) -> list[dict[str, Any]]:
+        """The rows of scenarios the loader refused or runs that diverged (`error` set)."""
+        return [r for r in self.rows if r.get("error")]
+
+    def to_dataframe(self):
+        """The table as a pandas DataFrame: one row per run, the columns of `table.csv` and
+        `table.parquet` (`index`, the axes, then `harness.campaign.rows.COLUMNS`)."""
+        import pandas as pd  # heavy (about 0.3 s): only a DataFrame needs it
+
+        return pd.DataFrame([flat(r, self.axes) for r in self.rows], columns=["index", *self.axes, *COLUMNS])
+
+    def __repr__(self) -> str:
+        errors = f", {len(self.errors)} with an error" if self.errors else ""
+        return f"SweepResult({self.name}: {len(self.rows)} rows on {', '.join(self.levels)}{errors})"
+
+    def _repr_html_(self) -> str:
+        return f"<p><code>{html.escape(repr(self))}</code></p><pre>{html.escape(self.summary_text)}</pre>"
 
 
 def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = None, draw: bool = True, **options) -> SweepResult:
@@ -45,4 +71,4 @@ def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = Non
     if draw:
         draw_map(campaign, rows, levels, out / "map.png")
         files.append(out / "map.png")
-    return SweepResult(rows, levels, summary, text, tuple(files))
+    return SweepResult(rows, levels, summary, text, tuple(files), campaign.name, campaign.axis_names)

@@ -21,6 +21,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
+from harness.cases.kinds import CASE, check_kind
 from harness.cases.levels import (
     DEFAULT_LATENCY,
     MUJOCO_LEVELS,
@@ -135,6 +136,12 @@ class Case:
     def expectation_for(self, fidelity: str) -> Expectation:
         override = self.expect_per_fidelity.get(fidelity)
         return self.expect if override is None else self.expect.merged(override)
+
+    def __repr__(self) -> str:
+        return (
+            f"Case({self.name!r}: {len(self.path)} waypoints, {self.duration:g} s, "
+            f"on {', '.join(self.fidelity)}; from {self.source})"
+        )
 
 
 _field_name = field_name
@@ -704,7 +711,9 @@ def read_yaml(path: str | Path) -> Any:
 def load_case(path: str | Path) -> Case:
     """Read and validate one case file: a file must also claim something that can fail and hold
     (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure)."""
-    case = parse_case(safe_read_yaml(path, CASE_LIMITS, what="case file"), str(path))
+    data = safe_read_yaml(path, CASE_LIMITS, what="case file")
+    check_kind(data, str(path), CASE)
+    case = parse_case(data, str(path))
     check_claims(case)
     return case
 

@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from harness.cases.kinds import CASE, check_kind
 from harness.cases.loader import Case, parse_case, read_yaml
 from harness.errors import CaseError
 
@@ -88,6 +89,7 @@ def read_base(base: str | Path | Mapping[str, Any], base_dir: str | Path | None 
     if base_dir is not None and not file.is_absolute():
         file = Path(base_dir) / file
     data = read_yaml(file)
+    check_kind(data, str(file), CASE)
     if not isinstance(data, dict):
         raise CaseError(str(file), None, f"must hold a mapping of keys, got {type(data).__name__}")
     return data

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
@@ -9,10 +10,20 @@ from rich.progress import Progress
 
 from harness.analysis.compare import compare_results, run_levels
 from harness.backends import CONTROLLER_BACKENDS
+from harness.campaign.workers import SuiteWorkers
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
-from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path
-from harness.errors import one_line
+from harness.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    JSON_OUT,
+    PLOT_OUT,
+    keyword_expression,
+    output_path,
+    whole_number,
+)
+from harness.errors import CaseError, one_line
 from harness.output.plots import plot_overlay, plot_runs
 from harness.output.report import (
     comparison_table,
@@ -25,7 +36,7 @@ from harness.output.report import (
     write_trajectory,
 )
 from harness.sim.runner import run_case
-from harness.sim.suite import levels_of, load_suite, run_suite, suite_jobs
+from harness.sim.suite import levels_of, load_suite, run_suite, skip_note, suite_jobs
 
 
 def _warn_gains(case, out) -> None:
@@ -91,18 +102,28 @@ def cmd_compare(args) -> int:
 
 
 def cmd_suite(args) -> int:
-    suite = load_suite(Path(args.dir) if args.dir else SHIPPED_CASES)
+    directory = Path(args.dir) if args.dir else SHIPPED_CASES
+    suite = load_suite(directory)
     out = console(stderr=args.json == "-")
+    for skipped in suite.skipped:
+        print(f"note: {one_line(skip_note(skipped))}", file=sys.stderr)
     for c in suite.cases:
         _warn_gains(c, out)
-    jobs = suite_jobs(suite, args.fidelity)
-    with Progress(console=out, transient=not out.is_terminal) as progress:
+    jobs = suite_jobs(suite, args.fidelity, args.keyword)
+    selected = len(suite_jobs(suite, args.fidelity))
+    if args.keyword is not None and not jobs:
+        raise CaseError(str(directory), None, f"-k {args.keyword.text!r} selects none of its {selected} runs")
+    shipped = " (the shipped library)" if not args.dir else ""
+    chosen = f", {len(jobs)} selected by -k" if args.keyword is not None else ""
+    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {selected} runs{chosen}")
+    workers = SuiteWorkers(jobs, args.controller, args.workers) if args.workers else contextlib.nullcontext()
+    with workers as executor, Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
 
         def show(done: int, case, level: str) -> None:
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
-        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs)
+        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs, scalar=executor)
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
@@ -147,11 +168,32 @@ def register(sub) -> None:
     )
     compare.set_defaults(func=cmd_compare)
 
-    suite = sub.add_parser("suite", help="run every case of a directory (default: the shipped test_cases/)")
+    suite = sub.add_parser(
+        "suite",
+        help="run every case of a directory (default: the shipped test_cases/)",
+        description="Run every case of DIR (default: the shipped test_cases/) on each level it lists, with a "
+        "progress bar and a summary table. Campaigns and falsification specs in DIR are skipped with a note "
+        "naming their command. Exit 0 when every run passes, 1 when one fails, 2 on bad input.",
+    )
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
     suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     suite.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)"
+    )
+    suite.add_argument(
+        "-k",
+        dest="keyword",
+        metavar="EXPR",
+        type=keyword_expression,
+        help="only the runs whose id name[level] or file name matches EXPR, as pytest -k: "
+        "substrings with and, or, not, parentheses ('turn and not 095', 'kinematic')",
+    )
+    suite.add_argument(
+        "--workers",
+        type=whole_number(1),
+        metavar="N",
+        help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes "
+        "(default: in this process)",
     )
     suite.set_defaults(func=cmd_suite)

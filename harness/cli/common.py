@@ -7,6 +7,8 @@ import argparse
 import math
 from pathlib import Path
 
+from harness.cases.keywords import Expression, ExpressionError
+
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -58,6 +60,14 @@ def output_path(*suffixes: str, stdout: bool = False):
         return text
 
     return check
+
+
+def keyword_expression(text: str) -> Expression:
+    """An argparse type: a keyword expression as `pytest -k` reads it (harness.cases.keywords)."""
+    try:
+        return Expression.parse(text)
+    except ExpressionError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
 
 
 JSON_OUT = output_path(stdout=True)

@@ -11,7 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from harness import __version__
+from harness._version import __version__
 from harness.atomic import terminate_as_exception
 from harness.cli import bench, cases, falsify, fmu, sweep
 from harness.cli.common import EXIT_BAD_INPUT, ArgumentParser

@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from harness.cases.kinds import FALSIFICATION, check_kind
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import family_key_problem, read_base
 from harness.errors import CaseError
@@ -158,4 +159,6 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
 def load_problem(path: str | Path) -> Problem:
     """Read and validate a falsification file."""
     path = Path(path)
-    return parse_problem(read_yaml(path), str(path), path.parent)
+    data = read_yaml(path)
+    check_kind(data, str(path), FALSIFICATION)
+    return parse_problem(data, str(path), path.parent)

@@ -83,6 +83,30 @@ class Outcome:
     def vacuous_evaluations(self) -> int:
         return sum(e.vacuous is not None for e in self.history)
 
+    def to_dataframe(self):
+        """One row per simulation, in order: `evaluation` (1-based), each searched parameter,
+        `robustness` (negative: a counterexample) and `vacuous` (why the requirement cannot fail
+        on that scenario, or None). pandas."""
+        import pandas as pd  # heavy (about 0.3 s): only a DataFrame needs it
+
+        names = self.problem.names
+        rows = [
+            {"evaluation": e.index, **{n: e.params[n] for n in names}, "robustness": e.robustness, "vacuous": e.vacuous}
+            for e in self.history
+        ]
+        return pd.DataFrame(rows, columns=["evaluation", *names, "robustness", "vacuous"])
+
+    def __repr__(self) -> str:
+        p = self.problem
+        head = f"Outcome({p.name}: {p.requirement.key} on {p.fidelity}, {self.optimizer}, seed {self.seed}: "
+        if not self.history:
+            return head + "no simulation)"
+        best = self.best
+        at = ", ".join(f"{n} = {best.params[n]:.6g}" for n in p.names)
+        if self.falsified:
+            return head + f"falsified at simulation {best.index} of {self.budget}, robustness {best.robustness:.4g} at {at})"
+        return head + f"not falsified in {self.evaluations} simulations, least robustness {best.robustness:.4g} at {at})"
+
 
 def vacuity(case) -> str | None:
     """The loader's reason (`field: message`) why the requirement of `case` cannot fail, or None:

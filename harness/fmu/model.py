@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from harness import __version__
+from harness._version import __version__
 from harness.core.controller import CORNER_STRATEGIES
 from harness.paths import data_path
 

@@ -31,6 +31,7 @@ from harness.core.metrics import (
     unreachable_stop,
 )
 from harness.plants import Plant, make_plant
+from harness.sim import frames
 
 Pose = tuple[float, float, float]
 Command = tuple[float, float, int, bool, float]
@@ -58,6 +59,17 @@ class RunResult:
         """The true pose at the last recorded step (at the goal, or at the end of the run)."""
         tr = self.trajectory
         return {"t": float(tr.t[-1]), "x": float(tr.x[-1]), "y": float(tr.y[-1]), "theta": float(tr.theta[-1])}
+
+    def to_dataframe(self):
+        """One row per control step: the pose, the command, the active segment and the STL
+        signals (pandas; the columns: `harness.sim.frames.run_frame`)."""
+        return frames.run_frame(self)
+
+    def __repr__(self) -> str:
+        return f"RunResult({frames.run_summary(self)})"
+
+    def _repr_html_(self) -> str:
+        return frames.run_html(self)
 
     def as_dict(self) -> dict[str, Any]:
         m = self.metrics
