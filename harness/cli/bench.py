@@ -42,6 +42,12 @@ def cmd_bench(args) -> int:
 
 
 def register(sub) -> None:
-    bench = sub.add_parser("bench", help="performance figures, each a ratio or rate measured in one run")
+    bench = sub.add_parser(
+        "bench",
+        help="performance figures, each a ratio or rate measured in one run",
+        description="Performance figures of every part (the kinematic loop, MuJoCo, the FMU step, the batch engine, "
+        "Dask, falsification), each a rate or a ratio measured in this run, against its target. Exit 0 when "
+        "every figure meets its target, 1 when one does not.",
+    )
     bench.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the figures as JSON ('-' for standard output)")
     bench.set_defaults(func=cmd_bench)

@@ -137,7 +137,12 @@ def cmd_suite(args) -> int:
 
 
 def register(sub) -> None:
-    run = sub.add_parser("run", help="run one case and print its criteria table")
+    run = sub.add_parser(
+        "run",
+        help="run one case and print its criteria table",
+        description="Run one case on every level it lists (or --fidelity) and print its criteria and segments "
+        "tables. Exit 0 when every run meets the case's expectations, 1 when one does not, 2 on bad input.",
+    )
     run.add_argument("file", help="a test-case YAML file")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
@@ -157,7 +162,13 @@ def register(sub) -> None:
     )
     run.set_defaults(func=cmd_run)
 
-    compare = sub.add_parser("compare", help="run a case on every fidelity level and compare each with kinematic")
+    compare = sub.add_parser(
+        "compare",
+        help="run a case on every fidelity level and compare each with kinematic",
+        description="Run a case on every fidelity level and compare each with kinematic: directions, goal, time "
+        "to goal, deviation, and the distance between the trajectories. Exit 0 when every level meets its "
+        "expectation (a level's own is the case's expect.per_fidelity), 1 when one does not, 2 on bad input.",
+    )
     compare.add_argument("file", help="a test-case YAML file")
     compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     compare.add_argument(

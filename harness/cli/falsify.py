@@ -39,7 +39,14 @@ def cmd_falsify(args) -> int:
 
 
 def register(sub) -> None:
-    p = sub.add_parser("falsify", help="search a scenario space for a run that violates a requirement (STL robustness)")
+    p = sub.add_parser(
+        "falsify",
+        help="search a scenario space for a run that violates a requirement (STL robustness)",
+        description="Search a falsification spec's scenario space for a run that violates its requirement "
+        "(robustness below 0), with CMA-ES or uniform random sampling; the least robust scenario is written as "
+        "a ready case file, with a convergence plot, into --out. Exit 1 when the requirement was falsified, 0 "
+        "when no search falsified it within its budget, 2 on bad input.",
+    )
     p.add_argument("file", help="a falsification YAML file")
     p.add_argument("--budget", type=whole_number(1), help="simulations at most per search (default: the file's)")
     p.add_argument("--seed", type=whole_number(0), help="seed of the (first) search (default: the file's)")

@@ -86,10 +86,20 @@ def cmd_fmu_b2b(args) -> int:
 
 def register(sub) -> None:
     """Add `fmu build|ssp|crosscheck|b2b` to the CLI's subparsers."""
-    fmu = sub.add_parser("fmu", help="build the controller FMUs, the SSP, FMI Cross-Check files")
+    fmu = sub.add_parser(
+        "fmu",
+        help="build the controller FMUs, the SSP, FMI Cross-Check files",
+        description="The controller as an FMU: build it (FMI 2 and 3), write an SSP that connects it with the "
+        "unicycle FMU, export FMI Cross-Check files, and check it back to back against the Python controller.",
+    )
     fsub = fmu.add_subparsers(dest="fmu_command", required=True, parser_class=type(fmu))
 
-    build = fsub.add_parser("build", help="build TFLController.fmu (source FMU + binary for this platform)")
+    build = fsub.add_parser(
+        "build",
+        help="build TFLController.fmu (source FMU + binary for this platform)",
+        description="Build the controller FMU TFLController.fmu for FMI 2 and FMI 3 (its C sources and a binary "
+        "for this platform) and print the paths written.",
+    )
     build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
     build.add_argument(
         "--out",
@@ -101,18 +111,34 @@ def register(sub) -> None:
     build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
     build.set_defaults(func=cmd_fmu_build)
 
-    ssp = fsub.add_parser("ssp", help="write an SSP connecting the controller FMU and the unicycle FMU for a case")
+    ssp = fsub.add_parser(
+        "ssp",
+        help="write an SSP connecting the controller FMU and the unicycle FMU for a case",
+        description="Write an SSP (System Structure and Parameterization) file that connects the controller FMU "
+        "and the unicycle plant FMU, set up for a case; --run simulates it with fmpy and prints the outcome.",
+    )
     ssp.add_argument("file", help="a test-case YAML file")
     ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>.ssp)")
     ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
     ssp.set_defaults(func=cmd_fmu_ssp)
 
-    cc = fsub.add_parser("crosscheck", help="export a case as FMI Cross-Check style files (_in.csv, _ref.csv, _ref.opt)")
+    cc = fsub.add_parser(
+        "crosscheck",
+        help="export a case as FMI Cross-Check style files (_in.csv, _ref.csv, _ref.opt)",
+        description="Export a case as FMI Cross-Check style files: the controller FMU's inputs (_in.csv), its "
+        "reference outputs (_ref.csv) and the simulation options (_ref.opt).",
+    )
     cc.add_argument("file", help="a test-case YAML file")
     cc.add_argument("--out", metavar="DIR", help="output folder (default: <FMU folder>/cross-check/<case>)")
     cc.set_defaults(func=cmd_fmu_crosscheck)
 
-    b2b = fsub.add_parser("b2b", help="back-to-back: every case's FMU trajectory against the Python controller's")
+    b2b = fsub.add_parser(
+        "b2b",
+        help="back-to-back: every case's FMU trajectory against the Python controller's",
+        description="Back to back: run every case of DIR with the controller FMU and with the Python controller "
+        "and compare their trajectories step by step. Exit 0 when every case agrees within --tolerance, 1 when "
+        "one does not, 2 on bad input.",
+    )
     b2b.add_argument("dir", nargs="?", help="directory of case files (default: the shipped test_cases/)")
     b2b.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
     b2b.add_argument(

@@ -21,8 +21,21 @@ from harness.errors import HarnessError, one_line
 COMMANDS = (cases, sweep, falsify, fmu, bench)
 
 
+#: What `tfl-harness --help` says above the commands, and below them.
+DESCRIPTION = (
+    "Validate the TFL path-following controller of a Kobuki (Cardoso et al. 2021) on YAML test cases: "
+    "on a kinematic model and on MuJoCo simulations of the robot, with the controller in Python or as an FMU; "
+    "sweep campaigns over scenario spaces and search them for counterexamples."
+)
+EPILOG = (
+    "Exit codes: 0 when every expectation holds, 1 when one does not (falsify: a counterexample was found), "
+    "2 on bad input, with one line on standard error naming the file and the field. "
+    "`tfl-harness COMMAND --help` describes each command."
+)
+
+
 def build_parser() -> ArgumentParser:
-    parser = ArgumentParser(prog="tfl-harness", description=__doc__.split("\n")[0])
+    parser = ArgumentParser(prog="tfl-harness", description=DESCRIPTION, epilog=EPILOG)
     parser.add_argument("--version", action="version", version=f"tfl-harness {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for command in COMMANDS:

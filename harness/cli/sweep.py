@@ -16,7 +16,14 @@ from harness.output.report import console, write_json
 
 
 def register(sub) -> None:
-    sweep = sub.add_parser("sweep", help="run a campaign: every scenario of a sweep, its table, map and summary")
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a campaign: every scenario of a sweep, its table, map and summary",
+        description="Run a campaign: every scenario of its sweep on its levels, written into the output folder "
+        "as a table (table.csv, table.parquet), a map (map.png) and a summary (summary.txt, summary.json); a rerun "
+        "with the same --out resumes. Exit 0 when the sweep ran (its outcomes are findings, not verdicts), 2 on "
+        "bad input.",
+    )
     sweep.add_argument("file", help="a campaign YAML file (see campaigns/)")
     sweep.add_argument(
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
