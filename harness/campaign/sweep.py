@@ -42,7 +42,7 @@ class SweepResult:
     def to_dataframe(self):
         """The table as a pandas DataFrame: one row per run, the columns of `table.csv` and
         `table.parquet` (`index`, the axes, then `harness.campaign.rows.COLUMNS`)."""
-        import pandas as pd  # heavy (about 0.3 s): only a DataFrame needs it
+        import pandas as pd  # heavy (about 1 s after numpy): only a DataFrame needs it
 
         return pd.DataFrame([flat(r, self.axes) for r in self.rows], columns=["index", *self.axes, *COLUMNS])
 

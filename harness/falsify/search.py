@@ -87,7 +87,7 @@ class Outcome:
         """One row per simulation, in order: `evaluation` (1-based), each searched parameter,
         `robustness` (negative: a counterexample) and `vacuous` (why the requirement cannot fail
         on that scenario, or None). pandas."""
-        import pandas as pd  # heavy (about 0.3 s): only a DataFrame needs it
+        import pandas as pd  # heavy (about 1 s after numpy): only a DataFrame needs it
 
         names = self.problem.names
         rows = [

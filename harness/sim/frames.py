@@ -7,7 +7,7 @@
 - `suite_frame(rows)`: one row per run of a suite (`SuiteResult.to_dataframe()`): the run's
   scalar fields, its directions and each criterion's margin (`margin.<criterion>`).
 
-pandas is imported by these functions only (about 0.3 s), so that nothing else pays for it.
+pandas is imported by these functions only (about 1 s after numpy), so that nothing else pays for it.
 Results are taken as they come (duck-typed): this module imports no engine.
 """
 
@@ -64,7 +64,7 @@ SUITE_COLUMNS = (
 
 
 def _pandas():
-    import pandas  # heavy (about 0.3 s): only a DataFrame needs it
+    import pandas  # heavy (about 1 s after numpy): only a DataFrame needs it
 
     return pandas
 
