@@ -110,12 +110,12 @@ def cmd_suite(args) -> int:
     for c in suite.cases:
         _warn_gains(c, out)
     jobs = suite_jobs(suite, args.fidelity, args.keyword)
-    selected = len(suite_jobs(suite, args.fidelity))
+    total = len(suite_jobs(suite, args.fidelity))
     if args.keyword is not None and not jobs:
-        raise CaseError(str(directory), None, f"-k {args.keyword.text!r} selects none of its {selected} runs")
+        raise CaseError(str(directory), None, f"-k {args.keyword.text!r} selects none of its {total} runs")
     shipped = " (the shipped library)" if not args.dir else ""
     chosen = f", {len(jobs)} selected by -k" if args.keyword is not None else ""
-    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {selected} runs{chosen}")
+    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}")
     workers = SuiteWorkers(jobs, args.controller, args.workers) if args.workers else contextlib.nullcontext()
     with workers as executor, Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
