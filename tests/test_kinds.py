@@ -159,3 +159,17 @@ def test_the_pytest_plugin_skips_a_campaign_among_the_cases_with_its_command(pyt
     result.stdout.fnmatch_lines(
         ["SKIPPED [[]1[]] scenarios/corner_map.yaml: a campaign, not a case (run it with tfl-harness sweep *corner_map.yaml)"]
     )
+
+
+@pytest.mark.parametrize("kind", [CASE, CAMPAIGN, FALSIFICATION])
+def test_suite_given_a_file_says_what_it_is_and_what_runs_it(kind, capsys):
+    file = FILES[kind]
+    assert main(["suite", str(file)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"error: {file}: is {WHAT[kind]}, not a folder of cases: run it with {COMMAND_OF[kind]} {file}")
+
+
+def test_suite_given_a_file_of_no_kind_says_it_is_a_file(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("colour: blue\n", encoding="utf-8")
+    assert main(["suite", str(tmp_path / "notes.txt")]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {tmp_path / 'notes.txt'}: is a file, not a folder of cases"

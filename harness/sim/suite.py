@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from harness.cases.keywords import Expression
-from harness.cases.kinds import KINDS, WrongKind
-from harness.cases.loader import Case, case_files, check_unique_names, load_case
+from harness.cases.kinds import KINDS, WrongKind, kind_of
+from harness.cases.loader import Case, case_files, check_unique_names, load_case, read_yaml
 from harness.errors import CaseError, HarnessError
 from harness.sim import frames
 from harness.sim.engine import Run, ScalarExecutor, run_cases
@@ -95,6 +95,8 @@ def load_suite(directory: str | Path) -> Suite:
     campaign or a falsification spec is skipped (`Suite.skipped`: the command that runs it).
     A folder with no case but files of another kind: CaseError naming their command."""
     directory = Path(directory)
+    if directory.is_file():
+        raise CaseError(str(directory), None, f"is {_what_file(directory)}")
     files = case_files(directory)
     if not files:
         raise CaseError(str(directory), None, "holds no case files (*.yaml)")
@@ -113,6 +115,18 @@ def load_suite(directory: str | Path) -> Suite:
         bad.append({"scenario": exc.source, "source": exc.source, "result": BAD_INPUT, "failed": str(exc)})
     duplicated = {exc.source for exc in duplicates}
     return Suite(directory, tuple(c for c in cases if c.source not in duplicated), tuple(bad), tuple(skipped))
+
+
+def _what_file(path: Path) -> str:
+    """'a campaign, not a folder of cases: run it with tfl-harness sweep PATH', for a message."""
+    try:
+        kind = kind_of(read_yaml(path))
+    except CaseError:  # not YAML the reader takes: a file, whatever it holds
+        kind = None
+    if kind is None:
+        return "a file, not a folder of cases"
+    what, command = KINDS[kind]
+    return f"{what}, not a folder of cases: run it with {command.replace('FILE', str(path))}"
 
 
 def _kinds_of(skipped: Sequence[WrongKind]) -> str:
