@@ -27,7 +27,7 @@ from typing import Any
 
 import jinja2
 
-from harness import __version__
+from harness._version import __version__
 from harness.core.signals import run_signals
 from harness.errors import HarnessError
 from harness.output import figures as F
