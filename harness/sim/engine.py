@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.cases.loader import Case
-from harness.errors import HarnessError
+from harness.errors import BackendError, HarnessError
 from harness.sim import batch
 from harness.sim.runner import Observer, RunResult, run_case
 
@@ -32,10 +32,28 @@ class Run:
     controller: str = "python"
 
 
+_batch_available: bool | None = None
+
+
+def batch_available() -> bool:
+    """True once the batch engine's library is built and loaded (first call: built now);
+    False where it cannot be (no C compiler): every run then goes to the scalar engine, the
+    same results a little slower."""
+    global _batch_available
+    if _batch_available is None:
+        try:
+            batch.load_library()
+            _batch_available = True
+        except BackendError:
+            _batch_available = False
+    return _batch_available
+
+
 def engine_for(case: Case, fidelity: str = "kinematic", controller: str = "python", observers: Sequence[Observer] = ()) -> str:
     """`batch` when the batch engine runs `case` exactly as the scalar one would (the kinematic
-    level, the Python controller, nothing watching the steps, a path the C core holds), else `scalar`."""
-    if controller == "python" and not observers and batch.supports(case, fidelity):
+    level, the Python controller, nothing watching the steps, a path the C core holds) and its
+    library could be built here, else `scalar`."""
+    if controller == "python" and not observers and batch.supports(case, fidelity) and batch_available():
         return "batch"
     return "scalar"
 
