@@ -93,12 +93,21 @@ nav:
       - Falsification files: formats/falsification.md
   - Reference:
       - Command line: reference/cli.md
+      - Exit codes and outputs: reference/outputs.md
+      - Test cases and hostile input: reference/cases.md
       - Criteria and margins: reference/criteria.md
       - STL signals: reference/stl.md
       - Fidelity levels: reference/levels.md
       - FMUs and FMI tools: reference/fmus.md
       - Corner strategies: reference/corner-strategies.md
+      - Campaigns and maps: reference/campaigns.md
+      - "Campaign folders: what a resume trusts": campaign-folders.md
+      - Falsification: reference/falsification.md
+      - The HTML report: reference/report.md
       - Python API: reference/api.md
-  - Findings: findings.md
+  - Findings:
+      - "The paper's question answered": findings.md
+      - "The field model: published values and tests": field-model.md
+      - Uncertainty and sensitivity: uncertainty.md
   - Performance: performance.md
   - Architecture: architecture.md

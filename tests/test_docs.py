@@ -219,15 +219,53 @@ def test_every_page_is_in_the_navigation_and_every_entry_is_a_page():
 
 #: What a page for users does not speak of: issue numbers, the project's history, folders outside the repo.
 FORBIDDEN = re.compile(r"(?i)\bissues?\b|(?<![\w/])#\d+\b|\bsessions?\b|\.\./\.\./|/work/|shared/notes")
+#: A citation of another project's tracker as a source ("nickovic/rtamt issues #179 and #201") is
+#: not this project's history: it names the project, so it is taken out of the line before the check.
+CITATION = re.compile(r"\b[\w.-]+/[\w.-]+ issues? #\d+(?:(?:,| and) #\d+)*")
 
 
 def test_no_page_speaks_of_issues_sessions_or_folders_outside_the_repo():
     found = []
-    for path in sorted(DOCS.rglob("*.md")) + [ROOT / "mkdocs.yml", ROOT / "CHANGELOG.md"]:
+    for path in sorted(DOCS.rglob("*.md")) + [ROOT / "mkdocs.yml", ROOT / "CHANGELOG.md", ROOT / "README.md"]:
         for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            if FORBIDDEN.search(line):
+            if FORBIDDEN.search(CITATION.sub("", line)):
                 found.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
     assert found == []
+
+
+def test_a_citation_of_another_tracker_is_allowed_and_this_projects_issues_are_not():
+    assert not FORBIDDEN.search(CITATION.sub("", "rtamt's tracker, nickovic/rtamt issues #179 and #201"))
+    assert not FORBIDDEN.search(CITATION.sub("", "yujinrobot/kobuki issue #389 gives the value"))
+    for line in ("issue 7's margin", "fixed in #12", "the issue's corner space", "see rtamt issue #179"):
+        assert FORBIDDEN.search(CITATION.sub("", line)), line
+
+
+def _slug(heading: str) -> str:
+    """A heading's anchor as Python-Markdown's toc (and GitHub) make it:
+    `The monitor and Python 3.13` -> `the-monitor-and-python-313`."""
+    text = re.sub(r"[^\w\s-]", "", heading.replace("`", "")).strip().lower()
+    return re.sub(r"[-\s]+", "-", text)
+
+
+def test_the_readmes_links_are_files_of_the_repo_and_their_anchors_headings():
+    """The strict build does not see README.md: its relative links (to docs/*.md and their
+    sections) must work on GitHub, so each names a file of the checkout and, with #anchor, a
+    heading of that file."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    links = [t for t in re.findall(r"\]\(([^)\s]+)\)", text) if not re.match(r"[a-z]+://", t)]
+    assert len(links) >= 20
+    broken = []
+    for link in links:
+        target, _, anchor = link.partition("#")
+        path = ROOT / target
+        if not path.exists():
+            broken.append(link)
+        elif anchor:
+            headings = re.findall(r"^#+ (.+)$", path.read_text(encoding="utf-8"), re.M)
+            if anchor not in {_slug(h) for h in headings}:
+                broken.append(link)
+    assert broken == []
+    assert _slug("Falsification: what the searches find") == "falsification-what-the-searches-find"
 
 
 def test_the_site_builds_strictly(tmp_path):
