@@ -1,6 +1,6 @@
 """A seed axis does not re-run the levels without noise: their runs at every seed value but the
 first are rebuilt from the first's when the table is assembled (engine.plan, rows.repeat_row),
-the same rows as running them; resuming, old journals that ran them, and refused scenarios."""
+the same rows as running them; resuming, journals that hold them, and refused scenarios."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from harness.campaign.engine import JOURNAL, _rows, plan, read_journal, run_campaign, run_job
+from harness.campaign.folder import journal_line
 from harness.campaign.rows import dumps, error_row, run_row
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import sweep
@@ -68,7 +69,7 @@ def test_rebuilt_rows_are_the_rows_running_them_gives(tmp_path):
     campaign = seed_campaign(tmp_path)
     result = sweep(campaign, tmp_path / "out", workers=1, draw=False)
     assert len(result.rows) == 4 * 3
-    journal = read_journal(tmp_path / "out")
+    journal = read_journal(tmp_path / "out", campaign)
     assert len(journal) == 2 * 2 + 4  # kinematic and mujoco-ideal at seed 0, mujoco-field at both
     rows = {(r["index"], r["fidelity"]): r for r in result.rows}
     repeats = {(r.job.index, r.job.fidelity): r for r in plan(campaign).repeats}
@@ -114,9 +115,10 @@ def test_resume_with_a_seed_axis_gives_the_same_table_and_json(tmp_path):
     assert sum(r["same_as"] is not None for r in json.loads((tmp_path / "whole.json").read_text())) == 4
 
 
-def test_an_old_journal_that_ran_the_repeats_keeps_its_rows(tmp_path):
-    """A sweep of an engine that ran every point on every level: its journal resumes with
-    nothing to run, and its table has the rows it ran (no `same_as`), the same outcomes."""
+def test_a_journal_that_holds_the_repeats_keeps_its_rows(tmp_path):
+    """A journal that holds the repeats' own runs (proved rows, as a sweep that ran every point
+    on every level would write): it resumes with nothing to run, and its table has the rows it
+    ran (no `same_as`), the same outcomes."""
     campaign = seed_campaign(tmp_path, fidelity=["kinematic", "mujoco-ideal"])
     new = sweep(campaign, tmp_path / "new", workers=1, draw=False).rows
     old = tmp_path / "old"
@@ -124,7 +126,7 @@ def test_an_old_journal_that_ran_the_repeats_keeps_its_rows(tmp_path):
     (old / "campaign.json").write_text((tmp_path / "new" / "campaign.json").read_text())
     lines = (tmp_path / "new" / JOURNAL).read_text().splitlines(keepends=True)
     ran = [run_job(r.job) for r in plan(campaign).repeats]  # the repeats, really run
-    (old / JOURNAL).write_text("".join(lines) + "".join(dumps(row) + "\n" for row in ran))
+    (old / JOURNAL).write_text("".join(lines) + "".join(journal_line(campaign.fingerprint(), row) for row in ran))
     seen = []
     rows = sweep(campaign, old, workers=1, draw=False, on_row=seen.append).rows
     assert seen == [] and len(rows) == len(new) == 8

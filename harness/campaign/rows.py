@@ -26,6 +26,8 @@ from harness.cases.levels import DEFAULT_SEED, FIDELITY_LEVELS, is_stochastic
 
 #: The parameter whose values are noise seeds: only a stochastic level's run depends on it.
 SEED_AXIS = "plant.seed"
+#: Every parameter only a stochastic level's run reads: the seed, and a population of seeds.
+SEED_AXES = (SEED_AXIS, "plant.seeds")
 
 #: Columns of the table after the axes, in order.
 COLUMNS = (
@@ -102,22 +104,25 @@ def _field_seed(plant: Mapping[str, Any]) -> int:
     return int(plant.get("seed", DEFAULT_SEED))
 
 
-def error_row(index: int, params: Mapping[str, Any], level: str, controller: str, error: str) -> dict[str, Any]:
-    """The row of a scenario that could not run: the rest of the campaign goes on."""
+def error_row(
+    index: int, params: Mapping[str, Any], level: str, controller: str, error: str, engine: str | None = None
+) -> dict[str, Any]:
+    """The row of a scenario that could not run (`engine` None: the loader refused it) or whose
+    run ended in an error on `engine`: the rest of the campaign goes on."""
     return {
         "index": index,
         "params": dict(params),
         "fidelity": level,
         "controller": controller,
-        "engine": None,
+        "engine": engine,
         "error": error,
         "outcome": "error",
     }
 
 
 def scenario_key(params: Mapping[str, Any]) -> tuple:
-    """A point's parameters up to the seed axis: the scenario a level without noise runs."""
-    return tuple(sorted(((k, v) for k, v in params.items() if k != SEED_AXIS), key=lambda kv: kv[0]))
+    """A point's parameters up to the seed axes: the scenario a level without noise runs."""
+    return tuple(sorted(((k, v) for k, v in params.items() if k not in SEED_AXES), key=lambda kv: kv[0]))
 
 
 def repeat_row(row: Mapping[str, Any], index: int, params: Mapping[str, Any], names: Mapping[str, str]) -> dict[str, Any]:
@@ -178,7 +183,7 @@ def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) 
     for name, values in columns.items():
         try:
             arrays[name] = pa.array(values)
-        except (pa.ArrowInvalid, pa.ArrowTypeError):  # an axis of mixed types (numbers and null/strings)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):  # mixed types (numbers and strings), or beyond int64
             arrays[name] = pa.array([None if v is None else str(v) for v in values])
 
     with atomic_path(path) as tmp:

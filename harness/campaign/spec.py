@@ -12,7 +12,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from harness import __version__
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
@@ -28,8 +29,21 @@ SCHEMA_RESOURCE = "schema/campaign.schema.json"
 #: What a campaign's scenarios expect unless the file says otherwise: the goal (so that every
 #: row has a criterion, a verdict and its margin).
 DEFAULT_EXPECT: Mapping[str, Any] = {"goal_reached": True}
-#: More scenarios than this is a typo in a linspace count, not a campaign for one machine.
-MAX_SCENARIOS = 1_000_000
+#: More runs than this (scenarios x levels) is a typo in a linspace count, not a campaign for one
+#: machine: the table holds every row in memory (about 8 KB a run) and the scenarios are planned
+#: at about 1-4 ms each, so this many take 10-30 minutes and about 2 GB.
+MAX_RUNS = 200_000
+#: The same bound on the scenarios alone (a campaign of one level).
+MAX_SCENARIOS = MAX_RUNS
+#: The largest magnitude of a number on an axis: every output holds it (CSV, Parquet's int64 and
+#: float64 columns, the map's cell edges and ticks), and the differences of two such numbers
+#: (a linspace's step, a map cell's width) are exact to about 0.1 (float64 has 53 bits).
+MAX_AXIS_MAGNITUDE = 1e15
+#: The fields of a campaign whose change changes a row (the fingerprint hashes them); the rest
+#: (`description`) can change between a sweep and its resume.
+FINGERPRINTED = ("name", "base", "axes", "sample", "path", "fidelity", "expect")
+#: The journal format (engine.py): a folder of another format is not resumed.
+FOLDER_FORMAT = 2
 
 
 def load_schema() -> dict:
@@ -73,16 +87,25 @@ class Campaign:
     controller: str = "python"
     expect: Mapping[str, Any] = field(default_factory=lambda: dict(DEFAULT_EXPECT))
     description: str = ""
+    base_file: Path | None = None  # the base case's file (None: inline)
 
     @property
     def axis_names(self) -> tuple[str, ...]:
         return tuple(a.name for a in self.axes)
 
-    def points(self) -> list[dict[str, Any]]:
-        """The parameters of every scenario, in order (index = scenario number)."""
+    @property
+    def n_scenarios(self) -> int:
+        """How many scenarios `iter_points` gives."""
+        return _n_scenarios(self.axes, self.sample)
+
+    def iter_points(self) -> Iterator[dict[str, Any]]:
+        """The parameters of every scenario, in order (index = scenario number), one at a time: a
+        grid is never held whole; a sample holds its numbers (8 bytes per axis and scenario)."""
         names = self.axis_names
         if self.sample == "grid":
-            return [dict(zip(names, combo)) for combo in itertools.product(*(a.grid() for a in self.axes))]
+            for combo in itertools.product(*(a.grid() for a in self.axes)):
+                yield dict(zip(names, combo))
+            return
         kind = "random" if "random" in self.sample else "lhs"
         n = int(self.sample[kind])
         rng = np.random.default_rng(int(self.sample.get("seed", 0)))
@@ -92,8 +115,13 @@ class Campaign:
                 u = rng.random(n)
             else:  # one draw in each of n equal strata, strata shuffled per axis
                 u = (rng.permutation(n) + rng.random(n)) / n
-            columns.append(axis.draw(u))
-        return [dict(zip(names, row)) for row in zip(*columns)]
+            columns.append(u)
+        for k in range(n):
+            yield {name: axis.draw(column[k : k + 1])[0] for name, axis, column in zip(names, self.axes, columns)}
+
+    def points(self) -> list[dict[str, Any]]:
+        """`iter_points` as a list."""
+        return list(self.iter_points())
 
     def scenario(self, index: int, params: Mapping[str, Any], fidelity: tuple[str, ...] | None = None) -> Scenario:
         """Scenario `index` at `params` (an error value when the case loader refuses it)."""
@@ -108,15 +136,28 @@ class Campaign:
         )
 
     def fingerprint(self) -> str:
-        """A hash of everything that decides the rows: a resumed sweep must have the same."""
+        """A hash of everything that decides a row (`FINGERPRINTED`, the base case as read, the
+        journal's format and the harness's version): a resumed sweep must have the same."""
         spec = {
+            "name": self.name,
             "base": self.base,
             "axes": [[a.name, a.values, a.linspace] for a in self.axes],
             "sample": self.sample,
             "path": self.path,
+            "fidelity": list(self.fidelity),
             "expect": self.expect,
+            "format": FOLDER_FORMAT,
+            "harness": __version__,
         }
-        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=repr).encode()).hexdigest()[:16]
+
+
+def check_size(n_scenarios: int, levels: tuple[str, ...], source: str, field: str | None) -> None:
+    """CaseError when `n_scenarios` on `levels` is more than MAX_RUNS runs."""
+    runs = n_scenarios * len(levels)
+    if runs > MAX_RUNS:
+        on = f" x {len(levels)} levels = {runs:,} runs" if len(levels) > 1 else ""
+        raise CaseError(source, field, f"makes {n_scenarios:,} scenarios{on}; at most {MAX_RUNS:,} runs")
 
 
 def _n_scenarios(axes: tuple[Axis, ...], sample: Any) -> int:
@@ -147,15 +188,20 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         family = rest.partition(".")[0]
         if head == "path" and family in PATH_FAMILIES and data.get("path") and family not in data["path"]:
             raise CaseError(source, f"axes.{name}", f"the campaign's path family is {next(iter(data['path']))}, not {family}")
-        if "values" in spec:
+        kind = "values" if "values" in spec else "linspace"
+        for i, value in enumerate(spec[kind]):
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and not abs(value) <= MAX_AXIS_MAGNITUDE:
+                raise CaseError(
+                    source, f"axes.{name}.{kind}[{i}]", f"{value!r} is beyond +-{MAX_AXIS_MAGNITUDE:g}, the most every output holds"
+                )
+        if kind == "values":
             axes.append(Axis(name, values=tuple(spec["values"])))
         else:
             start, stop, count = spec["linspace"]
             axes.append(Axis(name, linspace=(float(start), float(stop), int(count))))
     sample = data.get("sample", "grid")
-    n = _n_scenarios(tuple(axes), sample)
-    if n > MAX_SCENARIOS:
-        raise CaseError(source, "axes" if sample == "grid" else "sample", f"makes {n:,} scenarios; at most {MAX_SCENARIOS:,}")
+    levels = tuple(data.get("fidelity", ("kinematic",)))
+    check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
     base = read_base(data["base"], base_dir)
     return Campaign(
         name=data["name"],
@@ -166,9 +212,10 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         axes=tuple(axes),
         sample=sample,
         path=data.get("path"),
-        fidelity=tuple(data.get("fidelity", ("kinematic",))),
+        fidelity=levels,
         controller=data.get("controller", "python"),
         expect=data.get("expect", dict(DEFAULT_EXPECT)),
+        base_file=Path(base_dir) / data["base"] if isinstance(data["base"], str) else None,
     )
 
 

@@ -1,8 +1,8 @@
 """A whole sweep: run the campaign's jobs (engine), then write the table, the map and the summary.
 
-Files in the output folder: `rows.jsonl` (the journal, one row per run as it arrived),
-`campaign.json` (the fingerprint a resume checks), `table.csv` and `table.parquet` (one row per
-run, sorted), `map.png`, `summary.txt` and `summary.json`.
+Files in the output folder (`OUTPUTS`): `campaign.json` (the fingerprint a resume checks) and
+`rows.jsonl` (the journal, one row per run as it arrived; see `folder`), `table.csv` and
+`table.parquet` (one row per run, sorted), `summary.txt`, `summary.json` and `map.png`.
 """
 
 from __future__ import annotations
@@ -13,10 +13,14 @@ from pathlib import Path
 from typing import Any
 
 from harness.atomic import write_text
-from harness.campaign.engine import run_campaign
+from harness.campaign.engine import JOURNAL, META, run_campaign
 from harness.campaign.maps import draw_map, summarize, write_summary
 from harness.campaign.rows import to_csv, write_parquet
 from harness.campaign.spec import Campaign
+
+
+#: Every file a sweep writes in its folder (each whole or not at all; the journal line by line).
+OUTPUTS = (META, JOURNAL, "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png")
 
 
 @dataclass(frozen=True)
@@ -31,7 +35,7 @@ class SweepResult:
 def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = None, draw: bool = True, **options) -> SweepResult:
     """Run `campaign` into folder `out` (resuming what is there) and write its outputs.
 
-    `options` go to `engine.run_campaign` (controller, workers, scheduler, on_row, on_plan)."""
+    `options` go to `engine.run_campaign` (controller, workers, threads, scheduler, on_row, on_progress)."""
     out = Path(out)
     levels = tuple(fidelity or campaign.fidelity)
     rows = run_campaign(campaign, out, fidelity=levels, **options)

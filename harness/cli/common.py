@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Iterable
 from pathlib import Path
+
+from harness.errors import HarnessError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -15,8 +18,8 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def whole_number(minimum: int):
-    """An argparse type for a whole number >= `minimum`."""
+def whole_number(minimum: int, maximum: int | None = None):
+    """An argparse type for a whole number >= `minimum` (and <= `maximum`, where given)."""
 
     def check(text: str) -> int:
         try:
@@ -25,6 +28,8 @@ def whole_number(minimum: int):
             raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number >= {minimum}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number <= {maximum:,}")
         return value
 
     return check
@@ -62,3 +67,42 @@ def output_path(*suffixes: str, stdout: bool = False):
 
 JSON_OUT = output_path(stdout=True)
 PLOT_OUT = output_path(".png", ".svg", ".pdf")
+
+
+#: Options that name a file the command writes; checked against the inputs and each other.
+OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out")
+#: Arguments that name a file the command reads.
+INPUT_ARGUMENTS = ("file",)
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """`a` and `b` name one file (after symbolic links; either may not exist yet)."""
+    try:
+        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
+    except OSError:
+        return False
+
+
+def output_files(args) -> list[tuple[str, Path]]:
+    """(option, path) of every file option of `args` the command writes (standard output aside)."""
+    return [
+        (f"--{name}", Path(value))
+        for name in OUTPUT_OPTIONS
+        if isinstance(value := getattr(args, name, None), str) and value != "-"
+    ]
+
+
+def check_folder_outputs(args, folder: Path, names: Iterable[str], inputs: Iterable[Path] = ()) -> None:
+    """HarnessError when another output of the command (`--json`, ...), its input file or one of
+    `inputs` is one of the files `names` it writes into its output folder `folder`."""
+    written = [folder / name for name in names]
+    others = [(option, path) for option, path in output_files(args) if option != "--out"]
+    sources = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]
+    sources += [("input", Path(path)) for path in inputs]
+    for target in written:
+        for option, path in others:
+            if same_file(path, target):
+                raise HarnessError(f"{option} {path}: is {target}, which the command writes into its --out folder; choose another file")
+        for _, source in sources:
+            if same_file(source, target):
+                raise HarnessError(f"--out {folder}: the command would write {target}, which is its input {source}; choose another folder")

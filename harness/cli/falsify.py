@@ -10,10 +10,10 @@ from pathlib import Path
 
 from rich.progress import Progress
 
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import JSON_OUT, check_folder_outputs, whole_number
 from harness.falsify.problem import load_problem
-from harness.falsify.report import report_dict, results_table, summary_line, write_outputs
-from harness.falsify.search import OPTIMIZERS, check_space, falsify
+from harness.falsify.report import output_names, report_dict, results_table, summary_line, write_outputs
+from harness.falsify.search import MAX_BUDGET, MAX_REPEAT, OPTIMIZERS, check_space, falsify
 from harness.output.report import console, write_json
 
 
@@ -22,6 +22,8 @@ def cmd_falsify(args) -> int:
     check_space(problem)
     seed0 = problem.seed if args.seed is None else args.seed
     budget = args.budget or problem.budget
+    out_dir = Path(args.out)
+    check_folder_outputs(args, out_dir, output_names(problem, range(seed0, seed0 + args.repeat)), [Path(problem.base_file)])
     out = console(stderr=args.json == "-")
     outcomes = []
     with Progress(console=out, transient=True) as progress:
@@ -29,7 +31,6 @@ def cmd_falsify(args) -> int:
             task = progress.add_task(f"seed {seed}", total=budget)
             outcomes.append(falsify(problem, seed, budget, args.optimizer, progress=lambda e, task=task: progress.advance(task)))
             progress.remove_task(task)
-    out_dir = Path(args.out)
     records = write_outputs(outcomes, out_dir)
     out.print(results_table(outcomes, records))
     out.print(summary_line(outcomes))
@@ -41,9 +42,19 @@ def cmd_falsify(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("falsify", help="search a scenario space for a run that violates a requirement (STL robustness)")
     p.add_argument("file", help="a falsification YAML file")
-    p.add_argument("--budget", type=whole_number(1), help="simulations at most per search (default: the file's)")
+    p.add_argument(
+        "--budget",
+        type=whole_number(1, MAX_BUDGET),
+        help=f"simulations at most per search, up to {MAX_BUDGET:,} (default: the file's)",
+    )
     p.add_argument("--seed", type=whole_number(0), help="seed of the (first) search (default: the file's)")
-    p.add_argument("--repeat", type=whole_number(1), default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
+    p.add_argument(
+        "--repeat",
+        type=whole_number(1, MAX_REPEAT),
+        default=1,
+        metavar="R",
+        help=f"R searches (up to {MAX_REPEAT:,}), seeds S..S+R-1; ARCH-COMP figures",
+    )
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="override the file's optimizer (random: the baseline)")
     p.add_argument(
         "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"

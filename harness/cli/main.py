@@ -14,7 +14,7 @@ from pathlib import Path
 from harness import __version__
 from harness.atomic import terminate_as_exception
 from harness.cli import bench, cases, falsify, fmu, sweep
-from harness.cli.common import EXIT_BAD_INPUT, ArgumentParser
+from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, output_files, same_file
 from harness.errors import HarnessError, one_line
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
@@ -30,35 +30,22 @@ def build_parser() -> ArgumentParser:
     return parser
 
 
-#: Options that name a file the command writes; checked against the inputs and each other.
-OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out")
-#: Arguments that name a file the command reads.
-INPUT_ARGUMENTS = ("file",)
 #: Exit status when standard output goes away (a closed pipe: `tfl-harness suite | head`), as for SIGPIPE.
 EXIT_BROKEN_PIPE = 128 + 13
 
 
-def _same_file(a: Path, b: Path) -> bool:
-    try:
-        return a.resolve() == b.resolve() or (a.exists() and b.exists() and a.samefile(b))
-    except OSError:
-        return False
-
-
 def check_outputs(args) -> None:
-    """HarnessError when an output would overwrite an input case or another output of the same command."""
-    outputs = [
-        (f"--{name}", Path(value))
-        for name in OUTPUT_OPTIONS
-        if isinstance(value := getattr(args, name, None), str) and value != "-"
-    ]
+    """HarnessError when an output would overwrite an input case or another output of the same
+    command. The files a command writes inside its `--out` folder are its own to check, once it
+    knows them (`common.check_folder_outputs`: sweep, falsify)."""
+    outputs = output_files(args)
     inputs = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]
     for i, (option, path) in enumerate(outputs):
         for _, source in inputs:
-            if _same_file(path, source):
+            if same_file(path, source):
                 raise HarnessError(f"{option} {path}: is the input case file {source}; it would be overwritten")
         for other, other_path in outputs[:i]:
-            if _same_file(path, other_path):
+            if same_file(path, other_path):
                 raise HarnessError(f"{option} {path}: is also the target of {other}; each output needs its own file")
 
 

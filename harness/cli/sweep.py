@@ -8,11 +8,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.spec import load_campaign
-from harness.campaign.sweep import sweep
+from harness.campaign.sweep import OUTPUTS, sweep
 from harness.cases.levels import FIDELITY_LEVELS
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import JSON_OUT, check_folder_outputs, whole_number
 from harness.errors import CaseError
 from harness.output.report import console, write_json
+
+
+#: The most worker processes or C threads a sweep starts (each C thread holds a chunk of runs, a few MB).
+MAX_PARALLEL = 256
 
 
 def register(sub) -> None:
@@ -26,12 +30,15 @@ def register(sub) -> None:
     sweep.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the rows as JSON to PATH ('-' for standard output)")
     sweep.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=whole_number(1, MAX_PARALLEL),
         metavar="N",
-        help="local Dask worker processes for the runs off the batch engine (default: one per core)",
+        help=f"local Dask worker processes for the runs off the batch engine, up to {MAX_PARALLEL} (default: one per core)",
     )
     sweep.add_argument(
-        "--threads", type=whole_number(1), metavar="N", help="the batch engine's C threads (default: one per core)"
+        "--threads",
+        type=whole_number(1, MAX_PARALLEL),
+        metavar="N",
+        help=f"the batch engine's C threads, up to {MAX_PARALLEL} (default: one per core)",
     )
     sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     sweep.set_defaults(func=cmd_sweep)
@@ -40,15 +47,14 @@ def register(sub) -> None:
 def cmd_sweep(args) -> int:
     campaign = load_campaign(args.file)
     out = Path(args.out) if args.out else Path(f"sweep-{campaign.name}")
-    if out.exists() and not out.is_dir():
-        raise CaseError(str(out), None, "is a file, not an output folder")
+    check_folder_outputs(args, out, OUTPUTS, [campaign.base_file] if campaign.base_file else [])
     screen = console(stderr=args.json == "-")
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
         task = progress.add_task(f"sweep {campaign.name}", total=None)
 
-        def on_plan(total: int, done: int) -> None:
-            progress.update(task, total=total, completed=done)
+        def on_progress(completed: int, total: int) -> None:
+            progress.update(task, total=total, completed=completed)
 
         result = sweep(
             campaign,
@@ -58,8 +64,7 @@ def cmd_sweep(args) -> int:
             workers=args.workers,
             threads=args.threads,
             scheduler=args.scheduler,
-            on_row=lambda row: progress.advance(task),
-            on_plan=on_plan,
+            on_progress=on_progress,
         )
     errors = [r for r in result.rows if r.get("error")]
     if result.rows and len(errors) == len(result.rows):

@@ -117,6 +117,12 @@ def write_case(outcome: Outcome, case_file: Path, out_dir: Path) -> str | None:
     return reason
 
 
+def output_names(problem, seeds: Sequence[int]) -> list[str]:
+    """The files `write_outputs` may write into its folder for searches of `problem` at `seeds`."""
+    names = [f"{problem.name}_seed{seed}{suffix}" for seed in seeds for suffix in (".yaml", ".png")]
+    return names + ([f"{problem.name}_convergence.png"] if len(seeds) > 1 else [])
+
+
 def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, Any]]:
     """Each search's case file and plot into `out_dir` (and one plot of all seeds for several);
     the JSON objects of the searches, with the paths written."""

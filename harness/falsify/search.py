@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import statistics
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,10 @@ from harness.falsify.problem import Problem
 from harness.sim import engine
 
 OPTIMIZERS = ("cma", "random")
+#: The most simulations one search may spend (its budget), and the most searches a command runs
+#: (`--repeat`): a kinematic simulation takes about 1 ms, a MuJoCo one about a second.
+MAX_BUDGET = 100_000
+MAX_REPEAT = 1_000
 #: The search stops (CaseError) when this many first scenarios all have a requirement that cannot fail.
 VACUITY_PROBE = 20
 
@@ -44,7 +48,7 @@ class Evaluation:
     index: int  # 1-based: the number of simulations so far
     params: dict[str, Any]
     robustness: float
-    scenario: Scenario
+    scenario: Scenario | None  # None once another evaluation is less robust (Outcome.add)
     vacuous: str | None = None  # the loader's reason the requirement cannot fail on this scenario
 
     def as_dict(self) -> dict[str, Any]:
@@ -61,9 +65,24 @@ class Outcome:
     budget: int
     history: list[Evaluation] = field(default_factory=list)
     restarts: int = 0
+    _best: int | None = None  # the index in `history` of the least robust evaluation (the first of equals)
+
+    def add(self, evaluation: Evaluation) -> None:
+        """Append `evaluation`; only the least robust one so far keeps its scenario (memory stays
+        flat in the budget: the report needs the best one's case alone)."""
+        best = None if self._best is None else self.history[self._best]
+        self.history.append(evaluation)
+        if best is None or evaluation.robustness < best.robustness:
+            if best is not None:
+                self.history[self._best] = replace(best, scenario=None)
+            self._best = len(self.history) - 1
+        else:
+            self.history[-1] = replace(evaluation, scenario=None)
 
     @property
     def best(self) -> Evaluation:
+        if self._best is not None and len(self.history) > self._best:
+            return self.history[self._best]
         return min(self.history, key=lambda e: e.robustness)
 
     @property
@@ -184,6 +203,8 @@ def falsify(
     optimizer = optimizer or problem.optimizer
     if optimizer not in OPTIMIZERS:
         raise HarnessError(f"unknown optimizer {optimizer!r}; expected one of: {', '.join(OPTIMIZERS)}")
+    if not 1 <= budget <= MAX_BUDGET:
+        raise HarnessError(f"budget {budget}: must be 1 to {MAX_BUDGET:,} simulations")
     rng = np.random.default_rng(seed)
     outcome = Outcome(problem, seed, optimizer, budget)
     objective = Objective(problem, seed)
@@ -191,7 +212,7 @@ def falsify(
     points = _random_points(problem, rng) if optimizer == "random" else _cma_points(problem, rng, outcome, told)
     for u in points:
         evaluation = objective(u)
-        outcome.history.append(evaluation)
+        outcome.add(evaluation)
         told.append(evaluation.robustness)
         if progress:
             progress(evaluation)

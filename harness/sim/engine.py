@@ -10,10 +10,10 @@ is the only place that picks between them: campaigns, the falsifier and benchmar
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from harness.cases.loader import Case
 from harness.errors import HarnessError
@@ -54,39 +54,105 @@ def run(
     return run_case(case, fidelity, controller, observers, fmu_directory)
 
 
-#: Runs the scalar runs of `run_cases` elsewhere (a Dask cluster, say): given their indices,
-#: it yields (index, outcome) as each finishes. It is called before the batch runs start,
-#: so that its runs overlap them.
-ScalarExecutor = Callable[[list[int]], Iterable[tuple[int, Any]]]
+class ScalarExecutor(Protocol):
+    """Runs the scalar runs of `run_cases` elsewhere (a Dask cluster, say): each is handed over
+    as it is planned, and its outcome comes back whenever it is done."""
+
+    def submit(self, index: int, run: Run) -> None:
+        """Start run `index` (a position in the runs given to `run_cases`)."""
+
+    def ready(self) -> Iterable[tuple[int, Any]]:
+        """(index, outcome) of the runs finished since the last call, without waiting."""
+
+    def rest(self) -> Iterable[tuple[int, Any]]:
+        """(index, outcome) of every run not yet given, as each finishes."""
+
+
+#: The batch runs are run in blocks of consecutive runs as they are planned: the first block
+#: this small (a first row a fraction of a second after a sweep starts), each next one twice
+#: the last, up to LAST_BLOCK (the memory of a block's cases, a few MB, stays flat).
+FIRST_BLOCK = 32
+LAST_BLOCK = 4096
+#: After a batch run raised, its neighbours run in groups from one run up, doubling while they
+#: hold; at this many the engine streams again (many bad runs in a row cost a run each, not a block each).
+STREAM_AGAIN = 256
 
 
 def run_cases(
-    runs: Sequence[Run], *, threads: int | None = None, scalar: ScalarExecutor | None = None
+    runs: Iterable[Run], *, threads: int | None = None, scalar: ScalarExecutor | None = None
 ) -> Iterator[tuple[int, str, Any]]:
-    """Every run of `runs`: (index in `runs`, engine, outcome), the batch runs first (in order,
-    as the C threads finish their chunks), then the scalar ones. An outcome is the RunResult,
-    or the HarnessError that ended the run (a diverged simulation, an FMU that refused it);
-    `scalar`, where given, yields its own outcomes for the scalar runs (default: `run_case`
-    here, in order). `threads`: the batch engine's C threads (default one per core)."""
-    batched, scalars = [], []
+    """Every run of `runs`, taken one at a time (an iterator is planned as the runs go): (index
+    in `runs`, engine, outcome) as each finishes. An outcome is the RunResult, or the HarnessError
+    that ended that run alone (a diverged simulation, a formula its run cannot judge, an FMU that
+    refused it): one run's error never stops the others, on either engine.
+
+    The batch runs go through the batch engine in blocks (FIRST_BLOCK up to LAST_BLOCK); the
+    scalar ones, with `scalar`, are handed to it as they come and their outcomes yielded
+    between blocks and at the end; without it they run here, in order. `threads`: the batch
+    engine's C threads (default one per core)."""
+    block: list[tuple[int, Case]] = []
+    size = FIRST_BLOCK
     for i, r in enumerate(runs):
-        (batched if engine_for(r.case, r.fidelity, r.controller) == "batch" else scalars).append(i)
-    elsewhere = scalar(scalars) if (scalar is not None and scalars) else None
-    if batched:
-        results = batch.iter_batch([runs[i].case for i in batched], keep_diverged=True, threads=threads)
+        if engine_for(r.case, r.fidelity, r.controller) == "batch":
+            block.append((i, r.case))
+            if len(block) < size:
+                continue
+            yield from _batch_block(block, threads)
+            block, size = [], min(2 * size, LAST_BLOCK)
+            if scalar is not None:
+                yield from ((j, "scalar", outcome) for j, outcome in scalar.ready())
+        elif scalar is not None:
+            scalar.submit(i, r)
+        else:
+            try:
+                outcome = run_case(r.case, r.fidelity, r.controller)
+            except HarnessError as exc:
+                outcome = exc
+            yield i, "scalar", outcome
+    if block:
+        yield from _batch_block(block, threads)
+    if scalar is not None:
+        yield from ((j, "scalar", outcome) for j, outcome in scalar.rest())
+
+
+def _batch_block(block: list[tuple[int, Case]], threads: int | None) -> Iterator[tuple[int, str, Any]]:
+    """The batch engine's outcomes of `block` ((index, case) pairs), in order. A run whose
+    judging raises a HarnessError takes the batch engine's chunk with it (`batch.iter_batch`
+    raises): the runs from there on are run again, in growing groups, until the one that raised
+    is alone and that error is its outcome (`_isolate`); then the engine streams again."""
+    batch.load_library()  # an engine that cannot be built is no one run's error: it raises here
+    cases = [case for _, case in block]
+    start = 0
+    while start < len(cases):
+        results = batch.iter_batch(cases[start:], keep_diverged=True, threads=threads)
         try:
-            for i, outcome in zip(batched, results):
-                yield i, "batch", outcome
+            for outcome in results:
+                yield block[start][0], "batch", outcome
+                start += 1
+            return
+        except HarnessError:
+            pass
         finally:
             results.close()
-    if elsewhere is not None:
-        for i, outcome in elsewhere:
-            yield i, "scalar", outcome
-        return
-    for i in scalars:
-        r = runs[i]
+        for j, outcome in _isolate(cases, start):
+            yield block[j][0], "batch", outcome
+            start = j + 1
+
+
+def _isolate(cases: Sequence[Case], start: int) -> Iterator[tuple[int, Any]]:
+    """(position, outcome) from `start` on, run in groups of 1, 2, 4, ... while they hold (a group
+    that raises is run again in halves), up to STREAM_AGAIN runs in a group or the end."""
+    size = 1
+    while start < len(cases) and size < STREAM_AGAIN:
+        group = cases[start : start + size]
         try:
-            outcome = run_case(r.case, r.fidelity, r.controller)
+            outcomes, held = batch.run_batch(group, keep_diverged=True, threads=1), True
         except HarnessError as exc:
-            outcome = exc
-        yield i, "scalar", outcome
+            if size > 1:
+                size //= 2
+                continue
+            outcomes, held = [exc], False
+        for k, outcome in enumerate(outcomes):
+            yield start + k, outcome
+        start += len(group)
+        size = 2 * size if held else 1
