@@ -316,7 +316,9 @@ def run_campaign(
                 if job.key in known:
                     row = known[job.key]
                     if job.data is not None and row["params"] != dict(job.params):
-                        raise CaseError(str(folder.out / JOURNAL), None, f"the row of run {job.key} is not this campaign's point {job.index}")
+                        raise CaseError(
+                            str(folder.out / JOURNAL), None, f"the row of run {job.key} is not this campaign's point {job.index}"
+                        )
                     table[job.key] = row
                 elif job.error is not None:
                     record(error_row(job.index, job.params, job.fidelity, job.controller, job.error))
@@ -334,6 +336,8 @@ def run_campaign(
             pass
         finally:
             executor.close()
+        if on_progress:
+            on_progress(completed, total)
     return assemble(table, repeats)
 
 

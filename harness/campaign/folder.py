@@ -170,7 +170,9 @@ class Folder:
                 )
             if held:
                 raise CaseError(
-                    str(meta_path), None, f"is missing, and the folder holds {held[0]!r}: not a sweep's folder; choose a new or empty --out"
+                    str(meta_path),
+                    None,
+                    f"is missing, and the folder holds {held[0]!r}: not a sweep's folder; choose a new or empty --out",
                 )
             meta = {"format": FOLDER_FORMAT, "name": campaign.name, "source": campaign.source, "fingerprint": self.fingerprint}
             write_text(meta_path, json.dumps(meta, indent=2) + "\n")
@@ -180,7 +182,9 @@ class Folder:
                 try:
                     fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
                 except BlockingIOError:
-                    raise CaseError(str(journal), None, "another sweep is writing this folder right now; wait for it or choose another --out") from None
+                    raise CaseError(
+                        str(journal), None, "another sweep is writing this folder right now; wait for it or choose another --out"
+                    ) from None
             self.rows = read_journal(journal, self.fingerprint, cut=True)
         except BaseException:
             self._handle.close()

@@ -216,10 +216,16 @@ def condition_boundary(xs: np.ndarray, ys: np.ndarray, margin: np.ndarray) -> li
     return [np.asarray(line) for line in lines if len(line) > 1]
 
 
+#: At most this many round-angle ticks on an axis (beyond: matplotlib's own).
+MAX_ANGLE_TICKS = 24
+
+
 def _angle_ticks(axis: Any, name: str, values: np.ndarray) -> None:
     """Ticks of an angle axis at round angles (90 deg, pi/2 among them: condition (32)'s)."""
     unit = UNITS.get(_short(name))
     span = float(values.max() - values.min()) if len(values) else 0.0
+    if span > MAX_ANGLE_TICKS * (30.0 if unit == "deg" else 0.5 * math.pi):
+        return  # more round angles than a figure shows: matplotlib's own ticks
     if unit == "deg" and span >= 120.0:
         axis.set_ticks(np.arange(math.ceil(values.min() / 30.0), math.floor(values.max() / 30.0) + 1) * 30.0)
     elif unit == "rad" and span >= math.pi:

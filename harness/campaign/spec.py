@@ -110,7 +110,7 @@ class Campaign:
         n = int(self.sample[kind])
         rng = np.random.default_rng(int(self.sample.get("seed", 0)))
         columns = []
-        for axis in self.axes:
+        for _ in self.axes:
             if kind == "random":
                 u = rng.random(n)
             else:  # one draw in each of n equal strata, strata shuffled per axis
@@ -189,10 +189,12 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         if head == "path" and family in PATH_FAMILIES and data.get("path") and family not in data["path"]:
             raise CaseError(source, f"axes.{name}", f"the campaign's path family is {next(iter(data['path']))}, not {family}")
         kind = "values" if "values" in spec else "linspace"
-        for i, value in enumerate(spec[kind]):
+        for i, value in enumerate(spec[kind] if kind == "values" else spec[kind][:2]):  # a linspace's count: the size's
             if isinstance(value, (int, float)) and not isinstance(value, bool) and not abs(value) <= MAX_AXIS_MAGNITUDE:
                 raise CaseError(
-                    source, f"axes.{name}.{kind}[{i}]", f"{value!r} is beyond +-{MAX_AXIS_MAGNITUDE:g}, the most every output holds"
+                    source,
+                    f"axes.{name}.{kind}[{i}]",
+                    f"{value!r} is beyond +-{MAX_AXIS_MAGNITUDE:g}, the most every output holds",
                 )
         if kind == "values":
             axes.append(Axis(name, values=tuple(spec["values"])))

@@ -18,7 +18,6 @@ from harness.campaign.maps import draw_map, summarize, write_summary
 from harness.campaign.rows import to_csv, write_parquet
 from harness.campaign.spec import Campaign
 
-
 #: Every file a sweep writes in its folder (each whole or not at all; the journal line by line).
 OUTPUTS = (META, JOURNAL, "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png")
 

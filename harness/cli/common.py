@@ -102,7 +102,11 @@ def check_folder_outputs(args, folder: Path, names: Iterable[str], inputs: Itera
     for target in written:
         for option, path in others:
             if same_file(path, target):
-                raise HarnessError(f"{option} {path}: is {target}, which the command writes into its --out folder; choose another file")
+                raise HarnessError(
+                    f"{option} {path}: is {target}, which the command writes into its --out folder; choose another file"
+                )
         for _, source in sources:
             if same_file(source, target):
-                raise HarnessError(f"--out {folder}: the command would write {target}, which is its input {source}; choose another folder")
+                raise HarnessError(
+                    f"--out {folder}: the command would write {target}, which is its input {source}; choose another folder"
+                )

@@ -14,7 +14,6 @@ from harness.cli.common import JSON_OUT, check_folder_outputs, whole_number
 from harness.errors import CaseError
 from harness.output.report import console, write_json
 
-
 #: The most worker processes or C threads a sweep starts (each C thread holds a chunk of runs, a few MB).
 MAX_PARALLEL = 256
 
@@ -72,7 +71,7 @@ def cmd_sweep(args) -> int:
         raise CaseError(campaign.source, None, f"every scenario was refused; the first: {errors[0]['error']}")
     screen.print(result.summary_text, end="")
     if errors:
-        screen.print(f"{len(errors)} runs with an error, the first: {errors[0]['error']}")
+        screen.print(f"{len(errors)} run{'s' if len(errors) > 1 else ''} with an error, the first: {errors[0]['error']}")
     screen.print(f"{len(result.rows)} rows; written to {out}/: {', '.join(p.name for p in result.files)}")
     if args.json:
         write_json(result.rows, args.json)
