@@ -240,6 +240,8 @@ def test_a_description_may_change_and_the_rows_are_reused(clean, tmp_path):
         (lambda out: (out / META).unlink(), META),  # the rows can no longer be proved
         (lambda out: ((out / META).unlink(), (out / JOURNAL).unlink(), (out / "notes.txt").write_text("mine")), META),
         (lambda out: (out / META).unlink() or (out / META).mkdir(), META),
+        (lambda out: (out / JOURNAL).unlink() or os.mkfifo(out / JOURNAL), JOURNAL),  # would block a reader
+        (lambda out: (out / JOURNAL).unlink() or (out / JOURNAL).mkdir(), JOURNAL),
     ],
 )
 def test_a_damaged_folder_is_one_line_of_error_naming_the_file(clean, tmp_path, capsys, damage, file):

@@ -83,43 +83,52 @@ def _row_problem(row: Any) -> str | None:
 def read_journal(path: Path, fingerprint: str, cut: bool = False) -> dict[tuple[int, str, str], dict[str, Any]]:
     """The rows of journal `path` by run key, each proved (see the module's docstring); a last
     line without its newline is dropped and, with `cut`, cut from the file. CaseError naming
-    the file and the line for anything else."""
+    the file and the line for anything else. Read a line at a time: memory holds the rows only."""
     rows: dict[tuple[int, str, str], dict[str, Any]] = {}
     if not path.is_file():
         return rows
-    data = path.read_bytes()
-    whole = data.rfind(b"\n") + 1  # the end of the last whole line
-    if cut and whole < len(data):
+    whole = 0  # the end of the last whole line
+    with open(path, "rb") as handle:
+        for number, raw in enumerate(handle, start=1):
+            if not raw.endswith(b"\n"):
+                break  # a row cut short by an interruption: its run is made again
+            whole += len(raw)
+            row = _proved_row(raw[:-1], fingerprint, lambda message, n=number: _refusal(path, n, message))
+            key = row_key(row)
+            if key in rows:
+                raise _refusal(path, number, f"a second row of run {key}")
+            rows[key] = row
+    if cut and whole < path.stat().st_size:
         os.truncate(path, whole)
-    for number, raw in enumerate(data[:whole].splitlines(), start=1):
-
-        def refuse(message: str, number: int = number) -> CaseError:
-            return CaseError(str(path), f"line {number}", f"{message}; not a row this sweep wrote: choose another --out")
-
-        try:
-            line = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise refuse(f"is not UTF-8 (byte {exc.start + 1})") from None
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise refuse(f"is not JSON ({exc.msg})") from None
-        except RecursionError:
-            raise refuse("is not JSON (nested too deeply)") from None
-        match = _LINE.match(line)
-        if match is None or not isinstance(row, dict):
-            raise refuse("has no checksum")
-        if checksum(fingerprint, "{" + line[match.end() :]) != match.group(1):
-            raise refuse("its checksum does not match (edited, corrupted, or another campaign's row)")
-        del row["check"]
-        problem = _row_problem(row)
-        if problem:
-            raise refuse(problem)
-        key = row_key(row)
-        if key in rows:
-            raise refuse(f"a second row of run {key}")
-        rows[key] = row
     return rows
+
+
+def _refusal(path: Path, number: int, message: str) -> CaseError:
+    return CaseError(str(path), f"line {number}", f"{message}; not a row this sweep wrote: choose another --out")
+
+
+def _proved_row(raw: bytes, fingerprint: str, refuse) -> dict[str, Any]:
+    """The row of journal line `raw` (without its newline), proved; `refuse(message)` makes the error."""
+    try:
+        line = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise refuse(f"is not UTF-8 (byte {exc.start + 1})") from None
+    try:
+        row = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise refuse(f"is not JSON ({exc.msg})") from None
+    except RecursionError:
+        raise refuse("is not JSON (nested too deeply)") from None
+    match = _LINE.match(line)
+    if match is None or not isinstance(row, dict):
+        raise refuse("has no checksum")
+    if checksum(fingerprint, "{" + line[match.end() :]) != match.group(1):
+        raise refuse("its checksum does not match (edited, corrupted, or another campaign's row)")
+    del row["check"]
+    problem = _row_problem(row)
+    if problem:
+        raise refuse(problem)
+    return row
 
 
 def _read_meta(path: Path) -> dict[str, Any]:
@@ -176,6 +185,8 @@ class Folder:
                 )
             meta = {"format": FOLDER_FORMAT, "name": campaign.name, "source": campaign.source, "fingerprint": self.fingerprint}
             write_text(meta_path, json.dumps(meta, indent=2) + "\n")
+        if (journal.exists() or journal.is_symlink()) and not journal.is_file():
+            raise CaseError(str(journal), None, "is not a file; choose another --out")
         self._handle = open(journal, "ab")
         try:
             if fcntl is not None:
