@@ -38,7 +38,7 @@ from harness.campaign.spec import MAX_RUNS, load_campaign
 from harness.campaign.sweep import OUTPUTS
 from harness.cases.loader import load_case
 from harness.cli.main import main
-from harness.errors import BackendError, CaseError, HarnessError
+from harness.errors import BackendError, CaseError, HarnessError, SimulationDiverged
 from harness.falsify.search import MAX_BUDGET, MAX_REPEAT
 from harness.paths import data_path
 from harness.sim import batch
@@ -378,6 +378,26 @@ def test_an_error_that_is_not_the_scenarios_own_is_retried(tmp_path, monkeypatch
     monkeypatch.setattr(campaign_engine, "run_cases", real)
     seen = []
     assert plain(run_campaign(load_campaign(path), tmp_path / "out", on_row=seen.append)) == plain(fresh) and len(seen) == 1
+
+
+@pytest.mark.parametrize(
+    "error, kept",
+    [
+        (CaseError("c.yaml[1]", "expect.stl.late", "robustness -inf"), True),
+        (SimulationDiverged("c.1", 1.5, "the robot flipped over"), True),
+        (BackendError("cannot load the FMU"), False),
+        (HarnessError("a harness error of no known kind"), False),
+        (KeyError("a Dask worker's bug"), False),
+        (OSError(5, "a lost worker's disk"), False),
+    ],
+)
+def test_only_the_scenarios_own_errors_are_journaled(error, kept):
+    """What a Dask worker's future or the batch engine hands back as a run's outcome: the
+    scenario's own errors are rows the journal keeps, any other is retried."""
+    job = campaign_engine.Job(1, {"duration": 4.0}, "mujoco", "python", {}, None, "c.yaml[1]")
+    row, keep = campaign_engine._outcome_row(job, "scalar", error, None)
+    assert keep is kept and row["outcome"] == "error" and row["engine"] == "scalar"
+    assert "\n" not in row["error"] and str(error).splitlines()[0] in row["error"]
 
 
 # --- 5. what a campaign accepts, every output holds ----------------------------------------------

@@ -315,7 +315,7 @@ def run_campaign(
                 job, case = item
                 if job.key in known:
                     row = known[job.key]
-                    if job.data is not None and row["params"] != dict(job.params):
+                    if row["params"] != dict(job.params):
                         raise CaseError(
                             str(folder.out / JOURNAL), None, f"the row of run {job.key} is not this campaign's point {job.index}"
                         )
@@ -328,13 +328,15 @@ def run_campaign(
                     yield Run(case, job.fidelity, job.controller)
 
         executor = _DaskExecutor(pending, workers, scheduler)
+        outcomes = run_cases(runs(), threads=threads, scalar=executor)
         try:
-            for i, engine, outcome in run_cases(runs(), threads=threads, scalar=executor):
+            for i, engine, outcome in outcomes:
                 job, case = pending.pop(i)
                 record(*_outcome_row(job, engine, outcome, case))
         except _Stop:
             pass
         finally:
+            outcomes.close()  # the batch engine's threads, now rather than when collected
             executor.close()
         if on_progress:
             on_progress(completed, total)
