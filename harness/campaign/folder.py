@@ -159,7 +159,30 @@ class Folder:
         if out.exists() and not out.is_dir():
             raise CaseError(str(out), None, "is a file, not an output folder")
         out.mkdir(parents=True, exist_ok=True)
-        meta_path, journal = out / META, out / JOURNAL
+        journal = out / JOURNAL
+        if (journal.exists() or journal.is_symlink()) and not journal.is_file():
+            raise CaseError(str(journal), None, "is not a file; choose another --out")
+        made = not journal.exists()
+        self._handle = open(journal, "ab")  # the lock first: two sweeps starting at once, one proves the folder
+        try:
+            if fcntl is not None:
+                try:
+                    fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    raise CaseError(
+                        str(journal), None, "another sweep is writing this folder right now; wait for it or choose another --out"
+                    ) from None
+            self._prove_meta(campaign)
+            self.rows = read_journal(journal, self.fingerprint, cut=True)
+        except BaseException:
+            self._handle.close()
+            if made:
+                journal.unlink(missing_ok=True)  # refused: the folder is left as it was
+            raise
+
+    def _prove_meta(self, campaign: Campaign) -> None:
+        """Check `campaign.json` against the campaign; write it in a folder new to sweeps."""
+        meta_path, journal = self.out / META, self.out / JOURNAL
         if meta_path.is_file():
             meta = _read_meta(meta_path)
             if meta["fingerprint"] != self.fingerprint:
@@ -169,37 +192,18 @@ class Folder:
                     f"holds the rows of another campaign ({meta.get('name')!r} from {meta.get('source')}), or of this one "
                     "before an edit that changes its rows; choose another --out",
                 )
-        else:
-            if meta_path.exists() or meta_path.is_symlink():
-                raise CaseError(str(meta_path), None, "is not a file; choose another --out")
-            held = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
-            if JOURNAL in held:
-                raise CaseError(
-                    str(meta_path), None, f"is missing, so the rows of {JOURNAL} beside it cannot be proved; choose another --out"
-                )
-            if held:
-                raise CaseError(
-                    str(meta_path),
-                    None,
-                    f"is missing, and the folder holds {held[0]!r}: not a sweep's folder; choose a new or empty --out",
-                )
-            meta = {"format": FOLDER_FORMAT, "name": campaign.name, "source": campaign.source, "fingerprint": self.fingerprint}
-            write_text(meta_path, json.dumps(meta, indent=2) + "\n")
-        if (journal.exists() or journal.is_symlink()) and not journal.is_file():
-            raise CaseError(str(journal), None, "is not a file; choose another --out")
-        self._handle = open(journal, "ab")
-        try:
-            if fcntl is not None:
-                try:
-                    fcntl.flock(self._handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except BlockingIOError:
-                    raise CaseError(
-                        str(journal), None, "another sweep is writing this folder right now; wait for it or choose another --out"
-                    ) from None
-            self.rows = read_journal(journal, self.fingerprint, cut=True)
-        except BaseException:
-            self._handle.close()
-            raise
+            return
+        if meta_path.exists() or meta_path.is_symlink():
+            raise CaseError(str(meta_path), None, "is not a file; choose another --out")
+        if journal.stat().st_size:
+            missing = f"is missing, so the rows of {JOURNAL} beside it cannot be proved; choose another --out"
+            raise CaseError(str(meta_path), None, missing)
+        held = sorted(p.name for p in self.out.iterdir() if not p.name.startswith(".") and p.name != JOURNAL)
+        if held:
+            not_ours = f"is missing, and the folder holds {held[0]!r}: not a sweep's folder; choose a new or empty --out"
+            raise CaseError(str(meta_path), None, not_ours)
+        meta = {"format": FOLDER_FORMAT, "name": campaign.name, "source": campaign.source, "fingerprint": self.fingerprint}
+        write_text(meta_path, json.dumps(meta, indent=2) + "\n")
 
     def append(self, row: Mapping[str, Any]) -> None:
         """Write `row` to the journal (flushed: a row written is a row kept)."""
