@@ -30,8 +30,8 @@ SCHEMA_RESOURCE = "schema/campaign.schema.json"
 #: row has a criterion, a verdict and its margin).
 DEFAULT_EXPECT: Mapping[str, Any] = {"goal_reached": True}
 #: More runs than this (scenarios x levels) is a typo in a linspace count, not a campaign for one
-#: machine: the table holds every row in memory (about 8 KB a run) and the scenarios are planned
-#: at about 1-4 ms each, so this many take 10-30 minutes and about 2 GB.
+#: machine: the table holds every row in memory (50,000 corner runs: 330 MB at most) and a
+#: scenario is planned in about 1 ms, so this many take some minutes to plan and 1-2 GB.
 MAX_RUNS = 200_000
 #: The same bound on the scenarios alone (a campaign of one level).
 MAX_SCENARIOS = MAX_RUNS

@@ -69,8 +69,9 @@ class ScalarExecutor(Protocol):
 
 
 #: The batch runs are run in blocks of consecutive runs as they are planned: the first block
-#: this small (a first row a fraction of a second after a sweep starts), each next one twice
-#: the last, up to LAST_BLOCK (the memory of a block's cases, a few MB, stays flat).
+#: this small (a first row a fraction of a second after a sweep starts), each next one eight
+#: times the last (few restarts of the engine's pipeline), up to LAST_BLOCK (the memory of a
+#: block's cases, a few MB, stays flat).
 FIRST_BLOCK = 32
 LAST_BLOCK = 4096
 #: After a batch run raised, its neighbours run in groups from one run up, doubling while they
@@ -98,7 +99,7 @@ def run_cases(
             if len(block) < size:
                 continue
             yield from _batch_block(block, threads)
-            block, size = [], min(2 * size, LAST_BLOCK)
+            block, size = [], min(8 * size, LAST_BLOCK)
             if scalar is not None:
                 yield from ((j, "scalar", outcome) for j, outcome in scalar.ready())
         elif scalar is not None:
