@@ -12,8 +12,8 @@ contract in docs/campaign-folders.md generated from variants (hypothesis, or a t
 - one run's bad input is that run's error row, on every engine;
 - a campaign's claims are checked as `run` checks a case file; a population of seeds is a seed axis.
 
-`TFL_HOSTILE_EXAMPLES=N` runs N hypothesis examples per generated test instead of the default
-(about 40 s in all on a 2-core machine; N = 200: about 5 minutes).
+The default run takes 15-35 s on a busy 2-core machine; `TFL_HOSTILE_EXAMPLES=N` runs N
+hypothesis examples per generated test instead of the default (N = 100: about 45 s).
 """
 
 from __future__ import annotations
