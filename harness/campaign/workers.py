@@ -19,25 +19,30 @@ from harness.sim.suite import run_job
 
 class SuiteWorkers:
     """A `sim.engine.ScalarExecutor` over `jobs` ((case, level) pairs): the cluster starts on the
-    first call (none when every run is the batch engine's); `close` ends it. A context manager."""
+    first submitted run (none when every run is the batch engine's); `close` ends it. A context manager."""
 
     def __init__(self, jobs: Sequence[tuple[Case, str]], controller: str, workers: int | None, scheduler: str | None = None):
         self.jobs, self.controller, self.workers, self.scheduler = list(jobs), controller, workers, scheduler
         self.client = self.cluster = None
         self.futures: dict[Any, int] = {}
 
-    def __call__(self, indices: list[int]) -> Iterator[tuple[int, dict[str, Any]]]:
-        self.client, self.cluster = _client(self.workers, self.scheduler)
-        for i in indices:
-            case, level = self.jobs[i]
-            self.futures[self.client.submit(run_job, case, level, self.controller, pure=False)] = i
-        return self._finished()
+    def submit(self, index: int, run) -> None:
+        """Start run `index` of the suite's jobs on the cluster (started on the first)."""
+        if self.client is None:
+            self.client, self.cluster = _client(self.workers, self.scheduler)
+        case, level = self.jobs[index]
+        self.futures[self.client.submit(run_job, case, level, self.controller, pure=False)] = index
 
-    def _finished(self) -> Iterator[tuple[int, dict[str, Any]]]:
+    def ready(self) -> Iterator[tuple[int, dict[str, Any]]]:
+        for future in [f for f in self.futures if f.done()]:
+            yield self.futures.pop(future), future.result()
+
+    def rest(self) -> Iterator[tuple[int, dict[str, Any]]]:
         from distributed import as_completed  # heavy (about 1 s): only a suite with --workers needs it
 
-        for future in as_completed(list(self.futures)):
-            yield self.futures.pop(future), future.result()
+        if self.futures:
+            for future in as_completed(list(self.futures)):
+                yield self.futures.pop(future), future.result()
 
     def close(self) -> None:
         if self.futures:
