@@ -56,10 +56,10 @@ KINEMATIC_TARGET = 700_000
 def bench_kinematic() -> list[Figure]:
     """Control periods per second of a scalar kinematic run, whole: `run_case` of the shipped
     paper_fig56_simulation_obtuse (80 s, 8001 steps: the loop, the metrics, the criteria), in
-    its fastest of 20 runs (each ~12 ms: the least disturbed on a shared machine)."""
+    its fastest of 50 runs (each ~12 ms: the least disturbed on a shared machine)."""
     case = shipped_case("paper_fig56_simulation_obtuse")
     steps = len(run_case(case).trajectory)
-    rate = steps / best_of(lambda: run_case(case), repeats=20)
+    rate = steps / best_of(lambda: run_case(case), repeats=50)
     return [
         Figure(
             "kinematic control periods per second (run_case whole: loop, metrics, criteria)",
