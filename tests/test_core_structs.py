@@ -24,7 +24,6 @@ from harness.paths import data_path
 from harness.sim import batch
 
 CORE_H = data_path("fmu") / "src" / "tfl_core.h"
-CORE_C = CORE_H.with_suffix(".c")
 BATCH_C = Path(batch.__file__).with_name("tfl_batch.c")
 #: ctypes' scalar types by their C names (LP64: long is 64 bits, as the batch engine's int64 arrays).
 C_SCALARS = {ctypes.c_double: "double", ctypes.c_int: "int", ctypes.c_long: "long"}
@@ -150,13 +149,13 @@ def test_sizes_and_offsets_are_the_c_compilers(tmp_path):
     probe = tmp_path / "probe.c"
     probe.write_text(
         "#include <stddef.h>\n#include <stdio.h>\n"
-        f'#include "{BATCH_C}"\n'  # the batch structs are declared there; it includes tfl_core.h
+        f'#include "{BATCH_C}"\n'  # the batch structs are declared there; it includes the core
         "int main(void) {\n" + "\n".join(lines) + "\n    return 0;\n}\n",
         encoding="utf-8",
     )
     exe = tmp_path / "probe"
     cmd = [batch._compiler(), *batch._EXTRA_FLAGS.split(), *C_FLAGS.split(), "-std=c99", f"-I{CORE_H.parent}"]
-    subprocess.run([*cmd, str(probe), str(CORE_C), "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
+    subprocess.run([*cmd, str(probe), "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
     printed = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
     c_layout = dict(line.split() for line in printed.splitlines())
     python = {}

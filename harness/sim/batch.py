@@ -50,8 +50,9 @@ from harness.sim.runner import RunResult, case_stop, judged, stop_message
 #: enough to stay in cache (measured: 64 MB chunks ran at 7 M steps/s, 2-4 MB at 10-11 M/s).
 CHUNK_BYTES = 8 * 2**20
 _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
-#: The batch library's flags beyond C_FLAGS (the pool's threads are POSIX threads).
-_EXTRA_FLAGS = "-O2 -pthread"
+#: The batch library's flags beyond C_FLAGS: -O3 (10 % fewer instructions a step than -O2, the
+#: same bits: no fast-math), only the engine's functions exported, POSIX threads for the pool.
+_EXTRA_FLAGS = "-O3 -fvisibility=hidden -pthread"
 #: The most C threads (TFL_POOL_THREADS in tfl_batch.c).
 MAX_THREADS = 128
 _library = None
@@ -91,12 +92,12 @@ def library_path() -> Path:
 def _build(target: Path) -> None:
     from harness.fmu.build import C_FLAGS
 
-    core_c, core_h, batch_c = _core_sources()
+    _, core_h, batch_c = _core_sources()
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
     os.close(fd)
     cmd = [_compiler(), *_EXTRA_FLAGS.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", f"-I{core_h.parent}"]
-    cmd += [str(batch_c), str(core_c), "-lm", "-o", tmp]
+    cmd += [str(batch_c), "-lm", "-o", tmp]  # tfl_batch.c includes tfl_core.c
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         os.unlink(tmp)
