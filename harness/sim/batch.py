@@ -148,7 +148,14 @@ def _first_stop(
     the steps where it cannot hold: it needs the robot past its active segment's end circle
     (eta > l + r, `metrics.waypoint_unreachable`), here with a margin of 1e-9 m to spare;
     segment by segment, over the steps each was active at, from step `start` on (before it
-    none is past: the C reduction found the first that is)."""
+    none is past: the C reduction found the first that is, and where the robot keeps following
+    the line away it stops there: asked first, without numpy)."""
+    stop = case_stop(case)
+    if start < len(x):
+        reason = stop(int(active[start]), float(x[start]), float(y[start]), float(theta[start]))
+        if reason is not None:
+            return start, reason
+        start += 1
     r = case.controller.switch_radius
     x, y, theta, active = x[start:], y[start:], theta[start:], active[start:]
     past = []
@@ -159,7 +166,6 @@ def _first_stop(
             past.append(hits + idx.start if isinstance(idx, range) else idx[hits])
     if not past:
         return None
-    stop = case_stop(case)
     for k in np.sort(np.concatenate(past)):
         reason = stop(int(active[k]), float(x[k]), float(y[k]), float(theta[k]))
         if reason is not None:
@@ -268,13 +274,14 @@ def _rows(block: np.ndarray, ctype) -> list[int]:
     """The C addresses of `block`'s rows (block[j]), refused unless the block is C-contiguous
     `ctype`s: a pointer field of a struct takes an address, made by arithmetic (asking numpy
     for each array's address cost 2 us a pointer, 4 us a run)."""
-    element = TFL_PARAMS_DTYPE if ctype is TflParams else np.dtype(ctype)
-    if not block.flags.c_contiguous or block.dtype != element:
+    if not block.flags.c_contiguous or block.dtype != _DTYPES[ctype]:
         raise TypeError(f"a C-contiguous array of {ctype.__name__} needed, got {block.dtype} {block.flags}")
     base = block.ctypes.data
     return [base + j * block.strides[0] for j in range(len(block))] if block.ndim > 1 else [base]
 
 
+#: The numpy element of each C type a pointer field points to.
+_DTYPES = {ctype: np.dtype(ctype) for ctype in (ctypes.c_double, ctypes.c_long, ctypes.c_int)} | {TflParams: TFL_PARAMS_DTYPE}
 _RECORDS: dict[type, np.dtype] = {}
 
 
@@ -342,19 +349,18 @@ class _Job:
         self.path_max, self.distance = reals[2:]
         pose = np.array([(c.initial_state.x, c.initial_state.y, c.initial_state.heading) for c in cases])
         self.eta, self.bounds = np.zeros((n, 4)), np.zeros((n, 4))
-        # the waypoints, scattered into rows of MAX_WAYPOINTS in one numpy call
+        # the waypoints, into the first n_wp[i] places of rows of MAX_WAYPOINTS (a mask, in row order)
         wp = np.zeros((2, n, MAX_WAYPOINTS))
-        at = np.repeat(np.arange(0, n * MAX_WAYPOINTS, MAX_WAYPOINTS) - np.cumsum([0, *n_wp[:-1]]), n_wp) + np.arange(sum(n_wp))
-        points = np.fromiter(chain.from_iterable(chain.from_iterable(c.path for c in cases)), np.float64, 2 * len(at))
-        wp.reshape(2, -1)[:, at] = points.reshape(-1, 2).T
+        held = np.arange(MAX_WAYPOINTS) < ints[0][:, None]
+        points = np.fromiter(chain.from_iterable(chain.from_iterable(c.path for c in cases)), np.float64, 2 * sum(n_wp))
+        wp[0][held], wp[1][held] = points[0::2], points[1::2]
         # per segment: out first, count, after, closest_step; in geometry's segment lengths (math.hypot:
         # the reductions make the rest of each segment of it in build_segments' arithmetic, the bits of
         # metrics' Segments), out max_dev, closest
         seg_longs = np.zeros((4, n, max_seg), dtype=np.int64)
         self.first, self.count, self.after, self.closest_step = seg_longs
         seg_reals = np.zeros((3, n, max_seg))
-        at = np.repeat(np.arange(0, n * max_seg, max_seg) - np.cumsum([0, *n_seg[:-1]]), n_seg) + np.arange(sum(n_seg))
-        seg_reals[0].reshape(-1)[at] = [g.length for c in cases for g in c.segments]
+        seg_reals[0][np.arange(max_seg) < ints[1][:, None]] = [g.length for c in cases for g in c.segments]
         self.max_dev, self.closest = seg_reals[1:]
         self.planes = planes = _planes(n, stride)
         self.xs, self.ys, self.ths, self.vs, self.ws = planes[:5]
