@@ -674,7 +674,8 @@ def test_what_the_numpy_monitor_leaves_to_rtamt():
     # covered formulas, with traces it gives back: a NaN into a running min, a division by zero
     assert both_monitors("always (x >= 0)", made_signals(x=[1.0, math.nan, 2.0]), 0.01) == ("1.0", None)
     divided = made_signals(x=[1.0, 1.0], v=[1.0, -1.0])
-    assert both_monitors("always (x / (v + 1) >= 0)", divided, 0.01) == ("ZeroDivisionError", None)
+    # rtamt raises ZeroDivisionError there: the harness names it UndefinedRobustness, a failing criterion
+    assert both_monitors("always (x / (v + 1) >= 0)", divided, 0.01) == ("UndefinedRobustness", None)
     assert robustness("always (x >= 0)", made_signals(x=[1.0, math.nan, 2.0]), 0.01) == 1.0  # rtamt's, by way of rtamt
 
 

@@ -18,6 +18,7 @@ import math
 import re
 from collections.abc import Iterable, Mapping
 from contextlib import contextmanager
+from fractions import Fraction
 from functools import lru_cache
 from typing import Any
 
@@ -32,6 +33,17 @@ CRITERION_PREFIX = "stl."
 
 class FormulaError(ValueError):
     """A formula that does not parse, names an unknown signal, or is not a requirement."""
+
+
+class UndefinedRobustness(ArithmeticError):
+    """A run on which the formula's arithmetic has no value at some sample (a division by zero,
+    the square root of a negative value, an overflow): the criterion fails, saying so."""
+
+
+#: The deepest nesting of operators a formula may have (the monitors walk the tree recursively).
+MAX_DEPTH = 64
+#: The longest time bound of a temporal operator, in control periods.
+MAX_WINDOW_STEPS = 10**6
 
 
 @contextmanager
@@ -91,16 +103,120 @@ def _compiled(formula: str, period_ns: int):
             raise _unknown_signal(str(exc.args[0]) if exc.args else "?") from None
         except RTAMTException as exc:
             raise FormulaError(f"does not parse: {_short(str(exc))}") from None
+        except RecursionError:
+            raise FormulaError(f"nests its operators too deeply: at most {MAX_DEPTH} levels") from None
         except Exception as exc:  # noqa: BLE001 - the parser's other failures are bad input too
             raise FormulaError(f"does not parse: {type(exc).__name__}: {exc}") from None
+    if not spec.ast.specs:
+        raise FormulaError("must be a non-empty formula")
     top = spec.ast.specs[-1]
+    _check_tree(top, spec.ast, period_ns)
     kind = type(top)
     if kind.__name__ in ("Variable", "Constant") or kind.__module__.startswith("rtamt.syntax.node.arithmetic"):
         raise FormulaError(f"{formula!r} is a value, not a requirement: compare it, e.g. 'always ({formula.strip()} <= 0.1)'")
     # rtamt checks the time bounds against the sampling period only when it evaluates: once on
     # a two-sample trace, so that a bad bound is refused with the file, not in mid-run.
-    _evaluate(spec, {name: [0.0, 0.0] for name in SIGNALS} | {"time": [0.0, period_ns * 1e-9]})
+    try:
+        _evaluate(spec, {name: [0.0, 0.0] for name in SIGNALS} | {"time": [0.0, period_ns * 1e-9]})
+    except UndefinedRobustness:
+        pass  # e.g. 1 / xi1 on an all-zero trace: a property of that trace, not of the formula
     return spec
+
+
+def _check_tree(top, ast, period_ns: int) -> None:
+    """FormulaError for a formula whose tree is too deep, whose time bounds are negative,
+    reversed or too long, or whose constant arithmetic has no finite value (`1 / 0`, `exp(1000)`)."""
+    stack = [(top, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise FormulaError(f"nests its operators too deeply: at most {MAX_DEPTH} levels")
+        if hasattr(node, "begin") and hasattr(node, "end") and hasattr(node, "begin_unit"):
+            shown = f"[{_bound(node.begin)}{node.begin_unit}:{_bound(node.end)}{node.end_unit}]"
+            if node.begin < 0 or node.end < 0:
+                raise FormulaError(f"the time interval {shown} has a negative end: bounds are >= 0 s from now")
+            try:  # in control periods, as rtamt's time_unit_transformer reads them
+                unit_of = node.begin_unit or node.end_unit or ast.unit
+                period = Fraction(period_ns) * Fraction(ast.U["ns"])
+                begin = Fraction(node.begin) * Fraction(ast.U[unit_of]) / period
+                end = Fraction(node.end) * Fraction(ast.U[node.end_unit or ast.unit]) / period
+            except (OverflowError, ValueError, ZeroDivisionError, KeyError, TypeError) as exc:
+                raise FormulaError(f"the time interval {shown} cannot be read: {exc}") from None
+            if begin > end:
+                raise FormulaError(f"the time interval {shown} has its ends reversed: write [a:b] with a <= b")
+            if end > MAX_WINDOW_STEPS:
+                raise FormulaError(
+                    f"the time interval {shown} is too long: at most {MAX_WINDOW_STEPS} control periods"
+                    f" ({MAX_WINDOW_STEPS * period_ns * 1e-9:g} s)"
+                )
+        children = list(getattr(node, "children", None) or [])
+        if type(node).__name__ == "Constant" and not math.isfinite(float(node.val)):
+            raise FormulaError(f"the constant {node.val} is not a finite number")
+        if type(node).__name__ == "Division" and not _reads_signals(children[1]):
+            try:
+                zero = _constant_value(children[1]) == 0.0
+            except (ArithmeticError, ValueError, _Unfoldable):
+                zero = False  # reported below as a constant without a value
+            if zero:
+                raise FormulaError("divides by a constant zero")
+        if children and not _reads_signals(node):
+            kind = type(node).__module__
+            if kind.startswith("rtamt.syntax.node.arithmetic"):
+                try:
+                    value = _constant_value(node)
+                except _Unfoldable:
+                    value = 0.0
+                except (ArithmeticError, ValueError) as exc:
+                    raise FormulaError(f"a constant part of it has no value: {exc}") from None
+                if not math.isfinite(value):
+                    raise FormulaError(f"a constant part of it is not a finite number ({value})")
+                continue
+        stack.extend((child, depth + 1) for child in children)
+
+
+def _bound(value) -> str:
+    try:
+        return f"{float(value):g}"
+    except OverflowError:
+        return f"{str(value)[:6]}...({len(str(value))} digits)"
+
+
+def _reads_signals(node) -> bool:
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if _node_kinds().get(type(n)) == "variable":
+            return True
+        stack.extend(getattr(n, "children", None) or [])
+    return False
+
+
+def _constant_value(node) -> float:
+    """The value of an arithmetic subtree without signals, as rtamt computes it (Python floats)."""
+    name = type(node).__name__
+    if name == "Constant":
+        return float(node.val)
+    arity = 1 if name in ("Neg", "Abs", "Sqrt", "Exp") else 2
+    # rtamt evaluates children[0] (and [1]); its parser sometimes lists them twice
+    args = [_constant_value(child) for child in node.children[:arity]]
+    operations = {
+        "Neg": lambda a: -a,
+        "Abs": abs,
+        "Addition": lambda a, b: a + b,
+        "Subtraction": lambda a, b: a - b,
+        "Multiplication": lambda a, b: a * b,
+        "Division": lambda a, b: a / b,
+        "Sqrt": math.sqrt,
+        "Exp": math.exp,
+        "Pow": math.pow,
+    }
+    if name not in operations or len(args) != arity:
+        raise _Unfoldable
+    return float(operations[name](*args))
+
+
+class _Unfoldable(Exception):
+    """A constant subtree of a shape the load-time fold does not know: rtamt evaluates it."""
 
 
 def _evaluate(spec, dataset: dict[str, Any]) -> list:
@@ -111,6 +227,12 @@ def _evaluate(spec, dataset: dict[str, Any]) -> list:
             return spec.evaluate(dataset)
         except RTAMTException as exc:
             raise FormulaError(_short(str(exc))) from None
+        except ZeroDivisionError:
+            raise UndefinedRobustness("a division by zero") from None
+        except OverflowError:
+            raise UndefinedRobustness("an overflow (exp or pow beyond the largest float)") from None
+        except ValueError as exc:  # math.sqrt or math.pow outside their domain
+            raise UndefinedRobustness(f"a value outside an operation's domain ({exc}: e.g. sqrt of a negative value)") from None
 
 
 def check_formula(formula: str, period: float) -> None:
@@ -134,7 +256,10 @@ def robustness(formula: str, signals: Mapping[str, np.ndarray], period: float) -
             return fast.robustness(signals)
         except _NotCovered:
             pass
-    return rtamt_robustness(spec, signals)
+    try:
+        return rtamt_robustness(spec, signals)
+    except RecursionError:
+        raise FormulaError(f"nests its operators too deeply for the monitor: at most {MAX_DEPTH} levels") from None
 
 
 def rtamt_robustness(spec, signals: Mapping[str, np.ndarray]) -> float:
@@ -182,6 +307,18 @@ class _NumpyMonitor:
             raise _NotCovered
         with np.errstate(all="ignore"):  # inf - inf and the like: NaN, as in Python, without a warning
             return float(self.top(env, n)[0])
+
+    def arithmetic_fault(self, signals: Mapping[str, np.ndarray]) -> str | None:
+        """What of the formula's arithmetic overflows or has no value on `signals`, or None."""
+        env = {name: np.asarray(signals[name], dtype=float) for name in self.variables}
+        try:
+            with np.errstate(over="raise", invalid="raise", divide="raise"):
+                self.top(env, len(signals["t"]))
+        except FloatingPointError as exc:
+            return str(exc).replace("encountered in", "in")
+        except _NotCovered:
+            return None
+        return None
 
     def _plan(self, node):
         kinds = _node_kinds()
@@ -405,6 +542,9 @@ def _windowed(values: np.ndarray, begin: int, end: int, pick, pad: float) -> np.
     if np.isnan(values).any():
         raise _NotCovered
     n = values.size
+    if begin >= n:  # every window lies beyond the trace
+        return np.full(n, pad)
+    end = min(end, n - 1)  # a window cut at the trace's end: the same extreme
     width = end - begin + 1
     # At sample i: Python's min / max over values[i + a : i + b + 1], cut at the trace's end (the
     # first of equal values on a tie), and `pad` where the window holds no sample (rtamt pads a
@@ -422,6 +562,9 @@ def _windowed_past(values: np.ndarray, begin: int, end: int, pick, pad: float) -
     if np.isnan(values).any():
         raise _NotCovered
     n = values.size
+    if begin >= n:  # every window lies before the trace's start
+        return np.full(n, pad)
+    end = min(end, n)  # the windows reach before the start: pads, which change no extreme
     padded = np.concatenate([np.full(end, pad), values])
     out = _sliding(padded, end - begin + 1, pick, pad)[:n]
     _zero_signs(out, padded, np.arange(n), first_after=True)
@@ -469,12 +612,30 @@ def stl_criterion(key: str, formula: str, signals: Mapping[str, np.ndarray], per
     """The criterion `stl.KEY`: the formula, its robustness, holds iff the robustness is >= 0.
 
     FormulaError when the robustness is infinite: rtamt's value for a time window that lies
-    beyond the end of the run, where the run says nothing either way."""
-    rho = robustness(formula, signals, period)
+    beyond the end of the run, where the run says nothing either way.
+
+    A run on which the formula's arithmetic has no value somewhere (a division by zero, the
+    square root of a negative signal, an overflow) or whose robustness is NaN: the criterion
+    fails with margin 0 and says why in its `actual` (docs/stl-errors.md)."""
+    try:
+        rho = robustness(formula, signals, period)
+    except UndefinedRobustness as exc:
+        return _undefined(key, formula, f"undefined on this run: the formula's arithmetic meets {exc}")
+    if math.isnan(rho):
+        why = "undefined on this run: the robustness is NaN (e.g. inf - inf in the formula's arithmetic)"
+        return _undefined(key, formula, why)
     if not math.isfinite(rho):
+        fast = _numpy_monitor(formula, _period_ns(period))
+        fault = fast.arithmetic_fault(signals) if fast is not None else None
+        if fault is not None:
+            return _undefined(key, formula, f"undefined on this run: robustness {rho}, from the formula's arithmetic ({fault})")
         end = float(signals["t"][-1])
         raise FormulaError(f"robustness {rho}: the run ends at t = {end:g} s, before the formula's time window")
     return Criterion(CRITERION_PREFIX + key, formula, round(rho, 6), rho >= 0.0, margin=rho)
+
+
+def _undefined(key: str, formula: str, why: str) -> Criterion:
+    return Criterion(CRITERION_PREFIX + key, formula, why, False, margin=0.0)
 
 
 def stl_criteria(formulas: Iterable[tuple[str, str]], signals: Mapping[str, np.ndarray], period: float) -> list[Criterion]:
