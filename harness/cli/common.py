@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import stat
 from pathlib import Path
+from urllib.parse import urlsplit
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -55,9 +57,52 @@ def output_path(*suffixes: str, stdout: bool = False):
             raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file")
+        problem = not_a_regular_file(path)
+        if problem:
+            raise argparse.ArgumentTypeError(f"{text}: {problem}")
         return text
 
     return check
+
+
+def not_a_regular_file(path: Path) -> str | None:
+    """Why an existing `path` cannot be an output the harness replaces whole (a FIFO, a device,
+    a socket), or None: a file is written beside it and renamed over it (harness.atomic)."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return None  # absent (or a dangling link): the new file takes its place
+    if stat.S_ISREG(mode):
+        return None
+    kind = "a FIFO" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device or other special file"
+    return f"is {kind}, not a regular file: outputs are written whole to a file, name another"
+
+
+def output_folder(text: str) -> str:
+    """An argparse type for a folder the command writes into: refused when it is an existing file."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a file; a folder is needed (it is created if missing)")
+    return text
+
+
+#: The address schemes of a Dask scheduler (dask.distributed's comm back-ends).
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def scheduler_address(text: str) -> str:
+    """An argparse type for a Dask scheduler's address, SCHEME://HOST:PORT (tcp://host:8786)."""
+    parts = urlsplit(text.strip())
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in SCHEDULER_SCHEMES or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: not a scheduler address; expected SCHEME://HOST:PORT, e.g. tcp://host:8786"
+            f" (SCHEME one of {', '.join(SCHEDULER_SCHEMES)})"
+        )
+    return text.strip()
 
 
 JSON_OUT = output_path(stdout=True)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import JSON_OUT, output_folder, whole_number
 
 
 def cmd_falsify(args) -> int:
@@ -49,7 +49,11 @@ def register(sub) -> None:
     p.add_argument("--repeat", type=whole_number(1), default=1, metavar="R", help="R searches, seeds S..S+R-1; ARCH-COMP figures")
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="override the file's optimizer (random: the baseline)")
     p.add_argument(
-        "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"
+        "--out",
+        default="falsify-out",
+        metavar="DIR",
+        type=output_folder,
+        help="folder for the case files and plots (default: falsify-out)",
     )
     p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the result as JSON ('-' for standard output)")
     p.set_defaults(func=cmd_falsify)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
-from harness.cli.common import JSON_OUT, whole_number
+from harness.cli.common import JSON_OUT, output_folder, scheduler_address, whole_number
 
 
 def register(sub) -> None:
@@ -16,7 +16,9 @@ def register(sub) -> None:
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
     )
     sweep.add_argument("--controller", choices=CONTROLLER_BACKENDS, help="controller back-end (default: the campaign's)")
-    sweep.add_argument("--out", metavar="DIR", help="output folder (default: sweep-NAME); rerun with the same to resume")
+    sweep.add_argument(
+        "--out", metavar="DIR", type=output_folder, help="output folder (default: sweep-NAME); rerun with the same to resume"
+    )
     sweep.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the rows as JSON to PATH ('-' for standard output)")
     sweep.add_argument(
         "--workers",
@@ -27,7 +29,9 @@ def register(sub) -> None:
     sweep.add_argument(
         "--threads", type=whole_number(1), metavar="N", help="the batch engine's C threads (default: one per core)"
     )
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    sweep.add_argument(
+        "--scheduler", metavar="ADDRESS", type=scheduler_address, help="an existing Dask scheduler, e.g. tcp://host:8786"
+    )
     sweep.set_defaults(func=cmd_sweep)
 
 

@@ -142,6 +142,8 @@ def _check_tree(top, ast, period_ns: int) -> None:
                 end = Fraction(node.end) * Fraction(ast.U[node.end_unit or ast.unit]) / period
             except (OverflowError, ValueError, ZeroDivisionError, KeyError, TypeError) as exc:
                 raise FormulaError(f"the time interval {shown} cannot be read: {exc}") from None
+            if begin.denominator != 1 or end.denominator != 1:
+                raise FormulaError(f"the time interval {shown}: a time bound is not a whole multiple of the control period")
             if begin > end:
                 raise FormulaError(f"the time interval {shown} has its ends reversed: write [a:b] with a <= b")
             if end > MAX_WINDOW_STEPS:
