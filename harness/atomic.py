@@ -47,9 +47,29 @@ def _special(target: Path) -> bool:
         return False
 
 
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):
+        return 255
+
+
 def temporary_name(target: Path) -> Path:
-    """A hidden name beside `target` with the same suffix: `.NAME.tmp-XXXXXXXX.SUFFIX`."""
-    return target.with_name(f".{target.stem}.tmp-{secrets.token_hex(4)}{target.suffix}")
+    """A hidden name beside `target` with the same suffix: `.NAME.tmp-XXXXXXXX.SUFFIX`, the
+    NAME cut (in bytes, as the file system counts) so that it fits wherever the target's name
+    fits; the random part keeps it unique."""
+    token = secrets.token_hex(4)
+    limit = _name_max(target.parent if str(target.parent) else Path("."))
+    suffix = target.suffix
+    stem = target.stem
+    fixed = len(os.fsencode(f"..tmp-{token}{suffix}"))
+    if fixed > limit:  # a suffix as long as the name allows: keep its end
+        suffix, stem = os.fsdecode(os.fsencode(suffix)[-(limit - len(f"..tmp-{token}")) :]), ""
+        fixed = len(os.fsencode(f"..tmp-{token}{suffix}"))
+    raw = os.fsencode(stem)
+    if fixed + len(raw) > limit:
+        stem = raw[: max(0, limit - fixed)].decode("utf-8", "ignore") if isinstance(stem, str) else ""
+    return target.with_name(f".{stem}.tmp-{token}{suffix}")
 
 
 @contextmanager

@@ -66,16 +66,17 @@ def output_path(*suffixes: str, stdout: bool = False):
 
 
 def not_a_regular_file(path: Path) -> str | None:
-    """Why an existing `path` cannot be an output the harness replaces whole (a FIFO, a device,
-    a socket), or None: a file is written beside it and renamed over it (harness.atomic)."""
+    """Why an existing `path` cannot take an output, or None. A FIFO or a socket is refused: it
+    blocks without a reader, or cannot be opened. A device (/dev/null, /dev/full) is written in
+    place (harness.atomic); a regular file is replaced whole."""
     try:
         mode = path.stat().st_mode
     except OSError:
         return None  # absent (or a dangling link): the new file takes its place
-    if stat.S_ISREG(mode):
-        return None
-    kind = "a FIFO" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device or other special file"
-    return f"is {kind}, not a regular file: outputs are written whole to a file, name another"
+    if stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a socket"
+        return f"is {kind}, not a file: outputs are written whole to a regular file (or '-' where standard output is offered)"
+    return None
 
 
 def output_folder(text: str) -> str:
