@@ -12,9 +12,11 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from harness.errors import BackendError
@@ -94,15 +96,53 @@ def compile_binary(unzipdir: Path, build_dir: Path) -> None:
     check_toolchain()
     shutil.rmtree(unzipdir / "binaries", ignore_errors=True)  # CMake's install can keep a stale library
     env = dict(os.environ, PATH=_tool_path())
-    proc = subprocess.run(
+    # Its own process group, so that cmake, make and cc end with it when the build is
+    # interrupted (SIGTERM, Ctrl-C): none is left writing into the folder being removed.
+    proc = subprocess.Popen(
         [sys.executable, "-c", _BUILD_SCRIPT, str(unzipdir.resolve()), str(build_dir.resolve()), C_FLAGS],
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
         text=True,
         env=env,
+        start_new_session=True,
     )
+    try:
+        output, _ = proc.communicate()
+    except BaseException:
+        _end_group(proc)
+        raise
     if proc.returncode != 0:
-        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-15:])
+        tail = "\n".join((output or "").strip().splitlines()[-15:])
         raise BackendError(f"compiling the FMU in {unzipdir} failed:\n{tail}")
+
+
+def _end_group(proc: subprocess.Popen, grace: float = 3.0) -> None:
+    """End `proc`'s process group (SIGTERM, then SIGKILL after `grace` s) and wait until no
+    member is left."""
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+    except (ProcessLookupError, PermissionError):
+        pass
+    deadline = time.monotonic() + grace
+    killed = False
+    while True:
+        try:
+            proc.wait(timeout=0.05)
+        except subprocess.TimeoutExpired:
+            pass
+        try:
+            os.killpg(proc.pid, 0)  # any member left?
+        except (ProcessLookupError, PermissionError):
+            return
+        if time.monotonic() > deadline:
+            if killed:
+                return
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                return
+            killed, deadline = True, time.monotonic() + grace
+        time.sleep(0.05)
 
 
 def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> Path:
@@ -121,7 +161,7 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
 
     # The build folder lives in the system's temporary folder, not in `out_dir`: a killed build
     # leaves nothing there; the FMU itself reaches `out_dir` through atomic_path.
-    with tempfile.TemporaryDirectory(prefix=f"tfl-{spec.identifier}-fmi{fmi_version}-") as tmp:
+    with tempfile.TemporaryDirectory(prefix=f"tfl-{spec.identifier}-fmi{fmi_version}-", ignore_cleanup_errors=True) as tmp:
         tmp = Path(tmp)
         unzipdir = tmp / "fmu"
         stage_sources(spec, fmi_version, unzipdir)
