@@ -6,8 +6,8 @@ anything but the harness's own errors (docs/stl-errors.md):
 - on a trace, an accepted formula gives a criterion (one whose arithmetic has no value there
   fails with margin 0 and says so), or FormulaError, which the run reports as CaseError.
 
-The default run tries 300 formulas (a few seconds). `TFL_STL_FUZZ_LONG=1` tries 10^4 (about
-2 minutes on one core).
+The default run tries 300 formulas (a few seconds). `TFL_STL_FUZZ_LONG=1` tries 10^4 (170 s
+measured on a shared 2-core machine).
 """
 
 from __future__ import annotations

@@ -121,6 +121,8 @@ class Case:
     plant: Mapping[str, Any] = field(default_factory=dict)
     reference: str | None = None
     source: str = "<memory>"
+    #: The keys the file gave under `controller:` (for `ignored_settings`; empty for a case built in code).
+    controller_keys: tuple[str, ...] = ()
 
     @cached_property
     def segments(self) -> tuple[Segment, ...]:
@@ -449,10 +451,26 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         expect_per_fidelity=per_fidelity,
         plant=dict(data.get("plant", {})),
         source=source,
+        controller_keys=tuple(ctrl),
     )
     for level in case.fidelity:
         check_level(case, level)
     return case
+
+
+def ignored_settings(case: Case) -> list[str]:
+    """Warnings (field: message) for settings the file gives that have no effect on its runs:
+    the corner strategy's keys under `corner: none` (the default). A warning, not a refusal:
+    the values are valid, and a file may keep them to switch the strategy on by one key."""
+    if case.controller.corner != "none":
+        return []
+    given = [k for k in CORNER_KEYS if k != "corner" and k in case.controller_keys]
+    if not given:
+        return []
+    return [
+        f"controller.{', controller.'.join(given)}: no effect with corner: none"
+        " (they set the rotate and arc corner strategies; set corner: rotate or arc, or remove them)"
+    ]
 
 
 def check_claims(case: Case) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
-from harness.cases.loader import SHIPPED_CASES, load_case
+from harness.cases.loader import SHIPPED_CASES, ignored_settings, load_case
 from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path
 from harness.errors import one_line
 
@@ -16,6 +16,8 @@ def _warn_gains(case, out) -> None:
     problem = case.controller.condition_22_violation()
     if problem:
         out.print(f"warning: {case.source}: controller: {problem}")
+    for warning in ignored_settings(case):
+        out.print(f"warning: {case.source}: {warning}")
 
 
 def cmd_run(args) -> int:

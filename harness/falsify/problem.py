@@ -130,6 +130,12 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         if problem:
             raise CaseError(source, f"space.{name}", problem)
         space.append((name, float(low), float(high)))
+    base_name = data["base"]
+    if isinstance(base_name, str):
+        if not base_name.strip():
+            raise CaseError(source, "base", "is empty: name the base case file, relative to this file")
+        if (Path(base_dir) / base_name).is_dir():
+            raise CaseError(source, "base", f"{base_name!r} is a folder: name the base case file, relative to this file")
     base_file = str(Path(base_dir) / data["base"])
     base = read_base(data["base"], base_dir)
     period = float((base.get("controller") or {}).get("period", 0.01))
