@@ -75,9 +75,13 @@ def main(argv: list[str] | None = None) -> int:
     terminate_as_exception()
     try:
         check_outputs(args)
-        with warnings.catch_warnings():
+        # numpy's RuntimeWarnings (an overflow, NaN in a comparison) are held back: a command that
+        # fails says one line; one that completes shows each once, after its output.
+        with warnings.catch_warnings(record=True) as held:
             warnings.simplefilter("ignore", category=UserWarning)
+            warnings.simplefilter("default", category=RuntimeWarning)
             code = args.func(args)
+        _show_held(held)
         try:
             sys.stdout.flush()
         except BrokenPipeError:
@@ -100,6 +104,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def _show_held(held: list) -> None:
+    seen = set()
+    for w in held:
+        line = one_line(f"warning: {w.category.__name__}: {w.message}")
+        if line not in seen:
+            seen.add(line)
+            print(line, file=sys.stderr)
 
 
 def _stdout_gone() -> int:
