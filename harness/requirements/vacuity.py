@@ -86,19 +86,18 @@ def _abs(a: Range) -> Range:
 
 
 def _sqrt(a: Range) -> Range:
-    if a[1] < 0.0:
-        return UNKNOWN  # the monitor fails on it (math.sqrt of a negative)
-    return (math.sqrt(max(a[0], 0.0)), math.sqrt(a[1]))
+    if a[0] < 0.0:
+        # some trace within the ranges takes the square root of a negative: the robustness is
+        # undefined there and the criterion fails (docs/stl-errors.md), so nothing is proven
+        return UNKNOWN
+    return (math.sqrt(a[0]), math.sqrt(a[1]))
 
 
 def _exp(a: Range) -> Range:
-    def exp(v: float) -> float:
-        try:
-            return math.exp(v)
-        except OverflowError:
-            return INF
-
-    return (exp(a[0]), exp(a[1]))
+    try:
+        return (math.exp(a[0]), math.exp(a[1]))
+    except OverflowError:
+        return UNKNOWN  # an overflow on some trace: undefined there, a failing criterion
 
 
 def _min(a: Range, b: Range) -> Range:
