@@ -6,10 +6,12 @@ from __future__ import annotations
 import argparse
 import math
 import shlex
+import stat
 import sys
 import textwrap
 from collections.abc import Iterable
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from harness.cases.keywords import Expression, ExpressionError
 from harness.errors import HarnessError
@@ -78,6 +80,9 @@ def output_path(*suffixes: str, stdout: bool = False):
             raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file")
+        problem = not_a_regular_file(path)
+        if problem:
+            raise argparse.ArgumentTypeError(f"{text}: {problem}")
         return text
 
     return check
@@ -89,6 +94,47 @@ def keyword_expression(text: str) -> Expression:
         return Expression.parse(text)
     except ExpressionError as exc:
         raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def not_a_regular_file(path: Path) -> str | None:
+    """Why an existing `path` cannot take an output, or None. A FIFO or a socket is refused: it
+    blocks without a reader, or cannot be opened. A device (/dev/null, /dev/full) is written in
+    place (harness.atomic); a regular file is replaced whole."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return None  # absent (or a dangling link): the new file takes its place
+    if stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a socket"
+        return f"is {kind}, not a file: outputs are written whole to a regular file (or '-' where standard output is offered)"
+    return None
+
+
+def output_folder(text: str) -> str:
+    """An argparse type for a folder the command writes into: refused when it is an existing file."""
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a file; a folder is needed (it is created if missing)")
+    return text
+
+
+#: The address schemes of a Dask scheduler (dask.distributed's comm back-ends).
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def scheduler_address(text: str) -> str:
+    """An argparse type for a Dask scheduler's address, SCHEME://HOST:PORT (tcp://host:8786)."""
+    parts = urlsplit(text.strip())
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in SCHEDULER_SCHEMES or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: not a scheduler address; expected SCHEME://HOST:PORT, e.g. tcp://host:8786"
+            f" (SCHEME one of {', '.join(SCHEDULER_SCHEMES)})"
+        )
+    return text.strip()
 
 
 JSON_OUT = output_path(stdout=True)

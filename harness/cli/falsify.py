@@ -10,7 +10,7 @@ from pathlib import Path
 
 from rich.progress import Progress
 
-from harness.cli.common import JSON_OUT, REPORT_HELP, REPORT_OUT, check_folder_outputs, command_line, whole_number
+from harness.cli.common import JSON_OUT, REPORT_HELP, REPORT_OUT, check_folder_outputs, command_line, output_folder, whole_number
 from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
 from harness.falsify.report import output_names, report_dict, results_table, summary_line, write_outputs
@@ -69,7 +69,11 @@ def register(sub) -> None:
     )
     p.add_argument("--optimizer", choices=OPTIMIZERS, help="override the file's optimizer (random: the baseline)")
     p.add_argument(
-        "--out", default="falsify-out", metavar="DIR", help="folder for the case files and plots (default: falsify-out)"
+        "--out",
+        default="falsify-out",
+        metavar="DIR",
+        type=output_folder,
+        help="folder for the case files and plots (default: falsify-out)",
     )
     p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the result as JSON ('-' for standard output)")
     p.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)

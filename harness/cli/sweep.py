@@ -19,6 +19,8 @@ from harness.cli.common import (
     REPORT_OUT,
     check_folder_outputs,
     command_line,
+    output_folder,
+    scheduler_address,
     whole_number,
 )
 from harness.errors import CaseError
@@ -42,7 +44,9 @@ def register(sub) -> None:
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
     )
     sweep.add_argument("--controller", choices=CONTROLLER_BACKENDS, help="controller back-end (default: the campaign's)")
-    sweep.add_argument("--out", metavar="DIR", help="output folder (default: sweep-NAME); rerun with the same to resume")
+    sweep.add_argument(
+        "--out", metavar="DIR", type=output_folder, help="output folder (default: sweep-NAME); rerun with the same to resume"
+    )
     sweep.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the rows as JSON to PATH ('-' for standard output)")
     sweep.add_argument(
         "--workers",
@@ -56,7 +60,9 @@ def register(sub) -> None:
         metavar="N",
         help=f"the batch engine's C threads, up to {MAX_PARALLEL} (default: one per core)",
     )
-    sweep.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    sweep.add_argument(
+        "--scheduler", metavar="ADDRESS", type=scheduler_address, help="an existing Dask scheduler, e.g. tcp://host:8786"
+    )
     sweep.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     sweep.set_defaults(func=cmd_sweep)
 
