@@ -1,6 +1,6 @@
 <!--
   The Kobuki (Yujin Robot; the TurtleBot 2 base) as a differential-drive robot, from its
-  published parameters. Sources are in each comment; ../../shared/notes/kobuki.md collects them:
+  published parameters. Sources are in each comment (docs/field-model.md lists them all):
     [diff_drive]  kobuki-base/kobuki_core src/driver/diff_drive.cpp
     [conv]        kobuki-base/kobuki_documentation doc/conversions.rst
     [urdf]        kobuki-base/kobuki_ros kobuki_description/urdf/kobuki.urdf.xacro
@@ -10,9 +10,10 @@
   This file is "the Kobuki as it is" (the `mujoco` fidelity level). It holds no controller
   logic. The other levels are made from it in code (harness/plants/kobuki_model.py, through
   mujoco.MjSpec), never by copying this file:
-    mujoco-ideal  stiff wheel servos, no torque or speed limits, the Gazebo model's friction;
+    mujoco-ideal  stiff wheel servos, no torque or speed limits, a grip that never slips;
     mujoco-field  this model, driven at 50 Hz with latency and odometry (in Python);
-    per case      wheel friction and a payload on the top plate.
+    per case      wheel friction, a payload on the top plate, each wheel's rolling radius
+                  (the axle moves with it) and a first-order lag of the servos' set speed.
 
   Frames: the world's z is up; the robot's x is forward, y to its left. The base body's
   frame is the URDF's base_link, 0.0102 m above the floor [urdf]. Names, not indices,
@@ -136,8 +137,11 @@
            gearbox [conv]: a choice (the rotor inertia is not published; 1e-6 kg m^2, usual
            for a motor of this size, times 49.58^2 is 2.5e-3).
            The contact geom is a sphere of the wheel's radius: one contact point under the
-           axle, so the rolling radius is exactly 0.035 m. Wheel-floor friction 1.0
-           (a choice: rubber on a hard floor; the Gazebo model's mu = 10 is mujoco-ideal's). -->
+           axle, so the rolling radius is exactly 0.035 m: the nominal radius; the real
+           rolling radius and any left/right difference are not published (plant.wheel_radius
+           sets them per case). Wheel-floor friction 1.0: rubber on a hard floor, the Gazebo
+           model's mu since June 2013 [gazebo] (10 before; mujoco-ideal keeps 10, a grip that
+           never slips). -->
       <body name="wheel_left" pos="0 0.115 0.025">
         <joint name="wheel_left_joint" type="hinge" axis="0 1 0" armature="0.002"/>
         <inertial pos="0 0 0" mass="0.05" diaginertia="1.55e-5 3.06e-5 1.55e-5"/>
@@ -163,11 +167,12 @@
 
   <!-- Wheel-speed servos: torque = kv (commanded - actual wheel speed), rad/s at the wheel.
        Speed limit 0.70 m/s [spec] = 20 rad/s at the wheel: ctrlrange. Torque limit
-       1.0 N m per wheel, the Gazebo model's [gazebo]: forcerange. kv = 0.5 N m s/rad is
-       a choice (the firmware's speed loop is not published): with the inertia one wheel
-       drives (half the robot's, 1.5e-3, plus the armature, 2e-3 kg m^2) the servo's time
-       constant is 7 ms, and it reaches the torque limit at a speed error of 2 rad/s
-       (0.07 m/s). -->
+       1.0 N m per wheel, the Gazebo model's [gazebo]: forcerange (the Gazebo plugin reads
+       it but sets wheel speeds at once). kv = 0.5 N m s/rad is a choice (the firmware's
+       speed PID is published without units, its step response not at all): with the
+       inertia one wheel drives (half the robot's, 1.5e-3, plus the armature, 2e-3 kg m^2)
+       the servo's time constant is 7 ms, and it reaches the torque limit at a speed error
+       of 2 rad/s (0.07 m/s). A case's plant.wheel_lag puts a first-order lag before it. -->
   <actuator>
     <velocity name="wheel_left_motor" joint="wheel_left_joint" kv="0.5"
               ctrlrange="-20 20" forcerange="-1 1"/>

@@ -8,6 +8,8 @@ both: `harness.plants` (the plant models) imports this module, never the other w
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 from harness.errors import CaseError
 
@@ -26,11 +28,27 @@ PHYSICS_STEP = 0.001
 FIELD_PERIOD = 0.02
 #: The noise seed of a stochastic level's run when the case names none (`plant.seed`).
 DEFAULT_SEED = 0
-#: mujoco-field's default command latency, s (the paper's controller ran over Wi-Fi).
-DEFAULT_LATENCY = 0.1
-# Published parameters of the Kobuki's base (the docs' fidelity page has the sources), here
+#: mujoco-field's default command latency, s: the Kobuki's own dead time, "approximately 200
+#: milliseconds" from a velocity command sent to the base to the first change of its odometry,
+#: measured on firmware 1.2.0 (yujinrobot/kobuki issue #389, "Command - reaction latency").
+#: The paper's controller ran on a second computer over Wi-Fi, which adds an unpublished delay:
+#: 0.2 s is the least the experiment had. Only mujoco-field models timing; `mujoco` is the
+#: robot's mechanics at the case's own period, with no delay.
+DEFAULT_LATENCY = 0.2
+#: The longest latency a case may give, s (the schema's maximum).
+MAX_LATENCY = 10.0
+# Published parameters of the Kobuki's base (docs/field-model.md has the sources), here
 # rather than in kobuki_model (which imports MuJoCo) so that the loader can bound a run's reach.
-WHEEL_SEPARATION = 0.230  # m, "bias" in kobuki_core diff_drive.cpp
+WHEEL_SEPARATION = 0.230  # m, "bias" in kobuki-base/kobuki_core src/driver/diff_drive.cpp
+#: The nominal wheel radius, m (kobuki-base/kobuki_core src/driver/diff_drive.cpp): what the
+#: base's firmware and kobuki_core's odometry compute with. The real rolling radius and its
+#: left/right asymmetry are not published; `plant.wheel_radius` sets the one the physics rolls on.
+WHEEL_RADIUS = 0.035
+#: The rolling radii a case may give (`plant.wheel_radius.left`/`.right`), m: +-43 % of nominal,
+#: far beyond any tyre's wear or load, yet a wheel that still fits under the base.
+WHEEL_RADIUS_RANGE = (0.02, 0.05)
+#: The longest wheel-speed lag a case may give (`plant.wheel_lag`, a time constant), s.
+MAX_WHEEL_LAG = 1.0
 MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel's speed
 #: How much faster than its fastest wheel's rim the base may move on a MuJoCo level, for
 #: `top_speed`. With no slip the base moves at the mean of its wheels' rim speeds, and a
@@ -39,15 +57,23 @@ MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel'
 #: 1.107 x `speed` over one control period on mujoco-ideal, 1.016 x on mujoco, 1.004 x on mujoco-field).
 MUJOCO_SPEED_SLACK = 2.0
 
+
+def largest_wheel_radius(plant: Mapping[str, Any]) -> float:
+    """m: the larger rolling radius of a case's (validated) `plant:` mapping; WHEEL_RADIUS for a wheel it does not set."""
+    radius = plant.get("wheel_radius") or {}
+    return max(float(radius.get("left", WHEEL_RADIUS)), float(radius.get("right", WHEEL_RADIUS)))
+
+
 def is_stochastic(level: str) -> bool:
     """True for a level whose runs depend on the plant's noise seed (see STOCHASTIC_LEVELS)."""
     return level in STOCHASTIC_LEVELS
 
 
-def top_speed(fidelity: str, speed: float, omega_max: float | None) -> float | None:
+def top_speed(fidelity: str, speed: float, omega_max: float | None, wheel_radius: float = WHEEL_RADIUS) -> float | None:
     """m/s: a speed the robot's reference point (the middle of its wheel axle) never exceeds on
     level `fidelity` under a controller whose forward command is within [0, `speed`] and whose
-    turn rate is within +-`omega_max` (None: unbounded), or None where nothing bounds it.
+    turn rate is within +-`omega_max` (None: unbounded), with wheels that roll on at most
+    `wheel_radius` m (`largest_wheel_radius`), or None where nothing bounds it.
 
     - `kinematic`: `speed`, proved: a control step moves the robot along a chord of an arc of
       length v h, v <= speed (the TFL law commands `speed`, `rotate` 0, `arc` at most `speed`,
@@ -57,16 +83,22 @@ def top_speed(fidelity: str, speed: float, omega_max: float | None) -> float | N
       MUJOCO_SPEED_SLACK;
     - `mujoco`, `mujoco-field`: each wheel's servo is limited to MAX_SPEED (the MJCF's
       ctrlrange), times MUJOCO_SPEED_SLACK.
-    A physical bound on the MuJoCo levels, not a proof (see MUJOCO_SPEED_SLACK); an unknown
-    level has none."""
+    On the MuJoCo levels the wheel speeds are computed with the nominal WHEEL_RADIUS, so a
+    wheel that rolls on a larger one moves its rim faster by wheel_radius / WHEEL_RADIUS: the
+    bound scales with it. The command path keeps the bound: the acceleration limiter
+    (`plant.smoother`) moves each command from the last one toward the controller's, the
+    wheel lag filters the wheel speeds (both stay within the range of what was asked), the
+    latency only delays. A physical bound on the MuJoCo levels, not a proof (see
+    MUJOCO_SPEED_SLACK); an unknown level has none."""
     if fidelity == "kinematic":
         return speed * (1.0 + 1e-9)
+    rim = max(wheel_radius, WHEEL_RADIUS) / WHEEL_RADIUS
     if fidelity == "mujoco-ideal":
         if omega_max is None:
             return None
-        return MUJOCO_SPEED_SLACK * (speed + 0.5 * WHEEL_SEPARATION * omega_max)
+        return MUJOCO_SPEED_SLACK * (speed + 0.5 * WHEEL_SEPARATION * omega_max) * rim
     if fidelity in ("mujoco", "mujoco-field"):
-        return MUJOCO_SPEED_SLACK * MAX_SPEED
+        return MUJOCO_SPEED_SLACK * MAX_SPEED * rim
     return None
 
 

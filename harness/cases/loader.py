@@ -29,6 +29,7 @@ from harness.cases.levels import (
     control_period,
     control_steps,
     is_stochastic,
+    largest_wheel_radius,
     steps_in,
     top_speed,
 )
@@ -141,18 +142,22 @@ _field_name = field_name
 
 
 def _schema_at(schema: dict, root: dict, path) -> dict:
-    """The subschema that describes the object at `path` (following $ref), for key suggestions."""
-    node = schema
-    for p in path:
+    """The subschema that describes the object at `path` (following $ref, and into the mapping
+    form of a value that may also be a name, e.g. plant.smoother), for key suggestions."""
+
+    def resolved(node: dict) -> dict:
         while "$ref" in node:
             node = root["definitions"][node["$ref"].rsplit("/", 1)[-1]]
+        return next((form for form in node.get("anyOf", ()) if "properties" in form), node)
+
+    node = schema
+    for p in path:
+        node = resolved(node)
         if isinstance(p, int):
             node = node.get("items", {})
         else:
             node = node.get("properties", {}).get(p, {})
-    while "$ref" in node:
-        node = root["definitions"][node["$ref"].rsplit("/", 1)[-1]]
-    return node
+    return resolved(node)
 
 
 def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str]:
@@ -477,10 +482,11 @@ class Reach:
 
 def run_reach(case: Case, fidelity: str) -> Reach:
     """The `Reach` of a run of `case` on `fidelity`: at most top_speed x the run's time
-    (harness.cases.levels.top_speed; the run ends at its last control step, or earlier)."""
+    (harness.cases.levels.top_speed, with the case's largest wheel radius; the run ends at its
+    last control step, or earlier)."""
     period = control_period(fidelity, case.controller.period)
     steps = control_steps(case.duration, period)
-    speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max)
+    speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max, largest_wheel_radius(case.plant))
     last = round(steps * period, 9)  # time_to_goal's arithmetic (metrics.evaluate)
     return Reach(fidelity, last, None if speed is None else speed * steps * period, speed)
 

@@ -5,12 +5,20 @@
 - `mujoco`: the Kobuki as it is: the base's (speed, radius) command and its saturation at
   constant turning radius, wheel torque and speed limits, wheel and caster friction.
 - `mujoco-field`: as the paper's experiment ran it: the controller at 50 Hz, its commands
-  arriving `latency` s late, the pose estimated from the wheel encoders and a noisy gyro.
+  arriving `latency` s late (the base's measured dead time), the pose estimated from the
+  wheel encoders and a gyro with the published rate-dependent scale error, its heading in
+  0.01 deg steps, noise and a bias.
 
-The loop is the same for all three: the command becomes wheel speeds (inverse kinematics),
-then one `mj_step(model, data, nstep)` call covers the control period. Time is the count of
-physics steps times the step; state is read through views resolved from names at
-construction, so a control step costs a few attribute reads beyond the physics itself.
+On every MuJoCo level a case may add to the command path (`plant:`): an acceleration limiter
+on (v, omega) (`smoother`), a first-order lag of the wheel servos (`wheel_lag`), and wheels
+that roll on radii other than the nominal one the base computes with (`wheel_radius`).
+docs/field-model.md has each quantity's published value and source.
+
+The loop is the same for all three: the command (limited, if a smoother is set) becomes wheel
+speeds (inverse kinematics), then one `mj_step(model, data, nstep)` call covers the control
+period. Time is the count of physics steps times the step; state is read through views
+resolved from names at construction, so a control step costs a few attribute reads beyond
+the physics itself.
 """
 
 from __future__ import annotations
@@ -24,7 +32,17 @@ from typing import Any
 import numpy as np
 
 import harness.plants.kobuki_model as km
-from harness.cases.levels import DEFAULT_LATENCY, DEFAULT_SEED, FIELD_PERIOD, MUJOCO_LEVELS, steps_in
+from harness.cases.levels import (
+    DEFAULT_LATENCY,
+    DEFAULT_SEED,
+    FIELD_PERIOD,
+    MAX_LATENCY,
+    MAX_WHEEL_LAG,
+    MUJOCO_LEVELS,
+    WHEEL_RADIUS,
+    WHEEL_RADIUS_RANGE,
+    steps_in,
+)
 from harness.cases.loader import Case
 from harness.errors import CaseError, HarnessError, SimulationDiverged
 from harness.plants.mujoco_lib import MUJOCO_WARNINGS, import_mujoco
@@ -37,8 +55,13 @@ LEVELS = MUJOCO_LEVELS
 #: a MEMS gyro's 0.03 deg/s/sqrt(Hz) over the 25 Hz band; the Kobuki's is not published).
 GYRO_NOISE = 0.0026
 #: Gyro bias, rad/s, one standard deviation, drawn once per run (a choice: about 1 deg/min
-#: of drift left after the factory calibration).
+#: of drift left after the factory calibration; "a couple of degrees a minute at worst",
+#: yujinrobot/kobuki issue #371).
 GYRO_BIAS = 0.0003
+#: The largest gyro noise and bias a case may give, rad/s (the schema's maxima).
+MAX_GYRO_SIGMA = 1.0
+#: `plant.gyro_scale_error`: the published scale error times this, within +-this bound.
+MAX_GYRO_SCALE_ERROR = 10.0
 #: The robot has flipped over when its up axis is more than this far from the vertical.
 FLIP_TILT = math.radians(60.0)
 _FLIP_COS = math.cos(FLIP_TILT)
@@ -60,6 +83,16 @@ class LevelParams:
     payload: float = 0.0
     latency: float = 0.0
     seed: int = DEFAULT_SEED
+    #: The acceleration limiter on (v, omega); None: none.
+    smoother: km.Smoother | None = None
+    #: Time constant, s, of the wheel servos' set speed after the command; 0: none.
+    wheel_lag: float = 0.0
+    #: (left, right) rolling radius, m, of the physics; the base and the odometry compute with WHEEL_RADIUS.
+    wheel_radius: tuple[float, float] = (WHEEL_RADIUS, WHEEL_RADIUS)
+    #: mujoco-field's gyro: the published scale error times this, the bias's and the noise's sigma (rad/s).
+    gyro_scale_error: float = 1.0
+    gyro_bias: float = GYRO_BIAS
+    gyro_noise: float = GYRO_NOISE
 
     @property
     def saturated(self) -> bool:
@@ -69,37 +102,135 @@ class LevelParams:
     def field(self) -> bool:
         return self.level == "mujoco-field"
 
+    def model_options(self) -> km.ModelOptions:
+        """What this level and the case change in the model file."""
+        radius = None if self.wheel_radius == (WHEEL_RADIUS, WHEEL_RADIUS) else self.wheel_radius
+        return km.ModelOptions(
+            ideal=self.level == "mujoco-ideal",
+            friction=self.friction,
+            payload=self.payload,
+            wheel_radius=radius,
+            wheel_lag=self.wheel_lag,
+        )
+
+
+#: `plant:` keys, each a number: (least, least allowed, largest), the least excluded when allowed is False.
+_NUMBERS = {
+    "latency": (0.0, True, MAX_LATENCY),
+    "wheel_lag": (0.0, True, MAX_WHEEL_LAG),
+    "gyro_scale_error": (-MAX_GYRO_SCALE_ERROR, True, MAX_GYRO_SCALE_ERROR),
+    "gyro_bias": (0.0, True, MAX_GYRO_SIGMA),
+    "gyro_noise": (0.0, True, MAX_GYRO_SIGMA),
+}
+_SMOOTHER_LIMITS = ("accel", "decel", "angular_accel", "angular_decel")
+_SMOOTHER_SPEEDS = ("speed_limit", "angular_speed_limit")
+_SMOOTHER_KEYS = ("form", *_SMOOTHER_LIMITS, *_SMOOTHER_SPEEDS)
+_SMOOTHER_WANTED = (
+    f"expected one of: none, {', '.join(km.SMOOTHERS)}, or a mapping {{{', '.join(_SMOOTHER_LIMITS)}"
+    f"[, {', '.join(('form', *_SMOOTHER_SPEEDS))}]}}"
+)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _number(source: str, field: str, value: Any, low: float, low_allowed: bool, high: float) -> float:
+    """`value` as a float within [low, high] (low excluded unless `low_allowed`); CaseError naming `field` otherwise."""
+    sign = ">=" if low_allowed else ">"
+    if not _is_number(value) or value < low or (value == low and not low_allowed) or value > high:
+        raise CaseError(source, field, f"must be a number {sign} {low:g} and <= {high:g}, got {value!r}")
+    return float(value)
+
+
+def _smoother(value: Any, source: str) -> km.Smoother | None:
+    """`plant.smoother` (a preset's name or a mapping of limits) as a Smoother; None for `none`."""
+    if isinstance(value, str):
+        if value == "none":
+            return None
+        if value in km.SMOOTHERS:
+            return km.SMOOTHERS[value]
+        raise CaseError(source, "plant.smoother", f"unknown preset {value!r}; {_SMOOTHER_WANTED}")
+    if not isinstance(value, Mapping):
+        raise CaseError(source, "plant.smoother", f"got {value!r}; {_SMOOTHER_WANTED}")
+    for key in value:
+        if key not in _SMOOTHER_KEYS:
+            raise CaseError(source, f"plant.smoother.{key}", f"unknown key; expected one of: {', '.join(_SMOOTHER_KEYS)}")
+    for key in _SMOOTHER_LIMITS:
+        if key not in value:
+            raise CaseError(source, f"plant.smoother.{key}", "is required but missing")
+    form = value.get("form", "kobuki_core")
+    if form not in km.SMOOTHER_FORMS:
+        raise CaseError(source, "plant.smoother.form", f"must be one of {', '.join(km.SMOOTHER_FORMS)}, got {form!r}")
+    limits = {key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, 1000.0) for key in _SMOOTHER_LIMITS}
+    speeds = {
+        key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, 100.0) for key in _SMOOTHER_SPEEDS if key in value
+    }
+    return km.Smoother(form, **limits, **speeds)
+
+
+def _wheel_radius(value: Any, source: str) -> tuple[float, float]:
+    """`plant.wheel_radius` ({left, right}, either may be left out: the nominal one) as (left, right)."""
+    if not isinstance(value, Mapping) or not value:
+        raise CaseError(source, "plant.wheel_radius", f"must be a mapping {{left, right}} of radii in m, got {value!r}")
+    for key in value:
+        if key not in ("left", "right"):
+            raise CaseError(source, f"plant.wheel_radius.{key}", "unknown key; expected one of: left, right")
+    low, high = WHEEL_RADIUS_RANGE
+    left, right = (
+        _number(source, f"plant.wheel_radius.{side}", value.get(side, WHEEL_RADIUS), low, True, high)
+        for side in ("left", "right")
+    )
+    return left, right
+
 
 def level_params(level: str, overrides: Mapping[str, Any] | None = None, source: str = "<memory>") -> LevelParams:
     """The parameters of `level` with a case's `plant:` mapping applied.
 
-    The schema validates the case file; this re-checks a mapping built in code.
-    """
+    The schema validates the case file; this re-checks a mapping built in code (a campaign's
+    axes, a population's draws), with the same bounds."""
     if level not in LEVELS:
         raise HarnessError(f"{level!r} is not a MuJoCo level; expected one of {', '.join(LEVELS)}")
     overrides = dict(overrides or {})
-    known = {"friction", "payload", "latency", "seed", "seeds"}  # seeds: the run loop's (one seed a run)
+    known = {"friction", "payload", "seed", "seeds", "smoother", "wheel_radius", *_NUMBERS}  # seeds: the run loop's
     for key in overrides:
         if key not in known:
             raise CaseError(source, f"plant.{key}", f"unknown key; expected one of: {', '.join(sorted(known))}")
     friction = overrides.get("friction")
-    if friction is not None and not (isinstance(friction, (int, float)) and math.isfinite(friction) and friction > 0):
+    if friction is not None and not (_is_number(friction) and friction > 0):
         raise CaseError(source, "plant.friction", f"must be a number > 0, got {friction!r}")
     payload = overrides.get("payload", 0.0)
-    if not (isinstance(payload, (int, float)) and math.isfinite(payload) and payload >= 0):
+    if not (_is_number(payload) and payload >= 0):
         raise CaseError(source, "plant.payload", f"must be a number >= 0, got {payload!r}")
-    latency = overrides.get("latency", DEFAULT_LATENCY)
-    if not (isinstance(latency, (int, float)) and math.isfinite(latency) and latency >= 0):
-        raise CaseError(source, "plant.latency", f"must be a number >= 0, got {latency!r}")
     seed = overrides.get("seed", DEFAULT_SEED)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise CaseError(source, "plant.seed", f"must be an integer >= 0, got {seed!r}")
+    defaults = {
+        "latency": DEFAULT_LATENCY,
+        "wheel_lag": 0.0,
+        "gyro_scale_error": 1.0,
+        "gyro_bias": GYRO_BIAS,
+        "gyro_noise": GYRO_NOISE,
+    }
+    numbers = {
+        key: _number(source, f"plant.{key}", overrides.get(key, defaults[key]), low, allowed, high)
+        for key, (low, allowed, high) in _NUMBERS.items()
+    }
+    field = level == "mujoco-field"
     return LevelParams(
         level=level,
         friction=None if friction is None else float(friction),
         payload=float(payload),
-        latency=float(latency) if level == "mujoco-field" else 0.0,
+        latency=numbers["latency"] if field else 0.0,  # timing is the field level's (levels.DEFAULT_LATENCY)
         seed=seed,
+        smoother=_smoother(overrides.get("smoother", "none"), source),
+        wheel_lag=numbers["wheel_lag"],
+        wheel_radius=_wheel_radius(overrides["wheel_radius"], source)
+        if "wheel_radius" in overrides
+        else (WHEEL_RADIUS, WHEEL_RADIUS),
+        gyro_scale_error=numbers["gyro_scale_error"],
+        gyro_bias=numbers["gyro_bias"],
+        gyro_noise=numbers["gyro_noise"],
     )
 
 
@@ -150,6 +281,7 @@ class MujocoPlant:
         self._no_warnings = np.zeros_like(self._warnings).tobytes()
         self._saturated = params.saturated
         self._field = params.field
+        self._smoother = params.smoother
         self.base_body_id = int(m.body(km.BASE_BODY).id)
         self._settled = self._settle()
         self.steps = 0
@@ -187,9 +319,11 @@ class MujocoPlant:
         self._heading = th0
         self._pose = (x0, y0, th0)
         self._pending: deque[tuple[int, float, float]] = deque()
+        self._command = (0.0, 0.0)  # the last command out of the smoother: the robot starts at rest
         if self.params.field:
             self._rng = np.random.default_rng(self.params.seed)
-            self._gyro_bias = float(self._rng.normal(0.0, GYRO_BIAS))
+            self._gyro_bias = float(self._rng.normal(0.0, self.params.gyro_bias))
+            self._gyro_angle = 0.0  # the gyro's own integral since the start, unquantised
             self._ticks = [km.encoder_ticks(0.0), km.encoder_ticks(0.0)]
             self._estimate = (x0, y0, th0)
         return self._pose
@@ -205,6 +339,9 @@ class MujocoPlant:
         return self._estimate if self.params.field else self._pose
 
     def step(self, v: float, omega: float) -> tuple[float, float, float]:
+        if self._smoother is not None:
+            last_v, last_omega = self._command
+            self._command = v, omega = km.smooth(self._smoother, last_v, last_omega, v, omega, self.control_period)
         if self._saturated:
             left, right = km.saturated_wheel_speeds(v, omega)
         else:
@@ -254,7 +391,11 @@ class MujocoPlant:
             self.steps = stop
 
     def _odometry(self, dtheta_true: float) -> None:
-        """One 50 Hz sample: encoder ticks and the gyro's rate, integrated into the estimate."""
+        """One 50 Hz sample: encoder ticks (distances with the nominal wheel radius, as kobuki_core's
+        DiffDrive computes them) and the gyro's heading, integrated into the estimate.
+
+        The gyro reports the true rate times (1 + its scale error at that rate), plus its bias and
+        noise; the base integrates it and reports the heading in 0.01 deg steps."""
         qpos = self.data.qpos
         left = km.encoder_ticks(qpos[self._wheel_qpos_adr[0]])
         right = km.encoder_ticks(qpos[self._wheel_qpos_adr[1]])
@@ -262,9 +403,13 @@ class MujocoPlant:
         dr = (right - self._ticks[1]) * km.TICK_TO_RAD * km.WHEEL_RADIUS
         self._ticks = [left, right]
         period = self.control_period
-        rate = dtheta_true / period + self._gyro_bias + float(self._rng.normal(0.0, GYRO_NOISE))
+        params = self.params
+        true_rate = dtheta_true / period
+        rate = true_rate * (1.0 + params.gyro_scale_error * km.gyro_scale_error(true_rate))
+        rate += self._gyro_bias + float(self._rng.normal(0.0, params.gyro_noise))
         x, y, th = self._estimate
-        th_new = th + rate * period
+        self._gyro_angle += rate * period
+        th_new = self.initial[2] + km.gyro_heading(self._gyro_angle)
         ds = 0.5 * (dl + dr)
         mid = 0.5 * (th + th_new)
         self._estimate = (x + ds * math.cos(mid), y + ds * math.sin(mid), th_new)
@@ -284,7 +429,7 @@ class MujocoPlant:
 def make_plant(case: Case, fidelity: str) -> MujocoPlant:
     """The plant of MuJoCo level `fidelity` for `case`."""
     params = level_params(fidelity, case.plant, case.source)
-    model = km.build_model(km.ModelOptions(ideal=fidelity == "mujoco-ideal", friction=params.friction, payload=params.payload))
+    model = km.build_model(params.model_options())
     period = FIELD_PERIOD if params.field else case.controller.period
     s = case.initial_state
     return MujocoPlant(model, (s.x, s.y, s.heading), period, params, case.name, case.source)
