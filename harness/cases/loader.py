@@ -167,11 +167,19 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
     v = error.validator
     if v == "anyOf" and error.context:
         # One of several forms: the deepest problem of a form the value has, else the forms.
+        # A wrong type inside the value (a mapping's field) is such a problem; at the value
+        # itself it only says which form the value is not.
         depth = max(len(e.absolute_path) for e in error.context)
-        fitting = [e for e in error.context if len(e.absolute_path) == depth and e.validator not in ("type", "const")]
+        deepest = [e for e in error.context if len(e.absolute_path) == depth]
+        fitting = [e for e in deepest if e.validator not in ("type", "const")]
+        if not fitting and depth > len(error.absolute_path):
+            fitting = deepest
         if fitting:
             return _describe(fitting[0], schema)
         wanted = error.schema.get("description", "another form")
+        if isinstance(error.instance, str) and "x-name" in error.schema:
+            # A name among the forms (plant.smoother's presets): say what kind of name it is not.
+            return where, f"unknown {error.schema['x-name']} {error.instance!r}; expected {wanted}"
         return where, f"got {error.instance!r}; expected {wanted}"
     if v == "additionalProperties":
         allowed = sorted(_schema_at(schema, schema, path).get("properties", {}))

@@ -171,7 +171,7 @@ def _smoother(value: Any, source: str) -> km.Smoother | None:
 
 def _wheel_radius(value: Any, source: str) -> tuple[float, float]:
     """`plant.wheel_radius` ({left, right}, either may be left out: the nominal one) as (left, right)."""
-    if not isinstance(value, Mapping) or not value:
+    if not isinstance(value, Mapping):
         raise CaseError(source, "plant.wheel_radius", f"must be a mapping {{left, right}} of radii in m, got {value!r}")
     for key in value:
         if key not in ("left", "right"):
