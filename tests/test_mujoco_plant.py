@@ -65,6 +65,8 @@ def test_variants_are_edits_of_the_one_file():
     assert base.actuator_ctrllimited[act] and base.actuator_forcelimited[act]
     assert not ideal.actuator_ctrllimited[act] and not ideal.actuator_forcelimited[act]
     assert ideal.geom("wheel_left_collision").friction[0] == km.IDEAL_WHEEL_FRICTION
+    # mu = 1.0: the Gazebo model's (yujinrobot/kobuki kobuki_description/urdf/kobuki_gazebo.urdf.xacro).
+    assert base.geom("wheel_left_collision").friction[0] == base.geom("wheel_right_collision").friction[0] == 1.0
     heavy = km.build_model(km.ModelOptions(friction=0.3, payload=2.0))
     assert heavy.geom("wheel_right_collision").friction[0] == pytest.approx(0.3)
     assert heavy.body_subtreemass[heavy.body("base").id] == pytest.approx(base.body_subtreemass[base.body("base").id] + 2.0)
