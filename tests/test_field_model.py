@@ -474,6 +474,11 @@ def test_schema_bounds_are_the_code_bounds():
     mapping = next(form for form in smoother["anyOf"] if "properties" in form)
     assert set(mapping["properties"]) == set(mp._SMOOTHER_KEYS)
     assert mapping["properties"]["form"]["enum"] == list(km.SMOOTHER_FORMS)
+    assert mapping["required"] == list(mp._SMOOTHER_LIMITS)
+    for key in mp._SMOOTHER_LIMITS:
+        assert mapping["properties"][key]["maximum"] == mp.MAX_SMOOTHER_LIMIT
+    for key in mp._SMOOTHER_SPEEDS:
+        assert mapping["properties"][key]["maximum"] == mp.MAX_SMOOTHER_SPEED
 
 
 @pytest.mark.parametrize("level", ["mujoco-ideal", "mujoco", "mujoco-field"])

@@ -62,6 +62,9 @@ GYRO_BIAS = 0.0003
 MAX_GYRO_SIGMA = 1.0
 #: `plant.gyro_scale_error`: the published scale error times this, within +-this bound.
 MAX_GYRO_SCALE_ERROR = 10.0
+#: The largest limits of a smoother of the user's numbers: m/s^2 or rad/s^2, and m/s or rad/s (the schema's maxima).
+MAX_SMOOTHER_LIMIT = 1000.0
+MAX_SMOOTHER_SPEED = 100.0
 #: The robot has flipped over when its up axis is more than this far from the vertical.
 FLIP_TILT = math.radians(60.0)
 _FLIP_COS = math.cos(FLIP_TILT)
@@ -162,9 +165,13 @@ def _smoother(value: Any, source: str) -> km.Smoother | None:
     form = value.get("form", "kobuki_core")
     if form not in km.SMOOTHER_FORMS:
         raise CaseError(source, "plant.smoother.form", f"must be one of {', '.join(km.SMOOTHER_FORMS)}, got {form!r}")
-    limits = {key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, 1000.0) for key in _SMOOTHER_LIMITS}
+    limits = {
+        key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, MAX_SMOOTHER_LIMIT) for key in _SMOOTHER_LIMITS
+    }
     speeds = {
-        key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, 100.0) for key in _SMOOTHER_SPEEDS if key in value
+        key: _number(source, f"plant.smoother.{key}", value[key], 0.0, False, MAX_SMOOTHER_SPEED)
+        for key in _SMOOTHER_SPEEDS
+        if key in value
     }
     return km.Smoother(form, **limits, **speeds)
 
