@@ -213,10 +213,10 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise CaseError(source, "plant.seed", f"must be an integer >= 0, got {seed!r}")
     defaults = {
-        "latency": DEFAULT_LATENCY,
-        "wheel_lag": 0.0,
-        "gyro_scale_error": 1.0,
-        "gyro_bias": GYRO_BIAS,
+        "latency": DEFAULT_LATENCY,  # the base's measured dead time (levels.DEFAULT_LATENCY)
+        "wheel_lag": 0.0,  # the wheel-speed step response is not published: the servo's own 7 ms alone
+        "gyro_scale_error": 1.0,  # the published unit's curve (km.GYRO_ERROR_PER_REV)
+        "gyro_bias": GYRO_BIAS,  # choices, see above
         "gyro_noise": GYRO_NOISE,
     }
     numbers = {
