@@ -30,6 +30,7 @@ from harness.cases.levels import (
     control_period,
     control_steps,
     is_stochastic,
+    largest_wheel_radius,
     steps_in,
     top_speed,
 )
@@ -150,18 +151,22 @@ _field_name = field_name
 
 
 def _schema_at(schema: dict, root: dict, path) -> dict:
-    """The subschema that describes the object at `path` (following $ref), for key suggestions."""
-    node = schema
-    for p in path:
+    """The subschema that describes the object at `path` (following $ref, and into the mapping
+    form of a value that may also be a name, e.g. plant.smoother), for key suggestions."""
+
+    def resolved(node: dict) -> dict:
         while "$ref" in node:
             node = root["definitions"][node["$ref"].rsplit("/", 1)[-1]]
+        return next((form for form in node.get("anyOf", ()) if "properties" in form), node)
+
+    node = schema
+    for p in path:
+        node = resolved(node)
         if isinstance(p, int):
             node = node.get("items", {})
         else:
             node = node.get("properties", {}).get(p, {})
-    while "$ref" in node:
-        node = root["definitions"][node["$ref"].rsplit("/", 1)[-1]]
-    return node
+    return resolved(node)
 
 
 def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str]:
@@ -171,11 +176,19 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
     v = error.validator
     if v == "anyOf" and error.context:
         # One of several forms: the deepest problem of a form the value has, else the forms.
+        # A wrong type inside the value (a mapping's field) is such a problem; at the value
+        # itself it only says which form the value is not.
         depth = max(len(e.absolute_path) for e in error.context)
-        fitting = [e for e in error.context if len(e.absolute_path) == depth and e.validator not in ("type", "const")]
+        deepest = [e for e in error.context if len(e.absolute_path) == depth]
+        fitting = [e for e in deepest if e.validator not in ("type", "const")]
+        if not fitting and depth > len(error.absolute_path):
+            fitting = deepest
         if fitting:
             return _describe(fitting[0], schema)
         wanted = error.schema.get("description", "another form")
+        if isinstance(error.instance, str) and "x-name" in error.schema:
+            # A name among the forms (plant.smoother's presets): say what kind of name it is not.
+            return where, f"unknown {error.schema['x-name']} {error.instance!r}; expected {wanted}"
         return where, f"got {error.instance!r}; expected {wanted}"
     if v == "additionalProperties":
         allowed = sorted(_schema_at(schema, schema, path).get("properties", {}))
@@ -502,10 +515,11 @@ class Reach:
 
 def run_reach(case: Case, fidelity: str) -> Reach:
     """The `Reach` of a run of `case` on `fidelity`: at most top_speed x the run's time
-    (harness.cases.levels.top_speed; the run ends at its last control step, or earlier)."""
+    (harness.cases.levels.top_speed, with the case's largest wheel radius; the run ends at its
+    last control step, or earlier)."""
     period = control_period(fidelity, case.controller.period)
     steps = control_steps(case.duration, period)
-    speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max)
+    speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max, largest_wheel_radius(case.plant))
     last = round(steps * period, 9)  # time_to_goal's arithmetic (metrics.evaluate)
     return Reach(fidelity, last, None if speed is None else speed * steps * period, speed)
 
