@@ -28,6 +28,10 @@ ROOT = Path(__file__).resolve().parent.parent
 #: Campaigns on the kinematic level alone (the others run MuJoCo on Dask: a minute each).
 QUICK_CAMPAIGNS = ("corner_map", "corner_map_strategies", "missed_frontier", "missed_frontier_zigzag", "heading_offset")
 FALSIFY_BUDGET = 25
+#: The level whose model was recalibrated against the Kobuki's published measurements after the
+#: snapshot (latency, gyro scale error and resolution: docs/field-model.md); its verdicts are
+#: restated in the case files, each with its reason, so its runs are not held to the snapshot.
+RECALIBRATED = "mujoco-field"
 RELATIVE = 1e-9
 
 
@@ -123,11 +127,12 @@ def differences(old, new, where: str = "") -> list[str]:
 def select(
     snap: dict, quick: bool, campaigns: tuple[str, ...] | None = None, falsifications: tuple[str, ...] | None = None
 ) -> dict:
-    """The part of a full snapshot that `snapshot(quick, campaigns, falsifications)` makes."""
+    """The part of a snapshot that `snapshot(quick, campaigns, falsifications)` makes and that
+    must not change: mujoco-field's runs are left out (RECALIBRATED)."""
     return {
-        "cases": {k: v for k, v in snap["cases"].items() if not quick or "[kinematic," in k},
+        "cases": {k: v for k, v in snap["cases"].items() if (not quick or "[kinematic," in k) and f"[{RECALIBRATED}," not in k},
         "campaigns": {
-            k: v
+            k: {row: outcome for row, outcome in v.items() if f"[{RECALIBRATED}," not in row}
             for k, v in snap["campaigns"].items()
             if (not quick or k in QUICK_CAMPAIGNS) and (campaigns is None or k in campaigns)
         },
@@ -142,7 +147,8 @@ def main(argv: list[str]) -> int:
     if argv[:1] == ["compare"]:
         old, new = (load(Path(p)) for p in argv[1:3])
         quick = all("[kinematic," in k for k in new["cases"])
-        found = differences(select(old, quick, tuple(new["campaigns"]), tuple(new["falsifications"])), new)
+        part = (quick, tuple(new["campaigns"]), tuple(new["falsifications"]))
+        found = differences(select(old, *part), select(new, *part))
         print("\n".join(found) or "the same outcomes")
         return 1 if found else 0
     print(__doc__)

@@ -1,5 +1,6 @@
 """Every shipped case, campaign and falsification gives the outcomes it gave before the
-package's layers were redrawn (tests/outcomes.py; the snapshot tests/data/outcomes_before.json.gz).
+package's layers were redrawn (tests/outcomes.py; the snapshot tests/data/outcomes_before.json.gz),
+but mujoco-field's, whose model was recalibrated since (outcomes.RECALIBRATED).
 
 By default the kinematic level of every case, the corner map and two falsifications (about
 15 s); `TFL_OUTCOMES_FULL=1` every level, campaign and falsification (about 4 min on 2 cores).
@@ -26,7 +27,7 @@ def test_the_outcomes_are_those_before_the_redesign():
         part = {"quick": True, "campaigns": ("corner_map",), "falsifications": ("corner_heads_forward", "corner_missed_below_90")}
     expected = outcomes.select(outcomes.load(BEFORE), **part)
     assert len(expected["cases"]) >= 40 and all(expected.values())
-    assert outcomes.differences(expected, outcomes.snapshot(**part)) == []
+    assert outcomes.differences(expected, outcomes.select(outcomes.snapshot(**part), **part)) == []
 
 
 def test_the_comparison_sees_a_changed_outcome_and_a_moved_number():
