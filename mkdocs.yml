@@ -97,6 +97,8 @@ nav:
       - Test cases and hostile input: reference/cases.md
       - Criteria and margins: reference/criteria.md
       - STL signals: reference/stl.md
+      - "STL formulas: bad input or a failing run": stl-errors.md
+      - "Outputs, folders and settings under hostile use": outputs-and-settings.md
       - Fidelity levels: reference/levels.md
       - FMUs and FMI tools: reference/fmus.md
       - Corner strategies: reference/corner-strategies.md
@@ -108,6 +110,5 @@ nav:
   - Findings:
       - "The paper's question answered": findings.md
       - "The field model: published values and tests": field-model.md
-      - Uncertainty and sensitivity: uncertainty.md
   - Performance: performance.md
   - Architecture: architecture.md

@@ -209,7 +209,7 @@ def _rows(
 
 def _children(node: Mapping[str, Any], root: Mapping[str, Any], named: set[str], key: str) -> Iterator[Row]:
     """The rows under the value of `key`: an object's keys, a mapping's KEY entries, each option of a oneOf."""
-    if "properties" in node and "oneOf" not in node:
+    if "properties" in node and "oneOf" not in node and "anyOf" not in node:
         yield from _rows(node, root, named, key + ".")
     extra = node.get("additionalProperties")
     if isinstance(extra, Mapping) and extra:
@@ -220,7 +220,7 @@ def _children(node: Mapping[str, Any], root: Mapping[str, Any], named: set[str],
 
 
 def _options(node: Mapping[str, Any], root: Mapping[str, Any], named: set[str], key: str) -> Iterator[Row]:
-    for option in node.get("oneOf", ()):
+    for option in (*node.get("oneOf", ()), *node.get("anyOf", ())):
         option = _resolve(option, root)
         if "properties" in option:
             yield from _rows(option, root, named, key + ".", option=True)
