@@ -9,9 +9,14 @@ import numpy as np
 import pytest
 
 from harness.cases.loader import load_case
+from harness.core.signals import SIGNALS
 from harness.errors import SimulationDiverged
 from harness.sim import runner
 from harness.sim.runner import Observer, run_case
+
+#: The STL signals a --trajectory file carries after the trajectory's own columns, in the order
+#: harness.core.signals names them.
+STL_SIGNAL_COLUMNS = [n for n in SIGNALS if n not in ("t", "x", "y", "theta", "v", "omega", "xi1", "active_segment")]
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = ROOT / "test_cases"
@@ -153,7 +158,7 @@ def test_run_trajectory_writes_every_control_step(tmp_path, suffix):
     tr = run_case(load_case(source), "mujoco-field").trajectory  # seeded: the same run
     assert list(column) == [
         "fidelity", "controller", "t", "x", "y", "theta", "v", "omega", "active_segment", "xi1",
-        "x_measured", "y_measured", "theta_measured",
+        "x_measured", "y_measured", "theta_measured", *STL_SIGNAL_COLUMNS,
     ]  # fmt: skip
     assert len(column["t"]) == len(tr)
     assert set(column["fidelity"]) == {"mujoco-field"}

@@ -138,9 +138,13 @@ def test_each_seed_of_a_population_is_the_run_plant_seed_gives(path):
     outcomes = {r.metrics.goal_reached for _, r in population.population}
     assert outcomes == {True, False}  # a coin toss, as measured: both sides occur
     for _, r in population.population:
-        # Condition (32) on the heading the controller saw decides the boundary, seed by seed.
+        # Condition (32) on the heading the controller saw decides the boundary, seed by seed. The
+        # gyro reports the heading in 0.01 deg steps, so a robot still on its first line sees a
+        # heading of 0.00 deg and an error of exactly 90 deg (margin 0): the boundary itself, where
+        # the condition decides nothing and both outcomes occur (measured); it decides every other seed.
         second = r.metrics.segments[1]
-        assert (second.heading_margin_deg > 0) == (second.direction == "forward") == (second.predicted_direction == "forward")
+        if second.heading_margin_deg != 0.0:
+            assert (second.heading_margin_deg > 0) == (second.direction == "forward") == (second.predicted_direction == "forward")
     for seed in (0, 1):
         single = run_case(with_seed(case, seed), "mujoco-field")
         member = population.population[seed][1]

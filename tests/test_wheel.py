@@ -106,8 +106,10 @@ def test_run_and_compare_a_users_case_at_mujoco(installed):
     (run,) = json.loads((installed.home / "run.json").read_text())
     assert run["fidelity"] == "mujoco" and run["passed"] and run["goal_reached"]
     assert (installed.home / "run.csv").read_text().splitlines()[0].startswith("fidelity,controller,t,x,y,theta")
-    out = installed.tfl("compare", "cases/my_corner.yaml").stdout
-    assert "mujoco-field" in out
+    # mujoco-field, which the case does not list, reverses at this corner (its commands act 0.2 s
+    # late): compare judges it by the case's expectation, reports the finding and exits 1
+    out = installed.tfl("compare", "cases/my_corner.yaml", expect=1).stdout
+    assert "mujoco-field changes the outcome" in out
 
 
 def test_fmu_build_ssp_and_the_fmu_in_the_loop(installed):
