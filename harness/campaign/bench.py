@@ -53,16 +53,24 @@ def bench_batch() -> list[Figure]:
     runs = engine.run_batch(cases)
     batch_steps = sum(len(r.trajectory) for r in runs)
     scalar_steps = sum(len(r.trajectory) for r in runs[:100])
-    batch_time = best_of(lambda: engine.run_batch(cases), repeats=3)
-    single_time = best_of(lambda: engine.run_batch(cases, threads=1), repeats=3)
-    scalar_time = best_of(lambda: [run_case(c) for c in scalar_cases], repeats=3)
+    del runs  # the timed runs allocate their own
 
     def loops():
         for case in scalar_cases:
             simulate(make_plant(case, "kinematic"), make_controller(case, "python"), case.duration, (), case_stop(case))
 
-    loop_time = best_of(loops, repeats=2)
-    c_time = best_of(lambda: [engine._simulate(chunk, reduce=False) for chunk in engine._chunks(cases)], repeats=2)
+    timed = {
+        "batch": lambda: engine.run_batch(cases),
+        "single": lambda: engine.run_batch(cases, threads=1),
+        "scalar": lambda: [run_case(c) for c in scalar_cases],
+        "loop": loops,
+        "c": lambda: [engine._simulate(chunk, reduce=False) for chunk in engine._chunks(cases)],
+    }
+    best = dict.fromkeys(timed, float("inf"))
+    for _ in range(3):  # each the best of 3, taken in turn: on a shared machine the ratios compare like with like
+        for name, fn in timed.items():
+            best[name] = min(best[name], best_of(fn, repeats=1))
+    batch_time, single_time, scalar_time, loop_time, c_time = (best[k] for k in ("batch", "single", "scalar", "loop", "c"))
     batch_rate, scalar_rate = batch_steps / batch_time, scalar_steps / scalar_time
     ratio = batch_rate / scalar_rate
     single = (batch_steps / single_time) / scalar_rate

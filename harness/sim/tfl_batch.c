@@ -180,7 +180,10 @@ static double pairwise_sum(const double *a, long n) {
 /* numpy's sum, as np.sum returns it (the reduction starts from 0.0); exported for the tests. */
 TFL_BATCH_API double tfl_batch_sum(const double *a, long n) { return 0.0 + pairwise_sum(a, n); }
 
-/* Reduce run i of *red; `work` holds 3 stride doubles. */
+/* Steps per block of the largest distance to the path's search (reduce_one). */
+#define BLOCK 64
+
+/* Reduce run i of *red; `work` holds work_size(stride) doubles. */
 static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     const long stride = red->stride, row = i * stride, m = red->length[i], window = red->window[i];
     const int ns = red->n_seg[i], max_seg = red->max_seg;
@@ -192,6 +195,8 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     long *cst = red->closest_step + i * max_seg;
     double *dev = red->max_dev + i * max_seg, *gap = red->closest + i * max_seg, *e = red->eta + 4 * i;
     double *to_path = work, *to_end = work + stride, *step_len = work + 2 * stride; /* per step */
+    double *bound = work + 3 * stride, *searched = bound + stride / BLOCK + 1;  /* per block */
+    long blocks = (m + BLOCK - 1) / BLOCK;
     double top = -INFINITY, best = -INFINITY, threshold, low[TFL_MAX_WAYPOINTS - 1];
     double tmin = INFINITY, tmax = -INFINITY, pmin = INFINITY, pmax = -INFINITY;
     int finite = 1;
@@ -223,6 +228,10 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
         dev[s] = -INFINITY;
         low[s] = INFINITY;
     }
+    for (long j = 0; j < blocks; j++) {
+        bound[j] = -INFINITY;
+        searched[j] = 0.0;
+    }
     e[0] = -INFINITY;
     /* one pass over the steps, a segment's steps at a time: all but the np.hypot of the candidates */
     for (long a = 0, b; a < m; a = b) {
@@ -243,15 +252,12 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
             double ex = xk - q->ex, ey = yk - q->ey;
             double sq = ex * ex + ey * ey;
             double eta = q->mx * xk + q->my * yk + q->n;
-            double to = offset_from_segment(&g[0], xk, yk, &dx, &dy);
-            for (int t = 1; t < ns; t++) {
-                double here = offset_from_segment(&g[t], xk, yk, &dx, &dy);
-                to = here < to ? here : to;
-            }
+            /* to the active segment: not less than to the path (the nearest of all of them) */
+            double to = offset_from_segment(q, xk, yk, &dx, &dy);
             dmax = xi1 > dmax ? xi1 : dmax;
             lo = sq < lo ? sq : lo;
             emax = eta > emax ? eta : emax;
-            top = to > top ? to : top;
+            bound[k / BLOCK] = to > bound[k / BLOCK] ? to : bound[k / BLOCK];
             if (fp < 0 && eta > past)
                 fp = k;
             to_end[k] = sq;
@@ -307,12 +313,34 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
             e[3] = q->mx * X[back] + q->my * Y[back] + q->n;
         }
     }
-    /* the largest distance to the polyline: np.hypot where the squared one can be the
-     * largest (metrics.max_distance_to_polyline) */
+    /* the largest distance to the polyline (metrics.max_distance_to_polyline): the squared
+     * distance to it (the smallest to each segment) at the steps of the blocks where it can be
+     * the largest, the block of the largest bound first (a block whose bound, the distance to
+     * the active segment, is below the largest so far by the slack, holds neither the largest
+     * nor any step within the slack of it), then np.hypot where the squared one can be the largest */
+    for (;;) {
+        long next = -1;
+        for (long j = 0; j < blocks; j++) {
+            if (!searched[j] && (next < 0 || bound[j] > bound[next]))
+                next = j;
+        }
+        if (next < 0 || (isfinite(top) && top > SQUARE_FLOOR && bound[next] < top * (1.0 - SQUARE_SLACK)))
+            break; /* the rest is below: none left, or all of them (else every block is searched) */
+        searched[next] = 1.0;
+        for (k = next * BLOCK; k < m && k < (next + 1) * BLOCK; k++) {
+            double dx, dy, to = offset_from_segment(&g[0], X[k], Y[k], &dx, &dy);
+            for (int t = 1; t < ns; t++) {
+                double here = offset_from_segment(&g[t], X[k], Y[k], &dx, &dy);
+                to = here < to ? here : to;
+            }
+            to_path[k] = to;
+            top = to > top ? to : top;
+        }
+    }
     threshold = (isfinite(top) && top > SQUARE_FLOOR) ? top * (1.0 - SQUARE_SLACK) : -INFINITY;
     for (k = 0; k < m; k++) {
         double d = INFINITY;
-        if (!(to_path[k] >= threshold))
+        if (!searched[k / BLOCK] || !(to_path[k] >= threshold))
             continue;
         for (s = 0; s < ns; s++) {
             double dx, dy, here;
@@ -333,7 +361,10 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     red->ok[i] = isfinite(best);
 }
 
-static double *work_rows(long stride) { return malloc(3 * (size_t)(stride > 0 ? stride : 1) * sizeof(double)); }
+static double *work_rows(long stride) {
+    size_t rows = (size_t)(stride > 0 ? stride : 1);
+    return malloc((3 * rows + 2 * (rows / BLOCK + 1)) * sizeof(double));
+}
 
 /* Reduce the runs i = which[0 .. n_which) of *red. 0, or -1 when out of memory. */
 TFL_BATCH_API int tfl_batch_reduce(const TflBatchReduction *red, int n_which, const long *which) {
