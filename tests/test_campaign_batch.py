@@ -137,7 +137,12 @@ def test_the_c_reductions_are_reduce_runs_bit_for_bit():
     from harness.core.metrics import reduce_run
     from harness.sim import batch
 
-    cases = random_scenarios(200, seed=7)
+    # and long zigzags, whose many segments the distance to the path searches among
+    long_paths = [
+        make_scenario(BASE, {"duration": 30.0}, path={"zigzag": {"n": n, "leg": 0.3, "turn_deg": turn}}, expect={}).case
+        for n, turn in ((20, 60.0), (40, 100.0), (62, 150.0))
+    ]
+    cases = random_scenarios(200, seed=7) + long_paths
     checked = 0
     for part in batch._chunks(cases):
         chunk = batch._simulate(part)
@@ -153,7 +158,7 @@ def test_the_c_reductions_are_reduce_runs_bit_for_bit():
             assert steps is not None, case.name
             assert steps == reduce_run(case.segments, _trajectory(chunk, i, keep)), (case.name, keep)
             checked += 1
-    assert checked == 200
+    assert checked == 203
 
 
 def test_the_c_sum_is_numpys_bit_for_bit():

@@ -2,18 +2,23 @@
 
 The law, the supervisor and the unicycle step are the FMU's C core (`fmu/src/tfl_core.c`),
 which agrees with the Python core bit for bit (the back-to-back tests); `tfl_batch.c` adds
-the run loop of `harness.sim.runner.simulate` around it (`tfl_batch_run`) and the per-step
-reductions of `metrics.reduce_run` (`tfl_batch_reduce`: the same arithmetic, the same bits).
-The runs are then judged by the same `evaluate` and `judge` as a scalar run, handed those
-reductions, so a batch run's `RunResult` is the scalar one's (tests hold them equal step by
-step, and the reductions equal bit for bit).
+the run loop of `harness.sim.runner.simulate` around it and the per-step reductions of
+`metrics.reduce_run` (the same arithmetic, the same bits), a chunk of cases at a time
+(`tfl_batch_chunk`: each run, then its reduction, while its rows are in the cache). The runs
+are then judged by the same `evaluate` and `judge` as a scalar run, handed those reductions,
+so a batch run's `RunResult` is the scalar one's (tests hold them equal step by step, and
+the reductions equal bit for bit).
 
-Why C rather than numpy in lock-step: measured on this 2-core machine, a numpy lock-step of
-the law and the unicycle alone (no supervisor, no recording) reaches about 10 M control
-periods per second at 1000 scenarios; the C loop 16-22 M/s (three sin/cos per step bound it),
-its reductions add ~20 ns a step, the Python judging ~40 us a run. `iter_batch` overlaps them:
-worker threads run the C calls of the next chunks (ctypes releases the GIL) while the
-caller's thread judges.
+The C side takes structs: TflParams (`harness.fmu.core_structs`) per case, and a chunk's
+arrays as a TflBatchRun and a TflBatchReduction (mirrored here; tests/test_core_structs.py
+holds the mirrors to the C text and the compiler's layout).
+
+`iter_batch` overlaps C and Python: a pool of C threads (`tfl_batch_pool_*`, not Python's:
+a Python thread needs the GIL back after each C call, and waits for it while the caller
+judges) runs the next chunks while this thread builds chunks and judges the finished ones.
+Measured per run of the bench's corner scenarios (about 2200 steps), in instructions
+(callgrind): the C loop 750 k (the core's 350 a step, sin and cos a third of it), the
+reductions 420 k, building the chunk 40 k, judging 280 k (`runner.judged` 170 k of it).
 
 The shared library is compiled on first use with the C compiler the FMUs need (flags of
 `harness.fmu.build.C_FLAGS`), into `<build>/batch/`, keyed by a hash of its sources.
@@ -46,8 +51,10 @@ from harness.paths import build_dir, data_path
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
-#: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes): small
-#: enough to stay in cache (measured: 64 MB chunks ran at 7 M steps/s, 2-4 MB at 10-11 M/s).
+#: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes). A
+#: run is reduced right after it ran, so the size is not the cache's: large enough for huge
+#: pages (`_planes`) and for a chunk's fixed cost in Python (100 us) to be small, small enough
+#: for the threads to share the work evenly and the judging to start early.
 CHUNK_BYTES = 8 * 2**20
 _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
 #: The batch library's flags beyond C_FLAGS: -O3 (10 % fewer instructions a step than -O2, the
@@ -527,8 +534,8 @@ def _judge(job: _Job) -> list[RunResult | SimulationDiverged]:
     return results
 
 
-def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
-    """Consecutive chunks of `cases`, each as many as fit CHUNK_BYTES at its longest run (6
+def _chunks(cases: Sequence[Case], limit: int = CHUNK_BYTES) -> Iterator[Sequence[Case]]:
+    """Consecutive chunks of `cases`, each as many as fit `limit` bytes at its longest run (6
     arrays of 8 bytes per step)."""
     start = 0
     while start < len(cases):
@@ -536,12 +543,23 @@ def _chunks(cases: Sequence[Case]) -> Iterator[Sequence[Case]]:
         longest = _control_steps(cases[start].duration, cases[start].controller.period) + 1
         while stop < len(cases):
             steps = max(longest, _control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
-            if (stop - start + 1) * steps * 48 > CHUNK_BYTES:
+            if (stop - start + 1) * steps * 48 > limit:
                 break
             longest = steps
             stop += 1
         yield cases[start:stop]
         start = stop
+
+
+def _schedule(cases: Sequence[Case], threads: int) -> list[Sequence[Case]]:
+    """The chunks of `cases` for `threads` C threads: of CHUNK_BYTES, the last `threads` of them
+    cut in quarters, so that the threads finish about together and little is left to judge
+    after the last."""
+    parts = list(_chunks(cases))
+    if threads == 1 or len(parts) <= threads:
+        return parts
+    start = sum(len(part) for part in parts[:-threads])
+    return parts[:-threads] + list(_chunks(cases[start:], CHUNK_BYTES // 4))
 
 
 def default_threads() -> int:
@@ -567,7 +585,7 @@ def iter_batch(
     if not 1 <= threads <= MAX_THREADS:
         raise ValueError(f"threads must be in 1 .. {MAX_THREADS}, got {threads}")
     lib = load_library()
-    parts = list(_chunks(cases))
+    parts = _schedule(cases, threads)
     if threads == 1 or len(parts) == 1:  # nothing to overlap (a falsifier's single run): no pool
         for part in parts:
             yield from _results(_judge(_simulate(part)), keep_diverged)
