@@ -264,3 +264,11 @@ def test_a_written_case_the_loader_refuses_for_another_reason_is_a_bug_that_surf
     with pytest.raises(RuntimeError, match="a case the loader refuses: .*can never fail"):
         main(["falsify", str(f), "--out", str(tmp_path / "o")])
     assert not list((tmp_path / "o").glob("*.yaml"))
+
+
+def test_the_falsification_bench_runs_and_measures_something():
+    from harness.falsify.bench import bench_falsify
+
+    rate, share = bench_falsify()
+    assert rate.value > 0 and rate.unit == "1/s"
+    assert share.value < 1.0  # the bare runs take some of the loop's time

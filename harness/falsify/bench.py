@@ -8,8 +8,8 @@ import time
 from harness.analysis.bench import Figure
 from harness.cases.loader import SHIPPED_CASES, Expectation
 from harness.falsify.problem import parse_problem
-from harness.falsify.search import falsify
-from harness.sim.runner import run_case
+from harness.falsify.search import Objective, falsify
+from harness.sim import engine
 
 #: The box of the shipped holding space (falsification/corner_holds_below_60.yaml) with an STL
 #: goal requirement (so the rtamt monitor is in the loop), inline so that the bench runs from an
@@ -36,11 +36,13 @@ def bench_falsify() -> list[Figure]:
     t0 = time.perf_counter()
     outcome = falsify(problem)
     loop = time.perf_counter() - t0
-    cases = [e.scenario.case for e in outcome.history]
+    # a search keeps only its best scenario: each one is built again from its parameters
+    objective = Objective(problem, 0)
+    cases = [objective.scenario(e.params, e.index).case for e in outcome.history]
     bare = [dataclasses.replace(c, expect=Expectation()) for c in cases]
     t0 = time.perf_counter()
     for c in bare:
-        run_case(c)
+        engine.run(c)  # the engine the search runs them on
     runs = time.perf_counter() - t0
     rate = outcome.evaluations / loop
     return [
