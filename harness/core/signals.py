@@ -36,6 +36,10 @@ SIGNALS: dict[str, str] = {
     "supervisor sees it (a path may end near where it passes earlier)",
 }
 
+#: Each signal's physical unit, as its SIGNALS text opens it ("m: ..."); the two counts
+#: (active_segment, segments_left) have none.
+UNITS: dict[str, str] = {name: text.split(":", 1)[0] for name, text in SIGNALS.items() if text.split(" ", 1)[0].endswith(":")}
+
 
 def _segment_arrays(segments: Sequence[Segment]) -> dict[str, np.ndarray]:
     fields = ("mx", "my", "vx", "vy", "d", "n", "heading", "length")

@@ -16,6 +16,7 @@ from rich.table import Table
 from harness.atomic import atomic_path
 from harness.cases.loader import load_case
 from harness.cases.parameters import label as parameter_label
+from harness.core.signals import UNITS as signal_units
 from harness.errors import CaseError
 from harness.falsify.search import Outcome, summarize
 from harness.requirements.explain import formula_signals
@@ -70,20 +71,8 @@ CRITERION_UNITS = {
     "waypoints": "m",
     "time_to_goal": "s",
 }
-SIGNAL_UNITS = {
-    "t": "s",
-    "x": "m",
-    "y": "m",
-    "theta": "rad",
-    "v": "m/s",
-    "omega": "rad/s",
-    "xi1": "m",
-    "heading_error": "rad",
-    "path_distance": "m",
-    "goal_distance": "m",
-    "progress": "m",
-    "progress_rate": "m/s",
-}
+#: Units of the signals a formula compares (physical ones only: counts give no unit).
+SIGNAL_UNITS = signal_units
 
 
 def robustness_unit(problem) -> str:

@@ -18,6 +18,7 @@ import numpy as np
 
 from harness.analysis.compare import REFERENCE_LEVEL, common_times, distance_at_equal_time
 from harness.core.diagnosis import events
+from harness.core.signals import UNITS as SIGNAL_UNITS
 from harness.core.signals import run_signals
 from harness.requirements.stl import _compiled, _period_ns
 
@@ -266,23 +267,13 @@ SIGNAL_PANELS = (
     ("v", "commanded speed v", "m/s", 1.0),
     ("omega", "commanded turn rate omega", "rad/s", 1.0),
 )
-#: Units of the signals STL formulas name (core.signals.SIGNALS says each).
-UNITS = {
-    "t": "s",
-    "x": "m",
-    "y": "m",
-    "theta": "rad",
-    "v": "m/s",
-    "omega": "rad/s",
-    "xi1": "m",
-    "heading_error": "rad",
-    "path_distance": "m",
-    "goal_distance": "m",
-    "progress": "m",
-    "progress_rate": "m/s",
-    "active_segment": "index",
-    "segments_left": "count",
-}
+#: Units of the signals STL formulas name (core.signals.UNITS), and the counts'.
+UNITS = {**SIGNAL_UNITS, "active_segment": "index", "segments_left": "count"}
+
+
+def _time_line(t: float, top: float, line: Mapping[str, Any]) -> dict[str, Any]:
+    """A vertical plotly line shape at time `t`, from the bottom of the plot to `top` (paper coordinates)."""
+    return {"type": "line", "xref": "x", "x0": t, "x1": t, "yref": "paper", "y0": 0, "y1": top, "line": dict(line)}
 
 
 def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: Mapping[str, np.ndarray] | None = None):
@@ -420,31 +411,11 @@ def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: M
         for c, w in crit_rows:
             if not c.passed:
                 layout.setdefault("shapes", []).append(
-                    {
-                        "type": "line",
-                        "xref": "x",
-                        "x0": w["t"],
-                        "x1": w["t"],
-                        "yref": "paper",
-                        "y0": 0,
-                        "y1": 1,
-                        "line": {"color": FAIL_COLOUR, "dash": "dash", "width": 1.2},
-                    }
+                    _time_line(w["t"], 1, {"color": FAIL_COLOUR, "dash": "dash", "width": 1.2})
                 )
     for e in events(case.segments, tr, result.metrics):
         if e.kind == "reversal":
-            layout.setdefault("shapes", []).append(
-                {
-                    "type": "line",
-                    "xref": "x",
-                    "x0": e.at.t,
-                    "x1": e.at.t,
-                    "yref": "paper",
-                    "y0": 0,
-                    "y1": 1 - top_h,
-                    "line": {"color": "#ff7f0e", "width": 2},
-                }
-            )
+            layout.setdefault("shapes", []).append(_time_line(e.at.t, 1 - top_h, {"color": "#ff7f0e", "width": 2}))
             layout.setdefault("annotations", []).append(
                 {
                     "x": e.at.t,
@@ -473,18 +444,7 @@ def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: M
                 }
             )
         elif e.kind == "switch":
-            layout.setdefault("shapes", []).append(
-                {
-                    "type": "line",
-                    "xref": "x",
-                    "x0": e.at.t,
-                    "x1": e.at.t,
-                    "yref": "paper",
-                    "y0": 0,
-                    "y1": 1 - top_h,
-                    "line": {"color": "#999", "dash": "dot", "width": 1},
-                }
-            )
+            layout.setdefault("shapes", []).append(_time_line(e.at.t, 1 - top_h, {"color": "#999", "dash": "dot", "width": 1}))
             layout.setdefault("annotations", []).append(
                 {
                     "x": e.at.t,

@@ -28,12 +28,11 @@ from typing import Any
 import jinja2
 
 from harness._version import __version__
-from harness.core.signals import run_signals
 from harness.errors import HarnessError
 from harness.output import figures as F
 from harness.output.report import fmt, run_lengths
 from harness.requirements.explain import robustness_trace
-from harness.requirements.stl import FormulaError
+from harness.sim.diagnose import per_formula
 
 #: A file in every report folder: what tells a report (which may be replaced) from another folder.
 MARKER = ".tfl-harness-report"
@@ -170,17 +169,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
 
 def stl_traces(result) -> dict[str, Any]:
     """Each STL requirement's robustness over time (the formula monitored from each sample on)."""
-    formulas = dict(result.case.expectation_for(result.fidelity).stl or ())
-    if not formulas:
-        return {}
-    signals = run_signals(result.case.segments, result.trajectory)
-    out = {}
-    for key, formula in formulas.items():
-        try:
-            out[key] = robustness_trace(formula, signals, result.trajectory.period)
-        except FormulaError:
-            continue
-    return out
+    return per_formula(result, robustness_trace)
 
 
 def run_row(result, worst: Mapping[str, Any], href: str | None) -> dict[str, Any]:
@@ -419,4 +408,3 @@ def _media(folder: ReportFolder, media: Mapping[str, Any] | None, root: str) -> 
         stills.append({"t": f"{t:.4g}", "src": root + folder.copy(png, f"media/{safe_name(Path(png).name)}")})
     out["stills"] = stills
     return out
-

@@ -9,16 +9,21 @@ JSON (`RunResult.as_dict`) with a `worst` object in each criterion.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from harness.core.diagnosis import Worst, moment, worst_moment
 from harness.core.signals import run_signals
 from harness.requirements.explain import Explanation, explain
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError
 
+T = TypeVar("T")
 
-def stl_explanations(result) -> dict[str, Explanation]:
-    """Each STL criterion of `result` (a runner.RunResult of one run) explained, by criterion name."""
+
+def per_formula(result, compute: Callable[[str, dict, float], T]) -> dict[str, T]:
+    """`compute(formula, signals, period)` for each STL requirement of `result` (a RunResult of
+    one run) on its run's signals, by the requirement's key; a formula the monitor refuses is
+    left out (its criterion was refused already: nothing to compute)."""
     formulas = dict(result.case.expectation_for(result.fidelity).stl or ())
     if not formulas:
         return {}
@@ -26,10 +31,15 @@ def stl_explanations(result) -> dict[str, Explanation]:
     out = {}
     for key, formula in formulas.items():
         try:
-            out[CRITERION_PREFIX + key] = explain(formula, signals, result.trajectory.period)
-        except FormulaError:  # the criterion itself was refused already; nothing to explain
+            out[key] = compute(formula, signals, result.trajectory.period)
+        except FormulaError:
             continue
     return out
+
+
+def stl_explanations(result) -> dict[str, Explanation]:
+    """Each STL criterion of `result` (a runner.RunResult of one run) explained, by criterion name."""
+    return {CRITERION_PREFIX + key: e for key, e in per_formula(result, explain).items()}
 
 
 def _single(result) -> dict[str, dict[str, Any] | None]:
