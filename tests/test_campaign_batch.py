@@ -205,6 +205,29 @@ def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
         run_batch(cases[:1], threads=0)
 
 
+def test_the_memory_of_runs_still_alive_is_never_written_over():
+    cases = random_scenarios(200, seed=5)
+    first = run_batch(cases, threads=2)
+    kept = [r.trajectory.x.copy() for r in first]
+    for _ in range(2):  # these recycle every block they may
+        run_batch(cases[::-1], threads=2)
+    assert all(np.array_equal(r.trajectory.x, x) for r, x in zip(first, kept))
+
+
+def test_a_block_is_recycled_once_no_run_uses_it():
+    from harness.sim.batch import _Blocks
+
+    blocks = _Blocks(limit=64 * 2**20)
+    a = blocks.planes(20, 3000)  # 2.9 MB
+    b = blocks.planes(20, 3000)
+    assert not np.shares_memory(a, b)
+    row, where = a[0, 3], a.ctypes.data  # a view keeps the block in use
+    del a
+    assert not np.shares_memory(blocks.planes(20, 3000), row)
+    del row
+    assert blocks.planes(20, 3000).ctypes.data == where
+
+
 EDGES = {
     "on the path all along (distance 0: all candidates)": ({}, {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}}),
     "past the first circle at the start (one step, stopped)": (

@@ -53,7 +53,7 @@ from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
 #: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes). A
 #: run is reduced right after it ran, so the size is not the cache's: large enough for huge
-#: pages (`_planes`) and for a chunk's fixed cost in Python (100 us) to be small, small enough
+#: pages (`_Blocks`) and for a chunk's fixed cost in Python (100 us) to be small, small enough
 #: for the threads to share the work evenly and the judging to start early.
 CHUNK_BYTES = 8 * 2**20
 _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
@@ -130,6 +130,8 @@ def load_library() -> ctypes.CDLL:
         lib.tfl_batch_pool_submit.argtypes = [ctypes.c_void_p, run, reduction]
         lib.tfl_batch_pool_submit.restype = ctypes.c_long
         lib.tfl_batch_pool_wait.argtypes, lib.tfl_batch_pool_wait.restype = [ctypes.c_void_p, ctypes.c_long], ctypes.c_int
+        lib.tfl_batch_pool_done.argtypes, lib.tfl_batch_pool_done.restype = [ctypes.c_void_p, ctypes.c_long], ctypes.c_int
+        lib.tfl_batch_pool_help.argtypes, lib.tfl_batch_pool_help.restype = [ctypes.c_void_p], ctypes.c_int
         lib.tfl_batch_pool_stop.argtypes, lib.tfl_batch_pool_stop.restype = [ctypes.c_void_p], None
         _library = lib
     return _library
@@ -315,18 +317,44 @@ def _struct(struct_type: type[ctypes.Structure], values: dict) -> ctypes.Structu
 _HUGE_PAGE = 2**21
 
 
-def _planes(n: int, stride: int) -> np.ndarray:
-    """The C loop's six (n x stride) output planes (x, y, theta, v, omega and active's int64
-    bits), as one block starting on a 2 MB boundary: numpy asks the kernel for huge pages for
-    arrays of 4 MB and more, and this way each 2 MB of the block is one. Measured: the first
-    touch of fresh 4 KB pages cost 0.5 ms a MB, as much as the C loop writing them; 2 MB pages
-    an eighth of that."""
-    size = 6 * n * stride
-    if size * 8 < _HUGE_PAGE:
-        return np.empty((6, n, stride))
-    raw = np.empty(size + _HUGE_PAGE // 8)
-    start = (-raw.ctypes.data % _HUGE_PAGE) // 8
-    return raw[start : start + size].reshape(6, n, stride)
+class _Blocks:
+    """Memory for the C loop's output planes, recycled. A fresh block costs the kernel's
+    zeroing of each page as the loop first writes it (measured on 1000 runs: 33 ms of the C
+    threads' 170, with huge pages; four times that with 4 KB pages), so a block whose runs are
+    all gone (only this cache still refers to it) is written over instead of a new one. The
+    blocks start on a 2 MB boundary: numpy asks the kernel for huge pages for arrays of 4 MB
+    and more, and this way each 2 MB of a block is one. At most `limit` bytes are kept."""
+
+    def __init__(self, limit: int) -> None:
+        self._limit = limit
+        self._kept: list[np.ndarray] = []
+        self._alone = self._references([np.empty(1)], 0)  # what a block only the cache holds counts
+
+    @staticmethod
+    def _references(kept: list[np.ndarray], i: int) -> int:
+        return sys.getrefcount(kept[i])
+
+    def planes(self, n: int, stride: int) -> np.ndarray:
+        """Six (n x stride) planes of doubles, from a kept block no run uses, or a new one."""
+        size = 6 * n * stride
+        if size * 8 < _HUGE_PAGE:
+            return np.empty((6, n, stride))
+        need = size + _HUGE_PAGE // 8
+        kept = self._kept
+        free = [i for i in range(len(kept)) if kept[i].size >= need and self._references(kept, i) == self._alone]
+        if free:
+            raw = self._kept[min(free, key=lambda i: self._kept[i].size)]
+        else:
+            raw = np.empty(need)
+            self._kept.append(raw)
+            while sum(block.nbytes for block in self._kept) > self._limit:
+                self._kept.pop(0)  # the oldest: its runs keep it alive as long as they need it
+        start = (-raw.ctypes.data % _HUGE_PAGE) // 8
+        return raw[start : start + size].reshape(6, n, stride)
+
+
+#: The recycled blocks of this process's jobs (built on the caller's thread only).
+_BLOCKS = _Blocks(limit=16 * CHUNK_BYTES)
 
 
 class _Job:
@@ -369,7 +397,7 @@ class _Job:
         seg_reals = np.zeros((3, n, max_seg))
         seg_reals[0][np.arange(max_seg) < ints[1][:, None]] = [g.length for c in cases for g in c.segments]
         self.max_dev, self.closest = seg_reals[1:]
-        self.planes = planes = _planes(n, stride)
+        self.planes = planes = _BLOCKS.planes(n, stride)
         self.xs, self.ys, self.ths, self.vs, self.ws = planes[:5]
         self.act = planes[5].view(np.int64)
         params = tfl_params_array(controllers)
@@ -574,10 +602,10 @@ def iter_batch(
     """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
 
     `threads` C threads (default: one per core, at most MAX_THREADS) run the loop and the
-    reductions of the next chunks while this thread judges the finished ones in Python; the
-    results do not depend on it (each run is computed alone). A run the scalar engine stops
-    with SimulationDiverged raises it, as `run_case` would; with `keep_diverged` the exception
-    takes the run's place."""
+    reductions: this thread, which also builds the chunks and judges them in Python, and a pool
+    of `threads - 1` more; the results do not depend on it (each run is computed alone). A run
+    the scalar engine stops with SimulationDiverged raises it, as `run_case` would; with
+    `keep_diverged` the exception takes the run's place."""
     for case in cases:
         if not supports(case):
             raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.sim.batch.supports)")
@@ -590,28 +618,35 @@ def iter_batch(
         for part in parts:
             yield from _results(_judge(_simulate(part)), keep_diverged)
         return
-    pool = lib.tfl_batch_pool_start(threads)
+    pool = lib.tfl_batch_pool_start(threads - 1)
     if not pool:
-        raise BackendError(f"the batch engine could not start {threads} threads")
+        raise BackendError(f"the batch engine could not start {threads - 1} threads")
     pending: deque[tuple[_Job, int]] = deque()
     try:
         for part in parts:
             job = _Job(part)
-            pending.append((job, lib.tfl_batch_pool_submit(pool, ctypes.byref(job.run), ctypes.byref(job.reduction))))
-            # a chunk queued behind each one running: no thread waits while this one judges
-            if len(pending) >= 2 * threads:
-                yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+            ticket = lib.tfl_batch_pool_submit(pool, ctypes.byref(job.run), ctypes.byref(job.reduction))
+            if ticket < 0:
+                raise BackendError("the batch engine's pool refused a chunk (too many queued)")
+            pending.append((job, ticket))
+            # two chunks queued for each thread: none waits while this one judges
+            while len(pending) >= 2 * threads:
+                yield from _results(_judge(_oldest(lib, pool, pending)), keep_diverged)
         while pending:
-            yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+            yield from _results(_judge(_oldest(lib, pool, pending)), keep_diverged)
     finally:
         lib.tfl_batch_pool_stop(pool)  # the chunks under way finish (their arrays are still alive), no other starts
 
 
-def _finished(lib: ctypes.CDLL, pool: int, job: _Job, ticket: int) -> _Job:
-    """`job` once the pool has computed it (the wait releases the GIL)."""
-    if ticket < 0:
-        raise BackendError("the batch engine's pool refused a chunk (too many queued)")
-    if lib.tfl_batch_pool_wait(pool, ticket) != 0:
+def _oldest(lib: ctypes.CDLL, pool: int, pending: deque[tuple[_Job, int]]) -> _Job:
+    """The oldest pending job, once computed: until it is, this thread computes the chunks no
+    pool thread has started (each call releases the GIL)."""
+    job, ticket = pending[0]
+    while not lib.tfl_batch_pool_done(pool, ticket) and lib.tfl_batch_pool_help(pool):
+        pass
+    result = lib.tfl_batch_pool_wait(pool, ticket)
+    pending.popleft()  # only now: a chunk's arrays live while C may write them
+    if result != 0:
         raise MemoryError("the batch engine ran out of memory")
     return job
 

@@ -395,8 +395,10 @@ TFL_BATCH_API int tfl_batch_chunk(const TflBatchRun *run, const TflBatchReductio
 
 /* A pool of threads running chunks (tfl_batch_chunk) in the order submitted, without the
  * caller: Python's threads would each need the GIL back between chunks, and wait for it while
- * the caller judges. Tickets count the chunks submitted from 0; at most TFL_POOL_SLOTS may be
- * submitted and not waited for. */
+ * the caller judges. The caller may run chunks too (tfl_batch_pool_help) while it has nothing
+ * to judge: with one thread fewer in the pool than cores, no thread takes a core from the
+ * judging. Tickets count the chunks submitted from 0; at most TFL_POOL_SLOTS may be submitted
+ * and not waited for. */
 #define TFL_POOL_SLOTS 256
 #define TFL_POOL_THREADS 128
 
@@ -412,28 +414,37 @@ struct tfl_batch_pool {
     int result[TFL_POOL_SLOTS];
 };
 
+/* Run the next chunk not started on this thread, the lock held before and after: 1, or 0 when
+ * none waits. */
+static int run_next(struct tfl_batch_pool *pool) {
+    const TflBatchRun *run;
+    const TflBatchReduction *red;
+    long ticket;
+    int slot, result;
+    if (pool->started == pool->submitted)
+        return 0;
+    ticket = pool->started++;
+    slot = (int)(ticket % TFL_POOL_SLOTS);
+    run = pool->run[slot];
+    red = pool->red[slot];
+    pthread_mutex_unlock(&pool->lock);
+    result = tfl_batch_chunk(run, red);
+    pthread_mutex_lock(&pool->lock);
+    pool->result[slot] = result;
+    pool->done[slot] = ticket;
+    pthread_cond_broadcast(&pool->finished);
+    return 1;
+}
+
 static void *pool_worker(void *arg) {
     struct tfl_batch_pool *pool = arg;
     pthread_mutex_lock(&pool->lock);
     for (;;) {
-        const TflBatchRun *run;
-        const TflBatchReduction *red;
-        long ticket;
-        int slot, result;
         while (!pool->stopping && pool->started == pool->submitted)
             pthread_cond_wait(&pool->queued, &pool->lock);
         if (pool->stopping)
             break;
-        ticket = pool->started++;
-        slot = (int)(ticket % TFL_POOL_SLOTS);
-        run = pool->run[slot];
-        red = pool->red[slot];
-        pthread_mutex_unlock(&pool->lock);
-        result = tfl_batch_chunk(run, red);
-        pthread_mutex_lock(&pool->lock);
-        pool->result[slot] = result;
-        pool->done[slot] = ticket;
-        pthread_cond_broadcast(&pool->finished);
+        run_next(pool);
     }
     pthread_mutex_unlock(&pool->lock);
     return NULL;
@@ -485,6 +496,24 @@ TFL_BATCH_API long tfl_batch_pool_submit(struct tfl_batch_pool *pool, const TflB
     }
     pthread_mutex_unlock(&pool->lock);
     return ticket;
+}
+
+/* Run the next chunk not started on the caller's thread: 1, or 0 when none waits. */
+TFL_BATCH_API int tfl_batch_pool_help(struct tfl_batch_pool *pool) {
+    int ran;
+    pthread_mutex_lock(&pool->lock);
+    ran = run_next(pool);
+    pthread_mutex_unlock(&pool->lock);
+    return ran;
+}
+
+/* 1 when chunk `ticket` is finished, else 0. */
+TFL_BATCH_API int tfl_batch_pool_done(struct tfl_batch_pool *pool, long ticket) {
+    int done;
+    pthread_mutex_lock(&pool->lock);
+    done = pool->done[ticket % TFL_POOL_SLOTS] >= ticket;
+    pthread_mutex_unlock(&pool->lock);
+    return done;
 }
 
 /* Wait for chunk `ticket` (tickets in the order submitted): tfl_batch_chunk's result. */
