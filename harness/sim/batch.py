@@ -15,10 +15,12 @@ holds the mirrors to the C text and the compiler's layout).
 
 `iter_batch` overlaps C and Python: a pool of C threads (`tfl_batch_pool_*`, not Python's:
 a Python thread needs the GIL back after each C call, and waits for it while the caller
-judges) runs the next chunks while this thread builds chunks and judges the finished ones.
-Measured per run of the bench's corner scenarios (about 2200 steps), in instructions
-(callgrind): the C loop 750 k (the core's 350 a step, sin and cos a third of it), the
-reductions 420 k, building the chunk 40 k, judging 280 k (`runner.judged` 170 k of it).
+judges) runs the next chunks while this thread builds chunks and judges the finished ones,
+and runs chunks itself when it has none to judge (one pool thread fewer than cores: no C
+thread takes a core from the judging). Measured per run of the bench's corner scenarios
+(about 2200 steps), in instructions (callgrind): the C loop 750 k (the core's 350 a step,
+sin and cos 140 of them), the reductions 420 k, building the chunk 40 k, judging 280 k
+(`runner.judged` 170 k of it); on 2 cores 1000 runs take about 100 ms, 190 ms on one.
 
 The shared library is compiled on first use with the C compiler the FMUs need (flags of
 `harness.fmu.build.C_FLAGS`), into `<build>/batch/`, keyed by a hash of its sources.
@@ -34,6 +36,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
 from itertools import chain
@@ -328,6 +331,7 @@ class _Blocks:
     def __init__(self, limit: int) -> None:
         self._limit = limit
         self._kept: list[np.ndarray] = []
+        self._lock = threading.Lock()  # two sweeps on two threads must not take one block
         self._alone = self._references([np.empty(1)], 0)  # what a block only the cache holds counts
 
     @staticmethod
@@ -340,21 +344,23 @@ class _Blocks:
         if size * 8 < _HUGE_PAGE:
             return np.empty((6, n, stride))
         need = size + _HUGE_PAGE // 8
-        kept = self._kept
-        free = [i for i in range(len(kept)) if kept[i].size >= need and self._references(kept, i) == self._alone]
-        if free:
-            raw = self._kept[min(free, key=lambda i: self._kept[i].size)]
-        else:
-            raw = np.empty(need)
-            self._kept.append(raw)
-            while sum(block.nbytes for block in self._kept) > self._limit:
-                self._kept.pop(0)  # the oldest: its runs keep it alive as long as they need it
-        start = (-raw.ctypes.data % _HUGE_PAGE) // 8
-        return raw[start : start + size].reshape(6, n, stride)
+        with self._lock:
+            kept = self._kept
+            free = [i for i in range(len(kept)) if kept[i].size >= need and self._references(kept, i) == self._alone]
+            if free:
+                raw = kept[min(free, key=lambda i: kept[i].size)]
+            else:
+                raw = np.empty(need)
+                kept.append(raw)
+                while sum(block.nbytes for block in kept) > self._limit:
+                    kept.pop(0)  # the oldest: its runs keep it alive as long as they need it
+            start = (-raw.ctypes.data % _HUGE_PAGE) // 8
+            return raw[start : start + size].reshape(6, n, stride)
 
 
-#: The recycled blocks of this process's jobs (built on the caller's thread only).
-_BLOCKS = _Blocks(limit=16 * CHUNK_BYTES)
+#: The recycled blocks of this process's jobs (built on the caller's thread only): up to 256 MB,
+#: a sweep of about 1000 runs of 30 s (measured on the bench's: 96 ms a sweep kept, 106 fresh).
+_BLOCKS = _Blocks(limit=32 * CHUNK_BYTES)
 
 
 class _Job:
