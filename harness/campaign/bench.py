@@ -67,7 +67,7 @@ def bench_batch() -> list[Figure]:
         "c": lambda: [engine._simulate(chunk, reduce=False) for chunk in engine._chunks(cases)],
     }
     best = dict.fromkeys(timed, float("inf"))
-    for _ in range(3):  # each the best of 3, taken in turn: on a shared machine the ratios compare like with like
+    for _ in range(5):  # each the best of 5, taken in turn: on a shared machine the ratios compare like with like
         for name, fn in timed.items():
             best[name] = min(best[name], best_of(fn, repeats=1))
     batch_time, single_time, scalar_time, loop_time, c_time = (best[k] for k in ("batch", "single", "scalar", "loop", "c"))

@@ -147,6 +147,8 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     core has it)."""
     if fidelity != "kinematic" or len(case.path) > MAX_WAYPOINTS:
         return False
+    if not _OTHER_SETTINGS:  # the C core has every setting (checked for each of a sweep's cases)
+        return True
     params = case.controller
     return all(getattr(params, name) == default for name, default in _OTHER_SETTINGS)
 
@@ -571,15 +573,12 @@ def _judge(job: _Job) -> list[RunResult | SimulationDiverged]:
 def _chunks(cases: Sequence[Case], limit: int = CHUNK_BYTES) -> Iterator[Sequence[Case]]:
     """Consecutive chunks of `cases`, each as many as fit `limit` bytes at its longest run (6
     arrays of 8 bytes per step)."""
+    rows = [_control_steps(c.duration, c.controller.period) + 1 for c in cases]
     start = 0
     while start < len(cases):
-        stop = start + 1
-        longest = _control_steps(cases[start].duration, cases[start].controller.period) + 1
-        while stop < len(cases):
-            steps = max(longest, _control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
-            if (stop - start + 1) * steps * 48 > limit:
-                break
-            longest = steps
+        stop, longest = start + 1, rows[start]
+        while stop < len(cases) and (stop - start + 1) * max(longest, rows[stop]) * 48 <= limit:
+            longest = max(longest, rows[stop])
             stop += 1
         yield cases[start:stop]
         start = stop
