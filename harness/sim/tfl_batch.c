@@ -17,8 +17,8 @@
 
 #include "tfl_core.h"
 /* The core in this translation unit, its functions hidden (-fvisibility=hidden): the compiler
- * inlines them into the loop (measured: 17 % fewer instructions a step than calls through the
- * shared library's PLT), and the engine exports only its own. */
+ * inlines them into the loop (measured, with -O3: 18 % fewer instructions a step than calls
+ * through the shared library's PLT), and the library exports only the engine's functions. */
 #include "tfl_core.c"
 
 #define TFL_BATCH_API __attribute__((visibility("default")))
@@ -183,7 +183,7 @@ TFL_BATCH_API double tfl_batch_sum(const double *a, long n) { return 0.0 + pairw
 /* Steps per block of the largest distance to the path's search (reduce_one). */
 #define BLOCK 64
 
-/* Reduce run i of *red; `work` holds work_size(stride) doubles. */
+/* Reduce run i of *red; `work` holds work_rows(stride) doubles. */
 static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     const long stride = red->stride, row = i * stride, m = red->length[i], window = red->window[i];
     const int ns = red->n_seg[i], max_seg = red->max_seg;
@@ -340,7 +340,11 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     threshold = (isfinite(top) && top > SQUARE_FLOOR) ? top * (1.0 - SQUARE_SLACK) : -INFINITY;
     for (k = 0; k < m; k++) {
         double d = INFINITY;
-        if (!searched[k / BLOCK] || !(to_path[k] >= threshold))
+        if (!searched[k / BLOCK]) {
+            k += BLOCK - 1 - k % BLOCK; /* on to the next block */
+            continue;
+        }
+        if (!(to_path[k] >= threshold))
             continue;
         for (s = 0; s < ns; s++) {
             double dx, dy, here;
