@@ -78,6 +78,28 @@ def test_batch_equals_scalar_at_every_step_over_random_scenarios():
     assert {c.controller.corner for c in cases} == set(CORNER_STRATEGIES)
 
 
+def test_runs_that_start_alike_share_their_first_leg_and_equal_the_scalar_runs():
+    """A corner map's scenarios share their steps up to the corner (the C loop copies them from
+    the first run with the same start): every run still equals its scalar run bit for bit,
+    those that end before the corner, on the way to it, and after it."""
+    from harness.sim import batch
+
+    cases = []
+    for corner in CORNER_STRATEGIES:
+        for speed in (0.2, 0.5):
+            for turn in (10.0, 95.0, 170.0):
+                for duration in (2.0, 30.0):  # at 0.2 m/s the corner is 7.5 s away
+                    params = {"path.corner.turn_deg": turn, "controller.speed": speed, "controller.corner": corner}
+                    path = {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}}
+                    cases.append(make_scenario(BASE, {**params, "duration": duration}, path=path, expect={}).case)
+    assert len(list(batch._chunks(cases))) == 1  # one chunk: the runs of each start after the first copy its leg
+    for case, b in zip(cases, run_batch(cases, threads=1)):
+        s = run_case(case)
+        for name in ("x", "y", "theta", "v", "omega", "active"):
+            assert np.array_equal(getattr(b.trajectory, name), getattr(s.trajectory, name)), (case.name, name)
+        assert b.metrics == s.metrics and b.trajectory.goal_step == s.trajectory.goal_step, case.name
+
+
 def test_batch_runs_the_shipped_kinematic_cases_as_the_scalar_engine():
     cases = [load_case(SHIPPED_CASES / f"{n}.yaml") for n in ("paper_fig7_kobuki_obtuse", "turn_090_left_exact", "zigzag_60deg")]
     for case, b in zip(cases, run_batch(cases)):

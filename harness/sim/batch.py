@@ -17,10 +17,12 @@ holds the mirrors to the C text and the compiler's layout).
 a Python thread needs the GIL back after each C call, and waits for it while the caller
 judges) runs the next chunks while this thread builds chunks and judges the finished ones,
 and runs chunks itself when it has none to judge (one pool thread fewer than cores: no C
-thread takes a core from the judging). Measured per run of the bench's corner scenarios
-(about 2200 steps), in instructions (callgrind): the C loop 750 k (the core's 350 a step,
-sin and cos 140 of them), the reductions 420 k, building the chunk 40 k, judging 280 k
-(`runner.judged` 170 k of it); on 2 cores 1000 runs take about 100 ms, 190 ms on one.
+thread takes a core from the judging). Runs of a chunk that start alike (a corner map's: the
+same start, parameters and first leg) share their steps up to the first switch, copied.
+Measured per run of the bench's corner scenarios (about 2200 steps), in instructions
+(callgrind): the C loop 660 k (the core's 350 a step, sin and cos 140 of them; 750 k
+without the shared legs), the reductions 390 k, building the chunk 40 k, judging 280 k
+(`runner.judged` 170 k of it); on 2 cores 1000 runs take about 100 ms, 185 ms on one.
 
 The shared library is compiled on first use with the C compiler the FMUs need (flags of
 `harness.fmu.build.C_FLAGS`), into `<build>/batch/`, keyed by a hash of its sources.

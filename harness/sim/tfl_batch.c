@@ -14,6 +14,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "tfl_core.h"
 /* The core in this translation unit, its functions hidden (-fvisibility=hidden): the compiler
@@ -81,18 +82,58 @@ typedef struct {
     int *ok;
 } TflBatchReduction;
 
-static void run_one(const TflBatchRun *run, int i) {
+/* The runs of a chunk that start alike share their steps up to the first switch: before it the
+ * loop reads nothing but the start pose, the period, the parameters and the first segment
+ * (and that there is a second), so those steps are the same bits in every such run (a corner
+ * map's scenarios differ after the corner). A run that switched leaves its start (the key),
+ * where its rows are, the step of the switch and the supervisor before it; a later run with
+ * the same key copies those rows and goes on from there. */
+#define PREFIX_KEY 18
+#define PREFIXES 16
+
+struct prefix {
+    double key[PREFIX_KEY];
+    long row, at;
+    TflSupervisor sup;
+};
+
+struct prefixes {
+    int n;
+    struct prefix item[PREFIXES];
+};
+
+static void prefix_key(const TflBatchRun *run, int i, double *key) {
+    const TflParams *p = run->params + i;
+    const double *wx = run->wp_x + (long)i * TFL_MAX_WAYPOINTS, *wy = run->wp_y + (long)i * TFL_MAX_WAYPOINTS;
+    double values[PREFIX_KEY] = {run->pose[3 * i], run->pose[3 * i + 1], run->pose[3 * i + 2], run->period[i],
+                                 wx[0], wy[0], wx[1], wy[1], p->k1, p->k2, p->speed, p->switch_radius, p->omega_max,
+                                 (double)p->corner, p->rotate_above_deg, p->rotate_speed, p->rotate_accel,
+                                 p->rotate_until_deg};
+    memcpy(key, values, sizeof values);
+}
+
+static const struct prefix *find_prefix(const struct prefixes *shared, const double *key) {
+    for (int j = 0; j < shared->n; j++) {
+        if (memcmp(shared->item[j].key, key, sizeof shared->item[j].key) == 0)
+            return &shared->item[j];
+    }
+    return NULL;
+}
+
+/* Run scenario i of *run (`shared`: the starts its chunk's runs left so far, or NULL). */
+static void run_one(const TflBatchRun *run, int i, struct prefixes *shared) {
     TflPath path;
     const TflParams *p = run->params + i;
-    TflSupervisor sup;
+    TflSupervisor sup, before;
     TflOutput out;
-    int bad;
-    long row = (long)i * run->stride, n = run->n_steps[i], k;
+    int bad, first = 1; /* before the first switch */
+    long row = (long)i * run->stride, n = run->n_steps[i], k = 0;
     double x = run->pose[3 * i], y = run->pose[3 * i + 1], theta = run->pose[3 * i + 2];
-    double h = run->period[i];
+    double h = run->period[i], key[PREFIX_KEY];
     double *xo = run->x + row, *yo = run->y + row, *tho = run->theta + row, *vo = run->v + row;
     double *wo = run->omega + row;
     long *ao = run->active + row;
+    const struct prefix *start = NULL;
 
     run->length[i] = 0;
     run->goal_step[i] = -1;
@@ -104,7 +145,32 @@ static void run_one(const TflBatchRun *run, int i) {
     run->status[i] = tfl_params_check(p);
     if (run->status[i] != TFL_OK)
         return;
-    for (k = 0; k <= n; k++) {
+    if (shared && path.n_segments > 1) {
+        prefix_key(run, i, key);
+        start = find_prefix(shared, key);
+    }
+    if (start) {
+        long shared_rows = start->at < n + 1 ? start->at : n + 1, from = start->row;
+        memcpy(xo, run->x + from, shared_rows * sizeof *xo);
+        memcpy(yo, run->y + from, shared_rows * sizeof *yo);
+        memcpy(tho, run->theta + from, shared_rows * sizeof *tho);
+        memcpy(vo, run->v + from, shared_rows * sizeof *vo);
+        memcpy(wo, run->omega + from, shared_rows * sizeof *wo);
+        memcpy(ao, run->active + from, shared_rows * sizeof *ao);
+        if (shared_rows == n + 1) { /* this run ends before that switch */
+            run->length[i] = n + 1;
+            return;
+        }
+        k = start->at;
+        x = run->x[from + k];
+        y = run->y[from + k];
+        theta = run->theta[from + k];
+        sup = start->sup;
+        first = 0;
+    }
+    for (; k <= n; k++) {
+        if (first)
+            before = sup;
         tfl_control_step(&path, p, &sup, x, y, theta, h, &out);
         xo[k] = x;
         yo[k] = y;
@@ -112,6 +178,16 @@ static void run_one(const TflBatchRun *run, int i) {
         vo[k] = out.v;
         wo[k] = out.omega;
         ao[k] = out.active;
+        if (first && out.active > 0) { /* the first switch: the steps before it are this start's */
+            first = 0;
+            if (shared && path.n_segments > 1 && shared->n < PREFIXES) {
+                struct prefix *left = &shared->item[shared->n++];
+                memcpy(left->key, key, sizeof key);
+                left->row = row;
+                left->at = k;
+                left->sup = before;
+            }
+        }
         if (out.goal_reached) {
             run->goal_step[i] = k;
             k++;
@@ -125,8 +201,9 @@ static void run_one(const TflBatchRun *run, int i) {
 
 /* Run every scenario of *run. */
 TFL_BATCH_API void tfl_batch_run(const TflBatchRun *run) {
+    struct prefixes shared = {0};
     for (int i = 0; i < run->n; i++)
-        run_one(run, i);
+        run_one(run, i, &shared);
 }
 
 #define SQUARE_SLACK 1e-9
@@ -386,10 +463,11 @@ TFL_BATCH_API int tfl_batch_reduce(const TflBatchReduction *red, int n_which, co
  * out of memory. */
 TFL_BATCH_API int tfl_batch_chunk(const TflBatchRun *run, const TflBatchReduction *red) {
     double *work = work_rows(run->stride);
+    struct prefixes shared = {0};
     if (!work)
         return -1;
     for (int i = 0; i < run->n; i++) {
-        run_one(run, i);
+        run_one(run, i, &shared);
         if (run->status[i] == TFL_OK)
             reduce_one(red, i, work);
     }
