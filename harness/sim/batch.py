@@ -343,7 +343,8 @@ class _Blocks:
         return sys.getrefcount(kept[i])
 
     def planes(self, n: int, stride: int) -> np.ndarray:
-        """Six (n x stride) planes of doubles, from a kept block no run uses, or a new one."""
+        """Six (n x stride) planes of 8 bytes (x, y, theta, v, omega, and active's int64s), from
+        a kept block no run uses, or a new one."""
         size = 6 * n * stride
         if size * 8 < _HUGE_PAGE:
             return np.empty((6, n, stride))
