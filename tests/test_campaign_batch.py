@@ -11,7 +11,7 @@ from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cases.space import make_scenario, read_base
 from harness.core.controller import CORNER_STRATEGIES
 from harness.errors import BackendError, SimulationDiverged
-from harness.sim.batch import MAX_WAYPOINTS, run_batch, supports
+from harness.sim.batch import MAX_THREADS, MAX_WAYPOINTS, run_batch, supports
 from harness.sim.runner import run_case
 
 BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
@@ -225,6 +225,8 @@ def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
     results.close()  # the consumer stops early (an interrupted sweep): the pool winds down
     with pytest.raises(ValueError, match="threads"):
         run_batch(cases[:1], threads=0)
+    with pytest.raises(ValueError, match="threads"):
+        run_batch(cases[:1], threads=MAX_THREADS + 1)
 
 
 def test_the_memory_of_runs_still_alive_is_never_written_over():
