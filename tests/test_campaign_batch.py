@@ -11,7 +11,7 @@ from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cases.space import make_scenario, read_base
 from harness.core.controller import CORNER_STRATEGIES
 from harness.errors import BackendError, SimulationDiverged
-from harness.sim.batch import MAX_WAYPOINTS, run_batch, supports
+from harness.sim.batch import MAX_THREADS, MAX_WAYPOINTS, run_batch, supports
 from harness.sim.runner import run_case
 
 BASE = read_base(SHIPPED_CASES / "turn_085_left.yaml")
@@ -76,6 +76,28 @@ def test_batch_equals_scalar_at_every_step_over_random_scenarios():
     # the sample covers the outcomes a campaign maps, not only goals, and every strategy
     assert {("forward", "forward"), ("forward", "reversed")} <= outcomes
     assert {c.controller.corner for c in cases} == set(CORNER_STRATEGIES)
+
+
+def test_runs_that_start_alike_share_their_first_leg_and_equal_the_scalar_runs():
+    """A corner map's scenarios share their steps up to the corner (the C loop copies them from
+    the first run with the same start): every run still equals its scalar run bit for bit,
+    those that end before the corner, on the way to it, and after it."""
+    from harness.sim import batch
+
+    cases = []
+    for corner in CORNER_STRATEGIES:
+        for speed in (0.2, 0.5):
+            for turn in (10.0, 95.0, 170.0):
+                for duration in (2.0, 30.0):  # at 0.2 m/s the corner is 7.5 s away
+                    params = {"path.corner.turn_deg": turn, "controller.speed": speed, "controller.corner": corner}
+                    path = {"corner": {"turn_deg": 0.0, "leg_in": 1.5, "leg_out": 1.5}}
+                    cases.append(make_scenario(BASE, {**params, "duration": duration}, path=path, expect={}).case)
+    assert len(list(batch._chunks(cases))) == 1  # one chunk: the runs of each start after the first copy its leg
+    for case, b in zip(cases, run_batch(cases, threads=1)):
+        s = run_case(case)
+        for name in ("x", "y", "theta", "v", "omega", "active"):
+            assert np.array_equal(getattr(b.trajectory, name), getattr(s.trajectory, name)), (case.name, name)
+        assert b.metrics == s.metrics and b.trajectory.goal_step == s.trajectory.goal_step, case.name
 
 
 def test_batch_runs_the_shipped_kinematic_cases_as_the_scalar_engine():
@@ -203,6 +225,31 @@ def test_the_c_threads_change_nothing_and_an_abandoned_sweep_stops():
     results.close()  # the consumer stops early (an interrupted sweep): the pool winds down
     with pytest.raises(ValueError, match="threads"):
         run_batch(cases[:1], threads=0)
+    with pytest.raises(ValueError, match="threads"):
+        run_batch(cases[:1], threads=MAX_THREADS + 1)
+
+
+def test_the_memory_of_runs_still_alive_is_never_written_over():
+    cases = random_scenarios(200, seed=5)
+    first = run_batch(cases, threads=2)
+    kept = [r.trajectory.x.copy() for r in first]
+    for _ in range(2):  # these recycle every block they may
+        run_batch(cases[::-1], threads=2)
+    assert all(np.array_equal(r.trajectory.x, x) for r, x in zip(first, kept))
+
+
+def test_a_block_is_recycled_once_no_run_uses_it():
+    from harness.sim.batch import _Blocks
+
+    blocks = _Blocks(limit=64 * 2**20)
+    a = blocks.planes(20, 3000)  # 2.9 MB
+    b = blocks.planes(20, 3000)
+    assert not np.shares_memory(a, b)
+    row, where = a[0, 3], a.ctypes.data  # a view keeps the block in use
+    del a
+    assert not np.shares_memory(blocks.planes(20, 3000), row)
+    del row
+    assert blocks.planes(20, 3000).ctypes.data == where
 
 
 EDGES = {

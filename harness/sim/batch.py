@@ -15,10 +15,14 @@ holds the mirrors to the C text and the compiler's layout).
 
 `iter_batch` overlaps C and Python: a pool of C threads (`tfl_batch_pool_*`, not Python's:
 a Python thread needs the GIL back after each C call, and waits for it while the caller
-judges) runs the next chunks while this thread builds chunks and judges the finished ones.
+judges) runs the next chunks while this thread builds chunks and judges the finished ones,
+and runs chunks itself when it has none to judge (one pool thread fewer than cores: no C
+thread takes a core from the judging). Runs of a chunk that start alike (a corner map's: the
+same start, parameters and first leg) share their steps up to the first switch, copied.
 Measured per run of the bench's corner scenarios (about 2200 steps), in instructions
-(callgrind): the C loop 750 k (the core's 350 a step, sin and cos a third of it), the
-reductions 420 k, building the chunk 40 k, judging 280 k (`runner.judged` 170 k of it).
+(callgrind): the C loop 660 k (the core's 350 a step, sin and cos 140 of them; 750 k
+without the shared legs), the reductions 390 k, building the chunk 40 k, judging 280 k
+(`runner.judged` 170 k of it); on 2 cores 1000 runs take about 100 ms, 185 ms on one.
 
 The shared library is compiled on first use with the C compiler the FMUs need (flags of
 `harness.fmu.build.C_FLAGS`), into `<build>/batch/`, keyed by a hash of its sources.
@@ -34,6 +38,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from collections import deque
 from collections.abc import Iterator, Sequence
 from itertools import chain
@@ -53,7 +58,7 @@ from harness.sim.runner import RunResult, case_stop, judged, stop_message
 
 #: The scenarios of one C call share arrays of (scenarios x steps); this bounds them (bytes). A
 #: run is reduced right after it ran, so the size is not the cache's: large enough for huge
-#: pages (`_planes`) and for a chunk's fixed cost in Python (100 us) to be small, small enough
+#: pages (`_Blocks`) and for a chunk's fixed cost in Python (100 us) to be small, small enough
 #: for the threads to share the work evenly and the judging to start early.
 CHUNK_BYTES = 8 * 2**20
 _SOURCE = Path(__file__).resolve().parent / "tfl_batch.c"
@@ -130,6 +135,8 @@ def load_library() -> ctypes.CDLL:
         lib.tfl_batch_pool_submit.argtypes = [ctypes.c_void_p, run, reduction]
         lib.tfl_batch_pool_submit.restype = ctypes.c_long
         lib.tfl_batch_pool_wait.argtypes, lib.tfl_batch_pool_wait.restype = [ctypes.c_void_p, ctypes.c_long], ctypes.c_int
+        lib.tfl_batch_pool_done.argtypes, lib.tfl_batch_pool_done.restype = [ctypes.c_void_p, ctypes.c_long], ctypes.c_int
+        lib.tfl_batch_pool_help.argtypes, lib.tfl_batch_pool_help.restype = [ctypes.c_void_p], ctypes.c_int
         lib.tfl_batch_pool_stop.argtypes, lib.tfl_batch_pool_stop.restype = [ctypes.c_void_p], None
         _library = lib
     return _library
@@ -142,6 +149,8 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     core has it)."""
     if fidelity != "kinematic" or len(case.path) > MAX_WAYPOINTS:
         return False
+    if not _OTHER_SETTINGS:  # the C core has every setting (checked for each of a sweep's cases)
+        return True
     params = case.controller
     return all(getattr(params, name) == default for name, default in _OTHER_SETTINGS)
 
@@ -315,18 +324,48 @@ def _struct(struct_type: type[ctypes.Structure], values: dict) -> ctypes.Structu
 _HUGE_PAGE = 2**21
 
 
-def _planes(n: int, stride: int) -> np.ndarray:
-    """The C loop's six (n x stride) output planes (x, y, theta, v, omega and active's int64
-    bits), as one block starting on a 2 MB boundary: numpy asks the kernel for huge pages for
-    arrays of 4 MB and more, and this way each 2 MB of the block is one. Measured: the first
-    touch of fresh 4 KB pages cost 0.5 ms a MB, as much as the C loop writing them; 2 MB pages
-    an eighth of that."""
-    size = 6 * n * stride
-    if size * 8 < _HUGE_PAGE:
-        return np.empty((6, n, stride))
-    raw = np.empty(size + _HUGE_PAGE // 8)
-    start = (-raw.ctypes.data % _HUGE_PAGE) // 8
-    return raw[start : start + size].reshape(6, n, stride)
+class _Blocks:
+    """Memory for the C loop's output planes, recycled. A fresh block costs the kernel's
+    zeroing of each page as the loop first writes it (measured on 1000 runs: 33 ms of the C
+    threads' 170, with huge pages; four times that with 4 KB pages), so a block whose runs are
+    all gone (only this cache still refers to it) is written over instead of a new one. The
+    blocks start on a 2 MB boundary: numpy asks the kernel for huge pages for arrays of 4 MB
+    and more, and this way each 2 MB of a block is one. At most `limit` bytes are kept."""
+
+    def __init__(self, limit: int) -> None:
+        self._limit = limit
+        self._kept: list[np.ndarray] = []
+        self._lock = threading.Lock()  # two sweeps on two threads must not take one block
+        self._alone = self._references([np.empty(1)], 0)  # what a block only the cache holds counts
+
+    @staticmethod
+    def _references(kept: list[np.ndarray], i: int) -> int:
+        return sys.getrefcount(kept[i])
+
+    def planes(self, n: int, stride: int) -> np.ndarray:
+        """Six (n x stride) planes of 8 bytes (x, y, theta, v, omega, and active's int64s), from
+        a kept block no run uses, or a new one."""
+        size = 6 * n * stride
+        if size * 8 < _HUGE_PAGE:
+            return np.empty((6, n, stride))
+        need = size + _HUGE_PAGE // 8
+        with self._lock:
+            kept = self._kept
+            free = [i for i in range(len(kept)) if kept[i].size >= need and self._references(kept, i) == self._alone]
+            if free:
+                raw = kept[min(free, key=lambda i: kept[i].size)]
+            else:
+                raw = np.empty(need)
+                kept.append(raw)
+                while sum(block.nbytes for block in kept) > self._limit:
+                    kept.pop(0)  # the oldest: its runs keep it alive as long as they need it
+            start = (-raw.ctypes.data % _HUGE_PAGE) // 8
+            return raw[start : start + size].reshape(6, n, stride)
+
+
+#: The recycled blocks of this process's jobs (built on the caller's thread only): up to 256 MB,
+#: a sweep of about 1000 runs of 30 s (measured on the bench's: 96 ms a sweep kept, 106 fresh).
+_BLOCKS = _Blocks(limit=32 * CHUNK_BYTES)
 
 
 class _Job:
@@ -369,7 +408,7 @@ class _Job:
         seg_reals = np.zeros((3, n, max_seg))
         seg_reals[0][np.arange(max_seg) < ints[1][:, None]] = [g.length for c in cases for g in c.segments]
         self.max_dev, self.closest = seg_reals[1:]
-        self.planes = planes = _planes(n, stride)
+        self.planes = planes = _BLOCKS.planes(n, stride)
         self.xs, self.ys, self.ths, self.vs, self.ws = planes[:5]
         self.act = planes[5].view(np.int64)
         params = tfl_params_array(controllers)
@@ -537,15 +576,12 @@ def _judge(job: _Job) -> list[RunResult | SimulationDiverged]:
 def _chunks(cases: Sequence[Case], limit: int = CHUNK_BYTES) -> Iterator[Sequence[Case]]:
     """Consecutive chunks of `cases`, each as many as fit `limit` bytes at its longest run (6
     arrays of 8 bytes per step)."""
+    rows = [_control_steps(c.duration, c.controller.period) + 1 for c in cases]
     start = 0
     while start < len(cases):
-        stop = start + 1
-        longest = _control_steps(cases[start].duration, cases[start].controller.period) + 1
-        while stop < len(cases):
-            steps = max(longest, _control_steps(cases[stop].duration, cases[stop].controller.period) + 1)
-            if (stop - start + 1) * steps * 48 > limit:
-                break
-            longest = steps
+        stop, longest = start + 1, rows[start]
+        while stop < len(cases) and (stop - start + 1) * max(longest, rows[stop]) * 48 <= limit:
+            longest = max(longest, rows[stop])
             stop += 1
         yield cases[start:stop]
         start = stop
@@ -574,10 +610,10 @@ def iter_batch(
     """The `kinematic` runs of `cases` (each `supports`-ed), in order, as the scalar engine's.
 
     `threads` C threads (default: one per core, at most MAX_THREADS) run the loop and the
-    reductions of the next chunks while this thread judges the finished ones in Python; the
-    results do not depend on it (each run is computed alone). A run the scalar engine stops
-    with SimulationDiverged raises it, as `run_case` would; with `keep_diverged` the exception
-    takes the run's place."""
+    reductions: this thread, which also builds the chunks and judges them in Python, and a pool
+    of `threads - 1` more; the results do not depend on it (each run is computed alone). A run
+    the scalar engine stops with SimulationDiverged raises it, as `run_case` would; with
+    `keep_diverged` the exception takes the run's place."""
     for case in cases:
         if not supports(case):
             raise BackendError(f"case {case.name!r}: not a batch-engine case (see harness.sim.batch.supports)")
@@ -590,28 +626,35 @@ def iter_batch(
         for part in parts:
             yield from _results(_judge(_simulate(part)), keep_diverged)
         return
-    pool = lib.tfl_batch_pool_start(threads)
+    pool = lib.tfl_batch_pool_start(threads - 1)
     if not pool:
-        raise BackendError(f"the batch engine could not start {threads} threads")
+        raise BackendError(f"the batch engine could not start {threads - 1} threads")
     pending: deque[tuple[_Job, int]] = deque()
     try:
         for part in parts:
             job = _Job(part)
-            pending.append((job, lib.tfl_batch_pool_submit(pool, ctypes.byref(job.run), ctypes.byref(job.reduction))))
-            # a chunk queued behind each one running: no thread waits while this one judges
-            if len(pending) >= 2 * threads:
-                yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+            ticket = lib.tfl_batch_pool_submit(pool, ctypes.byref(job.run), ctypes.byref(job.reduction))
+            if ticket < 0:
+                raise BackendError("the batch engine's pool refused a chunk (too many queued)")
+            pending.append((job, ticket))
+            # two chunks queued for each thread: none waits while this one judges
+            while len(pending) >= 2 * threads:
+                yield from _results(_judge(_oldest(lib, pool, pending)), keep_diverged)
         while pending:
-            yield from _results(_judge(_finished(lib, pool, *pending.popleft())), keep_diverged)
+            yield from _results(_judge(_oldest(lib, pool, pending)), keep_diverged)
     finally:
         lib.tfl_batch_pool_stop(pool)  # the chunks under way finish (their arrays are still alive), no other starts
 
 
-def _finished(lib: ctypes.CDLL, pool: int, job: _Job, ticket: int) -> _Job:
-    """`job` once the pool has computed it (the wait releases the GIL)."""
-    if ticket < 0:
-        raise BackendError("the batch engine's pool refused a chunk (too many queued)")
-    if lib.tfl_batch_pool_wait(pool, ticket) != 0:
+def _oldest(lib: ctypes.CDLL, pool: int, pending: deque[tuple[_Job, int]]) -> _Job:
+    """The oldest pending job, once computed: until it is, this thread computes the chunks no
+    pool thread has started (each call releases the GIL)."""
+    job, ticket = pending[0]
+    while not lib.tfl_batch_pool_done(pool, ticket) and lib.tfl_batch_pool_help(pool):
+        pass
+    result = lib.tfl_batch_pool_wait(pool, ticket)
+    pending.popleft()  # only now: a chunk's arrays live while C may write them
+    if result != 0:
         raise MemoryError("the batch engine ran out of memory")
     return job
 

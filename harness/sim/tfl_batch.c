@@ -14,11 +14,12 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "tfl_core.h"
 /* The core in this translation unit, its functions hidden (-fvisibility=hidden): the compiler
- * inlines them into the loop (measured: 17 % fewer instructions a step than calls through the
- * shared library's PLT), and the engine exports only its own. */
+ * inlines them into the loop (measured, with -O3: 18 % fewer instructions a step than calls
+ * through the shared library's PLT), and the library exports only the engine's functions. */
 #include "tfl_core.c"
 
 #define TFL_BATCH_API __attribute__((visibility("default")))
@@ -81,18 +82,58 @@ typedef struct {
     int *ok;
 } TflBatchReduction;
 
-static void run_one(const TflBatchRun *run, int i) {
+/* The runs of a chunk that start alike share their steps up to the first switch: before it the
+ * loop reads nothing but the start pose, the period, the parameters and the first segment
+ * (and that there is a second), so those steps are the same bits in every such run (a corner
+ * map's scenarios differ after the corner). A run that switched leaves its start (the key),
+ * where its rows are, the step of the switch and the supervisor before it; a later run with
+ * the same key copies those rows and goes on from there. */
+#define PREFIX_KEY 18
+#define PREFIXES 16
+
+struct prefix {
+    double key[PREFIX_KEY];
+    long row, at;
+    TflSupervisor sup;
+};
+
+struct prefixes {
+    int n;
+    struct prefix item[PREFIXES];
+};
+
+static void prefix_key(const TflBatchRun *run, int i, double *key) {
+    const TflParams *p = run->params + i;
+    const double *wx = run->wp_x + (long)i * TFL_MAX_WAYPOINTS, *wy = run->wp_y + (long)i * TFL_MAX_WAYPOINTS;
+    double values[PREFIX_KEY] = {run->pose[3 * i], run->pose[3 * i + 1], run->pose[3 * i + 2], run->period[i],
+                                 wx[0], wy[0], wx[1], wy[1], p->k1, p->k2, p->speed, p->switch_radius, p->omega_max,
+                                 (double)p->corner, p->rotate_above_deg, p->rotate_speed, p->rotate_accel,
+                                 p->rotate_until_deg};
+    memcpy(key, values, sizeof values);
+}
+
+static const struct prefix *find_prefix(const struct prefixes *shared, const double *key) {
+    for (int j = 0; j < shared->n; j++) {
+        if (memcmp(shared->item[j].key, key, sizeof shared->item[j].key) == 0)
+            return &shared->item[j];
+    }
+    return NULL;
+}
+
+/* Run scenario i of *run (`shared`: the starts its chunk's runs left so far, or NULL). */
+static void run_one(const TflBatchRun *run, int i, struct prefixes *shared) {
     TflPath path;
     const TflParams *p = run->params + i;
-    TflSupervisor sup;
+    TflSupervisor sup, before;
     TflOutput out;
-    int bad;
-    long row = (long)i * run->stride, n = run->n_steps[i], k;
+    int bad, first = 1; /* before the first switch */
+    long row = (long)i * run->stride, n = run->n_steps[i], k = 0;
     double x = run->pose[3 * i], y = run->pose[3 * i + 1], theta = run->pose[3 * i + 2];
-    double h = run->period[i];
+    double h = run->period[i], key[PREFIX_KEY];
     double *xo = run->x + row, *yo = run->y + row, *tho = run->theta + row, *vo = run->v + row;
     double *wo = run->omega + row;
     long *ao = run->active + row;
+    const struct prefix *start = NULL;
 
     run->length[i] = 0;
     run->goal_step[i] = -1;
@@ -104,7 +145,32 @@ static void run_one(const TflBatchRun *run, int i) {
     run->status[i] = tfl_params_check(p);
     if (run->status[i] != TFL_OK)
         return;
-    for (k = 0; k <= n; k++) {
+    if (shared && path.n_segments > 1) {
+        prefix_key(run, i, key);
+        start = find_prefix(shared, key);
+    }
+    if (start) {
+        long shared_rows = start->at < n + 1 ? start->at : n + 1, from = start->row;
+        memcpy(xo, run->x + from, shared_rows * sizeof *xo);
+        memcpy(yo, run->y + from, shared_rows * sizeof *yo);
+        memcpy(tho, run->theta + from, shared_rows * sizeof *tho);
+        memcpy(vo, run->v + from, shared_rows * sizeof *vo);
+        memcpy(wo, run->omega + from, shared_rows * sizeof *wo);
+        memcpy(ao, run->active + from, shared_rows * sizeof *ao);
+        if (shared_rows == n + 1) { /* this run ends before that switch */
+            run->length[i] = n + 1;
+            return;
+        }
+        k = start->at;
+        x = run->x[from + k];
+        y = run->y[from + k];
+        theta = run->theta[from + k];
+        sup = start->sup;
+        first = 0;
+    }
+    for (; k <= n; k++) {
+        if (first)
+            before = sup;
         tfl_control_step(&path, p, &sup, x, y, theta, h, &out);
         xo[k] = x;
         yo[k] = y;
@@ -112,6 +178,16 @@ static void run_one(const TflBatchRun *run, int i) {
         vo[k] = out.v;
         wo[k] = out.omega;
         ao[k] = out.active;
+        if (first && out.active > 0) { /* the first switch: the steps before it are this start's */
+            first = 0;
+            if (shared && path.n_segments > 1 && shared->n < PREFIXES) {
+                struct prefix *left = &shared->item[shared->n++];
+                memcpy(left->key, key, sizeof key);
+                left->row = row;
+                left->at = k;
+                left->sup = before;
+            }
+        }
         if (out.goal_reached) {
             run->goal_step[i] = k;
             k++;
@@ -125,8 +201,9 @@ static void run_one(const TflBatchRun *run, int i) {
 
 /* Run every scenario of *run. */
 TFL_BATCH_API void tfl_batch_run(const TflBatchRun *run) {
+    struct prefixes shared = {0};
     for (int i = 0; i < run->n; i++)
-        run_one(run, i);
+        run_one(run, i, &shared);
 }
 
 #define SQUARE_SLACK 1e-9
@@ -183,7 +260,7 @@ TFL_BATCH_API double tfl_batch_sum(const double *a, long n) { return 0.0 + pairw
 /* Steps per block of the largest distance to the path's search (reduce_one). */
 #define BLOCK 64
 
-/* Reduce run i of *red; `work` holds work_size(stride) doubles. */
+/* Reduce run i of *red; `work` holds work_rows(stride) doubles. */
 static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     const long stride = red->stride, row = i * stride, m = red->length[i], window = red->window[i];
     const int ns = red->n_seg[i], max_seg = red->max_seg;
@@ -340,7 +417,11 @@ static void reduce_one(const TflBatchReduction *red, long i, double *work) {
     threshold = (isfinite(top) && top > SQUARE_FLOOR) ? top * (1.0 - SQUARE_SLACK) : -INFINITY;
     for (k = 0; k < m; k++) {
         double d = INFINITY;
-        if (!searched[k / BLOCK] || !(to_path[k] >= threshold))
+        if (!searched[k / BLOCK]) {
+            k += BLOCK - 1 - k % BLOCK; /* on to the next block */
+            continue;
+        }
+        if (!(to_path[k] >= threshold))
             continue;
         for (s = 0; s < ns; s++) {
             double dx, dy, here;
@@ -382,10 +463,11 @@ TFL_BATCH_API int tfl_batch_reduce(const TflBatchReduction *red, int n_which, co
  * out of memory. */
 TFL_BATCH_API int tfl_batch_chunk(const TflBatchRun *run, const TflBatchReduction *red) {
     double *work = work_rows(run->stride);
+    struct prefixes shared = {0};
     if (!work)
         return -1;
     for (int i = 0; i < run->n; i++) {
-        run_one(run, i);
+        run_one(run, i, &shared);
         if (run->status[i] == TFL_OK)
             reduce_one(red, i, work);
     }
@@ -395,8 +477,10 @@ TFL_BATCH_API int tfl_batch_chunk(const TflBatchRun *run, const TflBatchReductio
 
 /* A pool of threads running chunks (tfl_batch_chunk) in the order submitted, without the
  * caller: Python's threads would each need the GIL back between chunks, and wait for it while
- * the caller judges. Tickets count the chunks submitted from 0; at most TFL_POOL_SLOTS may be
- * submitted and not waited for. */
+ * the caller judges. The caller may run chunks too (tfl_batch_pool_help) while it has nothing
+ * to judge: with one thread fewer in the pool than cores, no thread takes a core from the
+ * judging. Tickets count the chunks submitted from 0; at most TFL_POOL_SLOTS may be submitted
+ * and not waited for. */
 #define TFL_POOL_SLOTS 256
 #define TFL_POOL_THREADS 128
 
@@ -412,28 +496,37 @@ struct tfl_batch_pool {
     int result[TFL_POOL_SLOTS];
 };
 
+/* Run the next chunk not started on this thread, the lock held before and after: 1, or 0 when
+ * none waits. */
+static int run_next(struct tfl_batch_pool *pool) {
+    const TflBatchRun *run;
+    const TflBatchReduction *red;
+    long ticket;
+    int slot, result;
+    if (pool->started == pool->submitted)
+        return 0;
+    ticket = pool->started++;
+    slot = (int)(ticket % TFL_POOL_SLOTS);
+    run = pool->run[slot];
+    red = pool->red[slot];
+    pthread_mutex_unlock(&pool->lock);
+    result = tfl_batch_chunk(run, red);
+    pthread_mutex_lock(&pool->lock);
+    pool->result[slot] = result;
+    pool->done[slot] = ticket;
+    pthread_cond_broadcast(&pool->finished);
+    return 1;
+}
+
 static void *pool_worker(void *arg) {
     struct tfl_batch_pool *pool = arg;
     pthread_mutex_lock(&pool->lock);
     for (;;) {
-        const TflBatchRun *run;
-        const TflBatchReduction *red;
-        long ticket;
-        int slot, result;
         while (!pool->stopping && pool->started == pool->submitted)
             pthread_cond_wait(&pool->queued, &pool->lock);
         if (pool->stopping)
             break;
-        ticket = pool->started++;
-        slot = (int)(ticket % TFL_POOL_SLOTS);
-        run = pool->run[slot];
-        red = pool->red[slot];
-        pthread_mutex_unlock(&pool->lock);
-        result = tfl_batch_chunk(run, red);
-        pthread_mutex_lock(&pool->lock);
-        pool->result[slot] = result;
-        pool->done[slot] = ticket;
-        pthread_cond_broadcast(&pool->finished);
+        run_next(pool);
     }
     pthread_mutex_unlock(&pool->lock);
     return NULL;
@@ -485,6 +578,24 @@ TFL_BATCH_API long tfl_batch_pool_submit(struct tfl_batch_pool *pool, const TflB
     }
     pthread_mutex_unlock(&pool->lock);
     return ticket;
+}
+
+/* Run the next chunk not started on the caller's thread: 1, or 0 when none waits. */
+TFL_BATCH_API int tfl_batch_pool_help(struct tfl_batch_pool *pool) {
+    int ran;
+    pthread_mutex_lock(&pool->lock);
+    ran = run_next(pool);
+    pthread_mutex_unlock(&pool->lock);
+    return ran;
+}
+
+/* 1 when chunk `ticket` is finished, else 0. */
+TFL_BATCH_API int tfl_batch_pool_done(struct tfl_batch_pool *pool, long ticket) {
+    int done;
+    pthread_mutex_lock(&pool->lock);
+    done = pool->done[ticket % TFL_POOL_SLOTS] >= ticket;
+    pthread_mutex_unlock(&pool->lock);
+    return done;
 }
 
 /* Wait for chunk `ticket` (tickets in the order submitted): tfl_batch_chunk's result. */
