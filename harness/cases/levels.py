@@ -58,10 +58,54 @@ MAX_SPEED = 0.70  # m/s, Kobuki specification; taken as the limit of each wheel'
 MUJOCO_SPEED_SLACK = 2.0
 
 
-def largest_wheel_radius(plant: Mapping[str, Any]) -> float:
-    """m: the larger rolling radius of a case's (validated) `plant:` mapping; WHEEL_RADIUS for a wheel it does not set."""
+#: The largest |`plant.wheel_radius_delta`| (right minus left, m): 0.035 -+ 0.015 keeps both wheels
+#: within WHEEL_RADIUS_RANGE (the schema's bounds; a test keeps them equal).
+MAX_WHEEL_RADIUS_DELTA = 0.03
+
+#: What is not known of the Kobuki, as `plant.uncertain: default` draws it (docs/uncertainty.md):
+#: plant key -> [low, high] (uniform) or a list of names (each equally likely). Each range is a
+#: choice resting on what is (not) published (docs/field-model.md):
+FIELD_UNCERTAINTY: Mapping[str, Any] = {
+    # s: "approximately 200 milliseconds" from command to odometry, one measurement (firmware
+    # 1.2.0, yujinrobot/kobuki issue #389); half of it to 0.35 s, the base's plus 150 ms of the
+    # paper's unpublished Wi-Fi link and host.
+    "latency": [0.1, 0.35],
+    # the paper does not say whether its commands passed a smoother; kobuki_node ships its own disabled
+    "smoother": ["none", "kobuki_core", "turtlebot"],
+    # m, right minus left: no rolling radius is published, nor a difference; +-0.2 mm is 0.6 % of
+    # the radius, the order of a tyre's wear or load
+    "wheel_radius_delta": [-0.0002, 0.0002],
+    # s: the wheel-speed step response is not published (the servo's own 7 ms remain)
+    "wheel_lag": [0.0, 0.1],
+    # the published unit's curve times this: 0 an exact gyro, 2.2 the other unit reported
+    # (2 deg/rev at 57 deg/s where the graph gives 0.9, yujinrobot/kobuki issue #371)
+    "gyro_scale_error": [0.0, 2.2],
+}
+
+
+def wheel_radii(plant: Mapping[str, Any]) -> tuple[float, float]:
+    """(left, right) rolling radius, m, of a case's (validated) `plant:` mapping: `wheel_radius`'s
+    {left, right} (a wheel it leaves out: WHEEL_RADIUS), or `wheel_radius_delta` (right minus
+    left) around WHEEL_RADIUS, else WHEEL_RADIUS each."""
+    if "wheel_radius_delta" in plant:
+        half = 0.5 * float(plant["wheel_radius_delta"])
+        return WHEEL_RADIUS - half, WHEEL_RADIUS + half
     radius = plant.get("wheel_radius") or {}
-    return max(float(radius.get("left", WHEEL_RADIUS)), float(radius.get("right", WHEEL_RADIUS)))
+    return float(radius.get("left", WHEEL_RADIUS)), float(radius.get("right", WHEEL_RADIUS))
+
+
+def largest_wheel_radius(plant: Mapping[str, Any]) -> float:
+    """m: the larger rolling radius of a case's (validated) `plant:` mapping (`wheel_radii`), and of
+    every robot its `uncertain` ranges can draw (`wheel_radius_delta`); WHEEL_RADIUS for a wheel it does not set."""
+    largest = max(wheel_radii(plant))
+    uncertain = plant.get("uncertain")
+    if uncertain == "default":
+        uncertain = FIELD_UNCERTAINTY
+    if isinstance(uncertain, Mapping) and "wheel_radius_delta" in uncertain:
+        spec = uncertain["wheel_radius_delta"]
+        values = spec["values"] if isinstance(spec, Mapping) else spec
+        largest = max(largest, WHEEL_RADIUS + 0.5 * max(abs(float(v)) for v in values))
+    return largest
 
 
 def is_stochastic(level: str) -> bool:

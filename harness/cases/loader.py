@@ -35,6 +35,7 @@ from harness.cases.levels import (
 )
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
+from harness.cases.uncertainty import check_population, population_size
 from harness.core import metrics
 from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
@@ -91,6 +92,8 @@ class Expectation:
     max_path_distance: float | None = None
     #: Over a population of seeds: the least share on which each criterion must hold (None: all).
     seed_fraction: float | None = None
+    #: Over a population of robots (plant.samples): the least share on which each criterion must hold (None: all).
+    sample_fraction: float | None = None
     #: Fields an override sets to null: not checked on its level, whatever the base says.
     cleared: tuple[str, ...] = ()
 
@@ -306,7 +309,7 @@ def check_expectation(expect: Expectation, where: str, source: str, n_segments: 
 def check_level(case: Case, fidelity: str) -> None:
     """CaseError unless `case` makes a meaningful run of bounded work on level `fidelity`:
     at least one control step, at most MAX_CONTROL_STEPS of them and (MuJoCo levels) at most
-    MAX_PHYSICS_STEPS physics steps over all its runs (plant.seeds), times that are whole multiples of the physics step, and
+    MAX_PHYSICS_STEPS physics steps over all its runs (plant.seeds, plant.samples), times that are whole multiples of the physics step, and
     (mujoco-field) a latency that some command outlives."""
     source = case.source
     period = control_period(fidelity, case.controller.period)
@@ -325,10 +328,10 @@ def check_level(case: Case, fidelity: str) -> None:
         )
     if fidelity not in MUJOCO_LEVELS:
         return
-    runs = int(case.plant.get("seeds", 1)) if is_stochastic(fidelity) else 1  # a population: one run per seed
+    runs = population_size(case.plant, fidelity)  # a population: one run per seed or robot
     n_physics = runs * case.duration / PHYSICS_STEP
     if n_physics > MAX_PHYSICS_STEPS:
-        times = f"{runs} seeds x " if runs > 1 else ""
+        times = f"{runs} {'robots' if 'samples' in case.plant else 'seeds'} x " if runs > 1 else ""
         raise CaseError(
             source,
             "duration",
@@ -406,6 +409,7 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             waypoints=waypoints,
             max_path_distance=raw.get("max_path_distance"),
             seed_fraction=raw.get("seed_fraction"),
+            sample_fraction=raw.get("sample_fraction"),
             cleared=tuple(key for key, value in raw.items() if value is None),
         )
 
@@ -425,6 +429,10 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
                 source, f"expect.per_fidelity.{level}", f"names a level the case does not run on ({', '.join(data['fidelity'])})"
             )
 
+    expectations = [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]
+    check_population(
+        plant, data["fidelity"], float(data["duration"]), source, [(f"{w}.sample_fraction", e.sample_fraction) for w, e in expectations]
+    )
     if "seeds" in plant:
         if "seed" in plant:
             raise CaseError(source, "plant.seeds", "give seed (one run) or seeds (the seeds 0 .. N-1), not both")

@@ -18,6 +18,7 @@ from harness.output.report import (
     comparison_table,
     console,
     criteria_table,
+    samples_table,
     seeds_table,
     segments_table,
     summary_table,
@@ -55,6 +56,8 @@ def cmd_run(args) -> int:
         out.print(criteria_table(result))
         if result.population:
             out.print(seeds_table(result))
+        if result.samples:
+            out.print(samples_table(result))
         out.print(segments_table(result))
     if args.json:
         write_json([r.as_dict() for r in results], args.json)

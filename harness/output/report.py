@@ -15,6 +15,7 @@ from rich.table import Table
 
 from harness.analysis.compare import REFERENCE_LEVEL
 from harness.atomic import atomic_path, write_text
+from harness.sim import population
 
 
 class _Console(Console):
@@ -46,16 +47,25 @@ def fmt(value: Any) -> str:
 
 
 def criteria_table(result) -> Table:
-    """criterion | expected | actual | margin | result, for one run (a runner.RunResult)."""
+    """criterion | expected | actual | margin | result, for one run (a runner.RunResult); over a
+    population, the seeds (or robots) each criterion holds on, and over robots its worst robot."""
     verdict = "PASS" if result.passed else "FAIL"
     seeds = [seed for seed, _ in result.population]
+    samples = result.samples
     over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
+    over += f", {len(samples)} robots" if samples else ""
     table = Table(title=f"{result.case.name} [{result.fidelity}{over}, controller {result.controller}]: {verdict}")
-    columns = ("criterion", "expected", "actual", "margin") + (("seeds holding",) if seeds else ()) + ("result",)
+    extra = ("seeds holding",) if seeds else ("robots holding", "worst robot (margin)") if samples else ()
+    columns = ("criterion", "expected", "actual", "margin", *extra, "result")
     for col in columns:
         table.add_column(col)
+    worst = {c["name"]: c.get("worst") for c in population.criteria_dicts(result.criteria, samples)} if samples else {}
+    n = len(seeds) or len(samples)
     for c in result.criteria:
-        held = (f"{round(c.fraction * len(seeds))}/{len(seeds)}",) if seeds else ()
+        held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})",) if n else ()
+        if samples:
+            w = worst[c.name]
+            held += (f"#{w['sample']} ({fmt(w['margin'])})",)
         table.add_row(c.name, fmt(c.expected), fmt(c.actual), fmt(c.margin), *held, "pass" if c.passed else "FAIL")
     stop = result.metrics.stop_reason
     if stop:
@@ -93,9 +103,39 @@ def seeds_table(result) -> Table:
     return table
 
 
+def value_text(value: Any) -> str:
+    """A robot's parameter as drawn (6 significant digits: the value run, see cases.uncertainty)."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def samples_table(result) -> Table:
+    """One row per robot of a population (`plant.uncertain`): its parameters, noise seed, own
+    verdict, outcome and tightest criterion."""
+    samples = result.samples
+    names = list(samples[0].robot.params) if samples else []
+    table = Table(title=f"robots ({len(samples)}, drawn by a scrambled Sobol' sequence)")
+    for col in ("robot", "seed", *names, "result", "goal", "directions", "tightest criterion (margin)"):
+        table.add_column(col)
+    for s in samples:
+        r = s.result
+        table.add_row(
+            str(s.robot.index),
+            str(s.robot.seed),
+            *(value_text(s.robot.params[n]) for n in names),
+            "pass" if r.passed else "FAIL",
+            fmt(r.metrics.goal_reached),
+            run_lengths([seg.direction for seg in r.metrics.segments]),
+            tightest([c.as_dict() for c in r.criteria]),
+        )
+    held = sum(s.result.passed for s in samples)
+    table.caption = f"{held} of {len(samples)} robots pass every criterion; re-run robot i alone with the case's plant: set to its JSON `plant`"
+    return table
+
+
 def segments_table(result) -> Table:
     m = result.metrics
     first = f" (seed {result.population[0][0]})" if result.population else ""
+    first = f" (robot {result.samples[0].robot.index})" if result.samples else first
     table = Table(title="segments" + first)
     columns = (
         "segment",

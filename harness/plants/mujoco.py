@@ -38,12 +38,15 @@ from harness.cases.levels import (
     FIELD_PERIOD,
     MAX_LATENCY,
     MAX_WHEEL_LAG,
+    MAX_WHEEL_RADIUS_DELTA,
     MUJOCO_LEVELS,
     WHEEL_RADIUS,
     WHEEL_RADIUS_RANGE,
     steps_in,
+    wheel_radii,
 )
 from harness.cases.loader import Case
+from harness.cases.uncertainty import POPULATION_KEYS
 from harness.errors import CaseError, HarnessError, SimulationDiverged
 from harness.plants.mujoco_lib import MUJOCO_WARNINGS, import_mujoco
 
@@ -125,6 +128,8 @@ _NUMBERS = {
     "gyro_bias": (0.0, True, MAX_GYRO_SIGMA),
     "gyro_noise": (0.0, True, MAX_GYRO_SIGMA),
 }
+#: `plant.wheel_radius_delta` (right minus left, m): both wheels within WHEEL_RADIUS_RANGE.
+_DELTA = (-MAX_WHEEL_RADIUS_DELTA, True, MAX_WHEEL_RADIUS_DELTA)
 _SMOOTHER_LIMITS = ("accel", "decel", "angular_accel", "angular_decel")
 _SMOOTHER_SPEEDS = ("speed_limit", "angular_speed_limit")
 _SMOOTHER_KEYS = ("form", *_SMOOTHER_LIMITS, *_SMOOTHER_SPEEDS)
@@ -199,7 +204,8 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
     if level not in LEVELS:
         raise HarnessError(f"{level!r} is not a MuJoCo level; expected one of {', '.join(LEVELS)}")
     overrides = dict(overrides or {})
-    known = {"friction", "payload", "seed", "seeds", "smoother", "wheel_radius", *_NUMBERS}  # seeds: the run loop's
+    # seeds and a population's keys (uncertain, samples, sample_seed): the run loop's, which runs each robot with its own mapping
+    known = {"friction", "payload", "seed", "seeds", "smoother", "wheel_radius", "wheel_radius_delta", *POPULATION_KEYS, *_NUMBERS}
     for key in overrides:
         if key not in known:
             raise CaseError(source, f"plant.{key}", f"unknown key; expected one of: {', '.join(sorted(known))}")
@@ -223,6 +229,15 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
         key: _number(source, f"plant.{key}", overrides.get(key, defaults[key]), low, allowed, high)
         for key, (low, allowed, high) in _NUMBERS.items()
     }
+    if "wheel_radius_delta" in overrides:
+        if "wheel_radius" in overrides:
+            raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or their difference")
+        delta = _number(source, "plant.wheel_radius_delta", overrides["wheel_radius_delta"], *_DELTA)
+        radius = wheel_radii({"wheel_radius_delta": delta})
+    elif "wheel_radius" in overrides:
+        radius = _wheel_radius(overrides["wheel_radius"], source)
+    else:
+        radius = (WHEEL_RADIUS, WHEEL_RADIUS)
     field = level == "mujoco-field"
     return LevelParams(
         level=level,
@@ -232,9 +247,7 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
         seed=seed,
         smoother=_smoother(overrides.get("smoother", "none"), source),
         wheel_lag=numbers["wheel_lag"],
-        wheel_radius=_wheel_radius(overrides["wheel_radius"], source)
-        if "wheel_radius" in overrides
-        else (WHEEL_RADIUS, WHEEL_RADIUS),
+        wheel_radius=radius,
         gyro_scale_error=numbers["gyro_scale_error"],
         gyro_bias=numbers["gyro_bias"],
         gyro_noise=numbers["gyro_noise"],

@@ -31,8 +31,11 @@ from harness.core.metrics import (
     unreachable_stop,
 )
 from harness.plants import Plant, make_plant
+from harness.sim import population
 
 Pose = tuple[float, float, float]
+#: Runs cases elsewhere (a Dask cluster): (cases, fidelity, controller) -> their RunResults, in order.
+RunsElsewhere = Callable[[Sequence[Case], str, str], Sequence["RunResult"]]
 Command = tuple[float, float, int, bool, float]
 
 
@@ -48,6 +51,9 @@ class RunResult:
     #: A population of seeds (`plant.seeds` on mujoco-field): each seed's own run, in seed
     #: order; then `trajectory` and `metrics` are the first seed's and `criteria` the population's.
     population: tuple[tuple[int, RunResult], ...] = ()
+    #: A population of robots (`plant.uncertain`, `plant.samples` on mujoco-field): each robot
+    #: and its run (population.Sample), in order; `trajectory` and `metrics` the first's, `criteria` the population's.
+    samples: tuple[population.Sample, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -78,7 +84,9 @@ class RunResult:
             "duration": m.duration,
             "final_pose": self.final_pose,
             "segments": [s.as_dict() for s in m.segments],
-            "criteria": [c.as_dict() for c in self.criteria],
+            "criteria": population.criteria_dicts(self.criteria, self.samples),
+            "uncertainty": population.uncertainty_dict(self.case, self.samples),
+            "samples": [s.as_dict() for s in self.samples],
             "seeds": [
                 {
                     "seed": seed,
@@ -197,14 +205,28 @@ def run_case(
     controller: str = "python",
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
+    executor: RunsElsewhere | None = None,
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller back-end `controller`, and judge it.
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
     their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
-    seed on mujoco-field and is judged over them (`observers` see the first seed's run)."""
+    seed on mujoco-field and is judged over them (`observers` see the first seed's run); one
+    with `plant.uncertain` each of its robots (sim.population), on `executor` where given."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
+    robots = population.robots_of(case, fidelity)
+    if robots:
+        cases = [population.robot_case(case, r) for r in robots]
+        if executor is not None:
+            results = list(executor(cases, fidelity, controller))
+        else:
+            watched = [observers] + [()] * (len(cases) - 1)
+            results = [run_case(c, fidelity, controller, obs, fmu_directory) for c, obs in zip(cases, watched)]
+        samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
+        criteria = population.population_of(case, fidelity, samples)
+        first = results[0]
+        return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), samples=samples)
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
