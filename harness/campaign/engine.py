@@ -25,8 +25,6 @@ table is written from the journal sorted by job, so it is the same table either 
 from __future__ import annotations
 
 import json
-import logging
-import os
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +36,7 @@ from harness.campaign.spec import Campaign
 from harness.cases.levels import is_stochastic
 from harness.cases.loader import parse_case
 from harness.errors import CaseError, HarnessError
+from harness.sim.cluster import dask_client
 from harness.sim.engine import Run, run_cases
 from harness.sim.runner import RunResult, run_case
 
@@ -155,17 +154,8 @@ def _check_meta(campaign: Campaign, out: Path) -> None:
 
 
 def _client(workers: int | None, scheduler: str | None):
-    """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster."""
-    from distributed import Client, LocalCluster  # heavy (about 1 s): only a sweep with scalar runs needs it
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s"), None
-        except (OSError, TimeoutError) as exc:
-            raise CaseError("--scheduler", None, f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster (sim.cluster)."""
+    return dask_client(workers, scheduler)
 
 
 class _DaskExecutor:

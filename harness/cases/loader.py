@@ -309,7 +309,8 @@ def check_expectation(expect: Expectation, where: str, source: str, n_segments: 
 def check_level(case: Case, fidelity: str) -> None:
     """CaseError unless `case` makes a meaningful run of bounded work on level `fidelity`:
     at least one control step, at most MAX_CONTROL_STEPS of them and (MuJoCo levels) at most
-    MAX_PHYSICS_STEPS physics steps over all its runs (plant.seeds, plant.samples), times that are whole multiples of the physics step, and
+    MAX_PHYSICS_STEPS physics steps over all its runs (plant.seeds, plant.samples), times that are whole
+    multiples of the physics step, and
     (mujoco-field) a latency that some command outlives."""
     source = case.source
     period = control_period(fidelity, case.controller.period)
@@ -430,9 +431,8 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             )
 
     expectations = [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]
-    check_population(
-        plant, data["fidelity"], float(data["duration"]), source, [(f"{w}.sample_fraction", e.sample_fraction) for w, e in expectations]
-    )
+    fractions = [(f"{w}.sample_fraction", e.sample_fraction) for w, e in expectations]
+    check_population(plant, data["fidelity"], float(data["duration"]), source, fractions)
     if "seeds" in plant:
         if "seed" in plant:
             raise CaseError(source, "plant.seeds", "give seed (one run) or seeds (the seeds 0 .. N-1), not both")

@@ -22,7 +22,6 @@ type and bound (an endpoint of a range within the plant key's own range).
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -203,7 +202,7 @@ def check_population(
     number of physics steps or not shorter than the run; `wheel_radius_delta` with
     `wheel_radius`. `fractions`: (field, value) of each `sample_fraction` the case sets."""
     if "wheel_radius_delta" in plant and "wheel_radius" in plant:
-        raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or their difference")
+        raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or the difference")
     has_samples, spec = "samples" in plant, plant.get("uncertain")
     for where, value in fractions:
         if value is not None and not has_samples:
@@ -217,7 +216,9 @@ def check_population(
     if not has_samples:
         raise CaseError(source, "plant.uncertain", "needs plant.samples: how many robots to draw")
     if "seeds" in plant:
-        raise CaseError(source, "plant.samples", "give seeds (one robot, N noise seeds) or samples (N robots, each its own seed), not both")
+        raise CaseError(
+            source, "plant.samples", "give seeds (one robot, N noise seeds) or samples (N robots, each its own seed), not both"
+        )
     if "seed" in plant:
         raise CaseError(source, "plant.seed", "not with plant.samples: robot i runs with the noise seed i")
     if not any(is_stochastic(level) for level in fidelity):
@@ -254,6 +255,3 @@ def population_size(plant: Mapping[str, Any], fidelity: str) -> int:
         return 1
     return int(plant.get("samples", plant.get("seeds", 1)))
 
-
-def finite(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 
 from rich.progress import Progress
@@ -11,7 +12,7 @@ from harness.analysis.compare import compare_results, run_levels
 from harness.backends import CONTROLLER_BACKENDS
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
-from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path
+from harness.cli.common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JSON_OUT, PLOT_OUT, output_path, whole_number
 from harness.errors import one_line
 from harness.output.plots import plot_overlay, plot_runs
 from harness.output.report import (
@@ -25,6 +26,8 @@ from harness.output.report import (
     write_json,
     write_trajectory,
 )
+from harness.sim import population
+from harness.sim.cluster import DaskRuns
 from harness.sim.runner import run_case
 from harness.sim.suite import levels_of, load_suite, run_suite, suite_jobs
 
@@ -48,10 +51,12 @@ def cmd_run(args) -> int:
         from harness.output.video import FrameRecorder, video_level  # see check_target above
 
         recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
-    results = [
-        run_case(case, level, args.controller, observers=[recorder] if level == shown else ())
-        for level in levels_of(case, args.fidelity)
-    ]
+    spread = any(population.robots_of(case, level) for level in levels_of(case, args.fidelity)) and args.workers
+    with DaskRuns(args.workers) if spread else nullcontext() as executor:  # a population's robots on Dask workers
+        results = [
+            run_case(case, level, args.controller, observers=[recorder] if level == shown else (), executor=executor)
+            for level in levels_of(case, args.fidelity)
+        ]
     for result in results:
         out.print(criteria_table(result))
         if result.population:
@@ -136,6 +141,12 @@ def register(sub) -> None:
         metavar="PATH.mp4|PATH.gif",
         type=output_path(".mp4", ".gif"),
         help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)",
+    )
+    run.add_argument(
+        "--workers",
+        type=whole_number(1),
+        metavar="N",
+        help="run a population's robots (plant.uncertain) on N local Dask worker processes (default: here, one by one)",
     )
     run.set_defaults(func=cmd_run)
 

@@ -128,7 +128,9 @@ def samples_table(result) -> Table:
             tightest([c.as_dict() for c in r.criteria]),
         )
     held = sum(s.result.passed for s in samples)
-    table.caption = f"{held} of {len(samples)} robots pass every criterion; re-run robot i alone with the case's plant: set to its JSON `plant`"
+    table.caption = (
+        f"{held} of {len(samples)} robots pass every criterion; a robot runs alone with its JSON `plant` as the case's plant:"
+    )
     return table
 
 

@@ -205,7 +205,8 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
         raise HarnessError(f"{level!r} is not a MuJoCo level; expected one of {', '.join(LEVELS)}")
     overrides = dict(overrides or {})
     # seeds and a population's keys (uncertain, samples, sample_seed): the run loop's, which runs each robot with its own mapping
-    known = {"friction", "payload", "seed", "seeds", "smoother", "wheel_radius", "wheel_radius_delta", *POPULATION_KEYS, *_NUMBERS}
+    known = {"friction", "payload", "seed", "seeds", "smoother", "wheel_radius", "wheel_radius_delta", *POPULATION_KEYS}
+    known.update(_NUMBERS)
     for key in overrides:
         if key not in known:
             raise CaseError(source, f"plant.{key}", f"unknown key; expected one of: {', '.join(sorted(known))}")
@@ -231,7 +232,7 @@ def level_params(level: str, overrides: Mapping[str, Any] | None = None, source:
     }
     if "wheel_radius_delta" in overrides:
         if "wheel_radius" in overrides:
-            raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or their difference")
+            raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give one of them")
         delta = _number(source, "plant.wheel_radius_delta", overrides["wheel_radius_delta"], *_DELTA)
         radius = wheel_radii({"wheel_radius_delta": delta})
     elif "wheel_radius" in overrides:
