@@ -7,7 +7,8 @@ and the names are in docs/architecture.md), bottom to top:
 (the fidelity levels' models), `fmu` (the FMUs' variable table and build), `backends`
 (controller back-ends), `sim` (the simulation API: the scalar and batch engines), `analysis`
 (level comparison, benchmarks), `fmu_tools` (back-to-back, fuzzing, SSP and Cross-Check),
-`output` (tables, plots, videos), `campaign` and `falsify` (peers), `cli`, and the pytest plugin.
+`output` (tables, plots, videos), `campaign` and `falsify` (peers), `uncertainty` (the sensitivity of
+verdicts to what the model does not know, run as a campaign), `cli`, and the pytest plugin.
 """
 
 __version__ = "0.1.0"

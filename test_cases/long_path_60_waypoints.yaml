@@ -84,3 +84,10 @@ expect:
   # of direction[7]). The case lies on the frontier of "Condition (32) is not enough": 0.25 m legs
   # at 0.3 m/s; at 0.32 m/s (kinematic, measured) it misses waypoint 7 and stops there.
   waypoints: all
+  per_fidelity:
+    mujoco-field:
+      # Measured 0.0671 on mujoco-field (0.0525 on mujoco): the gyro's published rate-dependent scale
+      # error (it under-reports slow turns by up to 2.3 deg per revolution) leaves the heading estimate
+      # behind the robot's through 59 corners, and the law steers the estimate, not the robot, onto
+      # each line. Not derived either; the bound is that plus 5 mm.
+      max_deviation: 0.072

@@ -19,3 +19,10 @@ expect:
   # Not derived: measured 0.0190 (kinematic), 0.0196-0.0287 (MuJoCo levels); bound that plus 1 cm.
   max_deviation: 0.039
   waypoints: 1
+  per_fidelity:
+    mujoco-field:
+      # Measured 0.0565 on mujoco-field (0.0203 on mujoco): the gyro's published scale error is
+      # largest at the slow turn rates that correct the start's 4.2 deg (2.3 deg per revolution at
+      # 20 deg/s), so the heading estimate lags and the robot settles on the line later. Not derived;
+      # the bound is that plus 1 cm.
+      max_deviation: 0.067

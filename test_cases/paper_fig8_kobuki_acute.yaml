@@ -13,6 +13,9 @@ initial_state: {x: 0.0, y: 0.0, heading: 0.0}
 controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
 duration: 40
 fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
+# mujoco-field: judged over 8 plausible Kobukis, the field model's default uncertainty
+# (levels.FIELD_UNCERTAINTY, docs/uncertainty.md); the other levels run the nominal robot once.
+plant: {uncertain: default, samples: 8}
 expect:
   goal_reached: true
   directions: [forward, forward, forward]
@@ -29,3 +32,19 @@ expect:
     stays_near_path: "always (path_distance <= 0.05)"
     # A reversal runs backwards at about the speed (0.2 m/s); 0.01 m/s (5 % of it) tolerates the stop at the goal.
     no_reversal: "always (progress_rate >= -0.01)"
+  per_fidelity:
+    mujoco-field:
+      # Every one of 64 plausible Kobukis (`samples: 64`) reaches the goal forward on every segment,
+      # but the millimetre bounds above are the nominal robot's: what is not known dominates them.
+      # A smoother rounds the turn (the 45 deg corner at 2-3.5 rad/s^2) and the latency delays it:
+      # max_deviation 0.0364 holds on 16 of 64 (none above 0.0434 m without a smoother; up to 0.085 m
+      # with kobuki_core's, 0.110 m with TurtleBot's, robot 24: 0.335 s, wheel lag 0.09 s), and
+      # path_distance <= 0.05 on 21. The goal: the supervisor stops when its estimate (odometry and
+      # gyro) enters the circle, so the true goal_distance then is off by the estimate's drift over
+      # the 3.4 m: up to 0.0645 m (robot 8); 28 of 64 hold 0.05. Each bound is widened to the worst of
+      # the 64 plus 1 cm, so that it still fails on a robot the model's uncertainty does not explain;
+      # the nominal bounds are judged on mujoco (the robot as it comes, without timing or estimate).
+      max_deviation: 0.12
+      stl:
+        reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.075))"
+        stays_near_path: "always (path_distance <= 0.12)"

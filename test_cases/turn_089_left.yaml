@@ -18,3 +18,10 @@ expect:
   # that, plus 1 mm. Measured: 0.0500 (kinematic, mujoco-ideal), less on mujoco and mujoco-field.
   max_deviation: 0.051
   waypoints: all
+  per_fidelity:
+    mujoco-field:
+      # The derivation above holds for a robot that turns when it switches; mujoco-field's commands
+      # act 0.2 s later (the base's dead time), and by then the robot has driven 4 cm toward the
+      # corner, so it overshoots the second line. Measured 0.0592 on mujoco-field; not derived,
+      # the bound is that plus 5 mm (the latency is uncertain: docs/uncertainty.md).
+      max_deviation: 0.065

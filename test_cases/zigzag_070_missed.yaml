@@ -20,8 +20,8 @@ initial_state: {x: 0.0, y: 0.0, heading: 0.610865238198}   # along the first leg
 controller: {k1: 2, k2: 2.84, speed: 0.3, switch_radius: 0.05}
 duration: 30
 fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
-# The miss does not depend on the noise: measured missed on every seed 0-7 (closest approach
-# 0.0561-0.0565 m); each run stops at 2.4 s, so the population is cheap.
+# The outcome does not depend on the noise: the same on every seed 0-7 (mujoco-field: waypoint 2
+# entered, waypoint 3 missed, see expect.per_fidelity); each run stops by 3.7 s, so the population is cheap.
 plant: {seeds: 8}
 expect:
   goal_reached: false
@@ -30,3 +30,12 @@ expect:
   # (forward, "still advancing", then not_reached) fails this case (tests/test_verdicts.py).
   directions: [forward, missed, not_reached, not_reached, not_reached, not_reached, not_reached, not_reached]
   waypoints: 1
+  per_fidelity:
+    mujoco-field:
+      # The base's 0.2 s dead time shifts the miss one corner on: the robot turns later, meets leg 1
+      # nearer its end and enters waypoint 2's circle by 2.5 mm (the margin of direction[1], on every
+      # seed; closest approach 0.0493 m), then reaches waypoint 3 still off the line and passes it
+      # at 0.0678 m (1.36 r): missed, and the run stops there. Condition (32) predicted forward at
+      # both corners; still necessary, not sufficient.
+      directions: [forward, forward, missed, not_reached, not_reached, not_reached, not_reached, not_reached]
+      waypoints: 2

@@ -34,6 +34,7 @@ LAYERS = (
     "fmu_tools",
     "output",
     ("campaign", "falsify"),
+    "uncertainty",
     "cli",
     "pytest_plugin",
 )

@@ -27,7 +27,11 @@ FIG7 = {
     "duration": 5,
     "fidelity": ["mujoco", "mujoco-field"],
     "plant": {
-        "uncertain": {"latency": [0.1, 0.35], "smoother": ["none", "kobuki_core", "turtlebot"], "wheel_lag": [0.0, 0.1]},
+        "uncertain": {
+            "latency": [0.1, 0.35],
+            "smoother": ["none", "kobuki_core", "turtlebot"],
+            "wheel_lag": [0.0, 0.1],
+        },
         "samples": 4,
     },
     "expect": {"goal_reached": False, "directions": ["forward", "reversed"], "max_deviation": 0.001},
@@ -129,7 +133,9 @@ def test_a_robot_re_run_alone_gives_the_same_outcome(tmp_path, capsys):
         alone = variant(plant=sample["plant"])
         g = write(tmp_path, alone, name=f"robot{sample['sample']}.yaml")
         single = tmp_path / f"robot{sample['sample']}.json"
-        assert main(["run", str(g), "--fidelity", "mujoco-field", "--json", str(single)]) == (0 if sample["passed"] else 1)
+        assert main(["run", str(g), "--fidelity", "mujoco-field", "--json", str(single)]) == (
+            0 if sample["passed"] else 1
+        )
         (again,) = json.loads(single.read_text())
         assert again["criteria"] == sample["criteria"]
         assert again["segments"] == sample["segments"] and again["max_path_distance"] == sample["max_path_distance"]
@@ -152,7 +158,11 @@ def test_the_uncertain_ranges_are_the_plant_keys_own():
         for form in uncertain[key]["anyOf"]:
             items = form["items"] if "items" in form else form["properties"]["values"]["items"]
             assert {k: v for k, v in items.items() if k != "type"} == own, key
-    assert plant["wheel_radius_delta"]["maximum"] == levels.MAX_WHEEL_RADIUS_DELTA == -plant["wheel_radius_delta"]["minimum"]
+    assert (
+        plant["wheel_radius_delta"]["maximum"]
+        == levels.MAX_WHEEL_RADIUS_DELTA
+        == -plant["wheel_radius_delta"]["minimum"]
+    )
     assert levels.WHEEL_RADIUS + levels.MAX_WHEEL_RADIUS_DELTA / 2 == pytest.approx(levels.WHEEL_RADIUS_RANGE[1])
 
 
@@ -180,10 +190,22 @@ BAD = {
     "seed is not uncertain": ({"uncertain": {"seed": [0, 3]}, "samples": 4}, "plant.uncertain.seed", "unknown key"),
     "unknown default": ({"uncertain": "defaults", "samples": 4}, "plant.uncertain", "got 'defaults'"),
     "range of a word": ({"uncertain": {"latency": "high"}, "samples": 4}, "plant.uncertain.latency", "got 'high'"),
-    "three numbers": ({"uncertain": {"latency": [0.1, 0.2, 0.3]}, "samples": 4}, "plant.uncertain.latency", "at most 2"),
-    "a word in a range": ({"uncertain": {"wheel_lag": [0, "x"]}, "samples": 4}, "plant.uncertain.wheel_lag[1]", "number"),
+    "three numbers": (
+        {"uncertain": {"latency": [0.1, 0.2, 0.3]}, "samples": 4},
+        "plant.uncertain.latency",
+        "at most 2",
+    ),
+    "a word in a range": (
+        {"uncertain": {"wheel_lag": [0, "x"]}, "samples": 4},
+        "plant.uncertain.wheel_lag[1]",
+        "number",
+    ),
     "out of range": ({"uncertain": {"latency": [0.1, 12]}, "samples": 4}, "plant.uncertain.latency[1]", "<= 10"),
-    "out of range below": ({"uncertain": {"wheel_lag": [-0.1, 0.1]}, "samples": 4}, "plant.uncertain.wheel_lag[0]", ">= 0"),
+    "out of range below": (
+        {"uncertain": {"wheel_lag": [-0.1, 0.1]}, "samples": 4},
+        "plant.uncertain.wheel_lag[0]",
+        ">= 0",
+    ),
     "delta out of range": (
         {"uncertain": {"wheel_radius_delta": [0, 0.05]}, "samples": 4},
         "plant.uncertain.wheel_radius_delta[1]",
@@ -200,8 +222,16 @@ BAD = {
         "one of none, kobuki_core, turtlebot",
     ),
     "min above max": ({"uncertain": {"latency": [0.3, 0.1]}, "samples": 4}, "plant.uncertain.latency", "low < high"),
-    "min equal to max": ({"uncertain": {"wheel_lag": [0.1, 0.1]}, "samples": 4}, "plant.uncertain.wheel_lag", "low < high"),
-    "latency beyond the run": ({"uncertain": {"latency": [0.1, 6]}, "samples": 4}, "plant.uncertain.latency", "not shorter"),
+    "min equal to max": (
+        {"uncertain": {"wheel_lag": [0.1, 0.1]}, "samples": 4},
+        "plant.uncertain.wheel_lag",
+        "low < high",
+    ),
+    "latency beyond the run": (
+        {"uncertain": {"latency": [0.1, 6]}, "samples": 4},
+        "plant.uncertain.latency",
+        "not shorter",
+    ),
     "latency between steps": (
         {"uncertain": {"latency": {"values": [0.1, 0.1005]}}, "samples": 4},
         "plant.uncertain.latency.values[1]",
@@ -263,4 +293,8 @@ def test_the_command_line_says_one_line_and_exits_2(tmp_path, capsys):
     f = write(tmp_path, variant(plant={"uncertain": {"latency": [0.3, 0.1]}, "samples": 4}))
     assert main(["run", str(f)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith(f"error: {f}: plant.uncertain.latency:") and math.isfinite(len(err))
+    assert (
+        len(err.splitlines()) == 1
+        and err.startswith(f"error: {f}: plant.uncertain.latency:")
+        and math.isfinite(len(err))
+    )

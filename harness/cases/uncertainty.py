@@ -33,7 +33,16 @@ from harness.cases.levels import FIELD_UNCERTAINTY, PHYSICS_STEP, STOCHASTIC_LEV
 from harness.errors import CaseError
 
 #: The plant keys a population may leave uncertain: numbers, and the smoother's presets.
-NUMBER_KEYS = ("latency", "wheel_lag", "wheel_radius_delta", "gyro_scale_error", "gyro_bias", "gyro_noise", "friction", "payload")
+NUMBER_KEYS = (
+    "latency",
+    "wheel_lag",
+    "wheel_radius_delta",
+    "gyro_scale_error",
+    "gyro_bias",
+    "gyro_noise",
+    "friction",
+    "payload",
+)
 NAME_KEYS = ("smoother",)
 UNCERTAIN_KEYS = (*NUMBER_KEYS, *NAME_KEYS)
 #: The `plant:` keys of a population of robots, not of one robot.
@@ -194,7 +203,11 @@ def robot_data(data: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def check_population(
-    plant: Mapping[str, Any], fidelity: Sequence[str], duration: float, source: str, fractions: Sequence[tuple[str, Any]] = ()
+    plant: Mapping[str, Any],
+    fidelity: Sequence[str],
+    duration: float,
+    source: str,
+    fractions: Sequence[tuple[str, Any]] = (),
 ) -> None:
     """CaseError for a population that cannot be drawn or run as written (after the schema):
     `samples` and `uncertain` each without the other, with `seeds` or `seed`, off mujoco-field;
@@ -202,7 +215,9 @@ def check_population(
     number of physics steps or not shorter than the run; `wheel_radius_delta` with
     `wheel_radius`. `fractions`: (field, value) of each `sample_fraction` the case sets."""
     if "wheel_radius_delta" in plant and "wheel_radius" in plant:
-        raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or the difference")
+        raise CaseError(
+            source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or the difference"
+        )
     has_samples, spec = "samples" in plant, plant.get("uncertain")
     for where, value in fractions:
         if value is not None and not has_samples:
@@ -217,7 +232,9 @@ def check_population(
         raise CaseError(source, "plant.uncertain", "needs plant.samples: how many robots to draw")
     if "seeds" in plant:
         raise CaseError(
-            source, "plant.samples", "give seeds (one robot, N noise seeds) or samples (N robots, each its own seed), not both"
+            source,
+            "plant.samples",
+            "give seeds (one robot, N noise seeds) or samples (N robots, each its own seed), not both",
         )
     if "seed" in plant:
         raise CaseError(source, "plant.seed", "not with plant.samples: robot i runs with the noise seed i")
@@ -229,13 +246,17 @@ def check_population(
     for name, value in resolved.items():
         field = where or f"plant.uncertain.{name}"
         if name in plant:
-            raise CaseError(source, f"plant.{name}", f"is also uncertain ({field}): give it fixed or uncertain, not both")
+            raise CaseError(
+                source, f"plant.{name}", f"is also uncertain ({field}): give it fixed or uncertain, not both"
+            )
         if name == "wheel_radius_delta" and "wheel_radius" in plant:
             raise CaseError(source, "plant.wheel_radius", f"not with an uncertain wheel_radius_delta ({field})")
         p = parameter(name, value)
         if not p.categorical and not p.low < p.high:
             raise CaseError(
-                source, field, f"a range needs low < high, got [{p.low:g}, {p.high:g}] (a known value goes under plant.{name})"
+                source,
+                field,
+                f"a range needs low < high, got [{p.low:g}, {p.high:g}] (a known value goes under plant.{name})",
             )
         if name == "latency":
             values = p.values if p.categorical else (p.low, p.high)
@@ -245,7 +266,9 @@ def check_population(
                     steps_in(v, PHYSICS_STEP, "latency", source, at)
                 if v >= duration:
                     raise CaseError(
-                        source, at, f"latency {v!r} s is not shorter than the duration {duration!r} s: no command would act"
+                        source,
+                        at,
+                        f"latency {v!r} s is not shorter than the duration {duration!r} s: no command would act",
                     )
 
 
@@ -254,4 +277,3 @@ def population_size(plant: Mapping[str, Any], fidelity: str) -> int:
     if not is_stochastic(fidelity):
         return 1
     return int(plant.get("samples", plant.get("seeds", 1)))
-

@@ -13,12 +13,12 @@ from pathlib import Path
 
 from harness import __version__
 from harness.atomic import terminate_as_exception
-from harness.cli import bench, cases, falsify, fmu, sweep
+from harness.cli import bench, cases, falsify, fmu, sensitivity, sweep
 from harness.cli.common import EXIT_BAD_INPUT, ArgumentParser
 from harness.errors import HarnessError, one_line
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
-COMMANDS = (cases, sweep, falsify, fmu, bench)
+COMMANDS = (cases, sweep, sensitivity, falsify, fmu, bench)
 
 
 def build_parser() -> ArgumentParser:

@@ -1,0 +1,90 @@
+"""`tfl-harness sensitivity FILE`: which uncertain plant parameter decides each verdict (SALib)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from harness.backends import CONTROLLER_BACKENDS
+from harness.cases.levels import MUJOCO_LEVELS
+from harness.cli.common import EXIT_OK, JSON_OUT, whole_number
+from harness.errors import CaseError
+from harness.output.report import console, write_json
+from harness.uncertainty.report import deciding_text, indices_table, write_outputs
+from harness.uncertainty.sensitivity import DEFAULT_SAMPLES, METHODS, check_budget, runs_needed, sensitivity
+
+
+def cmd_sensitivity(args) -> int:
+    samples = args.samples or DEFAULT_SAMPLES[args.method]
+    check_budget(args.method, samples)
+    out = Path(args.out) if args.out else Path(f"sensitivity-{Path(args.file).stem}")
+    if out.exists() and not out.is_dir():
+        raise CaseError(str(out), None, "is a file, not an output folder")
+    screen = console(stderr=args.json == "-")
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
+        task = progress.add_task(f"sensitivity ({args.method})", total=None)
+        analysis = sensitivity(
+            args.file,
+            out,
+            fidelity=args.fidelity,
+            controller=args.controller,
+            method=args.method,
+            samples=samples,
+            workers=args.workers,
+            on_plan=lambda total, done: progress.update(task, total=total, completed=done),
+            on_row=lambda row: progress.advance(task),
+        )
+    d = len(analysis.names)
+    files = write_outputs(analysis, out)
+    screen.print(indices_table(analysis))
+    text = deciding_text(analysis)
+    if text:
+        screen.print(text)
+    screen.print(
+        f"{len(analysis.rows)} runs ({args.method}: {runs_needed(args.method, samples, d) // samples} x {samples}); "
+        f"written to {out}/: {', '.join(p.name for p in files)}"
+    )
+    if args.json:
+        write_json(analysis.as_dict(), args.json)
+    return EXIT_OK
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sensitivity",
+        help="global sensitivity of each criterion to the case's uncertain plant parameters (plant.uncertain)",
+    )
+    p.add_argument("file", help="a case YAML file with plant.uncertain")
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="sobol",
+        help="sobol: Sobol' indices by Saltelli's scheme, N (d + 2) runs; morris: elementary effects, r (d + 1) runs, "
+        "a screening for a small budget (default: sobol)",
+    )
+    p.add_argument(
+        "--samples",
+        type=whole_number(2),
+        metavar="N",
+        help=f"Sobol' base sample N, a power of two (default {DEFAULT_SAMPLES['sobol']}), or Morris trajectories "
+        f"(default {DEFAULT_SAMPLES['morris']})",
+    )
+    p.add_argument(
+        "--fidelity",
+        choices=MUJOCO_LEVELS,
+        default="mujoco-field",
+        help="the level every run is on (default: mujoco-field)",
+    )
+    p.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    p.add_argument(
+        "--out", metavar="DIR", help="output folder (default: sensitivity-NAME); rerun with the same to resume"
+    )
+    p.add_argument(
+        "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
+    )
+    p.add_argument(
+        "--workers", type=whole_number(1), metavar="N", help="local Dask worker processes (default: one per core)"
+    )
+    p.set_defaults(func=cmd_sensitivity)

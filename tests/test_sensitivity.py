@@ -1,0 +1,126 @@
+"""The sensitivity of a case's verdicts to its uncertain plant parameters (harness.uncertainty):
+the indices of a model whose answer is known, a whole analysis on a tiny budget, its files,
+its resume, and bad input."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from harness.cli.main import main
+from harness.uncertainty.report import indices_csv, write_outputs
+from harness.uncertainty.sensitivity import analyze, runs_needed, sensitivity, unit_design
+
+
+@pytest.mark.parametrize("method, samples", [("sobol", 256), ("morris", 40)])
+def test_a_function_of_one_parameter_is_that_parameter_s_alone(method, samples):
+    unit = unit_design(method, 3, samples, seed=1)
+    assert unit.shape == (runs_needed(method, samples, 3), 3)
+    y = np.sin(5.0 * unit[:, 1]) + unit[:, 1] ** 2  # depends on the second parameter only
+    ind = analyze(method, ("a", "b", "c"), unit, y, seed=1)
+    assert ind.ranking()[0] == "b"
+    if method == "sobol":
+        assert ind.total[1] == pytest.approx(1.0, abs=0.15) and ind.first[1] == pytest.approx(1.0, abs=0.15)
+        for i in (0, 2):
+            assert abs(ind.total[i]) < 0.02 and abs(ind.first[i]) < 0.05
+        assert all(c > 0 for c in ind.total_conf[1:2])
+    else:
+        assert ind.mu_star[1] > 0.5 and ind.mu_star[0] == ind.mu_star[2] == 0.0
+
+
+def test_an_interaction_shows_in_the_total_index_not_the_first():
+    unit = unit_design("sobol", 2, 512, seed=2)
+    y = (unit[:, 0] - 0.5) * (unit[:, 1] - 0.5)  # a pure interaction: no first-order effect
+    ind = analyze("sobol", ("a", "b"), unit, y, seed=2)
+    assert max(abs(s) for s in ind.first) < 0.1
+    assert min(ind.total) > 0.8
+
+
+def test_a_constant_quantity_has_no_indices():
+    unit = unit_design("sobol", 2, 8, seed=0)
+    ind = analyze("sobol", ("a", "b"), unit, np.full(len(unit), 0.25))
+    assert ind.constant and ind.ranking() == [] and ind.as_dict() == {"mean": 0.25, "std": 0.0, "constant": True}
+
+
+CASE = {
+    "name": "lagged",
+    "description": "a short corner whose robot's wheels lag",
+    "path": [[0.0, 0.0], [0.4, 0.0], [0.4, 0.4]],
+    "initial_state": {"x": 0.0, "y": 0.0, "heading": 0.0},
+    "controller": {"k1": 2, "k2": 2.84, "speed": 0.2, "switch_radius": 0.05},
+    "duration": 4,
+    "fidelity": ["mujoco", "mujoco-field"],
+    # latency acts on mujoco-field only: on mujoco its indices are 0 exactly
+    "plant": {"uncertain": {"latency": [0.1, 0.3], "wheel_lag": [0.0, 0.3]}, "samples": 4},
+    "expect": {"goal_reached": False, "max_path_distance": 0.02},
+}
+
+
+@pytest.fixture(scope="module")
+def analysed(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sensitivity")
+    f = folder / "lagged.yaml"
+    f.write_text(yaml.safe_dump(CASE, sort_keys=False))
+    rows = []
+    result = sensitivity(f, folder / "out", fidelity="mujoco", method="sobol", samples=8, workers=1, on_row=rows.append)
+    write_outputs(result, folder / "out")
+    return f, folder / "out", result, rows
+
+
+def test_a_parameter_that_does_not_act_has_no_share(analysed):
+    _, _, a, rows = analysed
+    assert len(rows) == len(a.rows) == 8 * (2 + 2)
+    assert a.names == ("latency", "wheel_lag")
+    path = a.indices["max_path_distance"]["margin"]
+    assert not path.constant
+    assert path.total[0] == 0.0 and path.first[0] == 0.0  # latency does not act on mujoco
+    # the lag alone moves it; 8 base points estimate its total share roughly (the toy model above: 256)
+    assert path.total[1] > 0.5 and path.ranking() == ["wheel_lag", "latency"]
+    # each run is the robot the design names: its parameters in [low, high], one noise seed
+    for row in a.rows:
+        assert 0.1 <= row["params"]["plant.latency"] <= 0.3 and 0.0 <= row["params"]["plant.wheel_lag"] <= 0.3
+        assert row["params"]["plant.seed"] == 0 and row["fidelity"] == "mujoco"
+
+
+def test_the_files_and_a_resume(analysed, capsys):
+    f, out, a, _ = analysed
+    data = json.loads((out / "indices.json").read_text())
+    assert data["method"] == "sobol" and data["runs"] == 32 and set(data["criteria"]) == set(a.indices)
+    entry = data["criteria"]["max_path_distance"]
+    assert set(entry) == {"holding", "margin", "verdict"}
+    assert set(entry["margin"]["parameters"]["wheel_lag"]) == {"S1", "S1_conf", "ST", "ST_conf"}
+    assert (out / "indices.csv").read_text() == indices_csv(a)
+    for name in a.indices:
+        png = out / f"{name}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the same command again runs nothing: every row is in the journal
+    lines = (out / "rows.jsonl").read_text().count("\n")
+    assert main(["sensitivity", str(f), "--fidelity", "mujoco", "--samples", "8", "--out", str(out), "--json", "-"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert (out / "rows.jsonl").read_text().count("\n") == lines
+    assert printed["criteria"]["max_path_distance"]["margin"] == entry["margin"]
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--samples", "12"], "power of two"),
+        (["--method", "morris", "--samples", "1"], ">= 2"),
+        (["--fidelity", "kinematic"], "invalid choice"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line(analysed, tmp_path, capsys, args, words):
+    f, _, _, _ = analysed
+    assert main(["sensitivity", str(f), "--out", str(tmp_path / "x"), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err
+
+
+def test_a_case_without_uncertainty_is_bad_input(tmp_path, capsys):
+    data = {**CASE, "plant": {}}
+    f = tmp_path / "certain.yaml"
+    f.write_text(yaml.safe_dump(data))
+    assert main(["sensitivity", str(f), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: {f}: plant.uncertain: is required: a sensitivity analysis varies the case's uncertain parameters"
