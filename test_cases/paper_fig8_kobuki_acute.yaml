@@ -42,8 +42,10 @@ expect:
       # path_distance <= 0.05 on 21. The goal: the supervisor stops when its estimate (odometry and
       # gyro) enters the circle, so the true goal_distance then is off by the estimate's drift over
       # the 3.4 m: up to 0.0645 m (robot 8); 28 of 64 hold 0.05. Each bound is widened to the worst of
-      # the 64 plus 1 cm, so that it still fails on a robot the model's uncertainty does not explain;
-      # the nominal bounds are judged on mujoco (the robot as it comes, without timing or estimate).
+      # the 64 plus 1 cm, so that it still fails on a robot the model's uncertainty does not explain:
+      # the worst corner of the box (0.35 s, TurtleBot's smoother, wheel lag 0.1 s) leaves the path by
+      # 0.1146 m and a search of the box (falsification/robot_fig8_near_path.yaml, 60 runs) by 0.1123 m.
+      # The nominal bounds are judged on mujoco (the robot as it comes, without timing or estimate).
       max_deviation: 0.12
       stl:
         reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.075))"

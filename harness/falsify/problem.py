@@ -1,29 +1,36 @@
 """Falsification files: the scenario space, the requirement, the optimizer and its budget.
 
 A falsification names a base case (relative to the file), an optional path family, fixed
-parameters, the searched box (dotted parameter -> [low, high]), one requirement, the
-optimizer, the budget of simulations, the seed and the level. The JSON Schema
+parameters, the searched box (dotted parameter -> [low, high], or a list of names, each an
+equal share of the axis: `plant.smoother: [none, kobuki_core, turtlebot]`), one requirement,
+the optimizer, the budget of simulations, the seed and the level. A box over `plant.*`
+searches the robots: a base case judged over a population (`plant.uncertain`) is searched
+one robot at a time (its population keys dropped, `cases.uncertainty.robot_data`), and a
+drawn latency is rounded to whole physics steps as a population's is. The JSON Schema
 `schema/falsify.schema.json` checks the file; every problem is a CaseError naming the file and
 the field (exit 2 in the CLI).
 
 The requirement is one of: a key of the base case's `expect.stl`; a criterion the base case
-expects (`goal_reached`, `max_deviation`, `max_path_distance`, `time_to_goal`, `waypoints`: its
-margin is the robustness); an inline formula (named `requirement`); or `{key: formula}`. Its robustness is the quantity the
-search minimises; negative is a counterexample.
+expects (`goal_reached`, `max_deviation`, `max_path_distance`, `time_to_goal`, `waypoints`, or
+`direction[k]`, segment k's direction: its margin is the robustness); an inline formula (named
+`requirement`); or `{key: formula}`. Its robustness is the quantity the search minimises;
+negative is a counterexample.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import family_key_problem, read_base
+from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
 from harness.errors import CaseError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 
@@ -37,6 +44,7 @@ CRITERION_FIELDS = {
     "waypoints": "waypoints",
 }
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_DIRECTION = re.compile(r"^direction\[(\d+)\]$")
 
 
 def load_schema() -> dict:
@@ -74,17 +82,39 @@ class Problem:
     fixed: Mapping[str, Any] | None = None
     sigma0: float = 0.3
     description: str = ""
+    #: A categorical axis's names (its `space` entry is (name, 0, 1): each name an equal share).
+    choices: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(name for name, _, _ in self.space)
 
-    def params(self, u) -> dict[str, float]:
-        """The scenario parameters at point `u` of the unit box (fixed ones included)."""
+    def params(self, u) -> dict[str, Any]:
+        """The scenario parameters at point `u` of the unit box (fixed ones included); a plant
+        parameter as a population draws it (`cases.uncertainty.robot_value`)."""
         out = dict(self.fixed or {})
         for (name, low, high), x in zip(self.space, u):
-            out[name] = float(low + float(x) * (high - low))
+            if name in self.choices:
+                values = self.choices[name]
+                out[name] = values[min(int(float(x) * len(values)), len(values) - 1)]
+                continue
+            value = float(low + float(x) * (high - low))
+            head, _, key = name.partition(".")
+            out[name] = robot_value(key, value) if head == "plant" and key in NUMBER_KEYS else value
         return out
+
+    def space_text(self) -> str:
+        """The box, as the file gives it: `name in [low, high]`, `name in {a, b}`."""
+        return ", ".join(
+            f"{n} in {{{', '.join(self.choices[n])}}}" if n in self.choices else f"{n} in [{lo:g}, {hi:g}]"
+            for n, lo, hi in self.space
+        )
+
+    def fingerprint(self) -> str:
+        """A hash of everything that decides a search's evaluations (a journal's are reused only under it)."""
+        spec = [self.base, self.space, dict(self.choices), self.requirement.as_dict(), self.fidelity, self.controller]
+        spec += [self.path, self.fixed, self.sigma0]
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def _requirement(raw: Any, base: Mapping[str, Any], source: str, period: float) -> Requirement:
@@ -93,6 +123,12 @@ def _requirement(raw: Any, base: Mapping[str, Any], source: str, period: float) 
         ((key, formula),) = raw.items()
     elif _IDENTIFIER.match(raw) and raw in base_stl:
         key, formula = raw, base_stl[raw]
+    elif isinstance(raw, str) and (match := _DIRECTION.match(raw)):
+        wanted = (base.get("expect") or {}).get("directions")
+        k = int(match.group(1))
+        if not wanted or k >= len(wanted) or wanted[k] == "any":
+            raise CaseError(source, "requirement", f"the base case expects no direction of segment {k}")
+        return Requirement(raw, raw, {"directions": ["any"] * k + [wanted[k]] + ["any"] * (len(wanted) - k - 1)}, None)
     elif raw in CRITERION_FIELDS:
         field = CRITERION_FIELDS[raw]
         if field not in (base.get("expect") or {}):
@@ -120,18 +156,28 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     validate(data, load_schema(), source, one_of={"requirement": "must be a formula, a key or {key: formula}"})
-    space = []
-    for name, (low, high) in data["space"].items():
+    space, choices = [], {}
+    for name, bounds in data["space"].items():
+        problem = family_key_problem(name)
+        if problem:
+            raise CaseError(source, f"space.{name}", problem)
+        names = [v for v in bounds if isinstance(v, str)]
+        if names and len(names) < len(bounds) or not names and len(bounds) != 2:
+            raise CaseError(source, f"space.{name}", f"must be [low, high] or a list of names, got {bounds!r}")
+        if names:
+            if len(names) < 2 or len(set(names)) < len(names):
+                raise CaseError(source, f"space.{name}", f"needs two or more different names, got {bounds!r} (one: fixed)")
+            choices[name] = tuple(names)
+            space.append((name, 0.0, 1.0))
+            continue
+        low, high = bounds
         if not low < high:
             raise CaseError(
                 source, f"space.{name}", f"needs low < high, got [{low!r}, {high!r}] (a single value goes under fixed)"
             )
-        problem = family_key_problem(name)
-        if problem:
-            raise CaseError(source, f"space.{name}", problem)
         space.append((name, float(low), float(high)))
     base_file = str(Path(base_dir) / data["base"])
-    base = read_base(data["base"], base_dir)
+    base = robot_data(read_base(data["base"], base_dir))  # one robot per scenario: a population's keys dropped
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
     if "controller.period" in fixed:
@@ -152,6 +198,7 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         path=data.get("path"),
         fixed=fixed,
         sigma0=float(data.get("sigma0", 0.3)),
+        choices=choices,
     )
 
 

@@ -29,6 +29,10 @@ def _number(value: Any) -> str:
     return f"{value:.6g}" if isinstance(value, float) else repr(value)
 
 
+def _short(value: Any) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
 def case_text(outcome: Outcome, out_dir: Path) -> str:
     """The least robust scenario of `outcome` as a case file, with how it was found."""
     p, best = outcome.problem, outcome.best
@@ -41,7 +45,7 @@ def case_text(outcome: Outcome, out_dir: Path) -> str:
     schema_file, folder = _case_schema().resolve(), out_dir.resolve()
     inside = os.path.commonpath([schema_file, folder]) != os.path.sep
     schema = os.path.relpath(schema_file, folder) if inside else str(schema_file)
-    space = ", ".join(f"{n} in [{lo:g}, {hi:g}]" for n, lo, hi in p.space)
+    space = p.space_text()
     here = ", ".join(f"{n} = {_number(best.params[n])}" for n in p.names)
     lines = [
         f"# yaml-language-server: $schema={schema}",
@@ -184,7 +188,7 @@ def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
     for col in ("seed", "result", "simulations", "min robustness", "scenario", "case written"):
         table.add_column(col)
     for o, r in zip(outcomes, records):
-        here = ", ".join(f"{n.rsplit('.', 1)[-1]}={o.best.params[n]:.4g}" for n in p.names)
+        here = ", ".join(f"{n.rsplit('.', 1)[-1]}={_short(o.best.params[n])}" for n in p.names)
         table.add_row(
             str(o.seed),
             "FALSIFIED" if o.falsified else "cannot fail" if o.vacuous else "holds",

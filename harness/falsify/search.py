@@ -17,13 +17,23 @@ proves it for the whole space: this is evidence, not a proof).
 - `cma`: CMA-ES (the `cma` package) from a uniform random start, step size `sigma0` of the
   cube, bounds [0, 1]; when it stops before the budget (a flat robustness, say: CMA-ES's
   `tolflatfitness`), it restarts from a new random point.
+
+Both propose points in batches: CMA-ES a population, the random search `batch` points (one
+by default). With an `executor` (a `sim.cluster.DaskRuns`: the MuJoCo levels' runs on Dask
+workers) a batch's runs go out together; without, one by one, and the rest of a batch is not
+run once one falsifies. Either way the history is the same: the points in order, up to the
+first negative (a batch's runs after it are dropped). A `journal` (`Journal`, one JSON line
+per evaluation, under the problem's fingerprint) makes a rerun resume: an evaluation it holds
+(the same optimizer, seed, number and point) is not run again.
 """
 
 from __future__ import annotations
 
+import json
 import statistics
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -117,19 +127,70 @@ class Objective:
 
     def robustness(self, scenario: Scenario) -> float:
         p = self.problem
-        result = engine.run(scenario.case, p.fidelity, p.controller)
+        return self.margin_of(engine.run(scenario.case, p.fidelity, p.controller))
+
+    def margin_of(self, result) -> float:
+        """The requirement's robustness in a run (its criterion's margin)."""
         for c in result.criteria:
             if c.name == self.problem.requirement.criterion:
                 return float(c.margin)
         raise CaseError(self.problem.source, "requirement", f"no criterion {self.problem.requirement.criterion!r} in the run")
 
-    def __call__(self, u) -> Evaluation:
+    def prepare(self, u) -> tuple[int, dict[str, Any], Scenario]:
+        """The next evaluation's number, parameters and scenario at point `u` (clipped to the box)."""
         self.count += 1
         params = self.problem.params(np.clip(np.asarray(u, dtype=float), 0.0, 1.0))
         scenario = self.scenario(params, self.count)
         if not scenario.ok:
             raise HarnessError(f"{scenario.error} (a point of the space the case loader refuses: narrow the space)")
-        return Evaluation(self.count, params, self.robustness(scenario), scenario, vacuity(scenario.case))
+        return self.count, params, scenario
+
+    def __call__(self, u) -> Evaluation:
+        index, params, scenario = self.prepare(u)
+        return Evaluation(index, params, self.robustness(scenario), scenario, vacuity(scenario.case))
+
+
+class Journal:
+    """A search's evaluations, one JSON line each, in `folder/<name>.<fingerprint>.jsonl`: a rerun
+    of the same problem into the same folder finds them (another problem's are another file)."""
+
+    def __init__(self, problem: Problem, folder: str | Path) -> None:
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        self.path = folder / f"{problem.name}.{problem.fingerprint()}.jsonl"
+        self.rows: dict[tuple[str, int, int], dict[str, Any]] = {}
+        if self.path.is_file():
+            with open(self.path, encoding="utf-8") as handle:
+                for line in handle:
+                    try:
+                        row = json.loads(line)
+                        self.rows[(row["optimizer"], int(row["seed"]), int(row["evaluation"]))] = row
+                    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+                        continue  # a line cut short by an interruption: its evaluation runs again
+        self._file = None
+
+    def get(self, optimizer: str, seed: int, index: int, params: dict[str, Any]) -> float | None:
+        """The robustness journalled for this evaluation at exactly `params`, or None."""
+        row = self.rows.get((optimizer, seed, index))
+        if row is None or row.get("params") != json.loads(json.dumps(params)):
+            return None
+        return float(row["robustness"])
+
+    def add(self, optimizer: str, seed: int, evaluation: Evaluation) -> None:
+        key = (optimizer, seed, evaluation.index)
+        if key in self.rows:
+            return
+        row = {"optimizer": optimizer, "seed": seed, **evaluation.as_dict()}
+        self.rows[key] = row
+        if self._file is None:
+            self._file = open(self.path, "a", encoding="utf-8")
+        self._file.write(json.dumps(row) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
 
 def check_space(problem: Problem) -> None:
@@ -142,13 +203,14 @@ def check_space(problem: Problem) -> None:
             raise CaseError(problem.source, "space", f"its {label} is not a valid case: {sc.error}")
 
 
-def _random_points(problem: Problem, rng: np.random.Generator) -> Iterator[np.ndarray]:
+def _random_points(problem: Problem, rng: np.random.Generator, size: int = 1) -> Iterator[list[np.ndarray]]:
+    """Batches of `size` uniform points (the same points, in the same order, whatever the size)."""
     while True:
-        yield rng.random(len(problem.space))
+        yield [rng.random(len(problem.space)) for _ in range(size)]
 
 
-def _cma_points(problem: Problem, rng: np.random.Generator, outcome: Outcome, robustness: list) -> Iterator[np.ndarray]:
-    """Points CMA-ES asks for; it is told each population's robustness (from `robustness`,
+def _cma_points(problem: Problem, rng: np.random.Generator, outcome: Outcome, robustness: list) -> Iterator[list[np.ndarray]]:
+    """The populations CMA-ES asks for; it is told each one's robustness (from `robustness`,
     filled by the caller) before it asks again, and restarted when it stops."""
     import cma  # imported only by a CMA-ES search (the random one needs none of it)
 
@@ -165,8 +227,7 @@ def _cma_points(problem: Problem, rng: np.random.Generator, outcome: Outcome, ro
         while not es.stop():
             population = es.ask()
             del robustness[:]
-            for x in population:
-                yield np.asarray(x)
+            yield [np.asarray(x) for x in population]
             es.tell(population, list(robustness))
         outcome.restarts += 1
 
@@ -177,8 +238,15 @@ def falsify(
     budget: int | None = None,
     optimizer: str | None = None,
     progress: Callable[[Evaluation], None] | None = None,
+    executor: Any | None = None,
+    journal: Journal | None = None,
+    batch: int = 1,
 ) -> Outcome:
-    """Search `problem`'s space for a negative robustness of its requirement."""
+    """Search `problem`'s space for a negative robustness of its requirement.
+
+    `executor` (runs a batch's cases elsewhere: `sim.cluster.DaskRuns`), `journal` (resume) and
+    `batch` (the random search's points per batch) change how the runs are made, not the
+    outcome (see the module's docstring)."""
     seed = problem.seed if seed is None else seed
     budget = problem.budget if budget is None else budget
     optimizer = optimizer or problem.optimizer
@@ -188,22 +256,39 @@ def falsify(
     outcome = Outcome(problem, seed, optimizer, budget)
     objective = Objective(problem, seed)
     told: list[float] = []
-    points = _random_points(problem, rng) if optimizer == "random" else _cma_points(problem, rng, outcome, told)
-    for u in points:
-        evaluation = objective(u)
-        outcome.history.append(evaluation)
-        told.append(evaluation.robustness)
-        if progress:
-            progress(evaluation)
-        if len(outcome.history) == VACUITY_PROBE and outcome.vacuous_evaluations == VACUITY_PROBE:
-            raise CaseError(
-                problem.source,
-                "requirement",
-                f"cannot fail on any of the {VACUITY_PROBE} scenarios tried (seed {seed}); the first: "
-                f"{outcome.history[0].vacuous}",
-            )
-        if evaluation.robustness < 0.0 or len(outcome.history) >= budget:
-            break
+    if optimizer == "random":
+        batches = _random_points(problem, rng, max(1, batch))
+    else:
+        batches = _cma_points(problem, rng, outcome, told)
+    for points in batches:
+        points = points[: budget - len(outcome.history)]
+        prepared = [objective.prepare(u) for u in points]
+        known = [journal.get(optimizer, seed, i, params) if journal else None for i, params, _ in prepared]
+        ran: dict[int, float] = {}
+        missing = [j for j, r in enumerate(known) if r is None]
+        if executor is not None and missing:
+            results = executor([prepared[j][2].case for j in missing], problem.fidelity, problem.controller)
+            ran = {j: objective.margin_of(r) for j, r in zip(missing, results)}
+        for j, (index, params, scenario) in enumerate(prepared):
+            robustness = known[j] if known[j] is not None else ran.get(j)
+            if robustness is None:
+                robustness = objective.robustness(scenario)  # one by one: a batch stops at its first negative
+            evaluation = Evaluation(index, params, robustness, scenario, vacuity(scenario.case))
+            outcome.history.append(evaluation)
+            told.append(evaluation.robustness)
+            if journal is not None:
+                journal.add(optimizer, seed, evaluation)
+            if progress:
+                progress(evaluation)
+            if len(outcome.history) == VACUITY_PROBE and outcome.vacuous_evaluations == VACUITY_PROBE:
+                raise CaseError(
+                    problem.source,
+                    "requirement",
+                    f"cannot fail on any of the {VACUITY_PROBE} scenarios tried (seed {seed}); the first: "
+                    f"{outcome.history[0].vacuous}",
+                )
+            if evaluation.robustness < 0.0 or len(outcome.history) >= budget:
+                return outcome
     return outcome
 
 

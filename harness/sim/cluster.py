@@ -32,8 +32,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         except (OSError, TimeoutError) as exc:
             raise CaseError("--scheduler", None, f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     n = workers or os.cpu_count() or 1
+    # Workers' own log lines off (a heartbeat that times out as the cluster closes is not the
+    # user's concern); a task's error still reaches the caller through its future.
     cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.CRITICAL
     )
     return Client(cluster), cluster
 
