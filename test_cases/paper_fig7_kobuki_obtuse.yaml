@@ -34,14 +34,16 @@ expect:
     reverses: "eventually ((active_segment > 0.5) and (progress_rate <= -0.1))"
   per_fidelity:
     mujoco-field:
-      # The reversal is not certain across what the model does not know: of 64 plausible Kobukis
-      # (`samples: 64`, the same design) 56 reverse (87.5 %); the 8 that do not all pass their commands
-      # through a smoother with a latency of 0.30 s or more (kobuki_core from 0.298 s: 6 of 22; turtlebot
-      # from 0.334 s: 2 of 21; without a smoother all 21 reverse) and then go forward (5), stall (2) or
-      # miss waypoint 2 (1). Latency and smoother decide it (docs/uncertainty.md: the sensitivity).
-      # So every criterion must hold on three quarters of the robots, not all: measured 7 of the 8
-      # shipped robots reverse (robot 7: kobuki_core, 0.345 s). max_deviation is over the forward
-      # segments, so a robot that goes forward on segment 1 fails it too (59 of 64 hold it).
-      # stl.reverses holds on all 64: a robot that turns back to forward still backs away at more
+      # The reversal is not certain across what the model does not know: of 128 plausible Kobukis
+      # (`samples: 128`, the same design) 117 reverse (91.4 %); the 11 that do not all pass their
+      # commands through a smoother with a latency of about 0.3 s or more (kobuki_core's from 0.298 s:
+      # 9 of 42; TurtleBot's at 0.334 and 0.335 s: 2 of 43; without a smoother all 43 reverse) and then
+      # go forward (6), stall (4) or miss waypoint 2 (1). The latency decides it, with the smoother and
+      # the wheel lag (`tfl-harness sensitivity`, 1792 runs: total Sobol' index of the reversal 0.97
+      # +- 0.27 for the latency, 0.54 and 0.56 for the smoother and the lag, first order 0.34 at most:
+      # an interaction). So every criterion must hold on three quarters of the robots, not all:
+      # 7 of the 8 shipped robots reverse (robot 7: kobuki_core, 0.345 s). max_deviation is over the
+      # forward segments, so a robot that goes forward on segment 1 fails it too (120 of 128 hold it).
+      # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more
       # than 0.1 m/s while it turns; direction[1] is the criterion that says where it ends up.
       sample_fraction: 0.75

@@ -34,12 +34,16 @@ expect:
     no_reversal: "always (progress_rate >= -0.01)"
   per_fidelity:
     mujoco-field:
-      # Every one of 64 plausible Kobukis (`samples: 64`) reaches the goal forward on every segment,
-      # but the millimetre bounds above are the nominal robot's: what is not known dominates them.
+      # Every one of 64 plausible Kobukis (`samples: 64`) reaches the goal forward on every segment
+      # (so must each of the 8 here); not every robot of the box does: 3 of the 896 runs of a Sobol'
+      # design miss waypoint 2, all with kobuki_core's limiter, a latency of 0.34 s or more and a wheel
+      # lag of 0.09 s or more (falsification/robot_fig8_waypoint_2.yaml; docs/uncertainty.md).
+      # The millimetre bounds above are the nominal robot's: what is not known dominates them.
       # A smoother rounds the turn (the 45 deg corner at 2-3.5 rad/s^2) and the latency delays it:
       # max_deviation 0.0364 holds on 16 of 64 (none above 0.0434 m without a smoother; up to 0.085 m
       # with kobuki_core's, 0.110 m with TurtleBot's, robot 24: 0.335 s, wheel lag 0.09 s), and
-      # path_distance <= 0.05 on 21. The goal: the supervisor stops when its estimate (odometry and
+      # path_distance <= 0.05 on 21 (the smoother decides both: total Sobol' index 0.97 and 0.88, the
+      # latency 0.11 and 0.12; `tfl-harness sensitivity`, 896 runs). The goal: the supervisor stops when its estimate (odometry and
       # gyro) enters the circle, so the true goal_distance then is off by the estimate's drift over
       # the 3.4 m: up to 0.0645 m (robot 8); 28 of 64 hold 0.05. Each bound is widened to the worst of
       # the 64 plus 1 cm, so that it still fails on a robot the model's uncertainty does not explain:

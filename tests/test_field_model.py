@@ -29,6 +29,7 @@ from harness.cases.levels import (
     top_speed,
 )
 from harness.cases.loader import bound_ceiling, load_case, load_schema, parse_case
+from harness.cases.uncertainty import fixed_plant
 from harness.cli.main import main
 from harness.errors import CaseError
 from harness.plants import mujoco as mp
@@ -136,7 +137,7 @@ def test_smoother_ramps_at_the_published_limits(preset):
 def _yaw_accelerations(name, smoother):
     """(yaw accelerations of the true pose, whether |turn rate| grows there) of shipped case `name` on mujoco-field."""
     case = load_case(CASES / f"{name}.yaml")
-    plant = {k: v for k, v in case.plant.items() if k != "seeds"}
+    plant = {k: v for k, v in fixed_plant(case.plant).items() if k != "seeds"}  # the nominal robot, one run
     case = dataclasses.replace(case, plant={**plant, "smoother": smoother}, fidelity=("mujoco-field",))
     t = run_case(case, "mujoco-field").trajectory
     w = np.diff(t.theta) / t.period

@@ -53,24 +53,47 @@ def indices_table(analysis: Analysis) -> Table:
                 else:
                     cells += [f"{ind.mu_star[i]:.3g} \u00b1 {ind.mu_star_conf[i]:.2g}", f"{ind.sigma[i]:.3g}"]
             first = i == 0
-            table.add_row(name if first else "", f"{a.holding[name]:.0%}" if first else "", parameter, *cells)
+            table.add_row(name if first else "", f"{a.holding[name]:.1%}" if first else "", parameter, *cells)
         table.add_section()
     return table
+
+
+#: Fewer runs than this on either side of a verdict, and its indices say little (an indicator's
+#: variance rests on those few runs): the summary says so instead of ranking.
+FEW_RUNS = 10
+#: A ranking is said only when the top parameter's index exceeds twice its interval's half-width.
+RESOLVED = 0.5
 
 
 def deciding_text(analysis: Analysis) -> str:
     """One line per criterion that does not hold on every run: the parameters that decide it."""
     lines = []
+    n = len(analysis.rows)
     for name, per in analysis.indices.items():
         verdict = per["verdict"]
         if verdict.constant:
             continue
+        failing = round((1.0 - analysis.holding[name]) * n)
+        if min(failing, n - failing) < FEW_RUNS:
+            lines.append(
+                f"{name} holds on {n - failing} of {n} runs: too few on one side for its verdict's indices "
+                f"(see design.csv for those runs; its margin's indices still apply)"
+            )
+            continue
         ranked = verdict.ranking()
         key = verdict.total if analysis.method == "sobol" else verdict.mu_star
+        conf = verdict.total_conf if analysis.method == "sobol" else verdict.mu_star_conf
+        top = analysis.names.index(ranked[0])
+        if not conf[top] < RESOLVED * key[top]:
+            lines.append(
+                f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict's indices are not resolved "
+                f"({ranked[0]}: {key[top]:.2f} \u00b1 {conf[top]:.2f}): more --samples"
+            )
+            continue
         shown = ", ".join(f"{n} ({key[analysis.names.index(n)]:.2f})" for n in ranked[:3])
         what = "ST" if analysis.method == "sobol" else "mu*"
         lines.append(
-            f"{name} holds on {analysis.holding[name]:.0%} of the runs; its verdict is decided by {shown} ({what})"
+            f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict is decided by {shown} ({what})"
         )
     return "\n".join(lines)
 
@@ -116,7 +139,7 @@ def design_csv(analysis: Analysis) -> str:
     return buffer.getvalue()
 
 
-def _panel(ax, analysis: Analysis, ind: Indices, title: str) -> None:
+def _panel(ax, analysis: Analysis, ind: Indices, title: str, verdict: bool = False) -> None:
     names = analysis.names
     x = np.arange(len(names))
     ax.set_title(title, fontsize=10)
@@ -125,7 +148,8 @@ def _panel(ax, analysis: Analysis, ind: Indices, title: str) -> None:
         ax.text(
             0.5,
             0.5,
-            f"the same on every run ({ind.mean:.4g}):\nno parameter moves it",
+            (f"it {'holds' if ind.mean > 0.5 else 'fails'} on every run" if verdict else f"{ind.mean:.4g} on every run")
+            + ":\nno parameter moves it",
             ha="center",
             va="center",
             transform=ax.transAxes,
@@ -147,7 +171,7 @@ def _panel(ax, analysis: Analysis, ind: Indices, title: str) -> None:
         ax.bar(x, ind.mu_star, 0.5, yerr=ind.mu_star_conf, capsize=3, label="mu* (mean |effect|)", color="#4c72b0")
         ax.plot(x, ind.sigma, "D", color="#c44e52", label="sigma (interaction, curvature)")
         ax.set_ylabel("effect on the quantity")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best", framealpha=0.8)
     ax.grid(axis="y", alpha=0.3)
 
 
@@ -162,7 +186,7 @@ def draw_chart(analysis: Analysis, criterion: str, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     unit = "robustness" if criterion.startswith("stl.") else "margin"
     _panel(axes[0], analysis, per["margin"], f"its {unit} (mean {per['margin'].mean:.3g}, sd {per['margin'].std:.3g})")
-    _panel(axes[1], analysis, per["verdict"], f"its verdict (holds on {analysis.holding[criterion]:.0%} of the runs)")
+    _panel(axes[1], analysis, per["verdict"], f"its verdict (holds on {analysis.holding[criterion]:.1%} of the runs)", True)
     method = "Sobol' (Saltelli)" if analysis.method == "sobol" else "Morris"
     fig.suptitle(
         f"{analysis.case.name} [{analysis.fidelity}]: {criterion}, {method}, {len(analysis.rows)} runs, "
