@@ -4,6 +4,8 @@ every kind of bad input of the new keys."""
 
 import json
 import math
+import os
+from pathlib import Path
 
 import pytest
 import yaml
@@ -298,3 +300,35 @@ def test_the_command_line_says_one_line_and_exits_2(tmp_path, capsys):
         and err.startswith(f"error: {f}: plant.uncertain.latency:")
         and math.isfinite(len(err))
     )
+
+
+FULL = pytest.mark.skipif(
+    not os.environ.get("TFL_UNCERTAINTY_FULL"),
+    reason="the README's populations (about 1 min of CPU): set TFL_UNCERTAINTY_FULL=1",
+)
+SHIPPED_CASES = Path(__file__).resolve().parent.parent / "test_cases"
+
+
+def _population(name, samples):
+    data = yaml.safe_load((SHIPPED_CASES / f"{name}.yaml").read_text())
+    data["plant"]["samples"] = samples
+    data["fidelity"] = ["mujoco-field"]
+    return run_case(parse_case(data, f"{name}.yaml"), "mujoco-field")
+
+
+@FULL
+def test_readme_fig7_reverses_on_117_of_128_plausible_kobukis_and_never_without_a_smoother():
+    result = _population("paper_fig7_kobuki_obtuse", 128)
+    reversal = next(c for c in result.criteria if c.name == "direction[1]")
+    assert round(reversal.fraction * 128) == 117 and reversal.passed  # sample_fraction 0.75
+    for s in result.samples:
+        if s.result.metrics.segments[1].direction != "reversed":
+            assert s.robot.params["smoother"] != "none" and s.robot.params["latency"] >= 0.29
+
+
+@FULL
+def test_readme_fig8_reaches_the_goal_on_64_of_64_within_its_widened_bounds():
+    result = _population("paper_fig8_kobuki_acute", 64)
+    assert result.passed and all(c.fraction == 1.0 for c in result.criteria)
+    deviation = max(s.result.metrics.max_deviation for s in result.samples)
+    assert 0.0364 < deviation < 0.12  # beyond the nominal robot's bound, within the field's
