@@ -91,6 +91,10 @@ def test_a_population_is_judged_over_its_robots(population):
         margins = [next(x.margin for x in crit if x.name == c.name) for crit in per_robot]
         assert c.margin == min(margins)  # every robot must hold: the worst robot's margin
         assert c.fraction == sum(m > 0 for m in margins) / 4
+    shown = {c.name: c for c in population.criteria}
+    deviations = [next(c.actual for c in crit if c.name == "max_deviation") for crit in per_robot]
+    assert shown["max_deviation"].actual == f"{min(deviations):.6g} to {max(deviations):.6g}"
+    assert shown["goal_reached"].expected == "false"  # as the case writes it
     data = population.as_dict()
     assert data["uncertainty"]["design"] == "sobol" and data["uncertainty"]["samples"] == 4
     for c in data["criteria"]:
