@@ -94,7 +94,6 @@ def test_a_population_is_judged_over_its_robots(population):
     shown = {c.name: c for c in population.criteria}
     deviations = [next(c.actual for c in crit if c.name == "max_deviation") for crit in per_robot]
     assert shown["max_deviation"].actual == f"{min(deviations):.6g} to {max(deviations):.6g}"
-    assert shown["goal_reached"].expected == "false"  # as the case writes it
     data = population.as_dict()
     assert data["uncertainty"]["design"] == "sobol" and data["uncertainty"]["samples"] == 4
     for c in data["criteria"]:
@@ -118,6 +117,7 @@ def test_a_fraction_of_the_robots_is_enough_when_the_case_says_so(population):
     c = next(c for c in loose.criteria if c.name == "max_path_distance")
     assert (c.fraction, c.passed) == (0.5, True) and c.margin == pytest.approx(bound - reached[1])
     assert "on >= 2 of 4" in c.expected
+    assert next(c for c in loose.criteria if c.name == "goal_reached").expected == "false (on >= 2 of 4)"  # as YAML writes it
 
 
 def test_other_levels_run_the_case_once_with_its_fixed_values(population):
