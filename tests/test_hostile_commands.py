@@ -33,6 +33,7 @@ def kinematic_copy(tmp_path, **changes) -> Path:
     data = yaml.safe_load(FIG8.read_text())
     data.update(fidelity=["kinematic"], **changes)
     data["expect"].pop("per_fidelity", None)
+    data.pop("plant", None)  # its population of robots runs on mujoco-field only
     f = tmp_path / f"{data['name']}.yaml"
     f.write_text(yaml.safe_dump(data))
     return f

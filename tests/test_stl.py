@@ -76,6 +76,7 @@ def case_with_stl(tmp_path, stl, src=TURN_060):
     data["name"] = "stl_probe"
     data["fidelity"] = ["kinematic"]
     data["expect"]["stl"] = stl
+    data["expect"].pop("per_fidelity", None)  # the base's own level overrides (mujoco-field's) go with its levels
     f = tmp_path / "probe.yaml"
     f.write_text(yaml.safe_dump(data))
     return f
