@@ -213,12 +213,13 @@ def run_case(
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
     their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
     seed on mujoco-field and is judged over them (`observers` see the first seed's run); one
-    with `plant.uncertain` each of its robots (sim.population), on `executor` where given."""
+    with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
+    nothing observes the run (else here: `observers` see the first robot's run)."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     robots = population.robots_of(case, fidelity)
     if robots:
         cases = [population.robot_case(case, r) for r in robots]
-        if executor is not None:
+        if executor is not None and not observers:  # observers watch a run here: then every robot runs here
             results = list(executor(cases, fidelity, controller))
         else:
             watched = [observers] + [()] * (len(cases) - 1)
