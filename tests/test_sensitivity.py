@@ -53,7 +53,12 @@ CASE = {
     "fidelity": ["mujoco", "mujoco-field"],
     # latency acts on mujoco-field only: on mujoco its indices are 0 exactly
     "plant": {"uncertain": {"latency": [0.1, 0.3], "wheel_lag": [0.0, 0.3]}, "samples": 4},
-    "expect": {"goal_reached": False, "max_path_distance": 0.02},
+    "expect": {
+        "goal_reached": False,
+        "max_path_distance": 0.02,
+        # another level's own expectation: the analysis on mujoco judges the runs by mujoco's
+        "per_fidelity": {"mujoco-field": {"max_path_distance": 0.03}},
+    },
 }
 
 
@@ -75,6 +80,7 @@ def test_a_parameter_that_does_not_act_has_no_share(analysed):
     path = a.indices["max_path_distance"]["margin"]
     assert not path.constant
     assert path.total[0] == 0.0 and path.first[0] == 0.0  # latency does not act on mujoco
+    assert {c["expected"] for row in a.rows for c in row["criteria"] if c["name"] == "max_path_distance"} == {"<= 0.02"}
     # the lag alone moves it; 8 base points estimate its total share roughly (the toy model above: 256)
     assert path.total[1] > 0.5 and path.ranking() == ["wheel_lag", "latency"]
     # each run is the robot the design names: its parameters in [low, high], one noise seed

@@ -289,6 +289,11 @@ def design_campaign(
         for u in unit
     ]
     base = robot_data(read_yaml(file))
+    # every run is on `fidelity`: its own override of the expectation goes with it, the other levels' do not
+    overrides = base["expect"].get("per_fidelity") or {}
+    base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
+    if fidelity in overrides:
+        base["expect"]["per_fidelity"] = {fidelity: overrides[fidelity]}
     campaign = DesignCampaign(
         name=f"{case.name}.sensitivity",
         source=str(file),
