@@ -180,6 +180,14 @@ def test_wheel_radius_delta_sets_both_wheels_and_widens_the_reach():
     assert robot_value("latency", 0.23456) == 0.235 and robot_value("wheel_lag", 1 / 3) == 0.333333
 
 
+def test_a_short_run_with_an_uncertain_latency_is_judged_by_its_range():
+    # 0.15 s: shorter than the default 0.2 s, longer than every latency drawn
+    case = parse_case(variant(plant={"uncertain": {"latency": [0.02, 0.1]}, "samples": 2}, duration=0.15), "short.yaml")
+    assert all(r.params["latency"] <= 0.1 for r in robots(case.plant))
+    with pytest.raises(CaseError, match="not shorter than the duration"):
+        parse_case(variant(plant={"uncertain": {"latency": [0.02, 0.2]}, "samples": 2}, duration=0.15), "short.yaml")
+
+
 def test_the_physics_budget_counts_every_robot():
     data = variant(plant={"uncertain": {"latency": [0.1, 0.2]}, "samples": 1024}, duration=10)
     with pytest.raises(CaseError, match="1024 robots x"):

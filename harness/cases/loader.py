@@ -35,7 +35,7 @@ from harness.cases.levels import (
 )
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
-from harness.cases.uncertainty import check_population, population_size
+from harness.cases.uncertainty import check_population, population_size, uncertain_spec
 from harness.core import metrics
 from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
 from harness.core.geometry import Segment, build_segments
@@ -342,6 +342,8 @@ def check_level(case: Case, fidelity: str) -> None:
     if fidelity != "mujoco-field":
         steps_in(case.controller.period, PHYSICS_STEP, f"control period (for {fidelity})", source, "controller.period")
         return
+    if "latency" in (uncertain_spec(case.plant) or {}):
+        return  # each robot's own latency: check_population checked the range against the duration
     latency = case.plant.get("latency", DEFAULT_LATENCY)
     if latency > 0:
         steps_in(latency, PHYSICS_STEP, "latency", source, "plant.latency")
