@@ -12,6 +12,12 @@ initial_state: {x: 0.0, y: 0.0, heading: 0.0}
 controller: {k1: 2, k2: 2.84, speed: 0.2, switch_radius: 0.05}
 duration: 30
 fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
+# mujoco-field: judged over plausible Kobukis, not one robot. What is not published of the robot
+# (latency 0.1-0.35 s, smoother none / kobuki_core / turtlebot, wheel radii +-0.2 mm apart, wheel lag
+# 0-0.1 s, gyro scale error 0-2.2 x the published unit: levels.FIELD_UNCERTAINTY, docs/uncertainty.md)
+# is drawn for 8 robots (a small population: the suite runs it with three controller back-ends).
+# The other levels run the nominal robot once.
+plant: {uncertain: default, samples: 8}
 expect:
   goal_reached: false
   directions: [forward, reversed]
@@ -26,3 +32,18 @@ expect:
     # On segment 1 the robot backs away at more than half the speed (0.2 m/s): a reversal, not a stall.
     # (active_segment is an index: > 0.5 reads "segment 1 or later" with a margin of 0.5 rather than 0.)
     reverses: "eventually ((active_segment > 0.5) and (progress_rate <= -0.1))"
+  per_fidelity:
+    mujoco-field:
+      # The reversal is not certain across what the model does not know: of 128 plausible Kobukis
+      # (`samples: 128`, the same design) 117 reverse (91.4 %); the 11 that do not all pass their
+      # commands through a smoother with a latency of about 0.3 s or more (kobuki_core's from 0.298 s:
+      # 9 of 42; TurtleBot's at 0.334 and 0.335 s: 2 of 43; without a smoother all 43 reverse) and then
+      # go forward (6), stall (4) or miss waypoint 2 (1). The latency decides it, with the smoother and
+      # the wheel lag (`tfl-harness sensitivity`, 1792 runs: total Sobol' index of the reversal 0.97
+      # +- 0.27 for the latency, 0.54 and 0.56 for the smoother and the lag, first order 0.34 at most:
+      # an interaction). So every criterion must hold on three quarters of the robots, not all:
+      # 7 of the 8 shipped robots reverse (robot 7: kobuki_core, 0.345 s). max_deviation is over the
+      # forward segments, so a robot that goes forward on segment 1 fails it too (120 of 128 hold it).
+      # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more
+      # than 0.1 m/s while it turns; direction[1] is the criterion that says where it ends up.
+      sample_fraction: 0.75

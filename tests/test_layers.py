@@ -35,6 +35,7 @@ LAYERS = (
     "fmu_tools",
     "output",
     ("campaign", "falsify"),
+    "uncertainty",
     "cli",
     "pytest_plugin",
     "api",

@@ -33,8 +33,6 @@ of this sweep's table but not of the journal: the next resume runs it again.
 
 from __future__ import annotations
 
-import logging
-import os
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +46,7 @@ from harness.cases.levels import FIDELITY_LEVELS, is_stochastic
 from harness.cases.loader import check_claims, parse_case
 from harness.cases.space import Scenario
 from harness.errors import CaseError, HarnessError, SimulationDiverged, one_line
+from harness.sim.cluster import dask_client
 from harness.sim.engine import Run, run_cases
 from harness.sim.runner import RunResult, run_case
 
@@ -183,17 +182,8 @@ def read_journal(out: Path, campaign: Campaign) -> dict[tuple[int, str, str], di
 
 
 def _client(workers: int | None, scheduler: str | None):
-    """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster."""
-    from distributed import Client, LocalCluster  # heavy (about 1 s): only a sweep with scalar runs needs it
-
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s"), None
-        except (OSError, TimeoutError) as exc:
-            raise CaseError("--scheduler", None, f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster (sim.cluster)."""
+    return dask_client(workers, scheduler)
 
 
 class _DaskExecutor:

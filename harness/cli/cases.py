@@ -36,12 +36,15 @@ from harness.output.report import (
     console,
     criteria_table,
     plain,
+    samples_table,
     seeds_table,
     segments_table,
     summary_table,
     write_json,
     write_trajectory,
 )
+from harness.sim import population
+from harness.sim.cluster import DaskRuns
 from harness.sim.diagnose import run_dict, worst_moments
 from harness.sim.runner import run_case
 from harness.sim.suite import BAD_INPUT, levels_of, load_suite, run_suite, skip_note, suite_jobs
@@ -66,13 +69,13 @@ def _progress(out) -> Progress:
     return Progress(*columns, console=out, transient=not out.is_terminal)
 
 
-def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: ()) -> list:
+def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: (), executor=None) -> list:
     with _progress(out) as progress:
         task = progress.add_task(f"{case.name}", total=len(levels))
         results = []
         for level in levels:
             progress.update(task, description=f"{case.name}: fidelity {level}")
-            results.append(run_case(case, level, controller, observers=observers_of(level)))
+            results.append(run_case(case, level, controller, observers=observers_of(level), executor=executor))
             progress.advance(task)
     return results
 
@@ -91,12 +94,18 @@ def cmd_run(args) -> int:
 
         recorder, shown = FrameRecorder(case), video_level(args.fidelity, case.fidelity)
     levels = levels_of(case, args.fidelity)
-    results = _runs_with_progress(out, case, levels, args.controller, lambda level: [recorder] if level == shown else ())
+    spread = any(population.robots_of(case, level) for level in levels) and args.workers
+    with DaskRuns(args.workers) if spread else contextlib.nullcontext() as executor:  # a population's robots on Dask workers
+        results = _runs_with_progress(
+            out, case, levels, args.controller, lambda level: [recorder] if level == shown else (), executor=executor
+        )
     worst = [worst_moments(r) for r in results]
     for result, w in zip(results, worst):
         out.print(criteria_table(result, w))
         if result.population:
             out.print(seeds_table(result))
+        if result.samples:
+            out.print(samples_table(result))
         out.print(segments_table(result))
     if args.json:
         write_json([run_dict(r, w) for r, w in zip(results, worst)], args.json)
@@ -254,6 +263,12 @@ def register(sub) -> None:
         help="render the run on a MuJoCo level (needs OpenGL, e.g. MUJOCO_GL=egl)",
     )
     run.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
+    run.add_argument(
+        "--workers",
+        type=whole_number(1),
+        metavar="N",
+        help="run a population's robots (plant.uncertain) on N local Dask worker processes (default: here, one by one)",
+    )
     run.set_defaults(func=cmd_run)
 
     compare = sub.add_parser(

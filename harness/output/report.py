@@ -17,6 +17,7 @@ from rich.text import Text
 from harness.analysis.compare import REFERENCE_LEVEL
 from harness.atomic import atomic_path, write_text
 from harness.core.signals import run_signals
+from harness.sim import population
 
 
 class _Console(Console):
@@ -50,7 +51,9 @@ def fmt(value: Any) -> str:
 def run_label(result) -> str:
     """'paper_fig7_kobuki_obtuse, fidelity mujoco, controller python' (and the seeds of a population)."""
     seeds = [seed for seed, _ in result.population]
+    samples = result.samples
     over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
+    over += f", {len(samples)} robots" if samples else ""
     return f"{result.case.name}, fidelity {result.fidelity}{over}, controller {result.controller}"
 
 
@@ -69,16 +72,25 @@ def worst_text(worst: dict[str, Any] | None) -> str:
 
 def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
     """criterion | expected | actual | margin | result (| worst moment), for one run (a
-    runner.RunResult); `worst`: per criterion name, its worst moment (`sim.diagnose.worst_moments`)."""
+    runner.RunResult); over a population, the seeds (or robots) each criterion holds on, and
+    over robots its worst robot; `worst`: per criterion name, its worst moment
+    (`sim.diagnose.worst_moments`)."""
     verdict = "PASS" if result.passed else "FAIL"
     seeds = [seed for seed, _ in result.population]
+    samples = result.samples
     table = Table(title=plain(f"{run_label(result)}: {verdict}"))
-    columns = ("criterion", "expected", "actual", "margin") + (("seeds holding",) if seeds else ()) + ("result",)
+    extra = ("seeds holding",) if seeds else ("robots holding", "worst robot (margin)") if samples else ()
+    columns = ("criterion", "expected", "actual", "margin", *extra, "result")
     columns += ("worst moment",) if worst is not None else ()
     for col in columns:
         table.add_column(col)
+    robot_worst = {c["name"]: c.get("worst") for c in population.criteria_dicts(result.criteria, samples)} if samples else {}
+    n = len(seeds) or len(samples)
     for c in result.criteria:
-        held = (f"{round(c.fraction * len(seeds))}/{len(seeds)}",) if seeds else ()
+        held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})",) if n else ()
+        if samples:
+            w = robot_worst[c.name]
+            held += (f"#{w['sample']} ({fmt(w['margin'])})",)
         where = (plain(worst_text(worst.get(c.name))),) if worst is not None else ()
         cells = (plain(c.name), plain(fmt(c.expected)), plain(fmt(c.actual)), fmt(c.margin), *held)
         table.add_row(*cells, "pass" if c.passed else "FAIL", *where)
@@ -118,9 +130,41 @@ def seeds_table(result) -> Table:
     return table
 
 
+def value_text(value: Any) -> str:
+    """A robot's parameter as drawn (6 significant digits: the value run, see cases.uncertainty)."""
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def samples_table(result) -> Table:
+    """One row per robot of a population (`plant.uncertain`): its parameters, noise seed, own
+    verdict, outcome and tightest criterion."""
+    samples = result.samples
+    names = list(samples[0].robot.params) if samples else []
+    table = Table(title=plain(f"robots of {run_label(result)} (drawn by a scrambled Sobol' sequence)"))
+    for col in ("robot", "seed", *names, "result", "goal", "directions", "tightest criterion (margin)"):
+        table.add_column(col)
+    for s in samples:
+        r = s.result
+        table.add_row(
+            str(s.robot.index),
+            str(s.robot.seed),
+            *(value_text(s.robot.params[n]) for n in names),
+            "pass" if r.passed else "FAIL",
+            fmt(r.metrics.goal_reached),
+            run_lengths([seg.direction for seg in r.metrics.segments]),
+            tightest([c.as_dict() for c in r.criteria]),
+        )
+    held = sum(s.result.passed for s in samples)
+    table.caption = (
+        f"{held} of {len(samples)} robots pass every criterion; a robot runs alone with its JSON `plant` as the case's plant:"
+    )
+    return table
+
+
 def segments_table(result) -> Table:
     m = result.metrics
     first = f" (seed {result.population[0][0]})" if result.population else ""
+    first = f" (robot {result.samples[0].robot.index})" if result.samples else first
     label = f"{result.case.name}, fidelity {result.fidelity}, controller {result.controller}"
     table = Table(title=plain(f"segments of {label}{first}"))
     columns = (
