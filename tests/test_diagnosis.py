@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,7 @@ def failing_fig7(tmp_path, **expect) -> Path:
     data = yaml.safe_load(FIG7.read_text())
     data["name"] = "fig7_expected_forward"
     data["fidelity"] = ["kinematic"]
+    data.pop("plant", None)  # its population of robots belongs to mujoco-field
     data["expect"] = {
         "directions": ["forward", "forward"],
         "max_path_distance": 0.1,
@@ -167,8 +169,10 @@ def test_tables_name_level_and_controller_and_keep_bracketed_words():
 def test_run_names_each_level_and_ends_with_one_line_per_run(capsys):
     assert main(["run", str(FIG7)]) == 0
     out = capsys.readouterr().out
-    for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
+    for level in ("kinematic", "mujoco-ideal", "mujoco"):
         assert f"paper_fig7_kobuki_obtuse, fidelity {level}, controller python: PASS" in out
+    # mujoco-field judges the case over its population of robots (plant.uncertain)
+    assert re.search(r"paper_fig7_kobuki_obtuse, fidelity mujoco-field, \d+ robots, controller python: PASS", out)
     tail = out.strip().splitlines()[-5:]
     assert [line.split("fidelity ")[1].split(",")[0] for line in tail[:4]] == [
         "kinematic",

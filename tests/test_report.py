@@ -32,8 +32,10 @@ def small_suite(tmp_path) -> Path:
     folder.mkdir()
     fig8 = yaml.safe_load((CASES / "paper_fig8_kobuki_acute.yaml").read_text())
     fig8["fidelity"] = ["kinematic", "mujoco"]
+    for data in (fig8, fig7 := yaml.safe_load((CASES / "paper_fig7_kobuki_obtuse.yaml").read_text())):
+        data.pop("plant", None)  # their populations of robots belong to mujoco-field
+        data["expect"].pop("per_fidelity", None)
     (folder / "fig8.yaml").write_text(yaml.safe_dump(fig8))
-    fig7 = yaml.safe_load((CASES / "paper_fig7_kobuki_obtuse.yaml").read_text())
     fig7.update(name="fig7_expected_forward", fidelity=["kinematic"])
     fig7["expect"] = {"directions": ["forward", "forward"], "stl": {"no_reversal": "always (progress_rate >= -0.01)"}}
     (folder / "fig7.yaml").write_text(yaml.safe_dump(fig7))

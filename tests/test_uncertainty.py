@@ -98,7 +98,7 @@ def test_a_population_is_judged_over_its_robots(population):
     assert data["uncertainty"]["design"] == "sobol" and data["uncertainty"]["samples"] == 4
     for c in data["criteria"]:
         margins = [next(x["margin"] for x in s["criteria"] if x["name"] == c["name"]) for s in data["samples"]]
-        worst = c["worst"]
+        worst = c["worst_robot"]
         assert worst["margin"] == min(margins) and margins.index(min(margins)) == worst["sample"]
         assert worst["params"] == data["samples"][worst["sample"]]["params"]
     # the robots differ: not one run four times

@@ -33,8 +33,7 @@ def cmd_sensitivity(args) -> int:
             method=args.method,
             samples=samples,
             workers=args.workers,
-            on_plan=lambda total, done: progress.update(task, total=total, completed=done),
-            on_row=lambda row: progress.advance(task),
+            on_progress=lambda done, total: progress.update(task, total=total, completed=done),
         )
     d = len(analysis.names)
     files = write_outputs(analysis, out)

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.cases.parameters import label as parameter_label
+from harness.falsify.problem import param_text
 from harness.falsify.report import OPTIMIZER_NAMES, best_run, robustness_label, robustness_unit
 from harness.falsify.search import Outcome
 from harness.output.html import Page, ReportFolder, build, run_view
@@ -162,7 +163,7 @@ def write_falsify_report(target: str | Path, outcomes: Sequence[Outcome], record
                     "result": "FALSIFIED" if o.falsified else "cannot fail" if o.vacuous else "holds",
                     "evaluations": o.evaluations,
                     "robustness": f"{o.best.robustness:.4g}",
-                    "scenario": ", ".join(f"{parameter_label(n)} = {o.best.params[n]:.4g}" for n in p.names),
+                    "scenario": ", ".join(f"{parameter_label(n)} = {param_text(o.best.params[n])}" for n in p.names),
                     "case": r["best"]["case"] or f"none: {o.vacuous}",
                 }
             )

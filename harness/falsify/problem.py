@@ -53,6 +53,12 @@ def load_schema() -> dict:
     return json.loads(resources.files("harness.falsify").joinpath(SCHEMA_RESOURCE).read_text())
 
 
+
+def param_text(value: Any, digits: int = 4) -> str:
+    """A searched parameter's value in text: a number to `digits` significant digits, a
+    categorical one (a smoother's name) as it is."""
+    return f"{value:.{digits}g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
 @dataclass(frozen=True)
 class Requirement:
     """What is falsified: the criterion's name in a run, and the `expect` mapping that makes it."""

@@ -18,6 +18,7 @@ from harness.cases.loader import load_case
 from harness.cases.parameters import label as parameter_label
 from harness.core.signals import UNITS as signal_units
 from harness.errors import CaseError
+from harness.falsify.problem import param_text
 from harness.falsify.search import Outcome, summarize
 from harness.requirements.explain import formula_signals
 from harness.sim.runner import run_case
@@ -31,10 +32,6 @@ def _case_schema() -> Path:
 
 def _number(value: Any) -> str:
     return f"{value:.6g}" if isinstance(value, float) else repr(value)
-
-
-def _short(value: Any) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
 def case_text(outcome: Outcome, out_dir: Path) -> str:
@@ -147,8 +144,8 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
     names = p.names
     every = [e for o in outcomes for e in o.history]
     rho_all = np.array([e.robustness for e in every])
-    xs = np.array([e.params[names[0]] for e in every], dtype=float)
-    ys = np.array([e.params[names[1]] for e in every], dtype=float) if len(names) > 1 else np.zeros(len(every))
+    xs = np.array([_coordinate(p, names[0], e.params[names[0]]) for e in every], dtype=float)
+    ys = np.array([_coordinate(p, names[1], e.params[names[1]]) for e in every]) if len(names) > 1 else np.zeros(len(every))
     low, high = float(rho_all.min()), float(rho_all.max())
     norm = TwoSlopeNorm(vcenter=0.0, vmin=min(low, -1e-9), vmax=max(high, 1e-9))
     sc = ax_s.scatter(xs, ys, c=rho_all, cmap="RdBu", norm=norm, s=22, edgecolors="0.3", linewidths=0.3)
@@ -156,7 +153,8 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
     cbar.set_label(robustness_label(p), fontsize=8)
     for o in outcomes:
         b = o.best
-        bx, by = b.params[names[0]], b.params[names[1]] if len(names) > 1 else 0.0
+        bx = _coordinate(p, names[0], b.params[names[0]])
+        by = _coordinate(p, names[1], b.params[names[1]]) if len(names) > 1 else 0.0
         marker = "X" if o.falsified else "o"
         ax_s.plot(
             bx,
@@ -173,9 +171,11 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
     (_, xlo, xhi) = p.space[0]
     ax_s.set_xlim(xlo, xhi)
     ax_s.set_xlabel(_axis_words(p.space[0][0]))
+    _category_ticks(p, names[0], ax_s.set_xticks)
     if len(names) > 1:
         ax_s.set_ylim(p.space[1][1], p.space[1][2])
         ax_s.set_ylabel(_axis_words(p.space[1][0]))
+        _category_ticks(p, names[1], ax_s.set_yticks)
     else:
         ax_s.set_yticks([])
     more = f" (and {len(names) - 2} more axes)" if len(names) > 2 else ""
@@ -195,6 +195,22 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
 
 def _axis_words(name: str) -> str:
     return parameter_label(name)
+
+
+def _coordinate(problem, name: str, value) -> float:
+    """Where `value` of axis `name` sits on the samples' plot: a number as it is, a category at
+    the middle of its share of the unit axis (`Problem.params`)."""
+    choices = problem.choices.get(name)
+    if choices is None:
+        return float(value)
+    return (choices.index(value) + 0.5) / len(choices)
+
+
+def _category_ticks(problem, name: str, set_ticks) -> None:
+    """A categorical axis's ticks: one per name, at the middle of its share."""
+    choices = problem.choices.get(name)
+    if choices:
+        set_ticks([(i + 0.5) / len(choices) for i in range(len(choices))], list(choices))
 
 
 def _draw_best_run(ax, outcome: Outcome, run) -> None:
@@ -223,7 +239,7 @@ def _draw_best_run(ax, outcome: Outcome, run) -> None:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)
-    here = ", ".join(f"{_axis_words(n).split(' (')[0]} {outcome.best.params[n]:.3g}" for n in outcome.problem.names)
+    here = ", ".join(f"{_axis_words(n).split(' (')[0]} {param_text(outcome.best.params[n], 3)}" for n in outcome.problem.names)
     ax.set_title(f"simulation {outcome.best.index}: robustness {outcome.best.robustness:.3g}\n{here}", fontsize=8)
     ax.legend(fontsize=7, loc="best")
 
@@ -325,7 +341,7 @@ def results_table(outcomes: Sequence[Outcome], records: list[dict[str, Any]]):
     for col in ("seed", "result", "simulations", "min robustness", "scenario", "case written"):
         table.add_column(col)
     for o, r in zip(outcomes, records):
-        here = ", ".join(f"{n.rsplit('.', 1)[-1]}={_short(o.best.params[n])}" for n in p.names)
+        here = ", ".join(f"{n.rsplit('.', 1)[-1]}={param_text(o.best.params[n])}" for n in p.names)
         table.add_row(
             str(o.seed),
             "FALSIFIED" if o.falsified else "cannot fail" if o.vacuous else "holds",

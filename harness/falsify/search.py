@@ -41,7 +41,7 @@ import numpy as np
 from harness.cases.loader import check_bounds, check_stl
 from harness.cases.space import Scenario, make_scenario
 from harness.errors import CaseError, HarnessError
-from harness.falsify.problem import Problem
+from harness.falsify.problem import Problem, param_text
 from harness.sim import engine
 
 OPTIMIZERS = ("cma", "random")
@@ -131,7 +131,7 @@ class Outcome:
         if not self.history:
             return head + "no simulation)"
         best = self.best
-        at = ", ".join(f"{n} = {best.params[n]:.6g}" for n in p.names)
+        at = ", ".join(f"{n} = {param_text(best.params[n], 6)}" for n in p.names)
         if self.falsified:
             return head + f"falsified at simulation {best.index} of {self.budget}, robustness {best.robustness:.4g} at {at})"
         return head + f"not falsified in {self.evaluations} simulations, least robustness {best.robustness:.4g} at {at})"

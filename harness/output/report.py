@@ -66,7 +66,8 @@ def worst_text(worst: dict[str, Any] | None) -> str:
     """A worst moment (`sim.diagnose.worst_moments`) in a table cell."""
     if not worst:
         return "-"
-    seed = f"seed {worst['seed']}, " if worst.get("seed") is not None else ""
+    seed = f"robot {worst['sample']}, " if worst.get("sample") is not None else ""
+    seed += f"seed {worst['seed']}, " if worst.get("seed") is not None else ""
     return f"{seed}t = {worst['t']:.4g} s, segment {worst['segment']}, ({worst['x']:.3g}, {worst['y']:.3g}) m: {worst['what']}"
 
 
@@ -84,7 +85,7 @@ def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
     columns += ("worst moment",) if worst is not None else ()
     for col in columns:
         table.add_column(col)
-    robot_worst = {c["name"]: c.get("worst") for c in population.criteria_dicts(result.criteria, samples)} if samples else {}
+    robot_worst = {c["name"]: c.get("worst_robot") for c in population.criteria_dicts(result.criteria, samples)}
     n = len(seeds) or len(samples)
     for c in result.criteria:
         held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})",) if n else ()

@@ -60,26 +60,36 @@ def _single(result) -> dict[str, dict[str, Any] | None]:
 def worst_moments(result) -> dict[str, dict[str, Any] | None]:
     """Per criterion name of `result`, its worst moment: {t, segment, x, y, what} (and, for an STL
     requirement, `stl`: the comparison that decides it, its window and failing stretches), None
-    where no moment decides it. A population: each criterion's deciding seed's, with `seed`."""
-    if not result.population:
+    where no moment decides it. A population: each criterion's deciding seed's, with `seed`; over
+    robots (`plant.uncertain`), the deciding robot's, with `sample` (and its noise `seed`)."""
+    if result.samples:
+        members = [({"sample": s.robot.index, "seed": s.robot.seed}, s.result) for s in result.samples]
+    elif result.population:
+        members = [({"seed": seed}, run) for seed, run in result.population]
+    else:
         return _single(result)
-    per_seed = [(seed, run, _single(run)) for seed, run in result.population]
+    per_member = [(tag, run, _single(run)) for tag, run in members]
     out: dict[str, dict[str, Any] | None] = {}
     for c in result.criteria:
         chosen = None
-        for seed, run, worst in per_seed:
+        for tag, run, worst in per_member:
             margin = next((x.margin for x in run.criteria if x.name == c.name), None)
             if margin == c.margin and worst.get(c.name) is not None:
-                chosen = {**worst[c.name], "seed": seed}
+                chosen = {**worst[c.name], **tag}
                 break
         out[c.name] = chosen
     return out
 
 
 def run_dict(result, worst: dict[str, dict[str, Any] | None] | None = None) -> dict[str, Any]:
-    """`result.as_dict()` with `worst` in each criterion (see `worst_moments`)."""
+    """`result.as_dict()` with `worst` in each criterion (see `worst_moments`), and in each
+    robot's own criteria its run's (so a robot re-run alone gives the same JSON criteria)."""
     worst = worst_moments(result) if worst is None else worst
     data = result.as_dict()
     for c in data["criteria"]:
         c["worst"] = worst.get(c["name"])
+    for sample, row in zip(result.samples, data.get("samples", [])):
+        own = _single(sample.result)
+        for c in row["criteria"]:
+            c["worst"] = own.get(c["name"])
     return data

@@ -93,14 +93,14 @@ def worst(samples: Sequence[Sample]) -> dict[str, tuple[Sample, Criterion]]:
 
 
 def criteria_dicts(criteria: Sequence[Criterion], samples: Sequence[Sample]) -> list[dict[str, Any]]:
-    """The JSON form of a run's criteria; over robots, each with its `worst` robot (sample,
+    """The JSON form of a run's criteria; over robots, each with its `worst_robot` (sample,
     seed, params, margin)."""
     out = [c.as_dict() for c in criteria]
     if samples:
         worst_of = worst(samples)
         for c in out:
             sample, criterion = worst_of[c["name"]]
-            c["worst"] = {
+            c["worst_robot"] = {
                 "sample": sample.robot.index,
                 "seed": sample.robot.seed,
                 "params": dict(sample.robot.params),

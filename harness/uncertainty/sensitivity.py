@@ -32,15 +32,16 @@ import hashlib
 import json
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from harness._version import __version__
 from harness.campaign.engine import run_campaign
-from harness.campaign.spec import Axis, Campaign
+from harness.campaign.spec import FOLDER_FORMAT, Axis, Campaign
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import Case, load_case, read_yaml
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
@@ -209,12 +210,27 @@ class DesignCampaign(Campaign):
     explicit: tuple[Mapping[str, Any], ...] = ()
     design: Mapping[str, Any] = field(default_factory=dict)
 
-    def points(self) -> list[dict[str, Any]]:
-        return [dict(p) for p in self.explicit]
+    @property
+    def n_scenarios(self) -> int:
+        return len(self.explicit)
+
+    def iter_points(self) -> Iterator[dict[str, Any]]:
+        for point in self.explicit:
+            yield dict(point)
 
     def fingerprint(self) -> str:
-        spec = {"base": self.base, "points": list(self.explicit), "design": dict(self.design), "expect": self.expect}
-        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        """A hash of everything that decides a row: the base, the points, the design, the
+        expectation, the folder's format and the harness's version."""
+        spec = {
+            "name": self.name,
+            "base": self.base,
+            "points": list(self.explicit),
+            "design": dict(self.design),
+            "expect": self.expect,
+            "format": FOLDER_FORMAT,
+            "harness": __version__,
+        }
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -326,14 +342,14 @@ def sensitivity(
     method: str = "sobol",
     samples: int | None = None,
     workers: int | None = None,
-    on_plan: Callable[[int, int], None] | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> Analysis:
     """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it."""
     samples = samples or DEFAULT_SAMPLES[method]
     case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, samples)
     rows = run_campaign(
-        campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_plan=on_plan, on_row=on_row
+        campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_progress=on_progress, on_row=on_row
     )
     errors = [r for r in rows if r.get("error")]
     if errors:
