@@ -110,5 +110,6 @@ nav:
   - Findings:
       - "The paper's question answered": findings.md
       - "The field model: published values and tests": field-model.md
+      - "Uncertainty: verdicts over the plausible robots, and their sensitivity": uncertainty.md
   - Performance: performance.md
   - Architecture: architecture.md

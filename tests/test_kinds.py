@@ -72,7 +72,8 @@ def test_suite_on_the_campaigns_and_sweep_on_a_case_say_what_the_files_are_for(c
     """`suite campaigns/` and `sweep test_cases/turn_060_left.yaml` each say in one line what the file is for."""
     assert main(["suite", str(ROOT / "campaigns")]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
-    assert line == f"error: {ROOT / 'campaigns'}: holds no case files, only 7 campaigns (run each with tfl-harness sweep FILE)"
+    n = len(list((ROOT / "campaigns").glob("*.yaml")))
+    assert line == f"error: {ROOT / 'campaigns'}: holds no case files, only {n} campaigns (run each with tfl-harness sweep FILE)"
     assert main(["sweep", str(FILES[CASE])]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "is a case, not a campaign: run it with tfl-harness run" in line

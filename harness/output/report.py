@@ -91,7 +91,7 @@ def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
         held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})",) if n else ()
         if samples:
             w = robot_worst[c.name]
-            held += (f"#{w['sample']} ({fmt(w['margin'])})",)
+            held += (f"robot {w['sample']} ({fmt(w['margin'])})",)
         where = (plain(worst_text(worst.get(c.name))),) if worst is not None else ()
         cells = (plain(c.name), plain(fmt(c.expected)), plain(fmt(c.actual)), fmt(c.margin), *held)
         table.add_row(*cells, "pass" if c.passed else "FAIL", *where)
