@@ -157,7 +157,7 @@ def samples_table(result) -> Table:
         )
     held = sum(s.result.passed for s in samples)
     table.caption = (
-        f"{held} of {len(samples)} robots pass every criterion; a robot runs alone with its JSON `plant` as the case's plant:"
+        f"{held} of {len(samples)} robots pass every criterion; a robot runs alone with its JSON `plant` as the case's plant."
     )
     return table
 
