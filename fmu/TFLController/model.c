@@ -2,22 +2,14 @@
 #include <math.h>
 #include <string.h>
 #include "model.h"
+#include "parameters.h" /* params_*: the TflParams fields, generated from the variable table */
 
 void model_defaults(ModelData *m) {
     int i;
     m->x = 0.0;
     m->y = 0.0;
     m->theta = 0.0;
-    m->params.k1 = 2.0;
-    m->params.k2 = 2.84;
-    m->params.speed = 1.0;
-    m->params.switch_radius = 0.5;
-    m->params.omega_max = 3.141592653589793;
-    m->params.corner = TFL_CORNER_NONE;
-    m->params.rotate_above_deg = 45.0;
-    m->params.rotate_speed = 1.8;
-    m->params.rotate_accel = 3.2;
-    m->params.rotate_until_deg = 22.5;
+    params_defaults(&m->params);
     m->n_waypoints = 2;
     for (i = 0; i < WP_MAX; i++) {
         m->wp_x[i] = 0.0;
@@ -44,15 +36,13 @@ static Status prepare(ModelInstance *comp, TflPath *path) {
     int bad = -1;
     int code = tfl_params_check(&m->params);
     if (code != TFL_OK) {
-        double value = code == TFL_BAD_K1 ? m->params.k1 : code == TFL_BAD_K2 ? m->params.k2
-                     : code == TFL_BAD_SPEED ? m->params.speed
-                     : code == TFL_BAD_SWITCH_RADIUS ? m->params.switch_radius
-                     : code == TFL_BAD_OMEGA_MAX ? m->params.omega_max
-                     : code == TFL_BAD_CORNER ? (double)m->params.corner
-                     : code == TFL_BAD_ROTATE_ABOVE ? m->params.rotate_above_deg
-                     : code == TFL_BAD_ROTATE_SPEED ? m->params.rotate_speed
-                     : code == TFL_BAD_ROTATE_ACCEL ? m->params.rotate_accel : m->params.rotate_until_deg;
-        log_error(comp, "invalid parameter: %s, got %g", tfl_error_string(code), value);
+        /* tfl_error_string names the parameter first: "k1 must be ..." */
+        const char *text = tfl_error_string(code);
+        double value;
+        if (params_value(&m->params, text, strcspn(text, " "), &value))
+            log_error(comp, "invalid parameter: %s, got %g", text, value);
+        else
+            log_error(comp, "invalid parameter: %s", text);
         return Error;
     }
     if (m->n_waypoints < 2 || m->n_waypoints > WP_MAX) {
@@ -119,12 +109,11 @@ Status model_exit_initialization(ModelInstance *comp) {
      * corner strategy's turn must not be started twice from the same pose. */
     first = m->supervisor;
     status = control(comp, &m->path, &first, INITIAL_STEP);
-    if (status == OK)
-        log_event(comp, "initialized: %d waypoints, k1 = %g, k2 = %g, speed = %g, switch_radius = %g, omega_max = %g, "
-                 "corner = %d (rotate_above_deg = %g, rotate_speed = %g, rotate_accel = %g, rotate_until_deg = %g)",
-                 m->n_waypoints, m->params.k1, m->params.k2, m->params.speed, m->params.switch_radius,
-                 m->params.omega_max, m->params.corner, m->params.rotate_above_deg, m->params.rotate_speed,
-                 m->params.rotate_accel, m->params.rotate_until_deg);
+    if (status == OK) {
+        char described[1024];
+        params_describe(&m->params, described, sizeof described);
+        log_event(comp, "initialized: %d waypoints, %s", m->n_waypoints, described);
+    }
     return status;
 }
 
@@ -141,6 +130,8 @@ static int waypoint_element(ModelInstance *comp, unsigned vr, unsigned base) {
 
 Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
+    const char *name;
+    double *param;
     int k;
     if (*index >= n_values) {
         log_error(comp, "value reference %u: expected room for a value but the array is full (%zu values)", vr, n_values);
@@ -159,16 +150,11 @@ Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size
         values[(*index)++] = vr == vr_v ? m->out.v : vr == vr_omega ? m->out.omega : m->out.xi1;
         return OK;
     }
-    case vr_k1: values[(*index)++] = m->params.k1; return OK;
-    case vr_k2: values[(*index)++] = m->params.k2; return OK;
-    case vr_speed: values[(*index)++] = m->params.speed; return OK;
-    case vr_switch_radius: values[(*index)++] = m->params.switch_radius; return OK;
-    case vr_omega_max: values[(*index)++] = m->params.omega_max; return OK;
-    case vr_rotate_above_deg: values[(*index)++] = m->params.rotate_above_deg; return OK;
-    case vr_rotate_speed: values[(*index)++] = m->params.rotate_speed; return OK;
-    case vr_rotate_accel: values[(*index)++] = m->params.rotate_accel; return OK;
-    case vr_rotate_until_deg: values[(*index)++] = m->params.rotate_until_deg; return OK;
     default: break;
+    }
+    if ((param = params_float64(&m->params, vr, &name)) != NULL) {
+        values[(*index)++] = *param;
+        return OK;
     }
     if (comp->fmi_version == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
         const double *src = vr == vr_wp_x ? m->wp_x : m->wp_y;
@@ -199,6 +185,8 @@ static Status set_input(ModelInstance *comp, const char *name, double *target, d
 
 Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
+    const char *name;
+    double *param;
     int k;
     double value;
     if (*index >= n_values) {
@@ -206,7 +194,7 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
         return Error;
     }
     if (comp->fmi_version == 3 && (vr == vr_wp_x || vr == vr_wp_y)) {
-        const char *name = vr == vr_wp_x ? "wp_x" : "wp_y";
+        name = vr == vr_wp_x ? "wp_x" : "wp_y";
         double *dst = vr == vr_wp_x ? m->wp_x : m->wp_y;
         if (n_values - *index < WP_MAX) {
             log_error(comp, "%s: expected %d values but got %zu", name, WP_MAX, n_values - *index);
@@ -223,20 +211,12 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
     case vr_x: return set_input(comp, "x", &m->x, value);
     case vr_y: return set_input(comp, "y", &m->y, value);
     case vr_theta: return set_input(comp, "theta", &m->theta, value);
-    case vr_k1: return set_param(comp, "k1", &m->params.k1, value);
-    case vr_k2: return set_param(comp, "k2", &m->params.k2, value);
-    case vr_speed: return set_param(comp, "speed", &m->params.speed, value);
-    case vr_switch_radius: return set_param(comp, "switch_radius", &m->params.switch_radius, value);
-    case vr_omega_max: return set_param(comp, "omega_max", &m->params.omega_max, value);
-    case vr_rotate_above_deg: return set_param(comp, "rotate_above_deg", &m->params.rotate_above_deg, value);
-    case vr_rotate_speed: return set_param(comp, "rotate_speed", &m->params.rotate_speed, value);
-    case vr_rotate_accel: return set_param(comp, "rotate_accel", &m->params.rotate_accel, value);
-    case vr_rotate_until_deg: return set_param(comp, "rotate_until_deg", &m->params.rotate_until_deg, value);
     case vr_time: case vr_v: case vr_omega: case vr_cross_track_error:
         log_error(comp, "value reference %u is not settable: it is the independent variable or an output", vr);
         return Error;
     default: break;
     }
+    if ((param = params_float64(&m->params, vr, &name)) != NULL) return set_param(comp, name, param, value);
     if ((k = waypoint_element(comp, vr, vr_wp_x)) >= 0) return set_param(comp, "wp_x[i]", &m->wp_x[k], value);
     if ((k = waypoint_element(comp, vr, vr_wp_y)) >= 0) return set_param(comp, "wp_y[i]", &m->wp_y[k], value);
     return unknown(comp, "Real/Float64", vr);
@@ -244,10 +224,15 @@ Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[]
 
 Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
+    const char *name;
+    int min, max, *param;
     if (*index >= n_values) return unknown(comp, "Integer/Int32 (array full)", vr);
+    if ((param = params_int32(&m->params, vr, &name, &min, &max)) != NULL) {
+        values[(*index)++] = *param;
+        return OK;
+    }
     switch (vr) {
     case vr_n_waypoints: values[(*index)++] = m->n_waypoints; return OK;
-    case vr_corner: values[(*index)++] = m->params.corner; return OK;
     case vr_active_segment: {
         Status status = refresh_initial(comp);
         if (status != OK) return status;
@@ -260,9 +245,19 @@ Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_
 
 Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], size_t n_values, size_t *index) {
     ModelData *m = &comp->s.data;
-    int value;
+    const char *name;
+    int value, min, max, *param;
     if (*index >= n_values) return unknown(comp, "Integer/Int32 (array exhausted)", vr);
     value = values[(*index)++];
+    if ((param = params_int32(&m->params, vr, &name, &min, &max)) != NULL) {
+        if (!settable_parameter(comp, name)) return Error;
+        if (value < min || value > max) {
+            log_error(comp, "%s: expected %d to %d but got %d", name, min, max, value);
+            return Error;
+        }
+        *param = value;
+        return OK;
+    }
     switch (vr) {
     case vr_n_waypoints:
         if (!settable_parameter(comp, "n_waypoints")) return Error;
@@ -271,14 +266,6 @@ Status model_set_int32(ModelInstance *comp, unsigned vr, const int values[], siz
             return Error;
         }
         m->n_waypoints = value;
-        return OK;
-    case vr_corner:
-        if (!settable_parameter(comp, "corner")) return Error;
-        if (value < 0 || value >= TFL_CORNER_COUNT) {
-            log_error(comp, "corner: expected 0 (none), 1 (rotate) or 2 (arc) but got %d", value);
-            return Error;
-        }
-        m->params.corner = value;
         return OK;
     case vr_active_segment:
         log_error(comp, "active_segment is an output: it cannot be set");

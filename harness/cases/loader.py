@@ -37,7 +37,7 @@ from harness.cases.levels import (
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
 from harness.core import metrics
-from harness.core.controller import KOBUKI_OMEGA_MAX, ControllerParams
+from harness.core.controller import ControllerParams
 from harness.core.geometry import Segment, build_segments
 from harness.errors import CaseError
 from harness.paths import data_path
@@ -442,17 +442,11 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             raise CaseError(source, "plant.seeds", f"only {only} is stochastic, and the case does not run on it")
 
     ctrl = data["controller"]
-    omega_max = ctrl.get("omega_max", KOBUKI_OMEGA_MAX)
     try:
-        params = ControllerParams(
-            k1=float(ctrl["k1"]),
-            k2=float(ctrl["k2"]),
-            speed=float(ctrl["speed"]),
-            switch_radius=float(ctrl["switch_radius"]),
-            period=float(ctrl.get("period", 0.01)),
-            omega_max=None if omega_max is None else float(omega_max),
-            **{k: ctrl[k] if k == "corner" else float(ctrl[k]) for k in CORNER_KEYS if k in ctrl},
-        )
+        # Each key (the schema allows no other) is the ControllerParams field of its name: a number
+        # as a float, the strategy's name and omega_max's null as they are; a key not given keeps
+        # the field's default.
+        params = ControllerParams(**{k: v if v is None or isinstance(v, str) else float(v) for k, v in ctrl.items()})
     except ValueError as exc:
         # The message starts with the field's name (ControllerParams' checks).
         name = str(exc).split(" ", 1)[0]

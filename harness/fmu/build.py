@@ -5,7 +5,9 @@ from `harness.fmu.model`, the C sources in `sources/` (so any platform can compi
 `binaries/<platform>/TFLController.so` compiled by `fmpy.build.build_platform_binary`
 (CMake from PATH or from this Python's environment, e.g. PyPI's `cmake`).
 `ensure_fmu` is the cached, lock-protected form the back-ends use. The C value references
-(`sources/variables.h`) are generated from the variable table at staging, never kept in the repo.
+(`sources/variables.h`) and the controller's parameter code (`sources/parameters.h`: the
+TflParams fields' defaults, getters and setters) are generated from the variable table at
+staging, never kept in the repo.
 
 Also here, for the harness's own small C libraries (the batch engine, the FMU stepper) compiled
 on first use: `c_compiler`, `library_path`, `ensure_library`.
@@ -25,7 +27,7 @@ import time
 from pathlib import Path
 
 from harness.errors import BackendError
-from harness.fmu.model import VARIABLES_HEADER, Model, build_description_3, get_model, model_description, variables_header
+from harness.fmu.model import Model, build_description_3, generated_sources, get_model, model_description
 from harness.paths import build_dir
 
 #: Environment variable naming the folder of built FMUs (`<dir>/fmi2/X.fmu`, `<dir>/fmi3/X.fmu`).
@@ -67,15 +69,21 @@ def _check_version(fmi_version) -> int:
 
 
 def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
-    """Write the unpacked source FMU (model description and sources) into `unzipdir`."""
+    """Write the unpacked source FMU (model description and sources) into `unzipdir`;
+    BackendError when the table and tfl_core.h's parameter struct do not match."""
+    try:
+        generated = generated_sources(model)
+    except ValueError as exc:
+        raise BackendError(f"cannot stage {model.identifier}: {exc}") from None
     (unzipdir / "sources").mkdir(parents=True, exist_ok=True)
     (unzipdir / "modelDescription.xml").write_text(model_description(model, fmi_version), encoding="utf-8")
     for src, name in model.source_paths(fmi_version):
         if not src.is_file():
             raise BackendError(f"FMU source {src} is missing (is this a source checkout of tfl-harness?)")
         shutil.copyfile(src, unzipdir / "sources" / name)
-    # Generated here, so that the table stays the only source (config.h includes it).
-    (unzipdir / "sources" / VARIABLES_HEADER).write_text(variables_header(model), encoding="utf-8")
+    # Generated here, so that the table stays the only source (config.h and model.c include them).
+    for name, text in generated.items():
+        (unzipdir / "sources" / name).write_text(text, encoding="utf-8")
     if fmi_version == 3:
         (unzipdir / "sources" / "buildDescription.xml").write_text(build_description_3(model), encoding="utf-8")
     doc = unzipdir / "documentation"
@@ -186,7 +194,7 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
 def _inputs_of(model: str) -> list[Path]:
     spec = get_model(model)
     here = Path(__file__).resolve().parent
-    return [p for p, _ in spec.source_paths()] + [here / "model.py", here / "build.py"]
+    return [p for p, _ in spec.source_paths()] + [here / "model.py", here / "build.py", here / "core_structs.py"]
 
 
 def is_stale(path: Path, model: str = "TFLController") -> bool:

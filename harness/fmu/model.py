@@ -1,15 +1,19 @@
 """The FMUs' variables, one Python table per model, and what is generated from it.
 
 The table is the one source of the variables' names and value references: the model
-descriptions (`model_description`) and the C side's `ValueReference` enum (`variables_header`,
-written as `variables.h` into the FMU's sources/ by `harness.fmu.build.stage_sources` and
-included by `fmu/<Model>/config.h`) are both generated from it, at build time.
+descriptions (`model_description`), the C side's `ValueReference` enum (`variables_header`,
+`variables.h`) and, for the controller, the C code that reads, writes and defaults its
+parameters (`parameters_header`, `parameters.h`) are all generated from it at build time,
+written into the FMU's sources/ by `harness.fmu.build.stage_sources`. A controller parameter
+is the field of the same name of the C core's TflParams (`fmu/src/tfl_core.h`); the staging
+refuses a table and a header that do not match field for field (`struct_parameters`).
 Array variables (the waypoints) are FMI 3.0 arrays with a `<Dimension>`; for FMI 2.0 they
 become structured scalars `wp_x[1]` .. `wp_x[64]` (1-based) with consecutive value references.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass, field
@@ -18,6 +22,7 @@ from xml.sax.saxutils import quoteattr
 
 from harness._version import __version__
 from harness.core.controller import CORNER_STRATEGIES
+from harness.fmu.core_structs import parse_structs, tfl_params
 from harness.paths import data_path
 
 #: The repository's FMU sources (a source checkout or an editable install).
@@ -39,6 +44,10 @@ COMMON_SOURCES = ("tfl_core.c", "instance.c")
 COMMON_HEADERS = ("tfl_core.h", "model.h")
 #: The header generated from the table into the FMU's sources/ (`variables_header`).
 VARIABLES_HEADER = "variables.h"
+#: The header of a model's struct parameters generated into its sources/ (`parameters_header`).
+PARAMETERS_HEADER = "parameters.h"
+#: The C type of a struct field each table type is held in.
+_C_TYPE = {"Real": "double", "Integer": "int"}
 
 
 @dataclass(frozen=True)
@@ -68,6 +77,14 @@ class Model:
     #: Per output, the variables its initial value is computed from (None: every input and
     #: parameter). The outputs after a step depend on no input (no direct feedthrough).
     initial_dependencies: tuple[tuple[str, tuple[str, ...]], ...] | None = None
+    #: (C struct of tfl_core.h, ModelData's member of that type): each field of the struct is the
+    #: parameter of its name, its C code generated (`parameters_header`); None: no such struct.
+    parameter_struct: tuple[str, str] | None = None
+    #: The parameters the model's own C code (its model.c) handles: all the others are fields of
+    #: `parameter_struct`.
+    own_parameters: tuple[str, ...] = ()
+    #: The FMU sources' folder (`src/` and one folder per model): the repository's.
+    source_root: Path = FMU_SOURCE_DIR
 
     def initial_knowns(self, output: str) -> list[Variable]:
         """The inputs and parameters the initial value of `output` depends on, in table order."""
@@ -78,7 +95,7 @@ class Model:
 
     @property
     def directory(self) -> Path:
-        return FMU_SOURCE_DIR / self.identifier
+        return self.source_root / self.identifier
 
     @property
     def token(self) -> str:
@@ -95,7 +112,7 @@ class Model:
     def source_paths(self, fmi_version: int | None = None) -> list[tuple[Path, str]]:
         """(path in the repository, name in the FMU's flat sources/ folder) of the source files
         of FMI version `fmi_version` (None: of both)."""
-        src = FMU_SOURCE_DIR / "src"
+        src = self.source_root / "src"
         wrappers = ("fmi2Functions.c", "fmi3Functions.c") if fmi_version is None else (f"fmi{fmi_version}Functions.c",)
         files = [(src / n, n) for n in COMMON_SOURCES + COMMON_HEADERS + wrappers]
         files += [(self.directory / n, n) for n in ("config.h", "model.c")]
@@ -167,12 +184,134 @@ def variables_header(model: Model) -> str:
     )
 
 
+def struct_parameters(model: Model) -> list[tuple[Variable, str]]:
+    """(table variable, C type) of each field of the model's `parameter_struct`, in the struct's
+    order, read from tfl_core.h of the model's sources; ValueError naming what does not match:
+    a field without a scalar parameter of its name and type in the table, or a table parameter
+    that is neither such a field nor one of the model's own."""
+    if model.parameter_struct is None:
+        return []
+    struct, _ = model.parameter_struct
+    header = model.source_root / "src" / "tfl_core.h"
+    fields = parse_structs(header.read_text(encoding="utf-8")).get(struct)
+    if fields is None:
+        raise ValueError(f"{header}: no struct {struct} (the parameters of {model.identifier})")
+    table = {v.name: v for v in model.variables if v.causality == "parameter"}
+    out = []
+    for name, ctype in fields:
+        v = table.get(name)
+        if v is None:
+            raise ValueError(f"{struct}.{name}: no parameter {name} in {model.identifier}'s variable table")
+        if v.size is not None or _C_TYPE.get(v.type) != ctype:
+            table_type = f"{v.type}[{v.size}]" if v.size else v.type
+            raise ValueError(f"{struct}.{name}: C type {ctype}, but the table's {name} is {table_type}")
+        out.append((v, ctype))
+    held = {name for name, _ in fields}
+    for name in table:
+        if name not in held and name not in model.own_parameters:
+            raise ValueError(f"{model.identifier}'s parameter {name}: no field of {struct} and not one of the model's own")
+    return out
+
+
+@functools.cache
+def _struct_names(model: Model) -> frozenset[str]:
+    return frozenset(v.name for v, _ in struct_parameters(model))
+
+
+def _c_literal(v: Variable) -> str:
+    return repr(float(v.start)) if v.type == "Real" else str(int(v.start))
+
+
+def parameters_header(model: Model) -> str:
+    """`parameters.h` of `model`: for each field of its `parameter_struct` (`struct_parameters`),
+    its default (the table's start), its getter and setter by value reference (an Integer with
+    the table's min and max), its value by name and a line of all of them, as static inline C
+    functions over the struct, generated from the table and the header."""
+    fields = struct_parameters(model)
+    struct, member = model.parameter_struct or ("", "")
+    reals = [v for v, ctype in fields if ctype == "double"]
+    ints = [v for v, ctype in fields if ctype == "int"]
+
+    def bound(value, default: str) -> str:
+        return default if value is None else str(int(value))
+
+    lines = [
+        f"/* {model.identifier}'s parameters that are fields of {struct} (ModelData's `{member}`): their",
+        " * defaults, their getters and setters by value reference, their values by name. Generated from",
+        " * the variable table of harness/fmu/model.py and tfl_core.h by harness/fmu/build.py into the FMU's",
+        " * sources/: do not edit (edit the table and the header). */",
+        "#ifndef PARAMETERS_H",
+        "#define PARAMETERS_H",
+        "",
+        "#include <limits.h>",
+        "#include <stdio.h>",
+        "#include <string.h>",
+        '#include "tfl_core.h"',
+        '#include "variables.h"',
+        "",
+        "/* The table's start values. */",
+        f"static inline void params_defaults({struct} *p) {{",
+        *[f"    p->{v.name} = {_c_literal(v)};" for v, _ in fields],
+        "}",
+        "",
+        "/* The double field of value reference vr, its name in *name; NULL when vr is none. */",
+        f"static inline double *params_float64({struct} *p, unsigned vr, const char **name) {{",
+        "    switch (vr) {",
+        *[f'    case vr_{v.name}: *name = "{v.name}"; return &p->{v.name};' for v in reals],
+        "    default: return NULL;",
+        "    }",
+        "}",
+        "",
+        "/* The int field of value reference vr, its name and the table's min and max; NULL when vr is none. */",
+        f"static inline int *params_int32({struct} *p, unsigned vr, const char **name, int *min, int *max) {{",
+        "    switch (vr) {",
+        *[
+            f'    case vr_{v.name}: *name = "{v.name}"; *min = {bound(v.min, "INT_MIN")}; *max = {bound(v.max, "INT_MAX")}; '
+            f"return &p->{v.name};"
+            for v in ints
+        ],
+        "    default: (void)name; (void)min; (void)max; return NULL;",
+        "    }",
+        "}",
+        "",
+        "/* 1 and the value of the field called name[0 .. length) in *value; 0 when no field is called so. */",
+        f"static inline int params_value(const {struct} *p, const char *name, size_t length, double *value) {{",
+        *[
+            f'    if (length == {len(v.name)} && strncmp(name, "{v.name}", length) == 0) {{ *value = p->{v.name}; return 1; }}'
+            for v, _ in fields
+        ],
+        "    (void)p; (void)name; (void)length; (void)value;",
+        "    return 0;",
+        "}",
+        "",
+        "/* Every field as `name = value`, comma-separated, into text[size]. */",
+        f"static inline void params_describe(const {struct} *p, char *text, size_t size) {{",
+        '    snprintf(text, size, "' + ", ".join(f"{v.name} = {'%g' if c == 'double' else '%d'}" for v, c in fields) + '"'
+        + "".join(f", p->{v.name}" for v, _ in fields) + ");",
+        "}",
+        "",
+        "#endif /* PARAMETERS_H */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def generated_sources(model: Model) -> dict[str, str]:
+    """The files generated from the table into the FMU's sources/, by name."""
+    out = {VARIABLES_HEADER: variables_header(model)}
+    if model.parameter_struct is not None:
+        out[PARAMETERS_HEADER] = parameters_header(model)
+    return out
+
+
 def _controller() -> Model:
     wp_x = (0.0, 10.0) + (0.0,) * (WP_MAX - 2)
     wp_y = (0.0,) * WP_MAX
     P = dict(causality="parameter", variability="fixed", initial="exact")
     return Model(
         identifier="TFLController",
+        parameter_struct=("TflParams", "params"),
+        own_parameters=("n_waypoints", "wp_x", "wp_y"),
         description=(
             "TFL path-following controller (Cardoso et al. 2021, law (20)) with its switching supervisor. "
             "A sampled controller: each doStep reads the pose inputs and sets the command outputs, held "
@@ -360,25 +499,20 @@ def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int |
     """The controller FMU's parameters for `case` (a cases.Case): the one mapping from a case to
     FMU variables, for the back-ends, the SSP and the Cross-Check files.
 
-    k1, k2, speed, switch_radius, omega_max (0: unsaturated) and the corner strategy's reals as
-    floats, n_waypoints and corner (the index in CORNER_STRATEGIES) as ints,
-    and the waypoints: FMI 2.0 scalars `wp_x[1]`.. `wp_y[n]`, FMI 3.0 arrays `wp_x`, `wp_y` of
+    Each field of TflParams as `core_structs.tfl_params` holds it (omega_max 0: unsaturated,
+    corner the index in CORNER_STRATEGIES), a float or an int as the table types it, in the
+    table's order; n_waypoints; and the waypoints: FMI 2.0 scalars `wp_x[1]`.. `wp_y[n]`, FMI 3.0 arrays `wp_x`, `wp_y` of
     WP_MAX values, zero-padded.
     """
-    c = case.controller
-    params: dict[str, float | int | list[float]] = {
-        "k1": float(c.k1),
-        "k2": float(c.k2),
-        "speed": float(c.speed),
-        "switch_radius": float(c.switch_radius),
-        "omega_max": 0.0 if c.omega_max is None else float(c.omega_max),
-        "n_waypoints": len(case.path),
-        "corner": CORNER_STRATEGIES.index(c.corner),
-        "rotate_above_deg": float(c.rotate_above_deg),
-        "rotate_speed": float(c.rotate_speed),
-        "rotate_accel": float(c.rotate_accel),
-        "rotate_until_deg": float(c.rotate_until_deg),
-    }
+    model = MODELS["TFLController"]
+    held = tfl_params(case.controller)
+    fields = _struct_names(model)
+    params: dict[str, float | int | list[float]] = {}
+    for v in model.variables:  # in the table's order: each TflParams field as the table types it
+        if v.name in fields:
+            params[v.name] = float(getattr(held, v.name)) if v.type == "Real" else int(getattr(held, v.name))
+        elif v.name == "n_waypoints":
+            params[v.name] = len(case.path)
     if len(case.path) > WP_MAX:
         raise ValueError(f"{len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")
     if fmi_version == 2:

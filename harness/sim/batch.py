@@ -10,8 +10,8 @@ so a batch run's `RunResult` is the scalar one's (tests hold them equal step by 
 the reductions equal bit for bit).
 
 The C side takes structs: TflParams (`harness.fmu.core_structs`) per case, and a chunk's
-arrays as a TflBatchRun and a TflBatchReduction (mirrored here; tests/test_core_structs.py
-holds the mirrors to the C text and the compiler's layout).
+arrays as a TflBatchRun and a TflBatchReduction (their Structures read here from tfl_batch.c's
+text; tests/test_core_structs.py holds them to the compiler's layout).
 
 `iter_batch` overlaps C and Python: a pool of C threads (`tfl_batch_pool_*`, not Python's:
 a Python thread needs the GIL back after each C call, and waits for it while the caller
@@ -46,7 +46,16 @@ from harness.cases.loader import Case
 from harness.core.controller import ControllerParams
 from harness.core.metrics import RunSteps, SegmentSteps, Trajectory, advancing_window, steps_per_segment
 from harness.errors import BackendError, SimulationDiverged
-from harness.fmu.core_structs import MAX_WAYPOINTS, NOT_TFL_PARAMS, TFL_PARAMS_DTYPE, TflParams, tfl_params_array
+from harness.fmu.core_structs import (
+    DEFINES,
+    MAX_WAYPOINTS,
+    NOT_TFL_PARAMS,
+    STRUCTS,
+    TFL_PARAMS_DTYPE,
+    TflParams,
+    structures,
+    tfl_params_array,
+)
 from harness.paths import build_dir, data_path
 from harness.plants.kinematic import MAX_POSE, MAX_TURN_PER_STEP, make_plant
 from harness.sim.runner import RunResult, case_stop, judged, stop_message
@@ -218,63 +227,11 @@ _P = ctypes.POINTER
 _DOUBLES, _LONGS, _INTS = _P(ctypes.c_double), _P(ctypes.c_long), _P(ctypes.c_int)
 
 
-class TflBatchRun(ctypes.Structure):
-    """tfl_batch.c's TflBatchRun: a chunk of scenarios to run (see there)."""
-
-    _fields_ = [
-        ("n", ctypes.c_int),
-        ("n_wp", _INTS),
-        ("wp_x", _DOUBLES),
-        ("wp_y", _DOUBLES),
-        ("params", _P(TflParams)),
-        ("pose", _DOUBLES),
-        ("period", _DOUBLES),
-        ("n_steps", _LONGS),
-        ("stride", ctypes.c_long),
-        ("x", _DOUBLES),
-        ("y", _DOUBLES),
-        ("theta", _DOUBLES),
-        ("v", _DOUBLES),
-        ("omega", _DOUBLES),
-        ("active", _LONGS),
-        ("length", _LONGS),
-        ("goal_step", _LONGS),
-        ("status", _INTS),
-    ]
-
-
-class TflBatchReduction(ctypes.Structure):
-    """tfl_batch.c's TflBatchReduction: the arrays of the reductions, in and out (see there)."""
-
-    _fields_ = [
-        ("stride", ctypes.c_long),
-        ("length", _LONGS),
-        ("x", _DOUBLES),
-        ("y", _DOUBLES),
-        ("theta", _DOUBLES),
-        ("omega", _DOUBLES),
-        ("active", _LONGS),
-        ("period", _DOUBLES),
-        ("radius", _DOUBLES),
-        ("window", _LONGS),
-        ("max_seg", ctypes.c_int),
-        ("n_seg", _INTS),
-        ("wp_x", _DOUBLES),
-        ("wp_y", _DOUBLES),
-        ("seg_length", _DOUBLES),
-        ("first", _LONGS),
-        ("count", _LONGS),
-        ("after", _LONGS),
-        ("max_dev", _DOUBLES),
-        ("closest_step", _LONGS),
-        ("closest", _DOUBLES),
-        ("eta", _DOUBLES),
-        ("path_max", _DOUBLES),
-        ("distance", _DOUBLES),
-        ("first_past", _LONGS),
-        ("bounds", _DOUBLES),
-        ("ok", _INTS),
-    ]
+#: tfl_batch.c's TflBatchRun (a chunk of scenarios to run) and TflBatchReduction (the arrays of
+#: the reductions, in and out), read from its text as the core's structs are from tfl_core.h.
+_BATCH_STRUCTS = structures(_SOURCE.read_text(encoding="utf-8"), DEFINES, STRUCTS, __name__)
+TflBatchRun = _BATCH_STRUCTS["TflBatchRun"]
+TflBatchReduction = _BATCH_STRUCTS["TflBatchReduction"]
 
 
 def _rows(block: np.ndarray, ctype) -> list[int]:
