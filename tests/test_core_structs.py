@@ -146,7 +146,7 @@ def test_the_layout_of_a_header_is_the_c_compilers(tmp_path):
     mirrors = structures(text)
     assert [f for f, _ in mirrors["TflParams"]._fields_][-3:] == ["flag", "count", "brake"]
     assert mirrors["TflPath"].seg.size == 64 * ctypes.sizeof(mirrors["TflSegment"])
-    assert compiled_layout(mirrors, "#include \"tfl_core.h\"\n", folder, tmp_path) == ctypes_layout(mirrors)
+    assert compiled_layout(mirrors, '#include "tfl_core.h"\n', folder, tmp_path) == ctypes_layout(mirrors)
 
 
 def ctypes_layout(mirrors) -> dict[str, str]:

@@ -286,8 +286,11 @@ def parameters_header(model: Model) -> str:
         "",
         "/* Every field as `name = value`, comma-separated, into text[size]. */",
         f"static inline void params_describe(const {struct} *p, char *text, size_t size) {{",
-        '    snprintf(text, size, "' + ", ".join(f"{v.name} = {'%g' if c == 'double' else '%d'}" for v, c in fields) + '"'
-        + "".join(f", p->{v.name}" for v, _ in fields) + ");",
+        '    snprintf(text, size, "'
+        + ", ".join(f"{v.name} = {'%g' if c == 'double' else '%d'}" for v, c in fields)
+        + '"'
+        + "".join(f", p->{v.name}" for v, _ in fields)
+        + ");",
         "}",
         "",
         "#endif /* PARAMETERS_H */",
