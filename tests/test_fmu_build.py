@@ -18,7 +18,7 @@ import harness.fmu.build as fb
 from harness.backends.fmu import load_fmu, open_slave
 from harness.errors import BackendError
 from harness.fmu.build import ensure_fmu
-from harness.fmu.model import FMU_SOURCE_DIR, MODELS, get_model, model_description, variables_header
+from harness.fmu.model import FMU_SOURCE_DIR, MODELS, generated_sources, get_model, model_description, variables_header
 
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
 
@@ -47,7 +47,8 @@ def test_the_value_references_come_from_the_table_alone(model, built):
     assert c_enum(variables_header(spec)) == spec.c_enum_names() == {f"vr_{v.name}": v.vr for v in spec.variables}
     for version in (2, 3):
         with zipfile.ZipFile(built[(model, version)]) as zf:
-            assert zf.read("sources/variables.h").decode() == variables_header(spec)
+            # every generated file (the controller's parameters.h too) is what the table gives
+            assert {name: zf.read(f"sources/{name}").decode() for name in generated_sources(spec)} == generated_sources(spec)
         md = read_model_description(str(built[(model, version)]))
         by_name = {v.name: v for v in md.modelVariables}
         expected = {v.name: v for v in (spec.scalar_variables() if version == 2 else spec.variables)}
@@ -207,7 +208,7 @@ def test_source_fmu_holds_sources_and_a_binary_exporting_every_function(version,
     with zipfile.ZipFile(path) as zf:
         names = set(zf.namelist())
         zf.extractall(tmp_path)
-    for src in ("tfl_core.c", "tfl_core.h", "model.c", "config.h", "variables.h", "model.h", "instance.c"):
+    for src in ("tfl_core.c", "tfl_core.h", "model.c", "config.h", "variables.h", "parameters.h", "model.h", "instance.c"):
         assert f"sources/{src}" in names
     assert f"sources/fmi{version}Functions.c" in names
     if version == 3:
