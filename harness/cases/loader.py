@@ -219,6 +219,8 @@ def _describe(error: jsonschema.ValidationError, schema: dict) -> tuple[str, str
         return where, f"needs at least {error.validator_value} items, got {len(error.instance)}"
     if v == "maxItems":
         return where, f"needs at most {error.validator_value} items, got {len(error.instance)}"
+    if v == "minProperties":
+        return where, f"needs at least {error.validator_value} key{'s' if error.validator_value != 1 else ''}, got none"
     if v == "enum":
         return where, f"must be one of {', '.join(map(str, error.validator_value))}, got {show(error.instance)}"
     if v == "uniqueItems":
