@@ -429,3 +429,247 @@ def test_wrong_guid_is_refused_with_a_message(fmu_dir):
         assert any("GUID" in m for m in s.log)
     finally:
         s.close()
+
+
+# --- FMI 3.0 array getters and setters: a count of values that does not match ----------------------
+
+
+def _state_bytes(s) -> bytes:
+    """The instance's serialized state without its FMI state field (offset 16: after the header),
+    so that a refused call, which moves the instance to Error, compares equal when nothing else changed."""
+    st = s.fmu.getFMUState()
+    try:
+        data = s.fmu.serializeFMUState(st)
+    finally:
+        s.fmu.freeFMUState(st)
+    return data[:16] + data[20:]
+
+
+#: The FMI 3.0 controller's variables by type: (name, how many values it takes, a value to set).
+FLOAT64_SETTABLE = [("x", 1), ("y", 1), ("theta", 1), ("k1", 1), ("speed", 1), ("rotate_speed", 1), ("wp_x", 64), ("wp_y", 64)]
+INT32_SETTABLE = [("n_waypoints", 1), ("corner", 1)]
+
+
+def _raw3(s, name, ctype):
+    f = s.fmu.dll[name]
+    f.restype = c_int
+    f.argtypes = [c_void_p, ctypes.POINTER(c_uint), c_size_t, ctypes.POINTER(ctype), c_size_t]
+    return f
+
+
+def _count_variants(rng: random.Random, n: int):
+    """n hostile (vrs, sizes, nValues) draws: 1 to 4 variables, nValues off by -size..+130 (never right)."""
+    out = []
+    for _ in range(n):
+        k = rng.randint(1, 4)
+        chosen = [rng.choice(FLOAT64_SETTABLE) for _ in range(k)]
+        right = sum(size for _, size in chosen)
+        off = 0
+        while off == 0 or right + off < 0:
+            off = rng.choice([-1, 1, 2, -2, 63, -63, 64, -64, 65, 127, 128, 130, -right])
+        out.append((chosen, right, right + off))
+    return out
+
+
+@pytest.mark.parametrize("when", ["Instantiated", "InitializationMode"])
+def test_fmi3_setters_with_a_count_that_does_not_match_change_nothing(fmu_dir, when):
+    """300 random calls of fmi3SetFloat64 (scalars and the 64-element waypoint arrays, 1 to 4 at a
+    time) whose nValues is not the sum of the variables' sizes, too few and too many: each is
+    fmi3Error with a message naming both counts, and the instance's state (serialized, every byte
+    but its FMI state) is what it was. The same calls with the right count do change it."""
+    s = Slave(3)
+    rng = random.Random(20)
+    set64 = _raw3(s, "fmi3SetFloat64", c_double)
+    try:
+        for chosen, right, n_values in _count_variants(rng, 300):
+            s.fmu.reset()
+            if when == "InitializationMode":
+                s.enter()
+            before = _state_bytes(s)
+            vrs = (c_uint * len(chosen))(*[s.vr[name] for name, _ in chosen])
+            values = (c_double * max(n_values, right))(*[rng.uniform(0.5, 1.5) for _ in range(max(n_values, right))])
+            s.log.clear()
+            assert set64(c_void_p(s.fmu.component), vrs, len(chosen), values, n_values) == 3, (chosen, n_values)
+            assert any(f"expected nValues = {right}" in m and f"got {n_values}" in m for m in s.log), s.log
+            assert _state_bytes(s) == before, (chosen, n_values)
+            # the control: the right count is accepted and changes the state
+            s.fmu.reset()
+            if when == "InitializationMode":
+                s.enter()
+            before = _state_bytes(s)
+            assert set64(c_void_p(s.fmu.component), vrs, len(chosen), values, right) == 0, s.log
+            assert _state_bytes(s) != before
+    finally:
+        s.close()
+
+
+def test_fmi3_setters_refused_midway_change_nothing(fmu_dir):
+    """A call whose count matches but one of whose variables is refused (NaN, a fixed parameter
+    in step mode, an output, an unknown value reference, an Int32 out of range), wherever it
+    comes in the list, changes none of the others either."""
+    s = Slave(3)
+    rng = random.Random(7)
+    set64 = _raw3(s, "fmi3SetFloat64", c_double)
+    set32 = _raw3(s, "fmi3SetInt32", ctypes.c_int32)
+    bad_float = [("x", math.nan), ("wp_y", math.inf), ("v", 1.0), (999_999, 1.0)]
+    try:
+        for trial in range(120):
+            s.fmu.reset()
+            s.enter()
+            if trial % 2:
+                s.set_path([(0, 0), (5, 0)])
+                s.fmu.exitInitializationMode()  # step mode: the parameters are fixed
+            before = _state_bytes(s)
+            good = [rng.choice(FLOAT64_SETTABLE[:3] if trial % 2 else FLOAT64_SETTABLE) for _ in range(rng.randint(1, 3))]
+            bad_name, bad_value = rng.choice(bad_float + ([("k1", 1.0)] if trial % 2 else []))
+            items = [(name, size, 0.75) for name, size in good]
+            items.insert(rng.randint(0, len(items)), (bad_name, 64 if bad_name in ("wp_x", "wp_y") else 1, bad_value))
+            vrs = (c_uint * len(items))(*[s.vr.get(name, name) if isinstance(name, str) else name for name, _, _ in items])
+            flat = [value for _, size, value in items for _ in range(size)]
+            values = (c_double * len(flat))(*flat)
+            assert set64(c_void_p(s.fmu.component), vrs, len(items), values, len(flat)) == 3, items
+            assert _state_bytes(s) == before, items
+        for bad in ([1, 70], [70, 3], [3, -1]):  # n_waypoints, corner: one of the two out of range
+            s.fmu.reset()
+            before = _state_bytes(s)
+            vrs = (c_uint * 2)(s.vr["n_waypoints"], s.vr["corner"])
+            assert set32(c_void_p(s.fmu.component), vrs, 2, (ctypes.c_int32 * 2)(*bad), 2) == 3
+            assert _state_bytes(s) == before, bad
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("function, ctype, names", [
+    ("fmi3GetFloat64", c_double, ["x", "wp_x", "k1", "wp_y"]),
+    ("fmi3GetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
+    ("fmi3GetBoolean", ctypes.c_bool, ["goal_reached"]),
+    ("fmi3SetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
+    ("fmi3SetBoolean", ctypes.c_bool, ["goal_reached"]),
+])
+def test_fmi3_every_typed_call_refuses_a_count_that_does_not_match_before_touching_anything(fmu_dir, function, ctype, names):
+    """Getters write nothing into the caller's array, setters change nothing, for every count
+    from 0 to the right one + 70 but the right one."""
+    s = Slave(3)
+    call = _raw3(s, function, ctype)
+    sizes = {"wp_x": 64, "wp_y": 64}
+    right = sum(sizes.get(n, 1) for n in names)
+    sentinel = True if ctype is ctypes.c_bool else 12345
+    try:
+        for n_values in range(right + 71):
+            if n_values == right:
+                continue
+            s.fmu.reset()
+            s.enter()
+            before = _state_bytes(s)
+            vrs = (c_uint * len(names))(*[s.vr[n] for n in names])
+            # a setter's values are valid ones (n_waypoints 3, corner 1): only the count is wrong
+            fill = [sentinel] * (right + 71) if function.startswith("fmi3Get") or ctype is ctypes.c_bool else [3, 1] * (right + 71)
+            values = (ctype * (right + 71))(*fill[: right + 71])
+            s.log.clear()
+            assert call(c_void_p(s.fmu.component), vrs, len(names), values, n_values) == 3, n_values
+            assert any(f"expected nValues = {right}" in m for m in s.log), s.log
+            assert list(values) == fill[: right + 71], n_values
+            assert _state_bytes(s) == before
+        s.fmu.reset()
+        s.enter()
+        values = (ctype * right)(*([sentinel] * right))
+        expected = 0 if function.startswith("fmi3Get") else 3  # the setters' variables here: goal_reached is an output
+        if function == "fmi3SetInt32":
+            values = (ctype * right)(3, 1)
+            expected = 0
+        assert call(c_void_p(s.fmu.component), (c_uint * len(names))(*[s.vr[n] for n in names]), len(names), values, right) == expected
+    finally:
+        s.close()
+
+
+# --- serialized FMU states carry their model, FMI version and format ----------------------------------
+
+
+def _open(version: int, model: str):
+    from fmpy import extract, read_model_description
+
+    from harness.backends.fmu import open_slave
+
+    path = ensure_fmu(version, model)
+    md = read_model_description(str(path))
+    log: list[str] = []
+    slave = open_slave(version, extract(str(path)), md, lambda status, message: log.append(message.decode()), "tag")
+    slave.instantiate_again()
+    slave.log = log
+    return slave
+
+
+def _serialized(slave, version: int) -> bytes:
+    if version == 2:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        st = slave.getFMUstate()
+        data = slave.serializeFMUstate(st)
+        slave.freeFMUstate(st)
+    else:
+        slave.enterInitializationMode(startTime=0.0)
+        slave.exitInitializationMode()
+        st = slave.getFMUState()
+        data = slave.serializeFMUState(st)
+        slave.freeFMUState(st)
+    return data
+
+
+def _refuses(slave, version: int, data: bytes, needle: str) -> None:
+    """`slave` refuses `data` with a log line holding `needle`, and a state it already holds,
+    deserialized into again, stays what it was (it still serializes to the same bytes)."""
+    from fmpy.fmi1 import FMICallException
+
+    deserialize = slave.deSerializeFMUstate if version == 2 else slave.deserializeFMUState
+    serialize = slave.serializeFMUstate if version == 2 else slave.serializeFMUState
+    own = serialize(held := deserialize(_own[(version, slave._model)]))
+    slave.log.clear()
+    with pytest.raises(FMICallException):
+        deserialize(data, held)
+    assert any(needle in m for m in slave.log), (needle, slave.log)
+    assert serialize(held) == own
+
+
+_own: dict = {}
+
+
+def test_a_serialized_state_is_refused_by_another_model_another_fmi_version_and_another_format(fmu_dir):
+    """States of the controller and of the Unicycle, of FMI 2.0 and 3.0, each fed to the three
+    FMUs that did not write it; every one of its 16 header bytes changed (256 variants: each byte
+    xor each of 16 masks); cut short or made longer (every length from 0 to 40 and the last 40
+    below the size, and one byte more): each is an error with a log line, and a state deserialized
+    into stays what it was. Each FMU still takes its own state."""
+    blobs = {}
+    for version in (2, 3):
+        for model in ("TFLController", "Unicycle"):
+            slave = _open(version, model)
+            blobs[(version, model)] = _serialized(slave, version)
+            (slave.fmi2FreeInstance if version == 2 else slave.fmi3FreeInstance)(slave.component)
+    _own.update(blobs)
+    assert len({b[:16] for b in blobs.values()}) == 4  # four headers: two models x two FMI versions
+    rng = random.Random(4)
+    for (version, model), mine in blobs.items():
+        slave = _open(version, model)
+        slave._model = model
+        try:
+            for (other_version, other_model), theirs in blobs.items():
+                if (other_version, other_model) == (version, model):
+                    continue
+                needle = "another model" if other_model != model else f"written by the FMI {other_version}.0 FMU"
+                _refuses(slave, version, theirs, needle)
+            for at in range(16):
+                for mask in [1, 2, 4, 8, 16, 32, 64, 128, 255] + rng.sample(range(1, 255), 7):
+                    bad = bytearray(mine)
+                    bad[at] ^= mask
+                    _refuses(slave, version, bytes(bad), "serialized state")
+            for length in [*range(0, 41), *range(len(mine) - 40, len(mine))]:
+                _refuses(slave, version, mine[:length], "serialized state")
+            _refuses(slave, version, mine + b"\0", "bytes of a serialized state")
+            version_changed = bytearray(mine)
+            version_changed[4] += 1
+            _refuses(slave, version, bytes(version_changed), "written by another version of this FMU")
+            # its own state still goes in
+            (slave.deSerializeFMUstate if version == 2 else slave.deserializeFMUState)(mine)
+        finally:
+            (slave.fmi2FreeInstance if version == 2 else slave.fmi3FreeInstance)(slave.component)

@@ -33,6 +33,10 @@ void model_defaults(ModelData *m) {
     m->out.goal_reached = 0;
 }
 
+size_t model_n_values(ModelInstance *comp, unsigned vr) {
+    return comp->fmi_version == 3 && (vr == vr_wp_x || vr == vr_wp_y) ? (size_t)WP_MAX : 1;
+}
+
 static Status unknown(ModelInstance *comp, const char *type, unsigned vr) {
     log_error(comp, "no %s variable has value reference %u", type, vr);
     return Error;

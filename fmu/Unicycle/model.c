@@ -12,6 +12,12 @@ void model_defaults(ModelData *m) {
     m->theta = 0.0;
 }
 
+size_t model_n_values(ModelInstance *comp, unsigned vr) {
+    (void)comp;
+    (void)vr;
+    return 1; /* no arrays */
+}
+
 static Status unknown(ModelInstance *comp, const char *type, unsigned vr) {
     log_error(comp, "no %s variable has value reference %u", type, vr);
     return Error;

@@ -26,7 +26,18 @@
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
-    if (!check_arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error);
+    if (!check_arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error); \
+    if (!counts_match(comp, function, valueReferences, nValueReferences, nValues)) return finish(comp, Error);
+
+/* BEGIN_VALUES for a setter: also the variables as they were, when it sets more than one. */
+#define BEGIN_SET(function)                                                           \
+    InstanceState saved_state;                                                        \
+    const InstanceState *before = NULL;                                               \
+    BEGIN_VALUES(function, MASK_Set)                                                  \
+    if (nValueReferences > 1) {                                                       \
+        saved_state = comp->s;                                                        \
+        before = &saved_state;                                                        \
+    }
 
 static fmi3Status finish(ModelInstance *comp, Status status) {
     if (status >= Error) comp->s.state = ModelError;
@@ -46,12 +57,42 @@ static void fmi3_log(ModelInstance *comp, Status status, const char *category, c
     if (logger) logger(comp->environment, (fmi3Status)status, category, message);
 }
 
+/* The count of values `n_values` against the sizes of the variables (model_n_values: one for a
+ * scalar, the dimension for an array), checked before anything is read or written: 1, or 0
+ * having logged both counts. */
+static int counts_match(ModelInstance *comp, const char *function, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, size_t n_values) {
+    size_t i, used = 0;
+    for (i = 0; i < nValueReferences; i++) {
+        size_t size = model_n_values(comp, valueReferences[i]);
+        if (used + size < used) break; /* cannot overflow with the model's sizes; a guard all the same */
+        used += size;
+    }
+    if (i == nValueReferences && used == n_values) return 1;
+    log_error(comp, "%s: expected nValues = %zu for these %zu value references but got %zu; nothing was %s", function,
+             used, nValueReferences, n_values, function[4] == 'S' ? "set" : "read");
+    return 0;
+}
+
 static fmi3Status count_values(ModelInstance *comp, const char *function, size_t used, size_t n_values, Status status) {
     if (status <= Warning && used != n_values) {
         log_error(comp, "%s: expected nValues = %zu for these value references but got %zu", function, used, n_values);
         status = Error;
     }
     return finish(comp, status);
+}
+
+/* A setter's end: on an error, the instance's variables are put back as they were before the
+ * call (`before`, taken when the call sets more than one variable: one alone is checked before
+ * it is written), so that a refused call changes nothing but the state, which becomes Error. */
+static fmi3Status finish_set(ModelInstance *comp, const char *function, size_t used, size_t n_values, Status status,
+                             const InstanceState *before) {
+    fmi3Status result = count_values(comp, function, used, n_values, status);
+    if (result >= fmi3Error && before) {
+        comp->s = *before;
+        comp->s.state = ModelError;
+    }
+    return result;
 }
 
 /* For the getters and setters that pass one scalar at a time: 1 if values[index] exists,
@@ -186,10 +227,10 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
-    BEGIN_VALUES("fmi3SetFloat64", MASK_Set)
+    BEGIN_SET("fmi3SetFloat64")
     for (i = 0; i < nValueReferences && status <= Warning; i++)
         status = model_set_float64(comp, valueReferences[i], values, nValues, &index);
-    return count_values(comp, "fmi3SetFloat64", index, nValues, status);
+    return finish_set(comp, "fmi3SetFloat64", index, nValues, status, before);
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -207,7 +248,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues) {
-    BEGIN_VALUES("fmi3SetInt32", MASK_Set)
+    BEGIN_SET("fmi3SetInt32")
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;
@@ -215,7 +256,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
         value = (int)values[index++];
         status = model_set_int32(comp, valueReferences[i], &value, 1, &one);
     }
-    return count_values(comp, "fmi3SetInt32", index, nValues, status);
+    return finish_set(comp, "fmi3SetInt32", index, nValues, status, before);
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -233,7 +274,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Boolean values[], size_t nValues) {
-    BEGIN_VALUES("fmi3SetBoolean", MASK_Set)
+    BEGIN_SET("fmi3SetBoolean")
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;
@@ -241,7 +282,7 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
         value = values[index++] ? 1 : 0;
         status = model_set_boolean(comp, valueReferences[i], &value, 1, &one);
     }
-    return count_values(comp, "fmi3SetBoolean", index, nValues, status);
+    return finish_set(comp, "fmi3SetBoolean", index, nValues, status, before);
 }
 
 /* Types this FMU has no variable of: an empty request is fine, anything else an error. */

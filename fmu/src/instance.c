@@ -303,28 +303,97 @@ int fmu_state_free(ModelInstance *comp, const char *function, void **state) {
 
 int fmu_state_size(ModelInstance *comp, const char *function, const void *state, size_t *size) {
     if (!fmu_state_valid(comp, function, state) || !size) return 0;
-    *size = sizeof(SavedState);
+    *size = FMU_STATE_SERIALIZED_SIZE;
+    return 1;
+}
+
+/* The model's tag in a serialized state: FNV-1a of its identifier and instantiation token. */
+static unsigned long long model_tag(void) {
+    static const char text[] = MODEL_IDENTIFIER_STRING "\n" INSTANTIATION_TOKEN;
+    unsigned long long hash = 14695981039346656037ull;
+    size_t i;
+    for (i = 0; i + 1 < sizeof text; i++) {
+        hash ^= (unsigned char)text[i];
+        hash *= 1099511628211ull;
+    }
+    return hash;
+}
+
+static void write_header(ModelInstance *comp, unsigned char *header) {
+    unsigned long long tag = model_tag();
+    int i;
+    memcpy(header, "TFLS", 4);
+    header[4] = FMU_STATE_FORMAT;
+    header[5] = (unsigned char)comp->fmi_version;
+    header[6] = header[7] = 0;
+    for (i = 0; i < 8; i++) header[8 + i] = (unsigned char)(tag >> (8 * i));
+}
+
+/* 1 when `header` is this FMU's (this model, this FMI version, this format); else logs what
+ * it is instead and returns 0. */
+static int header_valid(ModelInstance *comp, const char *function, const unsigned char *header) {
+    unsigned char mine[FMU_STATE_HEADER];
+    write_header(comp, mine);
+    if (memcmp(header, mine, 4) != 0) {
+        log_error(comp, "%s: expected a serialized state of this FMU (it starts with TFLS) but got other bytes", function);
+        return 0;
+    }
+    if (header[4] != mine[4]) {
+        log_error(comp, "%s: the serialized state is of format %d, this FMU reads format %d: it was written by another "
+                 "version of this FMU", function, header[4], mine[4]);
+        return 0;
+    }
+    if (memcmp(header + 8, mine + 8, 8) != 0) {
+        log_error(comp, "%s: the serialized state is of another model (its tag is not that of %s %s)", function,
+                 MODEL_IDENTIFIER_STRING, INSTANTIATION_TOKEN);
+        return 0;
+    }
+    if (header[6] || header[7]) {
+        log_error(comp, "%s: the serialized state's header is corrupt (bytes 7 and 8 are not zero)", function);
+        return 0;
+    }
+    if (header[5] != mine[5]) {
+        log_error(comp, "%s: the serialized state was written by the FMI %d.0 FMU of this model; this is the FMI %d.0 "
+                 "FMU", function, header[5], comp->fmi_version);
+        return 0;
+    }
     return 1;
 }
 
 int fmu_state_serialize(ModelInstance *comp, const char *function, const void *state, void *buffer, size_t size) {
-    if (!fmu_state_valid(comp, function, state) || !buffer) return 0;
-    if (size != sizeof(SavedState)) {
-        log_error(comp, "%s: expected a buffer of %zu bytes but got %zu", function, sizeof(SavedState), size);
+    const SavedState *saved = fmu_state_valid(comp, function, state);
+    if (!saved) return 0;
+    if (!buffer) {
+        log_error(comp, "%s: expected a buffer but got NULL", function);
         return 0;
     }
-    memcpy(buffer, state, sizeof(SavedState));
+    if (size != FMU_STATE_SERIALIZED_SIZE) {
+        log_error(comp, "%s: expected a buffer of %zu bytes but got %zu", function, (size_t)FMU_STATE_SERIALIZED_SIZE,
+                 size);
+        return 0;
+    }
+    write_header(comp, (unsigned char *)buffer);
+    memcpy((unsigned char *)buffer + FMU_STATE_HEADER, &saved->s, sizeof saved->s);
     return 1;
 }
 
 int fmu_state_deserialize(ModelInstance *comp, const char *function, const void *buffer, size_t size, void **state) {
     SavedState copy;
-    if (!buffer || !state || size != sizeof(SavedState)) {
-        log_error(comp, "%s: expected %zu bytes of a serialized state but got %zu", function, sizeof(SavedState), size);
+    if (!buffer || !state) {
+        log_error(comp, "%s: expected a serialized state and a pointer to an FMU state but got NULL", function);
         return 0;
     }
-    memcpy(&copy, buffer, sizeof copy);
-    if (!fmu_state_valid(comp, function, &copy) || !instance_state_valid(comp, function, &copy.s)) return 0;
+    if (size >= FMU_STATE_HEADER && !header_valid(comp, function, (const unsigned char *)buffer)) return 0;
+    if (size != FMU_STATE_SERIALIZED_SIZE) {
+        log_error(comp, "%s: expected %zu bytes of a serialized state but got %zu", function,
+                 (size_t)FMU_STATE_SERIALIZED_SIZE, size);
+        return 0;
+    }
+    memset(&copy, 0, sizeof copy);
+    copy.magic = FMU_STATE_MAGIC;
+    copy.size = sizeof(SavedState);
+    memcpy(&copy.s, (const unsigned char *)buffer + FMU_STATE_HEADER, sizeof copy.s);
+    if (!instance_state_valid(comp, function, &copy.s)) return 0;
     if (*state && !fmu_state_valid(comp, function, *state)) return 0;
     if (!*state) *state = calloc(1, sizeof(SavedState));
     if (!*state) {

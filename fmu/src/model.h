@@ -110,6 +110,19 @@ FMU_INTERNAL int instance_check_token(ModelInstance *logger, const char *functio
                                       const char *token);
 FMU_INTERNAL ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instance_name,
                                          int fmi_version, int logging_on);
+/* A serialized FMU state (fmi2SerializeFMUstate, fmi3SerializeFMUState) is a header of
+ * FMU_STATE_HEADER bytes, then the InstanceState's bytes:
+ *   0..3   "TFLS"
+ *   4      FMU_STATE_FORMAT, the version of this layout (a state of another version is refused)
+ *   5      the FMI version of the FMU that wrote it (2 or 3)
+ *   6..7   zero
+ *   8..15  the model's tag: FNV-1a (64 bits, little-endian) of "<model identifier>\n<instantiation token>"
+ * Deserializing checks every field of the header (a state of another model, of the FMU of the
+ * other FMI version, of another format, or of another size is an error that changes nothing),
+ * then the instance state field by field. */
+#define FMU_STATE_HEADER 16
+#define FMU_STATE_FORMAT 2
+#define FMU_STATE_SERIALIZED_SIZE (FMU_STATE_HEADER + sizeof(InstanceState))
 /* Magic number of a saved FMU state. */
 #define FMU_STATE_MAGIC 0x54464C53u
 typedef struct {
@@ -137,6 +150,10 @@ FMU_INTERNAL int fmu_state_deserialize(ModelInstance *comp, const char *function
 /* Per model (model.c). Variables with a dimension (FMI 3.0) take n_values values from
  * values[*index], advancing *index; scalars take one. */
 void model_defaults(ModelData *m);
+/* How many values value reference `vr` takes in a typed get or set of the instance's FMI
+ * version: its dimension for an array (FMI 3.0), 1 for a scalar and for a value reference the
+ * model does not know (the get or set then refuses it). */
+size_t model_n_values(ModelInstance *comp, unsigned vr);
 Status model_get_float64(ModelInstance *comp, unsigned vr, double values[], size_t n_values, size_t *index);
 Status model_set_float64(ModelInstance *comp, unsigned vr, const double values[], size_t n_values, size_t *index);
 Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_values, size_t *index);
