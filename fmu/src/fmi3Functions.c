@@ -22,18 +22,18 @@
 
 /* BEGIN for a typed getter or setter (arguments valueReferences, nValueReferences, values):
  * also its loop's locals and the check of the arrays. */
-#define BEGIN_VALUES(function, mask)                                                  \
+#define BEGIN_VALUES(function, mask, sized)                                           \
     size_t i, index = 0;                                                              \
     Status status = OK;                                                               \
     BEGIN(function, mask)                                                             \
     if (!check_arrays(comp, function, nValueReferences, valueReferences, values)) return finish(comp, Error); \
-    if (!counts_match(comp, function, valueReferences, nValueReferences, nValues)) return finish(comp, Error);
+    if (!counts_match(comp, function, valueReferences, nValueReferences, nValues, sized)) return finish(comp, Error);
 
 /* BEGIN_VALUES for a setter: also the variables as they were, when it sets more than one. */
-#define BEGIN_SET(function)                                                           \
+#define BEGIN_SET(function, sized)                                                    \
     InstanceState saved_state;                                                        \
     const InstanceState *before = NULL;                                               \
-    BEGIN_VALUES(function, MASK_Set)                                                  \
+    BEGIN_VALUES(function, MASK_Set, sized)                                           \
     if (nValueReferences > 1) {                                                       \
         saved_state = comp->s;                                                        \
         before = &saved_state;                                                        \
@@ -57,14 +57,14 @@ static void fmi3_log(ModelInstance *comp, Status status, const char *category, c
     if (logger) logger(comp->environment, (fmi3Status)status, category, message);
 }
 
-/* The count of values `n_values` against the sizes of the variables (model_n_values: one for a
- * scalar, the dimension for an array), checked before anything is read or written: 1, or 0
- * having logged both counts. */
+/* The count of values `n_values` against the sizes of the variables, checked before anything is
+ * read or written: 1, or 0 having logged both counts. `sized`: the type has arrays (Float64: the
+ * sizes are model_n_values', one for a scalar, the dimension for an array); else one value each. */
 static int counts_match(ModelInstance *comp, const char *function, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, size_t n_values) {
+                        size_t nValueReferences, size_t n_values, int sized) {
     size_t i, used = 0;
     for (i = 0; i < nValueReferences; i++) {
-        size_t size = model_n_values(comp, valueReferences[i]);
+        size_t size = sized ? model_n_values(comp, valueReferences[i]) : 1;
         if (used + size < used) break; /* cannot overflow with the model's sizes; a guard all the same */
         used += size;
     }
@@ -219,7 +219,7 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
-    BEGIN_VALUES("fmi3GetFloat64", MASK_Get)
+    BEGIN_VALUES("fmi3GetFloat64", MASK_Get, 1)
     for (i = 0; i < nValueReferences && status <= Warning; i++)
         status = model_get_float64(comp, valueReferences[i], values, nValues, &index);
     return count_values(comp, "fmi3GetFloat64", index, nValues, status);
@@ -227,7 +227,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
-    BEGIN_SET("fmi3SetFloat64")
+    BEGIN_SET("fmi3SetFloat64", 1)
     for (i = 0; i < nValueReferences && status <= Warning; i++)
         status = model_set_float64(comp, valueReferences[i], values, nValues, &index);
     return finish_set(comp, "fmi3SetFloat64", index, nValues, status, before);
@@ -235,7 +235,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues) {
-    BEGIN_VALUES("fmi3GetInt32", MASK_Get)
+    BEGIN_VALUES("fmi3GetInt32", MASK_Get, 0)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value = 0;
         size_t one = 0;
@@ -248,7 +248,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues) {
-    BEGIN_SET("fmi3SetInt32")
+    BEGIN_SET("fmi3SetInt32", 0)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;
@@ -261,7 +261,7 @@ fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueRef
 
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Boolean values[], size_t nValues) {
-    BEGIN_VALUES("fmi3GetBoolean", MASK_Get)
+    BEGIN_VALUES("fmi3GetBoolean", MASK_Get, 0)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value = 0;
         size_t one = 0;
@@ -274,7 +274,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Boolean values[], size_t nValues) {
-    BEGIN_SET("fmi3SetBoolean")
+    BEGIN_SET("fmi3SetBoolean", 0)
     for (i = 0; i < nValueReferences && status <= Warning; i++) {
         int value;
         size_t one = 0;

@@ -150,7 +150,7 @@ FMU_INTERNAL int fmu_state_deserialize(ModelInstance *comp, const char *function
 /* Per model (model.c). Variables with a dimension (FMI 3.0) take n_values values from
  * values[*index], advancing *index; scalars take one. */
 void model_defaults(ModelData *m);
-/* How many values value reference `vr` takes in a typed get or set of the instance's FMI
+/* How many Float64 values value reference `vr` takes in a get or set of the instance's FMI
  * version: its dimension for an array (FMI 3.0), 1 for a scalar and for a value reference the
  * model does not know (the get or set then refuses it). */
 size_t model_n_values(ModelInstance *comp, unsigned vr);

@@ -17,7 +17,7 @@ them:
 
 Any other state is refused with one line naming the file (`CaseError`: exit 2 in the CLI).
 The one exception is the journal's last line when it has no newline: a row cut short by an
-interruption (Ctrl-C, SIGKILL, a full disk), dropped (the file is cut back to its last whole
+interruption (Ctrl-C, SIGKILL), dropped (the file is cut back to its last whole
 line) and run again. The checksum tells a row edited by hand, corrupted, or copied from another
 campaign's journal; it is no signature: whoever recomputes it can forge a row.
 
@@ -27,6 +27,7 @@ the same folder at the same time is refused.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -163,7 +164,7 @@ class Folder:
         if (journal.exists() or journal.is_symlink()) and not journal.is_file():
             raise CaseError(str(journal), None, "is not a file; choose another --out")
         made = not journal.exists()
-        self._handle = open(journal, "ab")  # the lock first: two sweeps starting at once, one proves the folder
+        self._handle = open(journal, "ab", buffering=0)  # the lock first: two sweeps starting at once, one proves the folder
         try:
             if fcntl is not None:
                 try:
@@ -206,9 +207,28 @@ class Folder:
         write_text(meta_path, json.dumps(meta, indent=2) + "\n")
 
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write `row` to the journal (flushed: a row written is a row kept)."""
-        self._handle.write(journal_line(self.fingerprint, row).encode("utf-8"))
-        self._handle.flush()
+        """Write `row` to the journal: a row written is a row kept, or, when the write fails (a
+        full disk, a quota, an I/O error), the journal is cut back to its rows before this one and
+        a CaseError names it (a resume once there is room runs this row again)."""
+        data = journal_line(self.fingerprint, row).encode("utf-8")
+        fd = self._handle.fileno()
+        start = os.lseek(fd, 0, os.SEEK_END)  # where the line begins (the file is opened to append)
+        try:
+            view = memoryview(data)
+            while view:
+                written = os.write(fd, view)  # unbuffered: what os.write took is in the file
+                if written <= 0:
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                view = view[written:]
+        except OSError as exc:
+            try:
+                os.ftruncate(fd, start)  # no half row: the journal ends with its last whole line
+            except OSError:
+                pass  # a cut line is dropped on resume all the same (read_journal)
+            journal = self.out / JOURNAL
+            raise CaseError(
+                str(journal), None, f"cannot write: {exc.strerror or exc}; the rows before are kept: rerun to resume"
+            ) from None
 
     def close(self) -> None:
         self._handle.close()  # closing releases the lock

@@ -17,6 +17,7 @@ from rich.text import Text
 from harness.analysis.compare import REFERENCE_LEVEL
 from harness.atomic import atomic_path, write_text
 from harness.core.signals import run_signals
+from harness.errors import HarnessError
 
 
 class _Console(Console):
@@ -221,7 +222,13 @@ def write_json(data: Any, target: str) -> None:
     """Write `data` as JSON to the file `target`, or to standard output for '-'."""
     text = json.dumps(data, indent=2, default=float) + "\n"
     if target == "-":
-        sys.stdout.write(text)
+        try:
+            sys.stdout.write(text)
+            sys.stdout.flush()  # a full device says so here, where the output is known
+        except BrokenPipeError:
+            raise  # a closed pipe: the command's rule (exit 141)
+        except OSError as exc:
+            raise HarnessError(f"--json -: standard output: cannot write: {exc.strerror or exc}") from None
     else:
         write_text(target, text)
 
