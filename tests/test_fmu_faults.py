@@ -539,13 +539,16 @@ def test_fmi3_setters_refused_midway_change_nothing(fmu_dir):
         s.close()
 
 
-@pytest.mark.parametrize("function, ctype, names", [
-    ("fmi3GetFloat64", c_double, ["x", "wp_x", "k1", "wp_y"]),
-    ("fmi3GetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
-    ("fmi3GetBoolean", ctypes.c_bool, ["goal_reached"]),
-    ("fmi3SetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
-    ("fmi3SetBoolean", ctypes.c_bool, ["goal_reached"]),
-])
+@pytest.mark.parametrize(
+    "function, ctype, names",
+    [
+        ("fmi3GetFloat64", c_double, ["x", "wp_x", "k1", "wp_y"]),
+        ("fmi3GetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
+        ("fmi3GetBoolean", ctypes.c_bool, ["goal_reached"]),
+        ("fmi3SetInt32", ctypes.c_int32, ["n_waypoints", "corner"]),
+        ("fmi3SetBoolean", ctypes.c_bool, ["goal_reached"]),
+    ],
+)
 def test_fmi3_every_typed_call_refuses_a_count_that_does_not_match_before_touching_anything(fmu_dir, function, ctype, names):
     """Getters write nothing into the caller's array, setters change nothing, for every count
     from 0 to the right one + 70 but the right one."""
@@ -563,7 +566,9 @@ def test_fmi3_every_typed_call_refuses_a_count_that_does_not_match_before_touchi
             before = _state_bytes(s)
             vrs = (c_uint * len(names))(*[s.vr[n] for n in names])
             # a setter's values are valid ones (n_waypoints 3, corner 1): only the count is wrong
-            fill = [sentinel] * (right + 71) if function.startswith("fmi3Get") or ctype is ctypes.c_bool else [3, 1] * (right + 71)
+            fill = (
+                [sentinel] * (right + 71) if function.startswith("fmi3Get") or ctype is ctypes.c_bool else [3, 1] * (right + 71)
+            )
             values = (ctype * (right + 71))(*fill[: right + 71])
             s.log.clear()
             assert call(c_void_p(s.fmu.component), vrs, len(names), values, n_values) == 3, n_values
@@ -577,7 +582,10 @@ def test_fmi3_every_typed_call_refuses_a_count_that_does_not_match_before_touchi
         if function == "fmi3SetInt32":
             values = (ctype * right)(3, 1)
             expected = 0
-        assert call(c_void_p(s.fmu.component), (c_uint * len(names))(*[s.vr[n] for n in names]), len(names), values, right) == expected
+        assert (
+            call(c_void_p(s.fmu.component), (c_uint * len(names))(*[s.vr[n] for n in names]), len(names), values, right)
+            == expected
+        )
     finally:
         s.close()
 

@@ -168,7 +168,13 @@ def _can_mount() -> bool:
     if not shutil.which("unshare") or not sys.platform.startswith("linux"):
         return False
     probe = subprocess.run(
-        ["unshare", "-rm", "sh", "-c", "d=$(mktemp -d) && mount -t tmpfs -o size=8k tmpfs $d && umount $d; rc=$?; rmdir $d; exit $rc"],
+        [
+            "unshare",
+            "-rm",
+            "sh",
+            "-c",
+            "d=$(mktemp -d) && mount -t tmpfs -o size=8k tmpfs $d && umount $d; rc=$?; rmdir $d; exit $rc",
+        ],
         capture_output=True,
     )
     return probe.returncode == 0

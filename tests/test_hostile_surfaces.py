@@ -177,3 +177,87 @@ def test_sigterm_during_fmu_build_ends_the_compiler_and_removes_the_build_folder
     assert alive == []
     assert list(tmpdir.iterdir()) == []
     assert not list((tmp_path / "fmu").rglob("*.fmu"))
+
+
+# --- settings without effect: run, sweep and falsify warn alike --------------------------------------
+
+#: Where the corner strategy of the runs comes from: (its place, its value(s)); None: the default.
+CORNER_SOURCES = [None, ("base", "none"), ("base", "rotate"), ("varied", ["none"]), ("varied", ["none", "arc"])]
+#: The corner strategy's keys, given alone or together.
+ROTATE_KEYS = [{"rotate_speed": 2.0}, {"rotate_above_deg": 60.0}, {"rotate_accel": 3.0, "rotate_until_deg": 10.0}]
+NO_EFFECT = (
+    "no effect with corner: none (they set the rotate and arc corner strategies; set corner: rotate or arc, or remove them)"
+)
+
+
+def _surface_base(tmp_path, controller: dict) -> Path:
+    data = yaml.safe_load((ROOT / "test_cases" / "turn_060_left.yaml").read_text())
+    data.update(fidelity=["kinematic"], duration=2.0)
+    data["expect"] = {"goal_reached": True}
+    data["controller"].update(controller)
+    path = tmp_path / "base.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _warnings(captured) -> list[str]:
+    return [line for line in (captured.out + captured.err).splitlines() if line.startswith("warning:")]
+
+
+def _no_effect_variants(command: str):
+    places = ["base", "axes"] if command == "sweep" else ["base", "fixed", "space"]
+    for i, (place, corner) in enumerate((p, c) for p in places for c in CORNER_SOURCES):
+        if command == "falsify" and corner and corner[0] == "varied" and len(corner[1]) > 1:
+            corner = ("varied", ["arc"])  # a search has one fixed corner strategy
+        yield place, corner, ROTATE_KEYS[i % len(ROTATE_KEYS)]
+
+
+@pytest.mark.parametrize(
+    "command, place, corner, keys",
+    [(c, *v) for c in ("sweep", "falsify") for v in _no_effect_variants(c)],
+)
+def test_sweep_and_falsify_warn_of_settings_without_effect_as_run_does(tmp_path, capsys, command, place, corner, keys):
+    """The corner strategy's keys in the base case, on an axis, fixed or searched, with the corner
+    strategy by default, set in the base, or varied: a warning exactly when no run takes a strategy
+    other than none, naming the file and the field where the keys are; the base's the very line
+    `run` prints for that base."""
+    base_controller = dict(keys) if place == "base" else {}
+    if corner and corner[0] == "base":
+        base_controller["corner"] = corner[1]
+    base = _surface_base(tmp_path, base_controller)
+    varied = {} if place == "base" else {f"controller.{k}": v for k, v in keys.items()}
+    corners = corner[1] if corner and corner[0] == "varied" else None
+    spec_file = tmp_path / f"{command}.yaml"
+    if command == "sweep":
+        axes = {"controller.speed": {"values": [0.2]}} | {k: {"values": [v]} for k, v in varied.items()}
+        if corners:
+            axes["controller.corner"] = {"values": corners}
+        spec_file.write_text(yaml.safe_dump({"name": "w", "base": "base.yaml", "axes": axes}))
+        argv = ["sweep", str(spec_file), "--out", str(tmp_path / "out")]
+    else:
+        spec = yaml.safe_load((ROOT / "falsification" / "corner_holds_below_60.yaml").read_text())
+        spec.update(base="base.yaml", fidelity="kinematic", budget=2, optimizer="random")
+        spec["fixed"] = {}
+        if place == "space":
+            spec["space"].update({k: [v / 2, v] for k, v in varied.items()})
+        elif place == "fixed":
+            spec["fixed"].update(varied)
+        if corners:
+            spec["fixed"]["controller.corner"] = corners[0]
+        spec_file.write_text(yaml.safe_dump(spec))
+        argv = ["falsify", str(spec_file), "--out", str(tmp_path / "out")]
+    assert main(argv) in (0, 1)
+    got = _warnings(capsys.readouterr())
+    every = corners or [corner[1] if corner else "none"]
+    if any(c != "none" for c in every):
+        assert got == []
+        return
+    names = ", ".join(
+        f"{'controller' if place == 'base' else place + '.controller'}.{k}"
+        for k in sorted(keys, key=list(["rotate_above_deg", "rotate_speed", "rotate_accel", "rotate_until_deg"]).index)
+    )
+    where = str(base) if place == "base" else str(spec_file)
+    assert got == [f"warning: {where}: {names}: {NO_EFFECT}"]
+    if place == "base":  # the line `run` prints for the same base
+        assert main(["run", str(base)]) in (0, 1)
+        assert _warnings(capsys.readouterr()) == got

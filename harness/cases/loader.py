@@ -11,7 +11,7 @@ import difflib
 import json
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from importlib import resources
@@ -482,13 +482,21 @@ def ignored_settings(case: Case) -> list[str]:
     """Warnings (field: message) for settings the file gives that have no effect on its runs:
     the corner strategy's keys under `corner: none` (the default). A warning, not a refusal:
     the values are valid, and a file may keep them to switch the strategy on by one key."""
-    if case.controller.corner != "none":
+    return settings_without_effect(case.controller_keys, (case.controller.corner,))
+
+
+def settings_without_effect(keys: Iterable[str], corners: Iterable[Any], field: str = "controller") -> list[str]:
+    """`ignored_settings` of the controller keys `keys` (named under `field`) over runs whose
+    corner strategies are `corners` (a sweep's axis of them, a search's fixed value): the keys
+    of the rotate and arc strategies have an effect when one run takes one of them."""
+    if any(corner != "none" for corner in corners):
         return []
-    given = [k for k in CORNER_KEYS if k != "corner" and k in case.controller_keys]
+    keys = tuple(keys)
+    given = [k for k in CORNER_KEYS if k != "corner" and k in keys]
     if not given:
         return []
     return [
-        f"controller.{', controller.'.join(given)}: no effect with corner: none"
+        f"{field}.{f', {field}.'.join(given)}: no effect with corner: none"
         " (they set the rotate and arc corner strategies; set corner: rotate or arc, or remove them)"
     ]
 

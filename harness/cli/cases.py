@@ -13,7 +13,7 @@ from harness.analysis.compare import compare_results
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.workers import SuiteWorkers
 from harness.cases.levels import FIDELITY_LEVELS
-from harness.cases.loader import SHIPPED_CASES, ignored_settings, load_case
+from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_FAILED,
@@ -25,6 +25,7 @@ from harness.cli.common import (
     command_line,
     keyword_expression,
     output_path,
+    warn_without_effect,
     whole_number,
 )
 from harness.errors import CaseError, one_line
@@ -56,8 +57,7 @@ def _warn_gains(case, out) -> None:
     problem = case.controller.condition_22_violation()
     if problem:
         out.print(f"warning: {case.source}: controller: {problem}")
-    for warning in ignored_settings(case):
-        out.print(f"warning: {case.source}: {warning}")
+    warn_without_effect(out, [(case.source, "controller", case.controller_keys)], (case.controller.corner,))
 
 
 def _progress(out) -> Progress:

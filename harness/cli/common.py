@@ -9,11 +9,12 @@ import shlex
 import stat
 import sys
 import textwrap
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from urllib.parse import urlsplit
 
 from harness.cases.keywords import Expression, ExpressionError
+from harness.cases.loader import settings_without_effect
 from harness.errors import HarnessError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -207,3 +208,29 @@ def check_folder_outputs(args, folder: Path, names: Iterable[str], inputs: Itera
                 raise HarnessError(
                     f"--out {folder}: the command would write {target}, which is its input {source}; choose another folder"
                 )
+
+
+def warn_without_effect(out, settings: Iterable[tuple[str, str, Iterable[str]]], corners: Iterable[object]) -> None:
+    """Print on `out` (a console) the settings that have no effect on the command's runs
+    (`loader.settings_without_effect`), one warning per place that gives them: `settings` holds
+    (where: the file, field: the mapping the keys sit in, keys: the controller keys given there),
+    `corners` every corner strategy the runs take. `run`, `sweep` and `falsify` warn alike."""
+    corners = tuple(corners)
+    for where, field, keys in settings:
+        for warning in settings_without_effect(keys, corners, field):
+            out.print(f"warning: {where}: {warning}", markup=False, highlight=False, soft_wrap=True)
+
+
+def base_settings(base: Mapping, base_file, source: str, varied: Mapping[str, Mapping[str, Iterable]]):
+    """(settings, corners) for `warn_without_effect` of the runs around a base case: the base's
+    controller keys (named by its file, or `source` for an inline base), and those `varied` sets
+    (field -> dotted names -> the values each takes: a sweep's `axes`, a search's `fixed` and
+    `space`), named under their field in `source`; the corner strategies those runs take."""
+    controller = base.get("controller") if isinstance(base.get("controller"), Mapping) else {}
+    settings = [(str(base_file) if base_file else f"{source}: base", "controller", tuple(controller))]
+    corners: tuple = (controller.get("corner", "none"),)
+    for field, names in varied.items():
+        settings.append((source, f"{field}.controller", [n.partition(".")[2] for n in names if n.startswith("controller.")]))
+        if "controller.corner" in names:
+            corners = tuple(names["controller.corner"])
+    return settings, corners

@@ -10,7 +10,17 @@ from pathlib import Path
 
 from rich.progress import Progress
 
-from harness.cli.common import JSON_OUT, REPORT_HELP, REPORT_OUT, check_folder_outputs, command_line, output_folder, whole_number
+from harness.cli.common import (
+    JSON_OUT,
+    REPORT_HELP,
+    REPORT_OUT,
+    base_settings,
+    check_folder_outputs,
+    command_line,
+    output_folder,
+    warn_without_effect,
+    whole_number,
+)
 from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
 from harness.falsify.report import output_names, report_dict, results_table, summary_line, write_outputs
@@ -26,6 +36,8 @@ def cmd_falsify(args) -> int:
     out_dir = Path(args.out)
     check_folder_outputs(args, out_dir, output_names(problem, range(seed0, seed0 + args.repeat)), [Path(problem.base_file)])
     out = console(stderr=args.json == "-")
+    varied = {"fixed": {k: (v,) for k, v in (problem.fixed or {}).items()}, "space": {name: () for name in problem.names}}
+    warn_without_effect(out, *base_settings(problem.base, problem.base_file, problem.source, varied))
     outcomes = []
     with Progress(console=out, transient=True) as progress:
         for seed in range(seed0, seed0 + args.repeat):

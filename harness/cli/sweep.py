@@ -17,10 +17,12 @@ from harness.cli.common import (
     JSON_OUT,
     REPORT_HELP,
     REPORT_OUT,
+    base_settings,
     check_folder_outputs,
     command_line,
     output_folder,
     scheduler_address,
+    warn_without_effect,
     whole_number,
 )
 from harness.errors import CaseError
@@ -72,6 +74,8 @@ def cmd_sweep(args) -> int:
     out = Path(args.out) if args.out else Path(f"sweep-{campaign.name}")
     check_folder_outputs(args, out, OUTPUTS, [campaign.base_file] if campaign.base_file else [])
     screen = console(stderr=args.json == "-")
+    axes = {axis.name: axis.values or () for axis in campaign.axes}  # a linspace is numbers, never a corner strategy
+    warn_without_effect(screen, *base_settings(campaign.base, campaign.base_file, campaign.source, {"axes": axes}))
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
         task = progress.add_task(f"sweep {campaign.name}", total=None)
