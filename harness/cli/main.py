@@ -99,22 +99,13 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # a file that could not be read or written
         if exc.errno == errno.EPIPE:
             return _stdout_gone()
-        where = one_line(str(exc.filename)) if exc.filename else _unnamed_output()
+        # no file name: a console write (every file writer names its file: atomic.atomic_path, the journal)
+        where = one_line(str(exc.filename)) if exc.filename else "standard output"
         print(f"error: {where}: {one_line(str(exc.strerror or exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-
-
-def _unnamed_output() -> str:
-    """What failed, for a write error that names no file: standard output when it fails too
-    (its buffer still holds what could not be written), else no file is claimed."""
-    try:
-        sys.stdout.flush()
-    except OSError:
-        return "standard output"
-    return "cannot write (the system named no file)"
 
 
 def _show_held(held: list) -> None:
