@@ -13,6 +13,7 @@ Errors name the path the user gave, never the temporary one: a `HarnessError`.
 
 from __future__ import annotations
 
+import errno
 import os
 import secrets
 import shutil
@@ -120,3 +121,23 @@ def write_bytes(target: str | Path, data: bytes) -> Path:
         with open(tmp, "wb") as f:
             f.write(data)
     return Path(target)
+
+
+def append_whole(fd: int, data: bytes) -> None:
+    """Append `data` to the file open (unbuffered, for appending) as `fd`, whole or not at all:
+    when a write fails (a full disk, a quota, an I/O error) the file is cut back to where `data`
+    began and the OSError raised, so a journal never ends in half a line."""
+    start = os.lseek(fd, 0, os.SEEK_END)
+    try:
+        view = memoryview(data)
+        while view:
+            written = os.write(fd, view)  # unbuffered: what os.write took is in the file
+            if written <= 0:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            view = view[written:]
+    except OSError:
+        try:
+            os.ftruncate(fd, start)
+        except OSError:
+            pass  # a cut line is dropped when the journal is read all the same
+        raise

@@ -144,6 +144,53 @@ def test_a_rerun_resumes_from_the_journal(tmp_path, capsys, monkeypatch):
     assert other.path != Journal(problem, out).path and other.rows == {}
 
 
+def _journalled(tmp_path, capsys) -> tuple[list[str], Path, dict]:
+    out = tmp_path / "out"
+    args = ["falsify", str(HOLDS), "--budget", "4", "--optimizer", "random", "--out", str(out), "--json", "-"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    (journal,) = out.glob("corner_holds_below_60.*.jsonl")
+    return args, journal, first
+
+
+def _edit_robustness(line: bytes) -> bytes:
+    row = json.loads(line)
+    row["robustness"] = -1.0  # a counterexample written in by hand
+    return json.dumps(row).encode()
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        pytest.param(lambda lines: [lines[0], _edit_robustness(lines[1]), *lines[2:]], id="a robustness edited"),
+        pytest.param(lambda lines: [lines[0], b"42", *lines[2:]], id="JSON but not an evaluation"),
+        pytest.param(lambda lines: [lines[0], b"{}", *lines[2:]], id="an empty object"),
+        pytest.param(lambda lines: [lines[0], b"\xff\xfe not UTF-8", *lines[2:]], id="not UTF-8"),
+        pytest.param(lambda lines: [lines[0], b"[" * 5000, *lines[2:]], id="nested deep"),
+        pytest.param(lambda lines: [lines[0], lines[1].replace(b'"check": "', b'"check": "0'), *lines[2:]], id="a check changed"),
+    ],
+)
+def test_a_journal_line_that_is_not_this_searchs_is_refused_in_one_line(tmp_path, capsys, damage):
+    args, journal, _ = _journalled(tmp_path, capsys)
+    before = damage(journal.read_bytes().splitlines())
+    journal.write_bytes(b"\n".join(before) + b"\n")
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: {journal}: line 2: is not an evaluation of this search (edited, corrupted, or another search's); "
+                   "remove the file to search afresh"]
+    assert journal.read_bytes() == b"\n".join(before) + b"\n"  # refused, not repaired behind the user's back
+
+
+def test_a_journal_line_cut_short_is_run_again(tmp_path, capsys):
+    args, journal, first = _journalled(tmp_path, capsys)
+    lines = journal.read_bytes().splitlines()
+    journal.write_bytes(b"\n".join(lines[:3]) + b"\n" + lines[3][:17])  # the last evaluation cut short
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["history"] == first["history"]
+    assert journal.read_bytes().splitlines() == lines
+
+
 @pytest.mark.parametrize(
     "changes, field, words",
     [

@@ -17,7 +17,7 @@ them:
 
 Any other state is refused with one line naming the file (`CaseError`: exit 2 in the CLI).
 The one exception is the journal's last line when it has no newline: a row cut short by an
-interruption (Ctrl-C, SIGKILL, a full disk), dropped (the file is cut back to its last whole
+interruption (Ctrl-C, SIGKILL), dropped (the file is cut back to its last whole
 line) and run again. The checksum tells a row edited by hand, corrupted, or copied from another
 campaign's journal; it is no signature: whoever recomputes it can forge a row.
 
@@ -35,7 +35,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from harness.atomic import write_text
+from harness.atomic import append_whole, write_text
 from harness.campaign.rows import dumps, row_key
 from harness.campaign.spec import FOLDER_FORMAT, Campaign
 from harness.cases.levels import FIDELITY_LEVELS
@@ -163,7 +163,7 @@ class Folder:
         if (journal.exists() or journal.is_symlink()) and not journal.is_file():
             raise CaseError(str(journal), None, "is not a file; choose another --out")
         made = not journal.exists()
-        self._handle = open(journal, "ab")  # the lock first: two sweeps starting at once, one proves the folder
+        self._handle = open(journal, "ab", buffering=0)  # the lock first: two sweeps starting at once, one proves the folder
         try:
             if fcntl is not None:
                 try:
@@ -206,9 +206,16 @@ class Folder:
         write_text(meta_path, json.dumps(meta, indent=2) + "\n")
 
     def append(self, row: Mapping[str, Any]) -> None:
-        """Write `row` to the journal (flushed: a row written is a row kept)."""
-        self._handle.write(journal_line(self.fingerprint, row).encode("utf-8"))
-        self._handle.flush()
+        """Write `row` to the journal: a row written is a row kept, or, when the write fails (a
+        full disk, a quota, an I/O error), the journal is cut back to its rows before this one and
+        a CaseError names it (a resume once there is room runs this row again)."""
+        try:
+            append_whole(self._handle.fileno(), journal_line(self.fingerprint, row).encode("utf-8"))
+        except OSError as exc:
+            journal = self.out / JOURNAL
+            raise CaseError(
+                str(journal), None, f"cannot write: {exc.strerror or exc}; the rows before are kept: rerun to resume"
+            ) from None
 
     def close(self) -> None:
         self._handle.close()  # closing releases the lock

@@ -17,7 +17,17 @@ from pathlib import Path
 from rich.progress import Progress
 
 from harness.cases.levels import MUJOCO_LEVELS
-from harness.cli.common import JSON_OUT, REPORT_HELP, REPORT_OUT, check_folder_outputs, command_line, output_folder, whole_number
+from harness.cli.common import (
+    JSON_OUT,
+    REPORT_HELP,
+    REPORT_OUT,
+    base_settings,
+    check_folder_outputs,
+    command_line,
+    output_folder,
+    warn_without_effect,
+    whole_number,
+)
 from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
 from harness.falsify.report import output_names, report_dict, results_table, summary_line, write_outputs
@@ -35,6 +45,8 @@ def cmd_falsify(args) -> int:
     names = [*output_names(problem, range(seed0, seed0 + args.repeat)), Journal.file_name(problem)]
     check_folder_outputs(args, out_dir, names, [Path(problem.base_file)])
     out = console(stderr=args.json == "-")
+    varied = {"fixed": {k: (v,) for k, v in (problem.fixed or {}).items()}, "space": {name: () for name in problem.names}}
+    warn_without_effect(out, *base_settings(problem.base, problem.base_file, problem.source, varied))
     outcomes = []
     spread = problem.fidelity in MUJOCO_LEVELS
     workers = args.workers or os.cpu_count() or 1

@@ -99,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # a file that could not be read or written
         if exc.errno == errno.EPIPE:
             return _stdout_gone()
-        where = one_line(str(exc.filename)) if exc.filename else "standard output"  # no file name: a console write
+        # no file name: a console write (every file writer names its file: atomic.atomic_path, the journal)
+        where = one_line(str(exc.filename)) if exc.filename else "standard output"
         print(f"error: {where}: {one_line(str(exc.strerror or exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:

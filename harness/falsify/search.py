@@ -29,6 +29,7 @@ per evaluation, under the problem's fingerprint) makes a rerun resume: an evalua
 
 from __future__ import annotations
 
+import hashlib
 import json
 import statistics
 from collections.abc import Callable, Iterator
@@ -38,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.atomic import append_whole
 from harness.cases.loader import check_bounds, check_stl
 from harness.cases.space import Scenario, make_scenario
 from harness.errors import CaseError, HarnessError
@@ -195,22 +197,58 @@ class Objective:
 
 class Journal:
     """A search's evaluations, one JSON line each, in `folder/<name>.<fingerprint>.jsonl`: a rerun
-    of the same problem into the same folder finds them (another problem's are another file)."""
+    of the same problem into the same folder finds them (another problem's are another file).
+
+    Each line carries a checksum (`check`) of the rest of it and of the problem's fingerprint: a
+    line edited by hand, corrupted or copied from another search is refused (one line naming the
+    file and the line), as a campaign folder's row is. The one exception is a last line without
+    its newline, an evaluation cut short by an interruption: dropped, and run again."""
 
     def __init__(self, problem: Problem, folder: str | Path) -> None:
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         self.path = folder / self.file_name(problem)
+        self.fingerprint = problem.fingerprint()
         self.rows: dict[tuple[str, int, int], dict[str, Any]] = {}
-        if self.path.is_file():
-            with open(self.path, encoding="utf-8") as handle:
-                for line in handle:
-                    try:
-                        row = json.loads(line)
-                        self.rows[(row["optimizer"], int(row["seed"]), int(row["evaluation"]))] = row
-                    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-                        continue  # a line cut short by an interruption: its evaluation runs again
         self._file = None
+        if self.path.is_file():
+            self._read()
+
+    def _checksum(self, text: str) -> str:
+        return hashlib.sha256(f"{self.fingerprint}\n{text}".encode()).hexdigest()[:16]
+
+    def _read(self) -> None:
+        data = self.path.read_bytes()
+        whole, _, cut = data.rpartition(b"\n")
+        if cut:  # the last line lacks its newline: cut short by an interruption
+            with open(self.path, "r+b") as handle:
+                handle.truncate(len(whole) + 1 if whole else 0)
+        for number, raw in enumerate(whole.split(b"\n") if whole else [], start=1):
+            row = self._row(raw)
+            if row is None:
+                raise CaseError(
+                    str(self.path),
+                    f"line {number}",
+                    "is not an evaluation of this search (edited, corrupted, or another search's); "
+                    "remove the file to search afresh",
+                )
+            self.rows[(row["optimizer"], row["seed"], row["evaluation"])] = row
+
+    def _row(self, raw: bytes) -> dict[str, Any] | None:
+        """The evaluation a journal line holds, or None when it is not one of this journal's."""
+        try:
+            row = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+            return None
+        if not isinstance(row, dict) or not isinstance(check := row.pop("check", None), str):
+            return None
+        if check != self._checksum(json.dumps(row, sort_keys=True)):
+            return None
+        whole = all(isinstance(row.get(k), int) and not isinstance(row.get(k), bool) for k in ("seed", "evaluation"))
+        number = isinstance(row.get("robustness"), (int, float)) and not isinstance(row.get("robustness"), bool)
+        if not (whole and number and isinstance(row.get("optimizer"), str) and isinstance(row.get("params"), dict)):
+            return None
+        return row
 
     @staticmethod
     def file_name(problem: Problem) -> str:
@@ -225,15 +263,23 @@ class Journal:
         return float(row["robustness"])
 
     def add(self, optimizer: str, seed: int, evaluation: Evaluation) -> None:
+        """Journal `evaluation`: a line written whole or not at all (a full disk: CaseError
+        naming the journal; the evaluations before are kept)."""
         key = (optimizer, seed, evaluation.index)
         if key in self.rows:
             return
         row = {"optimizer": optimizer, "seed": seed, **evaluation.as_dict()}
-        self.rows[key] = row
+        text = json.dumps(row, sort_keys=True)
+        line = json.dumps({"check": self._checksum(text), **json.loads(text)}, sort_keys=False) + "\n"
         if self._file is None:
-            self._file = open(self.path, "a", encoding="utf-8")
-        self._file.write(json.dumps(row) + "\n")
-        self._file.flush()
+            self._file = open(self.path, "ab", buffering=0)
+        try:
+            append_whole(self._file.fileno(), line.encode("utf-8"))
+        except OSError as exc:
+            raise CaseError(
+                str(self.path), None, f"cannot write: {exc.strerror or exc}; the evaluations before are kept: rerun to resume"
+            ) from None
+        self.rows[key] = row
 
     def close(self) -> None:
         if self._file is not None:
