@@ -3,6 +3,7 @@ the indices of a model whose answer is known, a whole analysis on a tiny budget,
 its resume, and bad input."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -114,13 +115,22 @@ def test_the_files_and_a_resume(analysed, capsys):
         (["--samples", "12"], "power of two"),
         (["--method", "morris", "--samples", "1"], ">= 2"),
         (["--fidelity", "kinematic"], "invalid choice"),
+        (["--samples", "1000000000000"], "<= 32,768"),
+        (["--json", "{out}/indices.csv"], "writes into its --out folder"),
+        (["--json", "{out}/rows.jsonl"], "writes into its --out folder"),
+        (["--json", "{out}/max_deviation.png"], "a chart's name"),
+        (["--out", "{file}"], "is a file"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(analysed, tmp_path, capsys, args, words):
     f, _, _, _ = analysed
-    assert main(["sensitivity", str(f), "--out", str(tmp_path / "x"), *args]) == 2
+    out = tmp_path / "x"
+    out.mkdir()  # a folder to resume (--json inside it names a folder that exists)
+    args = [a.format(out=out, file=f) for a in args]
+    assert main(["sensitivity", str(f), "--out", str(out), *args]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and words in err
+    assert len(err.splitlines()) == 1 and words in err, err
+    assert not any(out.iterdir())  # refused before anything was written
 
 
 def test_a_case_without_uncertainty_is_bad_input(tmp_path, capsys):
@@ -130,3 +140,12 @@ def test_a_case_without_uncertainty_is_bad_input(tmp_path, capsys):
     assert main(["sensitivity", str(f), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"error: {f}: plant.uncertain: is required: a sensitivity analysis varies the case's uncertain parameters"
+
+
+def test_a_design_beyond_a_campaigns_runs_is_refused_before_it_is_drawn(tmp_path, capsys):
+    fig7 = Path(__file__).resolve().parents[1] / "test_cases" / "paper_fig7_kobuki_obtuse.yaml"
+    out = tmp_path / "x"
+    assert main(["sensitivity", str(fig7), "--samples", "32768", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "error: --samples 32768: sobol over 5 parameters makes 229,376 runs; at most 200,000 (a campaign's limit)"
+    assert not out.exists()

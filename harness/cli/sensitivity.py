@@ -7,12 +7,16 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from harness.backends import CONTROLLER_BACKENDS
+from harness.campaign.folder import JOURNAL, META
 from harness.cases.levels import MUJOCO_LEVELS
-from harness.cli.common import EXIT_OK, JSON_OUT, whole_number
-from harness.errors import CaseError
+from harness.cli.common import EXIT_OK, JSON_OUT, check_folder_outputs, output_folder, same_file, whole_number
+from harness.errors import HarnessError
 from harness.output.report import console, write_json
 from harness.uncertainty.report import deciding_text, indices_table, write_outputs
-from harness.uncertainty.sensitivity import DEFAULT_SAMPLES, METHODS, check_budget, runs_needed, sensitivity
+from harness.uncertainty.sensitivity import DEFAULT_SAMPLES, MAX_SAMPLES, METHODS, check_budget, runs_needed, sensitivity
+
+#: The files the command writes into --out besides the journal and each criterion's chart.
+FIXED_FILES = ("indices.json", "indices.csv", "design.csv")
 
 
 def cmd_sensitivity(args) -> int:
@@ -20,7 +24,10 @@ def cmd_sensitivity(args) -> int:
     check_budget(args.method, samples)
     out = Path(args.out) if args.out else Path(f"sensitivity-{Path(args.file).stem}")
     if out.exists() and not out.is_dir():
-        raise CaseError(str(out), None, "is a file, not an output folder")
+        raise HarnessError(f"--out {out}: is a file; a folder is needed (it is created if missing)")
+    check_folder_outputs(args, out, (*FIXED_FILES, JOURNAL, META))
+    if args.json and args.json != "-" and same_file(Path(args.json).parent, out) and args.json.endswith(".png"):
+        raise HarnessError(f"--json {args.json}: a chart's name in the --out folder (each criterion's chart is <criterion>.png)")
     screen = console(stderr=args.json == "-")
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
@@ -54,6 +61,10 @@ def register(sub) -> None:
     p = sub.add_parser(
         "sensitivity",
         help="global sensitivity of each criterion to the case's uncertain plant parameters (plant.uncertain)",
+        description="Run a design over the case's uncertain plant parameters (plant.uncertain) on a MuJoCo level and "
+        "give, for every criterion's margin and verdict, the global sensitivity index of each parameter (SALib), "
+        "with a table and a chart per criterion in --out. The runs are a campaign: a rerun with the same --out "
+        "resumes. Exit 0 when the analysis is made, 2 on bad input.",
     )
     p.add_argument("file", help="a case YAML file with plant.uncertain")
     p.add_argument(
@@ -65,7 +76,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--samples",
-        type=whole_number(2),
+        type=whole_number(2, MAX_SAMPLES),
         metavar="N",
         help=f"Sobol' base sample N, a power of two (default {DEFAULT_SAMPLES['sobol']}), or Morris trajectories "
         f"(default {DEFAULT_SAMPLES['morris']})",
@@ -78,7 +89,10 @@ def register(sub) -> None:
     )
     p.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     p.add_argument(
-        "--out", metavar="DIR", help="output folder (default: sensitivity-NAME); rerun with the same to resume"
+        "--out",
+        metavar="DIR",
+        type=output_folder,
+        help="output folder (default: sensitivity-NAME); rerun with the same to resume",
     )
     p.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"

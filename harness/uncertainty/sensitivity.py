@@ -41,7 +41,7 @@ import numpy as np
 
 from harness._version import __version__
 from harness.campaign.engine import run_campaign
-from harness.campaign.spec import FOLDER_FORMAT, Axis, Campaign
+from harness.campaign.spec import FOLDER_FORMAT, MAX_RUNS, Axis, Campaign
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import Case, load_case, read_yaml
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
@@ -67,6 +67,10 @@ def _problem(parameters: Sequence[Parameter]) -> dict[str, Any]:
         "names": [p.name for p in parameters],
         "bounds": [[0.0, 1.0]] * len(parameters),
     }
+
+
+#: The largest --samples: a Sobol' base of 2^15 over one parameter is 98,304 runs (a campaign holds 200,000).
+MAX_SAMPLES = 2**15
 
 
 def runs_needed(method: str, samples: int, d: int) -> int:
@@ -299,6 +303,12 @@ def design_campaign(
             f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}"
         )
     check_budget(method, samples)
+    runs = runs_needed(method, samples, len(uncertainty.parameters))
+    if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
+        raise HarnessError(
+            f"--samples {samples}: {method} over {len(uncertainty.parameters)} parameters makes {runs:,} runs; "
+            f"at most {MAX_RUNS:,} (a campaign's limit)"
+        )
     unit = unit_design(method, len(uncertainty.parameters), samples, uncertainty.seed)
     points = [
         {**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, "plant.seed": NOISE_SEED}
