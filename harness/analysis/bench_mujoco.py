@@ -16,6 +16,7 @@ from harness.backends import make_controller
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.plants.mujoco import make_plant
 from harness.plants.mujoco_lib import import_mujoco
+from harness.sim import population
 from harness.sim.runner import run_case, simulate
 
 mujoco = import_mujoco()
@@ -58,8 +59,12 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
 
 
 def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:
-    """Simulated seconds per wall-clock second of run_case (model build and metrics included)."""
+    """Simulated seconds per wall-clock second of run_case (model build and metrics included), of
+    one robot: where the case is judged over a population (plant.uncertain), its first robot alone."""
     case = shipped_case(case_name)
+    robots = population.robots_of(case, level)
+    if robots:
+        case = population.robot_case(case, robots[0])
     simulated = float(run_case(case, level).trajectory.t[-1])  # also the warm-up
     return simulated / best_of(lambda: run_case(case, level))
 
@@ -77,5 +82,5 @@ def bench_mujoco() -> list[Figure]:
         )
     ]
     for level in FIDELITY_LEVELS:
-        figures.append(Figure(f"real-time factor, {level} ({OVERHEAD_CASE}, run_case whole)", real_time_factor(level), "x"))
+        figures.append(Figure(f"real-time factor, {level} ({OVERHEAD_CASE}, one robot, run_case whole)", real_time_factor(level), "x"))
     return figures
