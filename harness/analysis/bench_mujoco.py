@@ -82,5 +82,6 @@ def bench_mujoco() -> list[Figure]:
         )
     ]
     for level in FIDELITY_LEVELS:
-        figures.append(Figure(f"real-time factor, {level} ({OVERHEAD_CASE}, one robot, run_case whole)", real_time_factor(level), "x"))
+        label = f"real-time factor, {level} ({OVERHEAD_CASE}, one robot, run_case whole)"
+        figures.append(Figure(label, real_time_factor(level), "x"))
     return figures
