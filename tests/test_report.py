@@ -9,6 +9,7 @@ case's page beside it (`report_run.png`)."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -166,3 +167,29 @@ def test_without_a_browser_the_browser_test_says_why(monkeypatch):
 
     monkeypatch.setattr(shutil, "which", lambda name: None)
     assert browser.chromium_path() is None
+
+
+def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
+    """On mujoco-field fig. 7 is judged over its robots: the report names them, shows each
+    criterion's share and worst robot, and a row per robot with the parameters the JSON gives."""
+    report, data = tmp_path / "r", tmp_path / "run.json"
+    case = CASES / "paper_fig7_kobuki_obtuse.yaml"
+    assert main(["run", str(case), "--fidelity", "mujoco-field", "--report", str(report), "--json", str(data)]) == 0
+    (run,) = json.loads(data.read_text())
+    page = (report / "index.html").read_text()
+    no_remote_references(report)
+    n = len(run["samples"])
+    assert n == 8 and f"fidelity mujoco-field, {n} robots" in page
+    assert "<th>robots holding</th><th>worst robot (margin)</th>" in page
+    robots = page[page.index("<h3>Robots</h3>") : page.index("<h3>Segments</h3>")]
+    rows = re.findall(r'<tr class="(pass|fail)"><td class="num">(\d+)</td><td class="num">(\d+)</td>(.*?)</tr>', robots)
+    assert [int(index) for _, index, _, _ in rows] == [s["sample"] for s in run["samples"]]
+    for (verdict, _, seed, cells), sample in zip(rows, run["samples"]):
+        assert int(seed) == sample["seed"] and (verdict == "pass") == sample["passed"]
+        shown = re.findall(r'<td class="num">([^<]*)</td>', cells)
+        assert shown == [f"{v:.6g}" if isinstance(v, float) else str(v) for v in sample["params"].values()]
+    for c in run["criteria"]:
+        w = c["worst_robot"]
+        assert f"robot {w['sample']} (" in page
+    held = sum(s["passed"] for s in run["samples"])
+    assert f"{held} of {n} robots pass every criterion" in page

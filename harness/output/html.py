@@ -30,8 +30,9 @@ import jinja2
 from harness._version import __version__
 from harness.errors import HarnessError
 from harness.output import figures as F
-from harness.output.report import fmt, run_lengths
+from harness.output.report import fmt, run_lengths, value_text
 from harness.requirements.explain import robustness_trace
+from harness.sim import population
 from harness.sim.diagnose import per_formula
 
 #: A file in every report folder: what tells a report (which may be replaced) from another folder.
@@ -97,9 +98,13 @@ def _sort_key(value: Any) -> str:
 def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = True, media: Mapping[str, Any] | None = None):
     """What the run section of the templates shows of one run (a runner.RunResult)."""
     seeds = [seed for seed, _ in result.population]
+    samples = result.samples
+    members = len(seeds) or len(samples)
+    robot_worst = {c["name"]: c.get("worst_robot") for c in population.criteria_dicts(result.criteria, samples)}
     criteria, failed = [], []
     for c in result.criteria:
         w = worst.get(c.name)
+        wr = robot_worst.get(c.name)
         row = {
             "name": c.name,
             "expected": fmt(c.expected),
@@ -107,11 +112,12 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             "margin": f"{c.margin:.4g}",
             "margin_raw": repr(float(c.margin)),
             "passed": c.passed,
-            "held": f"{round(c.fraction * len(seeds))}/{len(seeds)}" if seeds and c.fraction is not None else "",
+            "held": f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else "",
+            "worst_robot": f"robot {wr['sample']} ({fmt(wr['margin'])})" if wr else "",
             "worst_t": f"{w['t']:.4g}" if w else "-",
             "worst_segment": str(w["segment"]) if w else "-",
             "worst_xy": f"({w['x']:.3f}, {w['y']:.3f})" if w else "-",
-            "worst": (f"seed {w['seed']}: " if w and w.get("seed") is not None else "") + (w["what"] if w else "-"),
+            "worst": _member(w) + (w["what"] if w else "-"),
         }
         criteria.append(row)
         if not c.passed:
@@ -140,6 +146,8 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     caption += f"; largest distance to the path: {m.max_path_distance:.4g} m"
     if result.population:
         caption += f"; segments, trajectory and plots of seed {result.population[0][0]}"
+    if samples:
+        caption += f"; segments, trajectory and plots of robot {samples[0].robot.index}"
     tight = min(result.criteria, key=lambda c: c.margin, default=None)
     label = f"{result.case.name}-{result.fidelity}-{result.controller}"
     robustness = stl_traces(result)
@@ -147,7 +155,9 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     return {
         "anchor": safe_name(label),
         "case": result.case.name,
-        "fidelity": result.fidelity + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""),
+        "fidelity": result.fidelity
+        + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else "")
+        + (f", {len(samples)} robots" if samples else ""),
         "controller": result.controller,
         "passed": result.passed,
         "settings": F.settings_text(result.case, result.fidelity, result.controller),
@@ -156,6 +166,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "criteria": criteria,
         "failed": failed,
         "seeds": seeds,
+        "robots": robots_view(samples),
         "tightest": f"{tight.name} (margin {tight.margin:.3g})" if tight else "",
         "stop": m.stop_reason,
         "segments": segments,
@@ -165,6 +176,39 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "video": media.get("video"),
         "stills": media.get("stills", []),
     }
+
+
+def _member(worst: Mapping[str, Any] | None) -> str:
+    """'robot 3, seed 3: ' or 'seed 2: ' before the worst moment of a population's member."""
+    if not worst:
+        return ""
+    parts = [f"robot {worst['sample']}"] if worst.get("sample") is not None else []
+    parts += [f"seed {worst['seed']}"] if worst.get("seed") is not None else []
+    return ", ".join(parts) + ": " if parts else ""
+
+
+def robots_view(samples) -> dict[str, Any] | None:
+    """The robots' table of a population (`plant.uncertain`): each robot's parameters and outcome."""
+    if not samples:
+        return None
+    names = list(samples[0].robot.params)
+    rows = []
+    for s in samples:
+        r = s.result
+        tight = min(r.criteria, key=lambda c: c.margin, default=None)
+        rows.append(
+            {
+                "index": s.robot.index,
+                "seed": s.robot.seed,
+                "params": [value_text(s.robot.params[n]) for n in names],
+                "passed": r.passed,
+                "goal": fmt(r.metrics.goal_reached),
+                "directions": ", ".join(seg.direction for seg in r.metrics.segments),
+                "tightest": f"{tight.name} ({tight.margin:.4g})" if tight else "-",
+            }
+        )
+    held = sum(s.result.passed for s in samples)
+    return {"names": names, "rows": rows, "caption": f"{held} of {len(samples)} robots pass every criterion"}
 
 
 def stl_traces(result) -> dict[str, Any]:
