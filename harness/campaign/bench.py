@@ -94,13 +94,14 @@ def bench_batch() -> list[Figure]:
 def bench_dask() -> list[Figure]:
     from distributed import wait
 
-    from harness.campaign.engine import Job, _client, run_job
+    from harness.campaign.engine import Job, run_job
+    from harness.sim.cluster import dask_client
 
     scenarios = _random_corners(40, seed=2, duration=20.0)
     jobs = [Job(i, s.params, "mujoco", "python", s.data, None) for i, s in enumerate(scenarios)]
     rates = {}
     for n in (1, 2):
-        client, cluster = _client(n, None)
+        client, cluster = dask_client(n, None)
         try:
             # warm up every worker: imports, the MJCF model, the first run
             wait(

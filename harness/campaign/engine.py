@@ -46,7 +46,7 @@ from harness.cases.levels import FIDELITY_LEVELS, is_stochastic
 from harness.cases.loader import check_claims, parse_case
 from harness.cases.space import Scenario
 from harness.errors import CaseError, HarnessError, SimulationDiverged, one_line
-from harness.sim.cluster import dask_client
+from harness.sim.cluster import DaskTasks
 from harness.sim.engine import Run, run_cases
 from harness.sim.runner import RunResult, run_case
 
@@ -181,53 +181,6 @@ def read_journal(out: Path, campaign: Campaign) -> dict[tuple[int, str, str], di
     return folder_journal(Path(out) / JOURNAL, campaign.fingerprint())
 
 
-def _client(workers: int | None, scheduler: str | None):
-    """A dask.distributed Client: on the cluster at `scheduler`, or on a new LocalCluster (sim.cluster)."""
-    return dask_client(workers, scheduler)
-
-
-class _DaskExecutor:
-    """The scalar runs of a campaign as Dask tasks (`run_job`, which returns the row), submitted
-    as they are planned: the cluster starts on the first (none when every run is the batch
-    engine's). `jobs` maps a run's index to its (job, case)."""
-
-    def __init__(self, jobs: Mapping[int, tuple[Job, Any]], workers: int | None, scheduler: str | None) -> None:
-        self.jobs, self.workers, self.scheduler = jobs, workers, scheduler
-        self.client = self.cluster = None
-        self.futures: dict[Any, int] = {}
-
-    def submit(self, index: int, run: Run) -> None:
-        if self.client is None:
-            self.client, self.cluster = _client(self.workers, self.scheduler)
-        self.futures[self.client.submit(run_job, self.jobs[index][0], pure=False)] = index
-
-    def _take(self, future) -> tuple[int, Any]:
-        index = self.futures.pop(future)
-        try:
-            return index, future.result()
-        except Exception as exc:  # raised by run_job (not the scenario's own error), or a worker lost: retried
-            return index, exc
-
-    def ready(self):
-        for future in [f for f in self.futures if f.done()]:
-            yield self._take(future)
-
-    def rest(self):
-        from distributed import as_completed  # see _client
-
-        if self.futures:
-            for future in as_completed(list(self.futures)):
-                yield self._take(future)
-
-    def close(self) -> None:
-        if self.futures:
-            self.client.cancel(list(self.futures))
-        if self.client is not None:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-
-
 class _Stop(Exception):
     """`stop_after` rows were written: the sweep ends here, as if interrupted."""
 
@@ -317,7 +270,7 @@ def run_campaign(
                     position += 1
                     yield Run(case, job.fidelity, job.controller)
 
-        executor = _DaskExecutor(pending, workers, scheduler)
+        executor = DaskTasks(lambda index: (run_job, (pending[index][0],)), workers, scheduler, catch=True)
         outcomes = run_cases(runs(), threads=threads, scalar=executor)
         try:
             for i, engine, outcome in outcomes:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from harness.cases.loader import Case
@@ -48,25 +48,101 @@ def run_or_error(case: Case, fidelity: str, controller: str) -> Any:
         return exc
 
 
-class DaskRuns:
+class DaskSession:
+    """A Dask client (and the LocalCluster it started) for one command: started on first use,
+    ended by `close`, which cancels what is still pending. A context manager."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
+        self.workers, self.scheduler = workers, scheduler
+        self.client = self.cluster = None
+
+    def start(self):
+        """The client, the cluster started on the first call."""
+        if self.client is None:
+            self.client, self.cluster = dask_client(self.workers, self.scheduler)
+        return self.client
+
+    def pending(self) -> list[Any]:
+        """The futures `close` cancels (a subclass's own)."""
+        return []
+
+    def close(self) -> None:
+        futures = self.pending()
+        if futures and self.client is not None:
+            self.client.cancel(futures)
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class DaskTasks(DaskSession):
+    """A scalar executor of `engine.run_cases` (submit / ready / rest): run `index` becomes the
+    Dask task `task(index)` = (function, arguments), submitted as the runs are planned (the
+    cluster starts on the first; none when every run is the batch engine's). With `catch`, an
+    exception a task raised (or a lost worker) is returned as that run's outcome, not raised."""
+
+    def __init__(
+        self,
+        task: Callable[[int], tuple[Callable[..., Any], tuple[Any, ...]]],
+        workers: int | None = None,
+        scheduler: str | None = None,
+        catch: bool = False,
+    ) -> None:
+        super().__init__(workers, scheduler)
+        self.task, self.catch = task, catch
+        self.futures: dict[Any, int] = {}
+
+    def submit(self, index: int, run: Any) -> None:
+        function, arguments = self.task(index)
+        self.futures[self.start().submit(function, *arguments, pure=False)] = index
+
+    def _take(self, future) -> tuple[int, Any]:
+        index = self.futures.pop(future)
+        if not self.catch:
+            return index, future.result()
+        try:
+            return index, future.result()
+        except Exception as exc:  # raised by the task (not the scenario's own error), or a worker lost
+            return index, exc
+
+    def ready(self) -> Iterator[tuple[int, Any]]:
+        for future in [f for f in self.futures if f.done()]:
+            yield self._take(future)
+
+    def rest(self) -> Iterator[tuple[int, Any]]:
+        from distributed import as_completed  # see dask_client
+
+        if self.futures:
+            for future in as_completed(list(self.futures)):
+                yield self._take(future)
+
+    def pending(self) -> list[Any]:
+        futures = list(self.futures)
+        self.futures.clear()
+        return futures
+
+
+class DaskRuns(DaskSession):
     """Cases run on a Dask cluster, started on the first call and kept until `close`.
 
     Called with (cases, fidelity, controller): their RunResults in order, the first error
     raised (a population's robot that diverged ends the population's run, as it would here)."""
 
     def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
-        self.workers, self.scheduler = workers, scheduler
-        self.client = self.cluster = None
+        super().__init__(workers, scheduler)
         self._pending: list[Any] = []
-
-    def _start(self):
-        if self.client is None:
-            self.client, self.cluster = dask_client(self.workers, self.scheduler)
-        return self.client
 
     def submit(self, cases: Sequence[Case], fidelity: str, controller: str) -> list[Any]:
         """Futures of the runs of `cases` (each a RunResult or a HarnessError when done)."""
-        client = self._start()
+        client = self.start()
         futures = [client.submit(run_or_error, c, fidelity, controller, pure=False) for c in cases]
         self._pending += futures
         return futures
@@ -84,22 +160,13 @@ class DaskRuns:
         outcomes: list[Any] = [None] * len(futures)
         for i, outcome in self.each(futures):
             outcomes[i] = outcome
+        done = set(futures)
+        self._pending = [f for f in self._pending if f not in done]
         for outcome in outcomes:
             if isinstance(outcome, HarnessError):
                 raise outcome
         return outcomes
 
-    def close(self) -> None:
-        if self._pending and self.client is not None:
-            self.client.cancel(self._pending)
-        if self.client is not None:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-        self.client = self.cluster = None
-
-    def __enter__(self) -> DaskRuns:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def pending(self) -> list[Any]:
+        futures, self._pending = self._pending, []
+        return futures
