@@ -10,7 +10,9 @@ screenshot (`python tests/browser.py PAGE.html OUT.png`).
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -83,7 +85,9 @@ def open_page(
     if browser is None:
         raise RuntimeError("no Chromium installed")
     check = PageCheck(url)
-    with tempfile.TemporaryDirectory() as profile:
+    # Chromium's helpers (crashpad, the zygote) may still write the profile as the browser ends:
+    # its group is ended whole, and what they leave does not fail the test.
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         proc = subprocess.Popen(
             [
                 browser,
@@ -101,6 +105,7 @@ def open_page(
             ],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
+            start_new_session=True,
         )
         try:
             port_file = Path(profile) / "DevToolsActivePort"
@@ -171,13 +176,22 @@ def open_page(
                     elif method == "Log.entryAdded" and params.get("entry", {}).get("level") == "error":
                         check.console_errors.append(params["entry"].get("text", "?"))
         finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            _end_group(proc)
     return check
+
+
+def _end_group(proc: subprocess.Popen) -> None:
+    """End Chromium and every process it started (SIGTERM, then SIGKILL after 10 s)."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=10)
+            return
+        except subprocess.TimeoutExpired:
+            continue
 
 
 if __name__ == "__main__":

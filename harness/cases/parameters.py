@@ -25,6 +25,11 @@ UNITS = {
     "duration": "s",
     "latency": "s",
     "payload": "kg",
+    "wheel_lag": "s",
+    "wheel_radius_delta": "m",
+    "gyro_scale_error": "x the published curve",
+    "gyro_bias": "rad/s",
+    "gyro_noise": "rad/s",
 }
 
 #: Words by the last part of the dotted name (`initial_state.x`/`.y` are the start's).
@@ -45,6 +50,12 @@ WORDS = {
     "latency": "command latency",
     "payload": "payload",
     "friction": "wheel friction",
+    "smoother": "velocity smoother",
+    "wheel_lag": "wheel-speed lag",
+    "wheel_radius_delta": "wheel radius, right minus left",
+    "gyro_scale_error": "gyro scale error",
+    "gyro_bias": "gyro bias",
+    "gyro_noise": "gyro noise",
     "seed": "noise seed",
     "corner": "corner strategy",
     "rotate_above_deg": "rotate above",

@@ -4,6 +4,7 @@ plot, the JSON, the terminal table."""
 from __future__ import annotations
 
 import os
+import textwrap
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
@@ -240,6 +241,7 @@ def _draw_best_run(ax, outcome: Outcome, run) -> None:
     ax.set_ylabel("y (m)")
     ax.grid(True, lw=0.4, alpha=0.6)
     here = ", ".join(f"{_axis_words(n).split(' (')[0]} {param_text(outcome.best.params[n], 3)}" for n in outcome.problem.names)
+    here = "\n".join(textwrap.wrap(here, 70))  # a robot's five parameters do not fit on one line over the panel
     ax.set_title(f"simulation {outcome.best.index}: robustness {outcome.best.robustness:.3g}\n{here}", fontsize=8)
     ax.legend(fontsize=7, loc="best")
 
