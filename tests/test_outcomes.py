@@ -27,7 +27,10 @@ def test_the_outcomes_are_those_before_the_redesign():
         part = {"quick": True, "campaigns": ("corner_map",), "falsifications": ("corner_heads_forward", "corner_missed_below_90")}
     expected = outcomes.select(outcomes.load(BEFORE), **part)
     assert len(expected["cases"]) >= 40 and all(expected.values())
-    assert outcomes.differences(expected, outcomes.select(outcomes.snapshot(**part), **part)) == []
+    now = outcomes.select(outcomes.snapshot(**part), **part)
+    # files shipped since the snapshot (the robot's campaign and searches) are additions, not changes
+    kept = {section: {k: v for k, v in rows.items() if k in expected.get(section, {})} for section, rows in now.items()}
+    assert outcomes.differences(expected, kept) == []
 
 
 def test_the_comparison_sees_a_changed_outcome_and_a_moved_number():
