@@ -53,6 +53,8 @@ def test_compare_command_prints_every_level_and_plots(tmp_path, capsys):
     assert rc == 0
     for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
         assert level in text
+    # fig. 8 is judged over robots on mujoco-field: the table says whose run its row shows
+    assert "one member (mujoco-field: robot 0 of 8)" in " ".join(text.split())
     assert plot.stat().st_size > 10_000
     data = json.loads(out_json.read_text())
     levels = {row["fidelity"]: row for row in data["levels"]}

@@ -153,13 +153,24 @@ def _run_report(args, case, results, worst, media) -> None:
     console(stderr=args.json == "-").print(f"report written to {target}/index.html")
 
 
+def _first_member(result) -> str:
+    """'mujoco-field: robot 0 of 8' (or 'seed 0 of 5'): whose run a population's row shows."""
+    if result.samples:
+        return f"{result.fidelity}: robot {result.samples[0].robot.index} of {len(result.samples)}"
+    return f"{result.fidelity}: seed {result.population[0][0]} of {len(result.population)}"
+
+
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
     case = load_case(args.file)
     out = console(stderr=args.json == "-")
     results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller)
     rows = compare_results(results)
-    out.print(comparison_table(case, rows))
+    table = comparison_table(case, rows)
+    members = [_first_member(r) for r in results if r.samples or r.population]
+    if members:  # a population's trajectory is its first member's; its expectation the population's
+        table.caption = f"directions, goal and distances of one member ({'; '.join(members)}); expectation: the population's"
+    out.print(table)
     for row in rows:
         if row.changes_outcome:
             recorded = row.fidelity in case.expect_per_fidelity
