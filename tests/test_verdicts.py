@@ -114,6 +114,12 @@ def test_a_population_holds_on_the_share_it_asks_for_with_the_margin_of_the_deci
     assert "on >= 3 of 4" in three.expected
 
 
+def test_a_population_writes_yes_and_no_as_a_case_file_does():
+    runs = [[Criterion("goal_reached", True, actual, actual, 0.1 if actual else -0.1)] for actual in (True, False, True)]
+    (goal,) = population_criteria(runs, 0.6)
+    assert goal.actual == "false | true" and goal.expected == "true (on >= 2 of 3)"
+
+
 def test_a_population_refuses_runs_with_different_criteria():
     with pytest.raises(ValueError, match="different criteria"):
         population_criteria([[crit("a", True, 1.0)], [crit("b", True, 1.0)]])

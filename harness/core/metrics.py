@@ -594,6 +594,12 @@ def judge(expect, metrics: RunMetrics, speed: float | None = None) -> list[Crite
     return criteria
 
 
+def _text(value: Any) -> str:
+    """A criterion's actual value as a population's table joins them: a yes/no as the case file
+    writes it (`true`, not `True`)."""
+    return ("true" if value else "false") if isinstance(value, bool) else str(value)
+
+
 def population_criteria(per_seed: Sequence[Sequence[Criterion]], fraction: float = 1.0) -> list[Criterion]:
     """The criteria of a population of runs (one list per seed, the same names in each).
 
@@ -615,8 +621,8 @@ def population_criteria(per_seed: Sequence[Sequence[Criterion]], fraction: float
             raise ValueError(f"the seeds' runs have different criteria (at {name})")
         holding = sum(c.passed for c in column)
         margin = sorted((c.margin for c in column), reverse=True)[need - 1]
-        actuals = sorted({str(c.actual) for c in column})
+        actuals = sorted({_text(c.actual) for c in column})
         actual = column[0].actual if len(actuals) == 1 else " | ".join(actuals)
-        expected = column[0].expected if need == n else f"{column[0].expected} (on >= {need} of {n})"
+        expected = column[0].expected if need == n else f"{_text(column[0].expected)} (on >= {need} of {n})"
         out.append(Criterion(name, expected, actual, holding >= need, margin, fraction=holding / n))
     return out

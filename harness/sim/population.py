@@ -63,22 +63,17 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
     """The criteria of the case over its robots' runs (`expect.sample_fraction`, default all).
 
     As `metrics.population_criteria` judges them; what a criterion shows is summarised for a
-    table of many robots: numbers as their range over the robots, a yes/no expectation as the
-    case writes it (`false`, not `False`)."""
+    table of many robots: numbers as their range over the robots."""
     fraction = case.expectation_for(fidelity).sample_fraction or 1.0
     per_robot = [s.result.criteria for s in samples]
     out = []
     for j, c in enumerate(population_criteria(per_robot, fraction)):
-        first = per_robot[0][j]
         actuals = [run[j].actual for run in per_robot]
         numbers = [a for a in actuals if isinstance(a, (int, float)) and not isinstance(a, bool)]
         actual = c.actual
         if len(numbers) == len(actuals) and len(set(numbers)) > 1:
             actual = f"{min(numbers):.6g} to {max(numbers):.6g}"
-        expected = c.expected
-        if isinstance(first.expected, bool) and isinstance(expected, str):
-            expected = expected.replace(str(first.expected), "true" if first.expected else "false", 1)
-        out.append(dataclasses.replace(c, actual=actual, expected=expected))
+        out.append(dataclasses.replace(c, actual=actual))
     return out
 
 
