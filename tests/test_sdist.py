@@ -111,7 +111,8 @@ def test_the_tests_pass_from_the_unpacked_archive(unpacked):
     runs = [[]] if every else [SUBSET, ["test_cases", "-m", "kinematic and not fmu"]]
     for selection in runs:
         proc = subprocess.run(
-            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *selection],
+            # one process: this test already runs beside the other workers of the outer run
+            [sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", *selection],
             cwd=unpacked,
             env=_env(unpacked),
             capture_output=True,
