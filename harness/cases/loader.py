@@ -443,6 +443,14 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
                 source, f"expect.per_fidelity.{level}", f"names a level the case does not run on ({', '.join(data['fidelity'])})"
             )
 
+    for level, e in per_fidelity.items():
+        # A share of a population, on a level that runs one robot, would be a setting without effect.
+        for key in ("sample_fraction", "seed_fraction"):
+            if getattr(e, key) is not None and not is_stochastic(level):
+                only = " and ".join(STOCHASTIC_LEVELS)
+                raise CaseError(
+                    source, f"expect.per_fidelity.{level}.{key}", f"{level} runs one robot once; a population runs on {only} only"
+                )
     expectations = [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]
     fractions = [(f"{w}.sample_fraction", e.sample_fraction) for w, e in expectations]
     check_population(plant, data["fidelity"], float(data["duration"]), source, fractions)

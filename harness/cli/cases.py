@@ -26,7 +26,7 @@ from harness.cli.common import (
     keyword_expression,
     output_path,
     warn_without_effect,
-    whole_number,
+    worker_count,
 )
 from harness.errors import CaseError, one_line
 from harness.output.html import write_runs_report
@@ -265,7 +265,7 @@ def register(sub) -> None:
     run.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     run.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
         help="run a population's robots (plant.uncertain) on N local Dask worker processes (default: here, one by one)",
     )
@@ -313,7 +313,7 @@ def register(sub) -> None:
     )
     suite.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
         help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes "
         "(default: in this process)",

@@ -39,6 +39,11 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+#: The most local processes (--workers) or C threads (--threads) a command starts: a bound so that
+#: a mistyped count is refused in one line rather than exhausting the machine.
+MAX_PARALLEL = 256
+
+
 def whole_number(minimum: int, maximum: int | None = None):
     """An argparse type for a whole number >= `minimum` (and <= `maximum`, where given)."""
 
@@ -54,6 +59,11 @@ def whole_number(minimum: int, maximum: int | None = None):
         return value
 
     return check
+
+
+def worker_count(text: str) -> int:
+    """An argparse type for --workers: a whole number from 1 to MAX_PARALLEL."""
+    return whole_number(1, MAX_PARALLEL)(text)
 
 
 def positive_float(text: str) -> float:

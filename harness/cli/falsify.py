@@ -27,6 +27,7 @@ from harness.cli.common import (
     output_folder,
     warn_without_effect,
     whole_number,
+    worker_count,
 )
 from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
@@ -117,7 +118,7 @@ def register(sub) -> None:
     p.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     p.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
         help="on a MuJoCo level, local Dask worker processes for the runs (default: one per core)",
     )

@@ -15,6 +15,7 @@ from harness.cli.common import (
     EXIT_FAILED,
     EXIT_OK,
     JSON_OUT,
+    MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
     base_settings,
@@ -27,9 +28,6 @@ from harness.cli.common import (
 )
 from harness.errors import CaseError
 from harness.output.report import console, plain, write_json
-
-#: The most worker processes or C threads a sweep starts (each C thread holds a chunk of runs, a few MB).
-MAX_PARALLEL = 256
 
 
 def register(sub) -> None:
