@@ -154,6 +154,29 @@ def test_falsify_report(tmp_path):
     assert check.plots == 4  # convergence, samples over the space, the run's path and signals
 
 
+def test_falsify_report_over_a_categorical_axis(tmp_path):
+    # a list of names as an axis (the corner strategy here, a smoother on a robot's space): the
+    # samples' figure puts each name at the middle of its share and ticks it by name; the hover
+    # and the page's space show the names
+    spec = yaml.safe_load((ROOT / "falsification" / "corner_heads_forward.yaml").read_text())
+    spec["base"] = str(CASES / "turn_060_left.yaml")
+    spec["space"] = {"controller.corner": ["none", "arc"], "path.corner.turn_deg": [0, 92]}
+    spec.update(optimizer="random", budget=4)
+    problem = tmp_path / "categorical.yaml"
+    problem.write_text(yaml.safe_dump(spec))
+    report = tmp_path / "r"
+    assert main(["falsify", str(problem), "--out", str(tmp_path / "o"), "--report", str(report)]) in (0, 1)
+    page = (report / "index.html").read_text()
+    figures = [json.loads(t) for t in re.findall(r'<script type="application/json"[^>]*>(.*?)</script>', page, re.S)]
+    space = next(f for f in figures if "the 4 samples over the space" in f["layout"]["title"]["text"])
+    assert space["layout"]["xaxis"]["ticktext"] == ["none", "arc"]
+    assert set(space["data"][0]["x"]) <= {0.25, 0.75} and any(" = arc" in t or " = none" in t for t in space["data"][0]["text"])
+    assert "in {none, arc}" in page
+    if BROWSER is not None:
+        check = check_in_browser(report / "index.html", report, tmp_path / "falsify.png")
+        assert check.plots == 4
+
+
 @needs_browser
 def test_compare_report(tmp_path):
     report = tmp_path / "r"

@@ -23,7 +23,7 @@ import numpy as np
 from harness._version import __version__
 from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.loader import read_yaml, validate
-from harness.cases.space import PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
+from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
@@ -36,16 +36,34 @@ DEFAULT_EXPECT: Mapping[str, Any] = {"goal_reached": True}
 MAX_RUNS = 200_000
 #: The same bound on the scenarios alone (a campaign of one level).
 MAX_SCENARIOS = MAX_RUNS
-#: The largest magnitude of a number on an axis: every output holds it (CSV, Parquet's int64 and
-#: float64 columns, the map's cell edges and ticks), and the differences of two such numbers
-#: (a linspace's step, a map cell's width) are exact to about 0.1 (float64 has 53 bits).
-MAX_AXIS_MAGNITUDE = 1e15
+#: The largest magnitude of a number on an axis (cases.space.MAX_MAGNITUDE: what every output holds).
+MAX_AXIS_MAGNITUDE = MAX_MAGNITUDE
 #: The fields of a campaign whose change changes a row (the fingerprint hashes them); the rest
 #: (`description`) can change between a sweep and its resume.
 FINGERPRINTED = ("name", "base", "axes", "sample", "path", "fidelity", "expect")
 #: The journal format (engine.py): a folder of another format is not resumed.
 FOLDER_FORMAT = 2
 
+
+
+def repeated_values(values) -> list[Any]:
+    """The values of an axis's list that equal an earlier one, as a scenario sees them: numbers by
+    value (0, 0.0 and -0.0 are one; true is not 1), anything else by its JSON."""
+
+    def key(v: Any) -> tuple[str, Any]:
+        if isinstance(v, bool):
+            return ("bool", v)
+        if isinstance(v, (int, float)):
+            return ("number", float(v) if abs(v) <= MAX_MAGNITUDE else v)
+        return ("other", json.dumps(v, sort_keys=True, default=repr))
+
+    seen, out = set(), []
+    for v in values:
+        k = key(v)
+        if k in seen:
+            out.append(v)
+        seen.add(k)
+    return out
 
 def load_schema() -> dict:
     """The published JSON Schema of a campaign file."""
@@ -198,6 +216,11 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
                     f"{value!r} is beyond +-{MAX_AXIS_MAGNITUDE:g}, the most every output holds",
                 )
         if kind == "values":
+            repeated = repeated_values(spec["values"])
+            if repeated:
+                raise CaseError(
+                    source, f"axes.{name}.values", f"has repeated values: {', '.join(map(repr, repeated))} (each is one scenario)"
+                )
             axes.append(Axis(name, values=tuple(spec["values"])))
         else:
             start, stop, count = spec["linspace"]

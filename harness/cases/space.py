@@ -50,6 +50,12 @@ from harness.cases.loader import Case, parse_case, read_yaml
 from harness.errors import CaseError
 
 #: Generated path families and the keys each needs.
+#: The largest magnitude of a number a scenario space names (a campaign axis's value, a search's
+#: bound): every output holds it (CSV, Parquet's int64 and float64 columns, a map's cell edges and
+#: ticks), and the differences of two such numbers (a step, a cell's width) are exact to about 0.1
+#: (float64 has 53 bits).
+MAX_MAGNITUDE = 1e15
+
 PATH_FAMILIES = {
     "corner": ("turn_deg", "leg_in", "leg_out"),
     "zigzag": ("n", "leg", "turn_deg"),

@@ -84,6 +84,8 @@ def output_path(*suffixes: str, stdout: bool = False):
     def check(text: str) -> str:
         if stdout and text == "-":
             return text
+        if not text:
+            raise argparse.ArgumentTypeError("'': an empty path; name a file")
         path = Path(text)
         if suffixes and path.suffix.lower() not in suffixes:
             raise argparse.ArgumentTypeError(f"{text}: expected a file ending in {' or '.join(suffixes)}")
@@ -122,7 +124,10 @@ def not_a_regular_file(path: Path) -> str | None:
 
 
 def output_folder(text: str) -> str:
-    """An argparse type for a folder the command writes into: refused when it is an existing file."""
+    """An argparse type for a folder the command writes into: refused when it is an existing file,
+    or empty (which would read as the current folder, or as the option not given)."""
+    if not text:
+        raise argparse.ArgumentTypeError("'': an empty path; name a folder (it is created if missing)")
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a file; a folder is needed (it is created if missing)")
@@ -154,7 +159,9 @@ PLOT_OUT = output_path(".png", ".svg", ".pdf")
 
 def report_folder(text: str) -> str:
     """An argparse type for `--report DIR`: a folder to write (replaced if it holds an older
-    report), whose parent exists; not a file."""
+    report), whose parent exists; not a file, not empty (read as the option not given)."""
+    if not text:
+        raise argparse.ArgumentTypeError("'': an empty path; name a folder (it is created if missing)")
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a file, not a folder")

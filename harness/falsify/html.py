@@ -12,7 +12,7 @@ import numpy as np
 
 from harness.cases.parameters import label as parameter_label
 from harness.falsify.problem import param_text
-from harness.falsify.report import OPTIMIZER_NAMES, best_run, robustness_label, robustness_unit
+from harness.falsify.report import OPTIMIZER_NAMES, best_run, coordinate, robustness_label, robustness_unit
 from harness.falsify.search import Outcome
 from harness.output.html import Page, ReportFolder, build, run_view
 from harness.sim.diagnose import worst_moments
@@ -27,7 +27,7 @@ def convergence_figure(outcomes: Sequence[Outcome]) -> dict:
         color = PALETTE[i % len(PALETTE)]
         n = list(range(1, o.evaluations + 1))
         rho = [float(e.robustness) for e in o.history]
-        hover = [", ".join(f"{parameter_label(k)} = {v:.4g}" for k, v in e.params.items()) for e in o.history]
+        hover = [", ".join(f"{parameter_label(k)} = {param_text(v)}" for k, v in e.params.items()) for e in o.history]
         data.append(
             {
                 "type": "scatter",
@@ -84,10 +84,12 @@ def space_figure(outcomes: Sequence[Outcome]) -> dict:
     every = [(o, e) for o in outcomes for e in o.history]
     rho = [float(e.robustness) for _, e in every]
     bound = max(1e-9, max(abs(min(rho)), abs(max(rho))))
-    x = [float(e.params[names[0]]) for _, e in every]
-    y = [float(e.params[names[1]]) for _, e in every] if len(names) > 1 else [0.0] * len(every)
+    # a categorical axis (a smoother's names): each name at the middle of its share, as the PNG draws it
+    x = [coordinate(p, names[0], e.params[names[0]]) for _, e in every]
+    y = [coordinate(p, names[1], e.params[names[1]]) for _, e in every] if len(names) > 1 else [0.0] * len(every)
     hover = [
-        f"seed {o.seed}, simulation {e.index}<br>" + "<br>".join(f"{parameter_label(k)} = {v:.4g}" for k, v in e.params.items())
+        f"seed {o.seed}, simulation {e.index}<br>"
+        + "<br>".join(f"{parameter_label(k)} = {param_text(v)}" for k, v in e.params.items())
         for o, e in every
     ]
     data = [
@@ -116,8 +118,8 @@ def space_figure(outcomes: Sequence[Outcome]) -> dict:
         data.append(
             {
                 "type": "scatter",
-                "x": [float(b.params[names[0]])],
-                "y": [float(b.params[names[1]]) if len(names) > 1 else 0.0],
+                "x": [coordinate(p, names[0], b.params[names[0]])],
+                "y": [coordinate(p, names[1], b.params[names[1]]) if len(names) > 1 else 0.0],
                 "mode": "markers",
                 "name": ("falsifying run" if o.falsified else "least robust run") + f", seed {o.seed}",
                 "marker": {"symbol": "x" if o.falsified else "circle-open", "size": 18, "color": "#000", "line": {"width": 2}},
@@ -137,6 +139,11 @@ def space_figure(outcomes: Sequence[Outcome]) -> dict:
         "plot_bgcolor": "#fff",
         "margin": {"l": 80, "r": 20, "t": 60, "b": 60},
     }
+    for key, name in zip(("xaxis", "yaxis"), names[:2]):
+        choices = p.choices.get(name)
+        if choices:  # one tick per name, at the middle of its share
+            layout[key]["tickvals"] = [(i + 0.5) / len(choices) for i in range(len(choices))]
+            layout[key]["ticktext"] = list(choices)
     return {"data": data, "layout": layout}
 
 
@@ -182,7 +189,12 @@ def write_falsify_report(target: str | Path, outcomes: Sequence[Outcome], record
             formula=p.requirement.formula,
             criterion=p.requirement.criterion,
             unit=robustness_unit(p),
-            space=", ".join(f"{parameter_label(n)} in [{lo:g}, {hi:g}]" for n, lo, hi in p.space),
+            space=", ".join(
+                f"{parameter_label(n)} in {{{', '.join(p.choices[n])}}}"
+                if n in p.choices
+                else f"{parameter_label(n)} in [{lo:g}, {hi:g}]"
+                for n, lo, hi in p.space
+            ),
             searches=searches,
             convergence_fig=page.add("convergence", convergence_figure(outcomes)),
             space_fig=page.add("space", space_figure(outcomes)),

@@ -30,7 +30,7 @@ from typing import Any
 
 from harness.cases.kinds import FALSIFICATION, check_kind
 from harness.cases.loader import read_yaml, validate
-from harness.cases.space import family_key_problem, read_base
+from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
 from harness.errors import CaseError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
@@ -178,6 +178,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
             space.append((name, 0.0, 1.0))
             continue
         low, high = bounds
+        for i, v in enumerate(bounds):
+            if not abs(v) <= MAX_MAGNITUDE:  # beyond it a drawn point (a latency in physics steps) overflows
+                raise CaseError(source, f"space.{name}[{i}]", f"{v!r} is beyond +-{MAX_MAGNITUDE:g}, the most every output holds")
         if not low < high:
             raise CaseError(
                 source, f"space.{name}", f"needs low < high, got [{low!r}, {high!r}] (a single value goes under fixed)"

@@ -144,8 +144,8 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
     names = p.names
     every = [e for o in outcomes for e in o.history]
     rho_all = np.array([e.robustness for e in every])
-    xs = np.array([_coordinate(p, names[0], e.params[names[0]]) for e in every], dtype=float)
-    ys = np.array([_coordinate(p, names[1], e.params[names[1]]) for e in every]) if len(names) > 1 else np.zeros(len(every))
+    xs = np.array([coordinate(p, names[0], e.params[names[0]]) for e in every], dtype=float)
+    ys = np.array([coordinate(p, names[1], e.params[names[1]]) for e in every]) if len(names) > 1 else np.zeros(len(every))
     low, high = float(rho_all.min()), float(rho_all.max())
     norm = TwoSlopeNorm(vcenter=0.0, vmin=min(low, -1e-9), vmax=max(high, 1e-9))
     sc = ax_s.scatter(xs, ys, c=rho_all, cmap="RdBu", norm=norm, s=22, edgecolors="0.3", linewidths=0.3)
@@ -153,8 +153,8 @@ def plot_convergence(outcomes: Sequence[Outcome], target: Path, best_run=None) -
     cbar.set_label(robustness_label(p), fontsize=8)
     for o in outcomes:
         b = o.best
-        bx = _coordinate(p, names[0], b.params[names[0]])
-        by = _coordinate(p, names[1], b.params[names[1]]) if len(names) > 1 else 0.0
+        bx = coordinate(p, names[0], b.params[names[0]])
+        by = coordinate(p, names[1], b.params[names[1]]) if len(names) > 1 else 0.0
         marker = "X" if o.falsified else "o"
         ax_s.plot(
             bx,
@@ -197,7 +197,7 @@ def _axis_words(name: str) -> str:
     return parameter_label(name)
 
 
-def _coordinate(problem, name: str, value) -> float:
+def coordinate(problem, name: str, value) -> float:
     """Where `value` of axis `name` sits on the samples' plot: a number as it is, a category at
     the middle of its share of the unit axis (`Problem.params`)."""
     choices = problem.choices.get(name)

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import statistics
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
@@ -211,6 +212,9 @@ class Journal:
         self.fingerprint = problem.fingerprint()
         self.rows: dict[tuple[str, int, int], dict[str, Any]] = {}
         self._file = None
+        if os.path.lexists(self.path) and not self.path.is_file():
+            # a folder, a FIFO (which would block the read), a socket, a dangling link: not a journal
+            raise CaseError(str(self.path), None, "is not a file (a search's journal goes there); choose another --out")
         if self.path.is_file():
             self._read()
 
@@ -223,7 +227,7 @@ class Journal:
         if cut:  # the last line lacks its newline: cut short by an interruption
             with open(self.path, "r+b") as handle:
                 handle.truncate(len(whole) + 1 if whole else 0)
-        for number, raw in enumerate(whole.split(b"\n") if whole else [], start=1):
+        for number, raw in enumerate(whole.split(b"\n") if data != cut else [], start=1):  # an empty line too
             row = self._row(raw)
             if row is None:
                 raise CaseError(

@@ -64,8 +64,11 @@ def _environment() -> jinja2.Environment:
 
 
 def _json(fig: Mapping[str, Any]) -> str:
-    # inside <script type="application/json">: "</" would end the element
-    return json.dumps(fig, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    # inside <script type="application/json"> the HTML parser reacts to "</script", "<!--" and
+    # "<script" (the last two keep the element open past its end tag): no "<", ">" or "&" there,
+    # each written as the JSON escape that reads back the same
+    text = json.dumps(fig, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
 
 
 def safe_name(text: str) -> str:
