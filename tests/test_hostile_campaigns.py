@@ -547,7 +547,7 @@ def test_a_run_the_batch_engine_cannot_judge_is_its_own_outcome(bad):
 
 
 def test_a_sweep_with_a_run_no_engine_can_judge_goes_on_and_resumes(tmp_path, capsys):
-    axes = {"path.corner.turn_deg": {"values": [30.0, 120.0]}, "duration": {"values": [4.0, 1.0, 4.0]}}
+    axes = {"path.corner.turn_deg": {"values": [30.0, 120.0]}, "duration": {"values": [4.0, 1.0, 5.0]}}
     path = write_campaign(tmp_path, axes=axes, expect={"goal_reached": True, "stl": {"late": LATE}})
     assert main(["sweep", str(path), "--out", str(tmp_path / "out")]) in (0, 1)  # 1: some runs fail the campaign's expect
     capsys.readouterr()
