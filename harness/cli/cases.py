@@ -19,6 +19,7 @@ from harness.cli.common import (
     EXIT_FAILED,
     EXIT_OK,
     JSON_OUT,
+    MAX_PARALLEL,
     PLOT_OUT,
     REPORT_HELP,
     REPORT_OUT,
@@ -267,7 +268,8 @@ def register(sub) -> None:
         "--workers",
         type=worker_count,
         metavar="N",
-        help="run a population's robots (plant.uncertain) on N local Dask worker processes (default: here, one by one)",
+        help=f"run a population's robots (plant.uncertain) on N local Dask worker processes, up to {MAX_PARALLEL} "
+        "(default: here, one by one)",
     )
     run.set_defaults(func=cmd_run)
 
@@ -315,7 +317,8 @@ def register(sub) -> None:
         "--workers",
         type=worker_count,
         metavar="N",
-        help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes "
+        help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes, "
+        f"up to {MAX_PARALLEL} "
         "(default: in this process)",
     )
     suite.set_defaults(func=cmd_suite)

@@ -19,6 +19,7 @@ from rich.progress import Progress
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cli.common import (
     JSON_OUT,
+    MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
     base_settings,
@@ -120,6 +121,6 @@ def register(sub) -> None:
         "--workers",
         type=worker_count,
         metavar="N",
-        help="on a MuJoCo level, local Dask worker processes for the runs (default: one per core)",
+        help=f"on a MuJoCo level, local Dask worker processes for the runs, up to {MAX_PARALLEL} (default: one per core)",
     )
     p.set_defaults(func=cmd_falsify)

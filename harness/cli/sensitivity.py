@@ -9,7 +9,16 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.folder import JOURNAL, META
 from harness.cases.levels import MUJOCO_LEVELS
-from harness.cli.common import EXIT_OK, JSON_OUT, check_folder_outputs, output_folder, same_file, whole_number, worker_count
+from harness.cli.common import (
+    EXIT_OK,
+    JSON_OUT,
+    MAX_PARALLEL,
+    check_folder_outputs,
+    output_folder,
+    same_file,
+    whole_number,
+    worker_count,
+)
 from harness.errors import HarnessError
 from harness.output.report import console, write_json
 from harness.uncertainty.report import deciding_text, indices_table, write_outputs
@@ -98,6 +107,9 @@ def register(sub) -> None:
         "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
     )
     p.add_argument(
-        "--workers", type=worker_count, metavar="N", help="local Dask worker processes (default: one per core)"
+        "--workers",
+        type=worker_count,
+        metavar="N",
+        help=f"local Dask worker processes, up to {MAX_PARALLEL} (default: one per core)",
     )
     p.set_defaults(func=cmd_sensitivity)
