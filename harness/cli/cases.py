@@ -19,6 +19,7 @@ from harness.cli.common import (
     EXIT_FAILED,
     EXIT_OK,
     JSON_OUT,
+    MAX_PARALLEL,
     PLOT_OUT,
     REPORT_HELP,
     REPORT_OUT,
@@ -26,7 +27,7 @@ from harness.cli.common import (
     keyword_expression,
     output_path,
     warn_without_effect,
-    whole_number,
+    worker_count,
 )
 from harness.errors import CaseError, one_line
 from harness.output.html import write_runs_report
@@ -276,9 +277,10 @@ def register(sub) -> None:
     run.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     run.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
-        help="run a population's robots (plant.uncertain) on N local Dask worker processes (default: here, one by one)",
+        help=f"run a population's robots (plant.uncertain) on N local Dask worker processes, up to {MAX_PARALLEL} "
+        "(default: here, one by one)",
     )
     run.set_defaults(func=cmd_run)
 
@@ -324,9 +326,10 @@ def register(sub) -> None:
     )
     suite.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
-        help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes "
+        help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes, "
+        f"up to {MAX_PARALLEL} "
         "(default: in this process)",
     )
     suite.set_defaults(func=cmd_suite)

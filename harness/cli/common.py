@@ -39,6 +39,11 @@ class ArgumentParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
+#: The most local processes (--workers) or C threads (--threads) a command starts: a bound so that
+#: a mistyped count is refused in one line rather than exhausting the machine.
+MAX_PARALLEL = 256
+
+
 def whole_number(minimum: int, maximum: int | None = None):
     """An argparse type for a whole number >= `minimum` (and <= `maximum`, where given)."""
 
@@ -54,6 +59,11 @@ def whole_number(minimum: int, maximum: int | None = None):
         return value
 
     return check
+
+
+def worker_count(text: str) -> int:
+    """An argparse type for --workers: a whole number from 1 to MAX_PARALLEL."""
+    return whole_number(1, MAX_PARALLEL)(text)
 
 
 def positive_float(text: str) -> float:
@@ -74,6 +84,8 @@ def output_path(*suffixes: str, stdout: bool = False):
     def check(text: str) -> str:
         if stdout and text == "-":
             return text
+        if not text:
+            raise argparse.ArgumentTypeError("'': an empty path; name a file")
         path = Path(text)
         if suffixes and path.suffix.lower() not in suffixes:
             raise argparse.ArgumentTypeError(f"{text}: expected a file ending in {' or '.join(suffixes)}")
@@ -112,7 +124,10 @@ def not_a_regular_file(path: Path) -> str | None:
 
 
 def output_folder(text: str) -> str:
-    """An argparse type for a folder the command writes into: refused when it is an existing file."""
+    """An argparse type for a folder the command writes into: refused when it is an existing file,
+    or empty (which would read as the current folder, or as the option not given)."""
+    if not text:
+        raise argparse.ArgumentTypeError("'': an empty path; name a folder (it is created if missing)")
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a file; a folder is needed (it is created if missing)")
@@ -144,7 +159,9 @@ PLOT_OUT = output_path(".png", ".svg", ".pdf")
 
 def report_folder(text: str) -> str:
     """An argparse type for `--report DIR`: a folder to write (replaced if it holds an older
-    report), whose parent exists; not a file."""
+    report), whose parent exists; not a file, not empty (read as the option not given)."""
+    if not text:
+        raise argparse.ArgumentTypeError("'': an empty path; name a folder (it is created if missing)")
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a file, not a folder")

@@ -19,6 +19,7 @@ from rich.progress import Progress
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cli.common import (
     JSON_OUT,
+    MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
     base_settings,
@@ -27,6 +28,7 @@ from harness.cli.common import (
     output_folder,
     warn_without_effect,
     whole_number,
+    worker_count,
 )
 from harness.falsify.html import write_falsify_report
 from harness.falsify.problem import load_problem
@@ -117,8 +119,8 @@ def register(sub) -> None:
     p.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
     p.add_argument(
         "--workers",
-        type=whole_number(1),
+        type=worker_count,
         metavar="N",
-        help="on a MuJoCo level, local Dask worker processes for the runs (default: one per core)",
+        help=f"on a MuJoCo level, local Dask worker processes for the runs, up to {MAX_PARALLEL} (default: one per core)",
     )
     p.set_defaults(func=cmd_falsify)
