@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from harness.campaign.spec import parse_campaign
+from harness.campaign.spec import load_campaign, parse_campaign
 from harness.campaign.sweep import sweep
 from harness.cases.space import make_scenario
 from harness.cli.main import main
@@ -215,3 +215,20 @@ def test_a_box_the_base_cannot_run_is_refused_before_any_run(tmp_path, capsys):
     assert main(["falsify", str(f), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "plant.latency" in err and "is not a valid case" in err
+
+
+@pytest.mark.parametrize("uncertain", ["default", {"latency": [0.1, 0.3]}])
+def test_a_campaign_axis_over_a_key_the_base_leaves_uncertain_is_refused_at_load(tmp_path, uncertain):
+    base = yaml.safe_load((ROOT / "test_cases" / "paper_fig7_kobuki_obtuse.yaml").read_text())
+    base["plant"] = {"uncertain": uncertain, "samples": 4}
+    campaign = {
+        "name": "latency_over_a_population",
+        "base": base,
+        "fidelity": ["mujoco-field"],
+        "axes": {"plant.latency": {"values": [0.1, 0.2]}},
+    }
+    f = tmp_path / "c.yaml"
+    f.write_text(yaml.safe_dump(campaign))
+    with pytest.raises(CaseError) as info:
+        load_campaign(f)
+    assert info.value.field == "axes.plant.latency" and "leaves plant.latency uncertain" in str(info.value)

@@ -22,6 +22,7 @@ import numpy as np
 
 from harness._version import __version__
 from harness.cases.kinds import CAMPAIGN, check_kind
+from harness.cases.levels import FIELD_UNCERTAINTY
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
@@ -185,6 +186,27 @@ def _n_scenarios(axes: tuple[Axis, ...], sample: Any) -> int:
     return int(sample.get("random", sample.get("lhs", 0)))
 
 
+def check_uncertain_axes(base: Any, names: list[str], source: str) -> None:
+    """CaseError when an axis sweeps a plant key the base case leaves uncertain (`plant.uncertain`):
+    every scenario would give it twice, fixed and uncertain (a falsification instead searches one
+    robot at a time)."""
+    plant = base.get("plant") if isinstance(base, Mapping) else None
+    uncertain = plant.get("uncertain") if isinstance(plant, Mapping) else None
+    if uncertain == "default":
+        uncertain = FIELD_UNCERTAINTY
+    if not isinstance(uncertain, Mapping):
+        return
+    for name in names:
+        head, _, key = name.partition(".")
+        if head == "plant" and key in uncertain:
+            raise CaseError(
+                source,
+                f"axes.{name}",
+                f"the base case leaves plant.{key} uncertain (plant.uncertain.{key}); sweep it over a base that fixes "
+                "it, or take it out of the base's plant.uncertain",
+            )
+
+
 def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field."""
     if not isinstance(data, dict):
@@ -229,6 +251,7 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
     base = read_base(data["base"], base_dir)
+    check_uncertain_axes(base, [a.name for a in axes], source)
     return Campaign(
         name=data["name"],
         description=data.get("description", ""),
