@@ -31,6 +31,9 @@ SUBSET = [
     "tests/test_kinds.py",
     "tests/test_falsify.py::test_cma_falsifies_the_corner_space_and_the_case_it_writes_fails",
     "tests/test_falsify.py::test_the_shipped_requirements_can_fail_on_every_scenario_tried_and_their_cases_load",
+    # the searches over the robot (20 mujoco-field runs each, 11 s) read no file the others do not
+    "-k",
+    "not robot_",
 ]
 
 
