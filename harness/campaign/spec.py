@@ -22,7 +22,7 @@ import numpy as np
 
 from harness._version import __version__
 from harness.cases.kinds import CAMPAIGN, check_kind
-from harness.cases.levels import FIELD_UNCERTAINTY
+from harness.cases.levels import uncertain_spec
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
 from harness.errors import CaseError
@@ -191,9 +191,7 @@ def check_uncertain_axes(base: Any, names: list[str], source: str) -> None:
     every scenario would give it twice, fixed and uncertain (a falsification instead searches one
     robot at a time)."""
     plant = base.get("plant") if isinstance(base, Mapping) else None
-    uncertain = plant.get("uncertain") if isinstance(plant, Mapping) else None
-    if uncertain == "default":
-        uncertain = FIELD_UNCERTAINTY
+    uncertain = uncertain_spec(plant) if isinstance(plant, Mapping) else None
     if not isinstance(uncertain, Mapping):
         return
     for name in names:

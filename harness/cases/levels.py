@@ -83,6 +83,15 @@ FIELD_UNCERTAINTY: Mapping[str, Any] = {
 }
 
 
+def uncertain_spec(plant: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """The `uncertain` mapping of a `plant:` mapping, `default` resolved (FIELD_UNCERTAINTY);
+    None without one."""
+    spec = plant.get("uncertain")
+    if spec is None:
+        return None
+    return FIELD_UNCERTAINTY if spec == "default" else spec
+
+
 def wheel_radii(plant: Mapping[str, Any]) -> tuple[float, float]:
     """(left, right) rolling radius, m, of a case's (validated) `plant:` mapping: `wheel_radius`'s
     {left, right} (a wheel it leaves out: WHEEL_RADIUS), or `wheel_radius_delta` (right minus
@@ -98,9 +107,7 @@ def largest_wheel_radius(plant: Mapping[str, Any]) -> float:
     """m: the larger rolling radius of a case's (validated) `plant:` mapping (`wheel_radii`), and of
     every robot its `uncertain` ranges can draw (`wheel_radius_delta`); WHEEL_RADIUS for a wheel it does not set."""
     largest = max(wheel_radii(plant))
-    uncertain = plant.get("uncertain")
-    if uncertain == "default":
-        uncertain = FIELD_UNCERTAINTY
+    uncertain = uncertain_spec(plant)
     if isinstance(uncertain, Mapping) and "wheel_radius_delta" in uncertain:
         spec = uncertain["wheel_radius_delta"]
         values = spec["values"] if isinstance(spec, Mapping) else spec

@@ -33,10 +33,11 @@ from harness.cases.levels import (
     largest_wheel_radius,
     steps_in,
     top_speed,
+    uncertain_spec,
 )
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
-from harness.cases.uncertainty import check_population, population_size, uncertain_spec
+from harness.cases.uncertainty import check_population, population_size
 from harness.core import metrics
 from harness.core.controller import ControllerParams
 from harness.core.geometry import Segment, build_segments

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.cases.levels import FIELD_UNCERTAINTY, PHYSICS_STEP, STOCHASTIC_LEVELS, is_stochastic, steps_in
+from harness.cases.levels import PHYSICS_STEP, STOCHASTIC_LEVELS, is_stochastic, steps_in, uncertain_spec
 from harness.errors import CaseError
 
 #: The plant keys a population may leave uncertain: numbers, and the smoother's presets.
@@ -132,14 +132,6 @@ def robot_value(name: str, x: float) -> Any:
     if name == "latency":
         return round(round(x / PHYSICS_STEP) * PHYSICS_STEP, 9)
     return float(f"{x:.{DIGITS}g}")
-
-
-def uncertain_spec(plant: Mapping[str, Any]) -> Mapping[str, Any] | None:
-    """The `uncertain` mapping of a (validated) `plant:` mapping, `default` resolved; None without one."""
-    spec = plant.get("uncertain")
-    if spec is None:
-        return None
-    return FIELD_UNCERTAINTY if spec == "default" else spec
 
 
 def parameter(name: str, spec: Any) -> Parameter:
