@@ -30,7 +30,7 @@ import jinja2
 from harness._version import __version__
 from harness.errors import HarnessError
 from harness.output import figures as F
-from harness.output.report import fmt, run_lengths, value_text
+from harness.output.report import fmt, member_text, run_lengths, tightest, value_text
 from harness.requirements.explain import robustness_trace
 from harness.sim import population
 from harness.sim.diagnose import per_formula
@@ -108,6 +108,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     for c in result.criteria:
         w = worst.get(c.name)
         wr = robot_worst.get(c.name)
+        member = member_text(w)
         row = {
             "name": c.name,
             "expected": fmt(c.expected),
@@ -120,7 +121,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             "worst_t": f"{w['t']:.4g}" if w else "-",
             "worst_segment": str(w["segment"]) if w else "-",
             "worst_xy": f"({w['x']:.3f}, {w['y']:.3f})" if w else "-",
-            "worst": _member(w) + (w["what"] if w else "-"),
+            "worst": (f"{member}: " if member else "") + (w["what"] if w else "-"),
         }
         criteria.append(row)
         if not c.passed:
@@ -181,15 +182,6 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     }
 
 
-def _member(worst: Mapping[str, Any] | None) -> str:
-    """'robot 3, seed 3: ' or 'seed 2: ' before the worst moment of a population's member."""
-    if not worst:
-        return ""
-    parts = [f"robot {worst['sample']}"] if worst.get("sample") is not None else []
-    parts += [f"seed {worst['seed']}"] if worst.get("seed") is not None else []
-    return ", ".join(parts) + ": " if parts else ""
-
-
 def robots_view(samples) -> dict[str, Any] | None:
     """The robots' table of a population (`plant.uncertain`): each robot's parameters and outcome."""
     if not samples:
@@ -198,7 +190,6 @@ def robots_view(samples) -> dict[str, Any] | None:
     rows = []
     for s in samples:
         r = s.result
-        tight = min(r.criteria, key=lambda c: c.margin, default=None)
         rows.append(
             {
                 "index": s.robot.index,
@@ -207,7 +198,7 @@ def robots_view(samples) -> dict[str, Any] | None:
                 "passed": r.passed,
                 "goal": fmt(r.metrics.goal_reached),
                 "directions": ", ".join(seg.direction for seg in r.metrics.segments),
-                "tightest": f"{tight.name} ({tight.margin:.4g})" if tight else "-",
+                "tightest": tightest([c.as_dict() for c in r.criteria]),
             }
         )
     held = sum(s.result.passed for s in samples)

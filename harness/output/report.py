@@ -63,13 +63,23 @@ def plain(text: str) -> Text:
     return Text(text)
 
 
+def member_text(worst: dict[str, Any] | None) -> str:
+    """'robot 3, seed 3' (a robot of `plant.uncertain`) or 'seed 2' (a seed of `plant.seeds`): the
+    member of a population a worst moment is of; '' for a single run's."""
+    if not worst:
+        return ""
+    parts = [f"robot {worst['sample']}"] if worst.get("sample") is not None else []
+    parts += [f"seed {worst['seed']}"] if worst.get("seed") is not None else []
+    return ", ".join(parts)
+
+
 def worst_text(worst: dict[str, Any] | None) -> str:
     """A worst moment (`sim.diagnose.worst_moments`) in a table cell."""
     if not worst:
         return "-"
-    seed = f"robot {worst['sample']}, " if worst.get("sample") is not None else ""
-    seed += f"seed {worst['seed']}, " if worst.get("seed") is not None else ""
-    return f"{seed}t = {worst['t']:.4g} s, segment {worst['segment']}, ({worst['x']:.3g}, {worst['y']:.3g}) m: {worst['what']}"
+    member = member_text(worst)
+    prefix = f"{member}, " if member else ""
+    return f"{prefix}t = {worst['t']:.4g} s, segment {worst['segment']}, ({worst['x']:.3g}, {worst['y']:.3g}) m: {worst['what']}"
 
 
 def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
