@@ -25,6 +25,7 @@ from harness.cli.common import (
     scheduler_address,
     warn_without_effect,
     whole_number,
+    worker_count,
 )
 from harness.errors import CaseError
 from harness.output.report import console, plain, write_json
@@ -50,7 +51,7 @@ def register(sub) -> None:
     sweep.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the rows as JSON to PATH ('-' for standard output)")
     sweep.add_argument(
         "--workers",
-        type=whole_number(1, MAX_PARALLEL),
+        type=worker_count,
         metavar="N",
         help=f"local Dask worker processes for the runs off the batch engine, up to {MAX_PARALLEL} (default: one per core)",
     )

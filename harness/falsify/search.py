@@ -273,8 +273,7 @@ class Journal:
         if key in self.rows:
             return
         row = {"optimizer": optimizer, "seed": seed, **evaluation.as_dict()}
-        text = json.dumps(row, sort_keys=True)
-        line = json.dumps({"check": self._checksum(text), **json.loads(text)}, sort_keys=False) + "\n"
+        line = json.dumps({"check": self._checksum(json.dumps(row, sort_keys=True)), **row}) + "\n"
         if self._file is None:
             self._file = open(self.path, "ab", buffering=0)
         try:
