@@ -155,10 +155,10 @@ class Campaign:
             source=f"{self.source}[{index}]",
         )
 
-    def fingerprint(self) -> str:
-        """A hash of everything that decides a row (`FINGERPRINTED`, the base case as read, the
-        journal's format and the harness's version): a resumed sweep must have the same."""
-        spec = {
+    def decides_rows(self) -> dict[str, Any]:
+        """Everything of the campaign that decides a row (`FINGERPRINTED`): its name, the base case
+        as read, the axes and the sample, the path family, the levels and the expectation."""
+        return {
             "name": self.name,
             "base": self.base,
             "axes": [[a.name, a.values, a.linspace] for a in self.axes],
@@ -166,9 +166,12 @@ class Campaign:
             "path": self.path,
             "fidelity": list(self.fidelity),
             "expect": self.expect,
-            "format": FOLDER_FORMAT,
-            "harness": __version__,
         }
+
+    def fingerprint(self) -> str:
+        """A hash of `decides_rows`, the journal's format and the harness's version: a resumed
+        sweep must have the same."""
+        spec = {**self.decides_rows(), "format": FOLDER_FORMAT, "harness": __version__}
         return hashlib.sha256(json.dumps(spec, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 

@@ -28,8 +28,6 @@ output folder, resumed by a rerun with the same folder; the design is in its row
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -39,9 +37,8 @@ from typing import Any
 
 import numpy as np
 
-from harness._version import __version__
 from harness.campaign.engine import run_campaign
-from harness.campaign.spec import FOLDER_FORMAT, MAX_RUNS, Axis, Campaign
+from harness.campaign.spec import MAX_RUNS, Axis, Campaign
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import Case, load_case, read_yaml
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
@@ -222,19 +219,15 @@ class DesignCampaign(Campaign):
         for point in self.explicit:
             yield dict(point)
 
-    def fingerprint(self) -> str:
-        """A hash of everything that decides a row: the base, the points, the design, the
-        expectation, the folder's format and the harness's version."""
-        spec = {
+    def decides_rows(self) -> dict[str, Any]:
+        """The base, the points, the design and the expectation (the points replace the axes)."""
+        return {
             "name": self.name,
             "base": self.base,
             "points": list(self.explicit),
             "design": dict(self.design),
             "expect": self.expect,
-            "format": FOLDER_FORMAT,
-            "harness": __version__,
         }
-        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=repr).encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)
