@@ -30,19 +30,13 @@ class Sample:
     result: Any
 
     def as_dict(self) -> dict[str, Any]:
-        r = self.result
         return {
             "sample": self.robot.index,
             "seed": self.robot.seed,
             "params": dict(self.robot.params),
             "plant": dict(self.robot.plant),
-            "passed": r.passed,
-            "goal_reached": r.metrics.goal_reached,
-            "directions": [s.direction for s in r.metrics.segments],
-            "max_path_distance": r.metrics.max_path_distance,
-            "stopped": r.metrics.stop_reason,
-            "segments": [s.as_dict() for s in r.metrics.segments],
-            "criteria": [c.as_dict() for c in r.criteria],
+            **self.result.member_dict(),
+            "stopped": self.result.metrics.stop_reason,
         }
 
 

@@ -99,18 +99,20 @@ class RunResult:
             "criteria": population.criteria_dicts(self.criteria, self.samples),
             "uncertainty": population.uncertainty_dict(self.case, self.samples),
             "samples": [s.as_dict() for s in self.samples],
-            "seeds": [
-                {
-                    "seed": seed,
-                    "passed": r.passed,
-                    "goal_reached": r.metrics.goal_reached,
-                    "directions": [s.direction for s in r.metrics.segments],
-                    "max_path_distance": r.metrics.max_path_distance,
-                    "segments": [s.as_dict() for s in r.metrics.segments],
-                    "criteria": [c.as_dict() for c in r.criteria],
-                }
-                for seed, r in self.population
-            ],
+            "seeds": [{"seed": seed, **r.member_dict()} for seed, r in self.population],
+        }
+
+    def member_dict(self) -> dict[str, Any]:
+        """This run as one member of a population (a seed's, a robot's) in the JSON: its verdict,
+        goal, directions, distance to the path, segments and criteria."""
+        m = self.metrics
+        return {
+            "passed": self.passed,
+            "goal_reached": m.goal_reached,
+            "directions": [s.direction for s in m.segments],
+            "max_path_distance": m.max_path_distance,
+            "segments": [s.as_dict() for s in m.segments],
+            "criteria": [c.as_dict() for c in self.criteria],
         }
 
 
