@@ -41,6 +41,7 @@ from harness.output.report import (
     samples_table,
     seeds_table,
     segments_table,
+    shown_member,
     summary_table,
     write_json,
     write_trajectory,
@@ -156,9 +157,7 @@ def _run_report(args, case, results, worst, media) -> None:
 
 def _first_member(result) -> str:
     """'mujoco-field: robot 0 of 8' (or 'seed 0 of 5'): whose run a population's row shows."""
-    if result.samples:
-        return f"{result.fidelity}: robot {result.samples[0].robot.index} of {len(result.samples)}"
-    return f"{result.fidelity}: seed {result.population[0][0]} of {len(result.population)}"
+    return f"{result.fidelity}: {shown_member(result)} of {len(result.samples) or len(result.population)}"
 
 
 def cmd_compare(args) -> int:

@@ -30,7 +30,7 @@ import jinja2
 from harness._version import __version__
 from harness.errors import HarnessError
 from harness.output import figures as F
-from harness.output.report import fmt, member_text, run_lengths, tightest, value_text
+from harness.output.report import fmt, member_text, run_lengths, shown_member, tightest, value_text
 from harness.requirements.explain import robustness_trace
 from harness.sim import population
 from harness.sim.diagnose import per_formula
@@ -148,10 +148,9 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     if m.first_waypoint_not_entered is not None:
         caption += f" (first not entered: waypoint {m.first_waypoint_not_entered})"
     caption += f"; largest distance to the path: {m.max_path_distance:.4g} m"
-    if result.population:
-        caption += f"; segments, trajectory and plots of seed {result.population[0][0]}"
-    if samples:
-        caption += f"; segments, trajectory and plots of robot {samples[0].robot.index}"
+    shown = shown_member(result)
+    if shown:
+        caption += f"; segments, trajectory and plots of {shown}"
     tight = min(result.criteria, key=lambda c: c.margin, default=None)
     label = f"{result.case.name}-{result.fidelity}-{result.controller}"
     robustness = stl_traces(result)

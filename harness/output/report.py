@@ -63,6 +63,16 @@ def plain(text: str) -> Text:
     return Text(text)
 
 
+def shown_member(result) -> str:
+    """'robot 0' or 'seed 3': the member of a population whose run the segments, trajectory and
+    plots show (its first); '' for a single run."""
+    if result.samples:
+        return f"robot {result.samples[0].robot.index}"
+    if result.population:
+        return f"seed {result.population[0][0]}"
+    return ""
+
+
 def member_text(worst: dict[str, Any] | None) -> str:
     """'robot 3, seed 3' (a robot of `plant.uncertain`) or 'seed 2' (a seed of `plant.seeds`): the
     member of a population a worst moment is of; '' for a single run's."""
@@ -175,8 +185,8 @@ def samples_table(result) -> Table:
 
 def segments_table(result) -> Table:
     m = result.metrics
-    first = f" (seed {result.population[0][0]})" if result.population else ""
-    first = f" (robot {result.samples[0].robot.index})" if result.samples else first
+    shown = shown_member(result)
+    first = f" ({shown})" if shown else ""
     label = f"{result.case.name}, fidelity {result.fidelity}, controller {result.controller}"
     table = Table(title=plain(f"segments of {label}{first}"))
     columns = (
