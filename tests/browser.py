@@ -21,6 +21,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+#: Resolves once the page has painted two more frames: what was drawn or scrolled is on screen
+#: (instead of waiting a fixed time).
+FRAMES_PAINTED = {
+    "expression": "new Promise(done => requestAnimationFrame(() => requestAnimationFrame(() => done(1))))",
+    "awaitPromise": True,
+    "returnByValue": True,
+}
 
 
 def chromium_path() -> str | None:
@@ -147,14 +154,15 @@ def open_page(
                 )
                 deadline = time.monotonic() + timeout
                 while True:  # until every figure is drawn (plotly draws asynchronously), or the time is up
-                    s.pump(0.5)
+                    s.send("Runtime.evaluate", FRAMES_PAINTED, session=sid)
                     got = s.send("Runtime.evaluate", {"expression": count, "returnByValue": True}, session=sid)
                     check.plots, check.figures, check.text = json.loads(got["result"]["value"])
                     if check.plots == check.figures or time.monotonic() > deadline:
                         break
+                    s.pump(0.1)
                 if screenshot is not None:
                     s.send("Runtime.evaluate", {"expression": "window.scrollTo(0, 0)"}, session=sid)
-                    s.pump(0.5)
+                    s.send("Runtime.evaluate", FRAMES_PAINTED, session=sid)
                     shot = s.send("Page.captureScreenshot", {"format": "png"}, session=sid)
                     import base64
 

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from harness.cases import safe_yaml
 from harness.cases.loader import MAX_WAYPOINTS, load_case, parse_case
 from harness.cases.safe_yaml import Limits, parse_yaml, read_yaml
 from harness.cli.main import main
@@ -312,6 +314,74 @@ def test_json_reads_back_as_itself(data, indent):
     """JSON is YAML 1.2: the reader reads any JSON text back to the same data (a YAML 1.1 reader
     does not: it takes 1e3 for a string and needs a dot in a float)."""
     assert parse_yaml(json.dumps(data, indent=indent, ensure_ascii=False)) == data
+
+
+# --- the two parsers: libyaml's (fast) and PyYAML's own ---------------------------------------
+
+ROOT = Path(__file__).resolve().parent.parent
+needs_libyaml = pytest.mark.skipif(safe_yaml._FAST_LOADER is None, reason="PyYAML without libyaml: one parser")
+#: Every YAML file of the tree (cases, campaigns, falsification specs, test data, the site's config).
+TREE_YAML = sorted(
+    p for p in ROOT.rglob("*.y*ml") if not any(part.startswith(".") or part == "build" for part in p.relative_to(ROOT).parts)
+)
+#: What the damaged texts gain: YAML's indicators, blanks, a few letters, a BOM; "" takes one out.
+DAMAGE = list(":-[]{},#&*!|>'\"%@` \n\t\\?~.0ae\u00e9\ufeff") + [""]
+
+
+def _reading(text: str, loader=None):
+    """What the reader makes of `text`: with `loader`'s parser alone, or as parse_yaml does."""
+    try:
+        data = parse_yaml(text) if loader is None else safe_yaml._build(text, Limits(), loader)
+    except safe_yaml._Refused as exc:
+        return ("refused", exc.field, exc.message)
+    except yaml.YAMLError as exc:
+        return ("malformed", str(exc))
+    return ("data", repr(data))
+
+
+@needs_libyaml
+def test_every_yaml_file_of_the_tree_reads_the_same_with_either_parser():
+    assert len(TREE_YAML) > 60
+    for path in TREE_YAML:
+        text = path.read_text(encoding="utf-8")
+        fast, python = _reading(text, safe_yaml._FAST_LOADER), _reading(text, yaml.SafeLoader)
+        assert fast == python, path
+        assert fast[0] == "data", path
+
+
+@needs_libyaml
+@SETTINGS
+@given(
+    data=st.recursive(
+        st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=False), st.text(max_size=8)),
+        lambda kids: st.one_of(st.lists(kids, max_size=4), st.dictionaries(st.text(max_size=6), kids, max_size=4)),
+        max_leaves=30,
+    ),
+    flow=st.sampled_from([None, True, False]),
+    unicode=st.booleans(),
+)
+def test_what_pyyaml_writes_reads_the_same_with_either_parser(data, flow, unicode):
+    text = yaml.safe_dump(data, default_flow_style=flow, allow_unicode=unicode)
+    assert _reading(text, safe_yaml._FAST_LOADER) == _reading(text, yaml.SafeLoader)
+
+
+@needs_libyaml
+@SETTINGS
+@given(
+    source=st.sampled_from(TREE_YAML),
+    cut=st.floats(0.0, 1.0),
+    edits=st.lists(st.tuples(st.floats(0.0, 1.0), st.sampled_from(DAMAGE)), max_size=4),
+)
+def test_a_text_the_fast_parser_refuses_gets_the_python_parsers_answer(source, cut, edits):
+    """Damaged files (cut short, characters put in or taken out): where libyaml's parser refuses,
+    the reader's answer, data or refusal, is exactly PyYAML's own parser's (its messages and lines)."""
+    text = source.read_text(encoding="utf-8")
+    text = text[: int(len(text) * cut)]
+    for where, char in edits:
+        at = int(len(text) * where)
+        text = text[:at] + char + text[at + (char == "") :]
+    if _reading(text, safe_yaml._FAST_LOADER)[0] != "data":
+        assert _reading(text) == _reading(text, yaml.SafeLoader)
 
 
 # --- names, files, limits --------------------------------------------------------------------

@@ -34,6 +34,10 @@ SUBSET = [
     # the searches over the robot (20 mujoco-field runs each, 11 s) read no file the others do not
     "-k",
     "not robot_",
+    # the shipped cases as pytest items on the kinematic level, in the same session (one start-up)
+    "test_cases",
+    "-m",
+    "not (mujoco or mujoco_ideal or mujoco_field or fmu)",
 ]
 
 
@@ -111,8 +115,7 @@ def test_the_unpacked_tree_is_the_harness_that_runs(unpacked):
 
 def test_the_tests_pass_from_the_unpacked_archive(unpacked):
     every = bool(os.environ.get("TFL_HARNESS_SDIST_ALL"))
-    runs = [[]] if every else [SUBSET, ["test_cases", "-m", "kinematic and not fmu"]]
-    for selection in runs:
+    for selection in [[]] if every else [SUBSET]:
         proc = subprocess.run(
             # one process: this test already runs beside the other workers of the outer run
             [sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", *selection],

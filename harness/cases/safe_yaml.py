@@ -199,8 +199,25 @@ class _Open:
         self.mark = mark
 
 
+#: libyaml's parser (PyYAML's C extension, in its wheels) emits the same events as PyYAML's own
+#: Python one, about 30 times faster. The two disagree on some malformed texts (which line an
+#: error names, tabs in flow collections), so a text the C parser refuses is read again by the
+#: Python one, whose refusal (or reading) is the one reported.
+_FAST_LOADER = getattr(yaml, "CSafeLoader", None)
+
+
 def parse_yaml(text: str, limits: Limits = Limits()) -> Any:
     """The one YAML document of `text` as plain data; `_Refused` or yaml.YAMLError otherwise."""
+    if _FAST_LOADER is not None:
+        try:
+            return _build(text, limits, _FAST_LOADER)
+        except (_Refused, yaml.YAMLError):
+            pass
+    return _build(text, limits, yaml.SafeLoader)
+
+
+def _build(text: str, limits: Limits, loader) -> Any:
+    """`text`'s one document built from the events of `loader`'s parser (see parse_yaml)."""
     anchors: dict[str, tuple[Any, int]] = {}
     open_anchors: set[str] = set()
     stack: list[_Open] = []
@@ -237,7 +254,7 @@ def parse_yaml(text: str, limits: Limits = Limits()) -> Any:
             return top.path + [len(top.value)]
         return top.path + [top.key] if top.has_key else top.path
 
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    for event in yaml.parse(text, Loader=loader):
         if isinstance(event, yaml.DocumentStartEvent):
             documents += 1
             if documents > 1:
