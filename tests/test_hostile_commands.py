@@ -292,8 +292,11 @@ def test_a_killed_fmu_build_leaves_nothing_in_out(tmp_path, monkeypatch):
 
 WRITER = textwrap.dedent(
     """
-    import sys, time
+    import signal, sys, time
     from harness.atomic import atomic_path, terminate_as_exception
+    # Ctrl-C's behaviour whatever started pytest: a shell's background job starts with SIGINT
+    # ignored, and Python keeps an ignored SIGINT ignored.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     terminate_as_exception()
     with atomic_path(sys.argv[1]) as tmp:
         with open(tmp, "w") as f:
