@@ -63,7 +63,10 @@ def sdist(tmp_path_factory) -> Path:
 def unpacked(sdist, tmp_path_factory) -> Path:
     where = tmp_path_factory.mktemp("unpacked")
     with tarfile.open(sdist) as tar:
-        tar.extractall(where, filter="data")
+        if hasattr(tarfile, "data_filter"):
+            tar.extractall(where, filter="data")
+        else:  # Python 3.11 before 3.11.4 (Debian 12's) has no extraction filters; the archive is this tree's
+            tar.extractall(where)
     (top,) = where.iterdir()
     return top
 
