@@ -21,6 +21,7 @@ from harness.cli.main import main
 from harness.errors import CaseError, SimulationDiverged
 from harness.plants.kinematic import KinematicPlant
 
+ROOT = Path(__file__).resolve().parent.parent
 BASE = {
     "name": "probe",
     "description": "a probe",
@@ -318,7 +319,6 @@ def test_json_reads_back_as_itself(data, indent):
 
 # --- the two parsers: libyaml's (fast) and PyYAML's own ---------------------------------------
 
-ROOT = Path(__file__).resolve().parent.parent
 needs_libyaml = pytest.mark.skipif(safe_yaml._FAST_LOADER is None, reason="PyYAML without libyaml: one parser")
 #: Every YAML file of the tree (cases, campaigns, falsification specs, test data, the site's config).
 TREE_YAML = sorted(

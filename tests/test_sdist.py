@@ -24,6 +24,7 @@ from pathlib import Path
 import pytest
 
 from harness._version import __version__
+from harness.cases.levels import MUJOCO_LEVELS
 
 ROOT = Path(__file__).resolve().parent.parent
 SUBSET = [
@@ -34,10 +35,11 @@ SUBSET = [
     # the searches over the robot (20 mujoco-field runs each, 11 s) read no file the others do not
     "-k",
     "not robot_",
-    # the shipped cases as pytest items on the kinematic level, in the same session (one start-up)
+    # the shipped cases as pytest items on the kinematic level, in the same session (one start-up):
+    # the other levels' markers and the FMU one are left out (the tests above carry none)
     "test_cases",
     "-m",
-    "not (mujoco or mujoco_ideal or mujoco_field or fmu)",
+    "not (" + " or ".join([level.replace("-", "_") for level in MUJOCO_LEVELS] + ["fmu"]) + ")",
 ]
 
 
@@ -118,17 +120,17 @@ def test_the_unpacked_tree_is_the_harness_that_runs(unpacked):
 
 def test_the_tests_pass_from_the_unpacked_archive(unpacked):
     every = bool(os.environ.get("TFL_HARNESS_SDIST_ALL"))
-    for selection in [[]] if every else [SUBSET]:
-        proc = subprocess.run(
-            # one process: this test already runs beside the other workers of the outer run
-            [sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", *selection],
-            cwd=unpacked,
-            env=_env(unpacked),
-            capture_output=True,
-            text=True,
-            timeout=3600,
-        )
-        tail = proc.stdout[-4000:] + proc.stderr[-2000:]
-        assert proc.returncode == 0, tail
-        assert " passed" in proc.stdout.splitlines()[-1], tail
+    selection = [] if every else SUBSET
+    proc = subprocess.run(
+        # one process: this test already runs beside the other workers of the outer run
+        [sys.executable, "-m", "pytest", "-q", "-n", "0", "-p", "no:cacheprovider", *selection],
+        cwd=unpacked,
+        env=_env(unpacked),
+        capture_output=True,
+        text=True,
+        timeout=3600,
+    )
+    tail = proc.stdout[-4000:] + proc.stderr[-2000:]
+    assert proc.returncode == 0, tail
+    assert " passed" in proc.stdout.splitlines()[-1], tail
     shutil.rmtree(unpacked / "build", ignore_errors=True)
