@@ -134,6 +134,7 @@ def open_slave(fmi_version: int, unzipdir: str, md, on_message, instance_name: s
         from fmpy.fmi3 import FMU3Slave
 
         slave = FMU3Slave(**kwargs)
+
         def log_message(env, status, category, message):
             on_message(status, message)
 

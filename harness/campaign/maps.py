@@ -512,7 +512,7 @@ def summarize(
             if r.get("error"):
                 continue
             for s in r["segments"]:
-                if s.get("activated_at") is not None:
+                if s.get("activated_at") is not None and s.get("predicted_direction") is not None:
                     counts[(s["predicted_direction"], s["direction"])] += 1
                     per[_strategy(r, corner)][(s["predicted_direction"], s["direction"])] += 1
         condition[level] = {p: {o: counts[(p, o)] for o in OBSERVED} for p in PREDICTED}
@@ -630,8 +630,7 @@ def summary_text(summary: Mapping[str, Any]) -> str:
                 n = (summary.get("corner_runs") or {}).get(level, {}).get(strategy, 0)
                 counted_text = f"{_count_text(n, counting[level]['unit'])} with {strategy}, of {counted_text}"
             lines.append(
-                f"condition (32) against {level}{what} ({counted_text}): "
-                "segments driven, predicted (rows) vs observed (columns)"
+                f"condition (32) against {level}{what} ({counted_text}): segments driven, predicted (rows) vs observed (columns)"
             )
             lines.append(f"{'':>18}" + "".join(f"{o:>13}" for o in OBSERVED))
             for p in PREDICTED:

@@ -89,13 +89,20 @@ def run_row(
         "first_failure_kind": kind,
         "directions": " ".join(directions),
         # condition (32) per segment: at the start (segment 0), then at each corner
-        "predicted": " ".join(s["predicted_direction"] for s in run["segments"]),
+        "predicted": _predicted(run["segments"]),
         "seed": _field_seed(plant) if is_stochastic(level) else None,
         "min_margin": min(margins.values()) if margins else None,
         "margins": margins,
     }
     row.update({k: v for k, v in run.items() if k not in row})
     return row
+
+
+def _predicted(segments) -> str | None:
+    """Condition (32)'s directions, one per segment (None: a run of a controller it says nothing of)."""
+    if any(s["predicted_direction"] is None for s in segments):
+        return None
+    return " ".join(s["predicted_direction"] for s in segments)
 
 
 def _field_seed(plant: Mapping[str, Any]) -> int:

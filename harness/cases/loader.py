@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import importlib
 import json
 import math
 import re
@@ -113,6 +114,82 @@ class Expectation:
         return Expectation(**kept, stl=stl)
 
 
+#: The levels whose base saturates the wheels: a bound on the speed whatever the controller commands.
+MUJOCO_SATURATED = ("mujoco", "mujoco-field")
+#: The keys under `controller:` that name a contract controller (the rest are TFL's, and speed,
+#: switch_radius and period, which every controller shares).
+CONTRACT_KEYS = ("python", "fmu", "map", "params")
+
+
+@dataclass(frozen=True)
+class ContractSpec:
+    """A contract controller named by a case: a Python class (`kind` "python", `target`
+    "package.module:Class") or an FMU (`kind` "fmu", `target` its file), with its own `params`
+    and, for an FMU, the `map` of its variable names onto the contract's."""
+
+    kind: str
+    target: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+    map: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """How runs, tables and JSON name it: the class's "package.module:Class", the FMU's file name."""
+        return self.target if self.kind == "python" else Path(self.target).name
+
+
+def contract_spec(ctrl: Mapping[str, Any], source: str) -> ContractSpec | None:
+    """The contract controller `controller:` (the mapping `ctrl`) names, or None for TFL; CaseError
+    naming the field when the keys do not go together or the class or the FMU cannot be found."""
+    python, fmu = ctrl.get("python"), ctrl.get("fmu")
+    if python is not None and fmu is not None:
+        raise CaseError(source, "controller", "give python (a class) or fmu (an FMU), not both")
+    if python is None and fmu is None:
+        for key in ("params", "map"):
+            if key in ctrl:
+                raise CaseError(
+                    source,
+                    f"controller.{key}",
+                    "needs controller.python or controller.fmu (TFL's settings are keys of controller)",
+                )
+        for key in ("k1", "k2"):
+            if key not in ctrl:
+                raise CaseError(
+                    source,
+                    f"controller.{key}",
+                    "is required (TFL's gain), unless controller.python or controller.fmu names another controller",
+                )
+        return None
+    params = dict(ctrl.get("params") or {})
+    if python is not None:
+        if "map" in ctrl:
+            raise CaseError(source, "controller.map", "renames an FMU's variables: it needs controller.fmu, not python")
+        check_python_target(python, source, "controller.python")
+        return ContractSpec("python", python, params)
+    file = Path(fmu)
+    if not file.is_absolute():
+        file = (Path(source).parent if source != "<memory>" else Path.cwd()) / file
+    if not file.is_file():
+        raise CaseError(source, "controller.fmu", f"no such FMU file: {file}")
+    return ContractSpec("fmu", str(file), params, dict(ctrl.get("map") or {}))
+
+
+def check_python_target(target: str, source: str, field: str) -> None:
+    """CaseError naming `field` unless "package.module:Class" `target` imports as a class with a `step` method."""
+    module_name, _, attr = target.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except Exception as exc:  # any error of the user's module (ImportError, SyntaxError, ...) is the case's bad input
+        raise CaseError(source, field, f"cannot import module {module_name!r}: {type(exc).__name__}: {exc}") from None
+    cls = getattr(module, attr, None)
+    if cls is None:
+        raise CaseError(source, field, f"module {module_name!r} has no attribute {attr!r}")
+    if not isinstance(cls, type):
+        raise CaseError(source, field, f"{target} is a {type(cls).__name__}, not a class")
+    if not callable(getattr(cls, "step", None)):
+        raise CaseError(source, field, f"class {target} has no step method (step(t, x, y, theta) -> (v, omega))")
+
+
 @dataclass(frozen=True)
 class Case:
     """One scenario of the library."""
@@ -131,6 +208,18 @@ class Case:
     source: str = "<memory>"
     #: The keys the file gave under `controller:` (for `ignored_settings`; empty for a case built in code).
     controller_keys: tuple[str, ...] = ()
+    #: The contract controller the case names (`controller.python` or `controller.fmu`); None: TFL.
+    contract: ContractSpec | None = None
+
+    @property
+    def controller_name(self) -> str:
+        """The controller the case's own runs use: `python` (TFL), or its contract controller's name."""
+        return "python" if self.contract is None else self.contract.name
+
+    @property
+    def tfl_gains(self) -> bool:
+        """True when the case gives TFL's gains (a case naming a contract controller may leave them out)."""
+        return self.contract is None or ("k1" in self.controller_keys and "k2" in self.controller_keys)
 
     @cached_property
     def segments(self) -> tuple[Segment, ...]:
@@ -463,11 +552,17 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             raise CaseError(source, "plant.seeds", f"only {only} is stochastic, and the case does not run on it")
 
     ctrl = data["controller"]
+    contract = contract_spec(ctrl, source)
+    tfl = {k: v for k, v in ctrl.items() if k not in CONTRACT_KEYS}
+    if contract is not None:
+        # No TFL gains: placeholders a TFL run refuses (Case.tfl_gains), so TFL never runs on them.
+        tfl.setdefault("k1", 1.0)
+        tfl.setdefault("k2", 3.0)
     try:
         # Each key (the schema allows no other) is the ControllerParams field of its name: a number
         # as a float, the strategy's name and omega_max's null as they are; a key not given keeps
         # the field's default.
-        params = ControllerParams(**{k: v if v is None or isinstance(v, str) else float(v) for k, v in ctrl.items()})
+        params = ControllerParams(**{k: v if v is None or isinstance(v, str) else float(v) for k, v in tfl.items()})
     except ValueError as exc:
         # The message starts with the field's name (ControllerParams' checks).
         name = str(exc).split(" ", 1)[0]
@@ -487,6 +582,7 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         plant=dict(data.get("plant", {})),
         source=source,
         controller_keys=tuple(ctrl),
+        contract=contract,
     )
     for level in case.fidelity:
         check_level(case, level)
@@ -543,6 +639,8 @@ def run_reach(case: Case, fidelity: str) -> Reach:
     period = control_period(fidelity, case.controller.period)
     steps = control_steps(case.duration, period)
     speed = top_speed(fidelity, case.controller.speed, case.controller.omega_max, largest_wheel_radius(case.plant))
+    if case.contract is not None and fidelity not in MUJOCO_SATURATED:
+        speed = None  # a contract controller's commands are its own: only the base's saturation bounds them
     last = round(steps * period, 9)  # time_to_goal's arithmetic (metrics.evaluate)
     return Reach(fidelity, last, None if speed is None else speed * steps * period, speed)
 
@@ -664,17 +762,19 @@ def signal_ranges(case: Case, fidelity: str) -> dict[str, tuple[float, float]]:
     scale = max(abs(v) for p in ((x0, y0), *case.path) for v in p) + (travel or 0.0)
     ulps = COORDINATE_ULPS * np.finfo(float).eps * scale
     # The controller's own values, exact: its commands are the speed, 0, or clamped to them.
+    tfl = case.contract is None  # TFL's commands are known; a contract controller's are its own
     exact: dict[str, tuple[float, float]] = {
-        "v": (0.0, ctrl.speed),
         "heading_error": (-math.pi, math.pi),
         "active_segment": (0.0, n - 1.0),
         "segments_left": (0.0, n - 1.0),
     }
-    if ctrl.omega_max is not None:
+    if tfl:
+        exact["v"] = (0.0, ctrl.speed)
+    if ctrl.omega_max is not None and tfl:
         exact["omega"] = (-ctrl.omega_max, ctrl.omega_max)
     # Computed from the recorded pose and time: widened for their rounding.
     computed: dict[str, tuple[float, float]] = {"t": (0.0, reach.last_time)}
-    if ctrl.omega_max is not None and fidelity == "kinematic":
+    if ctrl.omega_max is not None and fidelity == "kinematic" and tfl:
         turn = ctrl.omega_max * reach.last_time
         theta0 = case.initial_state.heading
         computed["theta"] = (theta0 - turn, theta0 + turn)

@@ -10,11 +10,11 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from harness.analysis.compare import compare_results
-from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.workers import SuiteWorkers
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cli.common import (
+    CONTROLLER_HELP,
     EXIT_BAD_INPUT,
     EXIT_FAILED,
     EXIT_OK,
@@ -24,6 +24,7 @@ from harness.cli.common import (
     REPORT_HELP,
     REPORT_OUT,
     command_line,
+    controller_name,
     keyword_expression,
     output_path,
     warn_without_effect,
@@ -258,7 +259,7 @@ def register(sub) -> None:
     )
     run.add_argument("file", help="a test-case YAML file")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
-    run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    run.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
     run.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="draw path, switch circles and trajectory")
     run.add_argument(
@@ -291,7 +292,7 @@ def register(sub) -> None:
         "expectation (a level's own is the case's expect.per_fidelity), 1 when one does not, 2 on bad input.",
     )
     compare.add_argument("file", help="a test-case YAML file")
-    compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    compare.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     compare.add_argument(
         "--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic"
     )
@@ -310,7 +311,7 @@ def register(sub) -> None:
     )
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
-    suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    suite.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     suite.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)"
     )

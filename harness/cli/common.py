@@ -13,9 +13,10 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from urllib.parse import urlsplit
 
+from harness.backends import check_controller_name
 from harness.cases.keywords import Expression, ExpressionError
 from harness.cases.loader import settings_without_effect
-from harness.errors import HarnessError
+from harness.errors import BackendError, HarnessError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -64,6 +65,22 @@ def whole_number(minimum: int, maximum: int | None = None):
 def worker_count(text: str) -> int:
     """An argparse type for --workers: a whole number from 1 to MAX_PARALLEL."""
     return whole_number(1, MAX_PARALLEL)(text)
+
+
+def controller_name(text: str) -> str:
+    """A controller name `--controller` takes (harness.backends: TFL's back-ends, the built-in and
+    registered contract controllers, or package.module:Class), checked before anything runs."""
+    try:
+        return check_controller_name(text)
+    except BackendError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: The help of every command's --controller.
+CONTROLLER_HELP = (
+    "the controller: python, fmu2, fmu3 (TFL), pure_pursuit, rpp (and their -fmu2, -fmu3), a name an installed "
+    "package registers, or package.module:Class (default: the case's own)"
+)
 
 
 def positive_float(text: str) -> float:

@@ -6,14 +6,15 @@ from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.folder import JOURNAL, META
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cli.common import (
+    CONTROLLER_HELP,
     EXIT_OK,
     JSON_OUT,
     MAX_PARALLEL,
     check_folder_outputs,
+    controller_name,
     output_folder,
     same_file,
     whole_number,
@@ -96,16 +97,14 @@ def register(sub) -> None:
         default="mujoco-field",
         help="the level every run is on (default: mujoco-field)",
     )
-    p.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    p.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     p.add_argument(
         "--out",
         metavar="DIR",
         type=output_folder,
         help="output folder (default: sensitivity-NAME); rerun with the same to resume",
     )
-    p.add_argument(
-        "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
-    )
+    p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)")
     p.add_argument(
         "--workers",
         type=worker_count,

@@ -6,7 +6,6 @@ from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.report import write_sweep_report
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import OUTPUTS, sweep
@@ -21,6 +20,7 @@ from harness.cli.common import (
     base_settings,
     check_folder_outputs,
     command_line,
+    controller_name,
     output_folder,
     scheduler_address,
     warn_without_effect,
@@ -44,7 +44,12 @@ def register(sub) -> None:
     sweep.add_argument(
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
     )
-    sweep.add_argument("--controller", choices=CONTROLLER_BACKENDS, help="controller back-end (default: the campaign's)")
+    sweep.add_argument(
+        "--controller",
+        type=controller_name,
+        metavar="NAME",
+        help="the controller (as run's --controller; default: the campaign's)",
+    )
     sweep.add_argument(
         "--out", metavar="DIR", type=output_folder, help="output folder (default: sweep-NAME); rerun with the same to resume"
     )

@@ -50,6 +50,10 @@ class Trajectory:
     goal_step: int | None
     measured: np.ndarray | None = None
     stop_reason: str | None = None
+    #: A contract controller's own report at each step: its active segment (-1: none) and its
+    #: reason code (`harness.core.contract`); None for TFL (its active segment is `active`).
+    reported_segment: np.ndarray | None = None
+    reason: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -84,6 +88,10 @@ class Trajectory:
         }
         if self.measured is not None:
             out["x_measured"], out["y_measured"], out["theta_measured"] = self.measured.T
+        if self.reported_segment is not None:
+            out["reported_segment"] = self.reported_segment
+        if self.reason is not None:
+            out["reason"] = self.reason
         return out
 
 
@@ -93,7 +101,8 @@ class SegmentMetrics:
     direction: str
     max_deviation: float | None
     turn_angle_deg: float | None
-    predicted_direction: str
+    #: Condition (32)'s prediction, a statement about TFL: None for another controller's run.
+    predicted_direction: str | None
     activated_at: float | None
     #: m: the closest the robot came to the segment's end waypoint while the segment was active.
     closest_approach: float | None = None
@@ -408,9 +417,12 @@ def reduce_run(segments: Sequence[Segment], traj: Trajectory) -> RunSteps:
     )
 
 
-def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float, steps: RunSteps | None = None) -> RunMetrics:
+def evaluate(
+    segments: Sequence[Segment], traj: Trajectory, switch_radius: float, steps: RunSteps | None = None, tfl: bool = True
+) -> RunMetrics:
     """The metrics of trajectory `traj` on the path of `segments` (`steps`: its reductions,
-    `reduce_run(segments, traj)` when not given).
+    `reduce_run(segments, traj)` when not given). `tfl`: the run is TFL's; condition (32) (the
+    segments' `predicted_direction` and `heading_margin_deg`) is about TFL alone, None otherwise.
 
     Direction of segment i (eta: progress along it, l: its length, r: the switch radius):
     - `forward`: left through its end waypoint's switch circle (margin r - |xi1| at the switch:
@@ -487,6 +499,8 @@ def evaluate(segments: Sequence[Segment], traj: Trajectory, switch_radius: float
                 direction = "not_reached"
                 margin = min(-recent, net + r, -beyond)
             later_margin = closest - r
+        if not tfl:
+            predicted = heading_margin = None
         out.append(
             SegmentMetrics(
                 i,

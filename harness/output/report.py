@@ -207,7 +207,7 @@ def segments_table(result) -> Table:
         table.add_row(
             str(s.index),
             fmt(s.turn_angle_deg),
-            s.predicted_direction,
+            s.predicted_direction or "-",
             s.direction,
             fmt(s.max_deviation),
             fmt(s.activated_at),

@@ -156,7 +156,7 @@ def supports(case: Case, fidelity: str = "kinematic") -> bool:
     level, a path within the C core's capacity, and no controller setting beyond the law's
     (a setting a later core adds, e.g. a corner strategy, runs on the scalar engine until the C
     core has it)."""
-    if fidelity != "kinematic" or len(case.path) > MAX_WAYPOINTS:
+    if fidelity != "kinematic" or len(case.path) > MAX_WAYPOINTS or case.contract is not None:
         return False
     if not _OTHER_SETTINGS:  # the C core has every setting (checked for each of a sweep's cases)
         return True

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from harness.backends import controller_of
 from harness.cases.loader import Case
 from harness.errors import BackendError, HarnessError
 from harness.sim import batch
@@ -25,11 +26,11 @@ ENGINES = ("batch", "scalar")
 
 @dataclass(frozen=True)
 class Run:
-    """One run to make: a case on a fidelity level with a controller back-end."""
+    """One run to make: a case on a fidelity level with a controller (None: the case's own)."""
 
     case: Case
     fidelity: str = "kinematic"
-    controller: str = "python"
+    controller: str | None = None
 
 
 _batch_available: bool | None = None
@@ -49,11 +50,11 @@ def batch_available() -> bool:
     return _batch_available
 
 
-def engine_for(case: Case, fidelity: str = "kinematic", controller: str = "python", observers: Sequence[Observer] = ()) -> str:
+def engine_for(case: Case, fidelity: str = "kinematic", controller: str | None = None, observers: Sequence[Observer] = ()) -> str:
     """`batch` when the batch engine runs `case` exactly as the scalar one would (the kinematic
-    level, the Python controller, nothing watching the steps, a path the C core holds) and its
-    library could be built here, else `scalar`."""
-    if controller == "python" and not observers and batch.supports(case, fidelity) and batch_available():
+    level, TFL's Python controller, nothing watching the steps, a path the C core holds) and its
+    library could be built here, else `scalar` (every other controller: a contract controller too)."""
+    if controller_of(case, controller) == "python" and not observers and batch.supports(case, fidelity) and batch_available():
         return "batch"
     return "scalar"
 
@@ -61,7 +62,7 @@ def engine_for(case: Case, fidelity: str = "kinematic", controller: str = "pytho
 def run(
     case: Case,
     fidelity: str = "kinematic",
-    controller: str = "python",
+    controller: str | None = None,
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
 ) -> RunResult:

@@ -104,7 +104,8 @@ def suite_row(row: Mapping[str, Any]) -> dict[str, Any]:
     margins = {f"margin.{c['name']}": c["margin"] for c in criteria}
     out = {name: row.get(name) for name in SUITE_COLUMNS}
     out["directions"] = " ".join(s["direction"] for s in segments) or None
-    out["predicted"] = " ".join(s["predicted_direction"] for s in segments) or None
+    predicted = [s["predicted_direction"] for s in segments]
+    out["predicted"] = None if None in predicted else " ".join(predicted) or None
     out["min_margin"] = min(margins.values(), default=None)
     out["failed"] = row.get("failed") or None
     return {**out, **margins}

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.backends import Controller, make_controller
+from harness.backends import Controller, controller_of, is_tfl, make_controller
 from harness.cases.levels import MUJOCO_LEVELS, control_steps, is_stochastic
 from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
@@ -44,7 +44,8 @@ Command = tuple[float, float, int, bool, float]
 class RunResult:
     case: Case
     fidelity: str
-    #: The controller back-end that ran it (`python`, `fmu2`, `fmu3`; `batch` for the batch engine's Python core).
+    #: The controller that ran it (`python`, `fmu2`, `fmu3` for TFL, `batch` for the batch engine's
+    #: Python core; a contract controller's name).
     controller: str
     trajectory: Trajectory
     metrics: RunMetrics
@@ -258,6 +259,9 @@ def simulate(
         measured=np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
         stop_reason=stop_reason,
     )
+    reports = getattr(controller, "reports", None)  # a contract controller's own active segment and reason
+    if reports is not None:
+        traj = replace(traj, **dict(zip(("reported_segment", "reason"), reports(n))))
     for obs in observers:
         obs.finish(traj)
     return traj
@@ -320,12 +324,13 @@ def _array(values: list, code: str, n: int) -> np.ndarray:
 def run_case(
     case: Case,
     fidelity: str = "kinematic",
-    controller: str = "python",
+    controller: str | None = None,
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
     executor: RunsElsewhere | None = None,
 ) -> RunResult:
-    """Run `case` on fidelity level `fidelity` with controller back-end `controller`, and judge it.
+    """Run `case` on fidelity level `fidelity` with controller `controller` (a name,
+    `harness.backends`; None: the case's own), and judge it.
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
@@ -334,6 +339,7 @@ def run_case(
     with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
     nothing observes the run (else here: `observers` see the first robot's run)."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
+    controller = controller_of(case, controller)
     robots = population.robots_of(case, fidelity)
     if robots:
         cases = [population.robot_case(case, r) for r in robots]
@@ -361,7 +367,8 @@ def run_case(
     try:
         stepper = make_controller(case, controller, plant.control_period, fmu_directory)
         try:
-            traj = simulate(plant, stepper, case.duration, observers, case_stop(case), stop_block_of(fidelity))
+            stop = case_stop(case) if is_tfl(case, controller) else None  # TFL's own: it knows the law's gains
+            traj = simulate(plant, stepper, case.duration, observers, stop, stop_block_of(fidelity))
         finally:
             stepper.close()
     finally:
@@ -390,7 +397,9 @@ def case_stop(case: Case) -> StopPredicate:
 def judged(case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
     """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run;
     `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
-    metrics = evaluate(case.segments, traj, case.controller.switch_radius, steps)
+    metrics = evaluate(
+        case.segments, traj, case.controller.switch_radius, steps, tfl=controller == "batch" or is_tfl(case, controller)
+    )
     expectation = case.expectation_for(fidelity)
     criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
