@@ -29,13 +29,13 @@ def run_suite(
     directory: str | Path | None = None,
     *,
     fidelity: str | None = None,
-    controller: str = "python",
+    controller: str | None = None,
     keyword: str | None = None,
     workers: int | None = None,
     threads: int | None = None,
 ) -> SuiteResult:
     """Every case of `directory` (default: the shipped library) on each level it lists, or on
-    `fidelity` alone, with controller `controller` (`python`, `fmu2`, `fmu3`): what
+    `fidelity` alone, with controller `controller` (a name as `--controller` takes; None: each case's own): what
     `tfl-harness suite` runs.
 
     `keyword` selects runs as `pytest -k` does, by the run's id `name[level]`, the file's name
@@ -93,4 +93,3 @@ def run_campaign(
     if result.rows and len(errors) == len(result.rows):
         raise CaseError(campaign.source, None, f"every scenario was refused; the first: {errors[0]['error']}")
     return result
-

@@ -7,7 +7,11 @@ the ini file, or when its first line declares the case schema
 (`# yaml-language-server: $schema=.../case.schema.json`). Each case becomes one item per
 fidelity level it lists, with the Python controller (`name[level]`), and one per FMU back-end
 on the kinematic level (`name[kinematic-fmu2]`); the paper's cases run with every back-end on
-every level they list. A failing item reports its criteria table, not a traceback; every item
+every level they list. A case that names its own controller (`controller.python`,
+`controller.fmu`) runs it on every level it lists. The ini option `tfl_harness_controllers`, or
+`--tfl-controller NAME` (repeated) on the command line, names the controllers instead: one item
+per named controller and level (`name[level-controller]`; `name[level]` for the case's own), a
+TFL one skipped on a case without TFL's gains. A failing item reports its criteria table, not a traceback; every item
 records each criterion's expected and actual values, margin and verdict as JUnit properties
 (`pytest --junitxml`). A campaign or a falsification spec among the cases is skipped, with
 the command that runs it as the reason. The FMUs are found in (or built into) the ini option
@@ -21,6 +25,7 @@ from pathlib import Path
 
 import pytest
 
+from harness.backends import CONTRACT_FMUS, TFL_CONTROLLERS, check_controller_name
 from harness.cases.kinds import WrongKind
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
@@ -55,6 +60,19 @@ def pytest_addoption(parser) -> None:
         help="folders or globs (relative to the ini file) whose YAML files are tfl-harness cases",
     )
     parser.addini(
+        "tfl_harness_controllers",
+        type="linelist",
+        default=[],
+        help="controllers each case runs with, one item per controller and level (names as --controller takes)",
+    )
+    parser.getgroup("tfl-harness").addoption(
+        "--tfl-controller",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="run each case with controller NAME (repeat for more; names as tfl-harness --controller takes)",
+    )
+    parser.addini(
         "tfl_harness_fmu_dir",
         default="",
         help="folder of the controller FMUs (built there on first use); default: the harness's build folder",
@@ -69,9 +87,15 @@ def pytest_configure(config) -> None:
     config.stash[_CASE_FILES] = case_files_of(base, config.getini("tfl_harness_cases"))
     fmu_dir = config.getini("tfl_harness_fmu_dir")
     config.stash[_FMU_DIR] = (base / fmu_dir).resolve() if fmu_dir else None
+    named = config.getoption("tfl_controller") or config.getini("tfl_harness_controllers")
+    try:
+        config.stash[_CONTROLLERS] = tuple(check_controller_name(n) for n in named)
+    except HarnessError as exc:
+        raise pytest.UsageError(f"tfl-harness: {exc}") from None
 
 
 _CASE_FILES = pytest.StashKey[frozenset]()
+_CONTROLLERS = pytest.StashKey[tuple]()
 _FMU_DIR = pytest.StashKey["Path | None"]()
 
 
@@ -105,8 +129,13 @@ def pytest_collect_file(parent, file_path: Path):
     return None
 
 
-def item_ids(case) -> list[tuple[str, str]]:
-    """(fidelity, back-end) pairs a case is tested with."""
+def item_ids(case, controllers: tuple[str, ...] = ()) -> list[tuple[str, str]]:
+    """(fidelity, controller) pairs a case is tested with: each of `controllers` on each level,
+    or without them the case's own controller (TFL's: and its FMUs, see the module)."""
+    if controllers:
+        return [(level, controller) for controller in controllers for level in case.fidelity]
+    if case.contract is not None:
+        return [(level, case.controller_name) for level in case.fidelity]
     pairs = [(level, "python") for level in case.fidelity]
     levels = case.fidelity if case.name.startswith(PAPER_PREFIX) else ("kinematic",)
     pairs += [(level, controller) for controller in FMU_BACKENDS for level in levels]
@@ -139,8 +168,8 @@ class CaseFile(pytest.File):
         except CaseError as exc:
             yield BadCaseItem.from_parent(self, name=self.path.stem, error=exc)
             return
-        for level, controller in item_ids(case):
-            label = level if controller == "python" else f"{level}-{controller}"
+        for level, controller in item_ids(case, self.config.stash[_CONTROLLERS]):
+            label = level if controller == case.controller_name else f"{level}-{controller}"
             yield CaseItem.from_parent(self, name=f"{case.name}[{label}]", case=case, fidelity=level, controller=controller)
 
 
@@ -151,7 +180,14 @@ class CaseItem(pytest.Item):
         self.fidelity = fidelity
         self.controller = controller
         self.add_marker(getattr(pytest.mark, fidelity.replace("-", "_")))
-        if controller != "python":
+        if controller in TFL_CONTROLLERS and not case.tfl_gains:
+            self.add_marker(
+                pytest.mark.skip(reason=f"{controller} runs TFL: the case gives no TFL gains (it names {case.controller_name})")
+            )
+        own_fmu = case.contract is not None and case.contract.kind == "fmu" and controller == case.controller_name
+        if controller in CONTRACT_FMUS or own_fmu:
+            self.add_marker(pytest.mark.fmu)
+        if controller in FMU_BACKENDS:
             self.add_marker(pytest.mark.fmu)
 
             if len(case.path) > WP_MAX:

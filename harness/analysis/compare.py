@@ -137,6 +137,6 @@ def compare_results(results: Sequence) -> list[LevelComparison]:
     return out
 
 
-def run_levels(case, levels: Sequence[str] | None = None, controller: str = "python") -> list:
+def run_levels(case, levels: Sequence[str] | None = None, controller: str | None = None) -> list:
     """`case` run on each of `levels` (default: all four), as runner.RunResults."""
     return [run_case(case, level, controller) for level in (levels or FIDELITY_LEVELS)]

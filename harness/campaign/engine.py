@@ -44,7 +44,7 @@ from harness.campaign.rows import SEED_AXES, error_row, repeat_row, row_key, run
 from harness.campaign.spec import Campaign, check_size
 from harness.cases.levels import FIDELITY_LEVELS, is_stochastic
 from harness.cases.loader import check_claims, parse_case
-from harness.cases.space import Scenario
+from harness.cases.space import CONTROLLER_AXIS, Scenario
 from harness.errors import CaseError, HarnessError, SimulationDiverged, one_line
 from harness.sim.cluster import DaskTasks
 from harness.sim.engine import Run, run_cases
@@ -128,13 +128,14 @@ def iter_plan(
     valid point of the same scenario up to the seed axes). A scenario whose every row is in
     `known` (the journal's rows) is not built again: its jobs come with no data and no case."""
     levels = tuple(fidelity or campaign.fidelity)
-    chosen = controller or campaign.controller
+    default = controller or campaign.controller
     case_levels = job_levels(campaign, levels)
     seeded = any(name in SEED_AXES for name in campaign.axis_names)
     known = known or {}
     first: dict[tuple, int] = {}  # (level, scenario up to the seed axes) -> its first valid point's index
     for index, params in enumerate(campaign.iter_points()):
         source = f"{campaign.source}[{index}]"
+        chosen = params.get(CONTROLLER_AXIS, default)  # an axis of controllers: the point's
         keys = [(index, level, chosen) for level in levels]
         if known and all(key in known for key in keys):
             for level, key in zip(levels, keys):
@@ -226,7 +227,8 @@ def run_campaign(
         table: dict[tuple[int, str, str], dict[str, Any]] = {}
         repeats: list[Repeat] = []
         pending: dict[int, tuple[Job, Any]] = {}  # a run's index in run_cases -> its job and case
-        completed = sum(1 for key in known if key[0] < campaign.n_scenarios and key[1] in levels and key[2] == chosen)
+        axis = CONTROLLER_AXIS in campaign.axis_names  # then each point names its own
+        completed = sum(1 for key in known if key[0] < campaign.n_scenarios and key[1] in levels and (axis or key[2] == chosen))
         new = 0
         if on_progress:
             on_progress(completed, total)

@@ -21,11 +21,20 @@ from typing import Any
 import numpy as np
 
 from harness._version import __version__
+from harness.backends import check_controller_name
 from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.levels import uncertain_spec
-from harness.cases.loader import read_yaml, validate
-from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
-from harness.errors import CaseError
+from harness.cases.loader import own_controller, read_yaml, validate
+from harness.cases.space import (
+    CONTROLLER_AXIS,
+    MAX_MAGNITUDE,
+    PATH_FAMILIES,
+    Scenario,
+    family_key_problem,
+    make_scenario,
+    read_base,
+)
+from harness.errors import CaseError, HarnessError
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
 #: What a campaign's scenarios expect unless the file says otherwise: the goal (so that every
@@ -46,7 +55,6 @@ FINGERPRINTED = ("name", "base", "axes", "sample", "path", "fidelity", "expect")
 FOLDER_FORMAT = 2
 
 
-
 def repeated_values(values) -> list[Any]:
     """The values of an axis's list that equal an earlier one, as a scenario sees them: numbers by
     value (0, 0.0 and -0.0 are one; true is not 1), anything else by its JSON."""
@@ -65,6 +73,7 @@ def repeated_values(values) -> list[Any]:
             out.append(v)
         seen.add(k)
     return out
+
 
 def load_schema() -> dict:
     """The published JSON Schema of a campaign file."""
@@ -231,6 +240,8 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         if head == "path" and family in PATH_FAMILIES and data.get("path") and family not in data["path"]:
             raise CaseError(source, f"axes.{name}", f"the campaign's path family is {next(iter(data['path']))}, not {family}")
         kind = "values" if "values" in spec else "linspace"
+        if name == CONTROLLER_AXIS:
+            check_controller_axis(spec, source)
         for i, value in enumerate(spec[kind] if kind == "values" else spec[kind][:2]):  # a linspace's count: the size's
             if isinstance(value, (int, float)) and not isinstance(value, bool) and not abs(value) <= MAX_AXIS_MAGNITUDE:
                 raise CaseError(
@@ -248,6 +259,11 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         else:
             start, stop, count = spec["linspace"]
             axes.append(Axis(name, linspace=(float(start), float(stop), int(count))))
+    if "controller" in data:
+        try:
+            check_controller_name(data["controller"])
+        except HarnessError as exc:
+            raise CaseError(source, "controller", str(exc)) from None
     sample = data.get("sample", "grid")
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
@@ -263,10 +279,23 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
         sample=sample,
         path=data.get("path"),
         fidelity=levels,
-        controller=data.get("controller", "python"),
+        controller=data.get("controller") or own_controller(base.get("controller")),
         expect=data.get("expect", dict(DEFAULT_EXPECT)),
         base_file=Path(base_dir) / data["base"] if isinstance(data["base"], str) else None,
     )
+
+
+def check_controller_axis(spec: Mapping[str, Any], source: str) -> None:
+    """CaseError naming the field unless the axis of controllers lists controller names (`values`)."""
+    if "values" not in spec:
+        raise CaseError(source, f"axes.{CONTROLLER_AXIS}", "lists controller names under values (a linspace is of numbers)")
+    for i, value in enumerate(spec["values"]):
+        if not isinstance(value, str):
+            raise CaseError(source, f"axes.{CONTROLLER_AXIS}.values[{i}]", f"must be a controller name, got {value!r}")
+        try:
+            check_controller_name(value)
+        except HarnessError as exc:
+            raise CaseError(source, f"axes.{CONTROLLER_AXIS}.values[{i}]", str(exc)) from None
 
 
 def load_campaign(path: str | Path) -> Campaign:

@@ -138,6 +138,17 @@ class ContractSpec:
         return self.target if self.kind == "python" else Path(self.target).name
 
 
+def own_controller(ctrl: Any) -> str:
+    """The name of the controller a case's `controller:` mapping `ctrl` names: `python` (TFL), or
+    its contract controller's (`ContractSpec.name`); what a campaign or a search runs by default."""
+    if isinstance(ctrl, Mapping):
+        if isinstance(ctrl.get("python"), str):
+            return ctrl["python"]
+        if isinstance(ctrl.get("fmu"), str):
+            return Path(ctrl["fmu"]).name
+    return "python"
+
+
 def contract_spec(ctrl: Mapping[str, Any], source: str) -> ContractSpec | None:
     """The contract controller `controller:` (the mapping `ctrl`) names, or None for TFL; CaseError
     naming the field when the keys do not go together or the class or the FMU cannot be found."""

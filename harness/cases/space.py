@@ -56,6 +56,9 @@ from harness.errors import CaseError
 #: (float64 has 53 bits).
 MAX_MAGNITUDE = 1e15
 
+#: The axis that names the run's controller (its values: controller names), not a key of the case.
+CONTROLLER_AXIS = "controller"
+
 PATH_FAMILIES = {
     "corner": ("turn_deg", "leg_in", "leg_out"),
     "zigzag": ("n", "leg", "turn_deg"),
@@ -203,6 +206,8 @@ def make_scenario(
     for key, value in params.items():
         head, _, rest = key.partition(".")
         family = rest.partition(".")[0]
+        if key == CONTROLLER_AXIS:
+            continue  # the run's controller, chosen by the campaign: not the case's data
         if head == "path" and family in PATH_FAMILIES:
             sub = rest.partition(".")[2]
             if not sub or "." in sub:

@@ -28,11 +28,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from harness.backends import check_controller_name
 from harness.cases.kinds import FALSIFICATION, check_kind
-from harness.cases.loader import read_yaml, validate
+from harness.cases.loader import own_controller, read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
-from harness.errors import CaseError
+from harness.errors import CaseError, HarnessError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 
 SCHEMA_RESOURCE = "schema/falsify.schema.json"
@@ -53,11 +54,11 @@ def load_schema() -> dict:
     return json.loads(resources.files("harness.falsify").joinpath(SCHEMA_RESOURCE).read_text())
 
 
-
 def param_text(value: Any, digits: int = 4) -> str:
     """A searched parameter's value in text: a number to `digits` significant digits, a
     categorical one (a smoother's name) as it is."""
     return f"{value:.{digits}g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
 
 @dataclass(frozen=True)
 class Requirement:
@@ -192,6 +193,11 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
             raise CaseError(source, "base", "is empty: name the base case file, relative to this file")
         if (Path(base_dir) / base_name).is_dir():
             raise CaseError(source, "base", f"{base_name!r} is a folder: name the base case file, relative to this file")
+    if "controller" in data:
+        try:
+            check_controller_name(data["controller"])
+        except HarnessError as exc:
+            raise CaseError(source, "controller", str(exc)) from None
     base_file = str(Path(base_dir) / data["base"])
     base = robot_data(read_base(data["base"], base_dir))  # one robot per scenario: a population's keys dropped
     period = float((base.get("controller") or {}).get("period", 0.01))
@@ -210,7 +216,7 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         budget=int(data["budget"]),
         seed=int(data["seed"]),
         fidelity=data["fidelity"],
-        controller=data.get("controller", "python"),
+        controller=data.get("controller") or own_controller(base.get("controller") if isinstance(base, dict) else None),
         path=data.get("path"),
         fixed=fixed,
         sigma0=float(data.get("sigma0", 0.3)),

@@ -241,7 +241,7 @@ def make_video(
     case,
     fidelity: str,
     target: str | Path,
-    controller: str = "python",
+    controller: str | None = None,
     width: int = 1024,
     height: int = 576,
     speed: float | None = None,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from harness.backends import controller_of
 from harness.cases.keywords import Expression
 from harness.cases.kinds import KINDS, WrongKind, kind_of
 from harness.cases.loader import Case, case_files, check_unique_names, load_case, read_yaml
@@ -171,10 +172,11 @@ def suite_jobs(suite: Suite, fidelity: str | None = None, keyword: Expression | 
     return jobs
 
 
-def job_row(case: Case, level: str, controller: str, engine: str, outcome: RunResult | HarnessError) -> Row:
+def job_row(case: Case, level: str, controller: str | None, engine: str, outcome: RunResult | HarnessError) -> Row:
     """One run's row: the run's JSON form with `result` (pass / FAIL), `failed` (what did not
     hold) and `engine`. A run that cannot be made (it diverged, an FMU limit) is bad input found
-    by running, as for `run`: a BAD INPUT row naming the file."""
+    by running, as for `run`: a BAD INPUT row naming the file. `controller` None: the case's own."""
+    controller = controller_of(case, controller)
     if isinstance(outcome, HarnessError):
         named = isinstance(outcome, CaseError) or str(outcome).startswith(f"{case.source}: ")
         message = str(outcome) if named else f"{case.source}: {outcome}"
@@ -195,7 +197,7 @@ def job_row(case: Case, level: str, controller: str, engine: str, outcome: RunRe
     return row
 
 
-def run_job(case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None) -> Row:
+def run_job(case: Case, level: str, controller: str | None = None, fmu_directory: Path | None = None) -> Row:
     """One run on the scalar engine and its row (what an executor's worker runs)."""
     try:
         outcome: RunResult | HarnessError = run_case(case, level, controller, fmu_directory=fmu_directory)
@@ -207,7 +209,7 @@ def run_job(case: Case, level: str, controller: str = "python", fmu_directory: P
 def run_suite(
     suite: Suite,
     fidelity: str | None = None,
-    controller: str = "python",
+    controller: str | None = None,
     on_job: Callable[[int, Case, str], None] | None = None,
     jobs: Sequence[tuple[Case, str]] | None = None,
     *,

@@ -279,22 +279,21 @@ def file_name(criterion: str) -> str:
 
 
 def design_campaign(
-    file: str | Path, fidelity: str, controller: str, method: str, samples: int
+    file: str | Path, fidelity: str, controller: str | None, method: str, samples: int
 ) -> tuple[Case, Uncertainty, np.ndarray, DesignCampaign]:
     """The case of `file`, its uncertainty, the design's unit points and the campaign that runs them.
 
     CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on."""
     file = Path(file)
     case = load_case(file)
+    controller = controller or case.controller_name  # None: the case's own
     uncertainty = uncertainty_of(case.plant)
     if uncertainty is None:
         raise CaseError(
             str(file), "plant.uncertain", "is required: a sensitivity analysis varies the case's uncertain parameters"
         )
     if fidelity not in MUJOCO_LEVELS:
-        raise HarnessError(
-            f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}"
-        )
+        raise HarnessError(f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}")
     check_budget(method, samples)
     runs = runs_needed(method, samples, len(uncertainty.parameters))
     if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
@@ -341,7 +340,7 @@ def sensitivity(
     out: Path,
     *,
     fidelity: str = "mujoco-field",
-    controller: str = "python",
+    controller: str | None = None,
     method: str = "sobol",
     samples: int | None = None,
     workers: int | None = None,
@@ -351,8 +350,15 @@ def sensitivity(
     """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it."""
     samples = samples or DEFAULT_SAMPLES[method]
     case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, samples)
+    controller = campaign.controller
     rows = run_campaign(
-        campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_progress=on_progress, on_row=on_row
+        campaign,
+        out,
+        fidelity=(fidelity,),
+        controller=campaign.controller,
+        workers=workers,
+        on_progress=on_progress,
+        on_row=on_row,
     )
     errors = [r for r in rows if r.get("error")]
     if errors:
@@ -373,6 +379,4 @@ def sensitivity(
             "margin": analyze(method, uncertainty.names, unit, margins, uncertainty.seed),
             "verdict": analyze(method, uncertainty.names, unit, verdicts, uncertainty.seed),
         }
-    return Analysis(
-        case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding
-    )
+    return Analysis(case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding)
