@@ -240,7 +240,7 @@ Status model_get_int32(ModelInstance *comp, unsigned vr, int values[], size_t n_
     case vr_active_segment: {
         Status status = refresh_initial(comp);
         if (status != OK) return status;
-        values[(*index)++] = m->out.active + 1; /* 1-based, like wp_x[1] */
+        values[(*index)++] = m->out.active; /* 0-based, as the controller contract reports it */
         return OK;
     }
     default: return unknown(comp, "Integer/Int32", vr);

@@ -189,6 +189,9 @@ def fmu_contract(md: Any, mapping: Mapping[str, str] | None = None) -> list[Cont
     """The FMU form's variables (FMU_FORM) as the FMU of model description `md` has them, its
     variables renamed by `mapping` (their name -> the contract's)."""
     mapping = dict(mapping or {})
+    problem = map_problem(mapping)
+    if problem:
+        raise BackendError(problem)
     ours = {contract: theirs for theirs, contract in mapping.items()}
     version = 2 if str(md.fmiVersion).startswith("2") else 3
     by_name = {v.name: v for v in md.modelVariables}
@@ -240,6 +243,19 @@ def fmu_contract(md: Any, mapping: Mapping[str, str] | None = None) -> list[Cont
             problem = problem or f"{theirs} is an array; a scalar is needed"
         out.append(ContractVariable(name, causality, wanted, required, theirs, problem, (var.valueReference,), size))
     return out
+
+
+def map_problem(mapping: Mapping[str, str]) -> str | None:
+    """What is wrong with a map {their_name: contract_name} (None: nothing): a name not of the
+    contract, or two of the FMU's names mapped onto one."""
+    for theirs, contract in mapping.items():
+        if contract not in FMU_FORM:
+            return f"map: {theirs}: {contract!r} is not a contract name; expected one of {', '.join(FMU_FORM)}"
+    targets = list(mapping.values())
+    twice = sorted({t for t in targets if targets.count(t) > 1})
+    if twice:
+        return f"map: {', '.join(twice)}: named by more than one of the FMU's variables"
+    return None
 
 
 def _problem(var: Any, causality: str, wanted: str) -> str | None:

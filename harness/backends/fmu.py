@@ -337,7 +337,7 @@ class FMUController:
                 raise BackendError(self._failure(f"the FMU failed at step {self._k} (pose {x!r}, {y!r}, {theta!r})"))
             self._k += 1
             o, ag = self._out, self._active_goal
-            return o[0], o[1], ag[0] - 1, ag[1] == 1, o[2]
+            return o[0], o[1], ag[0], ag[1] == 1, o[2]
         if (
             self._set(*self._set_args) > 1
             or self._do(*self._do_args) > 1
@@ -348,7 +348,7 @@ class FMUController:
             raise BackendError(self._failure(f"the FMU failed at step {self._k} (pose {x!r}, {y!r}, {theta!r})"))
         self._k += 1
         o = self._out
-        return o[0], o[1], self._act[0] - 1, bool(self._goal[0]), o[2]
+        return o[0], o[1], self._act[0], bool(self._goal[0]), o[2]
 
     def fmu_time(self) -> float:
         """The FMU's own time (its last successful communication point), read from the FMU:

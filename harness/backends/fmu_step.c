@@ -35,7 +35,7 @@ typedef struct {
     double h;                    /* the communication step */
     double pose[3];              /* the inputs of the next step */
     double command[3];           /* v, omega, cross_track_error after the step */
-    int32_t active;              /* active_segment (1-based) after the step */
+    int32_t active;              /* active_segment (0-based) after the step */
     int32_t goal;                /* goal_reached (0 or 1) after the step */
     double last_successful_time; /* FMI 3.0's doStep output */
 } FmuStep;

@@ -1,4 +1,5 @@
-"""`tfl-harness fmu ...`: build the FMUs, write the SSP, export FMI Cross-Check files."""
+"""`tfl-harness fmu ...`: build the FMUs, write the SSP, export FMI Cross-Check files, check an FMU
+against the controller contract."""
 
 from __future__ import annotations
 
@@ -6,9 +7,11 @@ from pathlib import Path
 
 from rich.table import Table
 
-from harness.cases.loader import load_case
-from harness.cli.common import positive_float
-from harness.errors import HarnessError
+from harness.backends.contract import contract_problems, fmu_contract
+from harness.backends.fmu import load_fmu
+from harness.cases.loader import load_case, read_yaml
+from harness.cli.common import EXIT_BAD_INPUT, EXIT_OK, positive_float
+from harness.errors import CaseError, HarnessError
 from harness.fmu.build import build_all, fmu_dir
 from harness.fmu_tools.check import back_to_back_all
 from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
@@ -49,6 +52,43 @@ def cmd_fmu_crosscheck(args) -> int:
     for path in export_cross_check(case, out):
         print(path)
     return 0
+
+
+def read_map(file: str) -> dict[str, str]:
+    """The --map file: a YAML mapping of the FMU's variable names onto the contract's."""
+    data = read_yaml(file)
+    if not isinstance(data, dict):
+        raise CaseError(file, None, f"must hold a mapping their_name: contract_name, got {type(data).__name__}")
+    for key, value in data.items():
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise CaseError(file, str(key), f"must map a variable name to a contract name, got {value!r}")
+    return data
+
+
+def cmd_fmu_check_controller(args) -> int:
+    path = Path(args.fmu)
+    if not path.is_file():
+        raise HarnessError(f"{path}: no such FMU file")
+    mapping = read_map(args.map) if args.map else {}
+    md, _ = load_fmu(path)
+    out = console()
+    if md.coSimulation is None:
+        out.print(f"{path}: not a co-simulation FMU: the controller contract needs one")
+        return EXIT_BAD_INPUT
+    variables = fmu_contract(md, mapping)
+    table = Table(title=f"{path.name} (FMI {md.fmiVersion}) against the controller contract")
+    for column in ("contract name", "causality", "type", "found as", "meets"):
+        table.add_column(column)
+    for v in variables:
+        meets = "yes" if v.found_as is not None and v.ok else ("optional, absent" if v.ok else "NO")
+        table.add_row(v.name, v.causality, v.type, v.found_as or "-", meets)
+    out.print(table)
+    problems = contract_problems(variables)
+    if problems:
+        out.print(f"{path}: does not meet the controller contract: {'; '.join(problems)}")
+        return EXIT_BAD_INPUT
+    out.print(f"{path}: meets the controller contract")
+    return EXIT_OK
 
 
 def cmd_fmu_b2b(args) -> int:
@@ -145,3 +185,15 @@ def register(sub) -> None:
         "--tolerance", type=positive_float, default=1e-9, help="largest position difference allowed, m (default 1e-9)"
     )
     b2b.set_defaults(func=cmd_fmu_b2b)
+
+    check = fsub.add_parser(
+        "check-controller",
+        help="check an FMU against the controller contract: its variables, found or missing",
+        description="Check a co-simulation FMU (FMI 2.0 or 3.0) against the controller contract: print each "
+        "contract variable (inputs x, y, theta; outputs v, omega, optional active_segment, reason; parameters "
+        "n_waypoints, wp_x, wp_y, optional switch_radius, speed) with its causality, type and the FMU variable "
+        "found for it. Exit 0 when the FMU meets the contract, 2 naming what is missing or wrong.",
+    )
+    check.add_argument("fmu", metavar="X.fmu", help="the FMU file")
+    check.add_argument("--map", metavar="FILE", help="a YAML file mapping the FMU's variable names onto the contract's")
+    check.set_defaults(func=cmd_fmu_check_controller)

@@ -363,7 +363,7 @@ def _controller() -> Model:
                 "Integer",
                 "output",
                 "discrete",
-                "active segment, 1-based: segment i runs from waypoint i to waypoint i+1",
+                "active segment, 0-based (the controller contract): segment i runs from wp_x[i+1] to wp_x[i+2]",
                 initial="calculated",
             ),
             Variable(

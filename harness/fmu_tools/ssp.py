@@ -188,7 +188,7 @@ def ssp_outcome(case: Case, result) -> dict:
 
     x, y, th = pick(PLANT, "x"), pick(PLANT, "y"), pick(PLANT, "theta")
     v, w = pick(CONTROLLER, "v"), pick(CONTROLLER, "omega")
-    act = pick(CONTROLLER, "active_segment").astype(np.int64) - 1
+    act = pick(CONTROLLER, "active_segment").astype(np.int64)
     goal = pick(CONTROLLER, "goal_reached").astype(bool)
     goal_step = int(np.argmax(goal)) if goal.any() else None
     n = len(x) if goal_step is None else goal_step + 1
@@ -234,7 +234,7 @@ def export_cross_check(case: Case, directory: Path, model: str = "TFLController"
     ):
         t = k * period
         rows_in.append((t, x, y, th))
-        rows_ref.append((t + period, v, w, xi1[k], act + 1, int(k == traj.goal_step)))
+        rows_ref.append((t + period, v, w, xi1[k], act, int(k == traj.goal_step)))
     stop = rows_ref[-1][0]
     paths = [
         directory / f"{model}_in.csv",

@@ -99,7 +99,7 @@ int main(void) {
             t += 0.01;
             CHECK(fmi2GetReal(a, out_vr, 3, out) == fmi2OK);
             CHECK(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]));
-            CHECK(fmi2GetInteger(a, act_vr, 1, &act) == fmi2OK && act >= 1 && act <= 2);
+            CHECK(fmi2GetInteger(a, act_vr, 1, &act) == fmi2OK && act >= 0 && act <= 1); /* 0-based */
             CHECK(fmi2GetBoolean(a, goal_vr, 1, &goal) == fmi2OK);
             CHECK(fmi2GetFMUstate(a, &saved) == fmi2OK);
         } else {
@@ -115,7 +115,7 @@ int main(void) {
     in[0] = 4.9; in[1] = 0.0; in[2] = 0.0;
     CHECK(fmi2SetReal(b, in_vr, 3, in) == fmi2OK);
     CHECK(fmi2DoStep(b, 0.0, 0.01, fmi2False) == fmi2OK);
-    CHECK(fmi2GetInteger(b, act_vr, 1, &act) == fmi2OK && act == 2);
+    CHECK(fmi2GetInteger(b, act_vr, 1, &act) == fmi2OK && act == 1);
     CHECK(fmi2Terminate(b) == fmi2OK);
     fmi2FreeInstance(b);
     fmi2FreeInstance(a);
