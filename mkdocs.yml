@@ -100,6 +100,7 @@ nav:
       - "STL formulas: bad input or a failing run": stl-errors.md
       - "Outputs, folders and settings under hostile use": outputs-and-settings.md
       - Fidelity levels: reference/levels.md
+      - Controllers (the contract): reference/controllers.md
       - FMUs and FMI tools: reference/fmus.md
       - Corner strategies: reference/corner-strategies.md
       - Campaigns and maps: reference/campaigns.md

@@ -1,0 +1,362 @@
+"""The controller contract: the example of docs/reference/controllers.md run from a package outside
+the repo through run, suite, sweep, falsify and pytest; the harness's segment tracking against TFL's
+supervisor on every shipped case and level; the FMU binding on the TFL FMU; fmu check-controller;
+the errors a bad controller gets.
+
+`TFL_CONTRACT_FULL=1` runs the tracking check over every shipped case on the MuJoCo levels too
+(about 4 minutes on 2 cores); without it, the MuJoCo levels run on the five shortest cases.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.backends import make_controller
+from harness.backends.contract import ContractController, fmu_contract
+from harness.backends.fmu import load_fmu
+from harness.cases.loader import SHIPPED_CASES, case_files, load_case, parse_case
+from harness.core.contract import OutputError, step_output
+from harness.core.controller import supervise
+from harness.errors import BackendError, CaseError
+from harness.fmu.build import ensure_fmu
+from harness.plants import make_plant
+from harness.sim.runner import Observer, run_case
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "reference" / "controllers.md"
+PACKAGE = "contract_example"
+TARGET = f"{PACKAGE}.follower:Follower"
+FULL = os.environ.get("TFL_CONTRACT_FULL") == "1"
+
+
+def example_source() -> str:
+    """The one fenced python block right after `<!-- contract-example -->`."""
+    text = DOC.read_text(encoding="utf-8")
+    found = re.findall(r"<!-- contract-example -->\n```python\n(.*?)\n```", text, flags=re.S)
+    assert len(found) == 1, "docs/reference/controllers.md holds one example block after <!-- contract-example -->"
+    return found[0] + "\n"
+
+
+CASE = f"""name: contract_turn_060
+description: a 60 deg corner followed by the documented example controller
+path: [[0.0, 0.0], [1.5, 0.0], [2.25, 1.299038]]
+initial_state: {{x: 0.0, y: 0.0, heading: 0.0}}
+controller: {{python: "{TARGET}", params: {{gain: 2.0}}, speed: 0.2, switch_radius: 0.05}}
+duration: 30
+fidelity: [kinematic]
+expect:
+  goal_reached: true
+  directions: [forward, forward]
+  waypoints: all
+  stl:
+    reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.05))"
+"""
+
+
+@pytest.fixture(scope="module")
+def outside(tmp_path_factory):
+    """A temporary folder outside the repo: the example as a module of package `contract_example`,
+    a case naming it, and the environment whose PYTHONPATH finds both the package and this tree."""
+    root = tmp_path_factory.mktemp("contract")
+    assert ROOT not in root.parents
+    pkg = root / "lib" / PACKAGE
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "follower.py").write_text(example_source())
+    cases = root / "cases"
+    cases.mkdir()
+    (cases / "example.yaml").write_text(CASE)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(root / "lib"), str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
+    return root, env
+
+
+def cli(env, *args, cwd=None):
+    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+    return subprocess.run([exe, *args], capture_output=True, text=True, timeout=300, env=env, cwd=cwd)
+
+
+def test_example_runs_through_run_and_suite(outside):
+    root, env = outside
+    case = root / "cases" / "example.yaml"
+    run = cli(env, "run", str(case), "--json", str(root / "run.json"))
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert TARGET in run.stdout
+    (result,) = json.loads((root / "run.json").read_text())
+    assert result["controller"] == TARGET and result["goal_reached"]
+    assert [s["predicted_direction"] for s in result["segments"]] == [None, None]  # condition (32) is TFL's
+    suite = cli(env, "suite", str(root / "cases"))
+    assert suite.returncode == 0, suite.stdout + suite.stderr
+    assert "1 passed, 0 failed" in suite.stdout
+
+
+def test_example_runs_through_sweep_with_a_controller_axis(outside):
+    root, env = outside
+    campaign = root / "campaign.yaml"
+    campaign.write_text(
+        "name: contract_sweep\n"
+        "base: cases/example.yaml\n"
+        "axes:\n"
+        "  controller.params.gain: {values: [1.5, 3.0]}\n"
+        f'  controller: {{values: ["{TARGET}"]}}\n'
+        "fidelity: [kinematic]\n"
+    )
+    out = root / "sweep"
+    proc = cli(env, "sweep", str(campaign), "--out", str(out), "--workers", "1")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = (out / "table.csv").read_text().splitlines()
+    assert len(rows) == 3  # the header and one row per gain
+    assert all(TARGET in row and "goal" in row for row in rows[1:]), rows
+
+
+def test_example_runs_through_falsify(outside):
+    root, env = outside
+    problem = root / "search.yaml"
+    problem.write_text(
+        "name: contract_search\n"
+        "base: cases/example.yaml\n"
+        "space:\n"
+        "  initial_state.heading: [-0.5, 0.5]\n"
+        "requirement: goal_reached\n"
+        "optimizer: random\n"
+        "budget: 4\n"
+        "seed: 0\n"
+        "fidelity: kinematic\n"
+    )
+    proc = cli(env, "falsify", str(problem), "--out", str(root / "search"), "--json", str(root / "search.json"))
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    assert json.loads((root / "search.json").read_text())["controller"] == TARGET
+    assert TARGET in (root / "search" / "contract_search_seed0.yaml").read_text()  # the case written names it
+
+
+def test_example_runs_through_the_pytest_plugin(outside):
+    root, env = outside
+    (root / "pytest.ini").write_text("[pytest]\ntfl_harness_cases = cases\n")
+    args = [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-n", "0", "-q", "-rs", "cases"]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=300, env=env, cwd=root)
+    assert proc.returncode == 0 and "1 passed" in proc.stdout, proc.stdout + proc.stderr
+    named = subprocess.run(
+        [*args, "--tfl-controller", TARGET, "--tfl-controller", "python"], capture_output=True, text=True, timeout=300, env=env, cwd=root
+    )
+    # python (TFL) is skipped: the case gives no gains
+    assert named.returncode == 0 and "1 passed, 1 skipped" in named.stdout, named.stdout + named.stderr
+
+
+# ----------------------------------------------------------------------------- segment tracking
+
+
+class _Both(Observer):
+    """Records, at every step, TFL's active segment and the harness's tracking of the same poses."""
+
+    def __init__(self, case) -> None:
+        self.case = case
+        self.mismatch: list[tuple[int, int, int]] = []
+        self.steps = 0
+
+    def start(self, plant, controller) -> None:
+        self.active, self.goal = 0, False
+
+    def step(self, k, pose, measured, command) -> None:
+        if not self.goal:
+            self.active, self.goal = supervise(self.case.segments, self.active, *measured[:2], self.case.controller.switch_radius)
+        self.steps += 1
+        if self.active != command[2] or self.goal != command[3]:
+            self.mismatch.append((k, self.active, command[2]))
+
+
+def _tracking_jobs():
+    cases = [load_case(p) for p in case_files(SHIPPED_CASES)]
+    short = sorted(cases, key=lambda c: c.duration * len(c.path))[:5]
+    jobs = []
+    for case in cases:
+        for level in case.fidelity:
+            if level == "kinematic" or FULL or case in short:
+                jobs.append(pytest.param(case, level, id=f"{case.name}[{level}]"))
+    return jobs
+
+
+@pytest.mark.parametrize(("case", "level"), _tracking_jobs())
+def test_harness_tracking_is_tfls_supervisor(case, level):
+    """At every step of TFL's run, the harness's tracking (from the pose TFL saw) gives TFL's active
+    segment and goal: the directions mean the same for every controller."""
+    watch = _Both(case)
+    run_case(case, level, "python", observers=[watch])
+    assert watch.steps > 0
+    assert not watch.mismatch, watch.mismatch[:5]
+
+
+# ----------------------------------------------------------------------------- the FMU binding
+
+
+def _fmu_case(tmp_path: Path, version: int, extra: str = "") -> Path:
+    fmu = ensure_fmu(version, "TFLController")
+    shutil.copy(fmu, tmp_path / f"tfl{version}.fmu")
+    text = load_case_text(ROOT / "test_cases" / "turn_060_left.yaml")
+    text = text.replace("controller: {k1: 2, k2: 2.84,", f"controller: {{fmu: tfl{version}.fmu, params: {{k1: 2, k2: 2.84}}{extra},")
+    path = tmp_path / f"fmu{version}.yaml"
+    path.write_text(text)
+    return path
+
+
+def load_case_text(path: Path) -> str:
+    return path.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_tfl_fmu_as_a_contract_fmu_runs_as_tfl(tmp_path, version):
+    """The shipped TFL FMU meets the FMU form: named by a case (its gains as params), it drives the
+    same trajectory as TFL's own back-end, and its reported active segment (0-based) is the
+    harness's tracking."""
+    case = load_case(_fmu_case(tmp_path, version))
+    assert case.contract is not None and case.controller_name == f"tfl{version}.fmu"
+    contract = run_case(case, "kinematic")
+    tfl = run_case(load_case(ROOT / "test_cases" / "turn_060_left.yaml"), "kinematic", "python")
+    assert contract.controller == f"tfl{version}.fmu"
+    n = len(tfl.trajectory)
+    assert len(contract.trajectory) == n
+    np.testing.assert_array_equal(contract.trajectory.x, tfl.trajectory.x)
+    np.testing.assert_array_equal(contract.trajectory.active, tfl.trajectory.active)
+    # the last step is the harness's goal step (no report); before it, the FMU's report is the tracking
+    np.testing.assert_array_equal(contract.trajectory.reported_segment[:-1], tfl.trajectory.active[:-1])
+    assert contract.passed == tfl.passed
+
+
+def test_check_controller_table_and_a_missing_input(tmp_path):
+    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+    fmu = ensure_fmu(3, "TFLController")
+    ok = subprocess.run([exe, "fmu", "check-controller", str(fmu)], capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    for name in ("x", "theta", "omega", "n_waypoints", "wp_x"):
+        assert re.search(rf"│ {name}\s+│", ok.stdout), name
+    # the same FMU with its input theta renamed: it lacks an input
+    broken = tmp_path / "no_theta.fmu"
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'name="theta"', b'name="psi"')
+            dst.writestr(item, data)
+    bad = subprocess.run([exe, "fmu", "check-controller", str(broken)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2
+    assert "theta: missing" in bad.stdout.replace("\n", " ")
+    # a map puts it back
+    (tmp_path / "map.yaml").write_text("psi: theta\n")
+    mapped = subprocess.run(
+        [exe, "fmu", "check-controller", str(broken), "--map", str(tmp_path / "map.yaml")], capture_output=True, text=True, timeout=120
+    )
+    assert mapped.returncode == 0, mapped.stdout
+    md, _ = load_fmu(broken)
+    assert {v.name: v.found_as for v in fmu_contract(md, {"psi": "theta"})}["theta"] == "psi"
+
+
+# ----------------------------------------------------------------------------- errors
+
+
+def _case_data(controller: dict) -> dict:
+    return {
+        "name": "c",
+        "description": "d",
+        "path": [[0, 0], [1, 0]],
+        "initial_state": {"x": 0, "y": 0, "heading": 0},
+        "controller": {"speed": 0.2, "switch_radius": 0.05, **controller},
+        "duration": 10,
+        "fidelity": ["kinematic"],
+        "expect": {"goal_reached": True},
+    }
+
+
+@pytest.mark.parametrize(
+    ("controller", "field", "words"),
+    [
+        ({"python": "no_such_module_xyz.mod:C"}, "controller.python", "cannot import module"),
+        ({"python": "math:NoSuchClass"}, "controller.python", "has no attribute"),
+        ({"python": "math:pi"}, "controller.python", "not a class"),
+        ({"python": "fractions:Fraction"}, "controller.python", "has no step method"),
+        ({"python": "math:sqrt", "fmu": "x.fmu"}, "controller", "not both"),
+        ({"fmu": "no_such.fmu"}, "controller.fmu", "no such FMU file"),
+        ({"params": {"a": 1}, "k1": 2, "k2": 3}, "controller.params", "needs controller.python"),
+        ({}, "controller.k1", "is required"),
+    ],
+)
+def test_bad_controller_names_the_field(controller, field, words):
+    with pytest.raises(CaseError) as info:
+        parse_case(_case_data(controller), "x.yaml")
+    assert info.value.field == field and words in info.value.message
+
+
+class _Returns:
+    """A contract class whose step returns what the test sets (module-level, so it is importable)."""
+
+    value: object = (0.1, 0.0)
+
+    def __init__(self, path, params, period):
+        self.path = path
+
+    def step(self, t, x, y, theta):
+        return _Returns.value
+
+
+@pytest.mark.parametrize(
+    ("value", "words"),
+    [((0.1,), "step must return"), ((math.nan, 0.0), "not a finite number"), (("a", 0.0), "not a number"), (5, "got int")],
+)
+def test_a_step_off_the_contract_is_the_runs_error(monkeypatch, value, words):
+    monkeypatch.setattr(_Returns, "value", value)
+    case = parse_case(_case_data({"python": f"{__name__}:_Returns"}), "x.yaml")
+    with pytest.raises(BackendError) as info:
+        run_case(case, "kinematic")
+    assert str(info.value).startswith("x.yaml: controller.python:") and words in str(info.value)
+
+
+def test_step_output_forms():
+    assert step_output((1, 2)) == (1.0, 2.0, -1, 0)
+    assert step_output([0.5, -0.5, 3]) == (0.5, -0.5, 3, 0)
+    assert step_output((0.5, -0.5, np.int64(1), 2)) == (0.5, -0.5, 1, 2)
+    with pytest.raises(OutputError):
+        step_output((0.5, 0.5, 1.5))
+
+
+def test_tfl_on_a_case_without_gains_is_refused():
+    case = parse_case(_case_data({"python": f"{__name__}:_Returns"}), "x.yaml")
+    with pytest.raises(CaseError) as info:
+        make_controller(case, "python")
+    assert info.value.field == "controller.k1"
+
+
+def test_a_contract_run_records_its_reports_and_goes_on_without_tfls_stop():
+    """A contract controller that stands still: no unreachable stop (TFL's), the run lasts its
+    duration, the harness's tracking stays on segment 0, the report is recorded."""
+    monkey = _Returns.value
+    _Returns.value = (0.0, 0.0, 0, 1)
+    try:
+        case = parse_case(_case_data({"python": f"{__name__}:_Returns"}), "x.yaml")
+        result = run_case(case, "kinematic")
+    finally:
+        _Returns.value = monkey
+    tr = result.trajectory
+    assert tr.stop_reason is None and tr.goal_step is None
+    assert math.isclose(tr.t[-1], case.duration)
+    assert set(tr.active.tolist()) == {0}
+    assert set(tr.reported_segment.tolist()) == {0} and set(tr.reason.tolist()) == {1}
+    assert not result.passed  # goal_reached expected
+
+
+def test_the_adapter_is_a_controller_of_the_run_loop():
+    case = parse_case(_case_data({"python": f"{__name__}:_Returns"}), "x.yaml")
+    controller = make_controller(case, None, 0.01)
+    assert isinstance(controller, ContractController)
+    plant = make_plant(case, "kinematic")
+    controller.reset()
+    v, omega, active, goal, xi1 = controller.step(*plant.reset())
+    assert (active, goal) == (0, False) and xi1 == 0.0
