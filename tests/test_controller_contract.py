@@ -147,7 +147,12 @@ def test_example_runs_through_the_pytest_plugin(outside):
     proc = subprocess.run(args, capture_output=True, text=True, timeout=300, env=env, cwd=root)
     assert proc.returncode == 0 and "1 passed" in proc.stdout, proc.stdout + proc.stderr
     named = subprocess.run(
-        [*args, "--tfl-controller", TARGET, "--tfl-controller", "python"], capture_output=True, text=True, timeout=300, env=env, cwd=root
+        [*args, "--tfl-controller", TARGET, "--tfl-controller", "python"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        cwd=root,
     )
     # python (TFL) is skipped: the case gives no gains
     assert named.returncode == 0 and "1 passed, 1 skipped" in named.stdout, named.stdout + named.stderr
@@ -203,7 +208,9 @@ def _fmu_case(tmp_path: Path, version: int, extra: str = "") -> Path:
     fmu = ensure_fmu(version, "TFLController")
     shutil.copy(fmu, tmp_path / f"tfl{version}.fmu")
     text = load_case_text(ROOT / "test_cases" / "turn_060_left.yaml")
-    text = text.replace("controller: {k1: 2, k2: 2.84,", f"controller: {{fmu: tfl{version}.fmu, params: {{k1: 2, k2: 2.84}}{extra},")
+    text = text.replace(
+        "controller: {k1: 2, k2: 2.84,", f"controller: {{fmu: tfl{version}.fmu, params: {{k1: 2, k2: 2.84}}{extra},"
+    )
     path = tmp_path / f"fmu{version}.yaml"
     path.write_text(text)
     return path
@@ -253,7 +260,10 @@ def test_check_controller_table_and_a_missing_input(tmp_path):
     # a map puts it back
     (tmp_path / "map.yaml").write_text("psi: theta\n")
     mapped = subprocess.run(
-        [exe, "fmu", "check-controller", str(broken), "--map", str(tmp_path / "map.yaml")], capture_output=True, text=True, timeout=120
+        [exe, "fmu", "check-controller", str(broken), "--map", str(tmp_path / "map.yaml")],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert mapped.returncode == 0, mapped.stdout
     md, _ = load_fmu(broken)

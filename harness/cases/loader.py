@@ -117,7 +117,20 @@ class Expectation:
 #: The levels whose base saturates the wheels: a bound on the speed whatever the controller commands.
 MUJOCO_SATURATED = ("mujoco", "mujoco-field")
 #: The contract's FMU variable names (a map's values; harness.backends.contract.FMU_FORM has their kinds).
-FMU_VARIABLES = ("x", "y", "theta", "v", "omega", "active_segment", "reason", "n_waypoints", "wp_x", "wp_y", "switch_radius", "speed")
+FMU_VARIABLES = (
+    "x",
+    "y",
+    "theta",
+    "v",
+    "omega",
+    "active_segment",
+    "reason",
+    "n_waypoints",
+    "wp_x",
+    "wp_y",
+    "switch_radius",
+    "speed",
+)
 #: The keys under `controller:` that name a contract controller (the rest are TFL's, and speed,
 #: switch_radius and period, which every controller shares).
 CONTRACT_KEYS = ("python", "fmu", "map", "params")
@@ -187,7 +200,11 @@ def contract_spec(ctrl: Mapping[str, Any], source: str) -> ContractSpec | None:
     mapping = dict(ctrl.get("map") or {})
     for theirs, contract in mapping.items():
         if contract not in FMU_VARIABLES:
-            raise CaseError(source, f"controller.map.{theirs}", f"{contract!r} is not a contract name; expected one of {', '.join(FMU_VARIABLES)}")
+            raise CaseError(
+                source,
+                f"controller.map.{theirs}",
+                f"{contract!r} is not a contract name; expected one of {', '.join(FMU_VARIABLES)}",
+            )
     return ContractSpec("fmu", str(file), params, mapping)
 
 
