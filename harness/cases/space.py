@@ -101,6 +101,9 @@ def read_base(base: str | Path | Mapping[str, Any], base_dir: str | Path | None 
     check_kind(data, str(file), CASE)
     if not isinstance(data, dict):
         raise CaseError(str(file), None, f"must hold a mapping of keys, got {type(data).__name__}")
+    ctrl = data.get("controller")
+    if isinstance(ctrl, dict) and isinstance(ctrl.get("fmu"), str) and not Path(ctrl["fmu"]).is_absolute():
+        ctrl["fmu"] = str(file.parent / ctrl["fmu"])  # relative to the base case's file, wherever the scenario's source is
     return data
 
 

@@ -304,7 +304,8 @@ TRAJECTORY_SUFFIXES = (".csv", ".parquet")
 def trajectory_columns(results: Sequence) -> dict[str, list]:
     """Every control step of each run (runner.RunResults) as columns: `fidelity`, `controller`,
     then Trajectory.signals (t, x, y, theta, v, omega, active_segment, xi1 and, where a run's
-    level estimates the pose, x_measured, y_measured, theta_measured; empty for the others),
+    level estimates the pose, x_measured, y_measured, theta_measured; where a contract controller
+    ran, what it reported, reported_segment and reason; empty for the others),
     then every signal STL requirements speak about that is not among them (`core.signals`:
     heading_error, path_distance, goal_distance, progress, progress_rate, segments_left)."""
     per_run = []

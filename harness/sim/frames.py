@@ -38,6 +38,8 @@ RUN_COLUMNS = (
 )
 #: The pose the controller saw and its cross-track error, on a level that estimates the pose.
 MEASURED_COLUMNS = ("x_measured", "y_measured", "theta_measured", "xi1_measured")
+#: What a contract controller reported at each step (harness.core.contract): its own active segment and reason code.
+REPORTED_COLUMNS = ("reported_segment", "reason")
 #: A suite frame's columns (then `margin.<criterion>`, one per criterion any run has).
 SUITE_COLUMNS = (
     "scenario",
@@ -78,6 +80,8 @@ def run_columns(result: Any) -> dict[str, Any]:
     if traj.measured is not None:
         columns["x_measured"], columns["y_measured"], columns["theta_measured"] = traj.measured.T
         columns["xi1_measured"] = traj.cross_track(segments)
+    if traj.reported_segment is not None:
+        columns["reported_segment"], columns["reason"] = traj.reported_segment, traj.reason
     return columns
 
 
@@ -88,7 +92,7 @@ def run_frame(result: Any):
     (`xi1` of the true pose, `heading_error`, `path_distance`, `goal_distance`, `progress`,
     `progress_rate`, `segments_left`); on a level that estimates the pose (mujoco-field) also
     MEASURED_COLUMNS, the pose the controller saw and its own xi1 (the `--trajectory` file's
-    `xi1`). `attrs` holds `scenario`, `fidelity`, `controller` and `passed`. A population of
+    `xi1`); for a contract controller REPORTED_COLUMNS, what it reported. `attrs` holds `scenario`, `fidelity`, `controller` and `passed`. A population of
     seeds gives its first seed's run."""
     pd = _pandas()
     frame = pd.DataFrame(run_columns(result))
