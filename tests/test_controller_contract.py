@@ -4,7 +4,7 @@ supervisor on every shipped case and level; the FMU binding on the TFL FMU; fmu 
 the errors a bad controller gets.
 
 `TFL_CONTRACT_FULL=1` runs the tracking check over every shipped case on the MuJoCo levels too
-(about 4 minutes on 2 cores); without it, the MuJoCo levels run on the five shortest cases.
+(TIME on 2 cores); without it, the MuJoCo levels run on the five shortest cases.
 """
 
 from __future__ import annotations
@@ -30,8 +30,10 @@ from harness.core.contract import OutputError, step_output
 from harness.core.controller import supervise
 from harness.errors import BackendError, CaseError
 from harness.fmu.build import ensure_fmu
+from harness.fmu.model import WP_MAX
 from harness.plants import make_plant
-from harness.sim.runner import Observer, run_case
+from harness.sim import batch
+from harness.sim.runner import run_case
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "reference" / "controllers.md"
@@ -161,44 +163,63 @@ def test_example_runs_through_the_pytest_plugin(outside):
 # ----------------------------------------------------------------------------- segment tracking
 
 
-class _Both(Observer):
-    """Records, at every step, TFL's active segment and the harness's tracking of the same poses."""
+def tracked(case, traj) -> tuple[np.ndarray, bool]:
+    """The harness's tracking replayed over the poses a run's controller saw: the active segment at
+    each step and whether the goal was reached at the last."""
+    xs, ys, _ = traj.seen()
+    active, goal, out = 0, False, []
+    for x, y in zip(xs.tolist(), ys.tolist()):
+        if not goal:
+            active, goal = supervise(case.segments, active, x, y, case.controller.switch_radius)
+        out.append(active)
+    return np.array(out), goal
 
-    def __init__(self, case) -> None:
-        self.case = case
-        self.mismatch: list[tuple[int, int, int]] = []
-        self.steps = 0
 
-    def start(self, plant, controller) -> None:
-        self.active, self.goal = 0, False
+def assert_tracking_agrees(case, result) -> None:
+    traj = result.trajectory
+    active, goal = tracked(case, traj)
+    assert len(traj) > 0
+    differ = np.flatnonzero(active != traj.active)
+    assert differ.size == 0, f"first steps where they differ: {differ[:5].tolist()}"
+    assert goal == (traj.goal_step is not None)
 
-    def step(self, k, pose, measured, command) -> None:
-        if not self.goal:
-            self.active, self.goal = supervise(self.case.segments, self.active, *measured[:2], self.case.controller.switch_radius)
-        self.steps += 1
-        if self.active != command[2] or self.goal != command[3]:
-            self.mismatch.append((k, self.active, command[2]))
+
+SHIPPED = [load_case(p) for p in case_files(SHIPPED_CASES)]
 
 
 def _tracking_jobs():
-    cases = [load_case(p) for p in case_files(SHIPPED_CASES)]
-    short = sorted(cases, key=lambda c: c.duration * len(c.path))[:5]
-    jobs = []
-    for case in cases:
-        for level in case.fidelity:
-            if level == "kinematic" or FULL or case in short:
-                jobs.append(pytest.param(case, level, id=f"{case.name}[{level}]"))
-    return jobs
+    short = {c.name for c in sorted(SHIPPED, key=lambda c: c.duration * len(c.path))[:5]}
+    return [
+        pytest.param(case, level, id=f"{case.name}[{level}]")
+        for case in SHIPPED
+        for level in case.fidelity
+        if level == "kinematic" or FULL or case.name in short
+    ]
 
 
 @pytest.mark.parametrize(("case", "level"), _tracking_jobs())
 def test_harness_tracking_is_tfls_supervisor(case, level):
-    """At every step of TFL's run, the harness's tracking (from the pose TFL saw) gives TFL's active
-    segment and goal: the directions mean the same for every controller."""
-    watch = _Both(case)
-    run_case(case, level, "python", observers=[watch])
-    assert watch.steps > 0
-    assert not watch.mismatch, watch.mismatch[:5]
+    """At every step of TFL's run (the Python back-end, each level), the harness's tracking from the
+    pose TFL saw gives TFL's active segment, and the goal where TFL reached it: the directions mean
+    the same for every controller."""
+    assert_tracking_agrees(case, run_case(case, level, "python"))
+
+
+@pytest.mark.parametrize("controller", ["fmu2", "fmu3"])
+def test_harness_tracking_is_the_tfl_fmus_supervisor(controller):
+    """The same on the TFL FMUs (kinematic; the cases they hold)."""
+    for case in SHIPPED:
+        if len(case.path) <= WP_MAX:
+            assert_tracking_agrees(case, run_case(case, "kinematic", controller))
+
+
+def test_harness_tracking_is_the_batch_engines_supervisor():
+    """The same on the batch engine (kinematic, the cases it runs)."""
+    cases = [c for c in SHIPPED if batch.supports(c, "kinematic")]
+    assert cases
+    for case, result in zip(cases, batch.run_batch(cases, keep_diverged=True)):
+        assert result.controller == "batch"
+        assert_tracking_agrees(case, result)
 
 
 # ----------------------------------------------------------------------------- the FMU binding

@@ -3,8 +3,9 @@
 Per control step k (t = k * period): the controller sees the plant's measured pose, the
 true pose, the pose seen and the command are recorded, observers are told, the plant
 advances one period. The run ends at the case's duration, when the goal is reached, or when
-a stop predicate from the core says why not (`run_case` asks `unreachable_stop`: the active
-waypoint can no longer be reached, the robot would follow the line for ever).
+a stop predicate from the core says why not (`run_case` asks `unreachable_stop` of a TFL run:
+the active waypoint can no longer be reached, the robot would follow the line for ever; another
+controller's run goes on to the duration or the goal).
 `simulate` is the only loop of the harness; what else watches a run is an `Observer`.
 """
 
