@@ -26,6 +26,7 @@ from harness.backends import make_controller
 from harness.backends.contract import ContractController, fmu_contract
 from harness.backends.fmu import load_fmu
 from harness.cases.loader import SHIPPED_CASES, case_files, load_case, parse_case
+from harness.cli.main import main
 from harness.core.contract import OutputError, step_output
 from harness.core.controller import supervise
 from harness.errors import BackendError, CaseError
@@ -207,8 +208,10 @@ def test_harness_tracking_is_tfls_supervisor(case, level):
 
 @pytest.mark.parametrize("controller", ["fmu2", "fmu3"])
 def test_harness_tracking_is_the_tfl_fmus_supervisor(controller):
-    """The same on the TFL FMUs (kinematic; the cases they hold)."""
-    for case in SHIPPED:
+    """The same on the TFL FMUs (kinematic; the cases they hold; the ten shortest without
+    TFL_CONTRACT_FULL: the FMUs' steps equal the Python back-end's, tests/test_fmu_backtoback.py)."""
+    cases = sorted(SHIPPED, key=lambda c: c.duration * len(c.path))
+    for case in cases if FULL else cases[:10]:
         if len(case.path) <= WP_MAX:
             assert_tracking_agrees(case, run_case(case, "kinematic", controller))
 
@@ -260,13 +263,12 @@ def test_the_tfl_fmu_as_a_contract_fmu_runs_as_tfl(tmp_path, version):
     assert contract.passed == tfl.passed
 
 
-def test_check_controller_table_and_a_missing_input(tmp_path):
-    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+def test_check_controller_table_and_a_missing_input(tmp_path, capsys):
     fmu = ensure_fmu(3, "TFLController")
-    ok = subprocess.run([exe, "fmu", "check-controller", str(fmu)], capture_output=True, text=True, timeout=120)
-    assert ok.returncode == 0, ok.stdout + ok.stderr
+    assert main(["fmu", "check-controller", str(fmu)]) == 0
+    table = capsys.readouterr().out
     for name in ("x", "theta", "omega", "n_waypoints", "wp_x"):
-        assert re.search(rf"│ {name}\s+│", ok.stdout), name
+        assert re.search(rf"│ {name}\s+│", table), name
     # the same FMU with its input theta renamed: it lacks an input
     broken = tmp_path / "no_theta.fmu"
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(broken, "w") as dst:
@@ -275,20 +277,16 @@ def test_check_controller_table_and_a_missing_input(tmp_path):
             if item.filename == "modelDescription.xml":
                 data = data.replace(b'name="theta"', b'name="psi"')
             dst.writestr(item, data)
-    bad = subprocess.run([exe, "fmu", "check-controller", str(broken)], capture_output=True, text=True, timeout=120)
-    assert bad.returncode == 2
-    assert "theta: missing" in bad.stdout.replace("\n", " ")
+    assert main(["fmu", "check-controller", str(broken)]) == 2
+    assert "theta: missing" in capsys.readouterr().out.replace("\n", " ")
     # a map puts it back
     (tmp_path / "map.yaml").write_text("psi: theta\n")
-    mapped = subprocess.run(
-        [exe, "fmu", "check-controller", str(broken), "--map", str(tmp_path / "map.yaml")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert mapped.returncode == 0, mapped.stdout
+    assert main(["fmu", "check-controller", str(broken), "--map", str(tmp_path / "map.yaml")]) == 0
     md, _ = load_fmu(broken)
     assert {v.name: v.found_as for v in fmu_contract(md, {"psi": "theta"})}["theta"] == "psi"
+    # and the shipped command, as a user runs it, exits 2 on it
+    exe = shutil.which("tfl-harness") or str(Path(sys.executable).parent / "tfl-harness")
+    assert subprocess.run([exe, "fmu", "check-controller", str(broken)], capture_output=True, timeout=120).returncode == 2
 
 
 # ----------------------------------------------------------------------------- errors
