@@ -9,6 +9,7 @@ the errors a bad controller gets.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -77,6 +78,11 @@ def outside(tmp_path_factory):
     pkg.mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
     (pkg / "follower.py").write_text(example_source())
+    # an installed distribution as importlib.metadata finds it on the path: its entry point registers a name
+    info = root / "lib" / f"{PACKAGE}-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {PACKAGE}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[tfl_harness.controllers]\nexample_follower = {TARGET}\n")
     cases = root / "cases"
     cases.mkdir()
     (cases / "example.yaml").write_text(CASE)
@@ -99,28 +105,45 @@ def test_example_runs_through_run_and_suite(outside):
     (result,) = json.loads((root / "run.json").read_text())
     assert result["controller"] == TARGET and result["goal_reached"]
     assert [s["predicted_direction"] for s in result["segments"]] == [None, None]  # condition (32) is TFL's
+    named = cli(env, "run", str(case), "--controller", "example_follower")  # the entry point's name
+    assert named.returncode == 0 and "controller example_follower: PASS" in named.stdout, named.stdout + named.stderr
+    unknown = cli(env, "run", str(case), "--controller", "no_such_follower")
+    assert unknown.returncode == 2 and "example_follower" in unknown.stderr  # the choices listed, the registered one too
     suite = cli(env, "suite", str(root / "cases"))
     assert suite.returncode == 0, suite.stdout + suite.stderr
     assert "1 passed, 0 failed" in suite.stdout
 
 
 def test_example_runs_through_sweep_with_a_controller_axis(outside):
+    """A campaign whose axis `controller` runs TFL and the example side by side on a corner, from a
+    base that gives both TFL's gains and the class: at 120 deg TFL reverses, the example does not."""
     root, env = outside
     campaign = root / "campaign.yaml"
     campaign.write_text(
         "name: contract_sweep\n"
-        "base: cases/example.yaml\n"
+        "base:\n"
+        "  name: corner\n"
+        "  description: one corner\n"
+        "  path: [[0.0, 0.0], [1.5, 0.0], [2.0, 1.0]]\n"
+        "  initial_state: {x: 0.0, y: 0.0, heading: 0.0}\n"
+        f'  controller: {{k1: 2, k2: 2.84, python: "{TARGET}", speed: 0.2, switch_radius: 0.05}}\n'
+        "  duration: 40\n"
+        "  fidelity: [kinematic]\n"
+        "  expect: {}\n"
+        "path:\n"
+        "  corner: {leg_in: 1.5, leg_out: 1.5}\n"
         "axes:\n"
-        "  controller.params.gain: {values: [1.5, 3.0]}\n"
-        f'  controller: {{values: ["{TARGET}"]}}\n'
+        "  path.corner.turn_deg: {values: [60, 120]}\n"
+        f'  controller: {{values: [python, "{TARGET}"]}}\n'
         "fidelity: [kinematic]\n"
     )
     out = root / "sweep"
     proc = cli(env, "sweep", str(campaign), "--out", str(out), "--workers", "1")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    rows = (out / "table.csv").read_text().splitlines()
-    assert len(rows) == 3  # the header and one row per gain
-    assert all(TARGET in row and "goal" in row for row in rows[1:]), rows
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    rows = list(csv.DictReader((out / "table.csv").open()))
+    outcome = {(r["path.corner.turn_deg"], r["controller"]): r["outcome"] for r in rows}
+    assert outcome == {("60", "python"): "goal", ("60", TARGET): "goal", ("120", "python"): "reversed@1", ("120", TARGET): "goal"}
+    assert {r["predicted"] for r in rows if r["controller"] == TARGET} == {""}  # condition (32) is TFL's
 
 
 def test_example_runs_through_falsify(outside):

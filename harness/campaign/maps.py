@@ -394,7 +394,7 @@ def map_figure(campaign: Campaign, rows: Sequence[Mapping[str, Any]], levels: Se
             for k, found in enumerate(differ_sets)
         ]
     constants = ", ".join(f"{words(n)} = {_value_text(n, v)}" for n, v in plan.constants)
-    settings = [f"controller {campaign.controller}"]
+    settings = [] if "controller" in names else [f"controller {campaign.controller}"]
     if CORNER_AXIS not in names:
         settings.append(f"corner strategy {(campaign.base.get('controller') or {}).get('corner') or 'none'}")
     if constants:

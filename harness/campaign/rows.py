@@ -154,10 +154,15 @@ def sort_rows(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return sorted((dict(r) for r in rows), key=lambda r: (int(r["index"]), order.get(r["fidelity"], 99), r["controller"]))
 
 
+def table_axes(axes: Sequence[str]) -> list[str]:
+    """The axes that are columns of their own: an axis of controllers is the `controller` column."""
+    return [name for name in axes if name != "controller"]
+
+
 def flat(row: Mapping[str, Any], axes: Sequence[str]) -> dict[str, Any]:
     """The table's columns of a row: index, the axes, then COLUMNS."""
     out: dict[str, Any] = {"index": row["index"]}
-    for name in axes:
+    for name in table_axes(axes):
         out[name] = row["params"].get(name)
     for name in COLUMNS:
         value = row.get(name)
@@ -171,7 +176,7 @@ def to_csv(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> str:
     """The table as CSV text (numbers in repr, so they read back exactly; empty for none)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["index", *axes, *COLUMNS])
+    writer.writerow(["index", *table_axes(axes), *COLUMNS])
     for row in rows:
         writer.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in flat(row, axes).values()])
     return buffer.getvalue()
@@ -185,7 +190,7 @@ def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) 
     except ImportError:
         return False
     table = [flat(r, axes) for r in rows]
-    columns = {name: [t[name] for t in table] for name in ["index", *axes, *COLUMNS]}
+    columns = {name: [t[name] for t in table] for name in ["index", *table_axes(axes), *COLUMNS]}
     arrays = {}
     for name, values in columns.items():
         try:

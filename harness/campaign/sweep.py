@@ -16,7 +16,7 @@ from typing import Any
 from harness.atomic import write_text
 from harness.campaign.engine import JOURNAL, META, run_campaign
 from harness.campaign.maps import draw_map, summarize, write_summary
-from harness.campaign.rows import COLUMNS, flat, to_csv, write_parquet
+from harness.campaign.rows import COLUMNS, flat, table_axes, to_csv, write_parquet
 from harness.campaign.spec import Campaign
 
 #: Every file a sweep writes in its folder (each whole or not at all; the journal line by line).
@@ -47,7 +47,7 @@ class SweepResult:
         `table.parquet` (`index`, the axes, then `harness.campaign.rows.COLUMNS`)."""
         import pandas as pd  # heavy (about 1 s after numpy): only a DataFrame needs it
 
-        return pd.DataFrame([flat(r, self.axes) for r in self.rows], columns=["index", *self.axes, *COLUMNS])
+        return pd.DataFrame([flat(r, self.axes) for r in self.rows], columns=["index", *table_axes(self.axes), *COLUMNS])
 
     def __repr__(self) -> str:
         errors = f", {len(self.errors)} with an error" if self.errors else ""
