@@ -4,7 +4,7 @@ supervisor on every shipped case and level; the FMU binding on the TFL FMU; fmu 
 the errors a bad controller gets.
 
 `TFL_CONTRACT_FULL=1` runs the tracking check over every shipped case on the MuJoCo levels too
-(TIME on 2 cores); without it, the MuJoCo levels run on the five shortest cases.
+(about 70 s of CPU, 4.5 min on a busy 2-core machine); without it, the MuJoCo levels run on the five shortest cases.
 """
 
 from __future__ import annotations
@@ -102,6 +102,7 @@ def test_example_runs_through_run_and_suite(outside):
     run = cli(env, "run", str(case), "--json", str(root / "run.json"))
     assert run.returncode == 0, run.stdout + run.stderr
     assert TARGET in run.stdout
+    assert "controller reported" in run.stdout  # the segments table shows the example's own report
     (result,) = json.loads((root / "run.json").read_text())
     assert result["controller"] == TARGET and result["goal_reached"]
     assert [s["predicted_direction"] for s in result["segments"]] == [None, None]  # condition (32) is TFL's

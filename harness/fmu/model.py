@@ -705,8 +705,13 @@ def model_description(model: Model, fmi_version: int) -> str:
 
 
 def check_case_fits(case) -> None:
-    """CaseError unless the controller FMU can hold `case` (a cases.Case): at most WP_MAX waypoints."""
+    """CaseError unless the controller FMU can hold `case` (a cases.Case): TFL's gains (a case naming
+    a contract controller may leave them out), at most WP_MAX waypoints."""
     from harness.errors import CaseError
 
+    if not getattr(case, "tfl_gains", True):
+        raise CaseError(
+            case.source, "controller.k1", f"TFL's FMU needs its gains k1 and k2; the case names {case.controller_name}"
+        )
     if len(case.path) > WP_MAX:
         raise CaseError(case.source, "path", f"{len(case.path)} waypoints, but the controller FMU holds at most {WP_MAX}")

@@ -10,6 +10,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
@@ -183,6 +184,21 @@ def samples_table(result) -> Table:
     return table
 
 
+def reported_segments(traj) -> dict[int, str] | None:
+    """For a contract controller's run: per segment (as the harness tracked it), the segments and
+    reason codes the controller reported meanwhile ("1; reasons 0, 2"); None for TFL's."""
+    if traj.reported_segment is None:
+        return None
+    out = {}
+    for i in np.unique(traj.active).tolist():
+        at = traj.active == i
+        segments = sorted(set(traj.reported_segment[at].tolist()) - {-1})
+        reasons = sorted(set(traj.reason[at].tolist()) - {0})
+        text = ", ".join(map(str, segments)) or "none"
+        out[i] = text + (f"; reasons {', '.join(map(str, reasons))}" if reasons else "")
+    return out
+
+
 def segments_table(result) -> Table:
     m = result.metrics
     shown = shown_member(result)
@@ -198,13 +214,14 @@ def segments_table(result) -> Table:
         "active from (s)",
         "closest to its waypoint (m, radii)",
     )
-    for col in columns:
+    reported = reported_segments(result.trajectory)
+    for col in columns + (("controller reported",) if reported is not None else ()):
         table.add_column(col)
     for s in m.segments:
         closest = "-"
         if s.closest_approach is not None:
             closest = f"{s.closest_approach:.4g} ({s.closest_approach / s.switch_radius:.3g} r) at {s.closest_at:g} s"
-        table.add_row(
+        row = [
             str(s.index),
             fmt(s.turn_angle_deg),
             s.predicted_direction or "-",
@@ -212,7 +229,10 @@ def segments_table(result) -> Table:
             fmt(s.max_deviation),
             fmt(s.activated_at),
             closest,
-        )
+        ]
+        if reported is not None:
+            row.append(reported.get(s.index, "-"))
+        table.add_row(*row)
     lines = [f"waypoints entered in order: {m.waypoints_entered} of {len(m.segments)}"]
     if m.first_waypoint_not_entered is not None:
         lines[0] += f" (first not entered: waypoint {m.first_waypoint_not_entered})"

@@ -92,7 +92,8 @@ def run_frame(result: Any):
     (`xi1` of the true pose, `heading_error`, `path_distance`, `goal_distance`, `progress`,
     `progress_rate`, `segments_left`); on a level that estimates the pose (mujoco-field) also
     MEASURED_COLUMNS, the pose the controller saw and its own xi1 (the `--trajectory` file's
-    `xi1`); for a contract controller REPORTED_COLUMNS, what it reported. `attrs` holds `scenario`, `fidelity`, `controller` and `passed`. A population of
+    `xi1`); for a contract controller REPORTED_COLUMNS, what it reported. `attrs` holds
+    `scenario`, `fidelity`, `controller` and `passed`. A population of
     seeds gives its first seed's run."""
     pd = _pandas()
     frame = pd.DataFrame(run_columns(result))
