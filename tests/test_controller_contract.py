@@ -413,3 +413,24 @@ def test_the_adapter_is_a_controller_of_the_run_loop():
     controller.reset()
     v, omega, active, goal, xi1 = controller.step(*plant.reset())
     assert (active, goal) == (0, False) and xi1 == 0.0
+
+
+@pytest.mark.parametrize(
+    ("params", "words"),
+    [({"nosuch": 1.0}, "has no variable"), ({"k1": "fast"}, "needs a number"), ({"x": 1.0}, "not a parameter")],
+)
+def test_an_fmus_params_are_checked(tmp_path, params, words):
+    shutil.copy(ensure_fmu(2, "TFLController"), tmp_path / "tfl.fmu")
+    case = parse_case(_case_data({"fmu": "tfl.fmu", "params": params}), str(tmp_path / "x.yaml"))
+    with pytest.raises(CaseError) as info:
+        run_case(case, "kinematic")
+    (name,) = params
+    assert info.value.field == f"controller.params.{name}" and words in info.value.message
+
+
+def test_an_unknown_class_on_the_command_line_is_named():
+    case = parse_case(_case_data({"python": f"{__name__}:_Returns"}), "x.yaml")
+    with pytest.raises(BackendError, match="--controller math:Missing: module 'math' has no attribute 'Missing'"):
+        run_case(case, "kinematic", "math:Missing")
+    with pytest.raises(BackendError, match="unknown controller 'no_such'"):
+        run_case(case, "kinematic", "no_such")

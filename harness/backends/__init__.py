@@ -21,7 +21,7 @@ from harness.backends import contract
 from harness.cases.loader import Case
 from harness.errors import BackendError, CaseError
 from harness.fmu.build import ensure_fmu
-from harness.registry import load, resolve
+from harness.registry import resolve
 
 #: TFL's back-ends: the Python core and its FMUs.
 TFL_CONTROLLERS = ("python", "fmu2", "fmu3")
@@ -148,9 +148,10 @@ def make_controller(
     if named.kind == "case":
         return contract.make_spec_controller(case, case.contract, period)
     if named.kind == "class":
-        cls = load(named.target, f"controller {name!r}")
-        if not isinstance(cls, type) or not callable(getattr(cls, "step", None)):
-            raise BackendError(f"controller {name!r}: {named.target} is not a class with a step method")
+        try:
+            cls = contract.python_class(named.target, case.source, "--controller")
+        except CaseError as exc:
+            raise BackendError(f"--controller {name}: {exc.message}") from None
         return contract.make_class_contract(case, cls, name, {}, period)
     return contract.make_fmu_contract(
         case, ensure_fmu(named.version, named.target, fmu_directory), {}, {}, period, name, "--controller"

@@ -286,6 +286,19 @@ def contract_problems(variables: list[ContractVariable]) -> list[str]:
     return out
 
 
+def _param_problem(fmi_type: str, value: Any) -> str | None:
+    """Why `value` cannot be set as an FMU parameter of type `fmi_type` (None: it can)."""
+    if fmi_type == "Boolean":
+        return None if isinstance(value, bool) else f"needs true or false, got {value!r}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return f"needs a number, got {value!r}"
+    if fmi_type in ("Real", "Float64"):
+        return None if math.isfinite(value) else f"needs a finite number, got {value!r}"
+    if fmi_type in ("Integer", "Int32"):
+        return None if float(value).is_integer() else f"needs a whole number, got {value!r}"
+    return f"the contract sets Real / Float64, Integer / Int32 and Boolean parameters, not {fmi_type}"
+
+
 class FMUFollower:
     """A contract FMU, stepped through fmpy: set x, y, theta; doStep; get v, omega (and
     active_segment, reason where it has them)."""
@@ -308,9 +321,17 @@ class FMUFollower:
         self.md = md
         self.by_name = {v.name: v for v in md.modelVariables}
         self.params = dict(params)
-        for name in self.params:
-            if name not in self.by_name:
+        for name, value in self.params.items():
+            var = self.by_name.get(name)
+            if var is None:
                 raise CaseError(case.source, f"controller.params.{name}", f"{self.path.name} has no variable {name!r}")
+            if var.causality != "parameter":
+                raise CaseError(
+                    case.source, f"controller.params.{name}", f"{name} is an {var.causality} of {self.path.name}, not a parameter"
+                )
+            problem = _param_problem(var.type, value)
+            if problem:
+                raise CaseError(case.source, f"controller.params.{name}", f"{name} is {var.type} in {self.path.name}: {problem}")
         n = len(case.path)
         capacity = self.vars["wp_x"].size
         if n > capacity:
@@ -361,7 +382,7 @@ class FMUFollower:
                 reals[v[key].refs[0]] = float(value)
         for name, value in self.params.items():
             var = self.by_name[name]
-            if var.type in ("Real", "Float64", "Float32"):
+            if var.type in ("Real", "Float64"):
                 reals[var.valueReference] = float(value)
             elif var.type == "Boolean":
                 bools[var.valueReference] = bool(value)
