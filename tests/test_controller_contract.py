@@ -287,6 +287,17 @@ def test_the_tfl_fmu_as_a_contract_fmu_runs_as_tfl(tmp_path, version):
     assert contract.passed == tfl.passed
 
 
+def theta_renamed(fmu: Path, target: Path) -> Path:
+    """A copy of `fmu` whose input theta is named psi (its model description's only change)."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'name="theta"', b'name="psi"')
+            dst.writestr(item, data)
+    return target
+
+
 def test_check_controller_table_and_a_missing_input(tmp_path, capsys):
     fmu = ensure_fmu(3, "TFLController")
     assert main(["fmu", "check-controller", str(fmu)]) == 0
@@ -294,13 +305,7 @@ def test_check_controller_table_and_a_missing_input(tmp_path, capsys):
     for name in ("x", "theta", "omega", "n_waypoints", "wp_x"):
         assert re.search(rf"│ {name}\s+│", table), name
     # the same FMU with its input theta renamed: it lacks an input
-    broken = tmp_path / "no_theta.fmu"
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(broken, "w") as dst:
-        for item in src.infolist():
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = data.replace(b'name="theta"', b'name="psi"')
-            dst.writestr(item, data)
+    broken = theta_renamed(fmu, tmp_path / "no_theta.fmu")
     assert main(["fmu", "check-controller", str(broken)]) == 2
     assert "theta: missing" in capsys.readouterr().out.replace("\n", " ")
     # a map puts it back
@@ -434,3 +439,16 @@ def test_an_unknown_class_on_the_command_line_is_named():
         run_case(case, "kinematic", "math:Missing")
     with pytest.raises(BackendError, match="unknown controller 'no_such'"):
         run_case(case, "kinematic", "no_such")
+
+
+def test_a_map_renames_an_fmus_variables(tmp_path):
+    """An FMU whose heading input is named `psi` runs through `map: {psi: theta}`, as TFL's own."""
+    theta_renamed(ensure_fmu(2, "TFLController"), tmp_path / "renamed.fmu")
+    data = _case_data({"fmu": "renamed.fmu", "params": {"k1": 2.0, "k2": 2.84}})
+    with pytest.raises(CaseError, match="theta: missing"):
+        run_case(parse_case(data, str(tmp_path / "x.yaml")), "kinematic")
+    data["controller"]["map"] = {"psi": "theta"}
+    mapped = run_case(parse_case(data, str(tmp_path / "x.yaml")), "kinematic")
+    tfl = run_case(parse_case(_case_data({"k1": 2.0, "k2": 2.84}), "x.yaml"), "kinematic", "python")
+    np.testing.assert_array_equal(mapped.trajectory.theta, tfl.trajectory.theta)
+    assert mapped.passed and tfl.passed
