@@ -100,7 +100,7 @@ def test_rpp_rotates_in_place_within_its_acceleration_and_stopping_limits():
     v, omega, _, reason = rpp.step(0.0, 0.0, 0.0, math.pi / 2)  # facing away from the path by 90 deg
     assert (v, reason) == (0.0, REASON_ROTATING)
     assert omega == pytest.approx(-3.2 * 0.05)  # from rest: one step of max_angular_accel
-    for i in range(40):
+    for _ in range(40):
         v, next_omega, _, reason = rpp.step(0.0, 0.0, 0.0, math.pi / 2)
         assert next_omega >= -1.8 - 1e-12 and abs(next_omega - omega) <= 3.2 * 0.05 + 1e-12
         omega = next_omega
