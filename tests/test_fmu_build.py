@@ -123,6 +123,8 @@ def test_the_c_side_answers_each_value_reference_of_the_xml(model, version, buil
                 value = next(k for k in range(int(v.max), int(v.min) - 1, -1) if k not in used_ints)
                 used_ints.add(value)
                 chosen[v.name] = [value]
+            elif v.type == "Boolean":  # two values only: the one that is not its start
+                chosen[v.name] = [v.start != "true"]
             else:
                 chosen[v.name] = [1000.0 + 100.0 * i + k for k in range(size[v.name])]
             _accessors(slave, version, v.type)[1](v.valueReference, chosen[v.name])

@@ -16,12 +16,14 @@ from __future__ import annotations
 import functools
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from types import SimpleNamespace
 from xml.sax.saxutils import quoteattr
 
 from harness._version import __version__
 from harness.core.controller import CORNER_STRATEGIES
+from harness.core.pursuit import PurePursuitParams, RppParams, make_params
 from harness.fmu.core_structs import parse_structs, tfl_params
 from harness.paths import data_path
 
@@ -47,7 +49,7 @@ VARIABLES_HEADER = "variables.h"
 #: The header of a model's struct parameters generated into its sources/ (`parameters_header`).
 PARAMETERS_HEADER = "parameters.h"
 #: The C type of a struct field each table type is held in.
-_C_TYPE = {"Real": "double", "Integer": "int"}
+_C_TYPE = {"Real": "double", "Integer": "int", "Boolean": "int"}
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,10 @@ class Model:
     own_parameters: tuple[str, ...] = ()
     #: The FMU sources' folder (`src/` and one folder per model): the repository's.
     source_root: Path = FMU_SOURCE_DIR
+    #: The C header of src/ that declares `parameter_struct`.
+    core_header: str = "tfl_core.h"
+    #: More files of src/ in this model's sources (its .c files compiled with the others).
+    extra_sources: tuple[str, ...] = ()
 
     def initial_knowns(self, output: str) -> list[Variable]:
         """The inputs and parameters the initial value of `output` depends on, in table order."""
@@ -107,14 +113,15 @@ class Model:
         return match.group(1)
 
     def sources(self, fmi_version: int) -> tuple[str, ...]:
-        return COMMON_SOURCES + (f"fmi{fmi_version}Functions.c", "model.c")
+        extra = tuple(n for n in self.extra_sources if n.endswith(".c"))
+        return COMMON_SOURCES + extra + (f"fmi{fmi_version}Functions.c", "model.c")
 
     def source_paths(self, fmi_version: int | None = None) -> list[tuple[Path, str]]:
         """(path in the repository, name in the FMU's flat sources/ folder) of the source files
         of FMI version `fmi_version` (None: of both)."""
         src = self.source_root / "src"
         wrappers = ("fmi2Functions.c", "fmi3Functions.c") if fmi_version is None else (f"fmi{fmi_version}Functions.c",)
-        files = [(src / n, n) for n in COMMON_SOURCES + COMMON_HEADERS + wrappers]
+        files = [(src / n, n) for n in COMMON_SOURCES + COMMON_HEADERS + self.extra_sources + wrappers]
         files += [(self.directory / n, n) for n in ("config.h", "model.c")]
         return files
 
@@ -186,13 +193,13 @@ def variables_header(model: Model) -> str:
 
 def struct_parameters(model: Model) -> list[tuple[Variable, str]]:
     """(table variable, C type) of each field of the model's `parameter_struct`, in the struct's
-    order, read from tfl_core.h of the model's sources; ValueError naming what does not match:
+    order, read from the model's core header (tfl_core.h) of its sources; ValueError naming what does not match:
     a field without a scalar parameter of its name and type in the table, or a table parameter
     that is neither such a field nor one of the model's own."""
     if model.parameter_struct is None:
         return []
     struct, _ = model.parameter_struct
-    header = model.source_root / "src" / "tfl_core.h"
+    header = model.source_root / "src" / model.core_header
     fields = parse_structs(header.read_text(encoding="utf-8")).get(struct)
     if fields is None:
         raise ValueError(f"{header}: no struct {struct} (the parameters of {model.identifier})")
@@ -219,7 +226,7 @@ def _struct_names(model: Model) -> frozenset[str]:
 
 
 def _c_literal(v: Variable) -> str:
-    return repr(float(v.start)) if v.type == "Real" else str(int(v.start))
+    return repr(float(v.start)) if v.type == "Real" else str(int(v.start))  # a Boolean: 0 or 1
 
 
 def parameters_header(model: Model) -> str:
@@ -230,7 +237,8 @@ def parameters_header(model: Model) -> str:
     fields = struct_parameters(model)
     struct, member = model.parameter_struct or ("", "")
     reals = [v for v, ctype in fields if ctype == "double"]
-    ints = [v for v, ctype in fields if ctype == "int"]
+    ints = [v for v, ctype in fields if ctype == "int" and v.type == "Integer"]
+    flags = [v for v, _ in fields if v.type == "Boolean"]
 
     def bound(value, default: str) -> str:
         return default if value is None else str(int(value))
@@ -238,7 +246,7 @@ def parameters_header(model: Model) -> str:
     lines = [
         f"/* {model.identifier}'s parameters that are fields of {struct} (ModelData's `{member}`): their",
         " * defaults, their getters and setters by value reference, their values by name. Generated from",
-        " * the variable table of harness/fmu/model.py and tfl_core.h by harness/fmu/build.py into the FMU's",
+        f" * the variable table of harness/fmu/model.py and {model.core_header} by harness/fmu/build.py into the FMU's",
         " * sources/: do not edit (edit the table and the header). */",
         "#ifndef PARAMETERS_H",
         "#define PARAMETERS_H",
@@ -246,7 +254,7 @@ def parameters_header(model: Model) -> str:
         "#include <limits.h>",
         "#include <stdio.h>",
         "#include <string.h>",
-        '#include "tfl_core.h"',
+        f'#include "{model.core_header}"',
         '#include "variables.h"',
         "",
         "/* The table's start values. */",
@@ -271,6 +279,14 @@ def parameters_header(model: Model) -> str:
             for v in ints
         ],
         "    default: (void)name; (void)min; (void)max; return NULL;",
+        "    }",
+        "}",
+        "",
+        "/* The int field of the Boolean of value reference vr, its name in *name; NULL when vr is none. */",
+        f"static inline int *params_boolean({struct} *p, unsigned vr, const char **name) {{",
+        "    switch (vr) {",
+        *[f'    case vr_{v.name}: *name = "{v.name}"; return &p->{v.name};' for v in flags],
+        "    default: (void)p; (void)name; return NULL;",
         "    }",
         "}",
         "",
@@ -496,6 +512,155 @@ def _unicycle() -> Model:
 
 
 MODELS: dict[str, Model] = {m.identifier: m for m in (_controller(), _unicycle())}
+
+
+# ---------------------------------------------------------------- the pursuit path followers (harness.core.pursuit)
+
+#: The Python defaults of each pursuit model's own parameters, by FMU (their starts in the table).
+PURSUIT_MODELS = {"PurePursuit": PurePursuitParams, "RegulatedPurePursuit": RppParams}
+#: Each own parameter of the pursuit FMUs: (unit, description). Nav2's names and meanings.
+_PURSUIT_DOC = {
+    "lookahead_dist": ("m", "lookahead distance L: the goal point is this far from the robot, > 0"),
+    "min_lookahead_dist": ("m", "velocity-scaled lookahead: its lower bound, > 0, at most max_lookahead_dist"),
+    "max_lookahead_dist": ("m", "velocity-scaled lookahead: its upper bound, > 0"),
+    "lookahead_time": ("s", "velocity-scaled lookahead: the previous command's |v| times this, > 0"),
+    "use_velocity_scaled_lookahead_dist": (None, "scale the lookahead with the speed (else lookahead_dist)"),
+    "use_regulated_linear_velocity_scaling": (None, "slow down on arcs of radius below regulated_linear_scaling_min_radius"),
+    "regulated_linear_scaling_min_radius": ("m", "the radius below which the speed is scaled by radius / this, > 0"),
+    "regulated_linear_scaling_min_speed": ("m/s", "the regulated speed's lower bound, >= 0 (the speed stays at most speed)"),
+    "min_approach_linear_velocity": ("m/s", "the approach speed's lower bound near the path's end, > 0"),
+    "approach_velocity_scaling_dist": ("m", "path length left at which the approach slow-down starts, > 0"),
+    "use_rotate_to_heading": (None, "rotate in place while the goal point's angle exceeds rotate_to_heading_min_angle"),
+    "rotate_to_heading_min_angle": ("rad", "the angle to the goal point above which it rotates in place, in (0, pi)"),
+    "rotate_to_heading_angular_vel": ("rad/s", "the angular velocity of the rotation in place, > 0"),
+    "max_angular_accel": ("rad/s2", "the rotation's angular acceleration limit, > 0"),
+}
+
+
+def _pursuit(identifier: str, token_note: str) -> Model:
+    """A pursuit path follower's FMU: the contract's variables (inputs x, y, theta; outputs v,
+    omega, active_segment from 0, reason; parameters n_waypoints, wp_x, wp_y, speed,
+    switch_radius) and the fields of its parameter struct (fmu/src/pursuit_core.h)."""
+    defaults = PURSUIT_MODELS[identifier](speed=0.5, switch_radius=0.25)  # Nav2's max_linear_vel, xy_goal_tolerance
+    wp_x = (0.0, 10.0) + (0.0,) * (WP_MAX - 2)
+    wp_y = (0.0,) * WP_MAX
+    P = dict(causality="parameter", variability="fixed", initial="exact")
+    out = dict(causality="output", variability="discrete", initial="calculated")
+    own = []
+    for i, f in enumerate(fields(defaults)):
+        value = getattr(defaults, f.name)
+        if f.name == "speed":
+            own.append(
+                Variable(
+                    "speed", 20 + i, "Real", description="the nominal linear speed, > 0", start=value, unit="m/s", min=0.0, **P
+                )
+            )
+        elif f.name == "switch_radius":
+            own.append(
+                Variable(
+                    "switch_radius",
+                    20 + i,
+                    "Real",
+                    description="the goal is reached within this distance of the last waypoint, > 0",
+                    start=value,
+                    unit="m",
+                    min=0.0,
+                    **P,
+                )
+            )
+        elif isinstance(value, bool):
+            own.append(Variable(f.name, 20 + i, "Boolean", description=_PURSUIT_DOC[f.name][1], start=value, **P))
+        else:
+            unit, text = _PURSUIT_DOC[f.name]
+            own.append(Variable(f.name, 20 + i, "Real", description=text, start=value, unit=unit, min=0.0, **P))
+    return Model(
+        identifier=identifier,
+        parameter_struct=("PpParams" if identifier == "PurePursuit" else "RppParams", "params"),
+        own_parameters=("n_waypoints", "wp_x", "wp_y"),
+        core_header="pursuit_core.h",
+        extra_sources=("pursuit_core.c", "pursuit_core.h", "pursuit_fmu.c", "pursuit_fmu.h"),
+        description=(
+            f"{token_note} A sampled path follower of the tfl-harness controller contract: each doStep reads "
+            "the pose inputs and sets the command outputs, held until the next step (no direct feedthrough)."
+        ),
+        step_size=0.01,
+        stop_time=10.0,
+        variables=(
+            Variable("time", 0, "Real", "independent", "continuous", "simulation time", unit="s"),
+            Variable("x", 1, "Real", "input", "continuous", "measured position x of the robot", 0.0, unit="m"),
+            Variable("y", 2, "Real", "input", "continuous", "measured position y of the robot", 0.0, unit="m"),
+            Variable("theta", 3, "Real", "input", "continuous", "measured heading of the robot", 0.0, unit="rad"),
+            Variable("v", 10, "Real", description="commanded linear speed (0 once the goal is reached)", unit="m/s", **out),
+            Variable("omega", 11, "Real", description="commanded angular velocity", unit="rad/s", **out),
+            Variable(
+                "active_segment",
+                12,
+                "Integer",
+                description="the segment of the closest point of the path, from 0: segment i runs from waypoint i to i+1",
+                **out,
+            ),
+            Variable("reason", 13, "Integer", description="0 following, 1 at the goal (stopped), 2 rotating in place", **out),
+            *own,
+            Variable(
+                "n_waypoints", 50, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P
+            ),
+            Variable(
+                "wp_x",
+                100,
+                "Real",
+                description="waypoint x coordinates; the first n_waypoints are used",
+                start=wp_x,
+                unit="m",
+                size=WP_MAX,
+                **P,
+            ),
+            Variable(
+                "wp_y",
+                200,
+                "Real",
+                description="waypoint y coordinates; the first n_waypoints are used",
+                start=wp_y,
+                unit="m",
+                size=WP_MAX,
+                **P,
+            ),
+        ),
+    )
+
+
+def _pursuit_models() -> tuple[Model, ...]:
+    return (
+        _pursuit("PurePursuit", "Pure pursuit (Coulter 1992): curvature 2 sin(alpha) / L toward the goal point at distance L."),
+        _pursuit(
+            "RegulatedPurePursuit",
+            "Nav2's Regulated Pure Pursuit with rotate-to-heading (nav2_regulated_pure_pursuit_controller), without a costmap.",
+        ),
+    )
+
+
+MODELS.update({m.identifier: m for m in _pursuit_models()})
+
+
+def follower_parameters(
+    identifier: str, waypoints, speed: float, switch_radius: float, own: dict | None = None, fmi_version: int = 2
+) -> dict[str, float | int | bool | list[float]]:
+    """A pursuit FMU's parameters for a path and the controller's own `params` (checked as the
+    Python twin checks them: ValueError naming a bad one): speed, switch_radius and each own
+    parameter (a Boolean a bool), n_waypoints, and the waypoints as `controller_parameters` gives them."""
+    held = make_params(PURSUIT_MODELS[identifier], SimpleNamespace(speed=speed, switch_radius=switch_radius), own)
+    if len(waypoints) > WP_MAX:
+        raise ValueError(f"{len(waypoints)} waypoints, but the {identifier} FMU holds at most {WP_MAX}")
+    params: dict[str, float | int | bool | list[float]] = {f.name: getattr(held, f.name) for f in fields(held)}
+    params["n_waypoints"] = len(waypoints)
+    if fmi_version == 2:
+        for i, (x, y) in enumerate(waypoints, start=1):
+            params[f"wp_x[{i}]"] = float(x)
+            params[f"wp_y[{i}]"] = float(y)
+    else:
+        pad = [0.0] * (WP_MAX - len(waypoints))
+        params["wp_x"] = [float(p[0]) for p in waypoints] + pad
+        params["wp_y"] = [float(p[1]) for p in waypoints] + pad
+    return params
 
 
 def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int | list[float]]:
