@@ -3,8 +3,8 @@ time that would overflow, calls after free, and a fuzzer of random call sequence
 serialized states over both FMUs (the controller and the Unicycle plant) in subprocesses (no
 signal, no NaN read with status OK, RSS flat).
 
-The default run fuzzes the controller 10 000 cycles per FMI version (about 3 s each) and the
-Unicycle 2000 (under a second each); the long run, 100 000 per version and FMU:
+The default run fuzzes the controller 10 000 cycles per FMI version (about 3 s each), the
+Unicycle and the two pursuit FMUs 2000 each (one to five seconds each); the long run, 100 000 per version and FMU:
 `TFL_FUZZ_LONG=1 pytest tests/test_fmu_fuzz.py -k long`.
 """
 
@@ -62,8 +62,18 @@ def test_fuzz_unicycle_2000_cycles(version):
     check_report(report, 2000)
 
 
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("model", ["PurePursuit", "RegulatedPurePursuit"])
+def test_fuzz_pursuit_followers_2000_cycles(version, model):
+    """The pursuit FMUs share instance.c with the controller (its run covers the allocations);
+    their own adapter, pursuit_fmu.c, and saved states are what these runs reach."""
+    report = run_fuzz(version, 2000, seed=10 + version, model=model)
+    assert report["model"] == model
+    check_report(report, 2000)
+
+
 @pytest.mark.skipif(not os.environ.get("TFL_FUZZ_LONG"), reason="the long fuzz run (minutes): set TFL_FUZZ_LONG=1")
-@pytest.mark.parametrize("model", ["TFLController", "Unicycle"])
+@pytest.mark.parametrize("model", ["TFLController", "Unicycle", "PurePursuit", "RegulatedPurePursuit"])
 @pytest.mark.parametrize("version", [2, 3])
 def test_fuzz_long_100000_cycles(version, model):
     check_report(run_fuzz(version, 100_000, seed=100 + version, model=model), 100_000)

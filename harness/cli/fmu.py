@@ -10,14 +10,20 @@ from harness.cases.loader import load_case
 from harness.cli.common import positive_float
 from harness.errors import HarnessError
 from harness.fmu.build import build_all, fmu_dir
+from harness.fmu.model import PURSUIT_MODELS
 from harness.fmu_tools.check import back_to_back_all
 from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
 from harness.output.report import console
 
 
+#: The other path followers' FMUs, built with the TFL controller's.
+PATH_FOLLOWERS = tuple(PURSUIT_MODELS)
+
+
 def cmd_fmu_build(args) -> int:
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
     models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
+    models += PATH_FOLLOWERS
     out = Path(args.out) if args.out else fmu_dir()
     if out.exists() and not out.is_dir():
         raise HarnessError(f"--out {out}: is a file; give a folder")
@@ -96,9 +102,10 @@ def register(sub) -> None:
 
     build = fsub.add_parser(
         "build",
-        help="build TFLController.fmu (source FMU + binary for this platform)",
-        description="Build the controller FMU TFLController.fmu for FMI 2 and FMI 3 (its C sources and a binary "
-        "for this platform) and print the paths written.",
+        help="build TFLController.fmu and the pursuit FMUs (source FMU + binary for this platform)",
+        description="Build the controller FMU TFLController.fmu and the other path followers' FMUs PurePursuit.fmu "
+        "and RegulatedPurePursuit.fmu for FMI 2 and FMI 3 (their C sources and a binary for this platform) and print "
+        "the paths written.",
     )
     build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
     build.add_argument(
@@ -106,7 +113,7 @@ def register(sub) -> None:
         metavar="DIR",
         help="output folder (default: $TFL_HARNESS_FMU_DIR, else build/fmu in a checkout, "
         "~/.cache/tfl-harness/<version>/fmu for an installed wheel); "
-        "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu",
+        "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu, and so on",
     )
     build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
     build.set_defaults(func=cmd_fmu_build)

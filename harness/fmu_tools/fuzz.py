@@ -1,4 +1,5 @@
-"""A fuzzer of the project's FMUs, the controller (TFLController) and the plant (Unicycle).
+"""A fuzzer of the project's FMUs: the controller (TFLController), the plant (Unicycle) and the
+other path followers (PurePursuit, RegulatedPurePursuit).
 
 Random call sequences, random values and random serialized states against the built FMU (FMI 2.0
 or 3.0), in this process, driven by the FMU's model description (its variables, their types,
@@ -41,9 +42,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from harness.backends.fmu import open_slave
+from harness.fmu.model import PURSUIT_MODELS
 
 #: The FMUs of the project the fuzzer knows how to build (harness.fmu.model.MODELS).
-FUZZED_MODELS = ("TFLController", "Unicycle")
+FUZZED_MODELS = ("TFLController", "Unicycle") + tuple(PURSUIT_MODELS)
 
 VALUES = (
     math.nan,
