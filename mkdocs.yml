@@ -102,6 +102,7 @@ nav:
       - Fidelity levels: reference/levels.md
       - FMUs and FMI tools: reference/fmus.md
       - Corner strategies: reference/corner-strategies.md
+      - Pure pursuit and RPP: reference/path-followers.md
       - Campaigns and maps: reference/campaigns.md
       - "Campaign folders: what a resume trusts": campaign-folders.md
       - Falsification: reference/falsification.md

@@ -174,7 +174,7 @@ def test_importing_the_core_loads_nothing_else():
     """At run time too: the core's modules import no other layer and none of the heavy libraries."""
     code = (
         "import sys\n"
-        "import harness.core.geometry, harness.core.controller, harness.core.metrics\n"
+        "import harness.core.geometry, harness.core.controller, harness.core.metrics, harness.core.pursuit\n"
         "bad = [m for m in sys.modules if m.startswith('harness.') and not m.startswith(('harness.core', 'harness._version'))]\n"
         "bad += [m for m in ('mujoco', 'fmpy', 'yaml', 'jsonschema', 'rich', 'matplotlib', 'pytest') if m in sys.modules]\n"
         "print(','.join(sorted(bad)))\n"

@@ -198,3 +198,22 @@ def test_a_saved_state_continues_the_run_and_a_corrupt_one_is_refused(model, ver
         assert not math.isnan(ahead[-1][1])
     finally:
         fmu.free()
+
+
+def test_every_fmu_folder_goes_into_the_wheel():
+    import tomllib
+
+    from harness.fmu.model import MODELS as ALL
+
+    force = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["hatch"]["build"]["targets"]["wheel"]["force-include"]
+    assert {f"fmu/{m}" for m in ALL} <= set(force), sorted({f"fmu/{m}" for m in ALL} - set(force))
+    assert all(force[f"fmu/{m}"] == f"harness/_data/fmu/{m}" for m in ALL)
+
+
+def test_fmu_build_writes_the_pursuit_fmus(tmp_path, capsys):
+    from harness.cli.main import main
+
+    assert main(["fmu", "build", "--fmi", "3", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    for model in MODELS:
+        assert (tmp_path / "fmi3" / f"{model}.fmu").is_file() and str(tmp_path / "fmi3" / f"{model}.fmu") in printed
