@@ -15,7 +15,6 @@ from harness.fmu_tools.check import back_to_back_all
 from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
 from harness.output.report import console
 
-
 #: The other path followers' FMUs, built with the TFL controller's.
 PATH_FOLLOWERS = tuple(PURSUIT_MODELS)
 
