@@ -604,25 +604,18 @@ def _pursuit(identifier: str, token_note: str) -> Model:
             Variable(
                 "n_waypoints", 50, "Integer", description="number of waypoints used, 2 to 64", start=2, min=2, max=WP_MAX, **P
             ),
-            Variable(
-                "wp_x",
-                100,
-                "Real",
-                description="waypoint x coordinates; the first n_waypoints are used",
-                start=wp_x,
-                unit="m",
-                size=WP_MAX,
-                **P,
-            ),
-            Variable(
-                "wp_y",
-                200,
-                "Real",
-                description="waypoint y coordinates; the first n_waypoints are used",
-                start=wp_y,
-                unit="m",
-                size=WP_MAX,
-                **P,
+            *(
+                Variable(
+                    name,
+                    vr,
+                    "Real",
+                    description=f"waypoint {axis} coordinates; the first n_waypoints are used",
+                    start=start,
+                    unit="m",
+                    size=WP_MAX,
+                    **P,
+                )
+                for name, vr, axis, start in (("wp_x", 100, "x", wp_x), ("wp_y", 200, "y", wp_y))
             ),
         ),
     )
