@@ -278,7 +278,7 @@ def parameters_header(model: Model) -> str:
             f"return &p->{v.name};"
             for v in ints
         ],
-        "    default: (void)name; (void)min; (void)max; return NULL;",
+        "    default: (void)p; (void)name; (void)min; (void)max; return NULL;",
         "    }",
         "}",
         "",
