@@ -1,5 +1,5 @@
 """valgrind finds no leak or invalid access in C drivers of the FMI 2.0 wrapper with each model: the
-controller (and the core) and the Unicycle plant, compiled from the FMU's staged sources (those
+controller (and the core), the Unicycle plant and the two pursuit path followers, compiled from the FMU's staged sources (those
 of the source FMU, the generated variables.h among them)."""
 
 from __future__ import annotations
@@ -16,7 +16,12 @@ from harness.fmu.model import get_model
 ROOT = Path(__file__).resolve().parent.parent
 HEADERS = Path(__import__("fmpy").__file__).parent / "c-code"
 #: Per model: its driver.
-DRIVERS = {"TFLController": "tests/c/fmu2_driver.c", "Unicycle": "tests/c/unicycle_driver.c"}
+DRIVERS = {
+    "TFLController": "tests/c/fmu2_driver.c",
+    "Unicycle": "tests/c/unicycle_driver.c",
+    "PurePursuit": "tests/c/pursuit_driver.c",
+    "RegulatedPurePursuit": "tests/c/pursuit_driver.c",
+}
 
 
 @pytest.fixture(scope="module", params=sorted(DRIVERS))
