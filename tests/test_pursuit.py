@@ -383,3 +383,27 @@ def test_a_path_ending_near_its_start_is_followed_before_the_goal_counts():
     assert max(x for x, _, _ in poses) > 0.8  # it went out along the first segment and came back
     poses, commands = closed_loop(PurePursuit(path, {}, case.controller.period).step, case)
     assert commands[0][3] == REASON_NONE and commands[-1][3] == REASON_NONE and max(x for x, _, _ in poses) > 3.0
+
+
+def test_the_corner_figures_of_the_reference_page():
+    """docs/reference/path-followers.md, "How they take the shipped corners": its numbers, as
+    these runs give them."""
+    page = " ".join((ROOT / "docs" / "reference" / "path-followers.md").read_text(encoding="utf-8").split())
+
+    def run(cls, name):
+        case = load_case(ROOT / "test_cases" / f"{name}.yaml")
+        controller = cls(path_of(case.path, case.controller.speed, case.controller.switch_radius), {}, case.controller.period)
+        poses, commands = closed_loop(controller.step, case)
+        h = case.controller.period
+        misses = [min(math.hypot(x - wx, y - wy) for x, y, _ in poses) for wx, wy in case.path[1:-1]]
+        turning = sum(1 for *_, reason in commands if reason == REASON_ROTATING) * h
+        return commands[-1][3] == REASON_GOAL, misses, turning, len(commands) * h
+
+    reached, (pp_miss,), _, _ = run(PurePursuit, "turn_120_left")
+    assert reached and f"pure pursuit passes {pp_miss:.2f} m from the corner" in page
+    reached, (rpp_miss,), turning, _ = run(RegulatedPurePursuit, "turn_120_left")
+    assert reached and f"RPP {rpp_miss:.2f} m" in page and f"{turning:.2f} s on `turn_120_left`" in page
+    reached, _, turning, total = run(RegulatedPurePursuit, "turn_150_left")
+    assert reached and f"{turning:.1f} s of its {total:.1f} s turning" in page
+    for name in ("turn_179_left", "start_2m_off_heading_away_rotate"):
+        assert not run(PurePursuit, name)[0] and run(RegulatedPurePursuit, name)[0], name
