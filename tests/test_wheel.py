@@ -116,8 +116,9 @@ def test_fmu_build_ssp_and_the_fmu_in_the_loop(installed):
     built = installed.tfl("fmu", "build").stdout.split()
     cache = installed.home / "cache" / "tfl-harness"
     assert [Path(p).relative_to(cache).parts[1:] for p in built] == [
-        ("fmu", "fmi2", "TFLController.fmu"),
-        ("fmu", "fmi3", "TFLController.fmu"),
+        ("fmu", f"fmi{version}", f"{model}.fmu")
+        for model in ("TFLController", "PurePursuit", "RegulatedPurePursuit")
+        for version in (2, 3)
     ]
     installed.tfl("run", "cases/my_corner.yaml", "--fidelity", "kinematic", "--controller", "fmu2")
     out = installed.tfl("fmu", "ssp", "cases/my_corner.yaml", "--out", "loop.ssp", "--run").stdout
