@@ -2,8 +2,8 @@
 co-simulation FMU, closed into the run loop's `Controller` protocol.
 
 The controller reads (t, x, y, theta) each control period and writes (v, omega); the harness
-tracks the segments itself from the pose the controller sees (`harness.core.controller.supervise`,
-TFL's own supervisor), so the directions, waypoints and STL signals mean the same for every
+tracks the segments itself from the pose the controller sees (`harness.core.contract.track`:
+TFL's own supervisor, and a later waypoint's circle moves it on past the waypoints cut), so the directions, waypoints and STL signals mean the same for every
 controller. What the controller reports (its own active segment, a reason code) is recorded
 beside (`ContractController.reports`). At the goal the run ends, as for TFL: the goal step's
 command is the harness's (0, 0), the controller is not asked.
@@ -24,8 +24,7 @@ import numpy as np
 
 from harness.backends.fmu import load_fmu, open_slave
 from harness.cases.loader import check_python_target
-from harness.core.contract import NO_SEGMENT, ContractPath, OutputError, step_output
-from harness.core.controller import supervise
+from harness.core.contract import NO_SEGMENT, ContractPath, OutputError, step_output, track
 from harness.errors import BackendError, CaseError
 from harness.registry import load
 
@@ -58,7 +57,7 @@ class ContractController:
 
     def step(self, x: float, y: float, theta: float) -> tuple[float, float, int, bool, float]:
         if not self.goal:
-            self.active, self.goal = supervise(self.segments, self.active, x, y, self.switch_radius)
+            self.active, self.goal = track(self.segments, self.active, x, y, self.switch_radius)
         vx, vy, d = self._table[self.active]
         xi1 = vx * x + vy * y + d
         if self.goal:

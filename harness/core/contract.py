@@ -3,14 +3,19 @@ its step may return (`step_output`), and the reason codes it may report.
 
 A contract controller reads (t, x, y, theta) each control period and writes (v, omega), and may
 report its own active segment and a reason; the harness tracks the segments itself
-(`harness.core.controller.supervise`). The adapter that closes the loop around one is
+(`track`: TFL's supervisor, and a later waypoint's circle entered moves it on past the waypoints
+the robot cut). The adapter that closes the loop around one is
 `harness.backends.contract`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+from harness.core.controller import supervise
+from harness.core.geometry import Segment
 
 #: Reason codes a controller may report; 3 and up are its own.
 REASONS = {0: "nothing to report", 1: "at goal / stopped", 2: "rotating in place"}
@@ -59,3 +64,25 @@ def step_output(out: object) -> tuple[float, float, int, int]:
             raise OutputError(f"step returned {name} = {value!r}, not a whole number")
         whole.append(int(value))
     return numbers[0], numbers[1], whole[0], whole[1]
+
+
+def track(segments: Sequence[Segment], active: int, x: float, y: float, switch_radius: float) -> tuple[int, bool]:
+    """The harness's segment tracking for any controller: (active segment, goal reached) for the
+    pose (x, y) seen, from the segment active before.
+
+    TFL's supervisor (`supervise`: segment i is active until the pose enters the circle of radius
+    `switch_radius` around its end), and one rule more: a pose in the circle of a later segment's
+    end moves the tracking on to it, past the waypoints between, which the robot cut (the metrics
+    call them missed). A controller that follows the path as TFL does never meets the second rule
+    first: for TFL both give the supervisor's segment (tests/test_controller_contract.py)."""
+    active, goal = supervise(segments, active, x, y, switch_radius)
+    if goal:
+        return active, goal
+    r2 = switch_radius * switch_radius
+    for j in range(active + 1, len(segments)):
+        ex, ey = segments[j].end
+        dx = x - ex
+        dy = y - ey
+        if not dx * dx + dy * dy > r2:
+            return supervise(segments, j, x, y, switch_radius)
+    return active, False

@@ -429,8 +429,9 @@ def evaluate(
       how far sideways from passing beside the circle), or, active at the end of the run,
       still advancing over the last second and never past l + r (margin: the smaller of the
       last second's progress and l + r - max eta);
-    - `missed`: active at the end and eta went beyond l + r: the robot passed its end waypoint
-      without entering the circle (margin: closest approach - r; for a run that was not stopped
+    - `missed`: left for a later waypoint's circle without entering its own (a contract
+      controller that cut the corner: `harness.core.contract.track`), or active at the end and
+      eta went beyond l + r: the robot passed its end waypoint without entering the circle (margin: closest approach - r; for a run that was not stopped
       as unreachable, at most max eta - l - r too);
     - `reversed`: active at the end, not advancing, net progress below -r (margin: the smallest
       slack of the three conditions);
@@ -445,6 +446,7 @@ def evaluate(
     last_active = int(traj.active[-1])
     goal = traj.goal_step is not None
     entered = last_active + (1 if goal else 0)
+    in_order = entered  # switch circles entered in order, up to the first one cut
     out = []
     later_margin = 0.0
     for seg, reduced in zip(segments, steps.segments):
@@ -472,12 +474,24 @@ def evaluate(
         if i < entered:
             # Left through its end waypoint's switch circle: the step where the switch happened.
             k = traj.goal_step if goal and i == last_active else steps.after[i]
-            direction = "forward"
-            margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
-            at_switch = float(math.hypot(sx[k] - seg.end[0], sy[k] - seg.end[1]))
-            if closest is None or at_switch <= closest:
-                kc = k
-                closest, closest_at = at_switch, round(float(t[k]), 9)
+            ex, ey = seg.end
+            dx, dy = float(sx[k]) - ex, float(sy[k]) - ey
+            at_switch = float(math.hypot(dx, dy))
+            if dx * dx + dy * dy > r * r:
+                # Left for a later waypoint's circle (the harness's tracking of a contract
+                # controller, harness.core.contract.track): this one was cut, never entered.
+                direction = "missed"
+                if closest is None or at_switch < closest:
+                    kc = k
+                    closest, closest_at = at_switch, round(float(t[k]), 9)
+                margin = closest - r
+                in_order = min(in_order, i)
+            else:
+                direction = "forward"
+                margin = r - abs(seg.vx * sx[k] + seg.vy * sy[k] + seg.d)
+                if closest is None or at_switch <= closest:
+                    kc = k
+                    closest, closest_at = at_switch, round(float(t[k]), 9)
         elif i > last_active:
             direction = "not_reached"
             margin = later_margin
@@ -531,7 +545,7 @@ def evaluate(
         distance=steps.distance,
         duration=float(t[-1]),
         max_path_distance=steps.max_path_distance,
-        waypoints_entered=entered,
+        waypoints_entered=in_order,
         goal_margin=float(goal_margin),
         distance_left=float(left),
         stop_reason=traj.stop_reason,
@@ -556,7 +570,7 @@ def _waypoints_criterion(wanted: int, metrics: RunMetrics) -> Criterion:
         slacks.append(segs[got].closest_approach - segs[got].switch_radius)  # the next one, not entered
     slack = min(slacks)
     passed = got == wanted
-    actual = got if metrics.goal_reached else f"{got} (waypoint {got + 1} not entered)"
+    actual = got if got == len(segs) else f"{got} (waypoint {got + 1} not entered)"
     return Criterion("waypoints", wanted, actual, passed, slack if passed else -slack)
 
 
