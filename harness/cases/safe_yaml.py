@@ -165,6 +165,18 @@ def _scalar(event: yaml.ScalarEvent, at: str | None) -> Any:
     raise _Refused(at, f"{show(value)} is not a YAML 1.2 {kind}")
 
 
+#: A lone UTF-16 surrogate (YAML's "\\ud800"): no Unicode character, so no UTF-8 text can hold it.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def check_text(value: str, at: str | None) -> None:
+    """_Refused when `value` holds a lone surrogate: every output (the terminal, JSON, the HTML
+    report, a case file written back) is UTF-8, which has none, so it is refused where it is read."""
+    found = _SURROGATE.search(value)
+    if found:
+        raise _Refused(at, f"holds the lone surrogate \\u{ord(found.group()):04x}, which is not a Unicode character; remove it")
+
+
 def _integer(text: str, at: str | None) -> int:
     if len(text) > _MAX_INT_DIGITS:
         raise _Refused(at, f"integer of {len(text)} digits is beyond any numeric range")
@@ -286,7 +298,10 @@ def _build(text: str, limits: Limits, loader) -> Any:
             raise _Refused(_where(event.start_mark), f"expands to more than {limits.max_nodes:,} nodes (aliases counted)")
         anchor = getattr(event, "anchor", None)
         if isinstance(event, yaml.ScalarEvent):
-            value = _scalar(event, field_name(child_path()) if stack else _where(event.start_mark))
+            at = field_name(child_path()) if stack else _where(event.start_mark)
+            value = _scalar(event, at)
+            if isinstance(value, str):
+                check_text(value, at)
             if anchor is not None:
                 anchors[anchor] = (value, 1)
             place(value, 1, event.start_mark)
@@ -323,12 +338,23 @@ def read_yaml(path: str | Path, limits: Limits = Limits(), what: str = "file") -
 
 def check_numbers(data: Any, source: str, path: list | None = None) -> None:
     """CaseError for the first number that is not finite (NaN, infinity, an integer beyond the
-    float range), naming its field. Keys are strings already (read_yaml's guarantee)."""
+    float range) or string holding a lone surrogate (for data that did not come through
+    read_yaml: a mapping given to the API), naming its field. Keys are strings already (read_yaml's guarantee)."""
     stack = [(data, path or [])]
     while stack:
         node, where = stack.pop()
         if isinstance(node, bool):
             continue
+        if isinstance(node, str):
+            try:
+                check_text(node, field_name(where))
+            except _Refused as exc:
+                raise CaseError(source, exc.field, exc.message) from None
+            continue
+        if isinstance(node, dict):
+            for key in node:
+                if isinstance(key, str) and _SURROGATE.search(key):
+                    raise CaseError(source, field_name(where), f"has a key holding a lone surrogate ({show(key)}); remove it")
         if isinstance(node, float) and not math.isfinite(node):
             raise CaseError(source, field_name(where), f"must be a finite number, got {show(node)}")
         if isinstance(node, int) and abs(node) > sys.float_info.max:

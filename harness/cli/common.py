@@ -16,6 +16,8 @@ from urllib.parse import urlsplit
 from harness.cases.keywords import Expression, ExpressionError
 from harness.cases.loader import settings_without_effect
 from harness.errors import HarnessError
+from harness.output.html import check_target as check_report_target
+from harness.output.html import inside
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -158,15 +160,17 @@ PLOT_OUT = output_path(".png", ".svg", ".pdf")
 
 
 def report_folder(text: str) -> str:
-    """An argparse type for `--report DIR`: a folder to write (replaced if it holds an older
-    report), whose parent exists; not a file, not empty (read as the option not given)."""
+    """An argparse type for `--report DIR`: a folder to write, whose parent exists; absent, empty
+    or holding exactly the report written there last (its manifest's files, unchanged: it is
+    replaced); not a file, not a symbolic link, not empty (read as the option not given).
+    Checked when the arguments are read, so before any run."""
     if not text:
         raise argparse.ArgumentTypeError("'': an empty path; name a folder (it is created if missing)")
-    path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: is a file, not a folder")
-    if not path.resolve().parent.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: folder {str(path.parent)!r} does not exist")
+    try:
+        check_report_target(text)
+    except HarnessError as exc:
+        # argparse says "argument --report:" itself: the message without that prefix
+        raise argparse.ArgumentTypeError(f"{text}: {str(exc).removeprefix(f'--report {text}: ')}") from None
     return text
 
 
@@ -207,9 +211,27 @@ def output_files(args) -> list[tuple[str, Path]]:
     ]
 
 
+def check_apart_from_report(args, inputs: Iterable[tuple[str, Path]]) -> None:
+    """HarnessError when one of `inputs` ((what, path): the command's input files, its other
+    outputs, its --out folder) is the `--report` folder or lies inside it: the report replaces
+    that folder whole, so it would be lost (or refused after the runs)."""
+    report = getattr(args, "report", None)
+    if not isinstance(report, str) or not report:
+        return
+    for what, path in inputs:
+        if inside(path, report):
+            raise HarnessError(
+                f"{what} {path}: is inside the --report folder {report}, which holds only the report's own files; "
+                "choose another place for one of them"
+            )
+
+
 def check_folder_outputs(args, folder: Path, names: Iterable[str], inputs: Iterable[Path] = ()) -> None:
     """HarnessError when another output of the command (`--json`, ...), its input file or one of
-    `inputs` is one of the files `names` it writes into its output folder `folder`."""
+    `inputs` is one of the files `names` it writes into its output folder `folder`, or when the
+    folder or an input is inside the `--report` folder."""
+    inputs = list(inputs)
+    check_apart_from_report(args, [("--out", folder), *(("input", Path(p)) for p in inputs)])
     written = [folder / name for name in names]
     others = [(option, path) for option, path in output_files(args) if option != "--out"]
     sources = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]

@@ -14,7 +14,7 @@ from pathlib import Path
 from harness._version import __version__
 from harness.atomic import terminate_as_exception
 from harness.cli import bench, cases, common, falsify, fmu, sensitivity, sweep
-from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, output_files, same_file
+from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, check_apart_from_report, output_files, same_file
 from harness.errors import HarnessError, one_line
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
@@ -49,10 +49,18 @@ EXIT_BROKEN_PIPE = 128 + 13
 
 def check_outputs(args) -> None:
     """HarnessError when an output would overwrite an input case or another output of the same
-    command. The files a command writes inside its `--out` folder are its own to check, once it
-    knows them (`common.check_folder_outputs`: sweep, falsify)."""
+    command, or when an input or another output is inside the `--report` folder (which the
+    report replaces whole). The files a command writes inside its `--out` folder are its own to
+    check, once it knows them (`common.check_folder_outputs`: sweep, falsify, sensitivity)."""
     outputs = output_files(args)
     inputs = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]
+    directory = getattr(args, "dir", None)
+    check_apart_from_report(
+        args,
+        [(option, path) for option, path in outputs if option != "--report"]
+        + [("input", path) for _, path in inputs]
+        + ([("input folder", Path(directory))] if isinstance(directory, str) else []),
+    )
     for i, (option, path) in enumerate(outputs):
         for _, source in inputs:
             if same_file(path, source):

@@ -9,12 +9,16 @@ pages, images beside them. Nothing is fetched from a network, so the folder work
 artifact and from a laptop alike.
 
 Templates are Jinja2 (`templates/`, autoescaped). The folder is built under a hidden temporary
-name beside DIR and renamed onto it when whole (an older report there is replaced; a folder
-that is not a report is refused), so DIR is a whole report or not there.
+name beside DIR and renamed onto it when whole, so DIR is a whole report or not there. Its
+`manifest.json` lists every file the report wrote with its SHA-256: a DIR is replaced only when
+it is empty or holds exactly what its manifest lists, unchanged (`check_target`); anything else
+in it (a file of the user's, an edited page, another output of the command) is refused in one
+line, before any run.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -35,8 +39,11 @@ from harness.requirements.explain import robustness_trace
 from harness.sim import population
 from harness.sim.diagnose import per_formula
 
-#: A file in every report folder: what tells a report (which may be replaced) from another folder.
-MARKER = ".tfl-harness-report"
+#: The file in every report folder listing what the report wrote (each file's SHA-256): what a
+#: later report may replace, and nothing else.
+MANIFEST = "manifest.json"
+#: What reports of earlier versions left instead of a manifest (they are refused: no list of their files).
+OLD_MARKER = ".tfl-harness-report"
 ASSETS = Path(__file__).parent / "assets"
 TEMPLATES = Path(__file__).parent / "templates"
 #: At most this many runs are drawn inline in index.html; more get a page each.
@@ -292,25 +299,102 @@ def level_groups(results: Sequence, bad: Sequence[Mapping[str, Any]] = ()) -> li
     return out
 
 
+def _digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _manifest_files(target: Path) -> dict[str, str]:
+    """The files (relative path -> SHA-256) the manifest of the report in `target` lists."""
+    try:
+        data = json.loads((target / MANIFEST).read_text(encoding="utf-8"))
+        files = data["files"]
+        if not (isinstance(files, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in files.items())):
+            raise ValueError
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError):
+        raise HarnessError(
+            f"--report {target}: {MANIFEST} is not the manifest of a tfl-harness report; choose another folder"
+        ) from None
+    return files
+
+
+def check_target(target: str | Path) -> None:
+    """HarnessError (one line) unless `target` may take a report: absent (its parent a folder),
+    an empty folder, or a report whose folder holds exactly the files its manifest lists, each
+    unchanged. A symbolic link is refused (the report would replace the link, not what it names)."""
+    target = Path(target)
+    if target.is_symlink():
+        raise HarnessError(f"--report {target}: is a symbolic link; name the folder itself")
+    if not target.exists():
+        if not target.parent.is_dir():
+            raise HarnessError(f"--report {target}: folder {str(target.parent)!r} does not exist")
+        return
+    if not target.is_dir():
+        raise HarnessError(f"--report {target}: is a file, not a folder")
+    try:
+        entries = sorted(target.rglob("*"))
+    except OSError as exc:
+        raise HarnessError(f"--report {target}: cannot be listed: {exc.strerror or exc}") from None
+    if not entries:
+        return
+    if not (target / MANIFEST).is_file():
+        if (target / OLD_MARKER).exists():
+            raise HarnessError(
+                f"--report {target}: a report of an older tfl-harness, without {MANIFEST} to say which files it wrote; "
+                "remove it or choose another folder"
+            )
+        first = entries[0].relative_to(target)
+        raise HarnessError(
+            f"--report {target}: folder holds {first}, and is not a tfl-harness report (no {MANIFEST}); choose another folder"
+        )
+    files = _manifest_files(target)
+    parents = {str(Path(name).parent) for name in files} | {
+        str(p) for name in files for p in Path(name).parents if str(p) != "."
+    }
+    for entry in entries:
+        relative = entry.relative_to(target).as_posix()
+        if relative == MANIFEST:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            if relative not in parents:
+                raise HarnessError(f"--report {target}: holds {relative}/, which the report did not write; choose another folder")
+            continue
+        if relative not in files or entry.is_symlink() or not entry.is_file():
+            raise HarnessError(f"--report {target}: holds {relative}, which the report did not write; choose another folder")
+        if _digest(entry) != files[relative]:
+            raise HarnessError(
+                f"--report {target}: {relative} was changed since the report wrote it; choose another folder"
+            )
+
+
+def inside(path: str | Path, folder: str | Path) -> bool:
+    """`path` is `folder` or lies under it (after symbolic links; either may not exist yet)."""
+    try:
+        p, f = Path(path).resolve(), Path(folder).resolve()
+    except (OSError, RuntimeError):
+        return False
+    return p == f or f in p.parents
+
+
 class ReportFolder:
     """A report being written: files go into a hidden folder beside `target`, renamed onto it by `commit`."""
 
     def __init__(self, target: str | Path) -> None:
         self.target = Path(target)
-        if self.target.exists():
-            if not self.target.is_dir():
-                raise HarnessError(f"--report {target}: is a file, not a folder")
-            if any(self.target.iterdir()) and not (self.target / MARKER).is_file():
-                raise HarnessError(f"--report {target}: folder exists and is not a tfl-harness report; choose another")
-        elif not self.target.parent.is_dir():
-            raise HarnessError(f"--report {target}: folder {str(self.target.parent)!r} does not exist")
+        check_target(self.target)
         self.tmp = self.target.parent / f".{self.target.name}.tmp-{secrets.token_hex(4)}"
         self.tmp.mkdir()
-        (self.tmp / "assets").mkdir()
-        (self.tmp / MARKER).write_text("written by tfl-harness --report; the whole folder is replaced on the next report\n")
-        shutil.copyfile(plotly_js(), self.tmp / "assets" / "plotly.min.js")
-        for name in ("report.js", "report.css"):
-            shutil.copyfile(ASSETS / name, self.tmp / "assets" / name)
+        try:
+            (self.tmp / "assets").mkdir()
+            shutil.copyfile(plotly_js(), self.tmp / "assets" / "plotly.min.js")
+            for name in ("report.js", "report.css"):
+                shutil.copyfile(ASSETS / name, self.tmp / "assets" / name)
+        except BaseException:
+            self.abort()
+            raise
         self.env = _environment()
 
     def path(self, relative: str) -> Path:
@@ -325,14 +409,32 @@ class ReportFolder:
     def render(self, template: str, relative: str, page: Page, **context) -> None:
         depth = relative.count("/")
         text = self.env.get_template(template).render(root="../" * depth, version=__version__, figures=page.scripts(), **context)
-        self.path(relative).write_text(text, encoding="utf-8")
+        # a lone surrogate (YAML's "\ud800") has no UTF-8: written as the character reference
+        # of U+FFFD, so the page keeps every other character and the writer never fails
+        self.path(relative).write_bytes(text.encode("utf-8", errors="xmlcharrefreplace"))
+
+    def write_manifest(self) -> None:
+        files = {
+            p.relative_to(self.tmp).as_posix(): _digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()
+        }
+        text = json.dumps({"written_by": f"tfl-harness {__version__}", "files": files}, indent=1, ensure_ascii=True)
+        (self.tmp / MANIFEST).write_text(text + "\n", encoding="ascii")
 
     def commit(self) -> Path:
+        """The report renamed onto `target`, once `target` is checked again (it may have changed
+        during the run): the older report there, and only it, is removed."""
+        self.write_manifest()
+        check_target(self.target)
         old = None
         if self.target.exists():
             old = self.target.parent / f".{self.target.name}.old-{secrets.token_hex(4)}"
             os.replace(self.target, old)
-        os.replace(self.tmp, self.target)
+        try:
+            os.replace(self.tmp, self.target)
+        except BaseException:
+            if old is not None:
+                os.replace(old, self.target)
+            raise
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
         return self.target
@@ -342,14 +444,14 @@ class ReportFolder:
 
 
 def build(target: str | Path, fill: Callable[[ReportFolder], None]) -> Path:
-    """Write a report into `target` with `fill(folder)`: whole or not at all."""
+    """Write a report into `target` with `fill(folder)`: whole or not at all, no temporary folder left."""
     folder = ReportFolder(target)
     try:
         fill(folder)
+        return folder.commit()
     except BaseException:
         folder.abort()
         raise
-    return folder.commit()
 
 
 def _headline(results: Sequence, bad: Sequence = ()) -> str:
