@@ -7,7 +7,7 @@ loads nothing else; `import harness.cases.loader` loads no simulation):
     import harness
 
     case = harness.load_case("test_cases/turn_060_left.yaml")
-    result = harness.run_case(case, "kinematic")        # a RunResult
+    result = harness.run_case(case, "kinematic")        # a RunResult (a path does too)
     result.passed, result.to_dataframe()                  # the trajectory and its STL signals
     harness.run_suite("test_cases", fidelity="kinematic", keyword="turn and not 095")
     harness.run_campaign("campaigns/corner_map.yaml").to_dataframe()
@@ -27,7 +27,7 @@ from harness._version import __version__
 #: The public names: "module:attribute", or a module (the callable package `harness.falsify`).
 _EXPORTS = {
     "load_case": "harness.cases.loader:load_case",
-    "run_case": "harness.sim.runner:run_case",
+    "run_case": "harness.api:run_case",
     "run_suite": "harness.api:run_suite",
     "run_campaign": "harness.api:run_campaign",
     "falsify": "harness.falsify",
@@ -42,6 +42,7 @@ _EXPORTS = {
     "CONTROLLERS": "harness.backends:CONTROLLER_BACKENDS",
     "HarnessError": "harness.errors:HarnessError",
     "CaseError": "harness.errors:CaseError",
+    "ArgumentError": "harness.errors:ArgumentError",
 }
 
 __all__ = ["__version__", *_EXPORTS]

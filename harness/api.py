@@ -1,10 +1,17 @@
-"""The Python API's entry points that gather several layers: a folder of cases, and a campaign.
+"""The Python API's entry points that gather several layers: one case's runs, a folder of
+cases, and a campaign.
 
-They are what `harness.run_suite` and `harness.run_campaign` name (the package's facade,
-`harness/__init__.py`, imports them on first use); `tfl-harness suite` and `tfl-harness
-sweep` do the same with a progress bar. The other entry points are the layers' own:
-`harness.load_case` (`harness.cases.loader`), `harness.run_case` (`harness.sim.runner`),
-`harness.falsify` (`harness.falsify.facade`).
+They are what `harness.run_case`, `harness.run_suite` and `harness.run_campaign` name (the
+package's facade, `harness/__init__.py`, imports them on first use); `tfl-harness run`,
+`suite` and `sweep` do the same with a progress bar. The other entry points are the layers'
+own: `harness.load_case` (`harness.cases.loader`), `harness.falsify`
+(`harness.falsify.facade`), `harness.load_campaign`, `harness.load_falsification`.
+
+Every entry point checks its arguments before anything runs, as the command line checks its
+options: a wrong type, a value out of bounds, a path that is empty or holds a NUL byte raise
+`harness.errors.ArgumentError` (a TypeError and a ValueError) naming the function and the
+argument; a file that is missing or invalid raises `CaseError` (a ValueError) naming the file
+and the field; both are `HarnessError`s, whose message is the line the command line prints.
 """
 
 from __future__ import annotations
@@ -19,10 +26,68 @@ from harness.campaign.spec import Campaign, load_campaign
 from harness.campaign.sweep import SweepResult, sweep
 from harness.campaign.workers import SuiteWorkers
 from harness.cases.keywords import ExpressionError
-from harness.cases.loader import SHIPPED_CASES
-from harness.errors import CaseError
+from harness.cases.levels import FIDELITY_LEVELS
+from harness.cases.loader import SHIPPED_CASES, Case, load_case
+from harness.cases.safe_yaml import show
+from harness.errors import ArgumentError, CaseError, check_callable, check_name, check_output_folder, check_path, check_whole
+from harness.sim import runner
+from harness.sim.runner import RunResult
 from harness.sim.suite import SuiteResult, load_suite, suite_jobs
 from harness.sim.suite import run_suite as run_jobs
+
+#: The most local processes (workers) or C threads (threads) a call starts, as the command line's bound.
+MAX_PARALLEL = 256
+
+
+def _levels(function: str, fidelity, optional: bool = True) -> str | None:
+    return check_name(function, "fidelity", fidelity, FIDELITY_LEVELS, optional=optional)
+
+
+def _controller(function: str, controller, optional: bool = False):
+    # a name only: which names resolve (the built-in back-ends, registered ones) is the
+    # back-ends' registry's to say, with its own error
+    return check_name(function, "controller", controller, optional=optional)
+
+
+def run_case(
+    case: Case | str | Path,
+    fidelity: str = "kinematic",
+    controller: str = "python",
+    observers=(),
+    fmu_directory: str | Path | None = None,
+    executor=None,
+) -> RunResult:
+    """Run `case` (a `Case` from `harness.load_case`, or the path of a case file, a str or a
+    `pathlib.Path`) on fidelity level `fidelity` with controller `controller`, and judge it:
+    `harness.run_case("test_cases/turn_060_left.yaml")` is its kinematic run.
+
+    The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
+    necessarily the case's `controller.period`. `observers`: run-loop observers (a sequence);
+    `fmu_directory`: where the FMU back-ends find their FMUs (default:
+    `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each seed on mujoco-field
+    and is judged over them; one with `plant.uncertain` each of its robots (on `executor`, a
+    callable `(cases, fidelity, controller) -> results`, where given).
+
+    Raises ArgumentError for an argument of the wrong type or value (a level not in
+    `harness.FIDELITY_LEVELS`), CaseError for a case file that is missing or invalid or a
+    case that cannot run on the level; returns the `RunResult`."""
+    f = "run_case"
+    if not isinstance(case, Case):
+        if not isinstance(case, (str, Path)) and not hasattr(case, "__fspath__"):
+            raise ArgumentError(f, "case", f"expected a Case (harness.load_case) or a case file's path, got {type(case).__name__}")
+        case = load_case(check_path(f, "case", case, "case file"))
+    _levels(f, fidelity, optional=False)
+    _controller(f, controller)
+    if isinstance(observers, (str, bytes)) or not hasattr(observers, "__iter__"):
+        raise ArgumentError(f, "observers", f"expected a sequence of observers, got {type(observers).__name__}")
+    observers = tuple(observers)
+    if fmu_directory is not None:
+        check_path(f, "fmu_directory", fmu_directory, "folder")
+        if not Path(fmu_directory).is_dir():
+            raise ArgumentError(f, "fmu_directory", f"{fmu_directory}: no such folder")
+        fmu_directory = Path(fmu_directory)
+    check_callable(f, "executor", executor)
+    return runner.run_case(case, fidelity, controller, observers, fmu_directory, executor)
 
 
 def run_suite(
@@ -43,12 +108,24 @@ def run_suite(
     Python controller go to the batch engine (`threads` C threads, default one per core); the
     others run in this process, or with `workers` on that many local Dask worker processes.
     A campaign or a falsification spec in the folder is skipped; a file that does not load
-    is a BAD INPUT row. Returns the `SuiteResult` (`rows`, `passed`, `to_dataframe()`)."""
+    is a BAD INPUT row. Returns the `SuiteResult` (`rows`, `passed`, `to_dataframe()`).
+
+    Raises ArgumentError for an argument of the wrong type or value (a keyword expression that
+    does not parse or nests too deep, `workers=0`), CaseError for a folder that is missing."""
+    f = "run_suite"
+    if directory is not None:
+        check_path(f, "directory", directory, "folder")
+    _levels(f, fidelity)
+    _controller(f, controller)
+    if keyword is not None and not isinstance(keyword, str):
+        raise ArgumentError(f, "keyword", f"expected a keyword expression (a str), got {type(keyword).__name__}")
+    check_whole(f, "workers", workers, 1, MAX_PARALLEL)
+    check_whole(f, "threads", threads, 1, MAX_PARALLEL)
     suite = load_suite(SHIPPED_CASES if directory is None else directory)
     try:
         jobs = suite_jobs(suite, fidelity, keyword)
     except ExpressionError as exc:
-        raise CaseError("keyword", None, f"{keyword!r}: {exc}") from None
+        raise ArgumentError(f, "keyword", f"{show(keyword)}: {exc}") from None
     if keyword is not None and not jobs:
         raise CaseError(str(suite.directory), None, f"keyword {keyword!r} selects none of its runs")
     if workers is None:
@@ -80,7 +157,32 @@ def run_campaign(
 
     Returns the `SweepResult`: `rows`, `summary`, `summary_text`, `to_dataframe()` (the
     table). A campaign none of whose scenarios runs (an axis misspelled, a value out of range)
-    raises CaseError, as `sweep` exits 2."""
+    raises CaseError, as `sweep` exits 2, as does a campaign file that is missing or invalid;
+    an argument of the wrong type or value (`threads=0`, `out` an existing file, a level not
+    in `harness.FIDELITY_LEVELS`) raises ArgumentError."""
+    f = "run_campaign"
+    if not isinstance(campaign, Campaign):
+        if not isinstance(campaign, (str, Path)) and not hasattr(campaign, "__fspath__"):
+            raise ArgumentError(
+                f, "campaign", f"expected a Campaign (harness.load_campaign) or a campaign file's path, got {type(campaign).__name__}"
+            )
+        check_path(f, "campaign", campaign, "campaign file")
+    if out is not None:
+        check_output_folder(f, "out", out)
+    if fidelity is not None:
+        fidelity = (fidelity,) if isinstance(fidelity, str) else fidelity
+        if not hasattr(fidelity, "__iter__"):
+            raise ArgumentError(f, "fidelity", f"expected a level or a sequence of levels, got {type(fidelity).__name__}")
+        fidelity = tuple(fidelity)
+        if not fidelity:
+            raise ArgumentError(f, "fidelity", "an empty sequence; name a level (or give None: the campaign's)")
+        for level in fidelity:
+            _levels(f, level, optional=False)
+    _controller(f, controller, optional=True)
+    check_whole(f, "workers", workers, 1, MAX_PARALLEL)
+    check_whole(f, "threads", threads, 1, MAX_PARALLEL)
+    check_name(f, "scheduler", scheduler, optional=True)
+    check_callable(f, "on_row", on_row)
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign)
     options = dict(fidelity=fidelity, controller=controller, workers=workers, threads=threads, scheduler=scheduler, on_row=on_row)

@@ -25,7 +25,7 @@ from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.levels import uncertain_spec
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
-from harness.errors import CaseError
+from harness.errors import CaseError, check_path
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
 #: What a campaign's scenarios expect unless the file says otherwise: the goal (so that every
@@ -270,8 +270,9 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
 
 
 def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file."""
-    path = Path(path)
+    """Read and validate a campaign file: CaseError (a ValueError) naming the file and the field;
+    ArgumentError when `path` is not a path."""
+    path = Path(check_path("load_campaign", "path", path, "campaign file"))
     data = read_yaml(path)
     check_kind(data, str(path), CAMPAIGN)
     return parse_campaign(data, str(path), path.parent)

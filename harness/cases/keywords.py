@@ -8,7 +8,8 @@
 A word holds when it is a substring, ignoring case, of one of the names it is matched
 against (`tfl-harness suite -k`: the run's id `name[level]`, as the pytest plugin names
 its item, the case file's name, and the level's marker name, `mujoco_ideal`). An empty
-expression selects everything. Written here rather than taken from pytest, whose parser is
+expression selects everything. `not` and parentheses nest at most MAX_DEPTH deep (deeper is
+an ExpressionError, not a RecursionError: pytest's own parser has no bound). Written here rather than taken from pytest, whose parser is
 private (`_pytest.mark.expression`); the grammar and the word's characters are pytest's.
 """
 
@@ -21,6 +22,9 @@ from dataclasses import dataclass
 #: A word: pytest's identifier characters.
 _WORD = re.compile(r"(?:\w|:|\+|-|\.|\[|\]|\\|/)+")
 _RESERVED = ("or", "and", "not")
+#: How deep `not` and parentheses may nest: far beyond any expression a person writes, far below
+#: Python's recursion limit (the parser and the predicate it builds recurse once per level).
+MAX_DEPTH = 100
 
 
 class ExpressionError(ValueError):
@@ -61,6 +65,7 @@ class _Parser:
     def __init__(self, text: str) -> None:
         self.tokens = _tokens(text)
         self.i = 0
+        self.depth = 0
 
     @property
     def token(self) -> _Token:
@@ -98,6 +103,22 @@ class _Parser:
         return terms[0] if len(terms) == 1 else (lambda match: all(t(match) for t in terms))
 
     def not_expr(self) -> Predicate:
+        if self.token.kind in ("not", "("):
+            self.depth += 1
+            if self.depth > MAX_DEPTH:
+                raise ExpressionError(f"at column {self.token.column}: 'not' and parentheses nest deeper than {MAX_DEPTH} levels")
+            try:
+                return self._nested()
+            finally:
+                self.depth -= 1
+        token = self.token
+        if token.kind == "word":
+            self.i += 1
+            word = token.text
+            return lambda match: match(word)
+        raise self.fail("'not', '(' or a word")
+
+    def _nested(self) -> Predicate:
         if self.accept("not"):
             inner = self.not_expr()
             return lambda match: not inner(match)
@@ -106,12 +127,7 @@ class _Parser:
             if not self.accept(")"):
                 raise self.fail("')'")
             return inner
-        token = self.token
-        if token.kind == "word":
-            self.i += 1
-            word = token.text
-            return lambda match: match(word)
-        raise self.fail("'not', '(' or a word")
+        raise self.fail("'not' or '('")  # not reached: not_expr saw one of them
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ from harness.cases.uncertainty import check_population, population_size
 from harness.core import metrics
 from harness.core.controller import ControllerParams
 from harness.core.geometry import Segment, build_segments
-from harness.errors import CaseError
+from harness.errors import CaseError, check_path
 from harness.paths import data_path
 from harness.requirements.stl import FormulaError, check_formula
 from harness.requirements.vacuity import formula_variables, robustness_range
@@ -765,7 +765,11 @@ def read_yaml(path: str | Path) -> Any:
 
 def load_case(path: str | Path) -> Case:
     """Read and validate one case file: a file must also claim something that can fail and hold
-    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure)."""
+    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure).
+
+    Raises CaseError (a ValueError) naming the file and the field; ArgumentError when `path`
+    is not a path (a str or pathlib.Path, not empty, without a NUL byte)."""
+    check_path("load_case", "path", path, "case file")
     data = safe_read_yaml(path, CASE_LIMITS, what="case file")
     check_kind(data, str(path), CASE)
     case = parse_case(data, str(path))

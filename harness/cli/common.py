@@ -15,6 +15,7 @@ from urllib.parse import urlsplit
 
 from harness.cases.keywords import Expression, ExpressionError
 from harness.cases.loader import settings_without_effect
+from harness.cases.safe_yaml import show
 from harness.errors import HarnessError
 from harness.output.html import check_target as check_report_target
 from harness.output.html import inside
@@ -108,7 +109,7 @@ def keyword_expression(text: str) -> Expression:
     try:
         return Expression.parse(text)
     except ExpressionError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+        raise argparse.ArgumentTypeError(f"{show(text)}: {exc}") from None
 
 
 def not_a_regular_file(path: Path) -> str | None:

@@ -32,7 +32,7 @@ from harness.cases.kinds import FALSIFICATION, check_kind
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
-from harness.errors import CaseError
+from harness.errors import CaseError, check_path
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 
 SCHEMA_RESOURCE = "schema/falsify.schema.json"
@@ -219,8 +219,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
 
 
 def load_problem(path: str | Path) -> Problem:
-    """Read and validate a falsification file."""
-    path = Path(path)
+    """Read and validate a falsification file (`harness.load_falsification`): CaseError (a
+    ValueError) naming the file and the field; ArgumentError when `path` is not a path."""
+    path = Path(check_path("load_falsification", "path", path, "falsification file"))
     data = read_yaml(path)
     check_kind(data, str(path), FALSIFICATION)
     return parse_problem(data, str(path), path.parent)
