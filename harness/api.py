@@ -74,7 +74,9 @@ def run_case(
     f = "run_case"
     if not isinstance(case, Case):
         if not isinstance(case, (str, Path)) and not hasattr(case, "__fspath__"):
-            raise ArgumentError(f, "case", f"expected a Case (harness.load_case) or a case file's path, got {type(case).__name__}")
+            raise ArgumentError(
+                f, "case", f"expected a Case (harness.load_case) or a case file's path, got {type(case).__name__}"
+            )
         case = load_case(check_path(f, "case", case, "case file"))
     _levels(f, fidelity, optional=False)
     _controller(f, controller)
@@ -164,7 +166,9 @@ def run_campaign(
     if not isinstance(campaign, Campaign):
         if not isinstance(campaign, (str, Path)) and not hasattr(campaign, "__fspath__"):
             raise ArgumentError(
-                f, "campaign", f"expected a Campaign (harness.load_campaign) or a campaign file's path, got {type(campaign).__name__}"
+                f,
+                "campaign",
+                f"expected a Campaign (harness.load_campaign) or a campaign file's path, got {type(campaign).__name__}",
             )
         check_path(f, "campaign", campaign, "campaign file")
     if out is not None:
@@ -195,4 +199,3 @@ def run_campaign(
     if result.rows and len(errors) == len(result.rows):
         raise CaseError(campaign.source, None, f"every scenario was refused; the first: {errors[0]['error']}")
     return result
-

@@ -133,7 +133,16 @@ def _older_report(report: Path) -> str:
     return "older tfl-harness"
 
 
-SPOILERS = [_foreign_file, _foreign_in_subfolder, _foreign_folder, _edited_page, _foreign_link, _bad_manifest, _no_manifest, _older_report]
+SPOILERS = [
+    _foreign_file,
+    _foreign_in_subfolder,
+    _foreign_folder,
+    _edited_page,
+    _foreign_link,
+    _bad_manifest,
+    _no_manifest,
+    _older_report,
+]
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -251,7 +251,7 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     sample = data.get("sample", "grid")
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
-    base = read_base(data["base"], base_dir)
+    base = read_base(data["base"], base_dir, referrer=source)
     check_uncertain_axes(base, [a.name for a in axes], source)
     return Campaign(
         name=data["name"],

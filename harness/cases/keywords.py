@@ -9,8 +9,9 @@ A word holds when it is a substring, ignoring case, of one of the names it is ma
 against (`tfl-harness suite -k`: the run's id `name[level]`, as the pytest plugin names
 its item, the case file's name, and the level's marker name, `mujoco_ideal`). An empty
 expression selects everything. `not` and parentheses nest at most MAX_DEPTH deep (deeper is
-an ExpressionError, not a RecursionError: pytest's own parser has no bound). Written here rather than taken from pytest, whose parser is
-private (`_pytest.mark.expression`); the grammar and the word's characters are pytest's.
+an ExpressionError, not a RecursionError: pytest's own parser has no bound). Written here
+rather than taken from pytest, whose parser is private (`_pytest.mark.expression`); the
+grammar and the word's characters are pytest's.
 """
 
 from __future__ import annotations

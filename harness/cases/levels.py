@@ -178,3 +178,65 @@ def steps_in(duration: float, timestep: float, what: str, source: str = "<memory
             f"{what} {duration!r} s is not a whole multiple of the physics time step {timestep!r} s",
         )
     return n
+
+
+#: Which levels honour each `plant:` key: a key no level of a run honours has no effect on it.
+#: The one source of the loader's warnings, the commands' (run, suite, compare, sweep, falsify,
+#: sensitivity) and the table of docs/reference/levels.md (docs/generate.py). `kinematic` is eq.
+#: (1), with no robot: it honours none. The body and the wheels are every MuJoCo level's; timing,
+#: sensing and their noise (with its seeds and the population of robots drawn) `mujoco-field`'s.
+PLANT_KEY_LEVELS: Mapping[str, tuple[str, ...]] = {
+    "friction": MUJOCO_LEVELS,
+    "payload": MUJOCO_LEVELS,
+    "smoother": MUJOCO_LEVELS,
+    "wheel_lag": MUJOCO_LEVELS,
+    "wheel_radius": MUJOCO_LEVELS,
+    "wheel_radius_delta": MUJOCO_LEVELS,
+    "latency": STOCHASTIC_LEVELS,
+    "gyro_scale_error": STOCHASTIC_LEVELS,
+    "gyro_bias": STOCHASTIC_LEVELS,
+    "gyro_noise": STOCHASTIC_LEVELS,
+    "seed": STOCHASTIC_LEVELS,
+    "seeds": STOCHASTIC_LEVELS,
+    "uncertain": STOCHASTIC_LEVELS,
+    "samples": STOCHASTIC_LEVELS,
+    "sample_seed": STOCHASTIC_LEVELS,
+}
+
+
+def _levels_text(levels) -> str:
+    levels = tuple(levels)
+    return " and ".join(levels) if len(levels) <= 2 else f"{', '.join(levels[:-1])} and {levels[-1]}"
+
+
+def without_effect(name: str, levels) -> str | None:
+    """Why the dotted setting `name` (`plant.latency`, `plant.uncertain.latency`) has no effect on
+    runs on `levels`, or None when one of them honours it (or the table does not know its key).
+    "plant.latency has no effect at kinematic (only mujoco-field models it)"."""
+    head, _, rest = name.partition(".")
+    if head != "plant" or not rest:
+        return None
+    key = rest.split(".")[-1] if rest.startswith("uncertain.") else rest.split(".")[0]
+    honoured = PLANT_KEY_LEVELS.get(key)
+    levels = tuple(dict.fromkeys(levels))
+    if honoured is None or not levels or any(level in honoured for level in levels):
+        return None
+    models = "models it" if len(honoured) == 1 else "model it"
+    return f"{name} has no effect at {_levels_text(levels)} (only {_levels_text(honoured)} {models})"
+
+
+def plant_without_effect(plant: Mapping[str, Any] | None, levels, field: str = "plant") -> list[str]:
+    """`without_effect` of every key of a `plant:` mapping (and of its `uncertain:` keys) over runs
+    on `levels`, one line each; the mapping's keys are named under `field`."""
+    if not isinstance(plant, Mapping):
+        return []
+    out = []
+    for key in plant:
+        line = without_effect(f"plant.{key}", levels)
+        if line:
+            out.append(line.replace("plant.", f"{field}.", 1))
+        elif key == "uncertain" and isinstance(spec := uncertain_spec(plant), Mapping):
+            out += [
+                line.replace("plant.", f"{field}.", 1) for k in spec if (line := without_effect(f"plant.uncertain.{k}", levels))
+            ]
+    return out

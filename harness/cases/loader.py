@@ -31,6 +31,7 @@ from harness.cases.levels import (
     control_steps,
     is_stochastic,
     largest_wheel_radius,
+    plant_without_effect,
     steps_in,
     top_speed,
     uncertain_spec,
@@ -495,9 +496,13 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
 
 def ignored_settings(case: Case) -> list[str]:
     """Warnings (field: message) for settings the file gives that have no effect on its runs:
-    the corner strategy's keys under `corner: none` (the default). A warning, not a refusal:
-    the values are valid, and a file may keep them to switch the strategy on by one key."""
-    return settings_without_effect(case.controller_keys, (case.controller.corner,))
+    the corner strategy's keys under `corner: none` (the default), and the `plant:` keys no
+    level the case lists honours (`levels.PLANT_KEY_LEVELS`: `plant.latency` on a case of
+    `kinematic` alone). A warning, not a refusal: the values are valid, and a file may keep
+    them for a level it adds later (or to switch the strategy on by one key)."""
+    return settings_without_effect(case.controller_keys, (case.controller.corner,)) + plant_without_effect(
+        case.plant, case.fidelity
+    )
 
 
 def settings_without_effect(keys: Iterable[str], corners: Iterable[Any], field: str = "controller") -> list[str]:

@@ -85,12 +85,23 @@ def family_key_problem(name: str) -> str | None:
     return None
 
 
-def read_base(base: str | Path | Mapping[str, Any], base_dir: str | Path | None = None) -> dict[str, Any]:
+def read_base(
+    base: str | Path | Mapping[str, Any], base_dir: str | Path | None = None, referrer: str | None = None
+) -> dict[str, Any]:
     """The base case as a mapping: the file read (relative to `base_dir`), or a copy of the mapping.
 
-    CaseError naming the file when it cannot be read or is not a mapping."""
+    CaseError when it cannot be read or is not a mapping: with `referrer` (the campaign or
+    falsification file whose `base` names it) the line names that file and its field first,
+    then what is wrong with the file it names (`spec.yaml: base: ../x.yaml: no such file`)."""
     if isinstance(base, Mapping):
         return copy.deepcopy(dict(base))
+    if referrer is not None:
+        if not isinstance(base, (str, Path)) or not str(base).strip():
+            raise CaseError(referrer, "base", "is empty: name the base case file, relative to this file")
+        try:
+            return read_base(base, base_dir)
+        except CaseError as exc:
+            raise CaseError(referrer, "base", str(exc)) from None
     file = Path(base)
     if base_dir is not None and not file.is_absolute():
         file = Path(base_dir) / file

@@ -26,6 +26,7 @@ from harness.cli.common import (
     command_line,
     keyword_expression,
     output_path,
+    warn_plant_without_effect,
     warn_without_effect,
     worker_count,
 )
@@ -58,11 +59,13 @@ def worst_of_row(row) -> dict:
     return {c["name"]: c.get("worst") for c in row.get("criteria", [])}
 
 
-def _warn_gains(case, out) -> None:
+def _warn_gains(case, out, levels) -> None:
+    """The case's warnings: gains that break condition (22), settings without effect on the levels it runs on."""
     problem = case.controller.condition_22_violation()
     if problem:
         out.print(f"warning: {case.source}: controller: {problem}")
     warn_without_effect(out, [(case.source, "controller", case.controller_keys)], (case.controller.corner,))
+    warn_plant_without_effect(out, case.source, case.plant, levels)
 
 
 def _progress(out) -> Progress:
@@ -89,7 +92,7 @@ def cmd_run(args) -> int:
 
         check_target(args.video, args.fidelity, case.fidelity)
     out = console(stderr=args.json == "-")
-    _warn_gains(case, out)
+    _warn_gains(case, out, levels_of(case, args.fidelity))
     recorder = shown = None
     if args.video:  # the frames are kept during the run the table reports: one simulation
         from harness.output.video import FrameRecorder, video_level  # see check_target above
@@ -164,6 +167,7 @@ def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
     case = load_case(args.file)
     out = console(stderr=args.json == "-")
+    _warn_gains(case, out, FIDELITY_LEVELS)
     results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller)
     rows = compare_results(results)
     table = comparison_table(case, rows)
@@ -205,8 +209,8 @@ def cmd_suite(args) -> int:
     out = console(stderr=args.json == "-")
     for skipped in suite.skipped:
         print(f"note: {one_line(skip_note(skipped))}", file=sys.stderr)
-    for c in suite.cases:
-        _warn_gains(c, out)
+    for c in suite.cases:  # a case's settings against its own levels (--fidelity filters the library's runs)
+        _warn_gains(c, out, c.fidelity)
     if args.report and args.workers:
         raise CaseError("--report", None, "draws the runs made in this process: give it without --workers")
     jobs = suite_jobs(suite, args.fidelity, args.keyword)

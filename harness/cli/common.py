@@ -14,6 +14,7 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 from harness.cases.keywords import Expression, ExpressionError
+from harness.cases.levels import plant_without_effect, without_effect
 from harness.cases.loader import settings_without_effect
 from harness.cases.safe_yaml import show
 from harness.errors import HarnessError
@@ -259,6 +260,20 @@ def warn_without_effect(out, settings: Iterable[tuple[str, str, Iterable[str]]],
     for where, field, keys in settings:
         for warning in settings_without_effect(keys, corners, field):
             out.print(f"warning: {where}: {warning}", markup=False, highlight=False, soft_wrap=True)
+
+
+def warn_plant_without_effect(out, where: str, plant, levels: Iterable[str], field: str = "plant") -> None:
+    """Print on `out` one warning per `plant:` key (of the mapping `plant`, named under `field` in
+    `where`) that no level of `levels` honours (`levels.PLANT_KEY_LEVELS`)."""
+    for line in plant_without_effect(plant, tuple(levels), field):
+        out.print(f"warning: {where}: {line}", markup=False, highlight=False, soft_wrap=True)
+
+
+def varied_without_effect(where: str, names: Iterable[str], levels: Iterable[str]) -> list[str]:
+    """'where: plant.latency has no effect at kinematic (...)' for each dotted name of `names`
+    (a sweep's axes, a search's dimensions, a sensitivity's parameters) that no level of `levels` honours."""
+    levels = tuple(levels)
+    return [f"{where}: {line}" for name in names if (line := without_effect(name, levels))]
 
 
 def base_settings(base: Mapping, base_file, source: str, varied: Mapping[str, Mapping[str, Iterable]]):

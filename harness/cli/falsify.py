@@ -26,6 +26,7 @@ from harness.cli.common import (
     check_folder_outputs,
     command_line,
     output_folder,
+    varied_without_effect,
     warn_without_effect,
     whole_number,
     worker_count,
@@ -49,6 +50,8 @@ def cmd_falsify(args) -> int:
     out = console(stderr=args.json == "-")
     varied = {"fixed": {k: (v,) for k, v in (problem.fixed or {}).items()}, "space": {name: () for name in problem.names}}
     warn_without_effect(out, *base_settings(problem.base, problem.base_file, problem.source, varied))
+    for line in varied_without_effect(f"{problem.source}: fixed", problem.fixed or {}, (problem.fidelity,)):
+        out.print(f"warning: {line}", markup=False, highlight=False, soft_wrap=True)
     outcomes = []
     spread = problem.fidelity in MUJOCO_LEVELS
     workers = args.workers or os.cpu_count() or 1

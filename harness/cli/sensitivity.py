@@ -9,6 +9,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.folder import JOURNAL, META
 from harness.cases.levels import MUJOCO_LEVELS
+from harness.cases.loader import load_case
 from harness.cli.common import (
     EXIT_OK,
     JSON_OUT,
@@ -16,6 +17,7 @@ from harness.cli.common import (
     check_folder_outputs,
     output_folder,
     same_file,
+    warn_plant_without_effect,
     whole_number,
     worker_count,
 )
@@ -38,6 +40,9 @@ def cmd_sensitivity(args) -> int:
     if args.json and args.json != "-" and same_file(Path(args.json).parent, out) and args.json.endswith(".png"):
         raise HarnessError(f"--json {args.json}: a chart's name in the --out folder (each criterion's chart is <criterion>.png)")
     screen = console(stderr=args.json == "-")
+    plant = load_case(args.file).plant  # its uncertain keys are the design's (refused there); the others warned of here
+    fixed = {key: value for key, value in plant.items() if key not in ("uncertain", "samples", "sample_seed")}
+    warn_plant_without_effect(screen, args.file, fixed, (args.fidelity,))
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
         task = progress.add_task(f"sensitivity ({args.method})", total=None)
@@ -103,9 +108,7 @@ def register(sub) -> None:
         type=output_folder,
         help="output folder (default: sensitivity-NAME); rerun with the same to resume",
     )
-    p.add_argument(
-        "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
-    )
+    p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)")
     p.add_argument(
         "--workers",
         type=worker_count,

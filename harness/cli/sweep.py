@@ -23,6 +23,8 @@ from harness.cli.common import (
     command_line,
     output_folder,
     scheduler_address,
+    varied_without_effect,
+    warn_plant_without_effect,
     warn_without_effect,
     whole_number,
     worker_count,
@@ -75,6 +77,11 @@ def cmd_sweep(args) -> int:
     screen = console(stderr=args.json == "-")
     axes = {axis.name: axis.values or () for axis in campaign.axes}  # a linspace is numbers, never a corner strategy
     warn_without_effect(screen, *base_settings(campaign.base, campaign.base_file, campaign.source, {"axes": axes}))
+    levels = tuple(args.fidelity or campaign.fidelity)
+    if campaign.base_file is None:  # an inline base is the campaign's own; a base file is a case written for its own levels
+        warn_plant_without_effect(screen, campaign.source, campaign.base.get("plant"), levels, field="base.plant")
+    for line in varied_without_effect(f"{campaign.source}: axes", campaign.axis_names, levels):
+        screen.print(f"warning: {line}", markup=False, highlight=False, soft_wrap=True)
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
     with Progress(*columns, console=screen, transient=not screen.is_terminal) as progress:
         task = progress.add_task(f"sweep {campaign.name}", total=None)

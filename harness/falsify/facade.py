@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from harness.errors import ArgumentError, check_callable, check_name, check_output_folder, check_path, check_whole
 from harness.falsify.problem import Problem, load_problem
 from harness.falsify.report import write_outputs
-from harness.errors import ArgumentError, check_callable, check_name, check_output_folder, check_path, check_whole
 from harness.falsify.search import MAX_BUDGET, OPTIMIZERS, Evaluation, Outcome, check_space
 from harness.falsify.search import falsify as search
 
@@ -43,7 +43,9 @@ def falsify(
     if not isinstance(spec, Problem):
         if not isinstance(spec, (str, Path)) and not hasattr(spec, "__fspath__"):
             raise ArgumentError(
-                f, "spec", f"expected a Problem (harness.load_falsification) or a falsification file's path, got {type(spec).__name__}"
+                f,
+                "spec",
+                f"expected a Problem (harness.load_falsification) or a falsification file's path, got {type(spec).__name__}",
             )
         check_path(f, "spec", spec, "falsification file")
     check_whole(f, "seed", seed, 0)

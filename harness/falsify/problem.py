@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from harness.cases.kinds import FALSIFICATION, check_kind
+from harness.cases.levels import without_effect
 from harness.cases.loader import read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
@@ -53,11 +54,11 @@ def load_schema() -> dict:
     return json.loads(resources.files("harness.falsify").joinpath(SCHEMA_RESOURCE).read_text())
 
 
-
 def param_text(value: Any, digits: int = 4) -> str:
     """A searched parameter's value in text: a number to `digits` significant digits, a
     categorical one (a smoother's name) as it is."""
     return f"{value:.{digits}g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
 
 @dataclass(frozen=True)
 class Requirement:
@@ -193,9 +194,19 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         if (Path(base_dir) / base_name).is_dir():
             raise CaseError(source, "base", f"{base_name!r} is a folder: name the base case file, relative to this file")
     base_file = str(Path(base_dir) / data["base"])
-    base = robot_data(read_base(data["base"], base_dir))  # one robot per scenario: a population's keys dropped
+    base = robot_data(read_base(data["base"], base_dir, referrer=source))  # one robot per scenario: a population's keys dropped
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
+    for name, _, _ in space:
+        if name in fixed:
+            raise CaseError(source, f"fixed.{name}", f"is also searched (space.{name}); give it in one of them")
+        if line := without_effect(name, (data["fidelity"],)):
+            raise CaseError(
+                source,
+                f"space.{name}",
+                f"{line.removeprefix(name + ' ')}: the search would vary nothing; "
+                "search it on a level that models it, or remove it",
+            )
     if "controller.period" in fixed:
         period = float(fixed["controller.period"])
     return Problem(

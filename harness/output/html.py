@@ -351,9 +351,7 @@ def check_target(target: str | Path) -> None:
             f"--report {target}: folder holds {first}, and is not a tfl-harness report (no {MANIFEST}); choose another folder"
         )
     files = _manifest_files(target)
-    parents = {str(Path(name).parent) for name in files} | {
-        str(p) for name in files for p in Path(name).parents if str(p) != "."
-    }
+    parents = {str(Path(name).parent) for name in files} | {str(p) for name in files for p in Path(name).parents if str(p) != "."}
     for entry in entries:
         relative = entry.relative_to(target).as_posix()
         if relative == MANIFEST:
@@ -365,9 +363,7 @@ def check_target(target: str | Path) -> None:
         if relative not in files or entry.is_symlink() or not entry.is_file():
             raise HarnessError(f"--report {target}: holds {relative}, which the report did not write; choose another folder")
         if _digest(entry) != files[relative]:
-            raise HarnessError(
-                f"--report {target}: {relative} was changed since the report wrote it; choose another folder"
-            )
+            raise HarnessError(f"--report {target}: {relative} was changed since the report wrote it; choose another folder")
 
 
 def inside(path: str | Path, folder: str | Path) -> bool:
@@ -414,9 +410,7 @@ class ReportFolder:
         self.path(relative).write_bytes(text.encode("utf-8", errors="xmlcharrefreplace"))
 
     def write_manifest(self) -> None:
-        files = {
-            p.relative_to(self.tmp).as_posix(): _digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()
-        }
+        files = {p.relative_to(self.tmp).as_posix(): _digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()}
         text = json.dumps({"written_by": f"tfl-harness {__version__}", "files": files}, indent=1, ensure_ascii=True)
         (self.tmp / MANIFEST).write_text(text + "\n", encoding="ascii")
 

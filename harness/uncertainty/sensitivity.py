@@ -39,7 +39,7 @@ import numpy as np
 
 from harness.campaign.engine import run_campaign
 from harness.campaign.spec import MAX_RUNS, Axis, Campaign
-from harness.cases.levels import MUJOCO_LEVELS
+from harness.cases.levels import MUJOCO_LEVELS, without_effect
 from harness.cases.loader import Case, load_case, read_yaml
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
 from harness.errors import CaseError, HarnessError
@@ -292,9 +292,15 @@ def design_campaign(
             str(file), "plant.uncertain", "is required: a sensitivity analysis varies the case's uncertain parameters"
         )
     if fidelity not in MUJOCO_LEVELS:
-        raise HarnessError(
-            f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}"
-        )
+        raise HarnessError(f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}")
+    for p in uncertainty.parameters:
+        if line := without_effect(f"plant.uncertain.{p.name}", (fidelity,)):
+            raise CaseError(
+                str(file),
+                f"plant.uncertain.{p.name}",
+                f"{line.removeprefix(f'plant.uncertain.{p.name} ')}: its indices would be 0 by construction; "
+                "choose a --fidelity that models it, or take it out of plant.uncertain",
+            )
     check_budget(method, samples)
     runs = runs_needed(method, samples, len(uncertainty.parameters))
     if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
@@ -373,6 +379,4 @@ def sensitivity(
             "margin": analyze(method, uncertainty.names, unit, margins, uncertainty.seed),
             "verdict": analyze(method, uncertainty.names, unit, verdicts, uncertainty.seed),
         }
-    return Analysis(
-        case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding
-    )
+    return Analysis(case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding)
