@@ -214,19 +214,20 @@ def test_a_requirement_that_cannot_fail_anywhere_stops_after_the_probe_with_one_
     assert all(e.vacuous for e in seen)
 
 
-def test_a_closest_call_where_the_requirement_cannot_fail_is_reported_and_no_case_is_written(tmp_path, capsys):
-    f = write(tmp_path, requirement=CANNOT_FAIL, budget=5)  # fewer than the probe: the search runs out its budget
+def test_a_budget_below_the_probe_whose_every_scenario_cannot_fail_is_refused_as_the_probe(tmp_path, capsys):
+    """Fewer scenarios than the probe, all of them unable to fail: exit 2 as at the probe (and as
+    a sweep whose every scenario is refused), not a search reported as holding."""
+    f = write(tmp_path, requirement=CANNOT_FAIL, budget=5)
     out = tmp_path / "o"
     (out / "corner_reaches_goal_seed0.yaml").parent.mkdir()
     (out / "corner_reaches_goal_seed0.yaml").write_text("an older run's case")
-    assert main(["falsify", str(f), "--out", str(out), "--json", str(tmp_path / "r.json")]) == 0
-    printed = capsys.readouterr().out
-    report = json.loads((tmp_path / "r.json").read_text())
-    assert report["evaluations"] == report["vacuous_evaluations"] == 5
-    assert report["vacuous"].startswith("expect.stl.requirement: ") and "can never fail" in report["vacuous"]
-    assert report["best"]["case"] is None and not list(out.glob("*.yaml"))
-    assert "cannot fail on the closest-call scenario of seed 0" in " ".join(printed.split())
-    assert "cannot fail" in printed.split("falsified in")[0]  # the table's result column
+    assert main(["falsify", str(f), "--out", str(out), "--json", str(tmp_path / "r.json")]) == 2
+    captured = capsys.readouterr()
+    (line,) = captured.err.strip().splitlines()
+    assert line.startswith(f"error: {f}: requirement: cannot fail on any of the 5 scenarios tried (seed 0)")
+    assert "expect.stl.requirement" in line and "can never fail" in line and "Traceback" not in captured.err
+    assert not (tmp_path / "r.json").exists()
+    assert (out / "corner_reaches_goal_seed0.yaml").read_text() == "an older run's case"  # the folder as it was
 
 
 def test_a_requirement_vacuous_in_part_of_the_space_is_searched_and_what_it_writes_loads(tmp_path, capsys):

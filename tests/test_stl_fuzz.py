@@ -3,8 +3,9 @@ signals, loaded as a case loads them and monitored on random traces. Neither ste
 anything but the harness's own errors (docs/stl-errors.md):
 
 - at load, a formula is accepted or refused with CaseError naming `expect.stl.KEY`;
-- on a trace, an accepted formula gives a criterion (one whose arithmetic has no value there
-  fails with margin 0 and says so), or FormulaError, which the run reports as CaseError.
+- on a trace, an accepted formula gives a criterion, FormulaError, or UndefinedRobustness (its
+  arithmetic has no value there: with the time of the first such sample); the run reports
+  both as CaseError naming `expect.stl.KEY`.
 
 The default run tries 300 formulas (a few seconds). `TFL_STL_FUZZ_LONG=1` tries 10^4 (170 s
 measured on a shared 2-core machine).
@@ -24,7 +25,7 @@ from harness.cases.loader import check_claims, parse_case
 from harness.core.metrics import Criterion
 from harness.core.signals import SIGNALS
 from harness.errors import CaseError
-from harness.requirements.stl import FormulaError, stl_criterion
+from harness.requirements.stl import FormulaError, UndefinedRobustness, stl_criterion
 
 COUNT = 10**4 if os.environ.get("TFL_STL_FUZZ_LONG") else 300
 PERIOD = 0.01
@@ -121,13 +122,19 @@ def check_one(rng: random.Random, text: str) -> str:
         return "refused"
     outcomes = []
     for _ in range(2):
+        signals = trace(rng, rng.randint(2, 60))
         try:
-            criterion = stl_criterion("k", text, trace(rng, rng.randint(2, 60)), PERIOD)
+            criterion = stl_criterion("k", text, signals, PERIOD)
         except FormulaError:
             outcomes.append("formula-error")
             continue
+        except UndefinedRobustness as exc:  # an error of the requirement, at a sample of the run
+            assert exc.time is None or exc.time in signals["t"], (text, exc.time)
+            assert "undefined" in str(exc) and "\n" not in str(exc), text
+            outcomes.append("undefined")
+            continue
         assert isinstance(criterion, Criterion) and math.isfinite(criterion.margin), text
-        outcomes.append("undefined" if isinstance(criterion.actual, str) else "measured")
+        outcomes.append("measured")
     return "+".join(outcomes)
 
 

@@ -8,8 +8,9 @@ stops at the first negative robustness (falsified) or at the budget.
 
 Each evaluated scenario is also checked for a requirement that cannot fail there (the
 loader's `check_bounds` and `check_stl`, which `load_case` runs): `Evaluation.vacuous`. When
-the first `VACUITY_PROBE` scenarios all are, the search stops with a CaseError on the file's
-`requirement` rather than spend its budget on a requirement that cannot fail (the signal
+the first `VACUITY_PROBE` scenarios all are (or every scenario of a smaller budget), the search
+stops with a CaseError on the file's `requirement` (exit 2, as a sweep whose every scenario is
+refused) rather than spend its budget on a requirement that cannot fail (the signal
 ranges are not monotone in every parameter of a space, a path's turn say, so no corner
 proves it for the whole space: this is evidence, not a proof).
 
@@ -379,11 +380,14 @@ def falsify(
                 journal.add(optimizer, seed, evaluation)
             if progress:
                 progress(evaluation)
-            if len(outcome.history) == VACUITY_PROBE and outcome.vacuous_evaluations == VACUITY_PROBE:
+            tried = len(outcome.history)
+            # every scenario tried cannot fail: at the probe, or at a smaller budget's end (as a
+            # sweep whose every scenario is refused exits 2, so does this search)
+            if outcome.vacuous_evaluations == tried and (tried == VACUITY_PROBE or tried >= budget):
                 raise CaseError(
                     problem.source,
                     "requirement",
-                    f"cannot fail on any of the {VACUITY_PROBE} scenarios tried (seed {seed}); the first: "
+                    f"cannot fail on any of the {tried} scenarios tried (seed {seed}); the first: "
                     f"{outcome.history[0].vacuous}",
                 )
             if evaluation.robustness < 0.0 or len(outcome.history) >= budget:

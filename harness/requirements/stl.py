@@ -37,7 +37,18 @@ class FormulaError(ValueError):
 
 class UndefinedRobustness(ArithmeticError):
     """A run on which the formula's arithmetic has no value at some sample (a division by zero,
-    the square root of a negative value, an overflow): the criterion fails, saying so."""
+    the square root of a negative value, an overflow, inf - inf): the requirement cannot be
+    judged on that run, an error of the requirement (`stl_criterion`). `time`: s, the first
+    sample whose value is undefined, where known."""
+
+    def __init__(self, why: str, time: float | None = None) -> None:
+        super().__init__(why)
+        self.why = why
+        self.time = time
+
+    def __str__(self) -> str:
+        at = f" at t = {self.time:g} s" if self.time is not None else ""
+        return f"its robustness is undefined{at}: the formula's arithmetic meets {self.why}"
 
 
 #: The deepest nesting of operators a formula may have (the monitors walk the tree recursively).
@@ -616,28 +627,64 @@ def stl_criterion(key: str, formula: str, signals: Mapping[str, np.ndarray], per
     FormulaError when the robustness is infinite: rtamt's value for a time window that lies
     beyond the end of the run, where the run says nothing either way.
 
-    A run on which the formula's arithmetic has no value somewhere (a division by zero, the
-    square root of a negative signal, an overflow) or whose robustness is NaN: the criterion
-    fails with margin 0 and says why in its `actual` (docs/stl-errors.md)."""
-    try:
-        rho = robustness(formula, signals, period)
-    except UndefinedRobustness as exc:
-        return _undefined(key, formula, f"undefined on this run: the formula's arithmetic meets {exc}")
-    if math.isnan(rho):
-        why = "undefined on this run: the robustness is NaN (e.g. inf - inf in the formula's arithmetic)"
-        return _undefined(key, formula, why)
+    UndefinedRobustness when the formula's arithmetic has no value on the run somewhere (a
+    division by zero, the square root of a negative signal, an overflow, a NaN robustness),
+    with the time of the first sample it has none at (docs/stl-errors.md): the run cannot
+    judge the requirement, which is an error of that requirement on every command."""
+    rho, why = _robustness_or_why(formula, signals, period)
+    if why is not None:
+        raise UndefinedRobustness(why, first_undefined_time(formula, signals, period))
     if not math.isfinite(rho):
-        fast = _numpy_monitor(formula, _period_ns(period))
-        fault = fast.arithmetic_fault(signals) if fast is not None else None
-        if fault is not None:
-            return _undefined(key, formula, f"undefined on this run: robustness {rho}, from the formula's arithmetic ({fault})")
         end = float(signals["t"][-1])
         raise FormulaError(f"robustness {rho}: the run ends at t = {end:g} s, before the formula's time window")
     return Criterion(CRITERION_PREFIX + key, formula, round(rho, 6), rho >= 0.0, margin=rho)
 
 
-def _undefined(key: str, formula: str, why: str) -> Criterion:
-    return Criterion(CRITERION_PREFIX + key, formula, why, False, margin=0.0)
+def _robustness_or_why(formula: str, signals: Mapping[str, np.ndarray], period: float) -> tuple[float, str | None]:
+    """(the robustness of `formula` over `signals`, None), or (NaN, why it has no value: see
+    `stl_criterion`); an infinite one from a time window past the run's end is a value here."""
+    try:
+        rho = robustness(formula, signals, period)
+    except UndefinedRobustness as exc:
+        return math.nan, exc.why
+    if math.isnan(rho):
+        return rho, "a NaN (e.g. inf - inf)"
+    if not math.isfinite(rho):
+        fast = _numpy_monitor(formula, _period_ns(period))
+        fault = fast.arithmetic_fault(signals) if fast is not None else None
+        if fault is not None:
+            return rho, f"an overflow to {rho} ({fault})"
+    return rho, None
+
+
+def first_undefined_time(formula: str, signals: Mapping[str, np.ndarray], period: float) -> float | None:
+    """s: the time of the first sample from which the robustness of `formula` over the run's first
+    samples has no value, found by bisection over prefixes of the run (the monitor needs two
+    samples: the first prefix is the first sample twice); None when the whole run has one."""
+    t = np.asarray(signals["t"], dtype=float)
+    n = t.size
+
+    def undefined_up_to(m: int) -> bool:  # over samples 0 .. m
+        if m == 0:
+            prefix = {name: np.repeat(np.asarray(values, dtype=float)[:1], 2) for name, values in signals.items()}
+            prefix["t"] = np.array([t[0], t[0] + period]) if n else prefix["t"]
+        else:
+            prefix = {name: np.asarray(values, dtype=float)[: m + 1] for name, values in signals.items()}
+        try:
+            return _robustness_or_why(formula, prefix, period)[1] is not None
+        except FormulaError:
+            return False  # a prefix shorter than a time window: nothing undefined in it
+
+    if n == 0 or not undefined_up_to(n - 1):
+        return None
+    lo, hi = 0, n - 1  # undefined up to hi; find the least such index
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if undefined_up_to(mid):
+            hi = mid
+        else:
+            lo = mid + 1
+    return float(t[lo])
 
 
 def stl_criteria(formulas: Iterable[tuple[str, str]], signals: Mapping[str, np.ndarray], period: float) -> list[Criterion]:

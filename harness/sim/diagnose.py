@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 from harness.core.diagnosis import Worst, moment, worst_moment
 from harness.core.signals import run_signals
 from harness.requirements.explain import Explanation, explain
-from harness.requirements.stl import CRITERION_PREFIX, FormulaError
+from harness.requirements.stl import CRITERION_PREFIX, FormulaError, UndefinedRobustness
 
 T = TypeVar("T")
 
@@ -32,7 +32,7 @@ def per_formula(result, compute: Callable[[str, dict, float], T]) -> dict[str, T
     for key, formula in formulas.items():
         try:
             out[key] = compute(formula, signals, result.trajectory.period)
-        except FormulaError:
+        except (FormulaError, UndefinedRobustness):  # a part of it without a value on this run: no worst moment to show
             continue
     return out
 

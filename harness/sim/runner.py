@@ -411,16 +411,20 @@ def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criteri
     """The STL criteria of `formulas` ((key, formula) pairs) on `traj`, sampled at its period.
 
     A formula the level's period does not suit (a time bound that is not a whole number of
-    its control periods, as at mujoco-field's 50 Hz) is bad input: CaseError naming the key."""
+    its control periods, as at mujoco-field's 50 Hz) is bad input: CaseError naming the key;
+    so is one whose robustness the run leaves undefined (a division by a signal that reaches
+    zero), with the time of the first undefined sample."""
     from harness.core.signals import run_signals
     from harness.errors import CaseError
-    from harness.requirements.stl import FormulaError, stl_criterion
+    from harness.requirements.stl import FormulaError, UndefinedRobustness, stl_criterion
 
     signals = run_signals(case.segments, traj)
     out = []
     for key, formula in formulas:
         try:
             out.append(stl_criterion(key, formula, signals, traj.period))
+        except UndefinedRobustness as exc:  # the run cannot judge it: an error of the requirement, on every command
+            raise CaseError(case.source, f"expect.stl.{key}", str(exc)) from None
         except FormulaError as exc:
             raise CaseError(case.source, f"expect.stl.{key}", f"at a control period of {traj.period:g} s: {exc}") from None
     return out
