@@ -52,8 +52,8 @@ CASE = {
     "controller": {"k1": 2, "k2": 2.84, "speed": 0.2, "switch_radius": 0.05},
     "duration": 4,
     "fidelity": ["mujoco", "mujoco-field"],
-    # latency acts on mujoco-field only: on mujoco its indices are 0 exactly
-    "plant": {"uncertain": {"latency": [0.1, 0.3], "wheel_lag": [0.0, 0.3]}, "samples": 4},
+    # both act on mujoco (latency, which acts on mujoco-field only, is refused there: a test below)
+    "plant": {"uncertain": {"friction": [0.8, 1.0], "wheel_lag": [0.0, 0.3]}, "samples": 4},
     "expect": {
         "goal_reached": False,
         "max_path_distance": 0.02,
@@ -74,20 +74,32 @@ def analysed(tmp_path_factory):
     return f, folder / "out", result, rows
 
 
-def test_a_parameter_that_does_not_act_has_no_share(analysed):
+def test_the_parameter_that_acts_most_ranks_first(analysed):
     _, _, a, rows = analysed
     assert len(rows) == len(a.rows) == 8 * (2 + 2)
-    assert a.names == ("latency", "wheel_lag")
+    assert a.names == ("friction", "wheel_lag")
     path = a.indices["max_path_distance"]["margin"]
     assert not path.constant
-    assert path.total[0] == 0.0 and path.first[0] == 0.0  # latency does not act on mujoco
     assert {c["expected"] for row in a.rows for c in row["criteria"] if c["name"] == "max_path_distance"} == {"<= 0.02"}
-    # the lag alone moves it; 8 base points estimate its total share roughly (the toy model above: 256)
-    assert path.total[1] > 0.5 and path.ranking() == ["wheel_lag", "latency"]
+    # the lag moves it most; 8 base points estimate its total share roughly (the toy model above: 256)
+    assert path.total[1] > 0.5 and path.ranking()[0] == "wheel_lag"
     # each run is the robot the design names: its parameters in [low, high], one noise seed
     for row in a.rows:
-        assert 0.1 <= row["params"]["plant.latency"] <= 0.3 and 0.0 <= row["params"]["plant.wheel_lag"] <= 0.3
+        assert 0.8 <= row["params"]["plant.friction"] <= 1.0 and 0.0 <= row["params"]["plant.wheel_lag"] <= 0.3
         assert row["params"]["plant.seed"] == 0 and row["fidelity"] == "mujoco"
+
+
+@pytest.mark.parametrize("key, level", [("latency", "mujoco"), ("gyro_noise", "mujoco-ideal"), ("gyro_scale_error", "mujoco")])
+def test_a_parameter_the_level_does_not_model_is_refused_before_any_run(tmp_path, capsys, key, level):
+    """Its indices would be 0 by construction: the analysis would answer a question it cannot ask."""
+    data = {**CASE, "plant": {"uncertain": {key: [0.1, 0.2], "wheel_lag": [0.0, 0.3]}, "samples": 4}}
+    f = tmp_path / "unmodelled.yaml"
+    f.write_text(yaml.safe_dump(data))
+    out = tmp_path / "x"
+    assert main(["sensitivity", str(f), "--fidelity", level, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"error: {f}: plant.uncertain.{key}: has no effect at {level} (only mujoco-field models it)"), err
+    assert len(err.splitlines()) == 1 and not out.exists()
 
 
 def test_the_files_and_a_resume(analysed, capsys):

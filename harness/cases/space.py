@@ -98,6 +98,8 @@ def read_base(
     if referrer is not None:
         if not isinstance(base, (str, Path)) or not str(base).strip():
             raise CaseError(referrer, "base", "is empty: name the base case file, relative to this file")
+        if (Path(base_dir or ".") / base).is_dir():
+            raise CaseError(referrer, "base", f"{str(base)!r} is a folder: name the base case file, relative to this file")
         try:
             return read_base(base, base_dir)
         except CaseError as exc:

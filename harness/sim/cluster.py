@@ -21,6 +21,13 @@ from harness.errors import CaseError, HarnessError
 from harness.sim.runner import RunResult, run_case
 
 
+#: A worker process's preload (the text of a script, as dask.distributed takes one): Ctrl-C
+#: reaches every process of the terminal's group, and the command's own process handles it
+#: (closes the cluster, keeps the journal, exits 130 with one line); a worker that took it too
+#: would print its traceback on the way out.
+IGNORE_CTRL_C = "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+
+
 def dask_client(workers: int | None = None, scheduler: str | None = None):
     """(client, cluster): a dask.distributed Client on the cluster at `scheduler`, or on a new
     LocalCluster of `workers` processes (cluster None when the scheduler was given)."""
@@ -35,7 +42,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
     # Workers' own log lines off (a heartbeat that times out as the cluster closes is not the
     # user's concern); a task's error still reaches the caller through its future.
     cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.CRITICAL
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+        preload=[IGNORE_CTRL_C],
     )
     return Client(cluster), cluster
 
