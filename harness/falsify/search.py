@@ -387,8 +387,7 @@ def falsify(
                 raise CaseError(
                     problem.source,
                     "requirement",
-                    f"cannot fail on any of the {tried} scenarios tried (seed {seed}); the first: "
-                    f"{outcome.history[0].vacuous}",
+                    f"cannot fail on any of the {tried} scenarios tried (seed {seed}); the first: {outcome.history[0].vacuous}",
                 )
             if evaluation.robustness < 0.0 or len(outcome.history) >= budget:
                 return outcome

@@ -20,7 +20,6 @@ from harness.cases.loader import Case
 from harness.errors import CaseError, HarnessError
 from harness.sim.runner import RunResult, run_case
 
-
 #: A worker process's preload (the text of a script, as dask.distributed takes one): Ctrl-C
 #: reaches every process of the terminal's group, and the command's own process handles it
 #: (closes the cluster, keeps the journal, exits 130 with one line); a worker that took it too
