@@ -42,17 +42,17 @@ class BackendError(HarnessError):
     """A controller back-end or plant could not be built, loaded or stepped."""
 
 
-class ArgumentError(HarnessError, TypeError, ValueError):
+class ArgumentError(CaseError, TypeError):
     """An argument of a public function (`harness.run_case`, ...) of the wrong type or out of its
     bounds, checked before anything runs, as the command line checks its options. It names the
-    function and the argument: `run_suite: workers: 0: expected a whole number from 1 to 256`.
-    Both a TypeError and a ValueError, so code written for either catches it."""
+    function and the argument where a CaseError names the file and the field (its `source` and
+    `field`): `run_suite: workers: 0: expected a whole number from 1 to 256`. A CaseError, and
+    both a TypeError and a ValueError, so code written for any of them catches it."""
 
     def __init__(self, function: str, argument: str, message: str) -> None:
         self.function = function
         self.argument = argument
-        self.message = one_line(message)
-        super().__init__(f"{function}: {argument}: {self.message}")
+        super().__init__(function, argument, one_line(message))
 
 
 # The checks of the Python API's arguments (each raises ArgumentError, or returns the value

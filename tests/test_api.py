@@ -36,7 +36,7 @@ def test_every_public_name_resolves_and_is_listed():
     for name in harness.__all__:
         assert getattr(harness, name) is not None, name
     assert set(harness.__all__) <= set(dir(harness))
-    assert harness.run_case is harness.sim.runner.run_case
+    assert harness.run_case is harness.api.run_case  # the runner's, its arguments checked at the door
     with pytest.raises(AttributeError, match="no attribute 'run_cases'"):
         harness.run_cases  # noqa: B018
 

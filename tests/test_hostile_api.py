@@ -140,7 +140,7 @@ def test_run_case_takes_a_path_or_a_case():
 
 def test_the_error_types_are_public_names():
     assert harness.ArgumentError is ArgumentError and harness.CaseError is CaseError
-    assert issubclass(CaseError, ValueError) and issubclass(ArgumentError, HarnessError)
+    assert issubclass(CaseError, ValueError) and issubclass(ArgumentError, CaseError) and issubclass(ArgumentError, HarnessError)
 
 
 # --- text no output can encode: a lone surrogate ------------------------------------------------
