@@ -13,6 +13,8 @@ A page holds each generated part between two marker lines:
 - `schema:case`, `schema:campaign`, `schema:falsification`: every key of the file format, from
   its JSON Schema (type, allowed values, default, description);
 - `signals`: the STL signals, from `harness.core.signals.SIGNALS`;
+- `plant-keys`: which fidelity level honours which `plant:` key, from
+  `harness.cases.levels.PLANT_KEY_LEVELS` (the table the warnings come from);
 - `cli`: every command's `--help`, from the parser.
 """
 
@@ -278,6 +280,17 @@ def signals_table() -> str:
     return "\n".join(lines)
 
 
+def plant_keys_table() -> str:
+    """Which level honours which `plant:` key, from the table the loader and the commands warn from."""
+    from harness.cases.levels import FIDELITY_LEVELS, PLANT_KEY_LEVELS
+
+    lines = ["| key | " + " | ".join(f"`{level}`" for level in FIDELITY_LEVELS) + " |"]
+    lines.append("|---|" + "---|" * len(FIDELITY_LEVELS))
+    for key, levels in PLANT_KEY_LEVELS.items():
+        lines.append(f"| `{key}` | " + " | ".join("yes" if level in levels else "-" for level in FIDELITY_LEVELS) + " |")
+    return "\n".join(lines)
+
+
 def _parsers(parser: argparse.ArgumentParser, name: str) -> Iterator[tuple[str, argparse.ArgumentParser]]:
     yield name, parser
     for action in parser._actions:
@@ -317,6 +330,7 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "schema:campaign": lambda: schema_table("campaign"),
     "schema:falsification": lambda: schema_table("falsification"),
     "signals": signals_table,
+    "plant-keys": plant_keys_table,
     "cli": cli_reference,
 }
 
