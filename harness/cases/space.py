@@ -103,7 +103,10 @@ def read_base(
         try:
             return read_base(base, base_dir)
         except CaseError as exc:
-            raise CaseError(referrer, "base", str(exc)) from None
+            # the same error (a WrongKind stays one), its line led by the referring file and field
+            exc.message, exc.source, exc.field = str(exc), referrer, "base"
+            exc.args = (f"{referrer}: base: {exc.message}",)
+            raise exc from None
     file = Path(base)
     if base_dir is not None and not file.is_absolute():
         file = Path(base_dir) / file
