@@ -1,4 +1,6 @@
-"""The harness's exceptions: each says where the problem is and what was expected."""
+"""The harness's exceptions: each says where the problem is and what was expected; and the
+checks the Python API's entry points make of their arguments (`check_path`, `check_whole`,
+...), which raise `ArgumentError` before anything runs."""
 
 from __future__ import annotations
 

@@ -335,21 +335,24 @@ def check_target(target: str | Path) -> None:
     if not target.is_dir():
         raise HarnessError(f"--report {target}: is a file, not a folder")
     try:
+        # the top level only, until a manifest says this is a report: a folder of the user's
+        # (their home, say) is refused without walking it
+        top = sorted(target.iterdir())
+        if not top:
+            return
+        if not (target / MANIFEST).is_file():
+            if (target / OLD_MARKER).exists():
+                raise HarnessError(
+                    f"--report {target}: a report of an older tfl-harness, without {MANIFEST} to say which files it wrote; "
+                    "remove it or choose another folder"
+                )
+            raise HarnessError(
+                f"--report {target}: folder holds {top[0].name}, and is not a tfl-harness report (no {MANIFEST}); "
+                "choose another folder"
+            )
         entries = sorted(target.rglob("*"))
     except OSError as exc:
         raise HarnessError(f"--report {target}: cannot be listed: {exc.strerror or exc}") from None
-    if not entries:
-        return
-    if not (target / MANIFEST).is_file():
-        if (target / OLD_MARKER).exists():
-            raise HarnessError(
-                f"--report {target}: a report of an older tfl-harness, without {MANIFEST} to say which files it wrote; "
-                "remove it or choose another folder"
-            )
-        first = entries[0].relative_to(target)
-        raise HarnessError(
-            f"--report {target}: folder holds {first}, and is not a tfl-harness report (no {MANIFEST}); choose another folder"
-        )
     files = _manifest_files(target)
     parents = {str(Path(name).parent) for name in files} | {str(p) for name in files for p in Path(name).parents if str(p) != "."}
     for entry in entries:
