@@ -138,6 +138,27 @@ def test_run_with_fidelity_warns_of_what_that_level_ignores(tmp_path, capsys, mo
     assert f"warning: {f}: {named} has no effect at {fidelity} (only " in out
 
 
+def test_a_control_period_mujoco_field_ignores_is_warned_of_and_not_searched(tmp_path, capsys, monkeypatch):
+    data = yaml.safe_load(TURN.read_text())
+    data["controller"]["period"] = 0.005
+    f = tmp_path / "c.yaml"
+    f.write_text(yaml.safe_dump(data))
+    monkeypatch.setattr(cli_cases, "run_case", stop)
+    assert main(["run", str(f), "--fidelity", "mujoco-field"]) == 2
+    assert (
+        f"warning: {f}: controller.period has no effect at mujoco-field (it runs the controller at 50 Hz)"
+        in capsys.readouterr().out
+    )
+    assert main(["run", str(f), "--fidelity", "mujoco"]) == 2
+    assert "no effect" not in capsys.readouterr().out
+    searched = spec(tmp_path, ROBOT_SPECS[0], name="period")
+    data = yaml.safe_load(searched.read_text())
+    data["space"]["controller.period"] = [0.01, 0.02]
+    searched.write_text(yaml.safe_dump(data))
+    with pytest.raises(CaseError, match=r"space\.controller\.period: has no effect at mujoco-field"):
+        harness.load_falsification(searched)
+
+
 def test_compare_runs_every_level_and_so_warns_of_no_plant_key(tmp_path, capsys, monkeypatch):
     f = kinematic_case(tmp_path, plant={"latency": 0.25})
     monkeypatch.setattr(cli_cases, "run_case", stop)

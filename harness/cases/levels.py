@@ -204,21 +204,31 @@ PLANT_KEY_LEVELS: Mapping[str, tuple[str, ...]] = {
 }
 
 
+#: The controller keys some level ignores, and the levels that honour each: mujoco-field runs the
+#: controller at the Kobuki's 50 Hz (FIELD_PERIOD) whatever `controller.period` says.
+CONTROLLER_KEY_LEVELS: Mapping[str, tuple[str, ...]] = {"period": ("kinematic", "mujoco-ideal", "mujoco")}
+
+
 def _levels_text(levels) -> str:
     levels = tuple(levels)
     return " and ".join(levels) if len(levels) <= 2 else f"{', '.join(levels[:-1])} and {levels[-1]}"
 
 
 def without_effect(name: str, levels) -> str | None:
-    """Why the dotted setting `name` (`plant.latency`, `plant.uncertain.latency`) has no effect on
-    runs on `levels`, or None when one of them honours it (or the table does not know its key).
+    """Why the dotted setting `name` (`plant.latency`, `plant.uncertain.latency`,
+    `controller.period`) has no effect on runs on `levels`, or None when one of them honours it
+    (or the tables do not know its key).
     "plant.latency has no effect at kinematic (only mujoco-field models it)"."""
     head, _, rest = name.partition(".")
+    levels = tuple(dict.fromkeys(levels))
+    if head == "controller" and rest in CONTROLLER_KEY_LEVELS:
+        if not levels or any(level in CONTROLLER_KEY_LEVELS[rest] for level in levels):
+            return None
+        return f"{name} has no effect at {_levels_text(levels)} (it runs the controller at {1 / FIELD_PERIOD:g} Hz)"
     if head != "plant" or not rest:
         return None
     key = rest.split(".")[-1] if rest.startswith("uncertain.") else rest.split(".")[0]
     honoured = PLANT_KEY_LEVELS.get(key)
-    levels = tuple(dict.fromkeys(levels))
     if honoured is None or not levels or any(level in honoured for level in levels):
         return None
     models = "models it" if len(honoured) == 1 else "model it"

@@ -35,6 +35,7 @@ from harness.cases.levels import (
     steps_in,
     top_speed,
     uncertain_spec,
+    without_effect,
 )
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
@@ -500,8 +501,11 @@ def ignored_settings(case: Case) -> list[str]:
     level the case lists honours (`levels.PLANT_KEY_LEVELS`: `plant.latency` on a case of
     `kinematic` alone). A warning, not a refusal: the values are valid, and a file may keep
     them for a level it adds later (or to switch the strategy on by one key)."""
-    return settings_without_effect(case.controller_keys, (case.controller.corner,)) + plant_without_effect(
-        case.plant, case.fidelity
+    controller = [line for key in case.controller_keys if (line := without_effect(f"controller.{key}", case.fidelity))]
+    return (
+        settings_without_effect(case.controller_keys, (case.controller.corner,))
+        + plant_without_effect(case.plant, case.fidelity)
+        + controller
     )
 
 

@@ -26,6 +26,7 @@ from harness.cli.common import (
     command_line,
     keyword_expression,
     output_path,
+    warn_controller_without_effect,
     warn_plant_without_effect,
     warn_without_effect,
     worker_count,
@@ -66,6 +67,7 @@ def _warn_gains(case, out, levels) -> None:
         out.print(f"warning: {case.source}: controller: {problem}")
     warn_without_effect(out, [(case.source, "controller", case.controller_keys)], (case.controller.corner,))
     warn_plant_without_effect(out, case.source, case.plant, levels)
+    warn_controller_without_effect(out, case.source, case.controller_keys, levels)
 
 
 def _progress(out) -> Progress:

@@ -269,6 +269,13 @@ def warn_plant_without_effect(out, where: str, plant, levels: Iterable[str], fie
         out.print(f"warning: {where}: {line}", markup=False, highlight=False, soft_wrap=True)
 
 
+def warn_controller_without_effect(out, where: str, keys: Iterable[str], levels: Iterable[str]) -> None:
+    """Print on `out` one warning per controller key of `keys` that no level of `levels` honours
+    (`levels.CONTROLLER_KEY_LEVELS`: `controller.period` on mujoco-field alone)."""
+    for line in varied_without_effect(where, [f"controller.{key}" for key in keys], levels):
+        out.print(f"warning: {line}", markup=False, highlight=False, soft_wrap=True)
+
+
 def varied_without_effect(where: str, names: Iterable[str], levels: Iterable[str]) -> list[str]:
     """'where: plant.latency has no effect at kinematic (...)' for each dotted name of `names`
     (a sweep's axes, a search's dimensions, a sensitivity's parameters) that no level of `levels` honours."""
