@@ -129,6 +129,7 @@ def test_a_campaign_gives_its_table_as_a_frame(tmp_path):
     pd.testing.assert_frame_equal(frame, pd.read_parquet(out / "table.parquet"))
     assert list(frame["outcome"]) == ["goal", "goal", "reversed@1", "reversed@1"]
     assert repr(result) == "SweepResult(small: 4 rows on kinematic)"
+
     # without a folder: the same rows, in a temporary folder that is gone afterwards
     def folders() -> set[Path]:
         return set(Path(tempfile.gettempdir()).glob("tfl-harness-campaign-*"))

@@ -46,7 +46,6 @@ FINGERPRINTED = ("name", "base", "axes", "sample", "path", "fidelity", "expect")
 FOLDER_FORMAT = 2
 
 
-
 def repeated_values(values) -> list[Any]:
     """The values of an axis's list that equal an earlier one, as a scenario sees them: numbers by
     value (0, 0.0 and -0.0 are one; true is not 1), anything else by its JSON."""
@@ -65,6 +64,7 @@ def repeated_values(values) -> list[Any]:
             out.append(v)
         seen.add(k)
     return out
+
 
 def load_schema() -> dict:
     """The published JSON Schema of a campaign file."""
