@@ -384,7 +384,8 @@ CTRL_C = textwrap.dedent(
 )
 
 
-def test_ctrl_c_during_sensitivity_is_one_line_exit_130_and_the_runs_are_kept(tmp_path):
+@pytest.mark.parametrize("command_name", ["sensitivity", "sweep"])
+def test_ctrl_c_on_dask_workers_is_one_line_exit_130_and_the_runs_are_kept(tmp_path, command_name):
     """Ctrl-C reaches the whole process group (the command and its Dask workers), as from a terminal."""
     data = yaml.safe_load(TURN.read_text())
     data.update(duration=12, fidelity=["mujoco", "mujoco-field"])
@@ -396,8 +397,19 @@ def test_ctrl_c_during_sensitivity_is_one_line_exit_130_and_the_runs_are_kept(tm
     script.write_text(CTRL_C)
     out = tmp_path / "out"
     journal = out / "rows.jsonl"
-    command = [sys.executable, str(script), "sensitivity", str(case), "--fidelity", "mujoco", "--method", "morris"]
-    command += ["--samples", "20", "--out", str(out), "--workers", "1"]
+    if command_name == "sensitivity":
+        command = [sys.executable, str(script), "sensitivity", str(case), "--fidelity", "mujoco", "--method", "morris"]
+        command += ["--samples", "20", "--out", str(out), "--workers", "1"]
+    else:
+        data.pop("plant")
+        campaign = {
+            "name": "lags",
+            "base": data,
+            "axes": {"plant.wheel_lag": {"linspace": [0.0, 0.2, 60]}},
+            "fidelity": ["mujoco"],
+        }
+        (tmp_path / "c.yaml").write_text(yaml.safe_dump(campaign))
+        command = [sys.executable, str(script), "sweep", str(tmp_path / "c.yaml"), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and proc.poll() is None:
@@ -412,5 +424,5 @@ def test_ctrl_c_during_sensitivity_is_one_line_exit_130_and_the_runs_are_kept(tm
     assert kept.endswith("\n") and kept.count("\n") >= 2
     rows = [json.loads(line) for line in kept.splitlines()]
     assert all("params" in r for r in rows)
-    assert not list(out.glob("indices.*"))  # no analysis of a part of the design
+    assert not list(out.glob("indices.*")) and not list(out.glob("table.*"))  # no analysis of a part of the runs
     assert not [p for p in tmp_path.rglob("*") if ".tmp-" in p.name]
