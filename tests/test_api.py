@@ -36,7 +36,7 @@ def test_every_public_name_resolves_and_is_listed():
     for name in harness.__all__:
         assert getattr(harness, name) is not None, name
     assert set(harness.__all__) <= set(dir(harness))
-    assert harness.run_case is harness.sim.runner.run_case
+    assert harness.run_case is harness.api.run_case  # the runner's, its arguments checked at the door
     with pytest.raises(AttributeError, match="no attribute 'run_cases'"):
         harness.run_cases  # noqa: B018
 
@@ -129,6 +129,7 @@ def test_a_campaign_gives_its_table_as_a_frame(tmp_path):
     pd.testing.assert_frame_equal(frame, pd.read_parquet(out / "table.parquet"))
     assert list(frame["outcome"]) == ["goal", "goal", "reversed@1", "reversed@1"]
     assert repr(result) == "SweepResult(small: 4 rows on kinematic)"
+
     # without a folder: the same rows, in a temporary folder that is gone afterwards
     def folders() -> set[Path]:
         return set(Path(tempfile.gettempdir()).glob("tfl-harness-campaign-*"))

@@ -3,7 +3,8 @@ co-simulation FMU, closed into the run loop's `Controller` protocol.
 
 The controller reads (t, x, y, theta) each control period and writes (v, omega); the harness
 tracks the segments itself from the pose the controller sees (`harness.core.contract.track`:
-TFL's own supervisor, and a later waypoint's circle moves it on past the waypoints cut), so the directions, waypoints and STL signals mean the same for every
+TFL's own supervisor, and a later waypoint's circle moves it on past the waypoints cut), so the
+directions, waypoints and STL signals mean the same for every
 controller. What the controller reports (its own active segment, a reason code) is recorded
 beside (`ContractController.reports`). At the goal the run ends, as for TFL: the goal step's
 command is the harness's (0, 0), the controller is not asked.

@@ -34,7 +34,7 @@ from harness.cases.space import (
     make_scenario,
     read_base,
 )
-from harness.errors import CaseError, HarnessError
+from harness.errors import CaseError, HarnessError, check_path
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
 #: What a campaign's scenarios expect unless the file says otherwise: the goal (so that every
@@ -267,7 +267,7 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     sample = data.get("sample", "grid")
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
-    base = read_base(data["base"], base_dir)
+    base = read_base(data["base"], base_dir, referrer=source)
     check_uncertain_axes(base, [a.name for a in axes], source)
     return Campaign(
         name=data["name"],
@@ -299,8 +299,9 @@ def check_controller_axis(spec: Mapping[str, Any], source: str) -> None:
 
 
 def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file."""
-    path = Path(path)
+    """Read and validate a campaign file: CaseError (a ValueError) naming the file and the field;
+    ArgumentError when `path` is not a path."""
+    path = Path(check_path("load_campaign", "path", path, "campaign file"))
     data = read_yaml(path)
     check_kind(data, str(path), CAMPAIGN)
     return parse_campaign(data, str(path), path.parent)

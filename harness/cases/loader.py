@@ -32,9 +32,11 @@ from harness.cases.levels import (
     control_steps,
     is_stochastic,
     largest_wheel_radius,
+    plant_without_effect,
     steps_in,
     top_speed,
     uncertain_spec,
+    without_effect,
 )
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
@@ -42,7 +44,7 @@ from harness.cases.uncertainty import check_population, population_size
 from harness.core import metrics
 from harness.core.controller import ControllerParams
 from harness.core.geometry import Segment, build_segments
-from harness.errors import CaseError
+from harness.errors import CaseError, check_path
 from harness.paths import data_path
 from harness.requirements.stl import FormulaError, check_formula
 from harness.requirements.vacuity import formula_variables, robustness_range
@@ -625,9 +627,16 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
 
 def ignored_settings(case: Case) -> list[str]:
     """Warnings (field: message) for settings the file gives that have no effect on its runs:
-    the corner strategy's keys under `corner: none` (the default). A warning, not a refusal:
-    the values are valid, and a file may keep them to switch the strategy on by one key."""
-    return settings_without_effect(case.controller_keys, (case.controller.corner,))
+    the corner strategy's keys under `corner: none` (the default), and the `plant:` keys no
+    level the case lists honours (`levels.PLANT_KEY_LEVELS`: `plant.latency` on a case of
+    `kinematic` alone). A warning, not a refusal: the values are valid, and a file may keep
+    them for a level it adds later (or to switch the strategy on by one key)."""
+    controller = [line for key in case.controller_keys if (line := without_effect(f"controller.{key}", case.fidelity))]
+    return (
+        settings_without_effect(case.controller_keys, (case.controller.corner,))
+        + plant_without_effect(case.plant, case.fidelity)
+        + controller
+    )
 
 
 def settings_without_effect(keys: Iterable[str], corners: Iterable[Any], field: str = "controller") -> list[str]:
@@ -899,7 +908,11 @@ def read_yaml(path: str | Path) -> Any:
 
 def load_case(path: str | Path) -> Case:
     """Read and validate one case file: a file must also claim something that can fail and hold
-    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure)."""
+    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure).
+
+    Raises CaseError (a ValueError) naming the file and the field; ArgumentError when `path`
+    is not a path (a str or pathlib.Path, not empty, without a NUL byte)."""
+    check_path("load_case", "path", path, "case file")
     data = safe_read_yaml(path, CASE_LIMITS, what="case file")
     check_kind(data, str(path), CASE)
     case = parse_case(data, str(path))

@@ -431,7 +431,8 @@ def evaluate(
       last second's progress and l + r - max eta);
     - `missed`: left for a later waypoint's circle without entering its own (a contract
       controller that cut the corner: `harness.core.contract.track`), or active at the end and
-      eta went beyond l + r: the robot passed its end waypoint without entering the circle (margin: closest approach - r; for a run that was not stopped
+      eta went beyond l + r: the robot passed its end waypoint without entering the circle
+      (margin: closest approach - r; for a run that was not stopped
       as unreachable, at most max eta - l - r too);
     - `reversed`: active at the end, not advancing, net progress below -r (margin: the smallest
       slack of the three conditions);

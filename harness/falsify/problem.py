@@ -30,10 +30,11 @@ from typing import Any
 
 from harness.backends import check_controller_name
 from harness.cases.kinds import FALSIFICATION, check_kind
+from harness.cases.levels import without_effect
 from harness.cases.loader import own_controller, read_yaml, validate
 from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
-from harness.errors import CaseError, HarnessError
+from harness.errors import CaseError, HarnessError, check_path
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
 
 SCHEMA_RESOURCE = "schema/falsify.schema.json"
@@ -199,9 +200,19 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         except HarnessError as exc:
             raise CaseError(source, "controller", str(exc)) from None
     base_file = str(Path(base_dir) / data["base"])
-    base = robot_data(read_base(data["base"], base_dir))  # one robot per scenario: a population's keys dropped
+    base = robot_data(read_base(data["base"], base_dir, referrer=source))  # one robot per scenario: a population's keys dropped
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
+    for name, _, _ in space:
+        if name in fixed:
+            raise CaseError(source, f"fixed.{name}", f"is also searched (space.{name}); give it in one of them")
+        if line := without_effect(name, (data["fidelity"],)):
+            raise CaseError(
+                source,
+                f"space.{name}",
+                f"{line.removeprefix(name + ' ')}: the search would vary nothing; "
+                "search it on a level that models it, or remove it",
+            )
     if "controller.period" in fixed:
         period = float(fixed["controller.period"])
     return Problem(
@@ -225,8 +236,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
 
 
 def load_problem(path: str | Path) -> Problem:
-    """Read and validate a falsification file."""
-    path = Path(path)
+    """Read and validate a falsification file (`harness.load_falsification`): CaseError (a
+    ValueError) naming the file and the field; ArgumentError when `path` is not a path."""
+    path = Path(check_path("load_falsification", "path", path, "falsification file"))
     data = read_yaml(path)
     check_kind(data, str(path), FALSIFICATION)
     return parse_problem(data, str(path), path.parent)
