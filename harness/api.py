@@ -43,22 +43,23 @@ def _levels(function: str, fidelity, optional: bool = True) -> str | None:
     return check_name(function, "fidelity", fidelity, FIDELITY_LEVELS, optional=optional)
 
 
-def _controller(function: str, controller, optional: bool = False):
-    # a name only: which names resolve (the built-in back-ends, registered ones) is the
-    # back-ends' registry's to say, with its own error
-    return check_name(function, "controller", controller, optional=optional)
+def _controller(function: str, controller):
+    # a name only (None: each case's own): which names resolve (the built-in back-ends,
+    # registered ones) is the back-ends' registry's to say, with its own error
+    return check_name(function, "controller", controller, optional=True)
 
 
 def run_case(
     case: Case | str | Path,
     fidelity: str = "kinematic",
-    controller: str = "python",
+    controller: str | None = None,
     observers=(),
     fmu_directory: str | Path | None = None,
     executor=None,
 ) -> RunResult:
     """Run `case` (a `Case` from `harness.load_case`, or the path of a case file, a str or a
-    `pathlib.Path`) on fidelity level `fidelity` with controller `controller`, and judge it:
+    `pathlib.Path`) on fidelity level `fidelity` with controller `controller` (a name as
+`--controller` takes; None: the case's own), and judge it:
     `harness.run_case("test_cases/turn_060_left.yaml")` is its kinematic run.
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
@@ -182,7 +183,7 @@ def run_campaign(
             raise ArgumentError(f, "fidelity", "an empty sequence; name a level (or give None: the campaign's)")
         for level in fidelity:
             _levels(f, level, optional=False)
-    _controller(f, controller, optional=True)
+    _controller(f, controller)
     check_whole(f, "workers", workers, 1, MAX_PARALLEL)
     check_whole(f, "threads", threads, 1, MAX_PARALLEL)
     check_name(f, "scheduler", scheduler, optional=True)
