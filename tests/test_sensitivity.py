@@ -11,7 +11,21 @@ import yaml
 
 from harness.cli.main import main
 from harness.uncertainty.report import indices_csv, write_outputs
-from harness.uncertainty.sensitivity import analyze, runs_needed, sensitivity, unit_design
+from harness.cases.uncertainty import Parameter
+from harness.uncertainty.report import deciding_text
+from harness.uncertainty.sensitivity import (
+    KINDS,
+    START_SAMPLES,
+    analyze,
+    conditional,
+    independent_rows,
+    output_kind,
+    ranking_status,
+    runs_needed,
+    sensitivity,
+    stage_sizes,
+    unit_design,
+)
 
 
 @pytest.mark.parametrize("method, samples", [("sobol", 256), ("morris", 40)])
@@ -95,7 +109,11 @@ def test_the_files_and_a_resume(analysed, capsys):
     data = json.loads((out / "indices.json").read_text())
     assert data["method"] == "sobol" and data["runs"] == 32 and set(data["criteria"]) == set(a.indices)
     entry = data["criteria"]["max_path_distance"]
-    assert set(entry) == {"holding", "margin", "verdict"}
+    assert set(entry) == {"holding", "margin", "verdict", "decision"}
+    assert entry["margin"]["kind"] in KINDS and isinstance(entry["margin"]["given"], bool)
+    # the design's size, not the case's 4 robots
+    assert data["uncertainty"]["samples"] == 32 and data["design"]["runs"] == 32 and data["design"]["budget"] == 8
+    assert [s["samples"] for s in data["convergence"]] == [8]
     assert set(entry["margin"]["parameters"]["wheel_lag"]) == {"S1", "S1_conf", "ST", "ST_conf"}
     assert (out / "indices.csv").read_text() == indices_csv(a)
     for name in a.indices:
@@ -149,3 +167,78 @@ def test_a_design_beyond_a_campaigns_runs_is_refused_before_it_is_drawn(tmp_path
     err = capsys.readouterr().err.strip()
     assert err == "error: --samples 32768: sobol over 5 parameters makes 229,376 runs; at most 200,000 (a campaign's limit)"
     assert not out.exists()
+
+
+def test_the_kind_of_an_output_decides_what_is_said_of_it():
+    rng = np.random.default_rng(0)
+    assert output_kind(np.full(50, 0.3)) == "constant"
+    assert output_kind(np.r_[np.zeros(40), np.ones(10)]) == "two-valued"
+    assert output_kind(rng.uniform(size=400)) == "continuous"
+    assert output_kind(rng.normal(size=400)) == "continuous"
+    # most runs near 0, a few far out: a few runs hold the variance
+    assert output_kind(np.r_[rng.normal(0, 0.01, 390), [5.0] * 4]) == "heavy-tailed"
+
+
+@pytest.mark.parametrize(
+    "values, halves, status",
+    [
+        ([0.9, 0.7, 0.7], [0.65, 0.62, 0.64], "tentative"),  # overlapping intervals: the order is not known
+        ([3.1, 0.2], [3.37, 0.1], "not resolved"),  # the top interval reaches 0
+        ([0.8, 0.1, 0.05], [0.1, 0.05, 0.05], "resolved"),
+        ([0.5], [0.2], "resolved"),
+    ],
+)
+def test_a_ranking_is_resolved_only_where_the_intervals_allow(values, halves, status):
+    assert ranking_status(values, halves) == status
+
+
+def test_binned_means_find_a_step_and_leave_a_parameter_that_does_not_act_within_the_null():
+    unit = unit_design("sobol", 2, 128, seed=4)
+    y = (unit[:, 0] > 0.5).astype(float)  # a verdict decided by the first parameter alone
+    params = [Parameter("a", 0.0, 1.0), Parameter("b", 10.0, 20.0)]
+    table = conditional(params, unit, y, independent_rows("sobol", len(unit), 2), seed=1)
+    a, b = table["a"], table["b"]
+    assert a["first_order"] > 0.9 and a["interval"][0] > a["null"]
+    assert b["first_order"] < b["null"]
+    assert [x["bin"] for x in b["bins"]] == ["10 to 12.5", "12.5 to 15", "15 to 17.5", "17.5 to 20"]
+    assert [x["mean"] for x in a["bins"]] == [0.0, 0.0, 1.0, 1.0]
+    assert sum(x["runs"] for x in a["bins"]) == 2 * 128  # Saltelli's A and B points only
+
+
+def test_a_design_grows_by_doubling_up_to_its_budget():
+    assert stage_sizes("sobol", 8) == [8]
+    assert stage_sizes("sobol", START_SAMPLES) == [START_SAMPLES]
+    assert stage_sizes("sobol", 128) == [16, 32, 64, 128]
+    assert stage_sizes("morris", 40) == [40]
+
+
+def test_a_larger_budget_resumes_the_smaller_design_and_a_met_target_stops_it(analysed, tmp_path):
+    f, _, _, _ = analysed
+    out = tmp_path / "grow"
+    first = sensitivity(f, out, fidelity="mujoco", samples=32, target_width=100.0, workers=1)
+    assert [s.samples for s in first.stages] == [16] and first.converged  # any interval is narrower than 100
+    lines = (out / "rows.jsonl").read_text().count("\n")
+    assert lines == 16 * 4
+    grown = sensitivity(f, out, fidelity="mujoco", samples=32, target_width=1e-9, workers=1)
+    assert [s.samples for s in grown.stages] == [16, 32] and not grown.converged
+    assert (out / "rows.jsonl").read_text().count("\n") == 32 * 4  # the first 64 runs were not made again
+    assert grown.rows[: 16 * 4] == first.rows
+    text = deciding_text(grown)
+    assert "against a target of 0.00: not reached" in text
+
+
+def test_the_summary_never_ranks_what_its_intervals_do_not_support(analysed):
+    _, _, a, _ = analysed
+    text = deciding_text(a)
+    for name in a.indices:
+        decision = a.decision(name)
+        if decision is None:
+            assert f"{name} holds on" not in text
+            continue
+        assert f"{name} holds on" in text
+        if decision["ranking"]:
+            assert decision["status"] in ("resolved", "tentative", "not resolved")
+            if decision["status"] != "resolved":
+                assert decision["status"] in text.split(f"{name} holds on")[1].split(" holds on")[0]
+        else:
+            assert "too few for its verdict's indices" in text

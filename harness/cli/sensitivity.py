@@ -15,6 +15,7 @@ from harness.cli.common import (
     MAX_PARALLEL,
     check_folder_outputs,
     output_folder,
+    positive_float,
     same_file,
     whole_number,
     worker_count,
@@ -22,10 +23,20 @@ from harness.cli.common import (
 from harness.errors import HarnessError
 from harness.output.report import console, write_json
 from harness.uncertainty.report import deciding_text, indices_table, write_outputs
-from harness.uncertainty.sensitivity import DEFAULT_SAMPLES, MAX_SAMPLES, METHODS, check_budget, runs_needed, sensitivity
+from harness.uncertainty.sensitivity import (
+    CONFIDENCE,
+    DEFAULT_SAMPLES,
+    MAX_SAMPLES,
+    METHODS,
+    START_SAMPLES,
+    TARGET_WIDTH,
+    check_budget,
+    runs_needed,
+    sensitivity,
+)
 
 #: The files the command writes into --out besides the journal and each criterion's chart.
-FIXED_FILES = ("indices.json", "indices.csv", "design.csv")
+FIXED_FILES = ("indices.json", "indices.csv", "design.csv", "conditional.csv", "convergence.png")
 
 
 def cmd_sensitivity(args) -> int:
@@ -48,6 +59,7 @@ def cmd_sensitivity(args) -> int:
             controller=args.controller,
             method=args.method,
             samples=samples,
+            target_width=args.target_width,
             workers=args.workers,
             on_progress=lambda done, total: progress.update(task, total=total, completed=done),
         )
@@ -58,7 +70,8 @@ def cmd_sensitivity(args) -> int:
     if text:
         screen.print(text)
     screen.print(
-        f"{len(analysis.rows)} runs ({args.method}: {runs_needed(args.method, samples, d) // samples} x {samples}); "
+        f"{len(analysis.rows)} runs ({args.method}: {runs_needed(args.method, analysis.samples, d) // analysis.samples} "
+        f"x {analysis.samples}); "
         f"written to {out}/: {', '.join(p.name for p in files)}"
     )
     if args.json:
@@ -87,8 +100,17 @@ def register(sub) -> None:
         "--samples",
         type=whole_number(2, MAX_SAMPLES),
         metavar="N",
-        help=f"Sobol' base sample N, a power of two (default {DEFAULT_SAMPLES['sobol']}), or Morris trajectories "
+        help=f"the budget: Sobol' base sample N, a power of two (default {DEFAULT_SAMPLES['sobol']}; the design starts "
+        f"at {START_SAMPLES} and doubles until --target-width or N), or Morris trajectories "
         f"(default {DEFAULT_SAMPLES['morris']})",
+    )
+    p.add_argument(
+        "--target-width",
+        type=positive_float,
+        default=TARGET_WIDTH,
+        metavar="W",
+        help=f"Sobol': stop growing the design once every total index's {CONFIDENCE:.0%} interval is narrower than W "
+        f"(default {TARGET_WIDTH})",
     )
     p.add_argument(
         "--fidelity",
@@ -103,9 +125,7 @@ def register(sub) -> None:
         type=output_folder,
         help="output folder (default: sensitivity-NAME); rerun with the same to resume",
     )
-    p.add_argument(
-        "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
-    )
+    p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)")
     p.add_argument(
         "--workers",
         type=worker_count,

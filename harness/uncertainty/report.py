@@ -3,6 +3,8 @@
 Files in the output folder (besides the campaign's journal `rows.jsonl` and `campaign.json`):
 `indices.json` (`Analysis.as_dict`), `indices.csv` (one row per criterion, quantity and
 parameter), `design.csv` (every run: its parameters, each criterion's margin), and
+`conditional.csv` (per criterion, quantity, parameter and bin: the output's mean there),
+`convergence.png` (Sobol': the widest total-index interval at each stage of the design), and
 `<criterion>.png`: the criterion's indices, its margin left and its verdict right.
 """
 
@@ -18,7 +20,7 @@ from rich.table import Table
 
 from harness.atomic import atomic_path, write_text
 from harness.output.report import value_text
-from harness.uncertainty.sensitivity import CONFIDENCE, Analysis, Indices, file_name
+from harness.uncertainty.sensitivity import CONFIDENCE, FEW_RUNS, Analysis, Indices, file_name
 
 METHOD_TEXT = {
     "sobol": "Sobol' indices (Saltelli): S1 first order, ST total",
@@ -48,6 +50,8 @@ def indices_table(analysis: Analysis) -> Table:
                 ind = per[quantity]
                 if ind.constant:
                     cells += ["constant", "-"] if i == 0 else ["", ""]
+                elif not a.given(name, quantity):
+                    cells += [_not_given(a, name, quantity), "-"] if i == 0 else ["", ""]
                 elif a.method == "sobol":
                     cells += [_pm(ind.first[i], ind.first_conf[i]), _pm(ind.total[i], ind.total_conf[i])]
                 else:
@@ -58,42 +62,75 @@ def indices_table(analysis: Analysis) -> Table:
     return table
 
 
-#: Fewer runs than this on either side of a verdict, and its indices say little (an indicator's
-#: variance rests on those few runs): the summary says so instead of ranking.
-FEW_RUNS = 10
-#: A ranking is said only when the top parameter's index exceeds twice its interval's half-width.
-RESOLVED = 0.5
+def _not_given(analysis: Analysis, criterion: str, quantity: str) -> str:
+    """Why an output's indices are not given, in a table cell."""
+    kind = analysis.kinds[criterion][quantity]
+    if quantity == "verdict" and kind == "two-valued":
+        return "too few runs"
+    return kind
+
+
+#: Ranked parameters a `decided by:` line shows.
+SHOWN = 3
+_STATUS_TEXT = {
+    "resolved": "resolved",
+    "tentative": "tentative: the intervals overlap, their order is not known",
+    "not resolved": "not resolved: the top interval reaches 0, more --samples",
+}
+
+
+def _interval(value: float, low: float, high: float) -> str:
+    return f"{value:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def binned_text(table: dict) -> str:
+    """The first-order shares from binned means that stand out of their null, and the rest."""
+    above = [(n, t) for n, t in table.items() if t["interval"][0] > t["null"]]
+    above.sort(key=lambda kv: -kv[1]["first_order"])
+    null = max(t["null"] for t in table.values())
+    shown = ", ".join(f"{n} {_interval(t['first_order'], *t['interval'])}" for n, t in above) or "none"
+    rest = [n for n in table if n not in dict(above)]
+    explained = sum(t["first_order"] for _, t in above)
+    text = f"first order from binned means: {shown}"
+    if rest:
+        text += f"; within the null (below {null:.2f}): {', '.join(rest)}"
+    return text + f"; about {max(0.0, 1.0 - explained):.0%} of the variance is interaction or noise"
 
 
 def deciding_text(analysis: Analysis) -> str:
-    """One line per criterion that does not hold on every run: the parameters that decide it."""
+    """Per criterion that does not hold on every run: how often it holds, what decides it as far as
+    the design can tell (`resolved`, `tentative`, `not resolved`), the first-order shares from
+    binned means, and what is not given of its margin."""
     lines = []
     n = len(analysis.rows)
-    for name, per in analysis.indices.items():
-        verdict = per["verdict"]
-        if verdict.constant:
+    what = "total Sobol' index ST" if analysis.method == "sobol" else "Morris mu*"
+    for name in analysis.indices:
+        decision = analysis.decision(name)
+        if decision is None:
             continue
-        failing = round((1.0 - analysis.holding[name]) * n)
-        if min(failing, n - failing) < FEW_RUNS:
+        holds = round(analysis.holding[name] * n)
+        lines.append(f"{name} holds on {holds} of {n} runs ({analysis.holding[name]:.1%})")
+        if not decision["ranking"]:
             lines.append(
-                f"{name} holds on {n - failing} of {n} runs: too few on one side for its verdict's indices "
-                f"(see design.csv for those runs; its margin's indices still apply)"
+                f"  decided by: not resolved: {min(holds, n - holds)} runs on one side, too few for its verdict's "
+                f"indices (at least {FEW_RUNS}); see design.csv for those runs"
             )
-            continue
-        ranked = verdict.ranking()
-        key = verdict.total if analysis.method == "sobol" else verdict.mu_star
-        conf = verdict.total_conf if analysis.method == "sobol" else verdict.mu_star_conf
-        top = analysis.names.index(ranked[0])
-        if not conf[top] < RESOLVED * key[top]:
-            lines.append(
-                f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict's indices are not resolved "
-                f"({ranked[0]}: {key[top]:.2f} \u00b1 {conf[top]:.2f}): more --samples"
-            )
-            continue
-        shown = ", ".join(f"{n} ({key[analysis.names.index(n)]:.2f})" for n in ranked[:3])
-        what = "ST" if analysis.method == "sobol" else "mu*"
+        else:
+            ranked = ", ".join(f"{r['parameter']} {_interval(r['value'], *r['interval'])}" for r in decision["ranking"][:SHOWN])
+            status = _STATUS_TEXT[decision["status"]]
+            lines.append(f"  decided by ({what} of its verdict, {CONFIDENCE:.0%} intervals): {ranked}: {status}")
+        table = analysis.conditional.get(name, {}).get("verdict")
+        if table:
+            lines.append(f"  {binned_text(table)}")
+        kind = analysis.kinds[name]["margin"]
+        if kind != "continuous" and kind != "constant":
+            lines.append(f"  its margin is {kind}: no indices of it are given (its conditional table: conditional.csv)")
+    if analysis.method == "sobol" and analysis.stages:
+        last = analysis.stages[-1]
+        state = "reached" if analysis.converged else "not reached: the budget (--samples) ended the design"
         lines.append(
-            f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict is decided by {shown} ({what})"
+            f"design: base sample {last.samples} ({last.runs} runs), widest total-index interval {last.width:.2f} "
+            f"against a target of {analysis.target_width:.2f}: {state}"
         )
     return "\n".join(lines)
 
@@ -116,9 +153,7 @@ def indices_csv(analysis: Analysis) -> str:
                 if ind.constant:
                     writer.writerow([name, quantity, parameter, *([""] * (4 if sobol else 3))])
                 elif sobol:
-                    writer.writerow(
-                        [name, quantity, parameter, ind.first[i], ind.first_conf[i], ind.total[i], ind.total_conf[i]]
-                    )
+                    writer.writerow([name, quantity, parameter, ind.first[i], ind.first_conf[i], ind.total[i], ind.total_conf[i]])
                 else:
                     writer.writerow([name, quantity, parameter, ind.mu_star[i], ind.mu_star_conf[i], ind.sigma[i]])
     return buffer.getvalue()
@@ -133,10 +168,58 @@ def design_csv(analysis: Analysis) -> str:
     for row in analysis.rows:
         margins = {c["name"]: c["margin"] for c in row["criteria"]}
         params = [value_text(row["params"][f"plant.{p}"]) for p in analysis.names]
-        writer.writerow(
-            [row["index"], row.get("seed"), *params, row.get("directions"), *(repr(margins[n]) for n in names)]
-        )
+        writer.writerow([row["index"], row.get("seed"), *params, row.get("directions"), *(repr(margins[n]) for n in names)])
     return buffer.getvalue()
+
+
+def conditional_csv(analysis: Analysis) -> str:
+    """Per criterion, quantity, parameter and bin: the runs there and the output's mean (a verdict's:
+    the share it holds on), with the parameter's first-order share from the binned means."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["criterion", "quantity", "parameter", "bin", "runs", "mean", "first_order", "low", "high", "null"])
+    for name, per in analysis.conditional.items():
+        for quantity, table in per.items():
+            for parameter, t in table.items():
+                for b in t["bins"]:
+                    writer.writerow(
+                        [name, quantity, parameter, b["bin"], b["runs"], b["mean"], t["first_order"], *t["interval"], t["null"]]
+                    )
+    return buffer.getvalue()
+
+
+def draw_convergence(analysis: Analysis, path: Path) -> None:
+    """The widest total-index interval of each criterion's given outputs at each stage of the design."""
+    import matplotlib  # heavy (0.3-0.5 s): imported only when a figure is drawn
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.4))
+    sizes = [s.samples for s in analysis.stages]
+    series: dict[str, list[float]] = {}
+    for i, stage in enumerate(analysis.stages):
+        for name, per in stage.widest.items():
+            for quantity, half in per.items():
+                series.setdefault(f"{name} ({quantity})", [float("nan")] * len(sizes))[i] = 2.0 * half
+    for label, widths in series.items():
+        ax.plot(sizes, widths, "o-", label=label)
+    ax.axhline(analysis.target_width, color="black", lw=0.8, ls="--", label=f"target {analysis.target_width:.2f}")
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(sizes, [str(n) for n in sizes])
+    ax.set_xlabel("base sample N (runs: N (d + 2))")
+    ax.set_ylabel(f"widest {CONFIDENCE:.0%} interval of a total index")
+    if not series:
+        ax.text(0.5, 0.5, "no output's indices are given", ha="center", va="center", transform=ax.transAxes)
+    else:
+        ax.legend(fontsize=7, loc="upper right", framealpha=0.8)
+    ax.grid(alpha=0.3)
+    state = "reached" if analysis.converged else "not reached"
+    ax.set_title(f"{analysis.case.name} [{analysis.fidelity}]: convergence of the Sobol' design (target {state})", fontsize=10)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
 
 
 def _panel(ax, analysis: Analysis, ind: Indices, title: str, verdict: bool = False) -> None:
@@ -202,10 +285,14 @@ def draw_chart(analysis: Analysis, criterion: str, path: Path) -> None:
 def write_outputs(analysis: Analysis, out: Path, charts: bool = True) -> list[Path]:
     """Write the analysis's files into `out`; the paths written."""
     out = Path(out)
-    files = [out / "indices.json", out / "indices.csv", out / "design.csv"]
+    files = [out / "indices.json", out / "indices.csv", out / "design.csv", out / "conditional.csv"]
     write_text(files[0], json.dumps(analysis.as_dict(), indent=2) + "\n")
     write_text(files[1], indices_csv(analysis))
     write_text(files[2], design_csv(analysis))
+    write_text(files[3], conditional_csv(analysis))
+    if charts and analysis.method == "sobol":
+        files.append(out / "convergence.png")
+        draw_convergence(analysis, files[-1])
     if charts:
         for name in analysis.indices:
             path = out / f"{file_name(name)}.png"

@@ -17,6 +17,19 @@ holds = 1, fails = 0) among the parameters:
   with its 95 % interval, and sigma (how much that effect changes with the others: interactions
   or curvature). A screening for a small budget: it ranks the parameters but splits no variance.
 
+How far the indices can be trusted is part of the answer:
+
+- the design grows: a Sobol' design starts at a base of `START_SAMPLES` and doubles (the first
+  N (d + 2) points of a larger design are the smaller design's, so a run made is never made
+  again) until every total index's 95 % interval is narrower than `target_width`, or the budget
+  `samples` is reached; each stage's widest interval is the convergence table;
+- an output that takes two values (a verdict, a waypoint count) or has a heavy tail is said in
+  words: the share of runs it holds on and, per parameter, the share within each quarter of its
+  range (each value of a categorical one), with a first-order estimate from those binned means
+  and the largest such estimate a parameter that does not act would show (a permutation null);
+- a ranking is `resolved` only where the top parameter's interval lies above the next one's;
+  `tentative` where they overlap; `not resolved` where the top's interval reaches 0.
+
 Every point runs with the same noise seed (`NOISE_SEED`: common random numbers), so the
 indices are those of the parameters, not of the gyro's noise; a population (`run` on the case)
 shows the spread over seeds. Each parameter is drawn on [0, 1) and mapped as a population maps
@@ -47,6 +60,18 @@ from harness.errors import CaseError, HarnessError
 METHODS = ("sobol", "morris")
 #: The default budget: Sobol' base sample N (N (d + 2) runs), or Morris trajectories r (r (d + 1) runs).
 DEFAULT_SAMPLES = {"sobol": 64, "morris": 10}
+#: A Sobol' design's first stage: base sample 16 (or the budget, if smaller); each stage doubles it.
+START_SAMPLES = 16
+#: The design stops growing once every total index's 95 % interval is narrower than this (a share
+#: of the variance: +-0.1 tells a parameter that explains 30 % from one that explains 10 %).
+TARGET_WIDTH = 0.2
+#: An output whose standardised fourth moment (kurtosis) exceeds this has a heavy tail: a few runs
+#: hold most of its variance (a normal's is 3, a uniform's 1.8, a 95:5 two-valued output's 18).
+HEAVY_TAIL_KURTOSIS = 10.0
+#: Quarters of a number parameter's range, for the conditional tables.
+BINS = 4
+#: Output kinds: what an output's values allow to be said of it.
+KINDS = ("constant", "two-valued", "heavy-tailed", "continuous")
 #: Morris's grid: levels of each parameter's unit interval.
 MORRIS_LEVELS = 4
 #: Bootstrap resamples of the confidence intervals, and their level.
@@ -204,6 +229,105 @@ def analyze(method: str, names: Sequence[str], unit: np.ndarray, y: Sequence[flo
     )
 
 
+def output_kind(y: Sequence[float]) -> str:
+    """What an output's values allow to be said of it (`KINDS`): `constant`; `two-valued` (at most
+    two distinct values: a verdict, a count that moves once); `heavy-tailed` (kurtosis above
+    HEAVY_TAIL_KURTOSIS); else `continuous`, the only kind whose indices are given as findings."""
+    y = np.asarray(y, dtype=float)
+    mean, std = float(y.mean()), float(y.std())
+    if std <= 1e-12 * max(1.0, abs(mean)):
+        return "constant"
+    if len(np.unique(y)) <= 2:
+        return "two-valued"
+    if float(np.mean(((y - mean) / std) ** 4)) > HEAVY_TAIL_KURTOSIS:
+        return "heavy-tailed"
+    return "continuous"
+
+
+def independent_rows(method: str, n_rows: int, d: int) -> np.ndarray:
+    """The design's rows whose points are independent draws: Saltelli's A and B of each base point
+    (the others copy all but one coordinate of them); every row of a Morris design."""
+    if method != "sobol":
+        return np.arange(n_rows)
+    starts = np.arange(0, n_rows, d + 2)
+    return np.sort(np.concatenate([starts, starts + d + 1]))
+
+
+def _binned_share(bins: np.ndarray, y: np.ndarray, k: int) -> float:
+    """Var(E[y | bin]) / Var(y): the share of y's variance the bins' means explain."""
+    total = float(((y - y.mean()) ** 2).sum())
+    if total <= 0.0:
+        return 0.0
+    counts = np.bincount(bins, minlength=k).astype(float)
+    sums = np.bincount(bins, weights=y, minlength=k)
+    means = np.divide(sums, counts, out=np.zeros(k), where=counts > 0)
+    return float((counts * (means - y.mean()) ** 2).sum() / total)
+
+
+def parameter_bins(parameter: Parameter, u: np.ndarray) -> tuple[np.ndarray, list[str]]:
+    """Each point's bin of `parameter` (a value of a categorical one, else a quarter of its range)
+    from its unit coordinates `u`, and the bins' labels in the parameter's own values."""
+    if parameter.values is not None:
+        k = len(parameter.values)
+        return np.minimum((u * k).astype(int), k - 1), [str(v) for v in parameter.values]
+    edges = [parameter.value(i / BINS) for i in range(BINS)] + [parameter.high]
+    labels = [f"{edges[i]:.4g} to {edges[i + 1]:.4g}" for i in range(BINS)]
+    return np.minimum((u * BINS).astype(int), BINS - 1), labels
+
+
+def conditional(
+    parameters: Sequence[Parameter], unit: np.ndarray, y: Sequence[float], rows: np.ndarray, seed: int = 0
+) -> dict[str, Any]:
+    """Per parameter, the output's mean within each of its bins (for a verdict: the share of runs
+    it holds on), a first-order estimate from those binned means with a 95 % bootstrap interval,
+    and the null: the 95th percentile of the same estimate with the outputs shuffled (what a
+    parameter that does not act would show). Over the design's independent `rows` only."""
+    y = np.asarray(y, dtype=float)[rows]
+    unit = unit[rows]
+    rng = np.random.default_rng(seed)
+    n = len(y)
+    draws = rng.integers(0, n, size=(RESAMPLES, n))
+    shuffles = np.array([rng.permutation(n) for _ in range(RESAMPLES)])
+    out: dict[str, Any] = {}
+    for i, parameter in enumerate(parameters):
+        bins, labels = parameter_bins(parameter, unit[:, i])
+        k = len(labels)
+        counts = np.bincount(bins, minlength=k)
+        sums = np.bincount(bins, weights=y, minlength=k)
+        first = _binned_share(bins, y, k)
+        boot = np.array([_binned_share(bins[d], y[d], k) for d in draws])
+        null = np.array([_binned_share(bins, y[p], k) for p in shuffles])
+        low, high = np.quantile(boot, [(1 - CONFIDENCE) / 2, (1 + CONFIDENCE) / 2])
+        out[parameter.name] = {
+            "bins": [
+                {"bin": label, "runs": int(c), "mean": (float(s / c) if c else None)} for label, c, s in zip(labels, counts, sums)
+            ],
+            "first_order": first,
+            "interval": [float(low), float(high)],
+            "null": float(np.quantile(null, CONFIDENCE)),
+        }
+    return out
+
+
+#: What a ranking of indices supports: see `ranking_status`.
+STATUSES = ("resolved", "tentative", "not resolved")
+
+
+def ranking_status(values: Sequence[float], halves: Sequence[float]) -> str:
+    """`not resolved` where the largest value's interval reaches 0 (it is not told from a parameter
+    that does not act); `tentative` where it overlaps the next one's (the order of the two is not
+    known); else `resolved`."""
+    order = sorted(range(len(values)), key=lambda i: -values[i])
+    top = order[0]
+    if values[top] - halves[top] <= 0.0:
+        return "not resolved"
+    if len(order) > 1:
+        second = order[1]
+        if values[top] - halves[top] <= values[second] + halves[second]:
+            return "tentative"
+    return "resolved"
+
+
 @dataclass(frozen=True)
 class DesignCampaign(Campaign):
     """A campaign whose points are given (a sensitivity design), not swept from its axes."""
@@ -220,20 +344,50 @@ class DesignCampaign(Campaign):
             yield dict(point)
 
     def decides_rows(self) -> dict[str, Any]:
-        """The base, the points, the design and the expectation (the points replace the axes)."""
+        """The base, the points, the design and the expectation (the points replace the axes).
+
+        A Sobol' design's point i is the same at every base sample (`unit_design` draws a prefix of
+        one sequence), so its size is left out: a larger design resumes a smaller one's folder."""
+        design = dict(self.design)
+        if design.get("method") == "sobol":
+            design.pop("samples", None)
+            return {"name": self.name, "base": self.base, "points": "saltelli prefix", "design": design, "expect": self.expect}
         return {
             "name": self.name,
             "base": self.base,
             "points": list(self.explicit),
-            "design": dict(self.design),
+            "design": design,
             "expect": self.expect,
+        }
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage of a growing design: its base sample, its runs, and per criterion and quantity the
+    half-width of its widest total-index interval (only the outputs whose indices are given)."""
+
+    samples: int
+    runs: int
+    widest: Mapping[str, Mapping[str, float]]
+
+    @property
+    def width(self) -> float:
+        """The widest total-index interval of the stage (its full width); 0 when none is given."""
+        return 2.0 * max((w for per in self.widest.values() for w in per.values()), default=0.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "samples": self.samples,
+            "runs": self.runs,
+            "widest_interval": self.width,
+            "half_widths": {c: dict(per) for c, per in self.widest.items()},
         }
 
 
 @dataclass(frozen=True)
 class Analysis:
     """A sensitivity analysis: the case, its design, every run's row, and the indices of each
-    criterion's margin and verdict."""
+    criterion's margin and verdict, what kind of output each is, and how far they can be trusted."""
 
     case: Case
     fidelity: str
@@ -248,12 +402,51 @@ class Analysis:
     indices: Mapping[str, Mapping[str, Indices]]
     #: criterion -> the share of the design's runs it holds on
     holding: Mapping[str, float]
+    #: criterion -> quantity -> its kind (`KINDS`)
+    kinds: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    #: criterion -> quantity -> `conditional`'s table (outputs that are not constant)
+    conditional: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    #: the stages the design grew through, the last one the analysis's
+    stages: tuple[Stage, ...] = ()
+    #: the largest base sample allowed, and the interval width the growth aimed at
+    budget: int = 0
+    target_width: float = TARGET_WIDTH
 
     @property
     def names(self) -> tuple[str, ...]:
         return self.uncertainty.names
 
+    @property
+    def converged(self) -> bool:
+        """Every given total index's interval is narrower than the target (Sobol')."""
+        return bool(self.stages) and self.stages[-1].width < self.target_width
+
+    def given(self, criterion: str, quantity: str) -> bool:
+        """Whether the indices of this output are findings (module function `given`)."""
+        return given(self.kinds[criterion][quantity], quantity, self.holding[criterion], len(self.rows))
+
+    def decision(self, criterion: str) -> dict[str, Any] | None:
+        """What decides the criterion's verdict, as far as the design can tell: the verdict's indices
+        ranked with their intervals and `ranking_status`; None for a verdict that never changes."""
+        ind = self.indices[criterion]["verdict"]
+        if ind.constant:
+            return None
+        if not self.given(criterion, "verdict"):
+            return {"status": "not resolved", "reason": "too few runs on one side", "ranking": []}
+        values = ind.total if self.method == "sobol" else ind.mu_star
+        halves = ind.total_conf if self.method == "sobol" else ind.mu_star_conf
+        order = sorted(range(len(values)), key=lambda i: -values[i])
+        return {
+            "status": ranking_status(values, halves),
+            "index": "ST" if self.method == "sobol" else "mu_star",
+            "ranking": [
+                {"parameter": self.names[i], "value": values[i], "interval": [values[i] - halves[i], values[i] + halves[i]]}
+                for i in order
+            ],
+        }
+
     def as_dict(self) -> dict[str, Any]:
+        uncertainty = {**self.uncertainty.as_dict(), "samples": len(self.rows)}  # the design's robots, not the case's
         return {
             "scenario": self.case.name,
             "source": self.case.source,
@@ -265,17 +458,64 @@ class Analysis:
             "design_seed": self.seed,
             "noise_seed": NOISE_SEED,
             "confidence": CONFIDENCE,
-            "uncertainty": self.uncertainty.as_dict(),
+            "design": {
+                "samples": self.samples,
+                "runs": len(self.rows),
+                "budget": self.budget,
+                "target_width": self.target_width,
+                "converged": self.converged,
+            },
+            "convergence": [stage.as_dict() for stage in self.stages],
+            "uncertainty": uncertainty,
             "criteria": {
-                name: {"holding": self.holding[name], **{q: ind.as_dict() for q, ind in per.items()}}
+                name: {
+                    "holding": self.holding[name],
+                    **{
+                        q: {
+                            **ind.as_dict(),
+                            "kind": self.kinds[name][q],
+                            "given": self.given(name, q),
+                            **({"conditional": self.conditional[name][q]} if q in self.conditional.get(name, {}) else {}),
+                        }
+                        for q, ind in per.items()
+                    },
+                    "decision": self.decision(name),
+                }
                 for name, per in self.indices.items()
             },
         }
 
 
+#: Fewer runs than this on either side of a verdict, and its indices say little (an indicator's
+#: variance rests on those few runs): the summary says so instead of ranking.
+FEW_RUNS = 10
+
+
 def file_name(criterion: str) -> str:
     """A criterion's name as a file name: `direction[1]` -> `direction_1`, `stl.reverses` -> `stl.reverses`."""
     return re.sub(r"_+$", "", re.sub(r"[^A-Za-z0-9_.-]+", "_", criterion))
+
+
+def checked_design(file: Path, fidelity: str, method: str, samples: int) -> tuple[Case, Uncertainty]:
+    """The case of `file` and its uncertainty, for a design of `samples` (its budget) on `fidelity`:
+    CaseError (naming the file) for a case without `plant.uncertain`, HarnessError for a level no
+    plant parameter acts on or a design beyond a campaign's runs (before it is drawn)."""
+    case = load_case(file)
+    uncertainty = uncertainty_of(case.plant)
+    if uncertainty is None:
+        raise CaseError(
+            str(file), "plant.uncertain", "is required: a sensitivity analysis varies the case's uncertain parameters"
+        )
+    if fidelity not in MUJOCO_LEVELS:
+        raise HarnessError(f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}")
+    check_budget(method, samples)
+    runs = runs_needed(method, samples, len(uncertainty.parameters))
+    if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
+        raise HarnessError(
+            f"--samples {samples}: {method} over {len(uncertainty.parameters)} parameters makes {runs:,} runs; "
+            f"at most {MAX_RUNS:,} (a campaign's limit)"
+        )
+    return case, uncertainty
 
 
 def design_campaign(
@@ -285,23 +525,7 @@ def design_campaign(
 
     CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on."""
     file = Path(file)
-    case = load_case(file)
-    uncertainty = uncertainty_of(case.plant)
-    if uncertainty is None:
-        raise CaseError(
-            str(file), "plant.uncertain", "is required: a sensitivity analysis varies the case's uncertain parameters"
-        )
-    if fidelity not in MUJOCO_LEVELS:
-        raise HarnessError(
-            f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}"
-        )
-    check_budget(method, samples)
-    runs = runs_needed(method, samples, len(uncertainty.parameters))
-    if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
-        raise HarnessError(
-            f"--samples {samples}: {method} over {len(uncertainty.parameters)} parameters makes {runs:,} runs; "
-            f"at most {MAX_RUNS:,} (a campaign's limit)"
-        )
+    case, uncertainty = checked_design(file, fidelity, method, samples)
     unit = unit_design(method, len(uncertainty.parameters), samples, uncertainty.seed)
     points = [
         {**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, "plant.seed": NOISE_SEED}
@@ -336,6 +560,67 @@ def design_campaign(
     return case, uncertainty, unit, campaign
 
 
+def given(kind: str, quantity: str, holding: float, n: int) -> bool:
+    """Whether an output's indices are findings: a continuous margin, or a verdict that holds and
+    fails on at least FEW_RUNS of the `n` runs each."""
+    if quantity == "verdict":
+        holds = round(holding * n)
+        return kind == "two-valued" and min(holds, n - holds) >= FEW_RUNS
+    return kind == "continuous"
+
+
+def analyse_rows(
+    method: str, uncertainty: Uncertainty, unit: np.ndarray, rows: Sequence[Mapping[str, Any]]
+) -> tuple[dict[str, dict[str, Indices]], dict[str, float], dict[str, dict[str, str]], dict[str, dict[str, Any]]]:
+    """The indices, holding shares, output kinds and conditional tables of the design's `rows`
+    (one per point of `unit`, in order)."""
+    names = [c["name"] for c in rows[0]["criteria"]]
+    independent = independent_rows(method, len(unit), len(uncertainty.parameters))
+    indices: dict[str, dict[str, Indices]] = {}
+    holding: dict[str, float] = {}
+    kinds: dict[str, dict[str, str]] = {}
+    tables: dict[str, dict[str, Any]] = {}
+    for name in names:
+        found = [next((c for c in row["criteria"] if c["name"] == name), None) for row in rows]
+        if any(c is None for c in found):
+            raise HarnessError(f"the runs have different criteria (at {name})")
+        outputs = {
+            "margin": [float(c["margin"]) for c in found],
+            "verdict": [1.0 if c["passed"] else 0.0 for c in found],
+        }
+        holding[name] = sum(outputs["verdict"]) / len(found)
+        indices[name] = {q: analyze(method, uncertainty.names, unit, y, uncertainty.seed) for q, y in outputs.items()}
+        kinds[name] = {q: output_kind(y) for q, y in outputs.items()}
+        tables[name] = {
+            q: conditional(uncertainty.parameters, unit, y, independent, uncertainty.seed)
+            for q, y in outputs.items()
+            if kinds[name][q] != "constant"
+        }
+    return indices, holding, kinds, tables
+
+
+def stage_of(method: str, samples: int, indices, holding, kinds, n: int) -> Stage:
+    """The stage's widest total-index half-width per criterion and quantity whose indices are given."""
+    widest: dict[str, dict[str, float]] = {}
+    if method == "sobol":
+        for name, per in indices.items():
+            for q, ind in per.items():
+                if given(kinds[name][q], q, holding[name], n):
+                    widest.setdefault(name, {})[q] = max(ind.total_conf)
+    return Stage(samples, n, widest)
+
+
+def stage_sizes(method: str, budget: int) -> list[int]:
+    """The base samples a design grows through up to `budget`: START_SAMPLES doubled (Sobol');
+    the budget alone (Morris, whose trajectories are not a prefix of a larger design's)."""
+    if method != "sobol" or budget <= START_SAMPLES:
+        return [budget]
+    sizes = [START_SAMPLES]
+    while sizes[-1] * 2 <= budget:
+        sizes.append(sizes[-1] * 2)
+    return sizes
+
+
 def sensitivity(
     file: str | Path,
     out: Path,
@@ -344,35 +629,47 @@ def sensitivity(
     controller: str = "python",
     method: str = "sobol",
     samples: int | None = None,
+    target_width: float = TARGET_WIDTH,
     workers: int | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> Analysis:
-    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it."""
-    samples = samples or DEFAULT_SAMPLES[method]
-    case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, samples)
-    rows = run_campaign(
-        campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_progress=on_progress, on_row=on_row
-    )
-    errors = [r for r in rows if r.get("error")]
-    if errors:
-        raise HarnessError(f"{len(errors)} of the {len(rows)} runs could not be made; the first: {errors[0]['error']}")
-    if len(rows) != len(unit):
-        raise HarnessError(f"{out}: holds {len(rows)} rows for a design of {len(unit)} points; choose another --out")
-    names = [c["name"] for c in rows[0]["criteria"]]
-    indices: dict[str, dict[str, Indices]] = {}
-    holding: dict[str, float] = {}
-    for name in names:
-        found = [next((c for c in row["criteria"] if c["name"] == name), None) for row in rows]
-        if any(c is None for c in found):
-            raise HarnessError(f"the runs have different criteria (at {name})")
-        margins = [float(c["margin"]) for c in found]
-        verdicts = [1.0 if c["passed"] else 0.0 for c in found]
-        holding[name] = sum(verdicts) / len(verdicts)
-        indices[name] = {
-            "margin": analyze(method, uncertainty.names, unit, margins, uncertainty.seed),
-            "verdict": analyze(method, uncertainty.names, unit, verdicts, uncertainty.seed),
-        }
+    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it.
+
+    `samples` is the budget: a Sobol' design grows from START_SAMPLES, doubling, until every total
+    index's interval is narrower than `target_width` or the budget is reached (`stage_sizes`)."""
+    budget = samples or DEFAULT_SAMPLES[method]
+    checked_design(Path(file), fidelity, method, budget)  # the whole budget refused before a first run
+    stages: list[Stage] = []
+    for size in stage_sizes(method, budget):
+        case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, size)
+        rows = run_campaign(
+            campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_progress=on_progress, on_row=on_row
+        )
+        errors = [r for r in rows if r.get("error")]
+        if errors:
+            raise HarnessError(f"{len(errors)} of the {len(rows)} runs could not be made; the first: {errors[0]['error']}")
+        if len(rows) != len(unit):
+            raise HarnessError(f"{out}: holds {len(rows)} rows for a design of {len(unit)} points; choose another --out")
+        indices, holding, kinds, tables = analyse_rows(method, uncertainty, unit, rows)
+        stages.append(stage_of(method, size, indices, holding, kinds, len(rows)))
+        if method == "sobol" and stages[-1].width < target_width:
+            break
     return Analysis(
-        case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding
+        case,
+        fidelity,
+        controller,
+        method,
+        stages[-1].samples,
+        uncertainty.seed,
+        uncertainty,
+        unit,
+        rows,
+        indices,
+        holding,
+        kinds,
+        tables,
+        tuple(stages),
+        budget,
+        target_width,
     )
