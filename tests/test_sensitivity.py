@@ -9,10 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from harness.cli.main import main
-from harness.uncertainty.report import indices_csv, write_outputs
 from harness.cases.uncertainty import Parameter
-from harness.uncertainty.report import deciding_text
+from harness.cli.main import main
+from harness.uncertainty.report import deciding_text, indices_csv, write_outputs
 from harness.uncertainty.sensitivity import (
     KINDS,
     START_SAMPLES,
