@@ -85,6 +85,8 @@ def _interval(value: float, low: float, high: float) -> str:
 
 def binned_text(table: dict) -> str:
     """The first-order shares from binned means that stand out of their null, and the rest."""
+    if not table:
+        return "first order from binned means: not given (the design's independent points never change it)"
     above = [(n, t) for n, t in table.items() if t["interval"][0] > t["null"]]
     above.sort(key=lambda kv: -kv[1]["first_order"])
     null = max(t["null"] for t in table.values())
@@ -119,9 +121,12 @@ def deciding_text(analysis: Analysis) -> str:
             ranked = ", ".join(f"{r['parameter']} {_interval(r['value'], *r['interval'])}" for r in decision["ranking"][:SHOWN])
             status = _STATUS_TEXT[decision["status"]]
             lines.append(f"  decided by ({what} of its verdict, {CONFIDENCE:.0%} intervals): {ranked}: {status}")
-        table = analysis.conditional.get(name, {}).get("verdict")
-        if table:
-            lines.append(f"  {binned_text(table)}")
+        if "verdict" in analysis.conditional.get(name, {}):
+            lines.append(f"  {binned_text(analysis.conditional[name]['verdict'])}")
+        margin = analysis.margin_decision(name)
+        if margin is not None:
+            ranked = ", ".join(f"{r['parameter']} {_interval(r['value'], *r['interval'])}" for r in margin["ranking"][:SHOWN])
+            lines.append(f"  its margin's indices ({what}): {ranked}: {_STATUS_TEXT[margin['status']]}")
         kind = analysis.kinds[name]["margin"]
         if kind != "continuous" and kind != "constant":
             lines.append(f"  its margin is {kind}: no indices of it are given (its conditional table: conditional.csv)")

@@ -281,7 +281,8 @@ def conditional(
     """Per parameter, the output's mean within each of its bins (for a verdict: the share of runs
     it holds on), a first-order estimate from those binned means with a 95 % bootstrap interval,
     and the null: the 95th percentile of the same estimate with the outputs shuffled (what a
-    parameter that does not act would show). Over the design's independent `rows` only."""
+    parameter that does not act would show). Over the design's independent `rows` only; empty
+    when the output does not change over them."""
     y = np.asarray(y, dtype=float)[rows]
     unit = unit[rows]
     rng = np.random.default_rng(seed)
@@ -289,6 +290,8 @@ def conditional(
     draws = rng.integers(0, n, size=(RESAMPLES, n))
     shuffles = np.array([rng.permutation(n) for _ in range(RESAMPLES)])
     out: dict[str, Any] = {}
+    if n < 2 or float(y.std()) <= 1e-12 * max(1.0, abs(float(y.mean()))):
+        return out  # the independent points never change it: no binned estimate
     for i, parameter in enumerate(parameters):
         bins, labels = parameter_bins(parameter, unit[:, i])
         k = len(labels)
@@ -445,6 +448,24 @@ class Analysis:
             ],
         }
 
+    def margin_decision(self, criterion: str) -> dict[str, Any] | None:
+        """The margin's indices ranked with their intervals and `ranking_status`; None where they
+        are not given (a margin that is constant, two-valued or heavy-tailed)."""
+        if not self.given(criterion, "margin"):
+            return None
+        ind = self.indices[criterion]["margin"]
+        values = ind.total if self.method == "sobol" else ind.mu_star
+        halves = ind.total_conf if self.method == "sobol" else ind.mu_star_conf
+        order = sorted(range(len(values)), key=lambda i: -values[i])
+        return {
+            "status": ranking_status(values, halves),
+            "index": "ST" if self.method == "sobol" else "mu_star",
+            "ranking": [
+                {"parameter": self.names[i], "value": values[i], "interval": [values[i] - halves[i], values[i] + halves[i]]}
+                for i in order
+            ],
+        }
+
     def as_dict(self) -> dict[str, Any]:
         uncertainty = {**self.uncertainty.as_dict(), "samples": len(self.rows)}  # the design's robots, not the case's
         return {
@@ -480,6 +501,7 @@ class Analysis:
                         for q, ind in per.items()
                     },
                     "decision": self.decision(name),
+                    "margin_decision": self.margin_decision(name),
                 }
                 for name, per in self.indices.items()
             },
