@@ -120,7 +120,7 @@ def test_the_files_and_a_resume(analysed, capsys):
     data = json.loads((out / "indices.json").read_text())
     assert data["method"] == "sobol" and data["runs"] == 32 and set(data["criteria"]) == set(a.indices)
     entry = data["criteria"]["max_path_distance"]
-    assert set(entry) == {"holding", "margin", "verdict", "decision"}
+    assert set(entry) == {"holding", "margin", "verdict", "decision", "margin_decision"}
     assert entry["margin"]["kind"] in KINDS and isinstance(entry["margin"]["given"], bool)
     # the design's size, not the case's 4 robots
     assert data["uncertainty"]["samples"] == 32 and data["design"]["runs"] == 32 and data["design"]["budget"] == 8
