@@ -118,6 +118,7 @@ typedef struct {
     double x0, y0, th0;         /* the initial pose */
     double x, y, heading;       /* the true pose after the last period; heading unwrapped */
     double last_v, last_omega;  /* the smoother's last output: 0 at rest */
+    double left, right;         /* the wheel speeds (rad/s) of the last command given */
     /* mujoco-field's odometry */
     KobukiPcg64 rng;
     double gyro_bias_value;     /* rad/s, drawn at reset */
