@@ -11,6 +11,10 @@
 
 #include "numpy/random/bitgen.h"
 
+#if KOBUKI_FIELD_QUEUE_CAPACITY < KOBUKI_FIELD_MAX_LATENCY_STEPS + 1
+#error "the latency queue must hold a command per step of the largest latency, and one more"
+#endif
+
 /* numpy's own normal variate (libnpyrandom.a, numpy/random/distributions.h, which this file
  * does not include because it needs Python.h). */
 extern double random_normal(bitgen_t *bitgen_state, double loc, double scale);

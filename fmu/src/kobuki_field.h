@@ -33,8 +33,9 @@
 /* The most physics steps of latency: the schema's largest plant.latency (10 s) over the
  * 1 ms step of mjcf/kobuki.xml. */
 #define KOBUKI_FIELD_MAX_LATENCY_STEPS 10000
-/* Commands in flight at most: one per period within the latency, plus the one given. */
-#define KOBUKI_FIELD_QUEUE_CAPACITY (KOBUKI_FIELD_MAX_LATENCY_STEPS + 1)
+/* Commands in flight at most: one per period within the latency, plus the one given
+ * (KOBUKI_FIELD_MAX_LATENCY_STEPS + 1; kobuki_field.c checks it). */
+#define KOBUKI_FIELD_QUEUE_CAPACITY 10001
 /* Room for kobuki_field_init's message, terminating NUL included. */
 #define KOBUKI_FIELD_MESSAGE_SIZE 200
 /* Settling time at the first reset, in physics steps of 1 ms: 0.5 s. */

@@ -16,7 +16,6 @@ on first use: `c_compiler`, `library_path`, `ensure_library`.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 import shutil
 import signal
@@ -26,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from harness import clib
+from harness.clib import C_FLAGS, LIBRARY_OPT_FLAGS, c_compiler, compile_library  # noqa: F401  (named through this module)
 from harness.errors import BackendError
 from harness.fmu.model import Model, build_description_3, generated_sources, get_model, model_description
 from harness.paths import build_dir
@@ -34,10 +35,6 @@ from harness.paths import build_dir
 FMU_DIR_ENV = "TFL_HARNESS_FMU_DIR"
 DEFAULT_FMU_DIR = build_dir() / "fmu"
 FMI_VERSIONS = (2, 3)
-
-#: Compiler flags that keep the C core bit-identical to the Python reference: no FMA
-#: contraction (a*b + c stays two roundings), no fast-math, SSE doubles (x86-64's default).
-C_FLAGS = "-ffp-contract=off -fno-fast-math"
 
 
 def fmu_dir() -> Path:
@@ -241,54 +238,15 @@ def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLContro
 
 
 # ---------------------------------------------------------------- small C libraries compiled on first use
-
-#: Optimisation of the libraries below (C_FLAGS keep their arithmetic the FMU's).
-LIBRARY_OPT_FLAGS = "-O2"
+# (harness.clib's, built in this module's build folder)
 
 
-def c_compiler(what: str) -> str:
-    """The C compiler ($CC, cc, gcc or clang: the first found); BackendError "cannot build `what`" when none."""
-    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cc and shutil.which(cc):
-            return cc
-    raise BackendError(f"cannot build {what}: no C compiler found (install gcc or clang, or set CC)")
+def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None, **link) -> Path:
+    """`<build>/<folder or name>/lib<name>-<hash>.so`: harness.clib.library_path in the build folder."""
+    return clib.library_path(name, sources, opt_flags, folder, build_dir(), **link)
 
 
-def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
-    """`<build>/<folder or name>/lib<name>-<hash>.so`: one file per version of `sources` (the .c
-    files and the headers they include) and of the flags."""
-    digest = hashlib.sha256()
-    for path in sources:
-        digest.update(Path(path).read_bytes())
-    digest.update(f"{C_FLAGS} {opt_flags} {sys.platform}".encode())
-    return build_dir() / (folder or name) / f"lib{name}-{digest.hexdigest()[:16]}.so"
-
-
-def compile_library(target: Path, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> None:
-    """Compile the .c files of `sources` (their headers' folders on the include path) into the
-    shared library `target`, whole or not at all; BackendError "cannot build `what`" on failure."""
-    sources = [Path(p) for p in sources]
-    includes = sorted({f"-I{p.parent}" for p in sources if p.suffix == ".h"})
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
-    os.close(fd)
-    cmd = [c_compiler(what), *opt_flags.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", *includes]
-    cmd += [str(p) for p in sources if p.suffix == ".c"] + ["-lm", "-o", tmp]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-    except OSError as exc:
-        os.unlink(tmp)
-        raise BackendError(f"cannot build {what}: {exc}") from exc
-    if proc.returncode != 0:
-        os.unlink(tmp)
-        first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
-        raise BackendError(f"cannot build {what}: {cmd[0]} failed: {first}")
-    os.replace(tmp, target)  # whole or not at all, whoever else builds it at the same time
-
-
-def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
-    """The shared library of `sources` (`library_path`), compiled first when missing."""
-    path = library_path(name, sources, opt_flags, folder)
-    if not path.is_file():
-        compile_library(path, sources, what, opt_flags)
-    return path
+def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None, **link) -> Path:
+    """The shared library of `sources` (`library_path`), compiled first when missing: harness.clib.ensure_library,
+    `link` its include_dirs, libraries and rpath."""
+    return clib.ensure_library(name, sources, what, opt_flags, folder, build_dir(), **link)

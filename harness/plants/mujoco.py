@@ -23,14 +23,14 @@ the physics itself.
 
 from __future__ import annotations
 
+import ctypes
 import math
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 
+import harness.plants.kobuki_field as kf
 import harness.plants.kobuki_model as km
 from harness.cases.levels import (
     DEFAULT_LATENCY,
@@ -70,10 +70,6 @@ MAX_SMOOTHER_LIMIT = 1000.0
 MAX_SMOOTHER_SPEED = 100.0
 #: The robot has flipped over when its up axis is more than this far from the vertical.
 FLIP_TILT = math.radians(60.0)
-_FLIP_COS = math.cos(FLIP_TILT)
-#: Time allowed, s, for the robot to settle on its wheels when the model is built.
-_SETTLE_TIME = 0.5
-_HALF_BIAS = 0.5 * km.WHEEL_SEPARATION
 
 _WARNING_NAMES = {
     int(value): name.removeprefix("mjWARN_") for name, value in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
@@ -262,7 +258,8 @@ def heading_of(quat) -> float:
 
 
 class MujocoPlant:
-    """The MJCF Kobuki driven one control period at a time (see the module's docstring)."""
+    """The MJCF Kobuki driven one control period at a time (see the module's docstring); each
+    period is one call of the field model in C (harness.plants.kobuki_field)."""
 
     def __init__(
         self,
@@ -289,158 +286,81 @@ class MujocoPlant:
         self.latency_steps = (
             steps_in(params.latency, self.timestep, "latency", source, "plant.latency") if params.latency > 0 else 0
         )
-
-        m, d = self.model, self.data
-        # Views and indices, resolved from names once.
-        base_adr = int(m.jnt_qposadr[m.joint(km.BASE_JOINT).id])
-        self._base_qpos = d.qpos[base_adr : base_adr + 7]
-        self._base_qvel_adr = int(m.jnt_dofadr[m.joint(km.BASE_JOINT).id])
-        self._wheel_qpos_adr = tuple(int(m.jnt_qposadr[m.joint(n).id]) for n in km.WHEEL_JOINTS)
-        self._ctrl = d.ctrl
-        self._ctrl_left, self._ctrl_right = (int(m.actuator(n).id) for n in km.WHEEL_MOTORS)
-        self._warnings = d.warning.number  # a live view of mjData.warning[:].number
-        self._no_warnings = np.zeros_like(self._warnings).tobytes()
-        self._saturated = params.saturated
-        self._field = params.field
-        self._smoother = params.smoother
-        self.base_body_id = int(m.body(km.BASE_BODY).id)
-        self._settled = self._settle()
-        self.steps = 0
+        if params.seed > kf.MAX_SEED:
+            raise CaseError(source, "plant.seed", f"must be an integer >= 0 and <= 2**64 - 1, got {params.seed!r}")
+        self.base_body_id = int(model.body(km.BASE_BODY).id)
+        self._warnings = self.data.warning.number  # a live view of mjData.warning[:].number
+        self._lib = lib = kf.library()
+        self._state = state = kf.KobukiFieldState()
+        self._out = kf.KobukiFieldOutput()
+        c_params = kf.field_params(
+            params.level,
+            control_period,
+            params.latency,
+            params.smoother,
+            params.gyro_scale_error,
+            params.gyro_bias,
+            params.gyro_noise,
+            params.seed,
+        )
+        message = ctypes.create_string_buffer(kf.DEFINES["KOBUKI_FIELD_MESSAGE_SIZE"])
+        if lib.kobuki_field_init(state, c_params, model._address, message, len(message)) != kf.OK:
+            raise CaseError(source, "plant", message.value.decode())
+        # The call's arguments, bound once: a control period costs one foreign call.
+        self._args = (ctypes.byref(state), ctypes.c_void_p(model._address), ctypes.c_void_p(self.data._address))
+        self._period = lib.kobuki_field_period
+        self._out_ref = ctypes.byref(self._out)
         self.reset()
 
-    # --- set-up ------------------------------------------------------------------------
-
-    def _settle(self) -> np.ndarray:
-        """The base's qpos (x, y, z, quaternion) at rest on its wheels, started at the origin."""
-        m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)
-        mujoco.mj_step(m, d, round(_SETTLE_TIME / self.timestep))
-        if self._warnings.any() or not np.isfinite(d.qpos).all():
-            raise SimulationDiverged(self.case_name, 0.0, "the robot does not come to rest on its wheels", self.source)
-        return self._base_qpos.copy()
-
     def reset(self) -> tuple[float, float, float]:
-        m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)
         MUJOCO_WARNINGS.clear()  # a diverged run quotes its own warning, not an earlier run's
         x0, y0, th0 = self.initial
-        settled = self._settled
-        tilt = settled[3:7]
-        # Turn the settled attitude (pitch 0.25 deg onto the front caster, yaw about 1e-18)
-        # to the initial heading: rotate by th0 minus the yaw it has.
-        half = 0.5 * (th0 - heading_of(tilt))
-        quat = np.empty(4)
-        mujoco.mju_mulQuat(quat, np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), tilt)
-        self._base_qpos[:] = [x0, y0, settled[2], *quat]
-        for adr in self._wheel_qpos_adr:
-            d.qpos[adr] = 0.0
-        d.qvel[:] = 0.0
-        mujoco.mj_forward(m, d)
-        self.steps = 0
-        self._heading = th0
+        # The first reset settles the robot on its wheels (0.5 s from the origin), every one
+        # places it at the initial pose with that attitude turned to th0.
+        if self._lib.kobuki_field_reset(*self._args, x0, y0, th0) != kf.OK:
+            raise SimulationDiverged(self.case_name, 0.0, "the robot does not come to rest on its wheels", self.source)
         self._pose = (x0, y0, th0)
-        self._pending: deque[tuple[int, float, float]] = deque()
-        self._command = (0.0, 0.0)  # the last command out of the smoother: the robot starts at rest
-        if self.params.field:
-            self._rng = np.random.default_rng(self.params.seed)
-            self._gyro_bias = float(self._rng.normal(0.0, self.params.gyro_bias))
-            self._gyro_angle = 0.0  # the gyro's own integral since the start, unquantised
-            self._ticks = [km.encoder_ticks(0.0), km.encoder_ticks(0.0)]
-            self._estimate = (x0, y0, th0)
+        self._measured = self._pose
         return self._pose
 
     # --- the loop ----------------------------------------------------------------------
 
     @property
+    def steps(self) -> int:
+        """Physics steps since the reset."""
+        return self._state.steps
+
+    @property
     def time(self) -> float:
         """Simulated time, s: the number of physics steps times the step."""
-        return self.steps * self.timestep
+        return self._state.steps * self.timestep
 
     def measure(self) -> tuple[float, float, float]:
-        return self._estimate if self.params.field else self._pose
+        return self._measured
 
     def step(self, v: float, omega: float) -> tuple[float, float, float]:
-        if self._smoother is not None:
-            last_v, last_omega = self._command
-            self._command = v, omega = km.smooth(self._smoother, last_v, last_omega, v, omega, self.control_period)
-        if self._saturated:
-            left, right = km.saturated_wheel_speeds(v, omega)
-        else:
-            half = _HALF_BIAS * omega
-            left = (v - half) / km.WHEEL_RADIUS
-            right = (v + half) / km.WHEEL_RADIUS
-        ctrl = self._ctrl
-        if not self.latency_steps:
-            ctrl[self._ctrl_left] = left
-            ctrl[self._ctrl_right] = right
-            mujoco.mj_step(self.model, self.data, self.nstep)
-            self.steps += self.nstep
-        else:
-            self._advance_with_latency(left, right)
-        # Divergence: MuJoCo counts a warning (and resets the state) on NaN, Inf or huge
-        # values; a bytes comparison of the live counters is the cheapest test.
-        if self._warnings.tobytes() != self._no_warnings:
-            self._diverged()
-        x, y, _, qw, qx, qy, qz = self._base_qpos.tolist()
-        if 1.0 - 2.0 * (qx * qx + qy * qy) < _FLIP_COS:
-            self._diverged(f"the robot has flipped over (tilt above {math.degrees(FLIP_TILT):.0f} deg)")
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        # Unwrapped like the kinematic plant's heading: continue from the previous one.
-        previous = self._heading
-        self._heading = heading = previous + math.remainder(yaw - previous, math.tau)
-        if not -1e9 < x + y + heading < 1e9:  # False for NaN too; MuJoCo should have warned first
-            seen = "not finite" if not math.isfinite(x + y + heading) else "beyond +-1e9"
-            self._diverged(f"the pose is {seen} (x = {x:.3g} m, y = {y:.3g} m, heading = {heading:.3g} rad)")
-        self._pose = pose = (x, y, heading)
-        if self._field:
-            self._odometry(heading - previous)
+        status = self._period(*self._args, v, omega, self._out_ref)
+        out = self._out
+        if status:
+            self._diverged(status)
+        self._pose = pose = (out.x, out.y, out.theta)
+        self._measured = (out.x_measured, out.y_measured, out.theta_measured) if self.estimates_pose else pose
         return pose
 
-    def _advance_with_latency(self, left: float, right: float) -> None:
-        """One control period with the command queue: each command acts latency_steps after it was given."""
-        ctrl = self._ctrl
-        pending = self._pending
-        pending.append((self.steps + self.latency_steps, left, right))
-        end = self.steps + self.nstep
-        while self.steps < end:
-            while pending and pending[0][0] <= self.steps:
-                _, cmd_left, cmd_right = pending.popleft()
-                ctrl[self._ctrl_left] = cmd_left
-                ctrl[self._ctrl_right] = cmd_right
-            stop = min(pending[0][0], end) if pending else end
-            mujoco.mj_step(self.model, self.data, stop - self.steps)
-            self.steps = stop
-
-    def _odometry(self, dtheta_true: float) -> None:
-        """One 50 Hz sample: encoder ticks (distances with the nominal wheel radius, as kobuki_core's
-        DiffDrive computes them) and the gyro's heading, integrated into the estimate.
-
-        The gyro reports the true rate times (1 + its scale error at that rate), plus its bias and
-        noise; the base integrates it and reports the heading in 0.01 deg steps."""
-        qpos = self.data.qpos
-        left = km.encoder_ticks(qpos[self._wheel_qpos_adr[0]])
-        right = km.encoder_ticks(qpos[self._wheel_qpos_adr[1]])
-        dl = (left - self._ticks[0]) * km.TICK_TO_RAD * km.WHEEL_RADIUS
-        dr = (right - self._ticks[1]) * km.TICK_TO_RAD * km.WHEEL_RADIUS
-        self._ticks = [left, right]
-        period = self.control_period
-        params = self.params
-        true_rate = dtheta_true / period
-        rate = true_rate * (1.0 + params.gyro_scale_error * km.gyro_scale_error(true_rate))
-        rate += self._gyro_bias + float(self._rng.normal(0.0, params.gyro_noise))
-        x, y, th = self._estimate
-        self._gyro_angle += rate * period
-        th_new = self.initial[2] + km.gyro_heading(self._gyro_angle)
-        ds = 0.5 * (dl + dr)
-        mid = 0.5 * (th + th_new)
-        self._estimate = (x + ds * math.cos(mid), y + ds * math.sin(mid), th_new)
-
-    def _diverged(self, reason: str | None = None) -> None:
-        if reason is None:
+    def _diverged(self, status: int) -> None:
+        out = self._out
+        if status == kf.FLIPPED:
+            reason = f"the robot has flipped over (tilt above {math.degrees(FLIP_TILT):.0f} deg)"
+        elif status in (kf.NOT_FINITE, kf.BEYOND):
+            seen = "not finite" if status == kf.NOT_FINITE else "beyond +-1e9"
+            reason = f"the pose is {seen} (x = {out.x:.3g} m, y = {out.y:.3g} m, heading = {out.theta:.3g} rad)"
+        elif status == kf.WARNING:
             raised = [f"{_WARNING_NAMES.get(i, i)} x{n}" for i, n in enumerate(self._warnings.tolist()) if n]
             reason = "MuJoCo warning " + ", ".join(raised) if raised else "MuJoCo warning"
             if MUJOCO_WARNINGS:
                 reason += f": {MUJOCO_WARNINGS[-1]}"
+        else:
+            reason = self._lib.kobuki_field_status_text(status).decode()
         raise SimulationDiverged(self.case_name, self.time, reason, self.source)
 
     def close(self) -> None:

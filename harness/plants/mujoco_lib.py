@@ -33,5 +33,3 @@ def import_mujoco():
     if mujoco.get_mju_user_warning() is None:
         mujoco.set_mju_user_warning(_on_mujoco_warning)
     return mujoco
-
-
