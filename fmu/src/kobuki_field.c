@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "numpy/random/bitgen.h"
@@ -327,7 +328,13 @@ const char *kobuki_field_status_text(int status) {
 }
 
 static int fail(char *message, int size, int code, const char *text, const char *name, double value) {
-    if (message && size > 0) snprintf(message, (size_t)size, "%s %s, got %.17g", name, text, value);
+    if (message && size > 0) {
+        /* the shortest of 15 and 17 digits that reads back as the value, as a person wrote it */
+        char number[32];
+        snprintf(number, sizeof number, "%.15g", value);
+        if (strtod(number, NULL) != value) snprintf(number, sizeof number, "%.17g", value);
+        snprintf(message, (size_t)size, "%s %s, got %s", name, text, number);
+    }
     return code;
 }
 

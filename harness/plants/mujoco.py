@@ -326,6 +326,11 @@ class MujocoPlant:
     # --- the loop ----------------------------------------------------------------------
 
     @property
+    def _settled(self) -> tuple[float, ...]:
+        """The base's qpos (x, y, z, quaternion) at rest on its wheels, started at the origin."""
+        return tuple(self._state.rest)
+
+    @property
     def steps(self) -> int:
         """Physics steps since the reset."""
         return self._state.steps
