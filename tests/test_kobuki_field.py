@@ -157,8 +157,9 @@ def test_the_c_side_refuses_what_the_schema_refuses_and_names_the_parameter():
         assert _init(**{name: largest})[0] == kf.OK, name
         status, message = _init(**{name: largest + 0.5})
         assert status == bad and message.startswith(f"{name} "), (name, message)
-    for name, value in [("latency", -0.1), ("latency", 0.0305), ("control_period", 0.0015), ("control_period", 0.0),
-                        ("level", 3), ("smoother", 7), ("decel", 0.0), ("gyro_noise", math.nan), ("gyro_bias", -1e-9)]:  # fmt: skip
+    refused = [("latency", -0.1), ("latency", 0.0305), ("control_period", 0.0015), ("control_period", 0.0), ("level", 3)]
+    refused += [("smoother", 7), ("decel", 0.0), ("gyro_noise", math.nan), ("gyro_bias", -1e-9)]
+    for name, value in refused:
         status, message = _init(**{name: value})
         assert status == bad and message.startswith(f"{name} "), (name, value, message)
     assert "got 0.0305" in _init(latency=0.0305)[1]

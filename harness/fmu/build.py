@@ -25,7 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from harness import clib
+import harness.clib as clib
 from harness.clib import C_FLAGS, LIBRARY_OPT_FLAGS, c_compiler, compile_library  # noqa: F401  (named through this module)
 from harness.errors import BackendError
 from harness.fmu.model import Model, build_description_3, generated_sources, get_model, model_description

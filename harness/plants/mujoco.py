@@ -29,7 +29,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-
 import harness.plants.kobuki_field as kf
 import harness.plants.kobuki_model as km
 from harness.cases.levels import (
