@@ -13,8 +13,10 @@ The rest of this module is pure arithmetic of the Kobuki's base and its software
 for every level that uses it: differential-drive inverse kinematics, the (speed, radius)
 command that kobuki_core's `DiffDrive::velocityCommands` sends and its saturation, the
 encoders, the acceleration limiters of kobuki_core and of the TurtleBot (`Smoother`), and
-the gyro's published rate-dependent scale error. docs/field-model.md lists every number with
-its source.
+the gyro's published rate-dependent scale error. These functions are the definitions: the
+control loop runs the same arithmetic in C (fmu/src/kobuki_field.c, through
+harness.plants.kobuki_field), held equal to them by tests/test_kobuki_field.py.
+docs/field-model.md lists every number with its source.
 """
 
 from __future__ import annotations

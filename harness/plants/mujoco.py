@@ -14,11 +14,13 @@ on (v, omega) (`smoother`), a first-order lag of the wheel servos (`wheel_lag`),
 that roll on radii other than the nominal one the base computes with (`wheel_radius`).
 docs/field-model.md has each quantity's published value and source.
 
-The loop is the same for all three: the command (limited, if a smoother is set) becomes wheel
-speeds (inverse kinematics), then one `mj_step(model, data, nstep)` call covers the control
-period. Time is the count of physics steps times the step; state is read through views
-resolved from names at construction, so a control step costs a few attribute reads beyond
-the physics itself.
+The loop is the same for all three and runs in C, one call per control period
+(`harness.plants.kobuki_field`, the code the Kobuki FMU runs too): the command (limited, if a
+smoother is set) becomes wheel speeds (inverse kinematics, saturated except at mujoco-ideal),
+waits out the latency in whole physics steps, and the physics steps of the period follow; then
+the divergence checks, the unwrapped heading and, at mujoco-field, the odometry and the gyro.
+Time is the count of physics steps times the step. This module checks a case's `plant:`
+mapping and words a divergence.
 """
 
 from __future__ import annotations
