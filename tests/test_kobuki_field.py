@@ -260,3 +260,82 @@ def test_the_level_codes_are_the_levels():
     assert set(kf.LEVEL_CODES) == set(mp.LEVELS)
     assert set(kf.SMOOTHER_CODES) - {None} == set(km.SMOOTHER_FORMS)
     assert level_params("mujoco").seed <= kf.MAX_SEED
+
+
+# ---------------------------------------------------------------- the loop against the Python one it replaced
+
+
+class PythonLoop:
+    """The MuJoCo plant's control period as Python ran it (its own MjData): the definition the C loop keeps."""
+
+    def __init__(self, model, initial, period, params):
+        self.m, self.d, self.p, self.period = model, mujoco.MjData(model), params, period
+        self.nstep = steps_in(period, model.opt.timestep, "period")
+        self.latency = steps_in(params.latency, model.opt.timestep, "latency") if params.latency > 0 else 0
+        self.adr = int(model.jnt_qposadr[model.joint(km.BASE_JOINT).id])
+        self.wheels = [int(model.jnt_qposadr[model.joint(n).id]) for n in km.WHEEL_JOINTS]
+        self.ctrl = [int(model.actuator(n).id) for n in km.WHEEL_MOTORS]
+        mujoco.mj_resetData(model, self.d)
+        mujoco.mj_step(model, self.d, round(0.5 / model.opt.timestep))
+        settled = self.d.qpos[self.adr : self.adr + 7].copy()
+        mujoco.mj_resetData(model, self.d)
+        x0, y0, th0 = self.initial = initial
+        half = 0.5 * (th0 - mp.heading_of(settled[3:7]))
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), settled[3:7])
+        self.d.qpos[self.adr : self.adr + 7] = [x0, y0, settled[2], *quat]
+        mujoco.mj_forward(model, self.d)
+        self.steps, self.heading, self.command, self.pending = 0, th0, (0.0, 0.0), []
+        self.rng = np.random.default_rng(params.seed)
+        self.bias = float(self.rng.normal(0.0, params.gyro_bias))
+        self.angle, self.ticks, self.estimate = 0.0, [0, 0], initial
+
+    def step(self, v, omega):
+        if self.p.smoother is not None:
+            self.command = v, omega = km.smooth(self.p.smoother, *self.command, v, omega, self.period)
+        left, right = km.saturated_wheel_speeds(v, omega) if self.p.saturated else km.wheel_speeds(v, omega)
+        self.pending.append((self.steps + self.latency, left, right))
+        end = self.steps + self.nstep
+        while self.steps < end:
+            while self.pending and self.pending[0][0] <= self.steps:
+                _, self.d.ctrl[self.ctrl[0]], self.d.ctrl[self.ctrl[1]] = self.pending.pop(0)
+            stop = min(self.pending[0][0], end) if self.pending else end
+            mujoco.mj_step(self.m, self.d, stop - self.steps)
+            self.steps = stop
+        x, y, _, qw, qx, qy, qz = self.d.qpos[self.adr : self.adr + 7].tolist()
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        previous = self.heading
+        self.heading = previous + math.remainder(yaw - previous, math.tau)
+        if self.p.field:
+            ticks = [km.encoder_ticks(self.d.qpos[a]) for a in self.wheels]
+            dl, dr = ((t - t0) * km.TICK_TO_RAD * km.WHEEL_RADIUS for t, t0 in zip(ticks, self.ticks))
+            self.ticks = ticks
+            true_rate = (self.heading - previous) / self.period
+            rate = true_rate * (1.0 + self.p.gyro_scale_error * km.gyro_scale_error(true_rate))
+            rate += self.bias + float(self.rng.normal(0.0, self.p.gyro_noise))
+            ex, ey, eth = self.estimate
+            self.angle += rate * self.period
+            th_new = self.initial[2] + km.gyro_heading(self.angle)
+            ds, mid = 0.5 * (dl + dr), 0.5 * (eth + th_new)
+            self.estimate = (ex + ds * math.cos(mid), ey + ds * math.sin(mid), th_new)
+        return (x, y, self.heading), (self.estimate if self.p.field else (x, y, self.heading))
+
+
+@pytest.mark.parametrize(
+    "level, plant",
+    [
+        ("mujoco-ideal", {}),
+        ("mujoco", {"smoother": "kobuki_core"}),
+        ("mujoco-field", {}),
+        ("mujoco-field", {"smoother": "turtlebot", "latency": 0.07, "seed": 2**33 + 5, "gyro_noise": 0.02, "gyro_bias": 0.01}),
+        ("mujoco-field", {"latency": 0.0, "gyro_scale_error": -3.0, "seed": 11}),
+    ],
+)
+def test_the_c_loop_is_the_python_loop_bit_for_bit(level, plant):
+    case = dataclasses.replace(load_case(CASE), plant=plant)
+    c_plant = make_plant(case, level)
+    s = case.initial_state
+    python = PythonLoop(c_plant.model, (s.x, s.y, s.heading), c_plant.control_period, c_plant.params)
+    for k in range(250):
+        v, omega = 0.3 * math.sin(k / 17) + 0.1, 1.2 * math.sin(k / 7)
+        assert (c_plant.step(v, omega), c_plant.measure()) == python.step(v, omega), k

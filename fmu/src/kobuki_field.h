@@ -38,7 +38,7 @@
 #define KOBUKI_FIELD_QUEUE_CAPACITY 10001
 /* Room for kobuki_field_init's message, terminating NUL included. */
 #define KOBUKI_FIELD_MESSAGE_SIZE 200
-/* Settling time at the first reset, in physics steps of 1 ms: 0.5 s. */
+/* Settling time, s, at the first reset: the robot comes to rest on its wheels from the origin. */
 #define KOBUKI_FIELD_SETTLE_TIME 0.5
 /* The flip: the up axis more than 60 deg from the vertical. */
 #define KOBUKI_FIELD_FLIP_TILT_DEG 60.0

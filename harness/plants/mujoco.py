@@ -307,6 +307,7 @@ class MujocoPlant:
         message = ctypes.create_string_buffer(kf.DEFINES["KOBUKI_FIELD_MESSAGE_SIZE"])
         if lib.kobuki_field_init(state, c_params, model._address, message, len(message)) != kf.OK:
             raise CaseError(source, "plant", message.value.decode())
+        self.latency_steps = state.latency_steps  # the C side's: latency acts at mujoco-field only
         # The call's arguments, bound once: a control period costs one foreign call.
         self._args = (ctypes.byref(state), ctypes.c_void_p(model._address), ctypes.c_void_p(self.data._address))
         self._period = lib.kobuki_field_period
