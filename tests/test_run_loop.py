@@ -157,9 +157,14 @@ def test_run_trajectory_writes_every_control_step(tmp_path, suffix):
         column = {name: [str(v) for v in values] for name, values in pq.read_table(target).to_pydict().items()}
     tr = run_case(load_case(source), "mujoco-field").trajectory  # seeded: the same run
     assert list(column) == [
-        "fidelity", "controller", "t", "x", "y", "theta", "v", "omega", "active_segment", "xi1",
+        "fidelity", "controller", "phase", "t", "x", "y", "theta", "v", "omega", "active_segment", "xi1",
         "x_measured", "y_measured", "theta_measured", *STL_SIGNAL_COLUMNS,
     ]  # fmt: skip
+    # the control steps, then the coast to rest after the stop (its own rows: the true pose alone)
+    n = column["phase"].count("run")
+    assert column["phase"] == ["run"] * n + ["coast"] * (len(column["phase"]) - n) and n == len(tr)
+    assert [float(v) for v in column["x"][n:]] == tr.rest[:, 1].tolist()
+    column = {name: values[:n] for name, values in column.items()}
     assert len(column["t"]) == len(tr)
     assert set(column["fidelity"]) == {"mujoco-field"}
     assert [float(v) for v in column["x"]] == tr.x.tolist()
@@ -180,7 +185,7 @@ def test_run_trajectory_leaves_the_measured_pose_empty_where_the_level_has_none(
     levels = {row["fidelity"] for row in rows}
     assert levels == {"kinematic", "mujoco-ideal", "mujoco", "mujoco-field"}
     assert {row["x_measured"] for row in rows if row["fidelity"] != "mujoco-field"} == {""}
-    assert all(row["x_measured"] != "" for row in rows if row["fidelity"] == "mujoco-field")
+    assert all(row["x_measured"] != "" for row in rows if row["fidelity"] == "mujoco-field" and row["phase"] == "run")
 
 
 def test_run_trajectory_refuses_another_suffix(tmp_path, capsys):

@@ -95,6 +95,8 @@ class Expectation:
     #: "all", or the number of switch circles entered in order.
     waypoints: int | str | None = None
     max_path_distance: float | None = None
+    #: m: the true distance from the last waypoint once the robot is at rest after the stop.
+    goal_distance_at_rest: float | None = None
     #: Over a population of seeds: the least share on which each criterion must hold (None: all).
     seed_fraction: float | None = None
     #: Over a population of robots (plant.samples): the least share on which each criterion must hold (None: all).
@@ -395,6 +397,7 @@ _CLAIMS = {
     "stl": lambda value: bool(value),
     "waypoints": lambda value: value is not None,
     "max_path_distance": lambda value: value is not None,
+    "goal_distance_at_rest": lambda value: value is not None,
 }
 
 
@@ -548,6 +551,7 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             stl=tuple(stl.items()) if stl is not None else None,
             waypoints=waypoints,
             max_path_distance=raw.get("max_path_distance"),
+            goal_distance_at_rest=raw.get("goal_distance_at_rest"),
             seed_fraction=raw.get("seed_fraction"),
             sample_fraction=raw.get("sample_fraction"),
             cleared=tuple(key for key, value in raw.items() if value is None),

@@ -115,7 +115,7 @@ def register(sub) -> None:
         type=positive_float,
         default=TARGET_WIDTH,
         metavar="W",
-        help=f"Sobol': stop growing the design once every total index's {CONFIDENCE:.0%} interval is narrower than W "
+        help=f"Sobol': stop growing the design once every total index's {CONFIDENCE * 100:.0f} %% interval is narrower than W "
         f"(default {TARGET_WIDTH})",
     )
     p.add_argument(

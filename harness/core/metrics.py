@@ -54,6 +54,13 @@ class Trajectory:
     #: reason code (`harness.core.contract`); None for TFL (its active segment is `active`).
     reported_segment: np.ndarray | None = None
     reason: np.ndarray | None = None
+    #: After the stop at the goal, the coast to rest (the MuJoCo levels: the command still in
+    #: flight, the smoother, the wheels' inertia): an (m, 6) array of t, x, y, theta (the true
+    #: pose) and the true v, omega, one row per control period after the goal step; None: not
+    #: simulated (the kinematic level stops at once; a run that did not reach the goal).
+    rest: np.ndarray | None = None
+    #: Whether the coast ended at rest (False: it was cut at the cap, `plants.mujoco.COAST_CAP`).
+    at_rest: bool | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -154,6 +161,12 @@ class RunMetrics:
     #: m: the path left to the goal circle at the closest approach (0 when reached).
     distance_left: float = 0.0
     stop_reason: str | None = None
+    #: After the stop at the goal: the distance travelled to rest (m), the time it took (s), and
+    #: the true distance from the last waypoint at rest (m); None where the goal was not reached.
+    #: On the kinematic level the robot stops at once: 0, 0 and the distance at the goal step.
+    coast_distance: float | None = None
+    coast_duration: float | None = None
+    goal_distance_at_rest: float | None = None
 
     @property
     def first_waypoint_not_entered(self) -> int | None:
@@ -538,6 +551,7 @@ def evaluate(
     else:
         left = (out[last_active].closest_approach - r) + sum(s.length for s in segments[last_active + 1 :])
         goal_margin = -left
+    coast = coast_of(segments, traj) if goal else (None, None, None)
     return RunMetrics(
         segments=tuple(out),
         goal_reached=goal,
@@ -550,7 +564,26 @@ def evaluate(
         goal_margin=float(goal_margin),
         distance_left=float(left),
         stop_reason=traj.stop_reason,
+        coast_distance=coast[0],
+        coast_duration=coast[1],
+        goal_distance_at_rest=coast[2],
     )
+
+
+def coast_of(segments: Sequence[Segment], traj: Trajectory) -> tuple[float, float, float]:
+    """(distance travelled after the goal step, its duration, the true distance from the last
+    waypoint at rest) of a run that reached the goal: from `traj.rest`, or, where no coast was
+    simulated, the goal step's pose (the robot stops at once)."""
+    ex, ey = segments[-1].end
+    k = traj.goal_step
+    x0, y0 = float(traj.x[k]), float(traj.y[k])
+    if traj.rest is None or not len(traj.rest):
+        return 0.0, 0.0, float(math.hypot(x0 - ex, y0 - ey))
+    xs = np.concatenate([[x0], traj.rest[:, 1]])
+    ys = np.concatenate([[y0], traj.rest[:, 2]])
+    distance = float(np.hypot(np.diff(xs), np.diff(ys)).sum())
+    duration = float(traj.rest[-1, 0] - traj.t[k])
+    return distance, round(duration, 9), float(math.hypot(xs[-1] - ex, ys[-1] - ey))
 
 
 def _at_most(name: str, bound: float, actual: float) -> Criterion:
@@ -612,6 +645,12 @@ def judge(expect, metrics: RunMetrics, speed: float | None = None) -> list[Crite
             criteria.append(_at_most("max_deviation", expect.max_deviation, metrics.max_deviation))
     if getattr(expect, "max_path_distance", None) is not None:
         criteria.append(_at_most("max_path_distance", expect.max_path_distance, metrics.max_path_distance))
+    if getattr(expect, "goal_distance_at_rest", None) is not None:
+        bound = expect.goal_distance_at_rest
+        if metrics.goal_distance_at_rest is None:  # never stopped at the goal: nothing came to rest there
+            criteria.append(Criterion("goal_distance_at_rest", f"<= {bound:g}", None, False, metrics.goal_margin))
+        else:
+            criteria.append(_at_most("goal_distance_at_rest", bound, metrics.goal_distance_at_rest))
     if expect.time_to_goal_max is not None:
         bound = expect.time_to_goal_max
         if metrics.time_to_goal is None:

@@ -237,6 +237,13 @@ def segments_table(result) -> Table:
     if m.first_waypoint_not_entered is not None:
         lines[0] += f" (first not entered: waypoint {m.first_waypoint_not_entered})"
     lines.append(f"largest distance to the path: {m.max_path_distance:.4g} m")
+    rest = result.trajectory.rest
+    if rest is not None:
+        cut = "" if result.trajectory.at_rest else " (cut before rest)"
+        lines.append(
+            f"after the stop: {m.coast_distance:.4g} m in {m.coast_duration:.3g} s to rest{cut}, "
+            f"{m.goal_distance_at_rest:.4g} m from the goal"
+        )
     table.caption = "; ".join(lines)
     return table
 
@@ -323,7 +330,8 @@ TRAJECTORY_SUFFIXES = (".csv", ".parquet")
 
 def trajectory_columns(results: Sequence) -> dict[str, list]:
     """Every control step of each run (runner.RunResults) as columns: `fidelity`, `controller`,
-    then Trajectory.signals (t, x, y, theta, v, omega, active_segment, xi1 and, where a run's
+    `phase` (`run`; `coast`: a row of the coast to rest after the stop at the goal, which has
+    its time and true pose only), then Trajectory.signals (t, x, y, theta, v, omega, active_segment, xi1 and, where a run's
     level estimates the pose, x_measured, y_measured, theta_measured; where a contract controller
     ran, what it reported, reported_segment and reason; empty for the others),
     then every signal STL requirements speak about that is not among them (`core.signals`:
@@ -337,14 +345,20 @@ def trajectory_columns(results: Sequence) -> dict[str, list]:
     names: list[str] = []
     for _, signals in per_run:
         names += [n for n in signals if n not in names]
-    columns: dict[str, list] = {"fidelity": [], "controller": [], **{n: [] for n in names}}
+    columns: dict[str, list] = {"fidelity": [], "controller": [], "phase": [], **{n: [] for n in names}}
+    pose = ("t", "x", "y", "theta")
     for r, signals in per_run:
         n = len(r.trajectory)
-        columns["fidelity"] += [r.fidelity] * n
-        columns["controller"] += [r.controller] * n
+        rest = r.trajectory.rest
+        m = 0 if rest is None else len(rest)
+        columns["fidelity"] += [r.fidelity] * (n + m)
+        columns["controller"] += [r.controller] * (n + m)
+        columns["phase"] += ["run"] * n + ["coast"] * m
         for name in names:
             values = signals.get(name)
             columns[name] += [None] * n if values is None else values.tolist()
+            # the coast to rest after the stop: the true pose alone (the controller was done)
+            columns[name] += rest[:, pose.index(name)].tolist() if m and name in pose else [None] * m
     return columns
 
 

@@ -97,11 +97,32 @@ class RunResult:
             "distance": m.distance,
             "duration": m.duration,
             "final_pose": self.final_pose,
+            "coast": self.coast_dict(),
             "segments": [s.as_dict() for s in m.segments],
             "criteria": population.criteria_dicts(self.criteria, self.samples),
             "uncertainty": population.uncertainty_dict(self.case, self.samples),
             "samples": [s.as_dict() for s in self.samples],
             "seeds": [{"seed": seed, **r.member_dict()} for seed, r in self.population],
+        }
+
+    def coast_dict(self) -> dict[str, Any] | None:
+        """After the stop at the goal: the distance and time to rest, whether it came to rest, the
+        pose at rest and its true distance from the last waypoint (None: the goal was not reached)."""
+        m, tr = self.metrics, self.trajectory
+        if m.coast_distance is None:
+            return None
+        if tr.rest is not None and len(tr.rest):
+            t, x, y, theta = (float(v) for v in tr.rest[-1, :4])
+        else:
+            k = tr.goal_step
+            t, x, y, theta = float(tr.t[k]), float(tr.x[k]), float(tr.y[k]), float(tr.theta[k])
+        return {
+            "simulated": tr.rest is not None,
+            "distance": m.coast_distance,
+            "duration": m.coast_duration,
+            "at_rest": True if tr.rest is None else bool(tr.at_rest),
+            "rest_pose": {"t": t, "x": x, "y": y, "theta": theta},
+            "goal_distance_at_rest": m.goal_distance_at_rest,
         }
 
     def member_dict(self) -> dict[str, Any]:
@@ -247,6 +268,10 @@ def simulate(
         x_, y_, active = blocks.arrays(acts, xs, ys, n)
     else:
         x_, y_, active = _array(xs, "d", n), _array(ys, "d", n), _array(acts, "q", n)
+    rest = at_rest = None
+    if goal_step is not None and hasattr(plant, "coast"):
+        # the stop at the goal is a command like any other: the MuJoCo robot coasts to rest
+        rest, at_rest = plant.coast(goal_step * period)
     traj = Trajectory(
         period=period,
         t=np.arange(n) * period,
@@ -259,6 +284,8 @@ def simulate(
         goal_step=goal_step,
         measured=np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
         stop_reason=stop_reason,
+        rest=rest,
+        at_rest=at_rest,
     )
     reports = getattr(controller, "reports", None)  # a contract controller's own active segment and reason
     if reports is not None:
