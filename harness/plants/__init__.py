@@ -42,6 +42,8 @@ class Plant(Protocol):
         """Release what the plant holds."""
 
 
-def make_plant(case: Case, fidelity: str) -> Plant:
-    """The plant of fidelity level `fidelity` for `case`."""
-    return resolve(_FACTORIES, fidelity, "fidelity level")(case, fidelity)
+def make_plant(case: Case, fidelity: str, physics_step: float | None = None) -> Plant:
+    """The plant of fidelity level `fidelity` for `case`; `physics_step` (MuJoCo levels only):
+    the physics time step in place of the model's."""
+    factory = resolve(_FACTORIES, fidelity, "fidelity level")
+    return factory(case, fidelity) if physics_step is None else factory(case, fidelity, physics_step)

@@ -398,10 +398,13 @@ class MujocoPlant:
         pass
 
 
-def make_plant(case: Case, fidelity: str) -> MujocoPlant:
-    """The plant of MuJoCo level `fidelity` for `case`."""
+def make_plant(case: Case, fidelity: str, physics_step: float | None = None) -> MujocoPlant:
+    """The plant of MuJoCo level `fidelity` for `case`; `physics_step`: MuJoCo's time step, s, in
+    place of the model file's 1 ms (the calculation verification, `tfl-harness step-study`)."""
     params = level_params(fidelity, case.plant, case.source)
     model = km.build_model(params.model_options())
+    if physics_step is not None:
+        model.opt.timestep = physics_step
     period = FIELD_PERIOD if params.field else case.controller.period
     s = case.initial_state
     return MujocoPlant(model, (s.x, s.y, s.heading), period, params, case.name, case.source)

@@ -356,9 +356,11 @@ def run_case(
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
     executor: RunsElsewhere | None = None,
+    physics_step: float | None = None,
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller `controller` (a name,
-    `harness.backends`; None: the case's own), and judge it.
+    `harness.backends`; None: the case's own), and judge it. `physics_step`: a MuJoCo level's
+    physics time step, s, in place of the model's 1 ms (one run; the calculation verification).
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
@@ -391,7 +393,7 @@ def run_case(
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
         return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs)
-    plant = make_plant(case, fidelity)
+    plant = make_plant(case, fidelity, physics_step)
     try:
         stepper = make_controller(case, controller, plant.control_period, fmu_directory)
         try:
