@@ -73,7 +73,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     ModelInstance logger;
-    (void)fmuResourceLocation;
     (void)visible;
     /* FMI 2.0 requires the logger: without one, NULL and nothing logged. */
     if (!functions || !functions->logger) return NULL;
@@ -86,7 +85,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     if (!instance_check_token(&logger, "fmi2Instantiate", "GUID", fmuGUID)) return NULL;
-    return instance_new(&logger, "fmi2Instantiate", instanceName, 2, loggingOn);
+    return instance_open(instance_new(&logger, "fmi2Instantiate", instanceName, 2, loggingOn), "fmi2Instantiate",
+                         fmuResourceLocation, 1);
 }
 
 void fmi2FreeInstance(fmi2Component c) {

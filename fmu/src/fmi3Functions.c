@@ -135,7 +135,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     ModelInstance logger;
-    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+    (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
     (void)intermediateUpdate;
     /* FMI 3.0 allows a NULL logMessage: the checks below then fail silently. */
     if (!instance_prepare(&logger, "fmi3InstantiateCoSimulation", instanceName, fmi3_log,
@@ -152,7 +152,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                  nRequiredIntermediateVariables);
         return NULL;
     }
-    return instance_new(&logger, "fmi3InstantiateCoSimulation", instanceName, 3, loggingOn);
+    return instance_open(instance_new(&logger, "fmi3InstantiateCoSimulation", instanceName, 3, loggingOn),
+                         "fmi3InstantiateCoSimulation", resourcePath, 0);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,

@@ -226,9 +226,106 @@ void instance_free(void *c) {
     ModelInstance *comp = instance_of(c);
     if (!comp) return;
     *(volatile unsigned *)&comp->magic = 0; /* volatile: a store before free() is otherwise dropped */
+#ifdef MODEL_OWNS_RESOURCES
+    model_close(comp);
+#endif
     free(comp->instance_name);
     comp->instance_name = NULL;
     free(comp);
+}
+
+static int hex_digit(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+int resource_path_from_uri(const char *uri, char *path, size_t size) {
+    const char *p;
+    size_t n = 0;
+    if (!uri || strncmp(uri, "file:", 5) != 0) {
+        snprintf(path, size, "expected a file URI (file:///...) but got %s", uri ? uri : "NULL");
+        return 0;
+    }
+    p = uri + 5;
+    if (strncmp(p, "//", 2) == 0 && p[2] != '/') { /* file://authority/path: only the local host */
+        p += 2;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+        else {
+            snprintf(path, size, "expected a file URI of this host (file:///... or file://localhost/...) but got %s", uri);
+            return 0;
+        }
+    }
+    while (p[0] == '/' && p[1] == '/') p++; /* file:///p and the four-slash file:////p: one leading slash */
+    if (*p != '/') {
+        snprintf(path, size, "expected an absolute path in the file URI but got %s", uri);
+        return 0;
+    }
+#ifdef _WIN32
+    if (p[1] && p[2] == ':') p++; /* file:///C:/... */
+#endif
+    for (; *p && *p != '?' && *p != '#'; p++) {
+        char c = *p;
+        if (c == '%') {
+            int hi = hex_digit(p[1]), lo = hi < 0 ? -1 : hex_digit(p[2]);
+            if (hi < 0 || lo < 0) {
+                snprintf(path, size, "the file URI %s has a malformed percent-encoding", uri);
+                return 0;
+            }
+            c = (char)(hi * 16 + lo);
+            if (c == '\0') {
+                snprintf(path, size, "the file URI %s encodes a NUL byte", uri);
+                return 0;
+            }
+            p += 2;
+        }
+        if (n + 1 >= size) {
+            snprintf(path, size, "the file URI is too long");
+            return 0;
+        }
+        path[n++] = c;
+    }
+    while (n > 1 && path[n - 1] == '/') n--; /* no trailing separator */
+    path[n] = '\0';
+    return 1;
+}
+
+ModelInstance *instance_open(ModelInstance *comp, const char *function, const char *location, int is_uri) {
+#ifdef MODEL_OWNS_RESOURCES
+    char dir[4096];
+    size_t n;
+    if (!comp) return NULL;
+    if (is_uri) {
+        if (!resource_path_from_uri(location, dir, sizeof dir)) {
+            log_error(comp, "%s: fmuResourceLocation: %s", function, dir);
+            instance_free(comp);
+            return NULL;
+        }
+    } else {
+        if (!location || !*location) {
+            log_error(comp, "%s: expected a resourcePath (the FMU's resources folder) but got %s", function,
+                     location ? "an empty string" : "NULL");
+            instance_free(comp);
+            return NULL;
+        }
+        n = strlen(location);
+        if (n >= sizeof dir) {
+            log_error(comp, "%s: the resourcePath is too long", function);
+            instance_free(comp);
+            return NULL;
+        }
+        memcpy(dir, location, n + 1);
+        while (n > 1 && (dir[n - 1] == '/' || dir[n - 1] == '\\')) dir[--n] = '\0';
+    }
+    if (!model_open(comp, function, dir)) {
+        instance_free(comp);
+        return NULL;
+    }
+#else
+    (void)function; (void)location; (void)is_uri;
+#endif
+    return comp;
 }
 
 /* ---------------------------------------------------------------- FMU state */
@@ -288,6 +385,9 @@ int fmu_state_get(ModelInstance *comp, const char *function, void **state) {
 int fmu_state_set(ModelInstance *comp, const char *function, const void *state) {
     const SavedState *saved = fmu_state_valid(comp, function, state);
     if (!saved || !instance_state_valid(comp, function, &saved->s)) return 0;
+#ifdef MODEL_OWNS_RESOURCES
+    if (!model_state_load(comp, function, &saved->s)) return 0;
+#endif
     comp->s = saved->s;
     return 1;
 }

@@ -60,6 +60,7 @@ typedef struct ModelInstance {
     void *environment;         /* the importer's component environment */
     InstanceState s;
     unsigned magic;            /* INSTANCE_MAGIC while the instance lives; cleared on free */
+    void *resources;           /* what a model that owns resources holds outside its state (MODEL_OWNS_RESOURCES) */
 } ModelInstance;
 
 /* Cheap guards against caller misuse the FMU can see: an instance's and a saved state's
@@ -110,6 +111,17 @@ FMU_INTERNAL int instance_check_token(ModelInstance *logger, const char *functio
                                       const char *token);
 FMU_INTERNAL ModelInstance *instance_new(ModelInstance *logger, const char *function, const char *instance_name,
                                          int fmi_version, int logging_on);
+/* The resources of a model whose config.h defines MODEL_OWNS_RESOURCES (the Kobuki's MuJoCo
+ * model and data, which are not plain old data and live outside InstanceState), opened after
+ * instance_new: `location` is FMI 2.0's fmuResourceLocation (a file URI, is_uri 1) or FMI 3.0's
+ * resourcePath (a native path, is_uri 0). Returns comp, or NULL having logged why and freed it.
+ * For every other model it returns comp at once. */
+FMU_INTERNAL ModelInstance *instance_open(ModelInstance *comp, const char *function, const char *location, int is_uri);
+/* The native path of the folder a file URI names (RFC 8089: file:/p, file:///p, file://localhost/p,
+ * the four-slash file:////p some importers produce; percent-encoded octets decoded), without a
+ * trailing separator, into path[size]: 1, or 0 with the reason in path. */
+FMU_INTERNAL int resource_path_from_uri(const char *uri, char *path, size_t size);
+
 /* A serialized FMU state (fmi2SerializeFMUstate, fmi3SerializeFMUState) is a header of
  * FMU_STATE_HEADER bytes, then the InstanceState's bytes:
  *   0..3   "TFLS"
@@ -168,6 +180,16 @@ Status model_do_step(ModelInstance *comp, double h);
 /* A saved state's model data, checked field by field as the setters and the steps would
  * have left it (model.c): 1, or 0 having logged the first field that is wrong. */
 int model_state_valid(ModelInstance *comp, const char *function, const InstanceState *s);
+
+#ifdef MODEL_OWNS_RESOURCES
+/* Per model that owns resources (model.c): open them from the resource folder `resource_dir`
+ * (1, or 0 having logged why), close them (at free), and make them those of saved state `s`
+ * before the instance takes it (at a set FMU state: 1, or 0 having logged why, the instance
+ * unchanged). The model keeps what its resources hold that a state needs in ModelData. */
+int model_open(ModelInstance *comp, const char *function, const char *resource_dir);
+void model_close(ModelInstance *comp);
+int model_state_load(ModelInstance *comp, const char *function, const InstanceState *s);
+#endif
 
 /* Helpers for model.c: the state a setter runs in, with a message naming the variable. */
 FMU_INTERNAL int settable_parameter(ModelInstance *comp, const char *name);

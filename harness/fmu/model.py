@@ -21,6 +21,15 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from harness._version import __version__
+from harness.cases.levels import (
+    DEFAULT_LATENCY,
+    DEFAULT_SEED,
+    MAX_LATENCY,
+    MAX_WHEEL_LAG,
+    MUJOCO_LEVELS,
+    WHEEL_RADIUS,
+    WHEEL_RADIUS_RANGE,
+)
 from harness.core.controller import CORNER_STRATEGIES
 from harness.fmu.core_structs import parse_structs, tfl_params
 from harness.paths import data_path
@@ -85,6 +94,14 @@ class Model:
     own_parameters: tuple[str, ...] = ()
     #: The FMU sources' folder (`src/` and one folder per model): the repository's.
     source_root: Path = FMU_SOURCE_DIR
+    #: The shared sources of `src/` it is compiled from (.c) and includes (.h).
+    common_sources: tuple[str, ...] = COMMON_SOURCES
+    common_headers: tuple[str, ...] = COMMON_HEADERS
+    #: Further files of the model's own folder beside config.h and model.c (.c compiled, .h included).
+    own_sources: tuple[str, ...] = ()
+    #: True: a source FMU any importer compiles (its sources listed in the model description);
+    #: False: a binary FMU (its sources/ kept for reading, but they need a library the FMU does not carry).
+    source_fmu: bool = True
 
     def initial_knowns(self, output: str) -> list[Variable]:
         """The inputs and parameters the initial value of `output` depends on, in table order."""
@@ -107,15 +124,16 @@ class Model:
         return match.group(1)
 
     def sources(self, fmi_version: int) -> tuple[str, ...]:
-        return COMMON_SOURCES + (f"fmi{fmi_version}Functions.c", "model.c")
+        own = tuple(n for n in self.own_sources if n.endswith(".c"))
+        return self.common_sources + (f"fmi{fmi_version}Functions.c", "model.c") + own
 
     def source_paths(self, fmi_version: int | None = None) -> list[tuple[Path, str]]:
         """(path in the repository, name in the FMU's flat sources/ folder) of the source files
         of FMI version `fmi_version` (None: of both)."""
         src = self.source_root / "src"
         wrappers = ("fmi2Functions.c", "fmi3Functions.c") if fmi_version is None else (f"fmi{fmi_version}Functions.c",)
-        files = [(src / n, n) for n in COMMON_SOURCES + COMMON_HEADERS + wrappers]
-        files += [(self.directory / n, n) for n in ("config.h", "model.c")]
+        files = [(src / n, n) for n in self.common_sources + self.common_headers + wrappers]
+        files += [(self.directory / n, n) for n in ("config.h", "model.c", *self.own_sources)]
         return files
 
     def scalar_variables(self) -> list[Variable]:
@@ -495,7 +513,222 @@ def _unicycle() -> Model:
     )
 
 
-MODELS: dict[str, Model] = {m.identifier: m for m in (_controller(), _unicycle())}
+# ---------------------------------------------------------------- the Kobuki plant FMU
+
+#: The Kobuki FMU's `fidelity` parameter: its values, in order (0, 1, 2).
+KOBUKI_FIDELITIES = MUJOCO_LEVELS
+#: The Kobuki FMU's `smoother` parameter: its values, in order. `kobuki_core` and `turtlebot` are the
+#: presets of harness.plants.kobuki_model.SMOOTHERS; the `*_numbers` ones take the smoother_* parameters.
+KOBUKI_SMOOTHERS = ("none", "kobuki_core", "turtlebot", "kobuki_core_numbers", "turtlebot_numbers")
+#: mujoco-field's gyro by default, rad/s (harness.plants.mujoco's GYRO_BIAS, GYRO_NOISE; a test keeps them equal).
+KOBUKI_GYRO_BIAS = 0.0003
+KOBUKI_GYRO_NOISE = 0.0026
+#: The bounds harness.plants.mujoco checks a case's `plant:` keys against (its MAX_*; a test keeps them equal).
+KOBUKI_MAX_GYRO_SIGMA = 1.0
+KOBUKI_MAX_GYRO_SCALE_ERROR = 10.0
+KOBUKI_MAX_SMOOTHER_LIMIT = 1000.0
+KOBUKI_MAX_SMOOTHER_SPEED = 100.0
+
+
+def _kobuki() -> Model:
+    P = dict(causality="parameter", variability="fixed", initial="exact")
+    field_only = " (mujoco-field only; the other levels ignore it)"
+    levels = ", ".join(f"{i} {name}" for i, name in enumerate(KOBUKI_FIDELITIES))
+    smoothers = ", ".join(f"{i} {name}" for i, name in enumerate(KOBUKI_SMOOTHERS))
+    low, high = WHEEL_RADIUS_RANGE
+
+    def out(name: str, vr: int, unit: str, text: str) -> Variable:
+        return Variable(name, vr, "Real", "output", "continuous", text, unit=unit, initial="calculated")
+
+    def limit(name: str, vr: int, unit: str, text: str, top: float) -> Variable:
+        return Variable(name, vr, "Real", description=text, start=0.0, unit=unit, min=0.0, max=top, **P)
+
+    return Model(
+        identifier="Kobuki",
+        common_sources=("instance.c", "kobuki_field.c"),
+        common_headers=("model.h", "kobuki_field.h"),
+        own_sources=("kobuki_spec.c", "kobuki_spec.h"),
+        source_fmu=False,
+        initial_dependencies=(
+            ("x", ("x0",)),
+            ("y", ("y0",)),
+            ("theta", ("theta0",)),
+            ("x_true", ("x0",)),
+            ("y_true", ("y0",)),
+            ("theta_true", ("theta0",)),
+            ("v_true", ()),
+            ("omega_true", ()),
+        ),
+        description=(
+            "The Kobuki (TurtleBot 2 base) simulated by MuJoCo at one of three fidelity levels: the MJCF "
+            "model in resources/, 1 ms physics steps. Each doStep is one control period: the command (v, omega) "
+            "read at its start passes the level's smoother, base saturation and latency to the wheel servos. "
+            "Outputs x, y, theta are what a controller reads (wheel odometry and the gyro on mujoco-field, "
+            "the true pose elsewhere); *_true are the true state."
+        ),
+        step_size=0.01,
+        stop_time=10.0,
+        variables=(
+            Variable("time", 0, "Real", "independent", "continuous", "simulation time", unit="s"),
+            Variable("v", 1, "Real", "input", "continuous", "commanded linear speed of the base", 0.0, unit="m/s"),
+            Variable("omega", 2, "Real", "input", "continuous", "commanded angular velocity of the base", 0.0, unit="rad/s"),
+            out("x", 10, "m", "position x the controller sees: wheel odometry on mujoco-field, the true one elsewhere"),
+            out("y", 11, "m", "position y the controller sees: wheel odometry on mujoco-field, the true one elsewhere"),
+            out("theta", 12, "rad", "heading the controller sees, unwrapped: the gyro's on mujoco-field, the true one elsewhere"),
+            out("x_true", 13, "m", "true position x of the base"),
+            out("y_true", 14, "m", "true position y of the base"),
+            out("theta_true", 15, "rad", "true heading of the base, unwrapped (continuous)"),
+            out("v_true", 16, "m/s", "true forward speed of the base"),
+            out("omega_true", 17, "rad/s", "true yaw rate of the base"),
+            Variable(
+                "fidelity", 20, "Integer", description=f"fidelity level: {levels}", start=1, min=0, max=len(levels) - 1, **P
+            ),
+            Variable("x0", 21, "Real", description="initial position x", start=0.0, unit="m", **P),
+            Variable("y0", 22, "Real", description="initial position y", start=0.0, unit="m", **P),
+            Variable("theta0", 23, "Real", description="initial heading", start=0.0, unit="rad", **P),
+            Variable(
+                "latency",
+                30,
+                "Real",
+                description="dead time from a command to the wheels, a whole number of 1 ms physics steps" + field_only,
+                start=DEFAULT_LATENCY,
+                unit="s",
+                min=0.0,
+                max=MAX_LATENCY,
+                **P,
+            ),
+            Variable(
+                "wheel_lag",
+                31,
+                "Real",
+                description="time constant of a first-order lag of the wheel servos' set speed; 0: none",
+                start=0.0,
+                unit="s",
+                min=0.0,
+                max=MAX_WHEEL_LAG,
+                **P,
+            ),
+            Variable(
+                "wheel_radius_left",
+                32,
+                "Real",
+                description="rolling radius of the left wheel in the physics; the base and odometry compute with 0.035 m",
+                start=WHEEL_RADIUS,
+                unit="m",
+                min=low,
+                max=high,
+                **P,
+            ),
+            Variable(
+                "wheel_radius_right",
+                33,
+                "Real",
+                description="rolling radius of the right wheel in the physics; the base and odometry compute with 0.035 m",
+                start=WHEEL_RADIUS,
+                unit="m",
+                min=low,
+                max=high,
+                **P,
+            ),
+            Variable(
+                "gyro_scale_error",
+                34,
+                "Real",
+                description="the gyro's published rate-dependent scale error times this; 0: an exact gyro" + field_only,
+                start=1.0,
+                min=-KOBUKI_MAX_GYRO_SCALE_ERROR,
+                max=KOBUKI_MAX_GYRO_SCALE_ERROR,
+                **P,
+            ),
+            Variable(
+                "gyro_bias",
+                35,
+                "Real",
+                description="standard deviation of the gyro's bias, drawn once per run" + field_only,
+                start=KOBUKI_GYRO_BIAS,
+                unit="rad/s",
+                min=0.0,
+                max=KOBUKI_MAX_GYRO_SIGMA,
+                **P,
+            ),
+            Variable(
+                "gyro_noise",
+                36,
+                "Real",
+                description="standard deviation of the gyro's rate noise per control period" + field_only,
+                start=KOBUKI_GYRO_NOISE,
+                unit="rad/s",
+                min=0.0,
+                max=KOBUKI_MAX_GYRO_SIGMA,
+                **P,
+            ),
+            Variable(
+                "seed",
+                37,
+                "Integer",
+                description="seed of the gyro's bias and noise (numpy's default_rng)" + field_only,
+                start=DEFAULT_SEED,
+                min=0,
+                max=2**31 - 1,
+                **P,
+            ),
+            Variable(
+                "friction",
+                38,
+                "Real",
+                description="wheel-floor sliding friction coefficient; 0: the level's own (10 on mujoco-ideal, 1 elsewhere)",
+                start=0.0,
+                min=0.0,
+                **P,
+            ),
+            Variable(
+                "payload", 39, "Real", description="mass on the top plate; 0: none", start=0.0, unit="kg", min=0.0, **P
+            ),
+            Variable(
+                "smoother",
+                40,
+                "Integer",
+                description=f"acceleration limiter on (v, omega), once per doStep: {smoothers}",
+                start=0,
+                min=0,
+                max=len(KOBUKI_SMOOTHERS) - 1,
+                **P,
+            ),
+            limit("smoother_accel", 41, "m/s2", "the smoother's linear acceleration limit (*_numbers), > 0", KOBUKI_MAX_SMOOTHER_LIMIT),
+            limit("smoother_decel", 42, "m/s2", "the smoother's linear deceleration limit (*_numbers), > 0", KOBUKI_MAX_SMOOTHER_LIMIT),
+            limit(
+                "smoother_angular_accel",
+                43,
+                "rad/s2",
+                "the smoother's angular acceleration limit (*_numbers), > 0",
+                KOBUKI_MAX_SMOOTHER_LIMIT,
+            ),
+            limit(
+                "smoother_angular_decel",
+                44,
+                "rad/s2",
+                "the smoother's angular deceleration limit (*_numbers), > 0",
+                KOBUKI_MAX_SMOOTHER_LIMIT,
+            ),
+            limit(
+                "smoother_speed_limit",
+                45,
+                "m/s",
+                "turtlebot_numbers: |v| clipped to this first; 0: no clipping",
+                KOBUKI_MAX_SMOOTHER_SPEED,
+            ),
+            limit(
+                "smoother_angular_speed_limit",
+                46,
+                "rad/s",
+                "turtlebot_numbers: |omega| clipped to this first; 0: no clipping",
+                KOBUKI_MAX_SMOOTHER_SPEED,
+            ),
+        ),
+    )
+
+
+MODELS: dict[str, Model] = {m.identifier: m for m in (_controller(), _unicycle(), _kobuki())}
 
 
 def controller_parameters(case, fmi_version: int = 2) -> dict[str, float | int | list[float]]:
@@ -556,6 +789,8 @@ def _units_xml(model: Model, indent: str) -> list[str]:
         "1/s2": 's="-2"',
         "rad/s2": 'rad="1" s="-2"',
         "deg": 'rad="1" factor="0.017453292519943295"',
+        "kg": 'kg="1"',
+        "m/s2": 'm="1" s="-2"',
     }
     lines = [f"{indent}<UnitDefinitions>"]
     for u in used:
@@ -574,11 +809,10 @@ def model_description_2(model: Model) -> str:
         f'  generationTool="tfl-harness {__version__}" version="{__version__}" variableNamingConvention="structured"',
         '  numberOfEventIndicators="0">',
         f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
-        '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
-        "    <SourceFiles>",
-        *[f'      <File name="{s}"/>' for s in model.sources(2)],
-        "    </SourceFiles>",
-        "  </CoSimulation>",
+        '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"'
+        + (">" if model.source_fmu else "/>"),
+        *(["    <SourceFiles>", *[f'      <File name="{s}"/>' for s in model.sources(2)], "    </SourceFiles>"] if model.source_fmu else []),
+        *(["  </CoSimulation>"] if model.source_fmu else []),
         *_units_xml(model, "  "),
         f'  <DefaultExperiment startTime="0" stopTime="{_fmt(model.stop_time)}" stepSize="{_fmt(model.step_size)}"/>',
         "  <ModelVariables>",
