@@ -30,12 +30,21 @@
     if (!counts_match(comp, function, valueReferences, nValueReferences, nValues, sized)) return finish(comp, Error);
 
 /* BEGIN_VALUES for a setter: also the variables as they were, when it sets more than one. */
+#ifdef MODEL_OWNS_RESOURCES
+typedef ModelSettable SetBackup;
+#define SAVE_SETTABLE(comp, backup) model_settable_save(comp, backup)
+#define RESTORE_SETTABLE(comp, backup) model_settable_restore(comp, backup)
+#else
+typedef InstanceState SetBackup;
+#define SAVE_SETTABLE(comp, backup) (*(backup) = (comp)->s)
+#define RESTORE_SETTABLE(comp, backup) ((comp)->s = *(backup))
+#endif
 #define BEGIN_SET(function, sized)                                                    \
-    InstanceState saved_state;                                                        \
-    const InstanceState *before = NULL;                                               \
+    SetBackup saved_state;                                                            \
+    const SetBackup *before = NULL;                                                   \
     BEGIN_VALUES(function, MASK_Set, sized)                                           \
     if (nValueReferences > 1) {                                                       \
-        saved_state = comp->s;                                                        \
+        SAVE_SETTABLE(comp, &saved_state);                                            \
         before = &saved_state;                                                        \
     }
 
@@ -86,10 +95,10 @@ static fmi3Status count_values(ModelInstance *comp, const char *function, size_t
  * call (`before`, taken when the call sets more than one variable: one alone is checked before
  * it is written), so that a refused call changes nothing but the state, which becomes Error. */
 static fmi3Status finish_set(ModelInstance *comp, const char *function, size_t used, size_t n_values, Status status,
-                             const InstanceState *before) {
+                             const SetBackup *before) {
     fmi3Status result = count_values(comp, function, used, n_values, status);
     if (result >= fmi3Error && before) {
-        comp->s = *before;
+        RESTORE_SETTABLE(comp, before);
         comp->s.state = ModelError;
     }
     return result;

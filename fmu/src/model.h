@@ -189,6 +189,10 @@ int model_state_valid(ModelInstance *comp, const char *function, const InstanceS
 int model_open(ModelInstance *comp, const char *function, const char *resource_dir);
 void model_close(ModelInstance *comp);
 int model_state_load(ModelInstance *comp, const char *function, const InstanceState *s);
+/* What a setter may change (config.h's ModelSettable), read and put back by the FMI 3.0 setters
+ * that set several variables: a model with resources has a large state, not copied per set. */
+void model_settable_save(const ModelInstance *comp, ModelSettable *saved);
+void model_settable_restore(ModelInstance *comp, const ModelSettable *saved);
 #endif
 
 /* Helpers for model.c: the state a setter runs in, with a message naming the variable. */

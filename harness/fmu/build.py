@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.metadata
+import importlib.util
 import os
 import shutil
 import signal
@@ -84,7 +86,7 @@ def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
     # Generated here, so that the table stays the only source (config.h and model.c include them).
     for name, text in generated.items():
         (unzipdir / "sources" / name).write_text(text, encoding="utf-8")
-    if fmi_version == 3:
+    if fmi_version == 3 and model.source_fmu:
         (unzipdir / "sources" / "buildDescription.xml").write_text(build_description_3(model), encoding="utf-8")
     doc = unzipdir / "documentation"
     doc.mkdir(exist_ok=True)
@@ -160,6 +162,85 @@ def _end_group(proc: subprocess.Popen, grace: float = 3.0) -> None:
         time.sleep(0.05)
 
 
+# ---------------------------------------------------------------- a binary FMU linked against MuJoCo
+
+#: The platform folders of binaries/ per FMI version, on the one platform the Kobuki FMU builds for.
+_PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}
+
+
+def mujoco_package() -> Path:
+    """The installed `mujoco` wheel's folder (its include/ and libmujoco.so.*), found without importing it."""
+    spec = importlib.util.find_spec("mujoco")
+    if spec is None or not spec.submodule_search_locations:
+        raise BackendError("cannot build the Kobuki FMU: the mujoco package is not installed")
+    return Path(list(spec.submodule_search_locations)[0])
+
+
+def mujoco_library() -> Path:
+    """The wheel's versioned libmujoco.so.<version> (the wheel has no unversioned name)."""
+    found = sorted(mujoco_package().glob("libmujoco.so.*"))
+    if not found:
+        raise BackendError(f"cannot build the Kobuki FMU: no libmujoco.so.* in {mujoco_package()}")
+    return found[0]
+
+
+def _licence_files() -> list[tuple[Path, str]]:
+    """(file, name under documentation/licenses/) of what travels with the MuJoCo library."""
+    out = []
+    for dist, prefix in (("mujoco", "MuJoCo"), ("numpy", "numpy")):
+        try:
+            files = importlib.metadata.distribution(dist).files or []
+        except importlib.metadata.PackageNotFoundError:
+            continue
+        for f in files:
+            name = Path(str(f)).name
+            if ".dist-info" in str(f) and (name.startswith("LICENSE") or name.startswith("NOTICE")):
+                out.append((Path(f.locate()), f"{prefix}-{name}"))
+    return out
+
+
+def stage_binary_fmu(model: Model, fmi_version: int, unzipdir: Path) -> None:
+    """A binary FMU's resources/ and documentation/licenses/ (after stage_sources): the model's
+    resource files, and the licences of the libraries it carries (MuJoCo's, numpy's)."""
+    resources = unzipdir / "resources"
+    resources.mkdir(parents=True, exist_ok=True)
+    for path in model.resource_files:
+        if not path.is_file():
+            raise BackendError(f"FMU resource {path} is missing (is this a source checkout of tfl-harness?)")
+        shutil.copyfile(path, resources / path.name)
+    licences = unzipdir / "documentation" / "licenses"
+    licences.mkdir(parents=True, exist_ok=True)
+    for path, name in _licence_files():
+        shutil.copyfile(path, licences / name)
+
+
+def compile_mujoco_binary(model: Model, fmi_version: int, unzipdir: Path) -> Path:
+    """Compile a binary FMU's sources (staged in unzipdir/sources) into binaries/<platform>/<id>.so,
+    linked against the mujoco wheel's library, which is copied beside it and found through an
+    $ORIGIN rpath; the path of the binary."""
+    if sys.platform != "linux" or os.uname().machine != "x86_64":
+        raise BackendError(f"the {model.identifier} FMU builds on Linux x86-64 only (the mujoco wheel's libmujoco.so)")
+    library = mujoco_library()
+    sources = unzipdir / "sources"
+    binaries = unzipdir / "binaries" / _PLATFORM_DIRS[fmi_version]
+    binaries.mkdir(parents=True, exist_ok=True)
+    target = binaries / f"{model.identifier}.so"
+    headers = Path(__import__("fmpy").__file__).parent / "c-code"
+    cmd = [c_compiler(f"the {model.identifier} FMU"), *LIBRARY_OPT_FLAGS.split(), *C_FLAGS.split(), "-std=c99"]
+    cmd += ["-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", f"-I{headers}", f"-I{mujoco_package() / 'include'}"]
+    cmd += [str(sources / name) for name in model.sources(fmi_version)]
+    cmd += [f"-L{library.parent}", f"-l:{library.name}", "-lm", "-Wl,-rpath,$ORIGIN", "-o", str(target)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise BackendError(f"cannot build the {model.identifier} FMU: {exc}") from exc
+    if proc.returncode != 0:
+        tail = "\n".join(proc.stderr.strip().splitlines()[-15:])
+        raise BackendError(f"compiling the {model.identifier} FMU failed:\n{tail}")
+    shutil.copyfile(library, binaries / library.name)
+    return target
+
+
 def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> Path:
     """Build `out_dir/<model>.fmu` for FMI `fmi_version` (2 or 3) and return its path."""
     from fmpy.util import create_zip_archive
@@ -180,9 +261,13 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
         tmp = Path(tmp)
         unzipdir = tmp / "fmu"
         stage_sources(spec, fmi_version, unzipdir)
-        build_dir = tmp / "build"
-        build_dir.mkdir()
-        compile_binary(unzipdir, build_dir)
+        if spec.source_fmu:
+            build_dir = tmp / "build"
+            build_dir.mkdir()
+            compile_binary(unzipdir, build_dir)
+        else:  # a binary FMU: MuJoCo's library and the model's resources inside
+            stage_binary_fmu(spec, fmi_version, unzipdir)
+            compile_mujoco_binary(spec, fmi_version, unzipdir)
         binaries = list((unzipdir / "binaries").glob(f"*/{spec.identifier}.*"))
         if not binaries:
             raise BackendError(f"building {spec.identifier} (FMI {fmi_version}) produced no binary")
@@ -194,7 +279,8 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
 def _inputs_of(model: str) -> list[Path]:
     spec = get_model(model)
     here = Path(__file__).resolve().parent
-    return [p for p, _ in spec.source_paths()] + [here / "model.py", here / "build.py", here / "core_structs.py"]
+    own = [here / "model.py", here / "build.py", here / "core_structs.py", *spec.resource_files]
+    return [p for p, _ in spec.source_paths()] + own
 
 
 def is_stale(path: Path, model: str = "TFLController") -> bool:

@@ -102,6 +102,8 @@ class Model:
     #: True: a source FMU any importer compiles (its sources listed in the model description);
     #: False: a binary FMU (its sources/ kept for reading, but they need a library the FMU does not carry).
     source_fmu: bool = True
+    #: Files the FMU carries in resources/ (their names there: the files' own).
+    resource_files: tuple[Path, ...] = ()
 
     def initial_knowns(self, output: str) -> list[Variable]:
         """The inputs and parameters the initial value of `output` depends on, in table order."""
@@ -549,6 +551,7 @@ def _kobuki() -> Model:
         common_headers=("model.h", "kobuki_field.h"),
         own_sources=("kobuki_spec.c", "kobuki_spec.h"),
         source_fmu=False,
+        resource_files=(data_path("mjcf") / "kobuki.xml",),
         initial_dependencies=(
             ("x", ("x0",)),
             ("y", ("y0",)),
