@@ -338,17 +338,18 @@ Status model_exit_initialization(ModelInstance *comp) {
     KobukiModelOptions options = model_options(p);
     KobukiFieldParams fp = field_params(p, INITIAL_PERIOD);
     char message[KOBUKI_FIELD_MESSAGE_SIZE] = "";
+    const char *function = comp->fmi_version == 2 ? "fmi2ExitInitializationMode" : "fmi3ExitInitializationMode";
     int status;
-    if (!parameters_valid(comp, "fmiExitInitializationMode", p)) return Error;
-    if (!physics_for(comp, "fmiExitInitializationMode", &options)) return Error;
+    if (!parameters_valid(comp, function, p)) return Error;
+    if (!physics_for(comp, function, &options)) return Error;
     status = kobuki_field_init(&m->field, &fp, r->model, message, (int)sizeof message);
     if (status != KOBUKI_FIELD_OK) {
-        log_error(comp, "fmiExitInitializationMode: %s", message[0] ? message : kobuki_field_status_text(status));
+        log_error(comp, "%s: %s", function, message[0] ? message : kobuki_field_status_text(status));
         return Error;
     }
     status = kobuki_field_reset(&m->field, r->model, r->data, p->x0, p->y0, p->theta0);
     if (status != KOBUKI_FIELD_OK) {
-        log_error(comp, "fmiExitInitializationMode: %s", kobuki_field_status_text(status));
+        log_error(comp, "%s: %s", function, kobuki_field_status_text(status));
         return Error;
     }
     kobuki_field_output(&m->field, r->model, r->data, &m->out);

@@ -184,6 +184,18 @@ def mujoco_library() -> Path:
     return found[0]
 
 
+def numpy_random_c() -> tuple[Path, Path]:
+    """(include folder, libnpyrandom.a) of numpy's random C API as its wheel ships them, found
+    without importing numpy: the field model draws its noise with numpy's own normal variate."""
+    spec = importlib.util.find_spec("numpy")
+    folder = Path(list(spec.submodule_search_locations)[0]) if spec and spec.submodule_search_locations else Path()
+    include = folder / "_core" / "include"
+    archive = folder / "random" / "lib" / "libnpyrandom.a"
+    if not (include / "numpy" / "random" / "bitgen.h").is_file() or not archive.is_file():
+        raise BackendError(f"cannot build the Kobuki FMU: numpy's random C library is missing ({archive})")
+    return include, archive
+
+
 def _licence_files() -> list[tuple[Path, str]]:
     """(file, name under documentation/licenses/) of what travels with the MuJoCo library."""
     out = []
@@ -221,15 +233,18 @@ def compile_mujoco_binary(model: Model, fmi_version: int, unzipdir: Path) -> Pat
     if sys.platform != "linux" or os.uname().machine != "x86_64":
         raise BackendError(f"the {model.identifier} FMU builds on Linux x86-64 only (the mujoco wheel's libmujoco.so)")
     library = mujoco_library()
+    numpy_include, npyrandom = numpy_random_c()
     sources = unzipdir / "sources"
     binaries = unzipdir / "binaries" / _PLATFORM_DIRS[fmi_version]
     binaries.mkdir(parents=True, exist_ok=True)
     target = binaries / f"{model.identifier}.so"
     headers = Path(__import__("fmpy").__file__).parent / "c-code"
     cmd = [c_compiler(f"the {model.identifier} FMU"), *LIBRARY_OPT_FLAGS.split(), *C_FLAGS.split(), "-std=c99"]
+    cmd += ["-Wl,--no-undefined"]  # every symbol resolved at build time: a missing one fails here, not when loaded
     cmd += ["-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", f"-I{headers}", f"-I{mujoco_package() / 'include'}"]
+    cmd += [f"-I{numpy_include}"]
     cmd += [str(sources / name) for name in model.sources(fmi_version)]
-    cmd += [f"-L{library.parent}", f"-l:{library.name}", "-lm", "-Wl,-rpath,$ORIGIN", "-o", str(target)]
+    cmd += [str(npyrandom), f"-L{library.parent}", f"-l:{library.name}", "-lm", "-Wl,-rpath,$ORIGIN", "-o", str(target)]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as exc:
