@@ -13,6 +13,9 @@ from harness.cases.loader import Case
 from harness.registry import resolve
 
 CONTROLLER_BACKENDS = ("python", "fmu2", "fmu3")
+#: The plant implementations of the MuJoCo levels (`--plant`): the harness's own MuJoCo loop
+#: (`python`), the Kobuki FMU of FMI 2.0 (`fmu`) or FMI 3.0 (`fmu3`); the kinematic level keeps its own.
+PLANTS = ("python", "fmu", "fmu3")
 
 _FACTORIES = {
     "python": "harness.backends.python:make_controller",
@@ -35,6 +38,15 @@ class Controller(Protocol):
 
     def close(self) -> None:
         """Release what the back-end holds (an FMU instance, a library)."""
+
+
+def make_fmu_plant(case: Case, fidelity: str, plant: str, fmu_directory: Path | None = None):
+    """The Kobuki FMU (plant implementation `plant`: `fmu` or `fmu3`) as the plant of MuJoCo level `fidelity`."""
+    factory = resolve({"fmu": _KOBUKI_FMU, "fmu3": _KOBUKI_FMU}, plant, "plant")
+    return factory(case, fidelity, plant, fmu_directory)
+
+
+_KOBUKI_FMU = "harness.backends.kobuki_fmu:make_plant"
 
 
 def make_controller(case: Case, controller: str, period: float | None = None, fmu_directory: Path | None = None) -> Controller:

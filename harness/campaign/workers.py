@@ -21,6 +21,13 @@ class SuiteWorkers(DaskTasks):
     (`sim.suite.run_job`, which returns its row); the cluster starts on the first submitted run
     (none when every run is the batch engine's); `close` ends it. A context manager."""
 
-    def __init__(self, jobs: Sequence[tuple[Case, str]], controller: str, workers: int | None, scheduler: str | None = None):
+    def __init__(
+        self,
+        jobs: Sequence[tuple[Case, str]],
+        controller: str,
+        workers: int | None,
+        scheduler: str | None = None,
+        plant: str = "python",
+    ):
         jobs = list(jobs)
-        super().__init__(lambda index: (run_job, (*jobs[index], controller)), workers, scheduler)
+        super().__init__(lambda index: (run_job, (*jobs[index], controller, None, plant)), workers, scheduler)

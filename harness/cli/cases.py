@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from harness.analysis.compare import compare_results
-from harness.backends import CONTROLLER_BACKENDS
+from harness.backends import CONTROLLER_BACKENDS, PLANTS
 from harness.campaign.workers import SuiteWorkers
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
@@ -71,19 +71,21 @@ def _progress(out) -> Progress:
     return Progress(*columns, console=out, transient=not out.is_terminal)
 
 
-def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: (), executor=None) -> list:
+def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: (), executor=None, plant="python") -> list:
     with _progress(out) as progress:
         task = progress.add_task(f"{case.name}", total=len(levels))
         results = []
         for level in levels:
             progress.update(task, description=f"{case.name}: fidelity {level}")
-            results.append(run_case(case, level, controller, observers=observers_of(level), executor=executor))
+            results.append(run_case(case, level, controller, observers=observers_of(level), executor=executor, plant=plant))
             progress.advance(task)
     return results
 
 
 def cmd_run(args) -> int:
     case = load_case(args.file)
+    if args.video and args.plant != "python":
+        raise CaseError("--video", None, "renders the harness's own MuJoCo plant: give it without --plant")
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
         from harness.output.video import check_target  # imports MuJoCo (and fails without OpenGL): only --video needs it
 
@@ -99,7 +101,13 @@ def cmd_run(args) -> int:
     spread = any(population.robots_of(case, level) for level in levels) and args.workers
     with DaskRuns(args.workers) if spread else contextlib.nullcontext() as executor:  # a population's robots on Dask workers
         results = _runs_with_progress(
-            out, case, levels, args.controller, lambda level: [recorder] if level == shown else (), executor=executor
+            out,
+            case,
+            levels,
+            args.controller,
+            lambda level: [recorder] if level == shown else (),
+            executor=executor,
+            plant=args.plant,
         )
     worst = [worst_moments(r) for r in results]
     for result, w in zip(results, worst):
@@ -164,7 +172,7 @@ def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
     case = load_case(args.file)
     out = console(stderr=args.json == "-")
-    results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller)
+    results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller, plant=args.plant)
     rows = compare_results(results)
     table = comparison_table(case, rows)
     members = [_first_member(r) for r in results if r.samples or r.population]
@@ -216,14 +224,16 @@ def cmd_suite(args) -> int:
     shipped = " (the shipped library)" if not args.dir else ""
     chosen = f", {len(jobs)} selected by -k" if args.keyword is not None else ""
     out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}")
-    workers = SuiteWorkers(jobs, args.controller, args.workers) if args.workers else contextlib.nullcontext()
+    workers = SuiteWorkers(jobs, args.controller, args.workers, plant=args.plant) if args.workers else contextlib.nullcontext()
     with workers as executor, Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
 
         def show(done: int, case, level: str) -> None:
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
-        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs, scalar=executor, keep=bool(args.report))
+        result = run_suite(
+            suite, controller=args.controller, on_job=show, jobs=jobs, scalar=executor, keep=bool(args.report), plant=args.plant
+        )
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
@@ -249,6 +259,12 @@ def cmd_suite(args) -> int:
     return EXIT_OK if result.n_failed == 0 else EXIT_FAILED
 
 
+PLANT_HELP = (
+    "the MuJoCo levels' plant: the harness's own MuJoCo loop (python, the default) or the Kobuki FMU, FMI 2.0 (fmu) "
+    "or FMI 3.0 (fmu3); the kinematic level keeps its own"
+)
+
+
 def register(sub) -> None:
     run = sub.add_parser(
         "run",
@@ -259,6 +275,7 @@ def register(sub) -> None:
     run.add_argument("file", help="a test-case YAML file")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    run.add_argument("--plant", choices=PLANTS, default="python", help=PLANT_HELP)
     run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
     run.add_argument("--plot", metavar="PATH.png", type=PLOT_OUT, help="draw path, switch circles and trajectory")
     run.add_argument(
@@ -292,6 +309,7 @@ def register(sub) -> None:
     )
     compare.add_argument("file", help="a test-case YAML file")
     compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    compare.add_argument("--plant", choices=PLANTS, default="python", help=PLANT_HELP)
     compare.add_argument(
         "--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic"
     )
@@ -311,6 +329,7 @@ def register(sub) -> None:
     suite.add_argument("dir", nargs="?", help="directory of case files")
     suite.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="only this level (default: each case's own)")
     suite.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
+    suite.add_argument("--plant", choices=PLANTS, default="python", help=PLANT_HELP)
     suite.add_argument(
         "--json", metavar="PATH", type=JSON_OUT, help="write every run's summary as JSON ('-' for standard output)"
     )

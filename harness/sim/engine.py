@@ -30,6 +30,8 @@ class Run:
     case: Case
     fidelity: str = "kinematic"
     controller: str = "python"
+    #: The MuJoCo levels' plant: the harness's own loop, or the Kobuki FMU (`fmu`, `fmu3`).
+    plant: str = "python"
 
 
 _batch_available: bool | None = None
@@ -124,7 +126,7 @@ def run_cases(
             scalar.submit(i, r)
         else:
             try:
-                outcome = run_case(r.case, r.fidelity, r.controller)
+                outcome = run_case(r.case, r.fidelity, r.controller, plant=r.plant)
             except HarnessError as exc:
                 outcome = exc
             yield i, "scalar", outcome

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.backends import Controller, make_controller
+from harness.backends import Controller, make_controller, make_fmu_plant
 from harness.cases.levels import MUJOCO_LEVELS, control_steps, is_stochastic
 from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
@@ -324,6 +324,7 @@ def run_case(
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
     executor: RunsElsewhere | None = None,
+    plant: str = "python",
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller back-end `controller`, and judge it.
 
@@ -332,16 +333,18 @@ def run_case(
     their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
     seed on mujoco-field and is judged over them (`observers` see the first seed's run); one
     with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
-    nothing observes the run (else here: `observers` see the first robot's run)."""
+    nothing observes the run (else here: `observers` see the first robot's run). `plant`: the
+    MuJoCo levels' plant, the harness's own loop (`python`) or the Kobuki FMU (`fmu`: FMI 2.0,
+    `fmu3`: FMI 3.0); the kinematic level keeps its own."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     robots = population.robots_of(case, fidelity)
     if robots:
         cases = [population.robot_case(case, r) for r in robots]
-        if executor is not None and not observers:  # observers watch a run here: then every robot runs here
+        if executor is not None and not observers and plant == "python":  # observers watch a run here: then every robot runs here
             results = list(executor(cases, fidelity, controller))
         else:
             watched = [observers] + [()] * (len(cases) - 1)
-            results = [run_case(c, fidelity, controller, obs, fmu_directory) for c, obs in zip(cases, watched)]
+            results = [run_case(c, fidelity, controller, obs, fmu_directory, plant=plant) for c, obs in zip(cases, watched)]
         samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
         criteria = population.population_of(case, fidelity, samples)
         first = results[0]
@@ -350,22 +353,25 @@ def run_case(
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
         runs = tuple(
-            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory))
+            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory, plant=plant))
             for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
         )
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
         return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs)
-    plant = make_plant(case, fidelity)
+    if plant == "python" or fidelity not in MUJOCO_LEVELS:
+        robot = make_plant(case, fidelity)
+    else:
+        robot = make_fmu_plant(case, fidelity, plant, fmu_directory)
     try:
-        stepper = make_controller(case, controller, plant.control_period, fmu_directory)
+        stepper = make_controller(case, controller, robot.control_period, fmu_directory)
         try:
-            traj = simulate(plant, stepper, case.duration, observers, case_stop(case), stop_block_of(fidelity))
+            traj = simulate(robot, stepper, case.duration, observers, case_stop(case), stop_block_of(fidelity))
         finally:
             stepper.close()
     finally:
-        plant.close()
+        robot.close()
     return judged(case, fidelity, controller, traj)
 
 

@@ -195,10 +195,12 @@ def job_row(case: Case, level: str, controller: str, engine: str, outcome: RunRe
     return row
 
 
-def run_job(case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None) -> Row:
+def run_job(
+    case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None, plant: str = "python"
+) -> Row:
     """One run on the scalar engine and its row (what an executor's worker runs)."""
     try:
-        outcome: RunResult | HarnessError = run_case(case, level, controller, fmu_directory=fmu_directory)
+        outcome: RunResult | HarnessError = run_case(case, level, controller, fmu_directory=fmu_directory, plant=plant)
     except HarnessError as exc:
         outcome = exc
     return job_row(case, level, controller, "scalar", outcome)
@@ -214,15 +216,17 @@ def run_suite(
     scalar: ScalarExecutor | None = None,
     threads: int | None = None,
     keep: bool = False,
+    plant: str = "python",
 ) -> SuiteResult:
     """Every run of the suite (or `jobs`), through `sim.engine.run_cases`: the batch engine's
     runs here on `threads` C threads, the scalar ones here or on `scalar` (an executor that
     yields each run's row, `run_job`'s). `on_job(runs done, case, level)` is called as each
     run ends. The rows are in job order, after the BAD INPUT rows of the files that did not load.
-    `keep`: also keep each RunResult made here (`SuiteResult.results`; a worker's run sends its row only)."""
+    `keep`: also keep each RunResult made here (`SuiteResult.results`; a worker's run sends its row only).
+    `plant`: the MuJoCo levels' plant (`runner.run_case`'s)."""
     jobs = list(suite_jobs(suite, fidelity) if jobs is None else jobs)
     rows: list[Row | None] = [None] * len(jobs)
-    runs = [Run(case, level, controller) for case, level in jobs]
+    runs = [Run(case, level, controller, plant) for case, level in jobs]
     kept: dict[int, RunResult] = {}
     outcomes = run_cases(runs, threads=threads, scalar=scalar)
     try:
