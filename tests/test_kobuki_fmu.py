@@ -119,7 +119,9 @@ def spec_probe(tmp_path_factory) -> ctypes.CDLL:
 
 
 class _Options(ctypes.Structure):
-    _fields_ = [(name, t) for name, t in [("ideal", ctypes.c_int)] + [(n, ctypes.c_double) for n in ("friction", "payload", "left", "right", "lag")]]
+    """kobuki_spec.h's KobukiModelOptions."""
+
+    _fields_ = [("ideal", ctypes.c_int)] + [(n, ctypes.c_double) for n in ("friction", "payload", "left", "right", "lag")]
 
 
 @pytest.mark.parametrize("name", list(_OPTIONS))
@@ -195,7 +197,7 @@ def test_two_instances_in_one_process_give_their_separate_runs(obtuse, kobuki):
             c.reset()
         seen = [[], []]
         n = min(len(a.x) for a in alone) - 1
-        for k in range(n):
+        for _ in range(n):
             for i, (p, c) in enumerate(zip(plants, controllers)):
                 v, w, *_ = c.step(*p.measure())
                 poses[i] = p.step(v, w)
@@ -467,8 +469,8 @@ def test_a_c_driver_loads_it_with_dlopen_alone(kobuki, tmp_path):
     if cc is None:
         pytest.skip("no C compiler")
     driver = tmp_path / "driver"
-    subprocess.run([cc, "-std=c99", f"-I{HEADERS}", str(ROOT / "tests" / "c" / "kobuki_dlopen_driver.c"), "-ldl", "-o", str(driver)],
-                   check=True)  # fmt: skip
+    source = ROOT / "tests" / "c" / "kobuki_dlopen_driver.c"
+    subprocess.run([cc, "-std=c99", f"-I{HEADERS}", str(source), "-ldl", "-o", str(driver)], check=True)
     folder = _resource_tree(kobuki, tmp_path)
     binary = str(folder / "binaries" / "linux64" / "Kobuki.so")
     uri = (folder / "resources").as_uri()

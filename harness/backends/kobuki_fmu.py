@@ -182,7 +182,9 @@ class KobukiFmuPlant:
         self._out_vr = (c_uint * 6)(*(vr[n] for n in _OUTPUTS))
         self._out = (c_double * 6)()
         n2, n6 = c_size_t(2), c_size_t(6)
-        set_, do, get = raw("SetFloat64" if prefix == "fmi3" else "SetReal"), raw("DoStep"), raw("GetFloat64" if prefix == "fmi3" else "GetReal")
+        set_ = raw("SetFloat64" if prefix == "fmi3" else "SetReal")
+        do = raw("DoStep")
+        get = raw("GetFloat64" if prefix == "fmi3" else "GetReal")
         if self.fmi_version == 2:
             set_args = (comp, self._in_vr, n2, self._in)
             get_args = (comp, self._out_vr, n6, self._out)

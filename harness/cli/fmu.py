@@ -17,7 +17,7 @@ from harness.output.report import console
 
 def cmd_fmu_build(args) -> int:
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
-    models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
+    models = ("TFLController", "Kobuki", "Unicycle") if args.with_plant else ("TFLController", "Kobuki")
     out = Path(args.out) if args.out else fmu_dir()
     if out.exists() and not out.is_dir():
         raise HarnessError(f"--out {out}: is a file; give a folder")
@@ -96,9 +96,10 @@ def register(sub) -> None:
 
     build = fsub.add_parser(
         "build",
-        help="build TFLController.fmu (source FMU + binary for this platform)",
-        description="Build the controller FMU TFLController.fmu for FMI 2 and FMI 3 (its C sources and a binary "
-        "for this platform) and print the paths written.",
+        help="build TFLController.fmu and the Kobuki plant FMU Kobuki.fmu",
+        description="Build the controller FMU TFLController.fmu (its C sources and a binary for this platform) and "
+        "the Kobuki plant FMU Kobuki.fmu (MuJoCo inside: a binary for Linux x86-64) for FMI 2 and FMI 3, and print "
+        "the paths written.",
     )
     build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
     build.add_argument(
@@ -106,9 +107,9 @@ def register(sub) -> None:
         metavar="DIR",
         help="output folder (default: $TFL_HARNESS_FMU_DIR, else build/fmu in a checkout, "
         "~/.cache/tfl-harness/<version>/fmu for an installed wheel); "
-        "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu",
+        "writes DIR/fmi2/TFLController.fmu, DIR/fmi2/Kobuki.fmu, DIR/fmi3/...",
     )
-    build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
+    build.add_argument("--with-plant", action="store_true", help="also build the kinematic plant FMU Unicycle.fmu")
     build.set_defaults(func=cmd_fmu_build)
 
     ssp = fsub.add_parser(

@@ -584,7 +584,7 @@ def _kobuki() -> Model:
             out("v_true", 16, "m/s", "true forward speed of the base"),
             out("omega_true", 17, "rad/s", "true yaw rate of the base"),
             Variable(
-                "fidelity", 20, "Integer", description=f"fidelity level: {levels}", start=1, min=0, max=len(levels) - 1, **P
+                "fidelity", 20, "Integer", description=f"fidelity level: {levels}", start=1, min=0, max=len(KOBUKI_FIDELITIES) - 1, **P
             ),
             Variable("x0", 21, "Real", description="initial position x", start=0.0, unit="m", **P),
             Variable("y0", 22, "Real", description="initial position y", start=0.0, unit="m", **P),
@@ -684,9 +684,7 @@ def _kobuki() -> Model:
                 min=0.0,
                 **P,
             ),
-            Variable(
-                "payload", 39, "Real", description="mass on the top plate; 0: none", start=0.0, unit="kg", min=0.0, **P
-            ),
+            Variable("payload", 39, "Real", description="mass on the top plate; 0: none", start=0.0, unit="kg", min=0.0, **P),
             Variable(
                 "smoother",
                 40,
@@ -697,8 +695,20 @@ def _kobuki() -> Model:
                 max=len(KOBUKI_SMOOTHERS) - 1,
                 **P,
             ),
-            limit("smoother_accel", 41, "m/s2", "the smoother's linear acceleration limit (*_numbers), > 0", KOBUKI_MAX_SMOOTHER_LIMIT),
-            limit("smoother_decel", 42, "m/s2", "the smoother's linear deceleration limit (*_numbers), > 0", KOBUKI_MAX_SMOOTHER_LIMIT),
+            limit(
+                "smoother_accel",
+                41,
+                "m/s2",
+                "the smoother's linear acceleration limit (*_numbers), > 0",
+                KOBUKI_MAX_SMOOTHER_LIMIT,
+            ),
+            limit(
+                "smoother_decel",
+                42,
+                "m/s2",
+                "the smoother's linear deceleration limit (*_numbers), > 0",
+                KOBUKI_MAX_SMOOTHER_LIMIT,
+            ),
             limit(
                 "smoother_angular_accel",
                 43,
@@ -814,7 +824,11 @@ def model_description_2(model: Model) -> str:
         f'  <CoSimulation modelIdentifier="{model.identifier}" canHandleVariableCommunicationStepSize="true"',
         '    canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true"'
         + (">" if model.source_fmu else "/>"),
-        *(["    <SourceFiles>", *[f'      <File name="{s}"/>' for s in model.sources(2)], "    </SourceFiles>"] if model.source_fmu else []),
+        *(
+            ["    <SourceFiles>", *[f'      <File name="{s}"/>' for s in model.sources(2)], "    </SourceFiles>"]
+            if model.source_fmu
+            else []
+        ),
         *(["  </CoSimulation>"] if model.source_fmu else []),
         *_units_xml(model, "  "),
         f'  <DefaultExperiment startTime="0" stopTime="{_fmt(model.stop_time)}" stepSize="{_fmt(model.step_size)}"/>',

@@ -352,9 +352,10 @@ def run_case(
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
+        seeded = [replace(case, plant={**plant_of, "seed": seed}) for seed in seeds]
         runs = tuple(
-            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory, plant=plant))
-            for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
+            (seed, run_case(c, fidelity, controller, obs, fmu_directory, plant=plant))
+            for seed, c, obs in zip(seeds, seeded, [observers] + [()] * (len(seeds) - 1))
         )
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)

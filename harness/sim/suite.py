@@ -195,9 +195,7 @@ def job_row(case: Case, level: str, controller: str, engine: str, outcome: RunRe
     return row
 
 
-def run_job(
-    case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None, plant: str = "python"
-) -> Row:
+def run_job(case: Case, level: str, controller: str = "python", fmu_directory: Path | None = None, plant: str = "python") -> Row:
     """One run on the scalar engine and its row (what an executor's worker runs)."""
     try:
         outcome: RunResult | HarnessError = run_case(case, level, controller, fmu_directory=fmu_directory, plant=plant)
