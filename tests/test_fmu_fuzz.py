@@ -1,10 +1,10 @@
 """The FMUs under hostile use: the controller's deserialized states checked field by field, the
 time that would overflow, calls after free, and a fuzzer of random call sequences, values and
-serialized states over both FMUs (the controller and the Unicycle plant) in subprocesses (no
+serialized states over the FMUs (the controller, the Unicycle and the Kobuki plants) in subprocesses (no
 signal, no NaN read with status OK, RSS flat).
 
-The default run fuzzes the controller 10 000 cycles per FMI version (about 3 s each) and the
-Unicycle 2000 (under a second each); the long run, 100 000 per version and FMU:
+The default run fuzzes the controller 10 000 cycles per FMI version (about 3 s each), the
+Unicycle 2000 (under a second each) and the Kobuki 600 (about 3 s each); the long run, 100 000 per version and FMU:
 `TFL_FUZZ_LONG=1 pytest tests/test_fmu_fuzz.py -k long`.
 """
 
@@ -29,6 +29,11 @@ from harness.fmu.build import ensure_fmu
 #: run (11 MB over 90 000 cycles), not in its short one (0.2 MB); both FMUs allocate only in the
 #: shared instance.c, which the controller's run covers.
 RSS_FLAT = 2 << 20
+#: The Kobuki allocates MuJoCo's model and data (about 1 MB and 4 MB) per initialization and its
+#: states are 240 KB: the heap's fragmentation moves RSS by up to 6 MB over 600 cycles (measured,
+#: not growing with the cycles: 2.4 MB over 1500). A leak of one state per cycle over the 540
+#: measured cycles would be 130 MB, of MuJoCo's data per initialization more.
+KOBUKI_RSS_FLAT = 16 << 20
 
 
 def run_fuzz(version: int, cycles: int, seed: int, model: str = "TFLController") -> dict:
@@ -40,9 +45,9 @@ def run_fuzz(version: int, cycles: int, seed: int, model: str = "TFLController")
     return json.loads(proc.stdout)
 
 
-def check_report(report: dict, cycles: int) -> None:
+def check_report(report: dict, cycles: int, rss_flat: int = RSS_FLAT) -> None:
     assert report["nan_with_ok"] == [], report["nan_with_ok"][:3]
-    assert report["rss_growth"] < RSS_FLAT, report
+    assert report["rss_growth"] < rss_flat, report
     # the fuzzer reached what it is meant to reach: steps, outputs read, states both refused and accepted
     assert report["outputs_read"] > cycles
     assert 0 < report["states_refused"] < report["states_deserialized"]
@@ -62,11 +67,21 @@ def test_fuzz_unicycle_2000_cycles(version):
     check_report(report, 2000)
 
 
+@pytest.mark.parametrize("version", [2, 3])
+def test_fuzz_kobuki_600_cycles(version):
+    """The Kobuki plant FMU (MuJoCo inside, its model compiled at each initialization: about 3 s
+    per FMI version): its state a quarter of a megabyte, deserialized from corrupted bytes."""
+    report = run_fuzz(version, 600, seed=version, model="Kobuki")
+    assert report["model"] == "Kobuki"
+    check_report(report, 600, KOBUKI_RSS_FLAT)
+
+
 @pytest.mark.skipif(not os.environ.get("TFL_FUZZ_LONG"), reason="the long fuzz run (minutes): set TFL_FUZZ_LONG=1")
-@pytest.mark.parametrize("model", ["TFLController", "Unicycle"])
+@pytest.mark.parametrize("model", ["TFLController", "Unicycle", "Kobuki"])
 @pytest.mark.parametrize("version", [2, 3])
 def test_fuzz_long_100000_cycles(version, model):
-    check_report(run_fuzz(version, 100_000, seed=100 + version, model=model), 100_000)
+    flat = KOBUKI_RSS_FLAT if model == "Kobuki" else RSS_FLAT
+    check_report(run_fuzz(version, 100_000, seed=100 + version, model=model), 100_000, flat)
 
 
 # --- findings of the fuzzer, one call sequence each ------------------------------------------------

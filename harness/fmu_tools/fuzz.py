@@ -32,6 +32,7 @@ The model defaults to the controller; `--fmu` defaults to the one built in the h
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import math
 import random
@@ -43,7 +44,7 @@ from pathlib import Path
 from harness.backends.fmu import open_slave
 
 #: The FMUs of the project the fuzzer knows how to build (harness.fmu.model.MODELS).
-FUZZED_MODELS = ("TFLController", "Unicycle")
+FUZZED_MODELS = ("TFLController", "Unicycle", "Kobuki")
 
 VALUES = (
     math.nan,
@@ -203,6 +204,29 @@ class _Driver:
         self.set = {"real": s.setReal if two else s.setFloat64, "int": s.setInteger if two else s.setInt32, "bool": s.setBoolean}
         self.trace: list = []
         self.cycle_index = 0
+        self.serialize = s.serializeFMUstate if fmi_version == 2 else self._serialize_3
+        self.deserialize = s.deSerializeFMUstate if fmi_version == 2 else self._deserialize_3
+
+    def _serialize_3(self, state) -> bytes:
+        """fmi3SerializeFMUState into a byte array passed as it is. fmpy's serializeFMUState and
+        deserializeFMUState cast their buffer, a reference cycle only the cyclic collector frees,
+        which counts objects, not bytes: with the Kobuki's 240 KB states, tens of MB piled up
+        between its runs and read as a leak."""
+        s = self.slave
+        size = ctypes.c_size_t()
+        s.fmi3SerializedFMUStateSize(s.component, state, ctypes.byref(size))
+        buffer = (ctypes.c_uint8 * size.value)()
+        s.fmi3SerializeFMUState(s.component, state, buffer, size)
+        return bytes(buffer)
+
+    def _deserialize_3(self, data: bytes):
+        """fmi3DeserializeFMUState from a byte array passed as it is (see _serialize_3)."""
+        from fmpy.fmi3 import fmi3FMUState
+
+        state = fmi3FMUState()
+        buffer = (ctypes.c_uint8 * len(data)).from_buffer_copy(data)
+        self.slave.fmi3DeserializeFMUState(self.slave.component, buffer, len(data), ctypes.byref(state))
+        return state
 
     def _quiet(self, status: int, message: bytes) -> None:
         self.report.messages += 1
@@ -327,11 +351,11 @@ class _Driver:
                 self.call(s.setFMUstate if v == 2 else s.setFMUState, rng.choice(states))
             elif op < 0.94 and states:
                 st = rng.choice(states)
-                ok, data = self.call(s.serializeFMUstate if v == 2 else s.serializeFMUState, st)
+                ok, data = self.call(self.serialize, st)
                 if ok:
                     bad = corrupt(data, rng) if rng.random() < 0.8 else data
                     self.report.states_deserialized += 1
-                    ok, new = self.call(s.deSerializeFMUstate if v == 2 else s.deserializeFMUState, bad)
+                    ok, new = self.call(self.deserialize, bad)
                     if ok:
                         states.append(new)
                         if self.call(s.setFMUstate if v == 2 else s.setFMUState, new)[0]:
