@@ -584,7 +584,14 @@ def _kobuki() -> Model:
             out("v_true", 16, "m/s", "true forward speed of the base"),
             out("omega_true", 17, "rad/s", "true yaw rate of the base"),
             Variable(
-                "fidelity", 20, "Integer", description=f"fidelity level: {levels}", start=1, min=0, max=len(KOBUKI_FIDELITIES) - 1, **P
+                "fidelity",
+                20,
+                "Integer",
+                description=f"fidelity level: {levels}",
+                start=1,
+                min=0,
+                max=len(KOBUKI_FIDELITIES) - 1,
+                **P,
             ),
             Variable("x0", 21, "Real", description="initial position x", start=0.0, unit="m", **P),
             Variable("y0", 22, "Real", description="initial position y", start=0.0, unit="m", **P),
