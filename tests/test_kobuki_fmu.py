@@ -505,3 +505,45 @@ def test_the_fmu_carries_the_model_mujoco_and_its_licence(kobuki):
         finally:
             path.unlink()
         assert "$ORIGIN" in dynamic and mujoco_library().name in dynamic
+
+
+def test_the_bench_times_the_fmu_and_the_bare_loop_over_the_same_steps():
+    from harness.analysis.bench_mujoco import FMU_STEPS, kobuki_fmu_ratio
+
+    ratio, fmu_s, bare_s, steps = kobuki_fmu_ratio(repeats=1)
+    assert steps == FMU_STEPS * 10  # the case's 0.01 s period: 10 physics steps per doStep
+    assert fmu_s > 0 and bare_s > 0 and ratio > 0.5  # the figure itself is the bench's, not a timed test
+
+
+# ---------------------------------------------------------------- the SSP
+
+
+@pytest.mark.parametrize("fidelity", ["mujoco-ideal", "mujoco", "mujoco-field"])
+def test_the_ssp_of_each_mujoco_level_gives_the_harness_verdict(fidelity, obtuse, fmu_dir, tmp_path):
+    """The controller FMU and the Kobuki FMU connected in an SSP, run by fmpy's simulate_ssp (no
+    Python in the loop): the harness run's goal and directions on the paper's Fig. 7 case."""
+    from fmpy.ssp.ssd import read_ssd
+
+    from harness.fmu_tools.ssp import build_ssp, simulate_case_ssp, ssp_outcome
+
+    case = _case_at(obtuse, fidelity)
+    ssp = build_ssp(case, tmp_path / f"{fidelity}.ssp", fidelity=fidelity)
+    ssd = read_ssd(str(ssp), validate=True)
+    assert {e.name for e in ssd.system.elements} == {"ctrl", "plant"}
+    with zipfile.ZipFile(ssp) as zf:
+        assert "resources/Kobuki.fmu" in zf.namelist()
+    outcome = ssp_outcome(case, simulate_case_ssp(case, ssp, fidelity), fidelity)
+    python = run_case(case, fidelity, "python").metrics
+    assert outcome["goal_reached"] == python.goal_reached
+    assert outcome["directions"] == [s.direction for s in python.segments] == ["forward", "reversed"]
+
+
+def test_the_ssp_binds_the_levels_and_the_cases_plant_parameters(obtuse):
+    from harness.fmu_tools.ssp import case_parameters, step_size
+
+    case = _case_at(obtuse, "mujoco-field")
+    plant = case_parameters(case, "mujoco-field")["plant"]
+    assert plant["fidelity"] == 2 and plant["latency"] == 0.2 and plant["seed"] == 3
+    assert plant["smoother"] == 1 and plant["wheel_lag"] == 0.02 and plant["gyro_scale_error"] == 1.5
+    assert plant["wheel_radius_right"] - plant["wheel_radius_left"] == pytest.approx(0.0002)
+    assert step_size(case, "mujoco-field") == 0.02 and step_size(case, "mujoco") == case.controller.period

@@ -4,6 +4,10 @@
   Python controller) against a bare `for _ in range(n): mujoco.mj_step(model, data)` over
   the same model and the same number of physics steps, in the same process. Target <= 1.10.
 - The real-time factor of each level: simulated seconds per wall-clock second of run_case.
+- The Kobuki FMU's doStep against the bare loop: the FMU (FMI 2.0, `mujoco` level) stepped by
+  bare ctypes calls of fmi2DoStep, a constant command, against `mujoco.mj_step(model, data, n)`
+  over the same compiled model, the same physics steps in the same chunks, the wheels at the
+  command's speed, in the same process. Target <= 1.05.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ import time
 import harness.plants.kobuki_model as km
 from harness.analysis.bench import Figure, best_of, shipped_case
 from harness.backends import make_controller
+from harness.backends.kobuki_fmu import KobukiFmuPlant
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.plants.mujoco import make_plant
 from harness.plants.mujoco_lib import import_mujoco
@@ -24,6 +29,10 @@ mujoco = import_mujoco()
 OVERHEAD_CASE = "paper_fig7_kobuki_obtuse"
 RATIO_TARGET = 1.10
 REPEATS = 5
+#: The Kobuki FMU's doStep over the bare chunked mj_step loop.
+FMU_RATIO_TARGET = 1.05
+#: Its run: this many doSteps of the case's period (10 physics steps each).
+FMU_STEPS = 2000
 
 
 def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
@@ -56,6 +65,61 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
         controller.close()
         plant.close()
     return best_harness / best_bare, best_harness, best_bare, n_steps
+
+
+def kobuki_fmu_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
+    """(ratio, FMU s, bare s, physics steps): FMU_STEPS doSteps of the Kobuki FMU at the `mujoco`
+    level against the same physics steps of mj_step in the same chunks; best of `repeats`, interleaved."""
+    from ctypes import c_double, c_int, c_void_p  # the bare calls of the FMU's step, as its plant makes them
+
+    case = shipped_case(case_name)
+    plant = KobukiFmuPlant(case, "mujoco", 2)
+    v = case.controller.speed
+    model = km.build_model(km.ModelOptions())  # the FMU's compiled model (tests/test_kobuki_fmu.py)
+    nstep = round(plant.control_period / model.opt.timestep)
+    bare = mujoco.MjData(model)
+    do_step = plant._slave.dll._FuncPtr(("fmi2DoStep", plant._slave.dll))
+    do_step.restype = c_int
+    component, h, t, no = c_void_p(plant._slave.component), c_double(plant.control_period), c_double(0.0), c_int(1)
+    best_fmu = best_bare = float("inf")
+    try:
+        for _ in range(repeats):
+            plant.reset()
+            plant.step(v, 0.0)  # the command set, one step made
+            start = plant._k
+            t0 = time.perf_counter()
+            for k in range(start, start + FMU_STEPS):
+                t.value = k * plant.control_period
+                if do_step(component, t, h, no) > 1:
+                    raise RuntimeError(plant._failure("the Kobuki FMU failed in the bench"))
+            best_fmu = min(best_fmu, time.perf_counter() - t0)
+            plant._k = start + FMU_STEPS
+
+            mujoco.mj_resetData(model, bare)
+            mujoco.mj_step(model, bare, round(0.5 / model.opt.timestep))  # at rest on its wheels, as the FMU starts
+            bare.ctrl[:] = v / km.WHEEL_RADIUS
+            step = mujoco.mj_step
+            t0 = time.perf_counter()
+            for _ in range(FMU_STEPS):
+                step(model, bare, nstep)
+            best_bare = min(best_bare, time.perf_counter() - t0)
+    finally:
+        plant.close()
+    return best_fmu / best_bare, best_fmu, best_bare, FMU_STEPS * nstep
+
+
+def bench_kobuki_fmu() -> list[Figure]:
+    ratio, fmu_s, bare_s, n = kobuki_fmu_ratio()
+    return [
+        Figure(
+            f"Kobuki FMU doStep / bare mj_step loop (mujoco level, {n} steps of 1 ms in {FMU_STEPS} doSteps; "
+            f"{fmu_s * 1e3:.1f} ms / {bare_s * 1e3:.1f} ms)",
+            ratio,
+            "x",
+            f"<= {FMU_RATIO_TARGET}",
+            ratio <= FMU_RATIO_TARGET,
+        )
+    ]
 
 
 def real_time_factor(level: str, case_name: str = OVERHEAD_CASE) -> float:

@@ -19,6 +19,7 @@ from harness.output.report import console, plain, write_json
 BENCHMARKS = (
     "harness.analysis.bench:bench_kinematic",
     "harness.analysis.bench_mujoco:bench_mujoco",
+    "harness.analysis.bench_mujoco:bench_kobuki_fmu",
     "harness.fmu_tools.check:bench_fmu",
     "harness.falsify.bench:bench_falsify",
     "harness.campaign.bench:bench_batch",

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from rich.table import Table
 
+from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case
 from harness.cli.common import positive_float
 from harness.errors import HarnessError
@@ -28,15 +29,16 @@ def cmd_fmu_build(args) -> int:
 
 def cmd_fmu_ssp(args) -> int:
     case = load_case(args.file)
-    out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
+    suffix = "" if args.fidelity in (None, "kinematic") else f"-{args.fidelity}"
+    out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}{suffix}.ssp"
     if out.is_dir():
         raise HarnessError(f"--out {out}: is a folder; give a file PATH.ssp")
     if out.suffix.lower() != ".ssp":
         raise HarnessError(f"--out {out}: expected a file ending in .ssp")
-    path = build_ssp(case, out)
+    path = build_ssp(case, out, fidelity=args.fidelity)
     print(path)
     if args.run:
-        outcome = ssp_outcome(case, simulate_case_ssp(case, path))
+        outcome = ssp_outcome(case, simulate_case_ssp(case, path, args.fidelity), args.fidelity)
         print(f"goal reached: {outcome['goal_reached']}; directions: {', '.join(outcome['directions'])}")
     return 0
 
@@ -114,12 +116,19 @@ def register(sub) -> None:
 
     ssp = fsub.add_parser(
         "ssp",
-        help="write an SSP connecting the controller FMU and the unicycle FMU for a case",
+        help="write an SSP connecting the controller FMU and a plant FMU for a case",
         description="Write an SSP (System Structure and Parameterization) file that connects the controller FMU "
-        "and the unicycle plant FMU, set up for a case; --run simulates it with fmpy and prints the outcome.",
+        "and a plant FMU (the kinematic unicycle, or the Kobuki at a MuJoCo level: --fidelity), set up for a case; "
+        "--run simulates it with fmpy and prints the outcome.",
     )
     ssp.add_argument("file", help="a test-case YAML file")
-    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>.ssp)")
+    ssp.add_argument(
+        "--fidelity",
+        choices=FIDELITY_LEVELS,
+        help="the plant: kinematic (the default: Unicycle.fmu) or a MuJoCo level (Kobuki.fmu with the level's and "
+        "the case's plant parameters)",
+    )
+    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>[-<fidelity>].ssp)")
     ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
     ssp.set_defaults(func=cmd_fmu_ssp)
 

@@ -2,7 +2,10 @@
 
 `build_ssp(case, path)` writes an SSP 1.0 archive: `SystemStructure.ssd` connecting the
 controller FMU (`ctrl`) and the kinematic unicycle FMU (`plant`) in a loop, with the case's
-parameters bound inline (`ssd:ParameterBindings`), and both FMUs (FMI 2.0) in `resources/`.
+parameters bound inline (`ssd:ParameterBindings`), and both FMUs (FMI 2.0) in `resources/`;
+`build_ssp(case, path, fidelity=LEVEL)` for a MuJoCo level the Kobuki FMU is the plant, its
+parameters the level's and the case's `plant:` keys (`backends.kobuki_fmu.kobuki_parameters`),
+the step the level's control period (mujoco-field's 50 Hz).
 fmpy's `simulate_ssp` ignores parameter bindings, so `parameter_set(case)` gives the same
 values as a ParameterSet (`ctrl.k1`, `plant.x0`, ...) and `simulate_case_ssp` passes it.
 
@@ -22,7 +25,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from harness.errors import BackendError
+from harness.cases.levels import FIELD_PERIOD, MUJOCO_LEVELS
+from harness.errors import BackendError, HarnessError
 from harness.fmu.build import ensure_fmu
 from harness.fmu.model import controller_parameters
 
@@ -59,20 +63,44 @@ _CONNECTORS = {
         ("theta", "output", "Real"),
     ),
 }
+#: The Kobuki FMU's connectors: the Unicycle's, and the true state for judging.
+_KOBUKI_CONNECTORS = _CONNECTORS[PLANT] + tuple(
+    (name, "output", "Real") for name in ("x_true", "y_true", "theta_true", "v_true", "omega_true")
+)
 
 
-def case_parameters(case: Case) -> dict[str, dict[str, float | int]]:
-    """Per component, the FMU variables (FMI 2.0 names) that configure it for `case`."""
+def plant_model(fidelity: str | None) -> str:
+    """The plant FMU of an SSP at `fidelity`: the Unicycle (None or kinematic) or the Kobuki (a MuJoCo level)."""
+    if fidelity in (None, "kinematic"):
+        return "Unicycle"
+    if fidelity in MUJOCO_LEVELS:
+        return "Kobuki"
+    raise HarnessError(f"no plant FMU for fidelity {fidelity!r}; expected kinematic or one of {', '.join(MUJOCO_LEVELS)}")
+
+
+def step_size(case: Case, fidelity: str | None = None) -> float:
+    """The SSP's communication step: the level's control period (mujoco-field's 50 Hz, else the case's)."""
+    return FIELD_PERIOD if fidelity == "mujoco-field" else case.controller.period
+
+
+def case_parameters(case: Case, fidelity: str | None = None) -> dict[str, dict[str, float | int]]:
+    """Per component, the FMU variables (FMI 2.0 names) that configure it for `case` at `fidelity`."""
     s = case.initial_state
-    return {CONTROLLER: controller_parameters(case, 2), PLANT: {"x0": s.x, "y0": s.y, "theta0": s.heading}}
+    if plant_model(fidelity) == "Kobuki":
+        from harness.backends.kobuki_fmu import kobuki_parameters, level_params_of
+
+        plant = kobuki_parameters(level_params_of(case, fidelity), (s.x, s.y, s.heading))
+    else:
+        plant = {"x0": s.x, "y0": s.y, "theta0": s.heading}
+    return {CONTROLLER: controller_parameters(case, 2), PLANT: plant}
 
 
-def parameter_set(case: Case):
+def parameter_set(case: Case, fidelity: str | None = None):
     """The case's parameters as an fmpy ParameterSet with names `<component>.<variable>`."""
     from fmpy.ssp.ssd import Parameter, ParameterSet
 
     params = []
-    for comp, values in case_parameters(case).items():
+    for comp, values in case_parameters(case, fidelity).items():
         for name, value in values.items():
             params.append(Parameter(name=f"{comp}.{name}", type="Integer" if isinstance(value, int) else "Real", value=value))
     return ParameterSet(name=case.name, parameters=params)
@@ -84,10 +112,13 @@ def _value(value) -> str:
     return f'<ssv:Real value="{float(value)!r}"/>'
 
 
-def system_structure(case: Case) -> str:
-    """SystemStructure.ssd (SSP 1.0) of the loop for `case`."""
-    params = case_parameters(case)
-    sources = {CONTROLLER: "resources/TFLController.fmu", PLANT: "resources/Unicycle.fmu"}
+def system_structure(case: Case, fidelity: str | None = None) -> str:
+    """SystemStructure.ssd (SSP 1.0) of the loop for `case` at `fidelity` (None: kinematic)."""
+    params = case_parameters(case, fidelity)
+    model = plant_model(fidelity)
+    sources = {CONTROLLER: "resources/TFLController.fmu", PLANT: f"resources/{model}.fmu"}
+    connectors = {**_CONNECTORS, PLANT: _KOBUKI_CONNECTORS if model == "Kobuki" else _CONNECTORS[PLANT]}
+    what = "the kinematic unicycle FMU" if model == "Unicycle" else f"the Kobuki FMU at {fidelity}"
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"',
@@ -95,13 +126,13 @@ def system_structure(case: Case) -> str:
         '  xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"',
         f'  xmlns:oms="{OMS_NAMESPACE}"',
         f'  version="1.0" name={quoteattr(case.name)} generationTool="tfl-harness">',
-        '  <ssd:System name="loop" description="TFL controller FMU driving the kinematic unicycle FMU">',
+        f'  <ssd:System name="loop" description="TFL controller FMU driving {what}">',
         "    <ssd:Elements>",
     ]
     for comp in (CONTROLLER, PLANT):
         lines.append(f'      <ssd:Component name="{comp}" type="application/x-fmu-sharedlibrary" source="{sources[comp]}">')
         lines.append("        <ssd:Connectors>")
-        for name, kind, typ in _CONNECTORS[comp]:
+        for name, kind, typ in connectors[comp]:
             lines.append(f'          <ssd:Connector name="{name}" kind="{kind}"><ssc:{typ}/></ssd:Connector>')
         lines.append("        </ssd:Connectors>")
         lines += [
@@ -131,7 +162,7 @@ def system_structure(case: Case) -> str:
         '      <ssc:Annotation type="org.openmodelica">',
         "        <oms:Annotations>",
         "          <oms:SimulationInformation>",
-        f'            <oms:FixedStepMaster description="oms-ma" stepSize="{case.controller.period!r}"/>',
+        f'            <oms:FixedStepMaster description="oms-ma" stepSize="{step_size(case, fidelity)!r}"/>',
         "          </oms:SimulationInformation>",
         "        </oms:Annotations>",
         "      </ssc:Annotation>",
@@ -144,38 +175,45 @@ def system_structure(case: Case) -> str:
     return "\n".join(lines)
 
 
-def build_ssp(case: Case, path: Path, fmu_directory: Path | None = None) -> Path:
-    """Write the SSP of `case` to `path` (FMI 2.0 FMUs: fmpy's SSP runner takes FMI 1/2)."""
+def build_ssp(case: Case, path: Path, fmu_directory: Path | None = None, fidelity: str | None = None) -> Path:
+    """Write the SSP of `case` at `fidelity` (None: kinematic, the Unicycle; a MuJoCo level: the
+    Kobuki) to `path` (FMI 2.0 FMUs: fmpy's SSP runner takes FMI 1/2)."""
     from harness.fmu.model import check_case_fits
 
     check_case_fits(case)
+    model = plant_model(fidelity)
+    text = system_structure(case, fidelity)  # a bad plant: key is refused before anything is built
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     ctrl = ensure_fmu(2, "TFLController", fmu_directory)
-    plant = ensure_fmu(2, "Unicycle", fmu_directory)
+    plant = ensure_fmu(2, model, fmu_directory)
     from harness.atomic import atomic_path
 
     with atomic_path(path) as partial, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("SystemStructure.ssd", system_structure(case))
+        zf.writestr("SystemStructure.ssd", text)
         zf.write(ctrl, "resources/TFLController.fmu")
-        zf.write(plant, "resources/Unicycle.fmu")
+        zf.write(plant, f"resources/{model}.fmu")
     return path
 
 
-def simulate_case_ssp(case: Case, ssp_path: Path):
-    """Run the SSP with fmpy.ssp.simulate_ssp for the case's duration and period."""
+def simulate_case_ssp(case: Case, ssp_path: Path, fidelity: str | None = None):
+    """Run the SSP with fmpy.ssp.simulate_ssp for the case's duration at the level's period."""
     from fmpy.ssp.simulation import simulate_ssp
 
     try:
         return simulate_ssp(
-            str(ssp_path), stop_time=case.duration, step_size=case.controller.period, parameter_set=parameter_set(case)
+            str(ssp_path),
+            stop_time=case.duration,
+            step_size=step_size(case, fidelity),
+            parameter_set=parameter_set(case, fidelity),
         )
     except Exception as exc:  # fmpy raises bare Exceptions
         raise BackendError(f"simulating the SSP {ssp_path} failed: {exc}") from exc
 
 
-def ssp_outcome(case: Case, result) -> dict:
-    """Goal reached and, per segment, the direction travelled, from an SSP run's records."""
+def ssp_outcome(case: Case, result, fidelity: str | None = None) -> dict:
+    """Goal reached and, per segment, the direction travelled, from an SSP run's records (the
+    Kobuki's true pose; on mujoco-field the controller's switching follows the pose it saw)."""
     from harness.core.metrics import Trajectory, evaluate
 
     names = result.dtype.names
@@ -186,13 +224,14 @@ def ssp_outcome(case: Case, result) -> dict:
                 return np.asarray(result[n])
         raise BackendError(f"the SSP result has no column {comp}.{var} (columns: {', '.join(names)})")
 
-    x, y, th = pick(PLANT, "x"), pick(PLANT, "y"), pick(PLANT, "theta")
+    true = "_true" if plant_model(fidelity) == "Kobuki" else ""
+    x, y, th = pick(PLANT, f"x{true}"), pick(PLANT, f"y{true}"), pick(PLANT, f"theta{true}")
     v, w = pick(CONTROLLER, "v"), pick(CONTROLLER, "omega")
     act = pick(CONTROLLER, "active_segment").astype(np.int64) - 1
     goal = pick(CONTROLLER, "goal_reached").astype(bool)
     goal_step = int(np.argmax(goal)) if goal.any() else None
     n = len(x) if goal_step is None else goal_step + 1
-    period = case.controller.period
+    period = step_size(case, fidelity)
     traj = Trajectory(
         period=period,
         t=np.arange(n) * period,
