@@ -101,6 +101,7 @@ nav:
       - "Outputs, folders and settings under hostile use": outputs-and-settings.md
       - Fidelity levels: reference/levels.md
       - FMUs and FMI tools: reference/fmus.md
+      - The Kobuki plant FMU: reference/kobuki-fmu.md
       - Corner strategies: reference/corner-strategies.md
       - Campaigns and maps: reference/campaigns.md
       - "Campaign folders: what a resume trusts": campaign-folders.md

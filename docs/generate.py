@@ -13,7 +13,8 @@ A page holds each generated part between two marker lines:
 - `schema:case`, `schema:campaign`, `schema:falsification`: every key of the file format, from
   its JSON Schema (type, allowed values, default, description);
 - `signals`: the STL signals, from `harness.core.signals.SIGNALS`;
-- `cli`: every command's `--help`, from the parser.
+- `cli`: every command's `--help`, from the parser;
+- `kobuki-fmu`: the Kobuki FMU's variables, from its table in `harness.fmu.model`.
 """
 
 from __future__ import annotations
@@ -278,6 +279,28 @@ def signals_table() -> str:
     return "\n".join(lines)
 
 
+def kobuki_fmu_table() -> str:
+    """The Kobuki FMU's variables, from the table its model description is generated from."""
+    from harness.fmu.model import get_model
+
+    def number(value) -> str:
+        if value is None:
+            return ""
+        return str(value) if isinstance(value, int) else f"{value:g}"
+
+    lines = ["| name | causality | type | unit | range | default | description |", "|---|---|---|---|---|---|---|"]
+    for v in get_model("Kobuki").variables:
+        if v.min is None and v.max is None:
+            span = ""
+        else:
+            span = f"{number(v.min) or '-inf'} .. {number(v.max) or 'inf'}"
+        start = number(v.start) if v.causality in ("parameter", "input") else ""
+        lines.append(
+            f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {span} | {start} | {_cell(v.description)} |"
+        )
+    return "\n".join(lines)
+
+
 def _parsers(parser: argparse.ArgumentParser, name: str) -> Iterator[tuple[str, argparse.ArgumentParser]]:
     yield name, parser
     for action in parser._actions:
@@ -318,6 +341,7 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "schema:falsification": lambda: schema_table("falsification"),
     "signals": signals_table,
     "cli": cli_reference,
+    "kobuki-fmu": kobuki_fmu_table,
 }
 
 
