@@ -31,8 +31,10 @@ RATIO_TARGET = 1.10
 REPEATS = 5
 #: The Kobuki FMU's doStep over the bare chunked mj_step loop.
 FMU_RATIO_TARGET = 1.05
-#: Its run: this many doSteps of the case's period (10 physics steps each).
+#: Its run: this many doSteps of the case's period (10 physics steps each), best of FMU_REPEATS
+#: (more than the others': the two loops differ by a few per cent, the load of a shared machine by more).
 FMU_STEPS = 2000
+FMU_REPEATS = 9
 
 
 def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
@@ -67,7 +69,7 @@ def overhead_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tu
     return best_harness / best_bare, best_harness, best_bare, n_steps
 
 
-def kobuki_fmu_ratio(case_name: str = OVERHEAD_CASE, repeats: int = REPEATS) -> tuple[float, float, float, int]:
+def kobuki_fmu_ratio(case_name: str = OVERHEAD_CASE, repeats: int = FMU_REPEATS) -> tuple[float, float, float, int]:
     """(ratio, FMU s, bare s, physics steps): FMU_STEPS doSteps of the Kobuki FMU at the `mujoco`
     level against the same physics steps of mj_step in the same chunks; best of `repeats`, interleaved."""
     from ctypes import c_double, c_int, c_void_p  # the bare calls of the FMU's step, as its plant makes them
