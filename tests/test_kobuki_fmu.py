@@ -547,3 +547,31 @@ def test_the_ssp_binds_the_levels_and_the_cases_plant_parameters(obtuse):
     assert plant["smoother"] == 1 and plant["wheel_lag"] == 0.02 and plant["gyro_scale_error"] == 1.5
     assert plant["wheel_radius_right"] - plant["wheel_radius_left"] == pytest.approx(0.0002)
     assert step_size(case, "mujoco-field") == 0.02 and step_size(case, "mujoco") == case.controller.period
+
+
+_SSP_CASES = ("paper_fig7_kobuki_obtuse", "paper_fig8_kobuki_acute", "turn_060_left", "turn_120_left")
+_SSP_DEFAULT = {(name, "mujoco") for name in _SSP_CASES} | {
+    ("paper_fig8_kobuki_acute", f) for f in ("mujoco-ideal", "mujoco-field")
+}
+
+
+@pytest.mark.parametrize("fidelity", ["mujoco-ideal", "mujoco", "mujoco-field"])
+@pytest.mark.parametrize("name", _SSP_CASES)
+def test_libcosim_runs_the_ssp_to_fmpys_verdict(name, fidelity, fmu_dir, tmp_path):
+    """libcosim's SSP loader (its own parameter bindings, its own master) against fmpy's
+    simulate_ssp and the harness's run: the same goal and directions. Six of the twelve by
+    default (about 20 s); all twelve with TFL_KOBUKI_SSP_FULL=1 (about 45 s more)."""
+    import os
+
+    pytest.importorskip("libcosimpy")
+    if (name, fidelity) not in _SSP_DEFAULT and not os.environ.get("TFL_KOBUKI_SSP_FULL"):
+        pytest.skip("set TFL_KOBUKI_SSP_FULL=1 for every case and level")
+    from harness.fmu_tools.ssp import build_ssp, simulate_case_ssp, simulate_case_ssp_libcosim, ssp_outcome
+
+    case = _case_at(load_case(ROOT / "test_cases" / f"{name}.yaml"), fidelity)
+    ssp = build_ssp(case, tmp_path / "loop.ssp", fidelity=fidelity)
+    cosim = ssp_outcome(case, simulate_case_ssp_libcosim(case, ssp, fidelity), fidelity)
+    fmpy = ssp_outcome(case, simulate_case_ssp(case, ssp, fidelity), fidelity)
+    python = run_case(case, fidelity, "python").metrics
+    assert cosim["goal_reached"] == fmpy["goal_reached"] == python.goal_reached
+    assert cosim["directions"] == fmpy["directions"] == [s.direction for s in python.segments]

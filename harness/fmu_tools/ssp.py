@@ -211,6 +211,56 @@ def simulate_case_ssp(case: Case, ssp_path: Path, fidelity: str | None = None):
         raise BackendError(f"simulating the SSP {ssp_path} failed: {exc}") from exc
 
 
+#: The columns an SSP run's records need for its outcome (`ssp_outcome`), per component.
+_RECORDED = {
+    CONTROLLER: (("v", "real"), ("omega", "real"), ("active_segment", "integer")),
+    PLANT: tuple((n, "real") for n in ("x", "y", "theta", "x_true", "y_true", "theta_true")),
+}
+
+
+def simulate_case_ssp_libcosim(case: Case, ssp_path: Path, fidelity: str | None = None):
+    """Run the SSP with libcosim (`pip install libcosimpy`; its SSP loader applies the SSD's
+    parameter bindings) for the case's duration at the level's period: the records of each step
+    as a structured array of columns `<component>.<variable>`, as fmpy's simulate_ssp gives
+    them, but for `goal_reached` (libcosim's observer records no Boolean: the outcome then
+    finds the goal from the trajectory)."""
+    try:
+        from libcosimpy.CosimEnums import CosimVariableType  # optional: only this runner needs libcosim
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimObserver import CosimObserver
+    except ImportError as exc:
+        raise BackendError(f"libcosim is not installed (pip install libcosimpy): {exc}") from None
+    log_output_level(CosimLogLevel.ERROR)
+    step = step_size(case, fidelity)
+    nanoseconds = round(step * 1e9)
+    n = round(case.duration / step)
+    execution = CosimExecution.from_ssp_file(ssp_path=str(ssp_path), step_size=nanoseconds)
+    observer = CosimObserver.create_time_series()
+    execution.add_observer(observer)
+    kinds = {"real": CosimVariableType.REAL, "integer": CosimVariableType.INTEGER}
+    series = []
+    for comp, variables in _RECORDED.items():
+        index = execution.slave_index_from_instance_name(comp)
+        refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+        for name, kind in variables:
+            if name in refs:
+                observer.start_time_series(index, refs[name], kinds[kind])
+                series.append((f"{comp}.{name}", index, refs[name], kind))
+    if not execution.simulate_until(target_time=n * nanoseconds):
+        raise BackendError(f"libcosim could not run the SSP {ssp_path} to {case.duration} s")
+    columns = {}
+    for column, index, ref, kind in series:
+        samples = observer.time_series_real_samples if kind == "real" else observer.time_series_integer_samples
+        _, _, values = samples(index, ref, 1, n)  # (times, steps, values) after each step
+        columns[column] = np.asarray(values, dtype=float)
+    size = min(len(v) for v in columns.values())
+    out = np.zeros(size, dtype=[(c, float) for c in columns])
+    for c, v in columns.items():
+        out[c] = v[:size]
+    return out
+
+
 def ssp_outcome(case: Case, result, fidelity: str | None = None) -> dict:
     """Goal reached and, per segment, the direction travelled, from an SSP run's records (the
     Kobuki's true pose; on mujoco-field the controller's switching follows the pose it saw)."""
@@ -228,7 +278,13 @@ def ssp_outcome(case: Case, result, fidelity: str | None = None) -> dict:
     x, y, th = pick(PLANT, f"x{true}"), pick(PLANT, f"y{true}"), pick(PLANT, f"theta{true}")
     v, w = pick(CONTROLLER, "v"), pick(CONTROLLER, "omega")
     act = pick(CONTROLLER, "active_segment").astype(np.int64) - 1
-    goal = pick(CONTROLLER, "goal_reached").astype(bool)
+    if any(n.endswith(f"{CONTROLLER}.goal_reached") for n in names):
+        goal = pick(CONTROLLER, "goal_reached").astype(bool)
+    else:  # not recorded (libcosim): the supervisor's goal, the pose seen within the last waypoint's circle
+        end = case.path[-1]
+        seen_x, seen_y = pick(PLANT, "x"), pick(PLANT, "y")
+        goal = np.hypot(seen_x - end[0], seen_y - end[1]) <= case.controller.switch_radius
+        goal &= act == len(case.segments) - 1
     goal_step = int(np.argmax(goal)) if goal.any() else None
     n = len(x) if goal_step is None else goal_step + 1
     period = step_size(case, fidelity)
