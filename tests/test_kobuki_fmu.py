@@ -575,3 +575,36 @@ def test_libcosim_runs_the_ssp_to_fmpys_verdict(name, fidelity, fmu_dir, tmp_pat
     python = run_case(case, fidelity, "python").metrics
     assert cosim["goal_reached"] == fmpy["goal_reached"] == python.goal_reached
     assert cosim["directions"] == fmpy["directions"] == [s.direction for s in python.segments]
+
+
+# ---------------------------------------------------------------- the command line
+
+
+def _columns_from_t(path: Path) -> list[str]:
+    """The trajectory CSV's lines without its fidelity and controller columns."""
+    return [",".join(line.split(",")[2:]) for line in path.read_text().splitlines()]
+
+
+@pytest.mark.parametrize("fidelity", ["mujoco", "mujoco-field"])
+def test_run_with_the_fmu_plant_writes_the_python_runs_trajectory(fidelity, kobuki, tmp_path, capsys):
+    """`tfl-harness run CASE --fidelity LEVEL --controller fmu2 --plant fmu` against `--controller
+    python`: exit codes equal, the same trajectory file to the bit (but for the controller's name)."""
+    from harness.cli.main import main
+
+    # mujoco-field: a plain field case (the Fig. 7 case's own robot there is a population)
+    source = OBTUSE if fidelity == "mujoco" else ROOT / "test_cases" / "paper_fig7_kobuki_obtuse_rotate.yaml"
+    codes = []
+    for name, extra in (("fmu", ["--controller", "fmu2", "--plant", "fmu"]), ("python", [])):
+        codes.append(main(["run", str(source), "--fidelity", fidelity, *extra, "--trajectory", str(tmp_path / f"{name}.csv")]))
+    capsys.readouterr()
+    assert codes[0] == codes[1]
+    fmu, python = _columns_from_t(tmp_path / "fmu.csv"), _columns_from_t(tmp_path / "python.csv")
+    assert len(fmu) > 100 and fmu == python
+
+
+def test_the_fmu_plant_is_refused_with_video(capsys):
+    from harness.cli.main import main
+
+    assert main(["run", str(OBTUSE), "--fidelity", "mujoco", "--plant", "fmu", "--video", "x.mp4"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--video" in err[0] and "--plant" in err[0]
