@@ -643,19 +643,19 @@ _own: dict = {}
 
 
 def test_a_serialized_state_is_refused_by_another_model_another_fmi_version_and_another_format(fmu_dir):
-    """States of the controller and of the Unicycle, of FMI 2.0 and 3.0, each fed to the three
-    FMUs that did not write it; every one of its 16 header bytes changed (256 variants: each byte
+    """States of the controller, the Unicycle and the Kobuki, of FMI 2.0 and 3.0, each fed to the
+    five FMUs that did not write it; every one of its 16 header bytes changed (256 variants: each byte
     xor each of 16 masks); cut short or made longer (every length from 0 to 40 and the last 40
     below the size, and one byte more): each is an error with a log line, and a state deserialized
     into stays what it was. Each FMU still takes its own state."""
     blobs = {}
     for version in (2, 3):
-        for model in ("TFLController", "Unicycle"):
+        for model in ("TFLController", "Unicycle", "Kobuki"):
             slave = _open(version, model)
             blobs[(version, model)] = _serialized(slave, version)
             (slave.fmi2FreeInstance if version == 2 else slave.fmi3FreeInstance)(slave.component)
     _own.update(blobs)
-    assert len({b[:16] for b in blobs.values()}) == 4  # four headers: two models x two FMI versions
+    assert len({b[:16] for b in blobs.values()}) == 6  # six headers: three models x two FMI versions
     rng = random.Random(4)
     for (version, model), mine in blobs.items():
         slave = _open(version, model)
