@@ -608,3 +608,51 @@ def test_the_fmu_plant_is_refused_with_video(capsys):
     assert main(["run", str(OBTUSE), "--fidelity", "mujoco", "--plant", "fmu", "--video", "x.mp4"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--video" in err[0] and "--plant" in err[0]
+
+
+def test_the_tables_defaults_and_bounds_are_the_python_plants():
+    """The FMU's table states mujoco-field's gyro and the `plant:` bounds as numbers (its module
+    does not import MuJoCo): they are harness.plants.mujoco's."""
+    import harness.fmu.model as fm
+    import harness.plants.mujoco as pm
+
+    assert (fm.KOBUKI_GYRO_BIAS, fm.KOBUKI_GYRO_NOISE) == (pm.GYRO_BIAS, pm.GYRO_NOISE)
+    assert (fm.KOBUKI_MAX_GYRO_SIGMA, fm.KOBUKI_MAX_GYRO_SCALE_ERROR) == (pm.MAX_GYRO_SIGMA, pm.MAX_GYRO_SCALE_ERROR)
+    assert (fm.KOBUKI_MAX_SMOOTHER_LIMIT, fm.KOBUKI_MAX_SMOOTHER_SPEED) == (pm.MAX_SMOOTHER_LIMIT, pm.MAX_SMOOTHER_SPEED)
+    assert fm.KOBUKI_FIDELITIES == pm.LEVELS
+    from harness.plants import kobuki_model as km
+
+    assert {n for n in fm.KOBUKI_SMOOTHERS if not n.endswith("_numbers")} == {"none", *km.SMOOTHERS}
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_each_real_parameters_range_is_the_tables_in_the_c_code(version, kobuki):
+    """Every bounded Real parameter of the table: its bound itself is taken, a value beyond it
+    refused at exitInitializationMode with one line naming it (the C checks are the table's)."""
+    from fmpy.fmi1 import FMICallException
+
+    bounded = [v for v in get_model("Kobuki").variables if v.type == "Real" and v.causality == "parameter"]
+    bounded = [v for v in bounded if v.min is not None or v.max is not None]
+    assert len(bounded) >= 12
+    for v in bounded:
+        for value, ok in (
+            ((v.max, True), (v.max + 1.0, False), (v.min - 1.0, False)) if v.max is not None else ((v.min - 1.0, False),)
+        ):
+            if v.name.startswith("smoother_") and value == v.max:
+                continue  # a limit of the user's numbers is taken only with such a smoother (its own test)
+            log: list[str] = []
+            slave, vr = _slave(kobuki, version, log)
+            try:
+                _enter(slave, version)
+                (slave.setReal if version == 2 else slave.setFloat64)([vr[v.name]], [value])
+                if v.name == "latency":
+                    (slave.setInteger if version == 2 else slave.setInt32)([vr["fidelity"]], [2])
+                if ok:
+                    slave.exitInitializationMode()
+                    assert log == [], (v.name, value, log)
+                else:
+                    with pytest.raises(FMICallException):
+                        slave.exitInitializationMode()
+                    assert len(log) == 1 and log[0].split(": ")[1] == v.name, (v.name, value, log)
+            finally:
+                _free(slave, version)
