@@ -656,3 +656,21 @@ def test_each_real_parameters_range_is_the_tables_in_the_c_code(version, kobuki)
                     assert len(log) == 1 and log[0].split(": ")[1] == v.name, (v.name, value, log)
             finally:
                 _free(slave, version)
+
+
+def test_a_diverged_run_is_the_runs_outcome_as_on_the_python_plant(kobuki):
+    """A command that makes MuJoCo's physics unstable: SimulationDiverged from either plant, at the
+    same time, naming MuJoCo's warning."""
+    from harness.errors import SimulationDiverged
+
+    case = replace(load_case(ROOT / "test_cases" / "turn_060_left.yaml"), plant={})
+    errors = []
+    for plant in (make_plant(case, "mujoco-ideal"), KobukiFmuPlant(case, "mujoco-ideal", 2, path=kobuki[2])):
+        plant.reset()
+        with pytest.raises(SimulationDiverged) as caught:
+            for _ in range(10):
+                plant.step(1e4, 1e4)
+        plant.close()
+        errors.append(str(caught.value))
+    assert errors[0].split("MuJoCo warning")[0] == errors[1].split("MuJoCo warning")[0]  # the case and the time
+    assert "BADQACC" in errors[0] and "QACC" in errors[1]

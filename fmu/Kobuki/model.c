@@ -377,6 +377,11 @@ Status model_do_step(ModelInstance *comp, double h) {
         m->field.nstep = (long)n;
     }
     status = kobuki_field_period(&m->field, r->model, r->data, m->set.v, m->set.omega, &m->out);
+    if (status == KOBUKI_FIELD_WARNING && m->out.warning >= 0 && m->out.warning < mjNWARNING) {
+        log_error(comp, "the simulation diverged at t = %g s: %s: %s", m->out.time, kobuki_field_status_text(status),
+                 mju_warningText(m->out.warning, r->data->warning[m->out.warning].lastinfo));
+        return Error;
+    }
     if (status != KOBUKI_FIELD_OK) {
         log_error(comp, "the simulation diverged at t = %g s: %s", m->out.time, kobuki_field_status_text(status));
         return Error;

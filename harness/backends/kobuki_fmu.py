@@ -234,8 +234,9 @@ class KobukiFmuPlant:
         for call, args in self._calls:
             if call(*args) > 1:
                 message = self.messages[-1] if self.messages else "an error status"
-                if "diverged" in message:
-                    raise SimulationDiverged(self.case.name, self.time, message.split(": ", 1)[-1], self.case.source)
+                if "diverged" in message:  # the run's outcome, as the Python plant's; the time at the period's end
+                    reason = message.split(" s: ", 1)[-1]
+                    raise SimulationDiverged(self.case.name, (self._k + 1) * self.control_period, reason, self.case.source)
                 raise BackendError(self._failure(f"the Kobuki FMU failed at step {self._k} (command {v!r}, {omega!r})"))
         self._k += 1
         o = self._out
