@@ -9,6 +9,13 @@ from `harness.fmu.model`, the C sources in `sources/` (so any platform can compi
 TflParams fields' defaults, getters and setters) are generated from the variable table at
 staging, never kept in the repo.
 
+The Kobuki plant FMU is a binary FMU (`Model.source_fmu` False): compiled here with the C
+compiler straight (`compile_mujoco_binary`), linked against the installed `mujoco` wheel's
+`libmujoco.so.<version>` and numpy's `libnpyrandom.a`, the library copied beside the binary
+and found through an `$ORIGIN` run path, the MJCF in `resources/` and the licences in
+`documentation/licenses/` (`stage_binary_fmu`). Each build stages in a temporary folder of its
+own, so that two builds into separate folders never meet.
+
 Also here, for the harness's own small C libraries (the batch engine, the FMU stepper) compiled
 on first use: `c_compiler`, `library_path`, `ensure_library`.
 """
