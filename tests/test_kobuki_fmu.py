@@ -674,3 +674,15 @@ def test_a_diverged_run_is_the_runs_outcome_as_on_the_python_plant(kobuki):
         errors.append(str(caught.value))
     assert errors[0].split("MuJoCo warning")[0] == errors[1].split("MuJoCo warning")[0]  # the case and the time
     assert "BADQACC" in errors[0] and "QACC" in errors[1]
+
+
+def test_a_reset_plant_runs_its_run_again_to_the_bit(obtuse, kobuki):
+    """fmi2Reset and a new initialization (the model kept, the robot settled again): the same run."""
+    case = _case_at(obtuse, "mujoco-field")
+    plant = KobukiFmuPlant(case, "mujoco-field", 2, path=kobuki[2])
+    controller = make_controller(case, "python", plant.control_period)
+    try:
+        runs = [simulate(plant, controller, 4.0) for _ in range(2)]
+    finally:
+        plant.close()
+    assert len(runs[0].x) == 201 and _same(runs[0], runs[1])
