@@ -686,3 +686,15 @@ def test_a_reset_plant_runs_its_run_again_to_the_bit(obtuse, kobuki):
     finally:
         plant.close()
     assert len(runs[0].x) == 201 and _same(runs[0], runs[1])
+
+
+def test_a_period_of_no_whole_physics_steps_is_the_cases_error_as_on_the_python_plant(obtuse):
+    from harness.errors import CaseError
+
+    case = replace(obtuse, plant={}, controller=replace(obtuse.controller, period=0.0125))
+    messages = []
+    for make in (lambda: make_plant(case, "mujoco"), lambda: KobukiFmuPlant(case, "mujoco", 2)):
+        with pytest.raises(CaseError) as caught:
+            make()
+        messages.append(str(caught.value))
+    assert messages[0] == messages[1] and "controller.period" in messages[0]

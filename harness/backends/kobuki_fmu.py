@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from harness.backends.fmu import load_fmu, open_slave
-from harness.cases.levels import FIELD_PERIOD, MUJOCO_LEVELS
+from harness.cases.levels import FIELD_PERIOD, MUJOCO_LEVELS, PHYSICS_STEP, steps_in
 from harness.errors import BackendError, HarnessError, SimulationDiverged
 from harness.fmu.build import ensure_fmu
 from harness.fmu.model import KOBUKI_FIDELITIES, KOBUKI_SMOOTHERS
@@ -111,6 +111,11 @@ class KobukiFmuPlant:
         self.parameters = kobuki_parameters(self.params, self.initial)
         self.control_period = FIELD_PERIOD if self.params.field else case.controller.period
         self.estimates_pose = self.params.field
+        # The FMU refuses a step or latency of no whole number of physics steps: the case hears it first, as from Python.
+        what, field = ("mujoco-field's control period", None) if self.params.field else ("control period", "controller.period")
+        steps_in(self.control_period, PHYSICS_STEP, what, case.source, field)
+        if self.params.latency > 0:
+            steps_in(self.params.latency, PHYSICS_STEP, "latency", case.source, "plant.latency")
         self.fmi_version = fmi_version
         self.path = Path(path) if path else ensure_fmu(fmi_version, MODEL, fmu_directory)
         self.md, self.unzipdir = load_fmu(self.path)
