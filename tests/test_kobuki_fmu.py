@@ -698,3 +698,16 @@ def test_a_period_of_no_whole_physics_steps_is_the_cases_error_as_on_the_python_
             make()
         messages.append(str(caught.value))
     assert messages[0] == messages[1] and "controller.period" in messages[0]
+
+
+@pytest.mark.parametrize("runner", ["fmpy", "libcosim"])
+def test_fmu_ssp_writes_and_runs_the_kobuki_loop_from_the_command_line(runner, fmu_dir, tmp_path, capsys):
+    from harness.cli.main import main
+
+    if runner == "libcosim":
+        pytest.importorskip("libcosimpy")
+    out = tmp_path / "loop.ssp"
+    case = ROOT / "test_cases" / "turn_120_left.yaml"
+    assert main(["fmu", "ssp", str(case), "--fidelity", "mujoco", "--out", str(out), "--run", "--runner", runner]) == 0
+    printed = capsys.readouterr().out
+    assert out.is_file() and "goal reached: False; directions: forward, reversed" in printed

@@ -12,7 +12,7 @@ from harness.cli.common import positive_float
 from harness.errors import HarnessError
 from harness.fmu.build import build_all, fmu_dir
 from harness.fmu_tools.check import back_to_back_all
-from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
+from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, simulate_case_ssp_libcosim, ssp_outcome
 from harness.output.report import console
 
 
@@ -38,7 +38,8 @@ def cmd_fmu_ssp(args) -> int:
     path = build_ssp(case, out, fidelity=args.fidelity)
     print(path)
     if args.run:
-        outcome = ssp_outcome(case, simulate_case_ssp(case, path, args.fidelity), args.fidelity)
+        simulate = simulate_case_ssp_libcosim if args.runner == "libcosim" else simulate_case_ssp
+        outcome = ssp_outcome(case, simulate(case, path, args.fidelity), args.fidelity)
         print(f"goal reached: {outcome['goal_reached']}; directions: {', '.join(outcome['directions'])}")
     return 0
 
@@ -129,7 +130,13 @@ def register(sub) -> None:
         "the case's plant parameters)",
     )
     ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>[-<fidelity>].ssp)")
-    ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
+    ssp.add_argument("--run", action="store_true", help="run it (with fmpy.ssp.simulate_ssp: --runner) and print the outcome")
+    ssp.add_argument(
+        "--runner",
+        choices=("fmpy", "libcosim"),
+        default="fmpy",
+        help="what --run runs it with: fmpy's simulate_ssp (the default) or libcosim (pip install libcosimpy)",
+    )
     ssp.set_defaults(func=cmd_fmu_ssp)
 
     cc = fsub.add_parser(
