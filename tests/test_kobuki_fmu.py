@@ -711,3 +711,20 @@ def test_fmu_ssp_writes_and_runs_the_kobuki_loop_from_the_command_line(runner, f
     assert main(["fmu", "ssp", str(case), "--fidelity", "mujoco", "--out", str(out), "--run", "--runner", runner]) == 0
     printed = capsys.readouterr().out
     assert out.is_file() and "goal reached: False; directions: forward, reversed" in printed
+
+
+def test_two_builds_at_once_into_separate_folders_both_give_whole_fmus(tmp_path):
+    """Each build stages and compiles in a temporary folder of its own: two at once, into two
+    folders, give two whole FMUs, each the same files."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from harness.fmu.build import build_fmu
+
+    with ThreadPoolExecutor(2) as pool:
+        paths = list(pool.map(lambda d: build_fmu(2, tmp_path / d, "Kobuki"), ["a", "b"]))
+    listings = []
+    for path in paths:
+        with zipfile.ZipFile(path) as zf:
+            assert zf.testzip() is None
+            listings.append(sorted((i.filename, i.file_size) for i in zf.infolist() if not i.filename.endswith("Kobuki.so")))
+    assert listings[0] == listings[1] and any(name == "resources/kobuki.xml" for name, _ in listings[0])
