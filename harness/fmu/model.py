@@ -9,6 +9,8 @@ is the field of the same name of the C core's TflParams (`fmu/src/tfl_core.h`); 
 refuses a table and a header that do not match field for field (`struct_parameters`).
 Array variables (the waypoints) are FMI 3.0 arrays with a `<Dimension>`; for FMI 2.0 they
 become structured scalars `wp_x[1]` .. `wp_x[64]` (1-based) with consecutive value references.
+The Kobuki plant FMU's table (`_kobuki`) is a binary FMU's: its model.c holds its parameters'
+defaults and checks, which tests/test_fmu_build.py and tests/test_kobuki_fmu.py hold to the table.
 """
 
 from __future__ import annotations
