@@ -531,6 +531,10 @@ int model_state_valid(ModelInstance *comp, const char *function, const InstanceS
         log_error(comp, "%s: the FMU state is corrupt (physics flag %d)", function, m->physics);
         return 0;
     }
+    if (!m->physics && (s->state & (StepMode | Terminated))) { /* doStep and the outputs need the physics */
+        log_error(comp, "%s: the FMU state is corrupt (%s without the physics' state)", function, state_name(s->state));
+        return 0;
+    }
     if (!m->physics) return 1;
     if (m->mujoco_version != mj_version()) {
         log_error(comp, "%s: the FMU state was written with MuJoCo %d, this FMU runs MuJoCo %d", function,
