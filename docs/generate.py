@@ -295,9 +295,7 @@ def kobuki_fmu_table() -> str:
         else:
             span = f"{number(v.min) or '-inf'} .. {number(v.max) or 'inf'}"
         start = number(v.start) if v.causality in ("parameter", "input") else ""
-        lines.append(
-            f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {span} | {start} | {_cell(v.description)} |"
-        )
+        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {span} | {start} | {_cell(v.description)} |")
     return "\n".join(lines)
 
 
