@@ -40,13 +40,15 @@ class Controller(Protocol):
         """Release what the back-end holds (an FMU instance, a library)."""
 
 
+_PLANT_FACTORIES = {
+    "fmu": "harness.backends.kobuki_fmu:make_plant",
+    "fmu3": "harness.backends.kobuki_fmu:make_plant",
+}
+
+
 def make_fmu_plant(case: Case, fidelity: str, plant: str, fmu_directory: Path | None = None):
     """The Kobuki FMU (plant implementation `plant`: `fmu` or `fmu3`) as the plant of MuJoCo level `fidelity`."""
-    factory = resolve({"fmu": _KOBUKI_FMU, "fmu3": _KOBUKI_FMU}, plant, "plant")
-    return factory(case, fidelity, plant, fmu_directory)
-
-
-_KOBUKI_FMU = "harness.backends.kobuki_fmu:make_plant"
+    return resolve(_PLANT_FACTORIES, plant, "plant")(case, fidelity, plant, fmu_directory)
 
 
 def make_controller(case: Case, controller: str, period: float | None = None, fmu_directory: Path | None = None) -> Controller:
