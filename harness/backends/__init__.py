@@ -2,6 +2,9 @@
 
 Each back-end is a factory `(case, period, fmu_directory) -> Controller`; the run loop only calls `reset`, `step`
 and `close`, so a new back-end registers here by name and the core does not change.
+
+The Kobuki plant FMU stands here too (`kobuki_fmu`, `make_fmu_plant`): a plant driven through
+fmpy as the controller FMUs are, the MuJoCo levels' plant of `--plant fmu` / `--plant fmu3`.
 """
 
 from __future__ import annotations
