@@ -49,7 +49,7 @@ def test_the_done_when_calls():
     assert frame.shape == (len(result.trajectory), len(RUN_COLUMNS))
     assert list(frame.columns) == list(RUN_COLUMNS)
     assert frame.index.name == "step"
-    assert frame.attrs == {"scenario": "turn_060_left", "fidelity": "kinematic", "controller": "python", "passed": True}
+    assert frame.attrs == {"scenario": "turn_060_left", "fidelity": "kinematic", "controller": "python", "engine": "scalar", "passed": True}
 
 
 def test_a_run_frame_holds_the_trajectory_and_every_stl_signal():
@@ -107,7 +107,7 @@ def test_a_suite_gives_its_rows_as_a_frame():
     assert all("turn_0" in name and "left" in name for name in frame["scenario"])
     assert set(frame["engine"]) == {"batch"} and set(frame["controller"]) == {"python"}
     row = frame.set_index("scenario").loc["turn_060_left"]
-    assert row["directions"] == "forward forward" and row["margin.max_deviation"] == pytest.approx(0.0444 - 0.0433, abs=2e-4)
+    assert row["directions"] == ["forward", "forward"] and row["margin.max_deviation"] == pytest.approx(0.0444 - 0.0433, abs=2e-4)
     assert row["min_margin"] == min(v for k, v in row.items() if k.startswith("margin.") and not pd.isna(v))
     assert "<table" in suite._repr_html_()
 

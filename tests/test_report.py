@@ -126,7 +126,10 @@ def test_run_report_of_four_levels(tmp_path):
     check = check_in_browser(report / "index.html", report, tmp_path / "run.png")
     for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
         assert f"fidelity {level}" in check.text
-    assert check.plots == 5  # every level's path in one figure, and each level's signals
+    # every level's path in one figure, each level's signals, and the signals of mujoco-field's
+    # failing robot (7 of its 8 robots reverse, as the case records)
+    assert check.plots == 6
+    assert "mujoco-field / python, robot 7" in (report / "index.html").read_text()
 
 
 @needs_browser
@@ -203,7 +206,21 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
     no_remote_references(report)
     n = len(run["samples"])
     assert n == 8 and f"fidelity mujoco-field, {n} robots" in page
-    assert "<th>robots holding</th><th>worst robot (margin)</th>" in page
+    assert "<th>robots holding</th><th>worst robot (its margin)</th>" in page
+    held = sum(s["passed"] for s in run["samples"])
+    assert run["members"] == f"{held} of {n} robots"
+    runs = page[page.index('<table class="sortable" id="runs">') :]
+    runs = runs[: runs.index("</table>")]
+    assert f"pass ({held} of {n} robots)" in runs
+    failing = [s["sample"] for s in run["samples"] if not s["passed"]]
+    assert failing, "the case records a failing robot"
+    for robot in failing:  # each failing robot's path is drawn, and it is named beside the banner
+        assert f'"name":"mujoco-field / python, robot {robot}: FAIL' in page
+        assert f"<li class=\"fail\"><b>robot {robot}</b>" in page
+    assert "Every criterion holds." not in page
+    for c in run["criteria"]:  # one row, one robot: the worst robot's margin and its worst moment
+        if c["worst"] is not None:
+            assert c["worst"]["sample"] == c["worst_robot"]["sample"]
     robots = page[page.index("<h3>Robots</h3>") : page.index("<h3>Segments</h3>")]
     rows = re.findall(r'<tr class="(pass|fail)"><td class="num">(\d+)</td><td class="num">(\d+)</td>(.*?)</tr>', robots)
     assert [int(index) for _, index, _, _ in rows] == [s["sample"] for s in run["samples"]]
@@ -214,5 +231,4 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
     for c in run["criteria"]:
         w = c["worst_robot"]
         assert f"robot {w['sample']} (" in page
-    held = sum(s["passed"] for s in run["samples"])
     assert f"{held} of {n} robots pass every criterion" in page

@@ -344,3 +344,45 @@ def test_readme_fig8_reaches_the_goal_on_64_of_64_within_its_widened_bounds():
     assert result.passed and all(c.fraction == 1.0 for c in result.criteria)
     deviation = max(s.result.metrics.max_deviation for s in result.samples)
     assert 0.0364 < deviation < 0.12  # beyond the nominal robot's bound, within the field's
+
+
+def test_a_population_in_the_api_is_one_entry_per_robot(population):
+    """`result.robots`: each robot with its parameters, seed, verdict and criteria; a per-robot
+    frame; the run frame holds every robot's steps; "N of M robots" in the summary and the JSON."""
+    robots_ = population.robots
+    assert len(robots_) == 4 and [r.index for r in robots_] == [0, 1, 2, 3]
+    for r in robots_:
+        assert r.params == population.samples[r.index].robot.params and r.seed == r.index
+        assert r.passed == all(c.passed for c in r.criteria)
+    held = sum(r.passed for r in robots_)
+    assert population.members == f"{held} of 4 robots" == population.as_dict()["members"]
+    assert f"{held} of 4 robots" in repr(population)
+    table = population.robots_dataframe()
+    assert list(table["robot"]) == [0, 1, 2, 3] and list(table["passed"]) == [r.passed for r in robots_]
+    for name in robots_[0].params:
+        assert list(table[name]) == [r.params[name] for r in robots_]
+    for c in robots_[2].criteria:
+        assert table.loc[2, f"margin.{c.name}"] == c.margin
+    assert table.loc[1, "directions"] == [s.direction for s in robots_[1].result.metrics.segments]
+    steps = population.to_dataframe()
+    assert steps.index.names == ["robot", "step"]
+    for r in robots_:
+        assert len(steps.loc[r.index]) == len(r.result.trajectory)
+        assert steps.loc[r.index]["x"].tolist() == r.result.trajectory.x.tolist()
+
+
+def test_a_population_row_names_one_robot(tmp_path, capsys):
+    """In the criteria table a population's row names one robot for its worst robot, that robot's
+    margin and its worst moment (the robot of least margin)."""
+    f = write(tmp_path, variant())
+    out = tmp_path / "population.json"
+    main(["run", str(f), "--fidelity", "mujoco-field", "--json", str(out)])
+    printed = capsys.readouterr().out
+    (run,) = json.loads(out.read_text())
+    assert f"({run['members']} pass every criterion)" in printed
+    for c in run["criteria"]:
+        margins = {s["sample"]: next(x["margin"] for x in s["criteria"] if x["name"] == c["name"]) for s in run["samples"]}
+        worst = min(margins, key=lambda k: (margins[k], k))
+        assert c["worst_robot"]["sample"] == worst
+        if c["worst"] is not None:
+            assert c["worst"]["sample"] == worst

@@ -31,6 +31,8 @@ LEVEL_STYLES = {
     "mujoco-field": ("#d62728", "dashdot", 2.0),
 }
 PASS_COLOUR, FAIL_COLOUR = "#2ca02c", "#d62728"
+#: The members of a population drawn beside its first (a run of the same level).
+MEMBER_COLOURS = ("#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#9467bd")
 FONT = {"family": "system-ui, -apple-system, Segoe UI, Roboto, sans-serif", "size": 12}
 
 
@@ -56,14 +58,17 @@ def thin(n: int, keep: Sequence[int] = ()) -> np.ndarray:
 
 
 def settings_text(case, fidelity: str | None = None, controller: str | None = None) -> str:
-    """'fidelity mujoco, controller python, corner none, 0.2 m/s, r = 0.05 m'."""
+    """'fidelity mujoco, controller python, corner strategy arc, 0.2 m/s, r = 0.05 m' (no corner
+    strategy named when the case takes none)."""
     p = case.controller
     parts = []
     if fidelity:
         parts.append(f"fidelity {fidelity}")
     if controller:
         parts.append(f"controller {controller}")
-    parts.append(f"corner {getattr(p, 'corner', 'none') or 'none'}")
+    corner = getattr(p, "corner", "none") or "none"
+    if corner != "none":  # the default law: nothing to say
+        parts.append(f"corner strategy {corner}")
     parts.append(f"{p.speed:g} m/s, r = {p.switch_radius:g} m")
     return ", ".join(parts)
 
@@ -96,11 +101,18 @@ def _axis(title: str, **extra) -> dict[str, Any]:
     return axis
 
 
-def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] | None = None, title: str | None = None):
+def path_figure(
+    case,
+    results: Sequence,
+    worst: Mapping[int, Mapping[str, Any]] | None = None,
+    title: str | None = None,
+    labels: Sequence[str] | None = None,
+):
     """The planned path, waypoints p0.. with their switch circles, each run's trajectory (its
     verdict and directions in the legend), the start, each end, where reversals begin and
     rotations in place happen, and the worst moment of each failing criterion (`worst`: per
-    run's position in `results`, criterion name -> worst moment)."""
+    run's position in `results`, criterion name -> worst moment). `labels`: what names each run
+    in the legend and on hover (default: its level and controller; a population's members: 'robot 7')."""
     data: list[dict[str, Any]] = []
     shapes: list[dict[str, Any]] = []
     px = [float(p[0]) for p in case.path]
@@ -156,8 +168,11 @@ def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] 
     for j, res in enumerate(results):
         tr = res.trajectory
         color, dash, width = level_style(res.fidelity, j)
+        if labels and any(r.fidelity == res.fidelity for r in results[:j]):  # a member beside its first: its own colour
+            color, dash, width = MEMBER_COLOURS[j % len(MEMBER_COLOURS)], "solid", 1.8
         idx = thin(len(tr))
-        label = f"{res.fidelity} / {res.controller}: {verdict(res)} ({directions_text(res)})"
+        who = labels[j] if labels else f"{res.fidelity} / {res.controller}"
+        label = f"{who}: {verdict(res)} ({directions_text(res)})"
         data.append(
             {
                 "type": "scatter",
@@ -167,7 +182,7 @@ def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] 
                 "name": label,
                 "line": {"color": color, "dash": dash, "width": width},
                 "customdata": _r(tr.t[idx], 5),
-                "hovertemplate": f"{res.fidelity}<br>t = %{{customdata}} s<br>(%{{x:.3f}}, %{{y:.3f}}) m<extra></extra>",
+                "hovertemplate": f"{who}<br>t = %{{customdata}} s<br>(%{{x:.3f}}, %{{y:.3f}}) m<extra></extra>",
             }
         )
         data.append(
@@ -178,7 +193,7 @@ def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] 
                 "mode": "markers",
                 "showlegend": False,
                 "marker": {"color": color, "symbol": "x-thin", "size": 12, "line": {"width": 2.5, "color": color}},
-                "hovertemplate": f"{res.fidelity}: end at t = {float(tr.t[-1]):.4g} s<extra></extra>",
+                "hovertemplate": f"{who}: end at t = {float(tr.t[-1]):.4g} s<extra></extra>",
             }
         )
         for e in events(case.segments, tr, res.metrics):
@@ -187,7 +202,7 @@ def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] 
             m = marks.setdefault(e.kind, {"x": [], "y": [], "text": []})
             m["x"].append(e.at.x)
             m["y"].append(e.at.y)
-            m["text"].append(f"{res.fidelity}: {e.at.what} at t = {e.at.t:.4g} s")
+            m["text"].append(f"{who}: {e.at.what} at t = {e.at.t:.4g} s")
         for c in res.criteria:
             w = (worst or {}).get(j, {}).get(c.name)
             if c.passed or not w:
@@ -196,7 +211,7 @@ def path_figure(case, results: Sequence, worst: Mapping[int, Mapping[str, Any]] 
             m["x"].append(w["x"])
             m["y"].append(w["y"])
             m["text"].append(
-                f"{res.fidelity}: {c.name} FAILS (margin {c.margin:.3g})<br>worst at t = {w['t']:.4g} s: {w['what']}"
+                f"{who}: {c.name} FAILS (margin {c.margin:.3g})<br>worst at t = {w['t']:.4g} s: {w['what']}"
             )
     styles = {
         "reversal": (
@@ -276,11 +291,14 @@ def _time_line(t: float, top: float, line: Mapping[str, Any]) -> dict[str, Any]:
     return {"type": "line", "xref": "x", "x0": t, "x1": t, "yref": "paper", "y0": 0, "y1": top, "line": dict(line)}
 
 
-def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: Mapping[str, np.ndarray] | None = None):
+def signals_figure(
+    result, worst: Mapping[str, Any] | None = None, robustness: Mapping[str, np.ndarray] | None = None, who: str = ""
+):
     """The signals of one run over time, a panel each (xi1, heading error, path distance, v,
     omega, then each STL requirement's signals with its thresholds, and its robustness over time
     where `robustness` has it), a top row with the worst moment of every criterion (red: failing),
-    dashed lines through every panel at the failing ones, reversals and rotations shaded."""
+    dashed lines through every panel at the failing ones, reversals and rotations shaded. `who`:
+    the member of a population the run is ('robot 7'), in the title."""
     case, tr = result.case, result.trajectory
     signals = run_signals(case.segments, tr)
     formulas = dict(case.expectation_for(result.fidelity).stl or ())
@@ -316,7 +334,7 @@ def signals_figure(result, worst: Mapping[str, Any] | None = None, robustness: M
     body = 1.0 - top_h - gap * (n - 1)
     each = body / len(panels)
     layout = _layout(
-        f"{case.name}: signals over time<br><sub>{settings_text(case, result.fidelity, result.controller)}: "
+        f"{case.name}: signals over time{f' of {who}' if who else ''}<br><sub>{settings_text(case, result.fidelity, result.controller)}: "
         f"{verdict(result)}</sub>",
         height=170 * len(panels) + (150 if crit_rows else 60) + 90,
         showlegend=True,

@@ -30,10 +30,10 @@ import jinja2
 from harness._version import __version__
 from harness.errors import HarnessError
 from harness.output import figures as F
-from harness.output.report import fmt, member_text, run_lengths, shown_member, tightest, value_text
+from harness.output.report import fmt, member_text, result_text, run_lengths, shown_member, tightest, value_text
 from harness.requirements.explain import robustness_trace
 from harness.sim import population
-from harness.sim.diagnose import per_formula
+from harness.sim.diagnose import per_formula, worst_moments
 
 #: A file in every report folder: what tells a report (which may be replaced) from another folder.
 MARKER = ".tfl-harness-report"
@@ -103,11 +103,10 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     seeds = [seed for seed, _ in result.population]
     samples = result.samples
     members = len(seeds) or len(samples)
-    robot_worst = {c["name"]: c.get("worst_robot") for c in population.criteria_dicts(result.criteria, samples)}
     criteria, failed = [], []
     for c in result.criteria:
         w = worst.get(c.name)
-        wr = robot_worst.get(c.name)
+        wr = population.worst_member(result, c.name)
         member = member_text(w)
         row = {
             "name": c.name,
@@ -117,7 +116,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             "margin_raw": repr(float(c.margin)),
             "passed": c.passed,
             "held": f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else "",
-            "worst_robot": f"robot {wr['sample']} ({fmt(wr['margin'])})" if wr else "",
+            "worst_robot": f"{wr[0].label} ({fmt(wr[1].margin)})" if wr else "",
             "worst_t": f"{w['t']:.4g}" if w else "-",
             "worst_segment": str(w["segment"]) if w else "-",
             "worst_xy": f"({w['x']:.3f}, {w['y']:.3f})" if w else "-",
@@ -155,6 +154,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
     label = f"{result.case.name}-{result.fidelity}-{result.controller}"
     robustness = stl_traces(result)
     media = media or {}
+    drawn = population.shown_members(result)
     return {
         "anchor": safe_name(label),
         "case": result.case.name,
@@ -162,7 +162,10 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else "")
         + (f", {len(samples)} robots" if samples else ""),
         "controller": result.controller,
+        "engine": getattr(result, "engine", "scalar"),
         "passed": result.passed,
+        "members": population.members_text(result),
+        "failing_members": failing_members(result),
         "settings": F.settings_text(result.case, result.fidelity, result.controller),
         "description": result.case.description,
         "reference": getattr(result.case, "reference", None),
@@ -174,11 +177,73 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "stop": m.stop_reason,
         "segments": segments,
         "segments_caption": caption,
-        "path_fig": page.add(label + "-path", F.path_figure(result.case, [result], {0: worst})) if path_figure else None,
-        "signals_fig": page.add(label + "-signals", F.signals_figure(result, worst, robustness)),
+        "path_fig": page.add(label + "-path", members_path_figure([result], [worst])) if path_figure else None,
+        "signals_fig": page.add(label + "-signals", F.signals_figure(result, worst, robustness, who=shown)),
+        "drawn_caption": drawn_caption(result, drawn),
+        "member_figs": [
+            {
+                "label": m.label,
+                "passed": m.result.passed,
+                "fig": page.add(f"{label}-{m.label}-signals", F.signals_figure(m.result, _single_worst(m.result), stl_traces(m.result), who=m.label)),
+            }
+            for m in drawn
+        ],
         "video": media.get("video"),
         "stills": media.get("stills", []),
     }
+
+
+def _single_worst(result) -> dict[str, Any]:
+    """The worst moments of one member's own run (its criteria judged alone)."""
+    return {k: v for k, v in worst_moments(result).items() if v is not None}
+
+
+def members_path_figure(results: Sequence, worst: Sequence[Mapping[str, Any]], title: str | None = None) -> dict[str, Any]:
+    """The path figure of runs (`worst[i]`: the worst moments of `results[i]`); over a population,
+    its first member beside the members `population.shown_members` picks (the worst member of each
+    failing criterion, then the failing members), each named in the legend."""
+    runs, marks, labels = [], {}, []
+    for r, w in zip(results, worst):
+        group = population.members(r)
+        who = f"{r.fidelity} / {r.controller}"
+        if group:  # the population's own run is its first member's; a worst moment belongs to its member
+            first = group[0]
+            marks[len(runs)] = {k: v for k, v in w.items() if v and v.get("seed") == first.tag["seed"]}
+            runs.append(r)
+            labels.append(f"{who}, {first.label} (the first)")
+            for m in population.shown_members(r):
+                marks[len(runs)] = _single_worst(m.result)
+                runs.append(m.result)
+                labels.append(f"{who}, {m.label}")
+        else:
+            marks[len(runs)] = w
+            runs.append(r)
+            labels.append(who)
+    return F.path_figure(results[0].case, runs, marks, title=title, labels=labels)
+
+
+def drawn_caption(result, drawn: Sequence) -> str:
+    """What the path figure of a population draws, in words (and what it leaves out)."""
+    group = population.members(result)
+    if not group:
+        return ""
+    failing = [m for m in group if not m.result.passed]
+    text = f"Drawn: {group[0].label} (the first)"
+    if drawn:
+        text += ", and " + ", ".join(m.label for m in drawn) + " (the worst of each criterion failing on a member, then the failing ones)"
+    left = len(failing) - sum(not m.result.passed for m in drawn) - (not group[0].result.passed)
+    if left > 0:
+        text += f"; {left} more failing not drawn (at most {population.SHOWN_MEMBERS} beside the first)"
+    return text + "."
+
+
+def failing_members(result) -> list[dict[str, Any]]:
+    """The members of a population that fail a criterion of their own: label and the criteria."""
+    return [
+        {"label": m.label, "criteria": ", ".join(c.name for c in m.result.criteria if not c.passed)}
+        for m in population.members(result)
+        if not m.result.passed
+    ]
 
 
 def robots_view(samples) -> dict[str, Any] | None:
@@ -222,7 +287,7 @@ def run_row(result, worst: Mapping[str, Any], href: str | None) -> dict[str, Any
                 "margin": f"{c.margin:.3g}",
                 "worst_t": f"{w['t']:.4g}" if w else "",
                 "worst_segment": str(w.get("segment", "")) if w else "",
-                "what": (f"seed {w['seed']}: " if w.get("seed") is not None else "") + w.get("what", "") if w else "",
+                "what": (f"{member_text(w)}: " if member_text(w) else "") + w.get("what", "") if w else "",
             }
         )
     margins = [c.margin for c in result.criteria]
@@ -231,8 +296,9 @@ def run_row(result, worst: Mapping[str, Any], href: str | None) -> dict[str, Any
         "case": result.case.name,
         "fidelity": result.fidelity,
         "controller": result.controller,
+        "engine": getattr(result, "engine", "scalar"),
         "passed": result.passed,
-        "result": "pass" if result.passed else "FAIL",
+        "result": result_text(result),
         "goal": fmt(m.goal_reached),
         "time_to_goal": _num(m.time_to_goal),
         "directions": run_lengths([s.direction for s in m.segments]),
@@ -250,6 +316,7 @@ def bad_row(row: Mapping[str, Any]) -> dict[str, Any]:
         "case": row.get("scenario", "?"),
         "fidelity": row.get("fidelity", "-"),
         "controller": row.get("controller", "-"),
+        "engine": row.get("engine") or "-",
         "passed": False,
         "result": "BAD INPUT",
         "goal": "-",
@@ -397,7 +464,7 @@ def write_runs_report(
                     "run.html",
                     name,
                     page,
-                    title=f"{r.case.name} · {r.fidelity} · {r.controller}",
+                    title=f"{r.case.name} · fidelity {r.fidelity} · controller {r.controller} · engine {r.engine}",
                     command=command,
                     verdict=r.passed,
                     run=view,
@@ -408,7 +475,7 @@ def write_runs_report(
         overview_fig = fidelity_fig = None
         if overview and len(cases) == 1 and results:
             case = results[0].case
-            overview_fig = index.add("overview", F.path_figure(case, results, dict(enumerate(worst))))
+            overview_fig = index.add("overview", members_path_figure(results, worst))
             if fidelity_panels:
                 fidelity_fig = index.add("fidelity", F.fidelity_figure(case, results))
         passed = all(r.passed for r in results) and not bad

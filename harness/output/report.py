@@ -58,6 +58,19 @@ def run_label(result) -> str:
     return f"{result.case.name}, fidelity {result.fidelity}{over}, controller {result.controller}"
 
 
+def result_text(result) -> str:
+    """'pass', 'FAIL', or over a population 'pass (7 of 8 robots)': a run's verdict in a table."""
+    members = population.members_text(result)
+    verdict = "pass" if result.passed else "FAIL"
+    return f"{verdict} ({members})" if members else verdict
+
+
+def row_result(row: dict[str, Any]) -> str:
+    """A suite row's verdict as `result_text` gives it: 'pass (7 of 8 robots)' over a population."""
+    members = row.get("members")
+    return f"{row['result']} ({members})" if members else row["result"]
+
+
 def plain(text: str) -> Text:
     """`text` as rich shows it, word for word: no markup read in it (`[kinematic]` stays)."""
     return Text(text)
@@ -94,31 +107,38 @@ def worst_text(worst: dict[str, Any] | None) -> str:
 
 def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
     """criterion | expected | actual | margin | result (| worst moment), for one run (a
-    runner.RunResult); over a population, the seeds (or robots) each criterion holds on, and
-    over robots its worst robot; `worst`: per criterion name, its worst moment
+    runner.RunResult); over a population, the seeds (or robots) each criterion holds on, and its
+    worst member (the least margin: `population.worst_member`) with that member's margin; the
+    worst moment is that same member's. `worst`: per criterion name, its worst moment
     (`sim.diagnose.worst_moments`)."""
+    members = population.members_text(result)
     verdict = "PASS" if result.passed else "FAIL"
-    seeds = [seed for seed, _ in result.population]
-    samples = result.samples
+    verdict += f" ({members} pass every criterion)" if members else ""
+    group = population.members(result)
+    kind = "robot" if result.samples else "seed"
     table = Table(title=plain(f"{run_label(result)}: {verdict}"))
-    extra = ("seeds holding",) if seeds else ("robots holding", "worst robot (margin)") if samples else ()
-    columns = ("criterion", "expected", "actual", "margin", *extra, "result")
-    columns += ("worst moment",) if worst is not None else ()
+    extra = (f"{kind}s holding", f"worst {kind} (its margin)") if group else ()
+    columns = ("criterion", "expected", "actual", "share's margin" if group else "margin", *extra, "result")
+    columns += ("worst moment" + (f" (of the worst {kind})" if group else ""),) if worst is not None else ()
     for col in columns:
         table.add_column(col)
-    robot_worst = {c["name"]: c.get("worst_robot") for c in population.criteria_dicts(result.criteria, samples)}
-    n = len(seeds) or len(samples)
+    n = len(group)
     for c in result.criteria:
-        held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})",) if n else ()
-        if samples:
-            w = robot_worst[c.name]
-            held += (f"robot {w['sample']} ({fmt(w['margin'])})",)
+        held: tuple = ()
+        if n:
+            w = population.worst_member(result, c.name)
+            held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})", f"{w[0].label} ({fmt(w[1].margin)})" if w else "-")
         where = (plain(worst_text(worst.get(c.name))),) if worst is not None else ()
         cells = (plain(c.name), plain(fmt(c.expected)), plain(fmt(c.actual)), fmt(c.margin), *held)
         table.add_row(*cells, "pass" if c.passed else "FAIL", *where)
-    stop = result.metrics.stop_reason
-    if stop:
-        table.caption = stop
+    notes = [result.metrics.stop_reason] if result.metrics.stop_reason else []
+    if group:
+        notes.append(
+            f"share's margin: the margin of the {kind} ranked at the case's share from the best (its sign is the "
+            f"verdict); the worst {kind} is the one of least margin, and the worst moment is its own"
+        )
+    if notes:
+        table.caption = "; ".join(notes)
     return table
 
 
@@ -260,7 +280,7 @@ def summary_table(rows: Sequence[dict[str, Any]], title: str = "suite") -> Table
             plain(r["scenario"]),
             r.get("fidelity", "-"),
             r.get("controller", "-"),
-            r["result"],
+            row_result(r),
             fmt(r.get("goal_reached")),
             fmt(r.get("time_to_goal")),
             fmt(r.get("max_deviation")),
@@ -277,6 +297,8 @@ def closing_lines(results) -> list[str]:
     for r in results:
         failed = [c.name for c in r.criteria if not c.passed]
         tail = f": failed {', '.join(failed)}" if failed else ""
+        members = population.members_text(r)
+        tail += f" ({members} pass every criterion)" if members else ""
         lines.append(f"{'PASS' if r.passed else 'FAIL'}  {run_label(r)}{tail}")
     n_pass = sum(r.passed for r in results)
     lines.append(f"{len(results)} run{'s' if len(results) != 1 else ''}, {n_pass} passed, {len(results) - n_pass} failed")

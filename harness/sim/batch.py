@@ -526,7 +526,7 @@ def _judge(job: _Job) -> list[RunResult | SimulationDiverged]:
             goal_step=None if goal[i] < 0 else goal[i],
             stop_reason=stop_reason,
         )
-        results.append(judged(case, "kinematic", "batch", traj, steps=reduced.of(i)))
+        results.append(judged(case, "kinematic", "python", traj, steps=reduced.of(i), engine="batch"))
     return results
 
 

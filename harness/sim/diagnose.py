@@ -2,8 +2,8 @@
 
 `worst_moments(result)` gives, per criterion name, where the run is worst for it: a metric
 criterion's moment from `core.diagnosis`, an STL requirement's from `requirements.explain`
-(its deciding comparison, time and failing stretches). Over a population of seeds, the moment
-is the deciding seed's (the seed whose margin is the population's). `run_dict` is the run's
+(its deciding comparison, time and failing stretches). Over a population (seeds or robots), the
+moment is its worst member's (the least margin). `run_dict` is the run's
 JSON (`RunResult.as_dict`) with a `worst` object in each criterion.
 """
 
@@ -16,6 +16,7 @@ from harness.core.diagnosis import Worst, moment, worst_moment
 from harness.core.signals import run_signals
 from harness.requirements.explain import Explanation, explain
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError
+from harness.sim import population
 
 T = TypeVar("T")
 
@@ -60,24 +61,18 @@ def _single(result) -> dict[str, dict[str, Any] | None]:
 def worst_moments(result) -> dict[str, dict[str, Any] | None]:
     """Per criterion name of `result`, its worst moment: {t, segment, x, y, what} (and, for an STL
     requirement, `stl`: the comparison that decides it, its window and failing stretches), None
-    where no moment decides it. A population: each criterion's deciding seed's, with `seed`; over
-    robots (`plant.uncertain`), the deciding robot's, with `sample` (and its noise `seed`)."""
-    if result.samples:
-        members = [({"sample": s.robot.index, "seed": s.robot.seed}, s.result) for s in result.samples]
-    elif result.population:
-        members = [({"seed": seed}, run) for seed, run in result.population]
-    else:
+    where no moment decides it. A population: each criterion's worst member's (the seed or robot of
+    least margin, `population.worst_member`: the one its row names), with `seed`, and over robots
+    (`plant.uncertain`) `sample`."""
+    group = population.members(result)
+    if not group:
         return _single(result)
-    per_member = [(tag, run, _single(run)) for tag, run in members]
+    own = {m.label: _single(m.result) for m in group}
     out: dict[str, dict[str, Any] | None] = {}
     for c in result.criteria:
-        chosen = None
-        for tag, run, worst in per_member:
-            margin = next((x.margin for x in run.criteria if x.name == c.name), None)
-            if margin == c.margin and worst.get(c.name) is not None:
-                chosen = {**worst[c.name], **tag}
-                break
-        out[c.name] = chosen
+        chosen = population.worst_member(result, c.name)
+        moment_of = own[chosen[0].label].get(c.name) if chosen else None
+        out[c.name] = {**moment_of, **chosen[0].tag} if moment_of is not None else None
     return out
 
 

@@ -6,6 +6,11 @@
   (mujoco-field) the pose the controller saw.
 - `suite_frame(rows)`: one row per run of a suite (`SuiteResult.to_dataframe()`): the run's
   scalar fields, its directions and each criterion's margin (`margin.<criterion>`).
+- `robots_frame(result)`: one row per member of a population (`RunResult.robots_dataframe()`):
+  its parameters, seed, verdict, outcome and each criterion's margin.
+
+Columns are named alike in every frame: `margin.<criterion>` in the criteria's natural order
+(`direction[2]` before `direction[10]`), lists (directions) as lists.
 
 pandas is imported by these functions only (about 1 s after numpy), so that nothing else pays for it.
 Results are taken as they come (duck-typed): this module imports no engine.
@@ -14,10 +19,12 @@ Results are taken as they come (duck-typed): this module imports no engine.
 from __future__ import annotations
 
 import html
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from harness.core.signals import run_signals
+from harness.sim import population
 
 #: A run frame's columns, in order, after which come the pose seen (where the level estimates it).
 RUN_COLUMNS = (
@@ -46,6 +53,7 @@ SUITE_COLUMNS = (
     "controller",
     "engine",
     "result",
+    "members",
     "passed",
     "goal_reached",
     "time_to_goal",
@@ -88,12 +96,71 @@ def run_frame(result: Any):
     (`xi1` of the true pose, `heading_error`, `path_distance`, `goal_distance`, `progress`,
     `progress_rate`, `segments_left`); on a level that estimates the pose (mujoco-field) also
     MEASURED_COLUMNS, the pose the controller saw and its own xi1 (the `--trajectory` file's
-    `xi1`). `attrs` holds `scenario`, `fidelity`, `controller` and `passed`. A population of
-    seeds gives its first seed's run."""
+    `xi1`). `attrs` holds `scenario`, `fidelity`, `controller`, `engine` and `passed`. A
+    population gives every member's steps, indexed by (`robot`, `step`) or (`seed`, `step`)."""
     pd = _pandas()
-    frame = pd.DataFrame(run_columns(result))
-    frame.index.name = "step"
-    frame.attrs.update(scenario=result.case.name, fidelity=result.fidelity, controller=result.controller, passed=result.passed)
+    group = population.members(result)
+    if group:
+        level = "robot" if result.samples else "seed"
+        parts = {m.tag["sample" if result.samples else "seed"]: pd.DataFrame(run_columns(m.result)) for m in group}
+        frame = pd.concat(parts, names=[level, "step"])
+    else:
+        frame = pd.DataFrame(run_columns(result))
+        frame.index.name = "step"
+    frame.attrs.update(
+        scenario=result.case.name,
+        fidelity=result.fidelity,
+        controller=result.controller,
+        engine=getattr(result, "engine", "scalar"),
+        passed=result.passed,
+    )
+    if group:
+        frame.attrs["members"] = population.members_text(result)
+    return frame
+
+
+def natural_key(name: str) -> tuple:
+    """A sort key that orders the numbers inside a name by value: `direction[2]` before `direction[10]`."""
+    return tuple((0, int(part), "") if part.isdigit() else (1, 0, part) for part in re.split(r"(\d+)", name))
+
+
+def margin_columns(names: Iterable[str]) -> list[str]:
+    """`margin.<criterion>` for each name, in natural order, each once."""
+    return [f"margin.{n}" for n in sorted(set(names), key=natural_key)]
+
+
+def robots_frame(result: Any):
+    """One row per member of a population (a robot of `plant.uncertain`, or a seed of
+    `plant.seeds`; empty for one run): `robot` (None for a seed), `seed`, each drawn parameter
+    (its name), `passed`, `goal_reached`, `directions` (a list), `max_path_distance`, `stopped`,
+    `tightest` (the criterion of least margin), `min_margin`, then `margin.<criterion>`."""
+    pd = _pandas()
+    rows, names = [], []
+    for m in population.members(result):
+        r = m.result
+        margins = {f"margin.{c.name}": c.margin for c in r.criteria}
+        names += [c.name for c in r.criteria]
+        tight = min(r.criteria, key=lambda c: c.margin, default=None)
+        params = dict(result.samples[m.tag["sample"]].robot.params) if "sample" in m.tag else {}
+        rows.append(
+            {
+                "robot": m.tag.get("sample"),
+                "seed": m.tag["seed"],
+                **params,
+                "passed": r.passed,
+                "goal_reached": r.metrics.goal_reached,
+                "directions": [s.direction for s in r.metrics.segments],
+                "max_path_distance": r.metrics.max_path_distance,
+                "stopped": r.metrics.stop_reason,
+                "tightest": tight.name if tight else None,
+                "min_margin": tight.margin if tight else None,
+                **margins,
+            }
+        )
+    params = list(result.samples[0].robot.params) if result.samples else []
+    columns = ["robot", "seed", *params, "passed", "goal_reached", "directions", "max_path_distance", "stopped"]
+    frame = pd.DataFrame(rows, columns=[*columns, "tightest", "min_margin", *margin_columns(names)])
+    frame.attrs.update(scenario=result.case.name, fidelity=result.fidelity, controller=result.controller)
     return frame
 
 
@@ -103,8 +170,8 @@ def suite_row(row: Mapping[str, Any]) -> dict[str, Any]:
     criteria = row.get("criteria") or []
     margins = {f"margin.{c['name']}": c["margin"] for c in criteria}
     out = {name: row.get(name) for name in SUITE_COLUMNS}
-    out["directions"] = " ".join(s["direction"] for s in segments) or None
-    out["predicted"] = " ".join(s["predicted_direction"] for s in segments) or None
+    out["directions"] = [s["direction"] for s in segments] or None
+    out["predicted"] = [s["predicted_direction"] for s in segments] or None
     out["min_margin"] = min(margins.values(), default=None)
     out["failed"] = row.get("failed") or None
     return {**out, **margins}
@@ -116,8 +183,8 @@ def suite_frame(rows: Iterable[Mapping[str, Any]]):
     `scenario`, `source`, `result` and `failed` (the error line)."""
     pd = _pandas()
     flat = [suite_row(r) for r in rows]
-    margins = sorted({k for r in flat for k in r if k.startswith("margin.")})
-    return pd.DataFrame(flat, columns=[*SUITE_COLUMNS, *margins])
+    names = {k[len("margin.") :] for r in flat for k in r if k.startswith("margin.")}
+    return pd.DataFrame(flat, columns=[*SUITE_COLUMNS, *margin_columns(names)])
 
 
 def _cell(value: Any) -> str:
@@ -147,10 +214,12 @@ def run_summary(result: Any) -> str:
     directions = " ".join(s.direction for s in m.segments)
     least = min(result.criteria, key=lambda c: c.margin, default=None)
     margin = f"; least margin {least.margin:.4g} ({least.name})" if least is not None else ""
-    seeds = f"; {len(result.population)} seeds" if result.population else ""
+    members = population.members_text(result)
+    over = f"; {members}" if members else ""
+    n = len(result.criteria)
     return (
         f"{result.case.name} on {result.fidelity} with {result.controller}: {verdict}; {goal}; "
-        f"directions {directions}; {len(result.criteria)} criteria{margin}{seeds}"
+        f"directions {directions}; {n} criteri{'on' if n == 1 else 'a'}{margin}{over}"
     )
 
 

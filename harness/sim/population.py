@@ -29,6 +29,31 @@ class Sample:
     robot: Robot
     result: Any
 
+    @property
+    def index(self) -> int:
+        return self.robot.index
+
+    @property
+    def seed(self) -> int:
+        return self.robot.seed
+
+    @property
+    def params(self) -> Mapping[str, Any]:
+        """The robot's drawn parameters (`plant.uncertain`'s names)."""
+        return self.robot.params
+
+    @property
+    def passed(self) -> bool:
+        return self.result.passed
+
+    @property
+    def criteria(self) -> tuple[Criterion, ...]:
+        """The robot's own criteria (its run judged alone)."""
+        return self.result.criteria
+
+    def __repr__(self) -> str:
+        return f"Sample(robot {self.robot.index}, seed {self.robot.seed}, {'pass' if self.passed else 'FAIL'})"
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "sample": self.robot.index,
@@ -38,6 +63,67 @@ class Sample:
             **self.result.member_dict(),
             "stopped": self.result.metrics.stop_reason,
         }
+
+
+@dataclass(frozen=True, eq=False)
+class Member:
+    """One member of a population, as the tables name it: `label` ('robot 7' or 'seed 3'), `tag`
+    (the JSON keys that name it: `sample` and `seed`, or `seed`) and its run (a runner.RunResult)."""
+
+    label: str
+    tag: Mapping[str, int]
+    result: Any
+
+
+def members(result) -> list[Member]:
+    """The members of a population run (its robots, or its seeds), in order; [] for one run."""
+    if result.samples:
+        return [Member(f"robot {s.robot.index}", {"sample": s.robot.index, "seed": s.robot.seed}, s.result) for s in result.samples]
+    return [Member(f"seed {seed}", {"seed": seed}, run) for seed, run in result.population]
+
+
+def members_text(result) -> str:
+    """'7 of 8 robots' (or '2 of 2 seeds'): how many members of a population pass every
+    criterion; '' for a single run."""
+    group = members(result)
+    if not group:
+        return ""
+    kind = "robots" if result.samples else "seeds"
+    return f"{sum(m.result.passed for m in group)} of {len(group)} {kind}"
+
+
+def worst_member(result, name: str) -> tuple[Member, Criterion] | None:
+    """The member of least margin on criterion `name` (the first on a tie) and its criterion; None
+    for a single run. A population's row names this one member for its worst robot (or seed),
+    that member's margin and its worst moment."""
+    best = None
+    for m in members(result):
+        c = next((x for x in m.result.criteria if x.name == name), None)
+        if c is not None and (best is None or c.margin < best[1].margin):
+            best = (m, c)
+    return best
+
+
+#: At most this many members of a population are drawn beside the first one in a report.
+SHOWN_MEMBERS = 4
+
+
+def shown_members(result, cap: int = SHOWN_MEMBERS) -> list[Member]:
+    """The members a report draws beside the first: the worst member of each criterion that fails
+    on some member, then the other failing members, in order, at most `cap` (the first member,
+    always drawn, is not among them)."""
+    group = members(result)
+    if not group:
+        return []
+    chosen: dict[str, Member] = {}  # by label (a run is not compared by value)
+    for c in result.criteria:
+        w = worst_member(result, c.name)
+        if w is not None and not w[1].passed:
+            chosen.setdefault(w[0].label, w[0])
+    for m in group:
+        if not m.result.passed:
+            chosen.setdefault(m.label, m)
+    return [m for m in chosen.values() if m.label != group[0].label][:cap]
 
 
 def robots_of(case: Case, fidelity: str) -> tuple[Robot, ...]:

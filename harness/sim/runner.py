@@ -44,7 +44,7 @@ Command = tuple[float, float, int, bool, float]
 class RunResult:
     case: Case
     fidelity: str
-    #: The controller back-end that ran it (`python`, `fmu2`, `fmu3`; `batch` for the batch engine's Python core).
+    #: The controller back-end that ran it (`python`, `fmu2`, `fmu3`; the batch engine's runs are `python`'s).
     controller: str
     trajectory: Trajectory
     metrics: RunMetrics
@@ -55,10 +55,28 @@ class RunResult:
     #: A population of robots (`plant.uncertain`, `plant.samples` on mujoco-field): each robot
     #: and its run (population.Sample), in order; `trajectory` and `metrics` the first's, `criteria` the population's.
     samples: tuple[population.Sample, ...] = ()
+    #: How it was computed: `scalar` (`simulate`) or `batch` (the batch engine, the Python controller's law in C).
+    engine: str = "scalar"
 
     @property
     def passed(self) -> bool:
         return all(c.passed for c in self.criteria)
+
+    @property
+    def robots(self) -> tuple[population.Sample, ...]:
+        """A population's robots (`plant.uncertain` on mujoco-field), in order: each with its
+        `index`, `seed`, `params`, `passed`, `criteria` and its own run (`result`); () for one run."""
+        return self.samples
+
+    @property
+    def members(self) -> str:
+        """'7 of 8 robots' (or '2 of 2 seeds'): the members of a population passing every criterion; '' for one run."""
+        return population.members_text(self)
+
+    def robots_dataframe(self):
+        """One row per member of a population (robot or seed): its parameters, seed, verdict,
+        outcome and each criterion's margin (pandas; the columns: `harness.sim.frames.robots_frame`)."""
+        return frames.robots_frame(self)
 
     @property
     def final_pose(self) -> dict[str, float]:
@@ -68,7 +86,8 @@ class RunResult:
 
     def to_dataframe(self):
         """One row per control step: the pose, the command, the active segment and the STL
-        signals (pandas; the columns: `harness.sim.frames.run_frame`)."""
+        signals (pandas; the columns: `harness.sim.frames.run_frame`); a population's every
+        member's steps, indexed by (robot or seed, step)."""
         return frames.run_frame(self)
 
     def __repr__(self) -> str:
@@ -84,7 +103,9 @@ class RunResult:
             "source": self.case.source,
             "fidelity": self.fidelity,
             "controller": self.controller,
+            "engine": self.engine,
             "passed": self.passed,
+            "members": self.members or None,
             "goal_reached": m.goal_reached,
             "time_to_goal": m.time_to_goal,
             "max_deviation": m.max_deviation,
@@ -387,15 +408,17 @@ def case_stop(case: Case) -> StopPredicate:
     return unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
 
 
-def judged(case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
-    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run;
-    `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
+def judged(
+    case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None, engine: str = "scalar"
+) -> RunResult:
+    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run, named
+    by `engine`; `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
     metrics = evaluate(case.segments, traj, case.controller.switch_radius, steps)
     expectation = case.expectation_for(fidelity)
     criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
         criteria += requirement_criteria(case, expectation.stl, traj)
-    return RunResult(case, fidelity, controller, traj, metrics, tuple(criteria))
+    return RunResult(case, fidelity, controller, traj, metrics, tuple(criteria), engine=engine)
 
 
 def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:

@@ -18,11 +18,9 @@
       els.forEach(function (el) { el.textContent = "plotly.js did not load: the figure cannot be drawn."; });
       throw new Error("plotly.js did not load");
     }
-    if (!("IntersectionObserver" in window) || els.length <= 4) { els.forEach(draw); return; }
-    var seen = new IntersectionObserver(function (entries) {
-      entries.forEach(function (e) { if (e.isIntersecting) { draw(e.target); seen.unobserve(e.target); } });
-    }, { rootMargin: "600px" });
-    els.forEach(function (el) { seen.observe(el); });
+    // every figure at once, as the page loads: a screenshot, a print or a reader who jumps to
+    // the end finds each drawn (a page has at most a few dozen; a long suite's runs get a page each)
+    els.forEach(draw);
   }
   function cellValue(row, i) {
     var cell = row.cells[i];
