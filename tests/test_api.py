@@ -49,7 +49,13 @@ def test_the_done_when_calls():
     assert frame.shape == (len(result.trajectory), len(RUN_COLUMNS))
     assert list(frame.columns) == list(RUN_COLUMNS)
     assert frame.index.name == "step"
-    assert frame.attrs == {"scenario": "turn_060_left", "fidelity": "kinematic", "controller": "python", "engine": "scalar", "passed": True}
+    assert frame.attrs == {
+        "scenario": "turn_060_left",
+        "fidelity": "kinematic",
+        "controller": "python",
+        "engine": "scalar",
+        "passed": True,
+    }
 
 
 def test_a_run_frame_holds_the_trajectory_and_every_stl_signal():
@@ -129,6 +135,7 @@ def test_a_campaign_gives_its_table_as_a_frame(tmp_path):
     pd.testing.assert_frame_equal(frame, pd.read_parquet(out / "table.parquet"))
     assert list(frame["outcome"]) == ["goal", "goal", "reversed@1", "reversed@1"]
     assert repr(result) == "SweepResult(small: 4 rows on kinematic)"
+
     # without a folder: the same rows, in a temporary folder that is gone afterwards
     def folders() -> set[Path]:
         return set(Path(tempfile.gettempdir()).glob("tfl-harness-campaign-*"))

@@ -216,7 +216,7 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
     assert failing, "the case records a failing robot"
     for robot in failing:  # each failing robot's path is drawn, and it is named beside the banner
         assert f'"name":"mujoco-field / python, robot {robot}: FAIL' in page
-        assert f"<li class=\"fail\"><b>robot {robot}</b>" in page
+        assert f'<li class="fail"><b>robot {robot}</b>' in page
     assert "Every criterion holds." not in page
     for c in run["criteria"]:  # one row, one robot: the worst robot's margin and its worst moment
         if c["worst"] is not None:

@@ -139,9 +139,7 @@ def test_a_robot_re_run_alone_gives_the_same_outcome(tmp_path, capsys):
         alone = variant(plant=sample["plant"])
         g = write(tmp_path, alone, name=f"robot{sample['sample']}.yaml")
         single = tmp_path / f"robot{sample['sample']}.json"
-        assert main(["run", str(g), "--fidelity", "mujoco-field", "--json", str(single)]) == (
-            0 if sample["passed"] else 1
-        )
+        assert main(["run", str(g), "--fidelity", "mujoco-field", "--json", str(single)]) == (0 if sample["passed"] else 1)
         (again,) = json.loads(single.read_text())
         assert again["criteria"] == sample["criteria"]
         assert again["segments"] == sample["segments"] and again["max_path_distance"] == sample["max_path_distance"]
@@ -164,11 +162,7 @@ def test_the_uncertain_ranges_are_the_plant_keys_own():
         for form in uncertain[key]["anyOf"]:
             items = form["items"] if "items" in form else form["properties"]["values"]["items"]
             assert {k: v for k, v in items.items() if k != "type"} == own, key
-    assert (
-        plant["wheel_radius_delta"]["maximum"]
-        == levels.MAX_WHEEL_RADIUS_DELTA
-        == -plant["wheel_radius_delta"]["minimum"]
-    )
+    assert plant["wheel_radius_delta"]["maximum"] == levels.MAX_WHEEL_RADIUS_DELTA == -plant["wheel_radius_delta"]["minimum"]
     assert levels.WHEEL_RADIUS + levels.MAX_WHEEL_RADIUS_DELTA / 2 == pytest.approx(levels.WHEEL_RADIUS_RANGE[1])
 
 
@@ -307,11 +301,7 @@ def test_the_command_line_says_one_line_and_exits_2(tmp_path, capsys):
     f = write(tmp_path, variant(plant={"uncertain": {"latency": [0.3, 0.1]}, "samples": 4}))
     assert main(["run", str(f)]) == 2
     err = capsys.readouterr().err.strip()
-    assert (
-        len(err.splitlines()) == 1
-        and err.startswith(f"error: {f}: plant.uncertain.latency:")
-        and math.isfinite(len(err))
-    )
+    assert len(err.splitlines()) == 1 and err.startswith(f"error: {f}: plant.uncertain.latency:") and math.isfinite(len(err))
 
 
 FULL = pytest.mark.skipif(

@@ -210,9 +210,7 @@ def path_figure(
             m = marks.setdefault("worst", {"x": [], "y": [], "text": []})
             m["x"].append(w["x"])
             m["y"].append(w["y"])
-            m["text"].append(
-                f"{who}: {c.name} FAILS (margin {c.margin:.3g})<br>worst at t = {w['t']:.4g} s: {w['what']}"
-            )
+            m["text"].append(f"{who}: {c.name} FAILS (margin {c.margin:.3g})<br>worst at t = {w['t']:.4g} s: {w['what']}")
     styles = {
         "reversal": (
             "reversal begins",
@@ -334,7 +332,8 @@ def signals_figure(
     body = 1.0 - top_h - gap * (n - 1)
     each = body / len(panels)
     layout = _layout(
-        f"{case.name}: signals over time{f' of {who}' if who else ''}<br><sub>{settings_text(case, result.fidelity, result.controller)}: "
+        f"{case.name}: signals over time{f' of {who}' if who else ''}"
+        f"<br><sub>{settings_text(case, result.fidelity, result.controller)}: "
         f"{verdict(result)}</sub>",
         height=170 * len(panels) + (150 if crit_rows else 60) + 90,
         showlegend=True,

@@ -184,7 +184,10 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             {
                 "label": m.label,
                 "passed": m.result.passed,
-                "fig": page.add(f"{label}-{m.label}-signals", F.signals_figure(m.result, _single_worst(m.result), stl_traces(m.result), who=m.label)),
+                "fig": page.add(
+                    f"{label}-{m.label}-signals",
+                    F.signals_figure(m.result, _single_worst(m.result), stl_traces(m.result), who=m.label),
+                ),
             }
             for m in drawn
         ],
@@ -230,7 +233,11 @@ def drawn_caption(result, drawn: Sequence) -> str:
     failing = [m for m in group if not m.result.passed]
     text = f"Drawn: {group[0].label} (the first)"
     if drawn:
-        text += ", and " + ", ".join(m.label for m in drawn) + " (the worst of each criterion failing on a member, then the failing ones)"
+        text += (
+            ", and "
+            + ", ".join(m.label for m in drawn)
+            + " (the worst of each criterion failing on a member, then the failing ones)"
+        )
     left = len(failing) - sum(not m.result.passed for m in drawn) - (not group[0].result.passed)
     if left > 0:
         text += f"; {left} more failing not drawn (at most {population.SHOWN_MEMBERS} beside the first)"

@@ -78,7 +78,9 @@ class Member:
 def members(result) -> list[Member]:
     """The members of a population run (its robots, or its seeds), in order; [] for one run."""
     if result.samples:
-        return [Member(f"robot {s.robot.index}", {"sample": s.robot.index, "seed": s.robot.seed}, s.result) for s in result.samples]
+        return [
+            Member(f"robot {s.robot.index}", {"sample": s.robot.index, "seed": s.robot.seed}, s.result) for s in result.samples
+        ]
     return [Member(f"seed {seed}", {"seed": seed}, run) for seed, run in result.population]
 
 
