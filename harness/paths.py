@@ -1,7 +1,7 @@
 """Where the harness's data lives: the MJCF Kobuki, the FMU C sources, the shipped cases and campaigns.
 
 In a wheel they are packaged under `harness/_data/` (the build maps the repo's top-level
-`mjcf/`, `fmu/`, `test_cases/` and `campaigns/` there); in a source checkout or an editable install they
+`mjcf/`, `fmu/`, `test_cases/`, `campaigns/` and `falsification/` there); in a source checkout or an editable install they
 are read from the repo's top level. One function decides, so nothing else knows the layout.
 """
 
@@ -18,7 +18,7 @@ _REPO = _PACKAGE.parent
 
 
 def data_path(name: str) -> Path:
-    """The folder `name` (`mjcf`, `fmu`, `test_cases` or `campaigns`): packaged copy first, else the repo's."""
+    """The folder `name` (`mjcf`, `fmu`, `test_cases`, `campaigns` or `falsification`): packaged copy first, else the repo's."""
     packaged = _PACKAGED / name
     return packaged if packaged.exists() else _REPO / name
 

@@ -12,7 +12,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,7 +24,16 @@ from harness._version import __version__
 from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.levels import uncertain_spec
 from harness.cases.loader import read_yaml, validate
-from harness.cases.space import MAX_MAGNITUDE, PATH_FAMILIES, Scenario, family_key_problem, make_scenario, read_base
+from harness.cases.overrides import Override, check_not_varied
+from harness.cases.space import (
+    MAX_MAGNITUDE,
+    PATH_FAMILIES,
+    Scenario,
+    family_key_problem,
+    make_scenario,
+    overridden_base,
+    read_base,
+)
 from harness.errors import CaseError
 
 SCHEMA_RESOURCE = "schema/campaign.schema.json"
@@ -46,7 +55,6 @@ FINGERPRINTED = ("name", "base", "axes", "sample", "path", "fidelity", "expect")
 FOLDER_FORMAT = 2
 
 
-
 def repeated_values(values) -> list[Any]:
     """The values of an axis's list that equal an earlier one, as a scenario sees them: numbers by
     value (0, 0.0 and -0.0 are one; true is not 1), anything else by its JSON."""
@@ -65,6 +73,7 @@ def repeated_values(values) -> list[Any]:
             out.append(v)
         seen.add(k)
     return out
+
 
 def load_schema() -> dict:
     """The published JSON Schema of a campaign file."""
@@ -208,8 +217,9 @@ def check_uncertain_axes(base: Any, names: list[str], source: str) -> None:
             )
 
 
-def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
-    """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field."""
+def parse_campaign(data: Any, source: str, base_dir: Path, overrides: Sequence[Override] = ()) -> Campaign:
+    """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field.
+    `overrides` (`--set`) change its base case, never a key its axes sweep."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     validate(
@@ -251,7 +261,8 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     sample = data.get("sample", "grid")
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
-    base = read_base(data["base"], base_dir)
+    check_not_varied(overrides, [a.name for a in axes], source)
+    base = overridden_base(read_base(data["base"], base_dir), overrides, f"{source}: base")
     check_uncertain_axes(base, [a.name for a in axes], source)
     return Campaign(
         name=data["name"],
@@ -269,9 +280,9 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     )
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file."""
+def load_campaign(path: str | Path, overrides: Sequence[Override] = ()) -> Campaign:
+    """Read and validate a campaign file (`overrides`: `--set` settings of its base case)."""
     path = Path(path)
     data = read_yaml(path)
     check_kind(data, str(path), CAMPAIGN)
-    return parse_campaign(data, str(path), path.parent)
+    return parse_campaign(data, str(path), path.parent, overrides)

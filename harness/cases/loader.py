@@ -11,7 +11,7 @@ import difflib
 import json
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from importlib import resources
@@ -35,6 +35,8 @@ from harness.cases.levels import (
     top_speed,
     uncertain_spec,
 )
+from harness.cases.overrides import Override, relabel
+from harness.cases.overrides import apply as apply_overrides
 from harness.cases.safe_yaml import Limits, check_numbers, field_name, show
 from harness.cases.safe_yaml import read_yaml as safe_read_yaml
 from harness.cases.uncertainty import check_population, population_size
@@ -763,13 +765,19 @@ def read_yaml(path: str | Path) -> Any:
     return safe_read_yaml(path, CASE_LIMITS, what="YAML file")
 
 
-def load_case(path: str | Path) -> Case:
+def load_case(path: str | Path, overrides: Sequence[Override] = ()) -> Case:
     """Read and validate one case file: a file must also claim something that can fail and hold
-    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure)."""
+    (a case built in code with `parse_case` may leave `expect` empty, e.g. to measure).
+    `overrides`: `--set KEY=VALUE` settings applied before it is validated (`cases.overrides`);
+    an error about one names it."""
     data = safe_read_yaml(path, CASE_LIMITS, what="case file")
     check_kind(data, str(path), CASE)
-    case = parse_case(data, str(path))
-    check_claims(case)
+    data = apply_overrides(data, overrides, str(path))
+    try:
+        case = parse_case(data, str(path))
+        check_claims(case)
+    except CaseError as exc:
+        raise relabel(exc, overrides) from None
     return case
 
 

@@ -40,13 +40,16 @@ from __future__ import annotations
 import copy
 import math
 import numbers
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from harness.cases.kinds import CASE, check_kind
 from harness.cases.loader import Case, parse_case, read_yaml
+from harness.cases.overrides import Override, relabel
+from harness.cases.overrides import apply as apply_overrides
+from harness.cases.overrides import set_dotted as _set_dotted
 from harness.errors import CaseError
 
 #: Generated path families and the keys each needs.
@@ -143,30 +146,20 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def _set_dotted(data: dict[str, Any], name: str, value: Any) -> None:
-    """Set `data[a][b][c] = value` for name 'a.b.c' (integer parts index lists); ValueError if it cannot."""
-    parts = name.split(".")
-    if not name or any(not p for p in parts):
-        raise ValueError(f"{name!r}: not a dotted parameter name")
-    node: Any = data
-    for depth, part in enumerate(parts):
-        last = depth == len(parts) - 1
-        here = ".".join(parts[: depth + 1])
-        if isinstance(node, list):
-            if not part.lstrip("-").isdigit() or not -len(node) <= int(part) < len(node):
-                raise ValueError(f"{here}: no such element (the list has {len(node)})")
-            if last:
-                node[int(part)] = value
-            else:
-                node = node[int(part)]
-        elif isinstance(node, dict):
-            if last:
-                node[part] = value
-            else:
-                node = node.setdefault(part, {})
-        else:
-            parent = ".".join(parts[:depth])
-            raise ValueError(f"{here}: {parent} is a {type(node).__name__}, not a mapping or a list")
+def overridden_base(base: Mapping[str, Any], overrides: Sequence[Override], source: str) -> dict[str, Any]:
+    """`base` (a campaign's or a search's base case, parsed YAML) with the `--set` overrides, each
+    checked as the case file would check it: CaseError naming the `--set` whose value the case
+    format refuses (a base that is incomplete without its path family or axes is not refused here)."""
+    if not overrides:
+        return dict(base)
+    data = apply_overrides(dict(base), overrides, source)
+    try:
+        parse_case(data, source)
+    except CaseError as exc:
+        named = relabel(exc, overrides)
+        if named is not exc:
+            raise named from None
+    return data
 
 
 def make_scenario(

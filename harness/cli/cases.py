@@ -12,6 +12,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from harness.analysis.compare import compare_results
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.workers import SuiteWorkers
+from harness.cases.kinds import CASE
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cli.common import (
@@ -23,8 +24,10 @@ from harness.cli.common import (
     PLOT_OUT,
     REPORT_HELP,
     REPORT_OUT,
+    add_set_option,
     command_line,
     keyword_expression,
+    library_file,
     output_path,
     warn_without_effect,
     worker_count,
@@ -83,7 +86,7 @@ def _runs_with_progress(out, case, levels, controller, observers_of=lambda level
 
 
 def cmd_run(args) -> int:
-    case = load_case(args.file)
+    case = load_case(args.file, args.overrides)
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
         from harness.output.video import check_target  # imports MuJoCo (and fails without OpenGL): only --video needs it
 
@@ -162,7 +165,7 @@ def _first_member(result) -> str:
 
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
-    case = load_case(args.file)
+    case = load_case(args.file, args.overrides)
     out = console(stderr=args.json == "-")
     results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller)
     rows = compare_results(results)
@@ -201,7 +204,7 @@ def cmd_compare(args) -> int:
 
 def cmd_suite(args) -> int:
     directory = Path(args.dir) if args.dir else SHIPPED_CASES
-    suite = load_suite(directory)
+    suite = load_suite(directory, args.overrides)
     out = console(stderr=args.json == "-")
     for skipped in suite.skipped:
         print(f"note: {one_line(skip_note(skipped))}", file=sys.stderr)
@@ -256,7 +259,7 @@ def register(sub) -> None:
         description="Run one case on every level it lists (or --fidelity) and print its criteria and segments "
         "tables. Exit 0 when every run meets the case's expectations, 1 when one does not, 2 on bad input.",
     )
-    run.add_argument("file", help="a test-case YAML file")
+    run.add_argument("file", type=library_file(CASE), help="a test-case YAML file, or a shipped case's name (tfl-harness list)")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
     run.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     run.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the runs as JSON to PATH ('-' for standard output)")
@@ -281,6 +284,7 @@ def register(sub) -> None:
         help=f"run a population's robots (plant.uncertain) on N local Dask worker processes, up to {MAX_PARALLEL} "
         "(default: here, one by one)",
     )
+    add_set_option(run)
     run.set_defaults(func=cmd_run)
 
     compare = sub.add_parser(
@@ -290,7 +294,9 @@ def register(sub) -> None:
         "to goal, deviation, and the distance between the trajectories. Exit 0 when every level meets its "
         "expectation (a level's own is the case's expect.per_fidelity), 1 when one does not, 2 on bad input.",
     )
-    compare.add_argument("file", help="a test-case YAML file")
+    compare.add_argument(
+        "file", type=library_file(CASE), help="a test-case YAML file, or a shipped case's name (tfl-harness list)"
+    )
     compare.add_argument("--controller", choices=CONTROLLER_BACKENDS, default="python", help="controller back-end")
     compare.add_argument(
         "--plot", metavar="PATH.png", type=PLOT_OUT, help="overlay of every level's trajectory, and distance to kinematic"
@@ -299,6 +305,7 @@ def register(sub) -> None:
         "--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)"
     )
     compare.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
+    add_set_option(compare)
     compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser(
@@ -331,4 +338,5 @@ def register(sub) -> None:
         f"up to {MAX_PARALLEL} "
         "(default: in this process)",
     )
+    add_set_option(suite, "every case")
     suite.set_defaults(func=cmd_suite)

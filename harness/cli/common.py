@@ -13,8 +13,10 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from urllib.parse import urlsplit
 
+from harness.cases import library
 from harness.cases.keywords import Expression, ExpressionError
 from harness.cases.loader import settings_without_effect
+from harness.cases.overrides import parse_override
 from harness.errors import HarnessError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -251,3 +253,36 @@ def base_settings(base: Mapping, base_file, source: str, varied: Mapping[str, Ma
         if "controller.corner" in names:
             corners = tuple(names["controller.corner"])
     return settings, corners
+
+
+def override(text: str):
+    """An argparse type for `--set KEY=VALUE` (`harness.cases.overrides`)."""
+    try:
+        return parse_override(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_set_option(parser, what: str = "the case") -> None:
+    """`--set KEY=VALUE`, repeatable, into `args.overrides` (a list, empty when not given)."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        type=override,
+        action="append",
+        default=[],
+        help=f"change one setting of {what} without editing the file: a dotted key of the case format and a YAML "
+        "value (controller.speed=0.3, initial_state.heading=0.2, plant.latency=0.2); repeatable; checked as the "
+        "file's own value would be",
+    )
+
+
+def library_file(kind: str):
+    """An argparse type for a FILE argument: the file where it exists, else the shipped file of
+    `kind` it names (`turn_060_left`: `harness.cases.library`), else the text (the loader says it is missing)."""
+
+    def resolve(text: str) -> str:
+        return library.resolve(text, kind)
+
+    return resolve

@@ -16,15 +16,18 @@ from pathlib import Path
 
 from rich.progress import Progress
 
+from harness.cases.kinds import FALSIFICATION
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cli.common import (
     JSON_OUT,
     MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
+    add_set_option,
     base_settings,
     check_folder_outputs,
     command_line,
+    library_file,
     output_folder,
     warn_without_effect,
     whole_number,
@@ -39,7 +42,7 @@ from harness.sim.cluster import DaskRuns
 
 
 def cmd_falsify(args) -> int:
-    problem = load_problem(args.file)
+    problem = load_problem(args.file, args.overrides)
     check_space(problem)
     seed0 = problem.seed if args.seed is None else args.seed
     budget = args.budget or problem.budget
@@ -93,7 +96,11 @@ def register(sub) -> None:
         "a ready case file, with a convergence plot, into --out. Exit 1 when the requirement was falsified, 0 "
         "when no search falsified it within its budget, 2 on bad input.",
     )
-    p.add_argument("file", help="a falsification YAML file")
+    p.add_argument(
+        "file",
+        type=library_file(FALSIFICATION),
+        help="a falsification YAML file, or a shipped falsification spec's name (tfl-harness list)",
+    )
     p.add_argument(
         "--budget",
         type=whole_number(1, MAX_BUDGET),
@@ -123,4 +130,5 @@ def register(sub) -> None:
         metavar="N",
         help=f"on a MuJoCo level, local Dask worker processes for the runs, up to {MAX_PARALLEL} (default: one per core)",
     )
+    add_set_option(p, "the base case")
     p.set_defaults(func=cmd_falsify)

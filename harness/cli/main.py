@@ -13,12 +13,12 @@ from pathlib import Path
 
 from harness._version import __version__
 from harness.atomic import terminate_as_exception
-from harness.cli import bench, cases, common, falsify, fmu, sensitivity, sweep
+from harness.cli import bench, cases, common, falsify, fmu, listing, sensitivity, sweep
 from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, output_files, same_file
 from harness.errors import HarnessError, one_line
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
-COMMANDS = (cases, sweep, sensitivity, falsify, fmu, bench)
+COMMANDS = (cases, sweep, sensitivity, falsify, fmu, bench, listing)
 
 
 #: What `tfl-harness --help` says above the commands, and below them.

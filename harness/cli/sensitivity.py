@@ -8,12 +8,15 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.folder import JOURNAL, META
+from harness.cases.kinds import CASE
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cli.common import (
     EXIT_OK,
     JSON_OUT,
     MAX_PARALLEL,
+    add_set_option,
     check_folder_outputs,
+    library_file,
     output_folder,
     same_file,
     whole_number,
@@ -49,6 +52,7 @@ def cmd_sensitivity(args) -> int:
             method=args.method,
             samples=samples,
             workers=args.workers,
+            overrides=args.overrides,
             on_progress=lambda done, total: progress.update(task, total=total, completed=done),
         )
     d = len(analysis.names)
@@ -75,7 +79,9 @@ def register(sub) -> None:
         "with a table and a chart per criterion in --out. The runs are a campaign: a rerun with the same --out "
         "resumes. Exit 0 when the analysis is made, 2 on bad input.",
     )
-    p.add_argument("file", help="a case YAML file with plant.uncertain")
+    p.add_argument(
+        "file", type=library_file(CASE), help="a case YAML file with plant.uncertain, or a shipped case's name (tfl-harness list)"
+    )
     p.add_argument(
         "--method",
         choices=METHODS,
@@ -103,13 +109,12 @@ def register(sub) -> None:
         type=output_folder,
         help="output folder (default: sensitivity-NAME); rerun with the same to resume",
     )
-    p.add_argument(
-        "--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)"
-    )
+    p.add_argument("--json", metavar="PATH", type=JSON_OUT, help="write the indices as JSON to PATH ('-' for standard output)")
     p.add_argument(
         "--workers",
         type=worker_count,
         metavar="N",
         help=f"local Dask worker processes, up to {MAX_PARALLEL} (default: one per core)",
     )
+    add_set_option(p)
     p.set_defaults(func=cmd_sensitivity)

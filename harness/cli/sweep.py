@@ -10,6 +10,7 @@ from harness.backends import CONTROLLER_BACKENDS
 from harness.campaign.report import write_sweep_report
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import OUTPUTS, sweep
+from harness.cases.kinds import CAMPAIGN
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cli.common import (
     EXIT_FAILED,
@@ -18,9 +19,11 @@ from harness.cli.common import (
     MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
+    add_set_option,
     base_settings,
     check_folder_outputs,
     command_line,
+    library_file,
     output_folder,
     scheduler_address,
     warn_without_effect,
@@ -40,7 +43,9 @@ def register(sub) -> None:
         "with the same --out resumes. Exit 0 when the sweep ran (its outcomes are findings, not verdicts), 2 on "
         "bad input.",
     )
-    sweep.add_argument("file", help="a campaign YAML file (see campaigns/)")
+    sweep.add_argument(
+        "file", type=library_file(CAMPAIGN), help="a campaign YAML file, or a shipped campaign's name (tfl-harness list)"
+    )
     sweep.add_argument(
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
     )
@@ -65,11 +70,12 @@ def register(sub) -> None:
         "--scheduler", metavar="ADDRESS", type=scheduler_address, help="an existing Dask scheduler, e.g. tcp://host:8786"
     )
     sweep.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
+    add_set_option(sweep, "the base case")
     sweep.set_defaults(func=cmd_sweep)
 
 
 def cmd_sweep(args) -> int:
-    campaign = load_campaign(args.file)
+    campaign = load_campaign(args.file, args.overrides)
     out = Path(args.out) if args.out else Path(f"sweep-{campaign.name}")
     check_folder_outputs(args, out, OUTPUTS, [campaign.base_file] if campaign.base_file else [])
     screen = console(stderr=args.json == "-")

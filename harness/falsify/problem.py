@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -30,7 +30,8 @@ from typing import Any
 
 from harness.cases.kinds import FALSIFICATION, check_kind
 from harness.cases.loader import read_yaml, validate
-from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
+from harness.cases.overrides import Override, check_not_varied
+from harness.cases.space import MAX_MAGNITUDE, family_key_problem, overridden_base, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
 from harness.errors import CaseError
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
@@ -53,11 +54,11 @@ def load_schema() -> dict:
     return json.loads(resources.files("harness.falsify").joinpath(SCHEMA_RESOURCE).read_text())
 
 
-
 def param_text(value: Any, digits: int = 4) -> str:
     """A searched parameter's value in text: a number to `digits` significant digits, a
     categorical one (a smoother's name) as it is."""
     return f"{value:.{digits}g}" if isinstance(value, (int, float)) and not isinstance(value, bool) else str(value)
+
 
 @dataclass(frozen=True)
 class Requirement:
@@ -158,8 +159,9 @@ def _requirement(raw: Any, base: Mapping[str, Any], source: str, period: float) 
     return Requirement(key, CRITERION_PREFIX + key, {"stl": {key: formula}}, formula)
 
 
-def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
-    """A validated Problem from parsed YAML `data`; CaseError naming `source` and the field."""
+def parse_problem(data: Any, source: str, base_dir: Path, overrides: Sequence[Override] = ()) -> Problem:
+    """A validated Problem from parsed YAML `data`; CaseError naming `source` and the field.
+    `overrides` (`--set`) change its base case, never a key its space or fixed values set."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     validate(data, load_schema(), source, one_of={"requirement": "must be a formula, a key or {key: formula}"})
@@ -193,7 +195,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         if (Path(base_dir) / base_name).is_dir():
             raise CaseError(source, "base", f"{base_name!r} is a folder: name the base case file, relative to this file")
     base_file = str(Path(base_dir) / data["base"])
-    base = robot_data(read_base(data["base"], base_dir))  # one robot per scenario: a population's keys dropped
+    check_not_varied(overrides, [*data["space"], *(data.get("fixed") or {})], source)
+    # one robot per scenario: a population's keys dropped
+    base = robot_data(overridden_base(read_base(data["base"], base_dir), overrides, f"{source}: base"))
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
     if "controller.period" in fixed:
@@ -218,9 +222,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
     )
 
 
-def load_problem(path: str | Path) -> Problem:
-    """Read and validate a falsification file."""
+def load_problem(path: str | Path, overrides: Sequence[Override] = ()) -> Problem:
+    """Read and validate a falsification file (`overrides`: `--set` settings of its base case)."""
     path = Path(path)
     data = read_yaml(path)
     check_kind(data, str(path), FALSIFICATION)
-    return parse_problem(data, str(path), path.parent)
+    return parse_problem(data, str(path), path.parent, overrides)

@@ -19,6 +19,7 @@ from typing import Any
 from harness.cases.keywords import Expression
 from harness.cases.kinds import KINDS, WrongKind, kind_of
 from harness.cases.loader import Case, case_files, check_unique_names, load_case, read_yaml
+from harness.cases.overrides import Override
 from harness.errors import CaseError, HarnessError
 from harness.sim import frames
 from harness.sim.diagnose import run_dict
@@ -93,11 +94,12 @@ class SuiteResult:
 BAD_INPUT = "BAD INPUT"
 
 
-def load_suite(directory: str | Path) -> Suite:
+def load_suite(directory: str | Path, overrides: Sequence[Override] = ()) -> Suite:
     """The case files of `directory`; CaseError when it holds none. A file that does not load,
     or a case whose name an earlier file already has, is a BAD INPUT row and does not run; a
     campaign or a falsification spec is skipped (`Suite.skipped`: the command that runs it).
-    A folder with no case but files of another kind: CaseError naming their command."""
+    A folder with no case but files of another kind: CaseError naming their command.
+    `overrides`: `--set` settings applied to every case (a file one makes invalid is BAD INPUT)."""
     directory = Path(directory)
     if directory.is_file():
         raise CaseError(str(directory), None, f"is {_what_file(directory)}")
@@ -107,7 +109,7 @@ def load_suite(directory: str | Path) -> Suite:
     cases, bad, skipped = [], [], []
     for f in files:
         try:
-            cases.append(load_case(f))
+            cases.append(load_case(f, overrides))
         except WrongKind as exc:
             skipped.append(exc)
         except CaseError as exc:

@@ -41,6 +41,8 @@ from harness.campaign.engine import run_campaign
 from harness.campaign.spec import MAX_RUNS, Axis, Campaign
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import Case, load_case, read_yaml
+from harness.cases.overrides import Override, check_not_varied
+from harness.cases.overrides import apply as apply_overrides
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
 from harness.errors import CaseError, HarnessError
 
@@ -279,22 +281,21 @@ def file_name(criterion: str) -> str:
 
 
 def design_campaign(
-    file: str | Path, fidelity: str, controller: str, method: str, samples: int
+    file: str | Path, fidelity: str, controller: str, method: str, samples: int, overrides: Sequence[Override] = ()
 ) -> tuple[Case, Uncertainty, np.ndarray, DesignCampaign]:
     """The case of `file`, its uncertainty, the design's unit points and the campaign that runs them.
 
-    CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on."""
+    CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on.
+    `overrides`: `--set` settings of the case (never one of its uncertain parameters, which the design varies)."""
     file = Path(file)
-    case = load_case(file)
+    case = load_case(file, overrides)
     uncertainty = uncertainty_of(case.plant)
     if uncertainty is None:
         raise CaseError(
             str(file), "plant.uncertain", "is required: a sensitivity analysis varies the case's uncertain parameters"
         )
     if fidelity not in MUJOCO_LEVELS:
-        raise HarnessError(
-            f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}"
-        )
+        raise HarnessError(f"--fidelity {fidelity}: no plant parameter acts on it; expected one of: {', '.join(MUJOCO_LEVELS)}")
     check_budget(method, samples)
     runs = runs_needed(method, samples, len(uncertainty.parameters))
     if runs > MAX_RUNS:  # refused before the design is drawn: it would be held whole
@@ -307,7 +308,8 @@ def design_campaign(
         {**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, "plant.seed": NOISE_SEED}
         for u in unit
     ]
-    base = robot_data(read_yaml(file))
+    check_not_varied(overrides, [f"plant.{p.name}" for p in uncertainty.parameters], str(file))
+    base = robot_data(apply_overrides(read_yaml(file), overrides, str(file)))
     # every run is on `fidelity`: its own override of the expectation goes with it, the other levels' do not
     overrides = base["expect"].get("per_fidelity") or {}
     base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
@@ -347,10 +349,12 @@ def sensitivity(
     workers: int | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
+    overrides: Sequence[Override] = (),
 ) -> Analysis:
-    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it."""
+    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse
+    it (`overrides`: `--set` settings of the case, as `design_campaign` takes them)."""
     samples = samples or DEFAULT_SAMPLES[method]
-    case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, samples)
+    case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, samples, overrides)
     rows = run_campaign(
         campaign, out, fidelity=(fidelity,), controller=controller, workers=workers, on_progress=on_progress, on_row=on_row
     )
@@ -373,6 +377,4 @@ def sensitivity(
             "margin": analyze(method, uncertainty.names, unit, margins, uncertainty.seed),
             "verdict": analyze(method, uncertainty.names, unit, verdicts, uncertainty.seed),
         }
-    return Analysis(
-        case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding
-    )
+    return Analysis(case, fidelity, controller, method, samples, uncertainty.seed, uncertainty, unit, rows, indices, holding)
