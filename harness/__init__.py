@@ -12,6 +12,8 @@ loads nothing else; `import harness.cases.loader` loads no simulation):
     harness.run_suite("test_cases", fidelity="kinematic", keyword="turn and not 095")
     harness.run_campaign("campaigns/corner_map.yaml").to_dataframe()
     harness.falsify("falsification/corner_reaches_goal.yaml", budget=50)
+    harness.sensitivity("paper_fig7_kobuki_obtuse", method="morris", samples=4)
+    harness.write_report("report", result)              # the HTML report of runs
 
 `harness.falsify` is also the subpackage of the search (`harness.falsify.search`); called,
 it runs one search. The layers under this facade are described in docs/architecture.md.
@@ -31,6 +33,8 @@ _EXPORTS = {
     "run_suite": "harness.api:run_suite",
     "run_campaign": "harness.api:run_campaign",
     "falsify": "harness.falsify",
+    "sensitivity": "harness.api:sensitivity",
+    "write_report": "harness.api:write_report",
     "load_campaign": "harness.campaign.spec:load_campaign",
     "load_falsification": "harness.falsify.problem:load_problem",
     "Case": "harness.cases.loader:Case",

@@ -191,3 +191,34 @@ def test_falsify_is_callable_whichever_is_imported_first():
 def test_falsify_refuses_a_file_of_another_kind():
     with pytest.raises(CaseError, match="is a campaign, not a falsification spec: run it with tfl-harness sweep"):
         harness.falsify(ROOT / "campaigns" / "corner_map.yaml")
+
+
+def test_write_report_draws_runs_and_a_kept_suite(tmp_path):
+    """`harness.write_report`: the HTML report of a RunResult, or of a suite run with `keep=True`."""
+    result = harness.run_case(harness.load_case(TURN_060), "kinematic")
+    target = harness.write_report(tmp_path / "one", result)
+    page = (target / "index.html").read_text()
+    assert "turn_060_left" in page and "fidelity kinematic" in page and "engine scalar" in page
+    suite = harness.run_suite(fidelity="kinematic", keyword="turn_060", keep=True)
+    assert len(suite.results) == len(suite.rows) == 2
+    page = (harness.write_report(tmp_path / "suite", suite) / "index.html").read_text()
+    for r in suite.results:
+        assert r.case.name in page and r.engine == "batch" and r.controller == "python"
+    assert "<td>batch</td>" in page  # the engine has its own column; the controller stays python
+    with pytest.raises(CaseError, match="its runs were made elsewhere"):
+        harness.write_report(tmp_path / "rows", harness.run_suite(fidelity="kinematic", keyword="turn_060"))
+
+
+def test_sensitivity_in_the_api(tmp_path):
+    """`harness.sensitivity`: the design's runs and indices, as the command's (a 4 s corner on mujoco)."""
+    import yaml
+    from test_sensitivity import CASE
+
+    from harness.uncertainty.sensitivity import runs_needed
+
+    f = tmp_path / "lagged.yaml"
+    f.write_text(yaml.safe_dump(CASE, sort_keys=False))
+    analysis = harness.sensitivity(f, fidelity="mujoco", method="morris", samples=2, workers=1)
+    assert analysis.names == ("latency", "wheel_lag")
+    assert len(analysis.rows) == runs_needed("morris", 2, 2)
+    assert set(analysis.indices) == set(analysis.holding) == {"goal_reached", "max_path_distance"}

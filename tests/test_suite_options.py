@@ -138,3 +138,69 @@ def test_suite_workers_give_the_rows_of_an_in_process_suite(tmp_path, capsys):
 def test_suite_workers_is_a_whole_number_of_at_least_one(capsys):
     assert main(["suite", str(CASES), "--workers", "0"]) == 2
     assert "--workers: '0': expected a whole number >= 1" in capsys.readouterr().err
+
+
+def _three_cases(tmp_path) -> Path:
+    """turn_030_left as it is (passes), and two copies that expect it within 0.1 mm of its path (fail), on kinematic."""
+    import yaml
+
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    data = yaml.safe_load((CASES / "turn_030_left.yaml").read_text())
+    data["fidelity"] = ["kinematic"]
+    (folder / "a_pass.yaml").write_text(yaml.safe_dump({**data, "name": "a_pass"}))
+    wrong = {**data["expect"], "max_deviation": 0.0001}
+    for name in ("b_fail", "c_fail"):
+        (folder / f"{name}.yaml").write_text(yaml.safe_dump({**data, "name": name, "expect": wrong}))
+    return folder
+
+
+def test_suite_junitxml_is_read_by_junit_readers(tmp_path, capsys):
+    """`suite --junitxml` writes what junitparser (the JUnit reader of pytest's ecosystem) reads: one
+    testcase per run, named as the pytest plugin names it, a failure for each failing run."""
+    from junitparser import Failure, JUnitXml
+
+    target = tmp_path / "J.xml"
+    assert main(["suite", "--junitxml", str(target), "-k", "turn_060", "--fidelity", "kinematic"]) == 0
+    xml = JUnitXml.fromfile(str(target))
+    (suite,) = list(xml)
+    names = sorted(case.name for case in suite)
+    assert names == ["turn_060_left[kinematic]", "turn_060_right[kinematic]"]
+    assert suite.tests == 2 and suite.failures == 0 and suite.errors == 0
+    assert all(case.is_passed for case in suite)
+    folder = _three_cases(tmp_path)
+    assert main(["suite", str(folder), "--junitxml", str(target)]) == 1
+    (suite,) = list(JUnitXml.fromfile(str(target)))
+    assert suite.tests == 3 and suite.failures == 2
+    failing = {case.name: case.result for case in suite}
+    assert failing["a_pass[kinematic]"] == []
+    for name in ("b_fail[kinematic]", "c_fail[kinematic]"):
+        (failure,) = failing[name]
+        assert isinstance(failure, Failure) and "max_deviation" in failure.message
+
+
+def test_suite_stops_after_maxfail_and_reruns_what_failed(tmp_path, capsys):
+    folder = _three_cases(tmp_path)
+    first = tmp_path / "first.json"
+    assert main(["suite", str(folder), "-x", "--json", str(first)]) == 1
+    rows = json.loads(first.read_text())
+    assert [r["scenario"] for r in rows] == ["a_pass", "b_fail"]  # stopped at the first failure
+    assert "stopped after 1 failing run: 1 not run" in capsys.readouterr().out
+    assert main(["suite", str(folder), "--maxfail", "2", "--json", str(first)]) == 1
+    assert [r["scenario"] for r in json.loads(first.read_text())] == ["a_pass", "b_fail", "c_fail"]
+    again = tmp_path / "again.json"
+    assert main(["suite", str(folder), "--failed-from", str(first), "--json", str(again)]) == 1
+    assert [r["scenario"] for r in json.loads(again.read_text())] == ["b_fail", "c_fail"]
+    assert "2 that failed in" in capsys.readouterr().out
+    (tmp_path / "bad.json").write_text('{"not": "rows"}')
+    assert main(["suite", str(folder), "--failed-from", str(tmp_path / "bad.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--failed-from" in err
+
+
+def test_suite_collect_only_lists_the_runs_and_runs_none(tmp_path, capsys):
+    folder = _three_cases(tmp_path)
+    assert main(["suite", str(folder), "--collect-only", "-k", "fail", "--json", str(tmp_path / "x.json")]) == 0
+    printed = capsys.readouterr().out
+    assert "b_fail[kinematic]" in printed and "c_fail[kinematic]" in printed and "a_pass[kinematic]" not in printed
+    assert "2 runs selected" in printed and not (tmp_path / "x.json").exists()

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -30,10 +32,12 @@ from harness.cli.common import (
     library_file,
     output_path,
     warn_without_effect,
+    whole_number,
     worker_count,
 )
-from harness.errors import CaseError, one_line
+from harness.errors import CaseError, HarnessError, one_line
 from harness.output.html import write_runs_report
+from harness.output.junit import write_junit
 from harness.output.plots import plot_overlay, plot_runs
 from harness.output.report import (
     closing_lines,
@@ -53,7 +57,7 @@ from harness.sim import population
 from harness.sim.cluster import DaskRuns
 from harness.sim.diagnose import run_dict, worst_moments
 from harness.sim.runner import run_case
-from harness.sim.suite import BAD_INPUT, levels_of, load_suite, run_suite, skip_note, suite_jobs
+from harness.sim.suite import BAD_INPUT, failed_runs, levels_of, load_suite, run_suite, skip_note, suite_jobs
 
 
 def worst_of_row(row) -> dict:
@@ -75,12 +79,24 @@ def _progress(out) -> Progress:
 
 
 def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: (), executor=None) -> list:
+    """Each level's run of `case`, with a bar over the levels and one over a population's members."""
     with _progress(out) as progress:
         task = progress.add_task(f"{case.name}", total=len(levels))
         results = []
         for level in levels:
             progress.update(task, description=f"{case.name}: fidelity {level}")
-            results.append(run_case(case, level, controller, observers=observers_of(level), executor=executor))
+            members = None
+
+            def member_done(done: int, total: int, level=level) -> None:
+                nonlocal members
+                if members is None:
+                    kind = "robots" if population.robots_of(case, level) else "seeds"
+                    members = progress.add_task(f"  {level}: {kind}", total=total)
+                progress.update(members, completed=done)
+
+            results.append(run_case(case, level, controller, observers_of(level), executor=executor, on_member=member_done))
+            if members is not None:
+                progress.remove_task(members)
             progress.advance(task)
     return results
 
@@ -216,24 +232,56 @@ def cmd_suite(args) -> int:
     total = len(suite_jobs(suite, args.fidelity))
     if args.keyword is not None and not jobs:
         raise CaseError(str(directory), None, f"-k {args.keyword.text!r} selects none of its {total} runs")
+    rerun = ""
+    if args.failed_from:
+        failed = failed_runs(_rows_of(args.failed_from))
+        jobs = [(case, level) for case, level in jobs if (case.name, level) in failed]
+        rerun = f", {len(jobs)} that failed in {args.failed_from}"
     shipped = " (the shipped library)" if not args.dir else ""
     chosen = f", {len(jobs)} selected by -k" if args.keyword is not None else ""
-    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}")
+    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}{rerun}")
+    if args.collect_only:  # as pytest --collect-only: the runs' ids, nothing run
+        for case, level in jobs:
+            out.print(plain(f"{case.name}[{level}]  {case.source}"), soft_wrap=True)
+        out.print(f"{len(jobs)} run{'s' if len(jobs) != 1 else ''} selected")
+        return EXIT_BAD_INPUT if suite.bad_rows else EXIT_OK
+    if args.failed_from and not jobs:
+        out.print(f"--failed-from {args.failed_from}: no run of this selection failed there; nothing to run again")
+        return EXIT_OK
     workers = SuiteWorkers(jobs, args.controller, args.workers) if args.workers else contextlib.nullcontext()
+    times: list[float] = []
     with workers as executor, Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
+        last = [time.perf_counter()]
 
         def show(done: int, case, level: str) -> None:
+            now = time.perf_counter()
+            times.append(now - last[0])
+            last[0] = now
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
-        result = run_suite(suite, controller=args.controller, on_job=show, jobs=jobs, scalar=executor, keep=bool(args.report))
+        result = run_suite(
+            suite,
+            controller=args.controller,
+            on_job=show,
+            jobs=jobs,
+            scalar=executor,
+            keep=bool(args.report),
+            maxfail=args.maxfail,
+        )
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
+    if result.not_run:
+        out.print(f"stopped after {args.maxfail} failing run{'s' if args.maxfail != 1 else ''}: {result.not_run} not run")
     for line in result.bad:
         print(f"error: {one_line(line)}", file=sys.stderr)
     if args.json:
         write_json(result.rows, args.json)
+    if args.junitxml:
+        loaded = [0.0] * (len(result.rows) - len(times))  # the files that did not load: no run, no time
+        write_junit(args.junitxml, result.rows, [*loaded, *times], f"tfl-harness suite {directory}")
+        out.print(f"JUnit XML written to {args.junitxml}")
     if args.report:
         with console(stderr=True).status("writing the report"):
             target = write_runs_report(
@@ -250,6 +298,19 @@ def cmd_suite(args) -> int:
     if result.bad:
         return EXIT_BAD_INPUT
     return EXIT_OK if result.n_failed == 0 else EXIT_FAILED
+
+
+def _rows_of(path: str) -> list[dict]:
+    """The rows of a `suite --json` (or `run --json`) file, for `--failed-from`; HarnessError naming it."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise HarnessError(f"--failed-from {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise HarnessError(f"--failed-from {path}: not the JSON of suite --json: {exc}") from None
+    if not isinstance(data, list) or not all(isinstance(r, dict) and "scenario" in r and "fidelity" in r for r in data):
+        raise HarnessError(f"--failed-from {path}: not the JSON of suite --json (a list of runs with scenario and fidelity)")
+    return data
 
 
 def register(sub) -> None:
@@ -337,6 +398,36 @@ def register(sub) -> None:
         help="run the runs off the batch engine (the MuJoCo levels, the FMUs) on N local Dask worker processes, "
         f"up to {MAX_PARALLEL} "
         "(default: in this process)",
+    )
+    suite.add_argument(
+        "--junitxml",
+        metavar="PATH.xml",
+        type=output_path(".xml"),
+        help="write the runs as a JUnit XML file (as pytest --junitxml; CI test reporters read it)",
+    )
+    suite.add_argument(
+        "-x",
+        "--exitfirst",
+        dest="maxfail",
+        action="store_const",
+        const=1,
+        help="stop at the first run that does not pass (as pytest -x)",
+    )
+    suite.add_argument(
+        "--maxfail",
+        type=whole_number(1),
+        metavar="N",
+        help="stop after N runs that do not pass (as pytest --maxfail)",
+    )
+    suite.add_argument(
+        "--failed-from",
+        metavar="REPORT.json",
+        help="run again only the runs that failed (FAIL or BAD INPUT) in REPORT.json, a suite --json output",
+    )
+    suite.add_argument(
+        "--collect-only",
+        action="store_true",
+        help="list the runs the selection makes (name[level] and file), run none (as pytest --collect-only)",
     )
     add_set_option(suite, "every case")
     suite.set_defaults(func=cmd_suite)

@@ -187,7 +187,7 @@ def command_line(command: str) -> str:
 
 
 #: Options that name a file the command writes; checked against the inputs and each other.
-OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out", "report")
+OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out", "report", "junitxml")
 #: Arguments that name a file the command reads.
 INPUT_ARGUMENTS = ("file",)
 

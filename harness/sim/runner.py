@@ -345,6 +345,7 @@ def run_case(
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
     executor: RunsElsewhere | None = None,
+    on_member: Callable[[int, int], None] | None = None,
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller back-end `controller`, and judge it.
 
@@ -353,7 +354,8 @@ def run_case(
     their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
     seed on mujoco-field and is judged over them (`observers` see the first seed's run); one
     with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
-    nothing observes the run (else here: `observers` see the first robot's run)."""
+    nothing observes the run (else here: `observers` see the first robot's run). `on_member(done,
+    total)` is told as each member of a population run here ends (a progress bar)."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     robots = population.robots_of(case, fidelity)
     if robots:
@@ -362,7 +364,11 @@ def run_case(
             results = list(executor(cases, fidelity, controller))
         else:
             watched = [observers] + [()] * (len(cases) - 1)
-            results = [run_case(c, fidelity, controller, obs, fmu_directory) for c, obs in zip(cases, watched)]
+            results = []
+            for c, obs in zip(cases, watched):
+                results.append(run_case(c, fidelity, controller, obs, fmu_directory))
+                if on_member is not None:
+                    on_member(len(results), len(cases))
         samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
         criteria = population.population_of(case, fidelity, samples)
         first = results[0]
@@ -370,10 +376,14 @@ def run_case(
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
-        runs = tuple(
-            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory))
-            for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
-        )
+        members = []
+        for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1)):
+            members.append(
+                (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory))
+            )
+            if on_member is not None:
+                on_member(len(members), len(seeds))
+        runs = tuple(members)
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]

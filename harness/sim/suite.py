@@ -59,6 +59,8 @@ class SuiteResult:
     #: with `run_suite(..., keep=True)`: each run's RunResult made in this process (a report
     #: draws them), in row order
     results: list[RunResult] = field(default_factory=list)
+    #: with `run_suite(..., maxfail=N)`: the runs not made after the N-th failure stopped the suite
+    not_run: int = 0
 
     @property
     def bad(self) -> list[str]:
@@ -216,17 +218,21 @@ def run_suite(
     scalar: ScalarExecutor | None = None,
     threads: int | None = None,
     keep: bool = False,
+    maxfail: int | None = None,
 ) -> SuiteResult:
     """Every run of the suite (or `jobs`), through `sim.engine.run_cases`: the batch engine's
     runs here on `threads` C threads, the scalar ones here or on `scalar` (an executor that
     yields each run's row, `run_job`'s). `on_job(runs done, case, level)` is called as each
     run ends. The rows are in job order, after the BAD INPUT rows of the files that did not load.
-    `keep`: also keep each RunResult made here (`SuiteResult.results`; a worker's run sends its row only)."""
+    `keep`: also keep each RunResult made here (`SuiteResult.results`; a worker's run sends its row only).
+    `maxfail`: stop after this many runs that do not pass (FAIL or BAD INPUT), as `pytest --maxfail`:
+    the runs not made are left out of the rows and counted in `SuiteResult.not_run`."""
     jobs = list(suite_jobs(suite, fidelity) if jobs is None else jobs)
     rows: list[Row | None] = [None] * len(jobs)
     runs = [Run(case, level, controller) for case, level in jobs]
     kept: dict[int, RunResult] = {}
     outcomes = run_cases(runs, threads=threads, scalar=scalar)
+    failures = 0
     try:
         for done, (i, engine, outcome) in enumerate(outcomes, 1):
             case, level = jobs[i]
@@ -235,6 +241,20 @@ def run_suite(
                 kept[i] = outcome
             if on_job is not None:
                 on_job(done, case, level)
+            failures += rows[i]["result"] != "pass"
+            if maxfail is not None and failures >= maxfail:
+                break
     finally:
         outcomes.close()
-    return SuiteResult(suite.directory, [*suite.bad_rows, *rows], [kept[i] for i in sorted(kept)])
+    made = [r for r in rows if r is not None]
+    return SuiteResult(suite.directory, [*suite.bad_rows, *made], [kept[i] for i in sorted(kept)], not_run=len(rows) - len(made))
+
+
+def failed_runs(rows: Sequence[Row]) -> set[tuple[str, str]]:
+    """(scenario, fidelity) of every run of a suite's (or run's) JSON rows that did not pass (FAIL,
+    BAD INPUT): what `suite --failed-from` runs again."""
+    return {
+        (str(r.get("scenario")), str(r.get("fidelity")))
+        for r in rows
+        if r.get("result", "pass" if r.get("passed") else "FAIL") != "pass"
+    }
