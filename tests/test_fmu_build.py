@@ -8,6 +8,8 @@ import os
 import re
 import shutil
 import subprocess
+import sys
+import time
 import zipfile
 from dataclasses import replace
 from pathlib import Path
@@ -319,3 +321,56 @@ def test_a_library_that_does_not_compile_is_a_backend_error_and_leaves_no_file(t
     with pytest.raises(BackendError, match="cannot build the bad library: .* failed: "):
         fb.ensure_library("bad", [bad], "the bad library")
     assert list((tmp_path / "bad").iterdir()) == []
+
+
+#: Rounds of two concurrent builds into separate folders: one by default (about 15 s on the
+#: 2-core machine); TFL_FMU_BUILD_ROUNDS=3 for three (about 45 s).
+BUILD_ROUNDS = int(os.environ.get("TFL_FMU_BUILD_ROUNDS", "1"))
+
+
+def _fmu_build(out: Path) -> subprocess.Popen:
+    command = [sys.executable, "-m", "harness.cli.main", "fmu", "build", "--fmi", "2", "--out", str(out)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_child_env())
+
+
+def _child_env() -> dict:
+    root = Path(__file__).resolve().parent.parent
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]))
+
+
+def _whole_fmu(path: Path) -> None:
+    with zipfile.ZipFile(path) as z:
+        assert z.testzip() is None
+        assert "modelDescription.xml" in z.namelist() and any(n.startswith("binaries/") for n in z.namelist())
+
+
+def test_concurrent_builds_into_separate_folders_all_succeed(tmp_path):
+    """Two `fmu build` at once, each into its own folder: every build succeeds, each FMU whole."""
+    for round_ in range(BUILD_ROUNDS):
+        outs = [tmp_path / f"round{round_}" / name for name in ("a", "b")]
+        procs = [_fmu_build(out) for out in outs]
+        for proc, out in zip(procs, outs):
+            stdout, stderr = proc.communicate(timeout=600)
+            assert proc.returncode == 0, stderr
+            _whole_fmu(out / "fmi2" / "TFLController.fmu")
+
+
+def test_a_second_build_into_the_same_folder_waits_for_the_first(tmp_path):
+    """While one build holds a folder, a second build into it says so in one line and waits; both
+    end with a whole FMU there."""
+    import fcntl
+
+    out = tmp_path / "shared"
+    folder = out / "fmi2"
+    folder.mkdir(parents=True)
+    with open(folder / ".build.lock", "w") as held:  # as a first build holds it
+        fcntl.flock(held, fcntl.LOCK_EX)
+        second = _fmu_build(out)
+        line = second.stderr.readline()  # it says so before it waits
+        time.sleep(0.5)
+        assert "another build is writing" in line and str(folder) in line
+        assert second.poll() is None  # and waits
+        assert not (folder / "TFLController.fmu").exists()
+    stdout, stderr = second.communicate(timeout=600)
+    assert second.returncode == 0 and stderr == "", stderr
+    _whole_fmu(folder / "TFLController.fmu")

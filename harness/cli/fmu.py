@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from rich.table import Table
@@ -21,7 +22,11 @@ def cmd_fmu_build(args) -> int:
     out = Path(args.out) if args.out else fmu_dir()
     if out.exists() and not out.is_dir():
         raise HarnessError(f"--out {out}: is a file; give a folder")
-    for path in build_all(versions, out, models):
+
+    def waiting(folder) -> None:
+        print(f"note: another build is writing {folder}; waiting for it to finish", file=sys.stderr, flush=True)
+
+    for path in build_all(versions, out, models, on_wait=waiting):
         print(path)
     return 0
 

@@ -95,13 +95,31 @@ def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
     )
 
 
+# fmpy.build.build_platform_binary, with its settings (the model identifier, the sources) given to
+# CMake on the command line too, not only seeded into CMakeCache.txt: CMake drops a cache it
+# discards (a cache file emptied or lost under it, a compiler change that makes it re-configure),
+# and fmpy's CMakeLists.txt then reads an empty FMI_MODEL_IDENTIFIER ("Cannot specify include
+# directories for target "PUBLIC""); -D entries are applied again on every configure. The
+# configured cache is then checked: a build that lost them stops, naming what it read.
 _BUILD_SCRIPT = """
-import sys
-from fmpy.build import build_platform_binary
-build_platform_binary(sys.argv[1], build_dir=sys.argv[2], cmake_options={
+import subprocess, sys
+from pathlib import Path
+import fmpy
+from fmpy.build import create_cmake_settings
+unzipdir, build = Path(sys.argv[1]), Path(sys.argv[2])
+create_cmake_settings(unzipdir, build, cmake_options={
     "CMAKE_C_FLAGS:STRING": sys.argv[3],
     "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
 })
+seeded = [line.strip() for line in (build / "CMakeCache.txt").read_text().splitlines() if line.strip()]
+source = (Path(fmpy.__file__).parent / "c-code").as_posix()
+subprocess.check_call(["cmake", "-S", source, "-B", build.as_posix(), *("-D" + line for line in seeded)])
+lines = (build / "CMakeCache.txt").read_text().splitlines()
+cache = dict(line.split("=", 1) for line in lines if "=" in line and not line.startswith(("#", "//")))
+want = next(line.split("=", 1)[1] for line in seeded if line.startswith("FMI_MODEL_IDENTIFIER:"))
+if cache.get("FMI_MODEL_IDENTIFIER:STRING") != want:
+    sys.exit(f"CMake configured FMI_MODEL_IDENTIFIER {cache.get('FMI_MODEL_IDENTIFIER:STRING')!r}, not {want!r}")
+subprocess.check_call(["cmake", "--build", build.as_posix(), "--target", "install", "--config", "Release"])
 """
 
 
@@ -206,8 +224,9 @@ def is_stale(path: Path, model: str = "TFLController") -> bool:
 
 
 @contextlib.contextmanager
-def _lock(directory: Path):
-    """An exclusive lock on `directory` across processes (pytest-xdist workers, two CLIs)."""
+def _lock(directory: Path, on_wait=None):
+    """An exclusive lock on `directory` across processes (pytest-xdist workers, two CLIs);
+    `on_wait(directory)` is called once when another process holds it (then this one waits)."""
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / ".build.lock", "w") as handle:
         try:
@@ -215,7 +234,12 @@ def _lock(directory: Path):
         except ImportError:  # Windows: no lock; os.replace keeps each FMU whole anyway
             yield
             return
-        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if on_wait is not None:
+                on_wait(directory)
+            fcntl.flock(handle, fcntl.LOCK_EX)
         try:
             yield
         finally:
@@ -234,10 +258,16 @@ def ensure_fmu(fmi_version: int, model: str = "TFLController", directory: Path |
     return path
 
 
-def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLController",)) -> list[Path]:
-    """Build the FMUs of `models` for each FMI version into `<out>/fmi<v>/`."""
+def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLController",), on_wait=None) -> list[Path]:
+    """Build the FMUs of `models` for each FMI version into `<out>/fmi<v>/`, each folder locked
+    while it is built (a second build into it waits: `on_wait(folder)` is told first)."""
     out = Path(out) if out else fmu_dir()
-    return [build_fmu(v, out / f"fmi{v}", m) for m in models for v in versions]
+    paths = []
+    for m in models:
+        for v in versions:
+            with _lock(out / f"fmi{v}", on_wait):
+                paths.append(build_fmu(v, out / f"fmi{v}", m))
+    return paths
 
 
 # ---------------------------------------------------------------- small C libraries compiled on first use
