@@ -40,8 +40,8 @@ def register(sub) -> None:
         help="run a campaign: every scenario of a sweep, its table, map and summary",
         description="Run a campaign: every scenario of its sweep on its levels, written into the output folder "
         "as a table (table.csv, table.parquet), a map (map.png) and a summary (summary.txt, summary.json); a rerun "
-        "with the same --out resumes. Exit 0 when the sweep ran (its outcomes are findings, not verdicts), 2 on "
-        "bad input.",
+        "with the same --out resumes. Exit 0 when the campaign's expect holds on every run, 1 when it fails on one "
+        "(or a run could not be made; the outputs are written either way), 2 on bad input.",
     )
     sweep.add_argument(
         "file", type=library_file(CAMPAIGN), help="a campaign YAML file, or a shipped campaign's name (tfl-harness list)"
