@@ -123,7 +123,7 @@ def mask(lines: list[str], folder: Path) -> list[str]:
 
 def mismatch(shown: list[str], printed: list[str]) -> str | None:
     """None when the block `shown` is in `printed` as the module's docstring says, else where not."""
-    shown = [line for line in shown]
+    shown = list(shown)
     while shown and not shown[-1].strip():
         shown.pop()
     at = 0
@@ -174,7 +174,8 @@ def test_every_shown_output_is_what_its_command_prints(printed):
     for shown, folder, results in printed:
         for (command, code), (_, result) in zip(shown.commands, results):
             if result.returncode != code:
-                problems.append(f"{shown.page}: {command}: exit {result.returncode}, the page says {code}: {result.stderr[-300:]}")
+                said = f"exit {result.returncode}, the page says {code}: {result.stderr[-300:]}"
+                problems.append(f"{shown.page}: {command}: {said}")
         output = mask("".join(r.stdout for _, r in results).splitlines(), folder)
         problem = mismatch(mask(shown.output, folder), output)
         if problem:
