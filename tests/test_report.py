@@ -232,3 +232,23 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
         w = c["worst_robot"]
         assert f"robot {w['sample']} (" in page
     assert f"{held} of {n} robots pass every criterion" in page
+
+
+def test_compare_report_has_the_comparison_table(tmp_path, capsys):
+    """compare's report holds the terminal's table: each level's distances to kinematic and outcome."""
+    from harness.output.report import fmt
+
+    report, data = tmp_path / "r", tmp_path / "c.json"
+    assert main(["compare", str(CASES / "turn_060_left.yaml"), "--report", str(report), "--json", str(data)]) == 0
+    page = (report / "index.html").read_text()
+    assert "<h2>Each level against kinematic</h2>" in page
+    table = page[page.index("<h2>Each level against kinematic</h2>") :]
+    table = table[: table.index("</table>")]
+    levels = json.loads(data.read_text())["levels"]
+    rows = re.findall(r'<tr class="(?:pass|fail)"><td class="nowrap">([^<]+)</td>(.*?)</tr>', table)
+    assert [name for name, _ in rows] == [level["fidelity"] for level in levels]
+    for (_, cells), level in zip(rows, levels):
+        for key in ("time_to_goal", "max_deviation", "distance_to_kinematic_equal_time", "distance_to_kinematic_equal_arc"):
+            assert f">{fmt(level[key])}<" in cells, (level["fidelity"], key)
+        outcome = "-" if level["fidelity"] == "kinematic" else ("CHANGED" if level["changes_outcome"] else "same")
+        assert f">{outcome}<" in cells

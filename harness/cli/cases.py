@@ -44,6 +44,7 @@ from harness.output.report import (
     comparison_table,
     console,
     criteria_table,
+    fmt,
     plain,
     samples_table,
     seeds_table,
@@ -194,7 +195,7 @@ def cmd_compare(args) -> int:
         if row.changes_outcome:
             recorded = row.fidelity in case.expect_per_fidelity
             note = "recorded in the case's expect.per_fidelity" if recorded else "not recorded in the case: a finding"
-            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {row.goal_reached}): {note}")
+            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {fmt(row.goal_reached)}): {note}")
     if args.json:
         write_json({"scenario": case.name, "source": case.source, "levels": [r.as_dict() for r in rows]}, args.json)
     if args.plot:
@@ -211,6 +212,7 @@ def cmd_compare(args) -> int:
             command=command_line("compare"),
             fidelity_panels=True,
             notes=changed or ["No level changes the outcome against kinematic."],
+            comparison=rows,
         )
         out.print(f"report written to {target}/index.html")
     for line in closing_lines(results):

@@ -446,11 +446,13 @@ def write_runs_report(
     media: Mapping[int, Mapping[str, Any]] | None = None,
     notes: Iterable[str] = (),
     inline: bool | None = None,
+    comparison: Sequence | None = None,
 ) -> Path:
     """The report of `run`, `suite` and `compare`: the runs (runner.RunResult) with their worst
     moments (`worst[i]` of `results[i]`, `sim.diagnose.worst_moments`); `bad`: rows of runs that
     could not be made. One case's runs get an overview path figure of every level (and, with
-    `fidelity_panels`, compare's distances to kinematic)."""
+    `fidelity_panels`, compare's distances to kinematic); `comparison` (compare's rows,
+    analysis.compare.LevelComparison) is its table, as the terminal prints it."""
     media = media or {}
     inline = len(results) <= INLINE_RUNS if inline is None else inline
 
@@ -501,9 +503,39 @@ def write_runs_report(
             overview_fig=overview_fig,
             overview_title="Every level's trajectory" if len(results) > 1 else "Path",
             fidelity_fig=fidelity_fig,
+            comparison=comparison_view(comparison, results[0].case) if comparison else None,
         )
 
     return build(target, fill)
+
+
+def comparison_view(rows: Sequence, case) -> dict[str, Any]:
+    """compare's table (each level against kinematic) and what it says of each changed outcome."""
+    out, changed = [], []
+    recorded = getattr(case, "expect_per_fidelity", {}) or {}
+    for row in rows:
+        reference = row.fidelity == "kinematic"
+        out.append(
+            {
+                "fidelity": row.fidelity,
+                "directions": run_lengths(row.directions),
+                "goal": fmt(row.goal_reached),
+                "time_to_goal": _num(row.time_to_goal),
+                "max_dev": _num(row.max_deviation),
+                "distance_time": _num(row.distance_time),
+                "distance_arc": _num(row.distance_arc),
+                "outcome": "-" if reference else ("CHANGED" if row.changes_outcome else "same"),
+                "changed": row.changes_outcome,
+                "passed": row.passed,
+            }
+        )
+        if row.changes_outcome:
+            where = "not recorded in the case: a finding"
+            if row.fidelity in recorded:
+                where = "recorded in the case's expect.per_fidelity"
+            what = f"{', '.join(row.directions)}; goal {fmt(row.goal_reached)}"
+            changed.append(f"{row.fidelity} changes the outcome ({what}): {where}")
+    return {"rows": out, "changed": changed}
 
 
 def _media(folder: ReportFolder, media: Mapping[str, Any] | None, root: str) -> dict[str, Any]:
