@@ -143,6 +143,24 @@ def test_sweep_report_of_the_corner_map(tmp_path):
     assert "holds on 285 of 584 runs" in check.text and "fails on 299" in check.text
     assert "584 of 584 rows shown" in check.text  # the filter counted every row
     assert (report / "map.png").is_file()
+    assert check.plots == 1  # the interactive map of the campaign's one level
+    page = (report / "index.html").read_text()
+    from harness.campaign.report import RUN_PAGES
+
+    links = re.findall(r'<td class="num"><a href="(runs/[^"]+)">(\d+)</a></td>', page)
+    assert 0 < len(links) <= RUN_PAGES and f"at most {RUN_PAGES}" in page
+    for href, index in links:  # each linked failing run has its page, and the map opens it
+        run_page = (report / href).read_text()
+        assert f"scenario {index}" in run_page and ">FAIL<" in run_page
+        assert f'"{href}"' in page
+    rows = page[page.index('id="rows"') :]
+    assert "@" not in rows and "missed at segment" in page  # outcomes in words
+    assert "<th>seed</th>" not in rows  # no level of the campaign draws a seed
+    (script,) = re.findall(r'<script type="application/json" id="map-kinematic-\d+">(.*?)</script>', page)
+    cells = [(text, link) for trace in json.loads(script)["data"] for text, link in zip(trace["text"], trace["customdata"])]
+    assert len(cells) == 584 and {link for _, link in cells if link} == {href for href, _ in links}
+    for text, _ in cells:  # what the map's hover says of each cell
+        assert text.startswith("scenario ") and "<br>outcome: " in text and "<br>least margin: " in text
 
 
 @needs_browser

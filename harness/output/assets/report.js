@@ -11,6 +11,13 @@
       responsive: true, displaylogo: false, showLink: false, showSendToCloud: false,
       toImageButtonOptions: { format: "png", filename: el.dataset.fig, scale: 2 }
     });
+    // a point that carries a page (customdata: its relative address) opens it on a click
+    if (el.on) {
+      el.on("plotly_click", function (event) {
+        var p = event && event.points && event.points[0];
+        if (p && typeof p.customdata === "string" && p.customdata) window.location.href = p.customdata;
+      });
+    }
   }
   function figures() {
     var els = Array.prototype.slice.call(document.querySelectorAll("div.fig[data-fig]"));
