@@ -222,3 +222,19 @@ def test_sensitivity_in_the_api(tmp_path):
     assert analysis.names == ("latency", "wheel_lag")
     assert len(analysis.rows) == runs_needed("morris", 2, 2)
     assert set(analysis.indices) == set(analysis.holding) == {"goal_reached", "max_path_distance"}
+
+
+def test_margin_columns_are_named_alike_in_natural_order(tmp_path):
+    """`margin.<criterion>` in the suite's frame, the robots' frame and a campaign's table, the
+    indices in natural order (`direction[2]` before `direction[10]`), directions as lists."""
+    from harness.campaign.rows import margin_names, table_columns
+
+    suite = harness.run_suite(fidelity="kinematic", keyword="long_path_60")
+    frame = suite.to_dataframe()
+    directions = [c for c in frame.columns if c.startswith("margin.direction[")]
+    assert len(directions) == 59
+    assert directions == [f"margin.direction[{k}]" for k in range(59)]
+    assert frame.loc[0, "directions"] == ["forward"] * 59
+    rows = [{"index": 0, "params": {}, "margins": {"direction[10]": 1.0, "direction[2]": 2.0, "goal_reached": 3.0}}]
+    assert margin_names(rows) == ["direction[2]", "direction[10]", "goal_reached"]
+    assert table_columns(rows, ["controller.speed"])[-3:] == ["margin.direction[2]", "margin.direction[10]", "margin.goal_reached"]

@@ -5,7 +5,7 @@ A row is a JSON object: the scenario's `index` and `params`, `fidelity`, `contro
 run (`outcome`, `first_failure_segment`, `first_failure_kind`, `directions`, `predicted`,
 `seed`, `min_margin`), `same_as` (below) and every field of `run --json` (`scenario`,
 `goal_reached`, `segments`, `criteria`, ...). The table (CSV, Parquet) flattens the rows to
-scalar columns.
+scalar columns, each criterion's margin a `margin.<criterion>` column.
 
 A level without noise ignores the seed axis (`SEED_AXIS`): its run of a scenario at the other
 seed values is not run again but rebuilt from the first's (`repeat_row`), and `same_as` names
@@ -23,6 +23,7 @@ from typing import Any
 
 from harness.atomic import atomic_path
 from harness.cases.levels import DEFAULT_SEED, FIDELITY_LEVELS, is_stochastic
+from harness.sim.frames import margin_columns
 
 #: The parameter whose values are noise seeds: only a stochastic level's run depends on it.
 SEED_AXIS = "plant.seed"
@@ -46,10 +47,11 @@ COLUMNS = (
     "distance",
     "passed",
     "min_margin",
-    "margins",
     "error",
     "same_as",
 )
+#: After COLUMNS: `margin.<criterion>` for every criterion of any row, in natural order
+#: (`direction[2]` before `direction[10]`), as the suite's and the robots' frames name them.
 
 
 def outcome_of(directions: Sequence[str], goal_reached: bool) -> tuple[str, int | None, str | None]:
@@ -147,16 +149,28 @@ def sort_rows(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return sorted((dict(r) for r in rows), key=lambda r: (int(r["index"]), order.get(r["fidelity"], 99), r["controller"]))
 
 
-def flat(row: Mapping[str, Any], axes: Sequence[str]) -> dict[str, Any]:
-    """The table's columns of a row: index, the axes, then COLUMNS."""
+def margin_names(rows: Iterable[Mapping[str, Any]]) -> list[str]:
+    """The criteria of any row, in natural order: the table's `margin.<criterion>` columns."""
+    names = {n for r in rows for n in (r.get("margins") or {})}
+    return [c[len("margin.") :] for c in margin_columns(names)]
+
+
+def table_columns(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> list[str]:
+    """The table's columns: index, the axes, COLUMNS, then `margin.<criterion>` (natural order)."""
+    return ["index", *axes, *COLUMNS, *(f"margin.{n}" for n in margin_names(rows))]
+
+
+def flat(row: Mapping[str, Any], axes: Sequence[str], names: Sequence[str] = ()) -> dict[str, Any]:
+    """The table's columns of a row: index, the axes, COLUMNS, then `margin.<name>` for each of
+    `names` (None where the row has no such criterion)."""
     out: dict[str, Any] = {"index": row["index"]}
     for name in axes:
         out[name] = row["params"].get(name)
     for name in COLUMNS:
-        value = row.get(name)
-        if name == "margins":
-            value = ";".join(f"{k}={v:.6g}" for k, v in (value or {}).items()) or None
-        out[name] = value
+        out[name] = row.get(name)
+    margins = row.get("margins") or {}
+    for name in names:
+        out[f"margin.{name}"] = margins.get(name)
     return out
 
 
@@ -164,9 +178,10 @@ def to_csv(rows: Sequence[Mapping[str, Any]], axes: Sequence[str]) -> str:
     """The table as CSV text (numbers in repr, so they read back exactly; empty for none)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["index", *axes, *COLUMNS])
+    names = margin_names(rows)
+    writer.writerow(table_columns(rows, axes))
     for row in rows:
-        writer.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in flat(row, axes).values()])
+        writer.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in flat(row, axes, names).values()])
     return buffer.getvalue()
 
 
@@ -177,8 +192,9 @@ def write_parquet(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], path) 
         import pyarrow.parquet as pq
     except ImportError:
         return False
-    table = [flat(r, axes) for r in rows]
-    columns = {name: [t[name] for t in table] for name in ["index", *axes, *COLUMNS]}
+    names = margin_names(rows)
+    table = [flat(r, axes, names) for r in rows]
+    columns = {name: [t[name] for t in table] for name in table_columns(rows, axes)}
     arrays = {}
     for name, values in columns.items():
         try:

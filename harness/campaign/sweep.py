@@ -16,7 +16,7 @@ from typing import Any
 from harness.atomic import write_text
 from harness.campaign.engine import JOURNAL, META, run_campaign
 from harness.campaign.maps import draw_map, summarize, write_summary
-from harness.campaign.rows import COLUMNS, flat, to_csv, write_parquet
+from harness.campaign.rows import flat, margin_names, table_columns, to_csv, write_parquet
 from harness.campaign.spec import Campaign
 
 #: Every file a sweep writes in its folder (each whole or not at all; the journal line by line).
@@ -44,10 +44,12 @@ class SweepResult:
 
     def to_dataframe(self):
         """The table as a pandas DataFrame: one row per run, the columns of `table.csv` and
-        `table.parquet` (`index`, the axes, then `harness.campaign.rows.COLUMNS`)."""
+        `table.parquet` (`index`, the axes, `harness.campaign.rows.COLUMNS`, then
+        `margin.<criterion>`)."""
         import pandas as pd  # heavy (about 1 s after numpy): only a DataFrame needs it
 
-        return pd.DataFrame([flat(r, self.axes) for r in self.rows], columns=["index", *self.axes, *COLUMNS])
+        names = margin_names(self.rows)
+        return pd.DataFrame([flat(r, self.axes, names) for r in self.rows], columns=table_columns(self.rows, self.axes))
 
     def __repr__(self) -> str:
         errors = f", {len(self.errors)} with an error" if self.errors else ""

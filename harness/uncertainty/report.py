@@ -129,7 +129,7 @@ def design_csv(analysis: Analysis) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     names = list(analysis.indices)
-    writer.writerow(["index", "seed", *analysis.names, "directions", *(f"margin:{n}" for n in names)])
+    writer.writerow(["index", "seed", *analysis.names, "directions", *(f"margin.{n}" for n in names)])
     for row in analysis.rows:
         margins = {c["name"]: c["margin"] for c in row["criteria"]}
         params = [value_text(row["params"][f"plant.{p}"]) for p in analysis.names]
