@@ -237,4 +237,5 @@ def test_margin_columns_are_named_alike_in_natural_order(tmp_path):
     assert frame.loc[0, "directions"] == ["forward"] * 59
     rows = [{"index": 0, "params": {}, "margins": {"direction[10]": 1.0, "direction[2]": 2.0, "goal_reached": 3.0}}]
     assert margin_names(rows) == ["direction[2]", "direction[10]", "goal_reached"]
-    assert table_columns(rows, ["controller.speed"])[-3:] == ["margin.direction[2]", "margin.direction[10]", "margin.goal_reached"]
+    wanted = ["margin.direction[2]", "margin.direction[10]", "margin.goal_reached"]
+    assert table_columns(rows, ["controller.speed"])[-3:] == wanted
