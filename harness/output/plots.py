@@ -57,10 +57,13 @@ def level_style(fidelity: str, j: int = 0) -> tuple[str, str, float]:
 
 
 def settings_title(case, controllers: Sequence[str] = ()) -> str:
-    """'NAME (reference)' over 'controller python, corner none, 0.2 m/s, r = 0.05 m'."""
+    """'NAME (reference)' over 'controller python, corner strategy arc, 0.2 m/s, r = 0.05 m' (no corner
+    strategy named when the case takes none)."""
     p = case.controller
     parts = [f"controller {', '.join(dict.fromkeys(controllers))}"] if controllers else []
-    parts += [f"corner {getattr(p, 'corner', None) or 'none'}", f"{p.speed:g} m/s", f"r = {p.switch_radius:g} m"]
+    corner = getattr(p, "corner", None) or "none"
+    parts += [f"corner strategy {corner}"] if corner != "none" else []
+    parts += [f"{p.speed:g} m/s", f"r = {p.switch_radius:g} m"]
     head = case.name + (f" ({case.reference})" if case.reference else "")
     return f"{head}\n{', '.join(parts)}"
 

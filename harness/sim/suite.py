@@ -134,6 +134,7 @@ def _what_file(path: Path) -> str:
     if kind is None:
         return "a file, not a folder of cases"
     what, command = KINDS[kind]
+    command = command.split(" (", 1)[0]  # the case's other commands ("or compare, suite") would name suite itself
     return f"{what}, not a folder of cases: run it with {command.replace('FILE', str(path))}"
 
 
