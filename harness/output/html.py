@@ -239,8 +239,9 @@ def drawn_caption(result, drawn: Sequence) -> str:
             + " (the worst of each criterion failing on a member, then the failing ones)"
         )
     left = len(failing) - sum(not m.result.passed for m in drawn) - (not group[0].result.passed)
+    text += f"; at most {population.SHOWN_MEMBERS} beside the first"
     if left > 0:
-        text += f"; {left} more failing not drawn (at most {population.SHOWN_MEMBERS} beside the first)"
+        text += f": {left} more failing not drawn (the table of the robots or seeds lists them)"
     return text + "."
 
 
