@@ -270,3 +270,21 @@ def test_compare_report_has_the_comparison_table(tmp_path, capsys):
             assert f">{fmt(level[key])}<" in cells, (level["fidelity"], key)
         outcome = "-" if level["fidelity"] == "kinematic" else ("CHANGED" if level["changes_outcome"] else "same")
         assert f">{outcome}<" in cells
+
+
+def test_a_report_folder_that_would_be_refused_is_refused_before_any_run(tmp_path, capsys, monkeypatch):
+    """`sweep ... --report FOLDER` on a folder of the user's: one line, exit 2, and no run made."""
+    import harness.cli.sweep as sweep_module
+
+    other = tmp_path / "my_cases"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+
+    def never(*args, **kwargs):
+        raise AssertionError("a run was made")
+
+    monkeypatch.setattr(sweep_module, "sweep", never)
+    code = main(["sweep", "corner_map", "--out", str(tmp_path / "o"), "--report", str(other)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "not a tfl-harness report" in err
+    assert not (tmp_path / "o").exists() and (other / "notes.txt").read_text() == "mine"

@@ -16,6 +16,7 @@ from harness.atomic import terminate_as_exception
 from harness.cli import bench, cases, common, falsify, fmu, listing, sensitivity, sweep
 from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, output_files, same_file
 from harness.errors import HarnessError, one_line
+from harness.output.html import report_refusal
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
 COMMANDS = (cases, sweep, sensitivity, falsify, fmu, bench, listing)
@@ -49,8 +50,13 @@ EXIT_BROKEN_PIPE = 128 + 13
 
 def check_outputs(args) -> None:
     """HarnessError when an output would overwrite an input case or another output of the same
-    command. The files a command writes inside its `--out` folder are its own to check, once it
-    knows them (`common.check_folder_outputs`: sweep, falsify)."""
+    command, and a `--report` folder the report would refuse. The files a command writes inside
+    its `--out` folder are its own to check, once it knows them (`common.check_folder_outputs`:
+    sweep, falsify)."""
+    report = getattr(args, "report", None)
+    refusal = report_refusal(report) if isinstance(report, str) else None
+    if refusal:  # before the runs, not after them
+        raise HarnessError(refusal)
     outputs = output_files(args)
     inputs = [(name, Path(value)) for name in INPUT_ARGUMENTS if isinstance(value := getattr(args, name, None), str)]
     for i, (option, path) in enumerate(outputs):

@@ -367,6 +367,17 @@ def level_groups(results: Sequence, bad: Sequence[Mapping[str, Any]] = ()) -> li
     return out
 
 
+def report_refusal(target: str | Path) -> str | None:
+    """Why `--report target` would be refused when the report is written (`ReportFolder`), or None:
+    asked before a command runs anything, so that a long sweep is not made only to be refused."""
+    target = Path(target)
+    if target.exists() and not target.is_dir():
+        return f"--report {target}: is a file, not a folder"
+    if target.is_dir() and any(target.iterdir()) and not (target / MARKER).is_file():
+        return f"--report {target}: folder exists and is not a tfl-harness report; choose another"
+    return None
+
+
 class ReportFolder:
     """A report being written: files go into a hidden folder beside `target`, renamed onto it by `commit`."""
 
