@@ -46,6 +46,7 @@ COLUMNS = (
     "max_path_distance",
     "distance",
     "passed",
+    "members",  # over a population ('2 of 2 seeds', '7 of 8 robots'): the members passing every criterion
     "min_margin",
     "error",
     "same_as",
