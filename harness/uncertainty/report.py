@@ -92,9 +92,7 @@ def deciding_text(analysis: Analysis) -> str:
             continue
         shown = ", ".join(f"{n} ({key[analysis.names.index(n)]:.2f})" for n in ranked[:3])
         what = "ST" if analysis.method == "sobol" else "mu*"
-        lines.append(
-            f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict is decided by {shown} ({what})"
-        )
+        lines.append(f"{name} holds on {analysis.holding[name]:.1%} of the runs; its verdict is decided by {shown} ({what})")
     return "\n".join(lines)
 
 
@@ -116,9 +114,7 @@ def indices_csv(analysis: Analysis) -> str:
                 if ind.constant:
                     writer.writerow([name, quantity, parameter, *([""] * (4 if sobol else 3))])
                 elif sobol:
-                    writer.writerow(
-                        [name, quantity, parameter, ind.first[i], ind.first_conf[i], ind.total[i], ind.total_conf[i]]
-                    )
+                    writer.writerow([name, quantity, parameter, ind.first[i], ind.first_conf[i], ind.total[i], ind.total_conf[i]])
                 else:
                     writer.writerow([name, quantity, parameter, ind.mu_star[i], ind.mu_star_conf[i], ind.sigma[i]])
     return buffer.getvalue()
@@ -133,9 +129,7 @@ def design_csv(analysis: Analysis) -> str:
     for row in analysis.rows:
         margins = {c["name"]: c["margin"] for c in row["criteria"]}
         params = [value_text(row["params"][f"plant.{p}"]) for p in analysis.names]
-        writer.writerow(
-            [row["index"], row.get("seed"), *params, row.get("directions"), *(repr(margins[n]) for n in names)]
-        )
+        writer.writerow([row["index"], row.get("seed"), *params, row.get("directions"), *(repr(margins[n]) for n in names)])
     return buffer.getvalue()
 
 
