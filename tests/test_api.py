@@ -49,7 +49,13 @@ def test_the_done_when_calls():
     assert frame.shape == (len(result.trajectory), len(RUN_COLUMNS))
     assert list(frame.columns) == list(RUN_COLUMNS)
     assert frame.index.name == "step"
-    assert frame.attrs == {"scenario": "turn_060_left", "fidelity": "kinematic", "controller": "python", "passed": True}
+    assert frame.attrs == {
+        "scenario": "turn_060_left",
+        "fidelity": "kinematic",
+        "controller": "python",
+        "engine": "scalar",
+        "passed": True,
+    }
 
 
 def test_a_run_frame_holds_the_trajectory_and_every_stl_signal():
@@ -107,7 +113,7 @@ def test_a_suite_gives_its_rows_as_a_frame():
     assert all("turn_0" in name and "left" in name for name in frame["scenario"])
     assert set(frame["engine"]) == {"batch"} and set(frame["controller"]) == {"python"}
     row = frame.set_index("scenario").loc["turn_060_left"]
-    assert row["directions"] == "forward forward" and row["margin.max_deviation"] == pytest.approx(0.0444 - 0.0433, abs=2e-4)
+    assert row["directions"] == ["forward", "forward"] and row["margin.max_deviation"] == pytest.approx(0.0444 - 0.0433, abs=2e-4)
     assert row["min_margin"] == min(v for k, v in row.items() if k.startswith("margin.") and not pd.isna(v))
     assert "<table" in suite._repr_html_()
 
@@ -185,3 +191,51 @@ def test_falsify_is_callable_whichever_is_imported_first():
 def test_falsify_refuses_a_file_of_another_kind():
     with pytest.raises(CaseError, match="is a campaign, not a falsification spec: run it with tfl-harness sweep"):
         harness.falsify(ROOT / "campaigns" / "corner_map.yaml")
+
+
+def test_write_report_draws_runs_and_a_kept_suite(tmp_path):
+    """`harness.write_report`: the HTML report of a RunResult, or of a suite run with `keep=True`."""
+    result = harness.run_case(harness.load_case(TURN_060), "kinematic")
+    target = harness.write_report(tmp_path / "one", result)
+    page = (target / "index.html").read_text()
+    assert "turn_060_left" in page and "fidelity kinematic" in page and "engine scalar" in page
+    suite = harness.run_suite(fidelity="kinematic", keyword="turn_060", keep=True)
+    assert len(suite.results) == len(suite.rows) == 2
+    page = (harness.write_report(tmp_path / "suite", suite) / "index.html").read_text()
+    for r in suite.results:
+        assert r.case.name in page and r.engine == "batch" and r.controller == "python"
+    assert "<td>batch</td>" in page  # the engine has its own column; the controller stays python
+    with pytest.raises(CaseError, match="its runs were made elsewhere"):
+        harness.write_report(tmp_path / "rows", harness.run_suite(fidelity="kinematic", keyword="turn_060"))
+
+
+def test_sensitivity_in_the_api(tmp_path):
+    """`harness.sensitivity`: the design's runs and indices, as the command's (a 4 s corner on mujoco)."""
+    import yaml
+    from test_sensitivity import CASE
+
+    from harness.uncertainty.sensitivity import runs_needed
+
+    f = tmp_path / "lagged.yaml"
+    f.write_text(yaml.safe_dump(CASE, sort_keys=False))
+    analysis = harness.sensitivity(f, fidelity="mujoco", method="morris", samples=2, workers=1)
+    assert analysis.names == ("latency", "wheel_lag")
+    assert len(analysis.rows) == runs_needed("morris", 2, 2)
+    assert set(analysis.indices) == set(analysis.holding) == {"goal_reached", "max_path_distance"}
+
+
+def test_margin_columns_are_named_alike_in_natural_order(tmp_path):
+    """`margin.<criterion>` in the suite's frame, the robots' frame and a campaign's table, the
+    indices in natural order (`direction[2]` before `direction[10]`), directions as lists."""
+    from harness.campaign.rows import margin_names, table_columns
+
+    suite = harness.run_suite(fidelity="kinematic", keyword="long_path_60")
+    frame = suite.to_dataframe()
+    directions = [c for c in frame.columns if c.startswith("margin.direction[")]
+    assert len(directions) == 59
+    assert directions == [f"margin.direction[{k}]" for k in range(59)]
+    assert frame.loc[0, "directions"] == ["forward"] * 59
+    rows = [{"index": 0, "params": {}, "margins": {"direction[10]": 1.0, "direction[2]": 2.0, "goal_reached": 3.0}}]
+    assert margin_names(rows) == ["direction[2]", "direction[10]", "goal_reached"]
+    wanted = ["margin.direction[2]", "margin.direction[10]", "margin.goal_reached"]
+    assert table_columns(rows, ["controller.speed"])[-3:] == wanted

@@ -126,7 +126,10 @@ def test_run_report_of_four_levels(tmp_path):
     check = check_in_browser(report / "index.html", report, tmp_path / "run.png")
     for level in ("kinematic", "mujoco-ideal", "mujoco", "mujoco-field"):
         assert f"fidelity {level}" in check.text
-    assert check.plots == 5  # every level's path in one figure, and each level's signals
+    # every level's path in one figure, each level's signals, and the signals of mujoco-field's
+    # failing robot (7 of its 8 robots reverse, as the case records)
+    assert check.plots == 6
+    assert "mujoco-field / python, robot 7" in (report / "index.html").read_text()
 
 
 @needs_browser
@@ -140,6 +143,24 @@ def test_sweep_report_of_the_corner_map(tmp_path):
     assert "holds on 285 of 584 runs" in check.text and "fails on 299" in check.text
     assert "584 of 584 rows shown" in check.text  # the filter counted every row
     assert (report / "map.png").is_file()
+    assert check.plots == 1  # the interactive map of the campaign's one level
+    page = (report / "index.html").read_text()
+    from harness.campaign.report import RUN_PAGES
+
+    links = re.findall(r'<td class="num"><a href="(runs/[^"]+)">(\d+)</a></td>', page)
+    assert 0 < len(links) <= RUN_PAGES and f"at most {RUN_PAGES}" in page
+    for href, index in links:  # each linked failing run has its page, and the map opens it
+        run_page = (report / href).read_text()
+        assert f"scenario {index}" in run_page and ">FAIL<" in run_page
+        assert f'"{href}"' in page
+    rows = page[page.index('id="rows"') :]
+    assert "@" not in rows and "missed at segment" in page  # outcomes in words
+    assert "<th>seed</th>" not in rows  # no level of the campaign draws a seed
+    (script,) = re.findall(r'<script type="application/json" id="map-kinematic-\d+">(.*?)</script>', page)
+    cells = [(text, link) for trace in json.loads(script)["data"] for text, link in zip(trace["text"], trace["customdata"])]
+    assert len(cells) == 584 and {link for _, link in cells if link} == {href for href, _ in links}
+    for text, _ in cells:  # what the map's hover says of each cell
+        assert text.startswith("scenario ") and "<br>outcome: " in text and "<br>least margin: " in text
 
 
 @needs_browser
@@ -203,7 +224,21 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
     no_remote_references(report)
     n = len(run["samples"])
     assert n == 8 and f"fidelity mujoco-field, {n} robots" in page
-    assert "<th>robots holding</th><th>worst robot (margin)</th>" in page
+    assert "<th>robots holding</th><th>worst robot (its margin)</th>" in page
+    held = sum(s["passed"] for s in run["samples"])
+    assert run["members"] == f"{held} of {n} robots"
+    runs = page[page.index('<table class="sortable" id="runs">') :]
+    runs = runs[: runs.index("</table>")]
+    assert f"pass ({held} of {n} robots)" in runs
+    failing = [s["sample"] for s in run["samples"] if not s["passed"]]
+    assert failing, "the case records a failing robot"
+    for robot in failing:  # each failing robot's path is drawn, and it is named beside the banner
+        assert f'"name":"mujoco-field / python, robot {robot}: FAIL' in page
+        assert f'<li class="fail"><b>robot {robot}</b>' in page
+    assert "Every criterion holds." not in page
+    for c in run["criteria"]:  # one row, one robot: the worst robot's margin and its worst moment
+        if c["worst"] is not None:
+            assert c["worst"]["sample"] == c["worst_robot"]["sample"]
     robots = page[page.index("<h3>Robots</h3>") : page.index("<h3>Segments</h3>")]
     rows = re.findall(r'<tr class="(pass|fail)"><td class="num">(\d+)</td><td class="num">(\d+)</td>(.*?)</tr>', robots)
     assert [int(index) for _, index, _, _ in rows] == [s["sample"] for s in run["samples"]]
@@ -214,5 +249,42 @@ def test_a_population_of_robots_is_in_the_report(tmp_path, capsys):
     for c in run["criteria"]:
         w = c["worst_robot"]
         assert f"robot {w['sample']} (" in page
-    held = sum(s["passed"] for s in run["samples"])
     assert f"{held} of {n} robots pass every criterion" in page
+
+
+def test_compare_report_has_the_comparison_table(tmp_path, capsys):
+    """compare's report holds the terminal's table: each level's distances to kinematic and outcome."""
+    from harness.output.report import fmt
+
+    report, data = tmp_path / "r", tmp_path / "c.json"
+    assert main(["compare", str(CASES / "turn_060_left.yaml"), "--report", str(report), "--json", str(data)]) == 0
+    page = (report / "index.html").read_text()
+    assert "<h2>Each level against kinematic</h2>" in page
+    table = page[page.index("<h2>Each level against kinematic</h2>") :]
+    table = table[: table.index("</table>")]
+    levels = json.loads(data.read_text())["levels"]
+    rows = re.findall(r'<tr class="(?:pass|fail)"><td class="nowrap">([^<]+)</td>(.*?)</tr>', table)
+    assert [name for name, _ in rows] == [level["fidelity"] for level in levels]
+    for (_, cells), level in zip(rows, levels):
+        for key in ("time_to_goal", "max_deviation", "distance_to_kinematic_equal_time", "distance_to_kinematic_equal_arc"):
+            assert f">{fmt(level[key])}<" in cells, (level["fidelity"], key)
+        outcome = "-" if level["fidelity"] == "kinematic" else ("CHANGED" if level["changes_outcome"] else "same")
+        assert f">{outcome}<" in cells
+
+
+def test_a_report_folder_that_would_be_refused_is_refused_before_any_run(tmp_path, capsys, monkeypatch):
+    """`sweep ... --report FOLDER` on a folder of the user's: one line, exit 2, and no run made."""
+    import harness.cli.sweep as sweep_module
+
+    other = tmp_path / "my_cases"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+
+    def never(*args, **kwargs):
+        raise AssertionError("a run was made")
+
+    monkeypatch.setattr(sweep_module, "sweep", never)
+    code = main(["sweep", "corner_map", "--out", str(tmp_path / "o"), "--report", str(other)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "not a tfl-harness report" in err
+    assert not (tmp_path / "o").exists() and (other / "notes.txt").read_text() == "mine"

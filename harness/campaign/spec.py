@@ -12,7 +12,7 @@ import hashlib
 import itertools
 import json
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -25,6 +25,7 @@ from harness.backends import check_controller_name
 from harness.cases.kinds import CAMPAIGN, check_kind
 from harness.cases.levels import uncertain_spec
 from harness.cases.loader import own_controller, read_yaml, validate
+from harness.cases.overrides import Override, check_not_varied
 from harness.cases.space import (
     CONTROLLER_AXIS,
     MAX_MAGNITUDE,
@@ -32,6 +33,7 @@ from harness.cases.space import (
     Scenario,
     family_key_problem,
     make_scenario,
+    overridden_base,
     read_base,
 )
 from harness.errors import CaseError, HarnessError, check_path
@@ -217,8 +219,9 @@ def check_uncertain_axes(base: Any, names: list[str], source: str) -> None:
             )
 
 
-def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
-    """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field."""
+def parse_campaign(data: Any, source: str, base_dir: Path, overrides: Sequence[Override] = ()) -> Campaign:
+    """A validated Campaign from parsed YAML `data`; CaseError naming `source` and the field.
+    `overrides` (`--set`) change its base case, never a key its axes sweep."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     validate(
@@ -267,7 +270,8 @@ def parse_campaign(data: Any, source: str, base_dir: Path) -> Campaign:
     sample = data.get("sample", "grid")
     levels = tuple(data.get("fidelity", ("kinematic",)))
     check_size(_n_scenarios(tuple(axes), sample), levels, source, "axes" if sample == "grid" else "sample")
-    base = read_base(data["base"], base_dir, referrer=source)
+    check_not_varied(overrides, [a.name for a in axes], source)
+    base = overridden_base(read_base(data["base"], base_dir, referrer=source), overrides, f"{source}: base")
     check_uncertain_axes(base, [a.name for a in axes], source)
     return Campaign(
         name=data["name"],
@@ -298,10 +302,10 @@ def check_controller_axis(spec: Mapping[str, Any], source: str) -> None:
             raise CaseError(source, f"axes.{CONTROLLER_AXIS}.values[{i}]", str(exc)) from None
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign file: CaseError (a ValueError) naming the file and the field;
-    ArgumentError when `path` is not a path."""
+def load_campaign(path: str | Path, overrides: Sequence[Override] = ()) -> Campaign:
+    """Read and validate a campaign file (`overrides`: `--set` settings of its base case): CaseError
+    (a ValueError) naming the file and the field; ArgumentError when `path` is not a path."""
     path = Path(check_path("load_campaign", "path", path, "campaign file"))
     data = read_yaml(path)
     check_kind(data, str(path), CAMPAIGN)
-    return parse_campaign(data, str(path), path.parent)
+    return parse_campaign(data, str(path), path.parent, overrides)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -12,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from harness.analysis.compare import compare_results
 from harness.backends import PLANTS
 from harness.campaign.workers import SuiteWorkers
+from harness.cases.kinds import CASE
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import SHIPPED_CASES, load_case
 from harness.cli.common import (
@@ -24,23 +27,28 @@ from harness.cli.common import (
     PLOT_OUT,
     REPORT_HELP,
     REPORT_OUT,
+    add_set_option,
     command_line,
     controller_name,
     keyword_expression,
+    library_file,
     output_path,
     warn_controller_without_effect,
     warn_plant_without_effect,
     warn_without_effect,
+    whole_number,
     worker_count,
 )
-from harness.errors import CaseError, one_line
+from harness.errors import CaseError, HarnessError, one_line
 from harness.output.html import write_runs_report
+from harness.output.junit import write_junit
 from harness.output.plots import plot_overlay, plot_runs
 from harness.output.report import (
     closing_lines,
     comparison_table,
     console,
     criteria_table,
+    fmt,
     plain,
     samples_table,
     seeds_table,
@@ -54,7 +62,7 @@ from harness.sim import population
 from harness.sim.cluster import DaskRuns
 from harness.sim.diagnose import run_dict, worst_moments
 from harness.sim.runner import run_case
-from harness.sim.suite import BAD_INPUT, levels_of, load_suite, run_suite, skip_note, suite_jobs
+from harness.sim.suite import BAD_INPUT, failed_runs, levels_of, load_suite, run_suite, skip_note, suite_jobs
 
 
 def worst_of_row(row) -> dict:
@@ -79,18 +87,32 @@ def _progress(out) -> Progress:
 
 
 def _runs_with_progress(out, case, levels, controller, observers_of=lambda level: (), executor=None, plant="python") -> list:
+    """Each level's run of `case`, with a bar over the levels and one over a population's members."""
     with _progress(out) as progress:
         task = progress.add_task(f"{case.name}", total=len(levels))
         results = []
         for level in levels:
             progress.update(task, description=f"{case.name}: fidelity {level}")
-            results.append(run_case(case, level, controller, observers=observers_of(level), executor=executor, plant=plant))
+            members = None
+
+            def member_done(done: int, total: int, level=level) -> None:
+                nonlocal members
+                if members is None:
+                    kind = "robots" if population.robots_of(case, level) else "seeds"
+                    members = progress.add_task(f"  {level}: {kind}", total=total)
+                progress.update(members, completed=done)
+
+            results.append(
+                run_case(case, level, controller, observers_of(level), executor=executor, on_member=member_done, plant=plant)
+            )
+            if members is not None:
+                progress.remove_task(members)
             progress.advance(task)
     return results
 
 
 def cmd_run(args) -> int:
-    case = load_case(args.file)
+    case = load_case(args.file, args.overrides)
     if args.video and args.plant != "python":
         raise CaseError("--video", None, "renders the harness's own MuJoCo plant: give it without --plant")
     if args.video:  # refused before anything runs: a wrong suffix or level, or no OpenGL
@@ -177,7 +199,7 @@ def _first_member(result) -> str:
 
 def cmd_compare(args) -> int:
     """`tfl-harness compare FILE [--plot PATH.png] [--json PATH]`: exit 0 when every level meets its expectation."""
-    case = load_case(args.file)
+    case = load_case(args.file, args.overrides)
     out = console(stderr=args.json == "-")
     _warn_gains(case, out, FIDELITY_LEVELS)
     results = _runs_with_progress(out, case, FIDELITY_LEVELS, args.controller, plant=args.plant)
@@ -191,7 +213,7 @@ def cmd_compare(args) -> int:
         if row.changes_outcome:
             recorded = row.fidelity in case.expect_per_fidelity
             note = "recorded in the case's expect.per_fidelity" if recorded else "not recorded in the case: a finding"
-            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {row.goal_reached}): {note}")
+            out.print(f"{row.fidelity} changes the outcome ({', '.join(row.directions)}; goal {fmt(row.goal_reached)}): {note}")
     if args.json:
         write_json({"scenario": case.name, "source": case.source, "levels": [r.as_dict() for r in rows]}, args.json)
     if args.plot:
@@ -208,6 +230,7 @@ def cmd_compare(args) -> int:
             command=command_line("compare"),
             fidelity_panels=True,
             notes=changed or ["No level changes the outcome against kinematic."],
+            comparison=rows,
         )
         out.print(f"report written to {target}/index.html")
     for line in closing_lines(results):
@@ -217,7 +240,7 @@ def cmd_compare(args) -> int:
 
 def cmd_suite(args) -> int:
     directory = Path(args.dir) if args.dir else SHIPPED_CASES
-    suite = load_suite(directory)
+    suite = load_suite(directory, args.overrides)
     out = console(stderr=args.json == "-")
     for skipped in suite.skipped:
         print(f"note: {one_line(skip_note(skipped))}", file=sys.stderr)
@@ -229,26 +252,57 @@ def cmd_suite(args) -> int:
     total = len(suite_jobs(suite, args.fidelity))
     if args.keyword is not None and not jobs:
         raise CaseError(str(directory), None, f"-k {args.keyword.text!r} selects none of its {total} runs")
+    rerun = ""
+    if args.failed_from:
+        failed = failed_runs(_rows_of(args.failed_from))
+        jobs = [(case, level) for case, level in jobs if (case.name, level) in failed]
+        rerun = f", {len(jobs)} that failed in {args.failed_from}"
     shipped = " (the shipped library)" if not args.dir else ""
     chosen = f", {len(jobs)} selected by -k" if args.keyword is not None else ""
-    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}")
+    out.print(f"suite {directory}{shipped}: {len(suite.cases)} cases, {total} runs{chosen}{rerun}")
+    if args.collect_only:  # as pytest --collect-only: the runs' ids, nothing run
+        for case, level in jobs:
+            out.print(plain(f"{case.name}[{level}]  {case.source}"), soft_wrap=True)
+        out.print(f"{len(jobs)} run{'s' if len(jobs) != 1 else ''} selected")
+        return EXIT_BAD_INPUT if suite.bad_rows else EXIT_OK
+    if args.failed_from and not jobs:
+        out.print(f"--failed-from {args.failed_from}: no run of this selection failed there; nothing to run again")
+        return EXIT_OK
     workers = SuiteWorkers(jobs, args.controller, args.workers, plant=args.plant) if args.workers else contextlib.nullcontext()
+    times: list[float] = []
     with workers as executor, Progress(console=out, transient=not out.is_terminal) as progress:
         task = progress.add_task("running cases", total=len(jobs))
+        last = [time.perf_counter()]
 
         def show(done: int, case, level: str) -> None:
+            now = time.perf_counter()
+            times.append(now - last[0])
+            last[0] = now
             progress.update(task, description=f"{case.name}[{level}]", completed=done)
 
         result = run_suite(
-            suite, controller=args.controller, on_job=show, jobs=jobs, scalar=executor, keep=bool(args.report), plant=args.plant
+            suite,
+            controller=args.controller,
+            on_job=show,
+            jobs=jobs,
+            scalar=executor,
+            keep=bool(args.report),
+            maxfail=args.maxfail,
+            plant=args.plant,
         )
         progress.update(task, completed=len(jobs))
     out.print(summary_table(result.rows, title=f"suite {suite.directory}"))
     out.print(f"{result.n_passed} passed, {result.n_failed} failed, {len(result.bad)} bad input")
+    if result.not_run:
+        out.print(f"stopped after {args.maxfail} failing run{'s' if args.maxfail != 1 else ''}: {result.not_run} not run")
     for line in result.bad:
         print(f"error: {one_line(line)}", file=sys.stderr)
     if args.json:
         write_json(result.rows, args.json)
+    if args.junitxml:
+        loaded = [0.0] * (len(result.rows) - len(times))  # the files that did not load: no run, no time
+        write_junit(args.junitxml, result.rows, [*loaded, *times], f"tfl-harness suite {directory}")
+        out.print(f"JUnit XML written to {args.junitxml}")
     if args.report:
         with console(stderr=True).status("writing the report"):
             target = write_runs_report(
@@ -273,6 +327,19 @@ PLANT_HELP = (
 )
 
 
+def _rows_of(path: str) -> list[dict]:
+    """The rows of a `suite --json` (or `run --json`) file, for `--failed-from`; HarnessError naming it."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise HarnessError(f"--failed-from {path}: no such file") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise HarnessError(f"--failed-from {path}: not the JSON of suite --json: {exc}") from None
+    if not isinstance(data, list) or not all(isinstance(r, dict) and "scenario" in r and "fidelity" in r for r in data):
+        raise HarnessError(f"--failed-from {path}: not the JSON of suite --json (a list of runs with scenario and fidelity)")
+    return data
+
+
 def register(sub) -> None:
     run = sub.add_parser(
         "run",
@@ -280,7 +347,7 @@ def register(sub) -> None:
         description="Run one case on every level it lists (or --fidelity) and print its criteria and segments "
         "tables. Exit 0 when every run meets the case's expectations, 1 when one does not, 2 on bad input.",
     )
-    run.add_argument("file", help="a test-case YAML file")
+    run.add_argument("file", type=library_file(CASE), help="a test-case YAML file, or a shipped case's name (tfl-harness list)")
     run.add_argument("--fidelity", choices=FIDELITY_LEVELS, help="plant model (default: every level the case lists)")
     run.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     run.add_argument("--plant", choices=PLANTS, default="python", help=PLANT_HELP)
@@ -306,6 +373,7 @@ def register(sub) -> None:
         help=f"run a population's robots (plant.uncertain) on N local Dask worker processes, up to {MAX_PARALLEL} "
         "(default: here, one by one)",
     )
+    add_set_option(run)
     run.set_defaults(func=cmd_run)
 
     compare = sub.add_parser(
@@ -315,7 +383,9 @@ def register(sub) -> None:
         "to goal, deviation, and the distance between the trajectories. Exit 0 when every level meets its "
         "expectation (a level's own is the case's expect.per_fidelity), 1 when one does not, 2 on bad input.",
     )
-    compare.add_argument("file", help="a test-case YAML file")
+    compare.add_argument(
+        "file", type=library_file(CASE), help="a test-case YAML file, or a shipped case's name (tfl-harness list)"
+    )
     compare.add_argument("--controller", type=controller_name, metavar="NAME", help=CONTROLLER_HELP)
     compare.add_argument("--plant", choices=PLANTS, default="python", help=PLANT_HELP)
     compare.add_argument(
@@ -325,6 +395,7 @@ def register(sub) -> None:
         "--json", metavar="PATH", type=JSON_OUT, help="write the comparison as JSON to PATH ('-' for standard output)"
     )
     compare.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
+    add_set_option(compare)
     compare.set_defaults(func=cmd_compare)
 
     suite = sub.add_parser(
@@ -358,4 +429,35 @@ def register(sub) -> None:
         f"up to {MAX_PARALLEL} "
         "(default: in this process)",
     )
+    suite.add_argument(
+        "--junitxml",
+        metavar="PATH.xml",
+        type=output_path(".xml"),
+        help="write the runs as a JUnit XML file (as pytest --junitxml; CI test reporters read it)",
+    )
+    suite.add_argument(
+        "-x",
+        "--exitfirst",
+        dest="maxfail",
+        action="store_const",
+        const=1,
+        help="stop at the first run that does not pass (as pytest -x)",
+    )
+    suite.add_argument(
+        "--maxfail",
+        type=whole_number(1),
+        metavar="N",
+        help="stop after N runs that do not pass (as pytest --maxfail)",
+    )
+    suite.add_argument(
+        "--failed-from",
+        metavar="REPORT.json",
+        help="run again only the runs that failed (FAIL or BAD INPUT) in REPORT.json, a suite --json output",
+    )
+    suite.add_argument(
+        "--collect-only",
+        action="store_true",
+        help="list the runs the selection makes (name[level] and file), run none (as pytest --collect-only)",
+    )
+    add_set_option(suite, "every case")
     suite.set_defaults(func=cmd_suite)

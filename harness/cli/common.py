@@ -14,9 +14,11 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 from harness.backends import check_controller_name
+from harness.cases import library
 from harness.cases.keywords import Expression, ExpressionError
 from harness.cases.levels import plant_without_effect, without_effect
 from harness.cases.loader import settings_without_effect
+from harness.cases.overrides import parse_override
 from harness.cases.safe_yaml import show
 from harness.errors import BackendError, HarnessError
 from harness.output.html import check_target as check_report_target
@@ -208,7 +210,7 @@ def command_line(command: str) -> str:
 
 
 #: Options that name a file the command writes; checked against the inputs and each other.
-OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out", "report")
+OUTPUT_OPTIONS = ("json", "plot", "video", "trajectory", "out", "report", "junitxml")
 #: Arguments that name a file the command reads.
 INPUT_ARGUMENTS = ("file",)
 
@@ -313,3 +315,36 @@ def base_settings(base: Mapping, base_file, source: str, varied: Mapping[str, Ma
         if "controller.corner" in names:
             corners = tuple(names["controller.corner"])
     return settings, corners
+
+
+def override(text: str):
+    """An argparse type for `--set KEY=VALUE` (`harness.cases.overrides`)."""
+    try:
+        return parse_override(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_set_option(parser, what: str = "the case") -> None:
+    """`--set KEY=VALUE`, repeatable, into `args.overrides` (a list, empty when not given)."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        type=override,
+        action="append",
+        default=[],
+        help=f"change one setting of {what} without editing the file: a dotted key of the case format and a YAML "
+        "value (controller.speed=0.3, initial_state.heading=0.2, plant.latency=0.2); repeatable; checked as the "
+        "file's own value would be",
+    )
+
+
+def library_file(kind: str):
+    """An argparse type for a FILE argument: the file where it exists, else the shipped file of
+    `kind` it names (`turn_060_left`: `harness.cases.library`), else the text (the loader says it is missing)."""
+
+    def resolve(text: str) -> str:
+        return library.resolve(text, kind)
+
+    return resolve

@@ -7,6 +7,7 @@ from pathlib import Path
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from harness.campaign.folder import JOURNAL, META
+from harness.cases.kinds import CASE
 from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import load_case
 from harness.cli.common import (
@@ -14,8 +15,10 @@ from harness.cli.common import (
     EXIT_OK,
     JSON_OUT,
     MAX_PARALLEL,
+    add_set_option,
     check_folder_outputs,
     controller_name,
+    library_file,
     output_folder,
     positive_float,
     same_file,
@@ -67,6 +70,7 @@ def cmd_sensitivity(args) -> int:
             samples=samples,
             target_width=args.target_width,
             workers=args.workers,
+            overrides=args.overrides,
             on_progress=lambda done, total: progress.update(task, total=total, completed=done),
         )
     d = len(analysis.names)
@@ -94,7 +98,9 @@ def register(sub) -> None:
         "with a table and a chart per criterion in --out. The runs are a campaign: a rerun with the same --out "
         "resumes. Exit 0 when the analysis is made, 2 on bad input.",
     )
-    p.add_argument("file", help="a case YAML file with plant.uncertain")
+    p.add_argument(
+        "file", type=library_file(CASE), help="a case YAML file with plant.uncertain, or a shipped case's name (tfl-harness list)"
+    )
     p.add_argument(
         "--method",
         choices=METHODS,
@@ -138,4 +144,5 @@ def register(sub) -> None:
         metavar="N",
         help=f"local Dask worker processes, up to {MAX_PARALLEL} (default: one per core)",
     )
+    add_set_option(p)
     p.set_defaults(func=cmd_sensitivity)

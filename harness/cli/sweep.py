@@ -9,6 +9,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from harness.campaign.report import write_sweep_report
 from harness.campaign.spec import load_campaign
 from harness.campaign.sweep import OUTPUTS, sweep
+from harness.cases.kinds import CAMPAIGN
 from harness.cases.levels import FIDELITY_LEVELS
 from harness.cli.common import (
     EXIT_FAILED,
@@ -17,10 +18,12 @@ from harness.cli.common import (
     MAX_PARALLEL,
     REPORT_HELP,
     REPORT_OUT,
+    add_set_option,
     base_settings,
     check_folder_outputs,
     command_line,
     controller_name,
+    library_file,
     output_folder,
     scheduler_address,
     varied_without_effect,
@@ -39,10 +42,12 @@ def register(sub) -> None:
         help="run a campaign: every scenario of a sweep, its table, map and summary",
         description="Run a campaign: every scenario of its sweep on its levels, written into the output folder "
         "as a table (table.csv, table.parquet), a map (map.png) and a summary (summary.txt, summary.json); a rerun "
-        "with the same --out resumes. Exit 0 when the sweep ran (its outcomes are findings, not verdicts), 2 on "
-        "bad input.",
+        "with the same --out resumes. Exit 0 when the campaign's expect holds on every run, 1 when it fails on one "
+        "(or a run could not be made; the outputs are written either way), 2 on bad input.",
     )
-    sweep.add_argument("file", help="a campaign YAML file (see campaigns/)")
+    sweep.add_argument(
+        "file", type=library_file(CAMPAIGN), help="a campaign YAML file, or a shipped campaign's name (tfl-harness list)"
+    )
     sweep.add_argument(
         "--fidelity", nargs="+", choices=FIDELITY_LEVELS, metavar="LEVEL", help="levels to run (default: the campaign's)"
     )
@@ -72,11 +77,12 @@ def register(sub) -> None:
         "--scheduler", metavar="ADDRESS", type=scheduler_address, help="an existing Dask scheduler, e.g. tcp://host:8786"
     )
     sweep.add_argument("--report", metavar="DIR", type=REPORT_OUT, help=REPORT_HELP)
+    add_set_option(sweep, "the base case")
     sweep.set_defaults(func=cmd_sweep)
 
 
 def cmd_sweep(args) -> int:
-    campaign = load_campaign(args.file)
+    campaign = load_campaign(args.file, args.overrides)
     out = Path(args.out) if args.out else Path(f"sweep-{campaign.name}")
     check_folder_outputs(args, out, OUTPUTS, [campaign.base_file] if campaign.base_file else [])
     screen = console(stderr=args.json == "-")

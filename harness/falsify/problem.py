@@ -22,7 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -32,7 +32,8 @@ from harness.backends import check_controller_name
 from harness.cases.kinds import FALSIFICATION, check_kind
 from harness.cases.levels import without_effect
 from harness.cases.loader import own_controller, read_yaml, validate
-from harness.cases.space import MAX_MAGNITUDE, family_key_problem, read_base
+from harness.cases.overrides import Override, check_not_varied
+from harness.cases.space import MAX_MAGNITUDE, family_key_problem, overridden_base, read_base
 from harness.cases.uncertainty import NUMBER_KEYS, robot_data, robot_value
 from harness.errors import CaseError, HarnessError, check_path
 from harness.requirements.stl import CRITERION_PREFIX, FormulaError, check_formula
@@ -160,8 +161,9 @@ def _requirement(raw: Any, base: Mapping[str, Any], source: str, period: float) 
     return Requirement(key, CRITERION_PREFIX + key, {"stl": {key: formula}}, formula)
 
 
-def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
-    """A validated Problem from parsed YAML `data`; CaseError naming `source` and the field."""
+def parse_problem(data: Any, source: str, base_dir: Path, overrides: Sequence[Override] = ()) -> Problem:
+    """A validated Problem from parsed YAML `data`; CaseError naming `source` and the field.
+    `overrides` (`--set`) change its base case, never a key its space or fixed values set."""
     if not isinstance(data, dict):
         raise CaseError(source, None, f"must hold a mapping of keys, got {type(data).__name__}")
     validate(data, load_schema(), source, one_of={"requirement": "must be a formula, a key or {key: formula}"})
@@ -200,7 +202,9 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
         except HarnessError as exc:
             raise CaseError(source, "controller", str(exc)) from None
     base_file = str(Path(base_dir) / data["base"])
-    base = robot_data(read_base(data["base"], base_dir, referrer=source))  # one robot per scenario: a population's keys dropped
+    check_not_varied(overrides, [*data["space"], *(data.get("fixed") or {})], source)
+    # one robot per scenario: a population's keys dropped
+    base = robot_data(overridden_base(read_base(data["base"], base_dir, referrer=source), overrides, f"{source}: base"))
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
     for name, _, _ in space:
@@ -235,10 +239,11 @@ def parse_problem(data: Any, source: str, base_dir: Path) -> Problem:
     )
 
 
-def load_problem(path: str | Path) -> Problem:
-    """Read and validate a falsification file (`harness.load_falsification`): CaseError (a
-    ValueError) naming the file and the field; ArgumentError when `path` is not a path."""
+def load_problem(path: str | Path, overrides: Sequence[Override] = ()) -> Problem:
+    """Read and validate a falsification file (`harness.load_falsification`; `overrides`: `--set`
+    settings of its base case): CaseError (a ValueError) naming the file and the field;
+    ArgumentError when `path` is not a path."""
     path = Path(check_path("load_falsification", "path", path, "falsification file"))
     data = read_yaml(path)
     check_kind(data, str(path), FALSIFICATION)
-    return parse_problem(data, str(path), path.parent)
+    return parse_problem(data, str(path), path.parent, overrides)

@@ -45,8 +45,8 @@ Command = tuple[float, float, int, bool, float]
 class RunResult:
     case: Case
     fidelity: str
-    #: The controller that ran it (`python`, `fmu2`, `fmu3` for TFL, `batch` for the batch engine's
-    #: Python core; a contract controller's name).
+    #: The controller that ran it (`python`, `fmu2`, `fmu3` for TFL, whichever engine made it: see
+    #: `engine`; a contract controller's name).
     controller: str
     trajectory: Trajectory
     metrics: RunMetrics
@@ -57,10 +57,28 @@ class RunResult:
     #: A population of robots (`plant.uncertain`, `plant.samples` on mujoco-field): each robot
     #: and its run (population.Sample), in order; `trajectory` and `metrics` the first's, `criteria` the population's.
     samples: tuple[population.Sample, ...] = ()
+    #: How it was computed: `scalar` (`simulate`) or `batch` (the batch engine, the Python controller's law in C).
+    engine: str = "scalar"
 
     @property
     def passed(self) -> bool:
         return all(c.passed for c in self.criteria)
+
+    @property
+    def robots(self) -> tuple[population.Sample, ...]:
+        """A population's robots (`plant.uncertain` on mujoco-field), in order: each with its
+        `index`, `seed`, `params`, `passed`, `criteria` and its own run (`result`); () for one run."""
+        return self.samples
+
+    @property
+    def members(self) -> str:
+        """'7 of 8 robots' (or '2 of 2 seeds'): the members of a population passing every criterion; '' for one run."""
+        return population.members_text(self)
+
+    def robots_dataframe(self):
+        """One row per member of a population (robot or seed): its parameters, seed, verdict,
+        outcome and each criterion's margin (pandas; the columns: `harness.sim.frames.robots_frame`)."""
+        return frames.robots_frame(self)
 
     @property
     def final_pose(self) -> dict[str, float]:
@@ -70,7 +88,8 @@ class RunResult:
 
     def to_dataframe(self):
         """One row per control step: the pose, the command, the active segment and the STL
-        signals (pandas; the columns: `harness.sim.frames.run_frame`)."""
+        signals (pandas; the columns: `harness.sim.frames.run_frame`); a population's every
+        member's steps, indexed by (robot or seed, step)."""
         return frames.run_frame(self)
 
     def __repr__(self) -> str:
@@ -86,7 +105,9 @@ class RunResult:
             "source": self.case.source,
             "fidelity": self.fidelity,
             "controller": self.controller,
+            "engine": self.engine,
             "passed": self.passed,
+            "members": self.members or None,
             "goal_reached": m.goal_reached,
             "time_to_goal": m.time_to_goal,
             "max_deviation": m.max_deviation,
@@ -358,6 +379,7 @@ def run_case(
     executor: RunsElsewhere | None = None,
     physics_step: float | None = None,
     plant: str = "python",
+    on_member: Callable[[int, int], None] | None = None,
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller `controller` (a name,
     `harness.backends`; None: the case's own), and judge it. `physics_step`: a MuJoCo level's
@@ -370,7 +392,8 @@ def run_case(
     with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
     nothing observes the run (else here: `observers` see the first robot's run). `plant`: the
     MuJoCo levels' plant, the harness's own loop (`python`) or the Kobuki FMU (`fmu`: FMI 2.0,
-    `fmu3`: FMI 3.0); the kinematic level keeps its own."""
+    `fmu3`: FMI 3.0); the kinematic level keeps its own. `on_member(done, total)` is told as each
+    member of a population run here ends (a progress bar)."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     controller = controller_of(case, controller)
     robots = population.robots_of(case, fidelity)
@@ -380,7 +403,11 @@ def run_case(
             results = list(executor(cases, fidelity, controller))
         else:
             watched = [observers] + [()] * (len(cases) - 1)
-            results = [run_case(c, fidelity, controller, obs, fmu_directory, plant=plant) for c, obs in zip(cases, watched)]
+            results = []
+            for c, obs in zip(cases, watched):
+                results.append(run_case(c, fidelity, controller, obs, fmu_directory, plant=plant))
+                if on_member is not None:
+                    on_member(len(results), len(cases))
         samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
         criteria = population.population_of(case, fidelity, samples)
         first = results[0]
@@ -388,11 +415,13 @@ def run_case(
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
-        seeded = [replace(case, plant={**plant_of, "seed": seed}) for seed in seeds]
-        runs = tuple(
-            (seed, run_case(c, fidelity, controller, obs, fmu_directory, plant=plant))
-            for seed, c, obs in zip(seeds, seeded, [observers] + [()] * (len(seeds) - 1))
-        )
+        members = []
+        for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1)):
+            seeded = replace(case, plant={**plant_of, "seed": seed})
+            members.append((seed, run_case(seeded, fidelity, controller, obs, fmu_directory, plant=plant)))
+            if on_member is not None:
+                on_member(len(members), len(seeds))
+        runs = tuple(members)
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
@@ -431,17 +460,19 @@ def case_stop(case: Case) -> StopPredicate:
     return unreachable_stop(case.segments, p.switch_radius, p.k1, p.k2)
 
 
-def judged(case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None) -> RunResult:
-    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run;
-    `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
+def judged(
+    case: Case, fidelity: str, controller: str, traj: Trajectory, steps: RunSteps | None = None, engine: str = "scalar"
+) -> RunResult:
+    """The result of trajectory `traj` of `case`: its metrics and criteria (any engine's run, named
+    by `engine`; `steps`: its per-step reductions where the engine computed them, see `metrics.RunSteps`)."""
     metrics = evaluate(
-        case.segments, traj, case.controller.switch_radius, steps, tfl=controller == "batch" or is_tfl(case, controller)
+        case.segments, traj, case.controller.switch_radius, steps, tfl=engine == "batch" or is_tfl(case, controller)
     )
     expectation = case.expectation_for(fidelity)
     criteria = judge(expectation, metrics, case.controller.speed)
     if expectation.stl:
         criteria += requirement_criteria(case, expectation.stl, traj)
-    return RunResult(case, fidelity, controller, traj, metrics, tuple(criteria))
+    return RunResult(case, fidelity, controller, traj, metrics, tuple(criteria), engine=engine)
 
 
 def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:

@@ -20,6 +20,7 @@ from harness.backends import controller_of
 from harness.cases.keywords import Expression
 from harness.cases.kinds import KINDS, WrongKind, kind_of
 from harness.cases.loader import Case, case_files, check_unique_names, load_case, read_yaml
+from harness.cases.overrides import Override
 from harness.errors import CaseError, HarnessError
 from harness.sim import frames
 from harness.sim.diagnose import run_dict
@@ -59,6 +60,8 @@ class SuiteResult:
     #: with `run_suite(..., keep=True)`: each run's RunResult made in this process (a report
     #: draws them), in row order
     results: list[RunResult] = field(default_factory=list)
+    #: with `run_suite(..., maxfail=N)`: the runs not made after the N-th failure stopped the suite
+    not_run: int = 0
 
     @property
     def bad(self) -> list[str]:
@@ -94,11 +97,12 @@ class SuiteResult:
 BAD_INPUT = "BAD INPUT"
 
 
-def load_suite(directory: str | Path) -> Suite:
+def load_suite(directory: str | Path, overrides: Sequence[Override] = ()) -> Suite:
     """The case files of `directory`; CaseError when it holds none. A file that does not load,
     or a case whose name an earlier file already has, is a BAD INPUT row and does not run; a
     campaign or a falsification spec is skipped (`Suite.skipped`: the command that runs it).
-    A folder with no case but files of another kind: CaseError naming their command."""
+    A folder with no case but files of another kind: CaseError naming their command.
+    `overrides`: `--set` settings applied to every case (a file one makes invalid is BAD INPUT)."""
     directory = Path(directory)
     if directory.is_file():
         raise CaseError(str(directory), None, f"is {_what_file(directory)}")
@@ -108,7 +112,7 @@ def load_suite(directory: str | Path) -> Suite:
     cases, bad, skipped = [], [], []
     for f in files:
         try:
-            cases.append(load_case(f))
+            cases.append(load_case(f, overrides))
         except WrongKind as exc:
             skipped.append(exc)
         except CaseError as exc:
@@ -131,6 +135,7 @@ def _what_file(path: Path) -> str:
     if kind is None:
         return "a file, not a folder of cases"
     what, command = KINDS[kind]
+    command = command.split(" (", 1)[0]  # the case's other commands ("or compare, suite") would name suite itself
     return f"{what}, not a folder of cases: run it with {command.replace('FILE', str(path))}"
 
 
@@ -219,18 +224,22 @@ def run_suite(
     threads: int | None = None,
     keep: bool = False,
     plant: str = "python",
+    maxfail: int | None = None,
 ) -> SuiteResult:
     """Every run of the suite (or `jobs`), through `sim.engine.run_cases`: the batch engine's
     runs here on `threads` C threads, the scalar ones here or on `scalar` (an executor that
     yields each run's row, `run_job`'s). `on_job(runs done, case, level)` is called as each
     run ends. The rows are in job order, after the BAD INPUT rows of the files that did not load.
     `keep`: also keep each RunResult made here (`SuiteResult.results`; a worker's run sends its row only).
-    `plant`: the MuJoCo levels' plant (`runner.run_case`'s)."""
+    `plant`: the MuJoCo levels' plant (`runner.run_case`'s).
+    `maxfail`: stop after this many runs that do not pass (FAIL or BAD INPUT), as `pytest --maxfail`:
+    the runs not made are left out of the rows and counted in `SuiteResult.not_run`."""
     jobs = list(suite_jobs(suite, fidelity) if jobs is None else jobs)
     rows: list[Row | None] = [None] * len(jobs)
     runs = [Run(case, level, controller, plant) for case, level in jobs]
     kept: dict[int, RunResult] = {}
     outcomes = run_cases(runs, threads=threads, scalar=scalar)
+    failures = 0
     try:
         for done, (i, engine, outcome) in enumerate(outcomes, 1):
             case, level = jobs[i]
@@ -239,6 +248,20 @@ def run_suite(
                 kept[i] = outcome
             if on_job is not None:
                 on_job(done, case, level)
+            failures += rows[i]["result"] != "pass"
+            if maxfail is not None and failures >= maxfail:
+                break
     finally:
         outcomes.close()
-    return SuiteResult(suite.directory, [*suite.bad_rows, *rows], [kept[i] for i in sorted(kept)])
+    made = [r for r in rows if r is not None]
+    return SuiteResult(suite.directory, [*suite.bad_rows, *made], [kept[i] for i in sorted(kept)], not_run=len(rows) - len(made))
+
+
+def failed_runs(rows: Sequence[Row]) -> set[tuple[str, str]]:
+    """(scenario, fidelity) of every run of a suite's (or run's) JSON rows that did not pass (FAIL,
+    BAD INPUT): what `suite --failed-from` runs again."""
+    return {
+        (str(r.get("scenario")), str(r.get("fidelity")))
+        for r in rows
+        if r.get("result", "pass" if r.get("passed") else "FAIL") != "pass"
+    }

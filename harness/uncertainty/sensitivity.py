@@ -54,6 +54,8 @@ from harness.campaign.engine import run_campaign
 from harness.campaign.spec import MAX_RUNS, Axis, Campaign
 from harness.cases.levels import MUJOCO_LEVELS, without_effect
 from harness.cases.loader import Case, load_case, read_yaml
+from harness.cases.overrides import Override, check_not_varied
+from harness.cases.overrides import apply as apply_overrides
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
 from harness.errors import CaseError, HarnessError
 
@@ -518,11 +520,14 @@ def file_name(criterion: str) -> str:
     return re.sub(r"_+$", "", re.sub(r"[^A-Za-z0-9_.-]+", "_", criterion))
 
 
-def checked_design(file: Path, fidelity: str, method: str, samples: int) -> tuple[Case, Uncertainty]:
-    """The case of `file` and its uncertainty, for a design of `samples` (its budget) on `fidelity`:
-    CaseError (naming the file) for a case without `plant.uncertain`, HarnessError for a level no
-    plant parameter acts on or a design beyond a campaign's runs (before it is drawn)."""
-    case = load_case(file)
+def checked_design(
+    file: Path, fidelity: str, method: str, samples: int, overrides: Sequence[Override] = ()
+) -> tuple[Case, Uncertainty]:
+    """The case of `file` (with the `--set` `overrides`) and its uncertainty, for a design of
+    `samples` (its budget) on `fidelity`: CaseError (naming the file) for a case without
+    `plant.uncertain`, HarnessError for a level no plant parameter acts on or a design beyond a
+    campaign's runs (before it is drawn)."""
+    case = load_case(file, overrides)
     uncertainty = uncertainty_of(case.plant)
     if uncertainty is None:
         raise CaseError(
@@ -549,25 +554,27 @@ def checked_design(file: Path, fidelity: str, method: str, samples: int) -> tupl
 
 
 def design_campaign(
-    file: str | Path, fidelity: str, controller: str | None, method: str, samples: int
+    file: str | Path, fidelity: str, controller: str | None, method: str, samples: int, overrides: Sequence[Override] = ()
 ) -> tuple[Case, Uncertainty, np.ndarray, DesignCampaign]:
     """The case of `file`, its uncertainty, the design's unit points and the campaign that runs them.
 
-    CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on."""
+    CaseError (naming the file) for a case without `plant.uncertain`, or a level no plant parameter acts on.
+    `overrides`: `--set` settings of the case (never one of its uncertain parameters, which the design varies)."""
     file = Path(file)
-    case, uncertainty = checked_design(file, fidelity, method, samples)
+    case, uncertainty = checked_design(file, fidelity, method, samples, overrides)
     controller = controller or case.controller_name  # None: the case's own
     unit = unit_design(method, len(uncertainty.parameters), samples, uncertainty.seed)
     points = [
         {**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, "plant.seed": NOISE_SEED}
         for u in unit
     ]
-    base = robot_data(read_yaml(file))
+    check_not_varied(overrides, [f"plant.{p.name}" for p in uncertainty.parameters], str(file))
+    base = robot_data(apply_overrides(read_yaml(file), overrides, str(file)))
     # every run is on `fidelity`: its own override of the expectation goes with it, the other levels' do not
-    overrides = base["expect"].get("per_fidelity") or {}
+    per_fidelity = base["expect"].get("per_fidelity") or {}
     base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
-    if fidelity in overrides:
-        base["expect"]["per_fidelity"] = {fidelity: overrides[fidelity]}
+    if fidelity in per_fidelity:
+        base["expect"]["per_fidelity"] = {fidelity: per_fidelity[fidelity]}
     campaign = DesignCampaign(
         name=f"{case.name}.sensitivity",
         source=str(file),
@@ -664,16 +671,18 @@ def sensitivity(
     workers: int | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     on_row: Callable[[dict[str, Any]], None] | None = None,
+    overrides: Sequence[Override] = (),
 ) -> Analysis:
-    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse it.
+    """Run the design of the case in `file` into folder `out` (resuming what is there) and analyse
+    it (`overrides`: `--set` settings of the case, as `design_campaign` takes them).
 
     `samples` is the budget: a Sobol' design grows from START_SAMPLES, doubling, until every total
     index's interval is narrower than `target_width` or the budget is reached (`stage_sizes`)."""
     budget = samples or DEFAULT_SAMPLES[method]
-    checked_design(Path(file), fidelity, method, budget)  # the whole budget refused before a first run
+    checked_design(Path(file), fidelity, method, budget, overrides)  # the whole budget refused before a first run
     stages: list[Stage] = []
     for size in stage_sizes(method, budget):
-        case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, size)
+        case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, size, overrides)
         rows = run_campaign(
             campaign,
             out,
