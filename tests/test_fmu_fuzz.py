@@ -78,6 +78,7 @@ def test_fuzz_pursuit_followers_2000_cycles(version, model):
     check_report(report, 2000)
 
 
+@pytest.mark.parametrize("version", [2, 3])
 def test_fuzz_kobuki_600_cycles(version):
     """The Kobuki plant FMU (MuJoCo inside, its model compiled at each initialization: about 3 s
     per FMI version): its state a quarter of a megabyte, deserialized from corrupted bytes."""

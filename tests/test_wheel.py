@@ -105,7 +105,7 @@ def test_run_and_compare_a_users_case_at_mujoco(installed):
     installed.tfl("run", "cases/my_corner.yaml", "--fidelity", "mujoco", "--json", "run.json", "--trajectory", "run.csv")
     (run,) = json.loads((installed.home / "run.json").read_text())
     assert run["fidelity"] == "mujoco" and run["passed"] and run["goal_reached"]
-    assert (installed.home / "run.csv").read_text().splitlines()[0].startswith("fidelity,controller,t,x,y,theta")
+    assert (installed.home / "run.csv").read_text().splitlines()[0].startswith("fidelity,controller,phase,t,x,y,theta")
     # mujoco-field, which the case does not list, reverses at this corner (its commands act 0.2 s
     # late): compare judges it by the case's expectation, reports the finding and exits 1
     out = installed.tfl("compare", "cases/my_corner.yaml", expect=1).stdout
@@ -117,7 +117,7 @@ def test_fmu_build_ssp_and_the_fmu_in_the_loop(installed):
     cache = installed.home / "cache" / "tfl-harness"
     assert [Path(p).relative_to(cache).parts[1:] for p in built] == [
         ("fmu", f"fmi{version}", f"{model}.fmu")
-        for model in ("TFLController", "PurePursuit", "RegulatedPurePursuit")
+        for model in ("TFLController", "Kobuki", "PurePursuit", "RegulatedPurePursuit")
         for version in (2, 3)
     ]
     installed.tfl("run", "cases/my_corner.yaml", "--fidelity", "kinematic", "--controller", "fmu2")

@@ -21,6 +21,7 @@ from harness.cases.levels import FIELD_PERIOD, MUJOCO_LEVELS, PHYSICS_STEP, step
 from harness.errors import BackendError, HarnessError, SimulationDiverged
 from harness.fmu.build import ensure_fmu
 from harness.fmu.model import KOBUKI_FIDELITIES, KOBUKI_SMOOTHERS
+from harness.plants.coast import coast_to_rest
 
 if TYPE_CHECKING:
     from harness.cases.loader import Case
@@ -248,6 +249,15 @@ class KobukiFmuPlant:
         self._measured = (o[0], o[1], o[2])
         self._pose = pose = (o[3], o[4], o[5])
         return pose
+
+    def coast(self, start: float):
+        """After the stop command at time `start`: the coast to rest, as the Python loop's plant
+        coasts (`plants.mujoco.coast_to_rest`), its true speeds read from the FMU."""
+        vrs = [self.vr["v_true"], self.vr["omega_true"]]
+        read = self._slave.getFloat64 if self.fmi_version == 3 else self._slave.getReal
+        nstep = round(self.control_period / PHYSICS_STEP)
+        latency_steps = round(self.params.latency / PHYSICS_STEP) if self.params.field else 0
+        return coast_to_rest(self.step, lambda: tuple(read(vrs)), start, self.control_period, nstep, latency_steps)
 
     def close(self) -> None:
         slave, self._slave = self._slave, None

@@ -491,9 +491,11 @@ def evaluate(
             ex, ey = seg.end
             dx, dy = float(sx[k]) - ex, float(sy[k]) - ey
             at_switch = float(math.hypot(dx, dy))
-            if dx * dx + dy * dy > r * r:
+            if not tfl and dx * dx + dy * dy > r * r:
                 # Left for a later waypoint's circle (the harness's tracking of a contract
                 # controller, harness.core.contract.track): this one was cut, never entered.
+                # TFL's switches are its supervisor's (a co-simulation records the pose a
+                # step apart from them): they are the circles entered.
                 direction = "missed"
                 if closest is None or at_switch < closest:
                     kc = k

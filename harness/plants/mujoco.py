@@ -51,6 +51,7 @@ from harness.cases.levels import (
 from harness.cases.loader import Case
 from harness.cases.uncertainty import POPULATION_KEYS
 from harness.errors import CaseError, HarnessError, SimulationDiverged
+from harness.plants.coast import COAST_CAP, REST_SPEED, REST_TURN, coast_to_rest  # noqa: F401 (the loop's own names)
 from harness.plants.mujoco_lib import MUJOCO_WARNINGS, import_mujoco
 
 mujoco = import_mujoco()
@@ -71,13 +72,6 @@ MAX_GYRO_SCALE_ERROR = 10.0
 #: The largest limits of a smoother of the user's numbers: m/s^2 or rad/s^2, and m/s or rad/s (the schema's maxima).
 MAX_SMOOTHER_LIMIT = 1000.0
 MAX_SMOOTHER_SPEED = 100.0
-#: After the stop at the goal the robot is at rest once its true speed is below these (m/s and
-#: rad/s: 5 mm/s and 0.57 deg/s, a hundredth of the Kobuki's nominal speeds) with no command in
-#: flight; the coast is cut at COAST_CAP s (at 0.7 m/s, the fastest, kobuki_core's 0.6 m/s^2
-#: decelerates in 1.2 s, plus the 0.35 s of the largest plausible latency).
-REST_SPEED = 0.005
-REST_TURN = 0.01
-COAST_CAP = 5.0
 #: The robot has flipped over when its up axis is more than this far from the vertical.
 FLIP_TILT = math.radians(60.0)
 
@@ -364,19 +358,9 @@ class MujocoPlant:
         return pose
 
     def coast(self, start: float) -> tuple[np.ndarray, bool]:
-        """After the stop command at time `start`: control periods of (0, 0) until the robot is at
-        rest (`REST_SPEED`, `REST_TURN`, the stop delivered through the latency) or `COAST_CAP` s have passed.
-        An (m, 6) array of t, x, y, theta, v, omega (true) per period, and whether it came to rest."""
-        rows = []
+        """After the stop command at time `start`: the coast to rest (`coast_to_rest`)."""
         out = self._out
-        for k in range(1, int(round(COAST_CAP / self.control_period)) + 1):
-            x, y, theta = self.step(0.0, 0.0)
-            rows.append((start + k * self.control_period, x, y, theta, out.v, out.omega))
-            # in flight after the stop are stops alone once the latency has passed since it
-            delivered = k * self.nstep >= self.latency_steps
-            if delivered and abs(out.v) < REST_SPEED and abs(out.omega) < REST_TURN:
-                return np.array(rows, dtype=float).reshape(-1, 6), True
-        return np.array(rows, dtype=float).reshape(-1, 6), False
+        return coast_to_rest(self.step, lambda: (out.v, out.omega), start, self.control_period, self.nstep, self.latency_steps)
 
     def _diverged(self, status: int) -> None:
         out = self._out
