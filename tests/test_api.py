@@ -219,7 +219,7 @@ def test_sensitivity_in_the_api(tmp_path):
     f = tmp_path / "lagged.yaml"
     f.write_text(yaml.safe_dump(CASE, sort_keys=False))
     analysis = harness.sensitivity(f, fidelity="mujoco", method="morris", samples=2, workers=1)
-    assert analysis.names == ("latency", "wheel_lag")
+    assert analysis.names == tuple(CASE["plant"]["uncertain"])
     assert len(analysis.rows) == runs_needed("morris", 2, 2)
     assert set(analysis.indices) == set(analysis.holding) == {"goal_reached", "max_path_distance"}
 
