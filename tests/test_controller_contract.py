@@ -245,7 +245,7 @@ def test_harness_tracking_is_the_batch_engines_supervisor():
     cases = [c for c in SHIPPED if batch.supports(c, "kinematic")]
     assert cases
     for case, result in zip(cases, batch.run_batch(cases, keep_diverged=True)):
-        assert result.controller == "batch"
+        assert result.controller == "python" and result.engine == "batch"
         assert_tracking_agrees(case, result)
 
 
