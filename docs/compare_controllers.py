@@ -19,13 +19,14 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import statistics
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
 
 from harness.cases.loader import SHIPPED_CASES, case_files, parse_case, read_yaml  # noqa: E402
 from harness.sim.runner import run_case  # noqa: E402
@@ -76,7 +77,10 @@ def records(name: str, level: str, label: str, result) -> list[dict]:
     for robot, run in enumerate(runs):
         m = run.metrics
         directions = [s.direction for s in m.segments]
-        cuts = [s.closest_approach for s in m.segments if s.direction == "missed" and s.closest_approach is not None]
+        # by how much it cut: the closest the robot came to each waypoint it missed, over the whole run
+        tr = run.trajectory
+        ends = [run.case.path[s.index + 1] for s in m.segments if s.direction == "missed"]
+        cuts = [float(np.min(np.hypot(tr.x - ex, tr.y - ey))) for ex, ey in ends]
         out.append(
             {
                 "case": name,
@@ -116,8 +120,9 @@ def summary_table(rows: list[dict]) -> str:
     """Per level and controller: runs, goals, runs reversing, runs missing a waypoint, the cut and
     the path distance (median, largest), time to goal against TFL's on the runs both reach."""
     lines = [
-        "| level | controller | runs | goal reached | reverses | misses a waypoint | passes a missed waypoint at (median, largest) |"
-        " largest distance to the path (median, largest) | time to goal vs TFL (median) |",
+        "| level | controller | runs | goal reached | reverses | misses a waypoint"
+        " | passes a missed waypoint at (median, largest) | largest distance to the path (median, largest)"
+        " | time to goal vs TFL (median) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     tfl = {(r["case"], r["level"], r["robot"]): r["time_to_goal"] for r in rows if r["controller"] == "TFL"}
@@ -137,7 +142,8 @@ def summary_table(rows: list[dict]) -> str:
             ratio = f"{statistics.median(ratios):.2f} ({len(ratios)} runs)" if ratios else "-"
             lines.append(
                 f"| `{level}` | {label} | {len(mine)} | {sum(r['goal'] for r in mine)} | {sum(r['reversed'] for r in mine)}"
-                f" | {sum(r['missed'] > 0 for r in mine)} | {cut} | {statistics.median(dist):.2f} m, {max(dist):.2f} m | {ratio} |"
+                f" | {sum(r['missed'] > 0 for r in mine)} | {cut}"
+                f" | {statistics.median(dist):.2f} m, {max(dist):.2f} m | {ratio} |"
             )
     return "\n".join(lines)
 
@@ -248,7 +254,8 @@ def draw_map(cells: list[dict], target: Path) -> None:
 
 def map_summary(cells: list[dict]) -> str:
     lines = [
-        "| controller | speed | goal, every waypoint | goal, a waypoint cut | goal not reached | reverses | from which turn it cuts | reverses from |",
+        "| controller | speed | goal, every waypoint | goal, a waypoint cut | goal not reached | reverses"
+        " | from which turn it cuts | reverses from |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for label, _, _ in CONTROLLERS:
@@ -283,7 +290,8 @@ def draw_turn(target: Path) -> None:
         ax.plot(run.trajectory.x, run.trajectory.y, color="#1f77b4", lw=1.2)
         m = run.metrics
         words = " ".join(s.direction for s in m.segments)
-        ax.set_title(f"{label}\n{words}; {'goal ' + fmt(m.time_to_goal, '.1f') + ' s' if m.goal_reached else 'no goal'}", fontsize=9)
+        end = f"goal {m.time_to_goal:.1f} s" if m.goal_reached else "no goal"
+        ax.set_title(f"{label}\n{words}; {end}", fontsize=9)
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
     axes[0].set_ylabel("y (m)")

@@ -452,3 +452,30 @@ def test_a_map_renames_an_fmus_variables(tmp_path):
     tfl = run_case(parse_case(_case_data({"k1": 2.0, "k2": 2.84}), "x.yaml"), "kinematic", "python")
     np.testing.assert_array_equal(mapped.trajectory.theta, tfl.trajectory.theta)
     assert mapped.passed and tfl.passed
+
+
+def test_a_later_circle_counts_when_entered_not_when_the_robot_starts_in_it():
+    """A path that ends where it starts (the closed pentagon; the 179 deg hairpin ends 2.6 cm from
+    its start): the goal's circle holds the start, and the harness's tracking counts it only once
+    the robot has left it and comes back, so a contract controller's run does not end at its first step."""
+    from harness.core.contract import track
+
+    pentagon = load_case(ROOT / "test_cases" / "closed_pentagon.yaml")
+    r = pentagon.controller.switch_radius
+    x0, y0 = pentagon.path[0]
+    assert track(pentagon.segments, 0, x0, y0, r) == (0, False)  # the first step: no previous pose
+    assert track(pentagon.segments, 0, x0, y0, r, (x0, y0)) == (0, False)  # still in it: not entered
+    assert track(pentagon.segments, 0, x0, y0, r, (x0 + 2 * r, y0)) == (len(pentagon.segments) - 1, True)  # entered
+    for name, controller in (("closed_pentagon", "pure_pursuit"), ("closed_pentagon", "rpp"), ("turn_179_left", "rpp")):
+        result = run_case(load_case(ROOT / "test_cases" / f"{name}.yaml"), "kinematic", controller)
+        assert result.metrics.goal_reached and result.metrics.time_to_goal > 10.0, (name, controller)
+        assert float(np.max(result.trajectory.x)) > 0.8, (name, controller)  # it went out along the path
+
+
+def test_run_names_a_waypoint_cut_past_from_an_earlier_segment(capsys):
+    """Pure pursuit on the zig-zag: the tracking moves on from segment 0 to a later circle, past
+    segments never active; `run` prints their moment (no traceback) and exits 1 (TFL's findings fail)."""
+    case = str(ROOT / "test_cases" / "zigzag_60deg.yaml")
+    assert main(["run", case, "--fidelity", "kinematic", "--controller", "pure_pursuit"]) == 1
+    out = " ".join(capsys.readouterr().out.split())
+    assert "outside its circle" in out and "FAIL zigzag_60deg" in out

@@ -48,17 +48,19 @@ class ContractController:
         self.active = 0
         self.goal = False
         self._k = 0
+        self._previous: tuple[float, float] | None = None  # the pose seen the step before (track's entries)
         self._reported: list[int] = []
         self._reasons: list[int] = []
 
     def reset(self) -> None:
-        self.active, self.goal, self._k = 0, False, 0
+        self.active, self.goal, self._k, self._previous = 0, False, 0, None
         self._reported, self._reasons = [], []
         self.follower.reset()
 
     def step(self, x: float, y: float, theta: float) -> tuple[float, float, int, bool, float]:
         if not self.goal:
-            self.active, self.goal = track(self.segments, self.active, x, y, self.switch_radius)
+            self.active, self.goal = track(self.segments, self.active, x, y, self.switch_radius, self._previous)
+            self._previous = (x, y)
         vx, vy, d = self._table[self.active]
         xi1 = vx * x + vy * y + d
         if self.goal:

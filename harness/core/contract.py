@@ -66,7 +66,14 @@ def step_output(out: object) -> tuple[float, float, int, int]:
     return numbers[0], numbers[1], whole[0], whole[1]
 
 
-def track(segments: Sequence[Segment], active: int, x: float, y: float, switch_radius: float) -> tuple[int, bool]:
+def track(
+    segments: Sequence[Segment],
+    active: int,
+    x: float,
+    y: float,
+    switch_radius: float,
+    previous: tuple[float, float] | None = None,
+) -> tuple[int, bool]:
     """The harness's segment tracking for any controller: (active segment, goal reached) for the
     pose (x, y) seen, from the segment active before.
 
@@ -74,15 +81,21 @@ def track(segments: Sequence[Segment], active: int, x: float, y: float, switch_r
     `switch_radius` around its end), and one rule more: a pose in the circle of a later segment's
     end moves the tracking on to it, past the waypoints between, which the robot cut (the metrics
     call them missed). A controller that follows the path as TFL does never meets the second rule
-    first: for TFL both give the supervisor's segment (tests/test_controller_contract.py)."""
+    first: for TFL both give the supervisor's segment (tests/test_controller_contract.py).
+
+    The second rule counts a circle the pose enters: `previous`, the pose seen the step before
+    (None at the first step), was outside it. A circle the robot starts in (a path that ends
+    where it starts: a closed polygon, a hairpin back to the start) counts once the robot has
+    left it and comes back, not at the first step."""
     active, goal = supervise(segments, active, x, y, switch_radius)
-    if goal:
+    if goal or previous is None:
         return active, goal
     r2 = switch_radius * switch_radius
+    px, py = previous
     for j in range(active + 1, len(segments)):
         ex, ey = segments[j].end
         dx = x - ex
         dy = y - ey
-        if not dx * dx + dy * dy > r2:
+        if not dx * dx + dy * dy > r2 and (px - ex) * (px - ex) + (py - ey) * (py - ey) > r2:
             return supervise(segments, j, x, y, switch_radius)
     return active, False

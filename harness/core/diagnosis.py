@@ -105,7 +105,9 @@ def _direction(segments: Sequence[Segment], traj: Trajectory, metrics: RunMetric
     direction = seg_m.direction
     if direction == "missed":
         k = _closest_step(traj, segments[index])
-        return moment(traj, k, f"passed waypoint {index + 1} outside its circle")
+        if k is None:  # never active: the tracking moved on past it from an earlier segment
+            k = _switch_step(traj, index)
+        return moment(traj, k if k is not None else len(traj) - 1, f"passed waypoint {index + 1} outside its circle")
     if direction == "reversed":
         k = reversal_start(segments, traj, index)
         return moment(traj, k, "began reversing")
@@ -229,4 +231,3 @@ def violation_runs(t: np.ndarray, values: np.ndarray, limit: int = 5) -> tuple[l
     ends = np.flatnonzero(edges == -1) - 1
     runs = [(round(float(t[a]), 9), round(float(t[b]), 9), int(b - a + 1)) for a, b in zip(starts, ends)]
     return runs[:limit], len(runs)
-
