@@ -238,7 +238,8 @@ def draw_map(cells: list[dict], target: Path) -> None:
         for c in (c for c in cells if c["controller"] == label):
             j = speeds.index(c["speed"])
             ax.add_patch(plt.Rectangle((c["turn"] - step / 2, j - 0.5), step, 1, color=COLOURS[outcome(c)], ec="white", lw=0.5))
-            ax.text(c["turn"], j, f"{c['max_path_distance']:.2f}", ha="center", va="center", fontsize=6)
+            dark = outcome(c) in ("no goal", "reversed")
+            ax.text(c["turn"], j, f"{c['max_path_distance']:.2f}", ha="center", va="center", fontsize=6, color="white" if dark else "black")
         ax.set_xlim(turns[0] - step / 2, turns[-1] + step / 2)
         ax.set_ylim(-0.5, len(speeds) - 0.5)
         ax.set_yticks(range(len(speeds)), [f"{s:g} m/s" for s in speeds])
@@ -271,31 +272,40 @@ def map_summary(cells: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def draw_turn(target: Path) -> None:
-    """turn_120_left at kinematic, one panel per controller: the path, the switch circles, the run."""
+def draw_turn(target: Path, samples: int) -> None:
+    """turn_120_left, one panel per controller: the path, its switch circles and the runs, at
+    kinematic (top) and on mujoco-field for `samples` robots of its default uncertainty (bottom)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     path = SHIPPED_CASES / "turn_120_left.yaml"
-    fig, axes = plt.subplots(1, len(CONTROLLERS), figsize=(3.0 * len(CONTROLLERS), 3.4), sharey=True)
-    for ax, (label, controller, corner) in zip(axes, CONTROLLERS):
-        case = variant(path, corner, "kinematic", 1)
-        run = run_case(case, "kinematic", controller)
-        px, py = zip(*case.path)
-        ax.plot(px, py, color="0.6", lw=1)
-        for x, y in case.path[1:]:
-            ax.add_patch(plt.Circle((x, y), case.controller.switch_radius, fill=False, color="0.4", lw=0.8))
-        ax.plot(run.trajectory.x, run.trajectory.y, color="#1f77b4", lw=1.2)
-        m = run.metrics
-        words = " ".join(s.direction for s in m.segments)
-        end = f"goal {m.time_to_goal:.1f} s" if m.goal_reached else "no goal"
-        ax.set_title(f"{label}\n{words}; {end}", fontsize=9)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m)")
-    axes[0].set_ylabel("y (m)")
-    fig.suptitle("turn_120_left (120 deg, 0.2 m/s, r = 0.05 m), kinematic", fontsize=10)
+    levels = ("kinematic", "mujoco-field")
+    fig, axes = plt.subplots(len(levels), len(CONTROLLERS), figsize=(2.7 * len(CONTROLLERS), 6.4))
+    for row, level in zip(axes, levels):
+        for ax, (label, controller, corner) in zip(row, CONTROLLERS):
+            case = variant(path, corner, level, samples)
+            result = run_case(case, level, controller)
+            runs = [s.result for s in result.samples] if result.samples else [result]
+            px, py = zip(*case.path)
+            ax.plot(px, py, color="0.6", lw=1)
+            for x, y in case.path[1:]:
+                ax.add_patch(plt.Circle((x, y), case.controller.switch_radius, fill=False, color="0.3", lw=0.8))
+            for run in runs:
+                ax.plot(run.trajectory.x, run.trajectory.y, color="#1f77b4", lw=1.0, alpha=0.8)
+            goals = sum(r.metrics.goal_reached for r in runs)
+            words = sorted({" ".join(s.direction for s in r.metrics.segments) for r in runs})
+            ax.set_title(f"{label}, {level}\n{'; '.join(words)}\ngoal: {goals} of {len(runs)}", fontsize=8)
+            ax.set_xlim(-0.2, 2.0)
+            ax.set_ylim(-0.6, 1.6)
+            ax.set_aspect("equal")
+            ax.tick_params(labelsize=7)
+    fig.suptitle(
+        f"turn_120_left (120 deg, 0.2 m/s, r = 0.05 m): kinematic, and {samples} robots on mujoco-field"
+        " (a reversing run leaves the panel)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(target, dpi=110)
     plt.close(fig)
@@ -326,7 +336,7 @@ def main(argv=None) -> int:
         print()
         print(map_summary(cells))
         draw_map(cells, IMAGES / "compare_corner_map.png")
-    draw_turn(IMAGES / "compare_turn_120.png")
+    draw_turn(IMAGES / "compare_turn_120.png", args.samples)
     return 0
 
 
