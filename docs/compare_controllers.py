@@ -239,7 +239,8 @@ def draw_map(cells: list[dict], target: Path) -> None:
             j = speeds.index(c["speed"])
             ax.add_patch(plt.Rectangle((c["turn"] - step / 2, j - 0.5), step, 1, color=COLOURS[outcome(c)], ec="white", lw=0.5))
             dark = outcome(c) in ("no goal", "reversed")
-            ax.text(c["turn"], j, f"{c['max_path_distance']:.2f}", ha="center", va="center", fontsize=6, color="white" if dark else "black")
+            colour = "white" if dark else "black"
+            ax.text(c["turn"], j, f"{c['max_path_distance']:.2f}", ha="center", va="center", fontsize=6, color=colour)
         ax.set_xlim(turns[0] - step / 2, turns[-1] + step / 2)
         ax.set_ylim(-0.5, len(speeds) - 0.5)
         ax.set_yticks(range(len(speeds)), [f"{s:g} m/s" for s in speeds])
