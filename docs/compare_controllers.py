@@ -99,10 +99,10 @@ def records(name: str, level: str, label: str, result) -> list[dict]:
     return out
 
 
-def run_all(samples: int, field_cases: str) -> list[dict]:
+def run_all(samples: int, field_cases: str, levels=("kinematic", "mujoco-field")) -> list[dict]:
     rows = []
     for name, path in library():
-        for level in ("kinematic", "mujoco-field"):
+        for level in levels:
             if level == "mujoco-field" and field_cases != "all" and (name.endswith("_right") or name in FIELD_SKIP):
                 continue
             for label, controller, corner in CONTROLLERS:
