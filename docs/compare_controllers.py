@@ -28,6 +28,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+from harness.atomic import atomic_path, write_text  # noqa: E402
 from harness.cases.loader import SHIPPED_CASES, case_files, parse_case, read_yaml  # noqa: E402
 from harness.sim.runner import run_case  # noqa: E402
 
@@ -250,7 +251,8 @@ def draw_map(cells: list[dict], target: Path) -> None:
     fig.legend(handles=[Patch(color=COLOURS[k], label=v) for k, v in LEGEND.items()], loc="lower center", ncol=2, fontsize=8)
     fig.suptitle("One corner (1.5 m legs, r = 0.05 m), kinematic: outcome per controller", fontsize=11)
     fig.tight_layout(rect=(0, 0.07, 1, 0.97))
-    fig.savefig(target, dpi=110)
+    with atomic_path(target) as tmp:  # whole or not at all
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
 
 
@@ -308,7 +310,8 @@ def draw_turn(target: Path, samples: int) -> None:
         fontsize=10,
     )
     fig.tight_layout()
-    fig.savefig(target, dpi=110)
+    with atomic_path(target) as tmp:  # whole or not at all
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
 
 
@@ -325,9 +328,7 @@ def main(argv=None) -> int:
     else:
         rows = run_all(args.samples, args.field_cases)
         args.out.mkdir(parents=True, exist_ok=True)
-        tmp = args.out / "runs.json.tmp"
-        tmp.write_text(json.dumps(rows, indent=0))
-        tmp.replace(args.out / "runs.json")
+        write_text(args.out / "runs.json", json.dumps(rows, indent=0))
     print(summary_table(rows))
     print()
     shown = [n for n, _ in library() if not n.endswith("_right") and n not in ("turn_030_left", "turn_089_left", "turn_091_left")]
