@@ -113,3 +113,23 @@ def test_the_shipped_pure_pursuit_fmu_gives_its_python_twins_verdicts_on_the_who
         np.testing.assert_array_equal(theirs.trajectory.x, mine.trajectory.x, err_msg=case.name)
         outcomes.append(mine.passed)
     assert any(outcomes) and not all(outcomes)
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_case_file_names_the_foreign_fmu(built, version, tmp_path, capsys):
+    """`controller: {fmu: ..., params: ...}` in a case file, relative to it, through `tfl-harness run`."""
+    fmu = foreign(built, version)
+    shutil.copy(fmu, tmp_path / fmu.name)
+    (tmp_path / "los.yaml").write_text(
+        f"""name: los_turn_060
+description: a 60 deg corner followed by the pythonfmu-built line-of-sight FMU
+path: [[0.0, 0.0], [1.5, 0.0], [2.25, 1.299038]]
+initial_state: {{x: 0.0, y: 0.0, heading: 0.0}}
+controller: {{fmu: {fmu.name}, params: {{lookahead: 0.3, gain: 2.0}}, speed: 0.2, switch_radius: 0.05}}
+duration: 30
+fidelity: [kinematic]
+expect: {{goal_reached: true, directions: [forward, forward]}}
+"""
+    )
+    assert main(["run", str(tmp_path / "los.yaml")]) == 0
+    assert f"controller {fmu.name}: PASS" in " ".join(capsys.readouterr().out.split())
