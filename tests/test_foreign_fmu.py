@@ -6,9 +6,10 @@ Python twin, the same law as a contract class. The shipped pure pursuit FMUs giv
 their Python twin on the whole library too.
 
 Skipped, saying so, where pythonfmu or pythonfmu3 is not installed (`pip install -e .[test]`
-installs both). About 25 s in one process for the two foreign FMUs and 25 s for pure pursuit on
-an idle 2-core machine; every FMU instance is a fresh one per run (pythonfmu 0.7.0 and pythonfmu3
-0.3.4 instantiate, free and instantiate again in one process without trouble here: 61 runs each).
+installs both). 20 s in one process for the whole file (33-39 s on a loaded 2-core machine);
+every FMU instance is a fresh one per run (pythonfmu 0.7.0 and pythonfmu3 0.3.4 instantiate, free
+and instantiate again in one process without trouble here: 61 runs each, the FMI 2.0 and the
+FMI 3.0 one in the same process, their slave modules named apart).
 """
 
 from __future__ import annotations
