@@ -102,6 +102,7 @@ nav:
       - Fidelity levels: reference/levels.md
       - Controllers (the contract): reference/controllers.md
       - FMUs and FMI tools: reference/fmus.md
+      - The Kobuki plant FMU: reference/kobuki-fmu.md
       - Corner strategies: reference/corner-strategies.md
       - Pure pursuit and RPP: reference/path-followers.md
       - Campaigns and maps: reference/campaigns.md

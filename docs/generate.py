@@ -15,7 +15,8 @@ A page holds each generated part between two marker lines:
 - `signals`: the STL signals, from `harness.core.signals.SIGNALS`;
 - `plant-keys`: which fidelity level honours which `plant:` key, from
   `harness.cases.levels.PLANT_KEY_LEVELS` (the table the warnings come from);
-- `cli`: every command's `--help`, from the parser.
+- `cli`: every command's `--help`, from the parser;
+- `kobuki-fmu`: the Kobuki FMU's variables, from its table in `harness.fmu.model`.
 """
 
 from __future__ import annotations
@@ -291,6 +292,26 @@ def plant_keys_table() -> str:
     return "\n".join(lines)
 
 
+def kobuki_fmu_table() -> str:
+    """The Kobuki FMU's variables, from the table its model description is generated from."""
+    from harness.fmu.model import get_model
+
+    def number(value) -> str:
+        if value is None:
+            return ""
+        return str(value) if isinstance(value, int) else f"{value:g}"
+
+    lines = ["| name | causality | type | unit | range | default | description |", "|---|---|---|---|---|---|---|"]
+    for v in get_model("Kobuki").variables:
+        if v.min is None and v.max is None:
+            span = ""
+        else:
+            span = f"{number(v.min) or '-inf'} .. {number(v.max) or 'inf'}"
+        start = number(v.start) if v.causality in ("parameter", "input") else ""
+        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {v.unit or ''} | {span} | {start} | {_cell(v.description)} |")
+    return "\n".join(lines)
+
+
 def _parsers(parser: argparse.ArgumentParser, name: str) -> Iterator[tuple[str, argparse.ArgumentParser]]:
     yield name, parser
     for action in parser._actions:
@@ -332,6 +353,7 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "signals": signals_table,
     "plant-keys": plant_keys_table,
     "cli": cli_reference,
+    "kobuki-fmu": kobuki_fmu_table,
 }
 
 

@@ -30,12 +30,21 @@
     if (!counts_match(comp, function, valueReferences, nValueReferences, nValues, sized)) return finish(comp, Error);
 
 /* BEGIN_VALUES for a setter: also the variables as they were, when it sets more than one. */
+#ifdef MODEL_OWNS_RESOURCES
+typedef ModelSettable SetBackup;
+#define SAVE_SETTABLE(comp, backup) model_settable_save(comp, backup)
+#define RESTORE_SETTABLE(comp, backup) model_settable_restore(comp, backup)
+#else
+typedef InstanceState SetBackup;
+#define SAVE_SETTABLE(comp, backup) (*(backup) = (comp)->s)
+#define RESTORE_SETTABLE(comp, backup) ((comp)->s = *(backup))
+#endif
 #define BEGIN_SET(function, sized)                                                    \
-    InstanceState saved_state;                                                        \
-    const InstanceState *before = NULL;                                               \
+    SetBackup saved_state;                                                            \
+    const SetBackup *before = NULL;                                                   \
     BEGIN_VALUES(function, MASK_Set, sized)                                           \
     if (nValueReferences > 1) {                                                       \
-        saved_state = comp->s;                                                        \
+        SAVE_SETTABLE(comp, &saved_state);                                            \
         before = &saved_state;                                                        \
     }
 
@@ -86,10 +95,10 @@ static fmi3Status count_values(ModelInstance *comp, const char *function, size_t
  * call (`before`, taken when the call sets more than one variable: one alone is checked before
  * it is written), so that a refused call changes nothing but the state, which becomes Error. */
 static fmi3Status finish_set(ModelInstance *comp, const char *function, size_t used, size_t n_values, Status status,
-                             const InstanceState *before) {
+                             const SetBackup *before) {
     fmi3Status result = count_values(comp, function, used, n_values, status);
     if (result >= fmi3Error && before) {
-        comp->s = *before;
+        RESTORE_SETTABLE(comp, before);
         comp->s.state = ModelError;
     }
     return result;
@@ -135,7 +144,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     ModelInstance logger;
-    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+    (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
     (void)intermediateUpdate;
     /* FMI 3.0 allows a NULL logMessage: the checks below then fail silently. */
     if (!instance_prepare(&logger, "fmi3InstantiateCoSimulation", instanceName, fmi3_log,
@@ -152,7 +161,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                  nRequiredIntermediateVariables);
         return NULL;
     }
-    return instance_new(&logger, "fmi3InstantiateCoSimulation", instanceName, 3, loggingOn);
+    return instance_open(instance_new(&logger, "fmi3InstantiateCoSimulation", instanceName, 3, loggingOn),
+                         "fmi3InstantiateCoSimulation", resourcePath, 0);
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,

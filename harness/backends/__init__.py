@@ -8,6 +8,9 @@ A controller is named once, here (`resolve_controller`), for every command: the 
 classes, `pure_pursuit-fmu2` ... as their FMUs); the names installed packages register in the
 entry-point group `tfl_harness.controllers` (each a contract class); a case's own contract
 controller (its `Case.controller_name`); and a class named as "package.module:Class".
+
+The Kobuki plant FMU stands here too (`kobuki_fmu`, `make_fmu_plant`): a plant driven through
+fmpy as the controller FMUs are, the MuJoCo levels' plant of `--plant fmu` / `--plant fmu3`.
 """
 
 from __future__ import annotations
@@ -27,6 +30,9 @@ from harness.registry import resolve
 TFL_CONTROLLERS = ("python", "fmu2", "fmu3")
 #: The entry-point group an installed package registers its contract controllers in (name -> "module:Class").
 ENTRY_POINT_GROUP = "tfl_harness.controllers"
+#: The plant implementations of the MuJoCo levels (`--plant`): the harness's own MuJoCo loop
+#: (`python`), the Kobuki FMU of FMI 2.0 (`fmu`) or FMI 3.0 (`fmu3`); the kinematic level keeps its own.
+PLANTS = ("python", "fmu", "fmu3")
 
 _FACTORIES = {
     "python": "harness.backends.python:make_controller",
@@ -64,6 +70,17 @@ class Controller(Protocol):
 
     def close(self) -> None:
         """Release what the back-end holds (an FMU instance, a library)."""
+
+
+_PLANT_FACTORIES = {
+    "fmu": "harness.backends.kobuki_fmu:make_plant",
+    "fmu3": "harness.backends.kobuki_fmu:make_plant",
+}
+
+
+def make_fmu_plant(case: Case, fidelity: str, plant: str, fmu_directory: Path | None = None):
+    """The Kobuki FMU (plant implementation `plant`: `fmu` or `fmu3`) as the plant of MuJoCo level `fidelity`."""
+    return resolve(_PLANT_FACTORIES, plant, "plant")(case, fidelity, plant, fmu_directory)
 
 
 def registered() -> dict[str, str]:

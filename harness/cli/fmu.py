@@ -9,13 +9,14 @@ from rich.table import Table
 
 from harness.backends.contract import contract_problems, fmu_contract
 from harness.backends.fmu import load_fmu
+from harness.cases.levels import FIDELITY_LEVELS
 from harness.cases.loader import load_case, read_yaml
 from harness.cli.common import EXIT_BAD_INPUT, EXIT_OK, positive_float
 from harness.errors import CaseError, HarnessError
 from harness.fmu.build import build_all, fmu_dir
 from harness.fmu.model import PURSUIT_MODELS
 from harness.fmu_tools.check import back_to_back_all
-from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, ssp_outcome
+from harness.fmu_tools.ssp import build_ssp, export_cross_check, simulate_case_ssp, simulate_case_ssp_libcosim, ssp_outcome
 from harness.output.report import console
 
 #: The other path followers' FMUs, built with the TFL controller's.
@@ -24,7 +25,7 @@ PATH_FOLLOWERS = tuple(PURSUIT_MODELS)
 
 def cmd_fmu_build(args) -> int:
     versions = (2, 3) if args.fmi == "all" else (int(args.fmi),)
-    models = ("TFLController", "Unicycle") if args.with_plant else ("TFLController",)
+    models = ("TFLController", "Kobuki", "Unicycle") if args.with_plant else ("TFLController", "Kobuki")
     models += PATH_FOLLOWERS
     out = Path(args.out) if args.out else fmu_dir()
     if out.exists() and not out.is_dir():
@@ -36,15 +37,17 @@ def cmd_fmu_build(args) -> int:
 
 def cmd_fmu_ssp(args) -> int:
     case = load_case(args.file)
-    out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}.ssp"
+    suffix = "" if args.fidelity in (None, "kinematic") else f"-{args.fidelity}"
+    out = Path(args.out) if args.out else fmu_dir() / "ssp" / f"{case.name}{suffix}.ssp"
     if out.is_dir():
         raise HarnessError(f"--out {out}: is a folder; give a file PATH.ssp")
     if out.suffix.lower() != ".ssp":
         raise HarnessError(f"--out {out}: expected a file ending in .ssp")
-    path = build_ssp(case, out)
+    path = build_ssp(case, out, fidelity=args.fidelity)
     print(path)
     if args.run:
-        outcome = ssp_outcome(case, simulate_case_ssp(case, path))
+        simulate = simulate_case_ssp_libcosim if args.runner == "libcosim" else simulate_case_ssp
+        outcome = ssp_outcome(case, simulate(case, path, args.fidelity), args.fidelity)
         print(f"goal reached: {outcome['goal_reached']}; directions: {', '.join(outcome['directions'])}")
     return 0
 
@@ -141,9 +144,10 @@ def register(sub) -> None:
 
     build = fsub.add_parser(
         "build",
-        help="build TFLController.fmu and the pursuit FMUs (source FMU + binary for this platform)",
-        description="Build the controller FMU TFLController.fmu and the other path followers' FMUs PurePursuit.fmu "
-        "and RegulatedPurePursuit.fmu for FMI 2 and FMI 3 (their C sources and a binary for this platform) and print "
+        help="build TFLController.fmu, the pursuit FMUs and the Kobuki plant FMU Kobuki.fmu",
+        description="Build the controller FMU TFLController.fmu, the other path followers' FMUs PurePursuit.fmu "
+        "and RegulatedPurePursuit.fmu (their C sources and a binary for this platform) and the Kobuki plant FMU "
+        "Kobuki.fmu (MuJoCo inside: a binary for Linux x86-64) for FMI 2 and FMI 3, and print "
         "the paths written.",
     )
     build.add_argument("--fmi", choices=("2", "3", "all"), default="all", help="FMI version (default: all)")
@@ -152,20 +156,33 @@ def register(sub) -> None:
         metavar="DIR",
         help="output folder (default: $TFL_HARNESS_FMU_DIR, else build/fmu in a checkout, "
         "~/.cache/tfl-harness/<version>/fmu for an installed wheel); "
-        "writes DIR/fmi2/TFLController.fmu, DIR/fmi3/TFLController.fmu, and so on",
+        "writes DIR/fmi2/TFLController.fmu, DIR/fmi2/Kobuki.fmu, DIR/fmi3/..., and so on",
     )
-    build.add_argument("--with-plant", action="store_true", help="also build the plant FMU Unicycle.fmu")
+    build.add_argument("--with-plant", action="store_true", help="also build the kinematic plant FMU Unicycle.fmu")
     build.set_defaults(func=cmd_fmu_build)
 
     ssp = fsub.add_parser(
         "ssp",
-        help="write an SSP connecting the controller FMU and the unicycle FMU for a case",
+        help="write an SSP connecting the controller FMU and a plant FMU for a case",
         description="Write an SSP (System Structure and Parameterization) file that connects the controller FMU "
-        "and the unicycle plant FMU, set up for a case; --run simulates it with fmpy and prints the outcome.",
+        "and a plant FMU (the kinematic unicycle, or the Kobuki at a MuJoCo level: --fidelity), set up for a case; "
+        "--run simulates it with fmpy and prints the outcome.",
     )
     ssp.add_argument("file", help="a test-case YAML file")
-    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>.ssp)")
-    ssp.add_argument("--run", action="store_true", help="run it with fmpy.ssp.simulate_ssp and print the outcome")
+    ssp.add_argument(
+        "--fidelity",
+        choices=FIDELITY_LEVELS,
+        help="the plant: kinematic (the default: Unicycle.fmu) or a MuJoCo level (Kobuki.fmu with the level's and "
+        "the case's plant parameters)",
+    )
+    ssp.add_argument("--out", metavar="PATH.ssp", help="output file (default: <FMU folder>/ssp/<case>[-<fidelity>].ssp)")
+    ssp.add_argument("--run", action="store_true", help="run it (with fmpy.ssp.simulate_ssp: --runner) and print the outcome")
+    ssp.add_argument(
+        "--runner",
+        choices=("fmpy", "libcosim"),
+        default="fmpy",
+        help="what --run runs it with: fmpy's simulate_ssp (the default) or libcosim (pip install libcosimpy)",
+    )
     ssp.set_defaults(func=cmd_fmu_ssp)
 
     cc = fsub.add_parser(

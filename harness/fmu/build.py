@@ -9,6 +9,13 @@ from `harness.fmu.model`, the C sources in `sources/` (so any platform can compi
 TflParams fields' defaults, getters and setters) are generated from the variable table at
 staging, never kept in the repo.
 
+The Kobuki plant FMU is a binary FMU (`Model.source_fmu` False): compiled here with the C
+compiler straight (`compile_mujoco_binary`), linked against the installed `mujoco` wheel's
+`libmujoco.so.<version>` and numpy's `libnpyrandom.a`, the library copied beside the binary
+and found through an `$ORIGIN` run path, the MJCF in `resources/` and the licences in
+`documentation/licenses/` (`stage_binary_fmu`). Each build stages in a temporary folder of its
+own, so that two builds into separate folders never meet.
+
 Also here, for the harness's own small C libraries (the batch engine, the FMU stepper) compiled
 on first use: `c_compiler`, `library_path`, `ensure_library`.
 """
@@ -16,7 +23,8 @@ on first use: `c_compiler`, `library_path`, `ensure_library`.
 from __future__ import annotations
 
 import contextlib
-import hashlib
+import importlib.metadata
+import importlib.util
 import os
 import shutil
 import signal
@@ -26,6 +34,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import harness.clib as clib
+from harness.clib import C_FLAGS, LIBRARY_OPT_FLAGS, c_compiler, compile_library  # noqa: F401  (named through this module)
 from harness.errors import BackendError
 from harness.fmu.model import Model, build_description_3, generated_sources, get_model, model_description
 from harness.paths import build_dir
@@ -34,10 +44,6 @@ from harness.paths import build_dir
 FMU_DIR_ENV = "TFL_HARNESS_FMU_DIR"
 DEFAULT_FMU_DIR = build_dir() / "fmu"
 FMI_VERSIONS = (2, 3)
-
-#: Compiler flags that keep the C core bit-identical to the Python reference: no FMA
-#: contraction (a*b + c stays two roundings), no fast-math, SSE doubles (x86-64's default).
-C_FLAGS = "-ffp-contract=off -fno-fast-math"
 
 
 def fmu_dir() -> Path:
@@ -84,7 +90,7 @@ def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
     # Generated here, so that the table stays the only source (config.h and model.c include them).
     for name, text in generated.items():
         (unzipdir / "sources" / name).write_text(text, encoding="utf-8")
-    if fmi_version == 3:
+    if fmi_version == 3 and model.source_fmu:
         (unzipdir / "sources" / "buildDescription.xml").write_text(build_description_3(model), encoding="utf-8")
     doc = unzipdir / "documentation"
     doc.mkdir(exist_ok=True)
@@ -160,6 +166,100 @@ def _end_group(proc: subprocess.Popen, grace: float = 3.0) -> None:
         time.sleep(0.05)
 
 
+# ---------------------------------------------------------------- a binary FMU linked against MuJoCo
+
+#: The platform folders of binaries/ per FMI version, on the one platform the Kobuki FMU builds for.
+_PLATFORM_DIRS = {2: "linux64", 3: "x86_64-linux"}
+
+
+def mujoco_package() -> Path:
+    """The installed `mujoco` wheel's folder (its include/ and libmujoco.so.*), found without importing it."""
+    spec = importlib.util.find_spec("mujoco")
+    if spec is None or not spec.submodule_search_locations:
+        raise BackendError("cannot build the Kobuki FMU: the mujoco package is not installed")
+    return Path(list(spec.submodule_search_locations)[0])
+
+
+def mujoco_library() -> Path:
+    """The wheel's versioned libmujoco.so.<version> (the wheel has no unversioned name)."""
+    found = sorted(mujoco_package().glob("libmujoco.so.*"))
+    if not found:
+        raise BackendError(f"cannot build the Kobuki FMU: no libmujoco.so.* in {mujoco_package()}")
+    return found[0]
+
+
+def numpy_random_c() -> tuple[Path, Path]:
+    """(include folder, libnpyrandom.a) of numpy's random C API as its wheel ships them, found
+    without importing numpy: the field model draws its noise with numpy's own normal variate."""
+    spec = importlib.util.find_spec("numpy")
+    folder = Path(list(spec.submodule_search_locations)[0]) if spec and spec.submodule_search_locations else Path()
+    include = folder / "_core" / "include"
+    archive = folder / "random" / "lib" / "libnpyrandom.a"
+    if not (include / "numpy" / "random" / "bitgen.h").is_file() or not archive.is_file():
+        raise BackendError(f"cannot build the Kobuki FMU: numpy's random C library is missing ({archive})")
+    return include, archive
+
+
+def _licence_files() -> list[tuple[Path, str]]:
+    """(file, name under documentation/licenses/) of what travels with the MuJoCo library."""
+    out = []
+    for dist, prefix in (("mujoco", "MuJoCo"), ("numpy", "numpy")):
+        try:
+            files = importlib.metadata.distribution(dist).files or []
+        except importlib.metadata.PackageNotFoundError:
+            continue
+        for f in files:
+            name = Path(str(f)).name
+            if ".dist-info" in str(f) and (name.startswith("LICENSE") or name.startswith("NOTICE")):
+                out.append((Path(f.locate()), f"{prefix}-{name}"))
+    return out
+
+
+def stage_binary_fmu(model: Model, fmi_version: int, unzipdir: Path) -> None:
+    """A binary FMU's resources/ and documentation/licenses/ (after stage_sources): the model's
+    resource files, and the licences of the libraries it carries (MuJoCo's, numpy's)."""
+    resources = unzipdir / "resources"
+    resources.mkdir(parents=True, exist_ok=True)
+    for path in model.resource_files:
+        if not path.is_file():
+            raise BackendError(f"FMU resource {path} is missing (is this a source checkout of tfl-harness?)")
+        shutil.copyfile(path, resources / path.name)
+    licences = unzipdir / "documentation" / "licenses"
+    licences.mkdir(parents=True, exist_ok=True)
+    for path, name in _licence_files():
+        shutil.copyfile(path, licences / name)
+
+
+def compile_mujoco_binary(model: Model, fmi_version: int, unzipdir: Path) -> Path:
+    """Compile a binary FMU's sources (staged in unzipdir/sources) into binaries/<platform>/<id>.so,
+    linked against the mujoco wheel's library, which is copied beside it and found through an
+    $ORIGIN rpath; the path of the binary."""
+    if sys.platform != "linux" or os.uname().machine != "x86_64":
+        raise BackendError(f"the {model.identifier} FMU builds on Linux x86-64 only (the mujoco wheel's libmujoco.so)")
+    library = mujoco_library()
+    numpy_include, npyrandom = numpy_random_c()
+    sources = unzipdir / "sources"
+    binaries = unzipdir / "binaries" / _PLATFORM_DIRS[fmi_version]
+    binaries.mkdir(parents=True, exist_ok=True)
+    target = binaries / f"{model.identifier}.so"
+    headers = Path(__import__("fmpy").__file__).parent / "c-code"
+    cmd = [c_compiler(f"the {model.identifier} FMU"), *LIBRARY_OPT_FLAGS.split(), *C_FLAGS.split(), "-std=c99"]
+    cmd += ["-Wl,--no-undefined"]  # every symbol resolved at build time: a missing one fails here, not when loaded
+    cmd += ["-fPIC", "-shared", "-fvisibility=hidden", f"-I{sources}", f"-I{headers}", f"-I{mujoco_package() / 'include'}"]
+    cmd += [f"-I{numpy_include}"]
+    cmd += [str(sources / name) for name in model.sources(fmi_version)]
+    cmd += [str(npyrandom), f"-L{library.parent}", f"-l:{library.name}", "-lm", "-Wl,-rpath,$ORIGIN", "-o", str(target)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as exc:
+        raise BackendError(f"cannot build the {model.identifier} FMU: {exc}") from exc
+    if proc.returncode != 0:
+        tail = "\n".join(proc.stderr.strip().splitlines()[-15:])
+        raise BackendError(f"compiling the {model.identifier} FMU failed:\n{tail}")
+    shutil.copyfile(library, binaries / library.name)
+    return target
+
+
 def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> Path:
     """Build `out_dir/<model>.fmu` for FMI `fmi_version` (2 or 3) and return its path."""
     from fmpy.util import create_zip_archive
@@ -180,9 +280,13 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
         tmp = Path(tmp)
         unzipdir = tmp / "fmu"
         stage_sources(spec, fmi_version, unzipdir)
-        build_dir = tmp / "build"
-        build_dir.mkdir()
-        compile_binary(unzipdir, build_dir)
+        if spec.source_fmu:
+            build_dir = tmp / "build"
+            build_dir.mkdir()
+            compile_binary(unzipdir, build_dir)
+        else:  # a binary FMU: MuJoCo's library and the model's resources inside
+            stage_binary_fmu(spec, fmi_version, unzipdir)
+            compile_mujoco_binary(spec, fmi_version, unzipdir)
         binaries = list((unzipdir / "binaries").glob(f"*/{spec.identifier}.*"))
         if not binaries:
             raise BackendError(f"building {spec.identifier} (FMI {fmi_version}) produced no binary")
@@ -194,7 +298,8 @@ def build_fmu(fmi_version: int, out_dir: Path, model: str = "TFLController") -> 
 def _inputs_of(model: str) -> list[Path]:
     spec = get_model(model)
     here = Path(__file__).resolve().parent
-    return [p for p, _ in spec.source_paths()] + [here / "model.py", here / "build.py", here / "core_structs.py"]
+    own = [here / "model.py", here / "build.py", here / "core_structs.py", *spec.resource_files]
+    return [p for p, _ in spec.source_paths()] + own
 
 
 def is_stale(path: Path, model: str = "TFLController") -> bool:
@@ -241,54 +346,15 @@ def build_all(versions=FMI_VERSIONS, out: Path | None = None, models=("TFLContro
 
 
 # ---------------------------------------------------------------- small C libraries compiled on first use
-
-#: Optimisation of the libraries below (C_FLAGS keep their arithmetic the FMU's).
-LIBRARY_OPT_FLAGS = "-O2"
+# (harness.clib's, built in this module's build folder)
 
 
-def c_compiler(what: str) -> str:
-    """The C compiler ($CC, cc, gcc or clang: the first found); BackendError "cannot build `what`" when none."""
-    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cc and shutil.which(cc):
-            return cc
-    raise BackendError(f"cannot build {what}: no C compiler found (install gcc or clang, or set CC)")
+def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None, **link) -> Path:
+    """`<build>/<folder or name>/lib<name>-<hash>.so`: harness.clib.library_path in the build folder."""
+    return clib.library_path(name, sources, opt_flags, folder, build_dir(), **link)
 
 
-def library_path(name: str, sources, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
-    """`<build>/<folder or name>/lib<name>-<hash>.so`: one file per version of `sources` (the .c
-    files and the headers they include) and of the flags."""
-    digest = hashlib.sha256()
-    for path in sources:
-        digest.update(Path(path).read_bytes())
-    digest.update(f"{C_FLAGS} {opt_flags} {sys.platform}".encode())
-    return build_dir() / (folder or name) / f"lib{name}-{digest.hexdigest()[:16]}.so"
-
-
-def compile_library(target: Path, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS) -> None:
-    """Compile the .c files of `sources` (their headers' folders on the include path) into the
-    shared library `target`, whole or not at all; BackendError "cannot build `what`" on failure."""
-    sources = [Path(p) for p in sources]
-    includes = sorted({f"-I{p.parent}" for p in sources if p.suffix == ".h"})
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, suffix=".so")
-    os.close(fd)
-    cmd = [c_compiler(what), *opt_flags.split(), *C_FLAGS.split(), "-std=c99", "-fPIC", "-shared", *includes]
-    cmd += [str(p) for p in sources if p.suffix == ".c"] + ["-lm", "-o", tmp]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-    except OSError as exc:
-        os.unlink(tmp)
-        raise BackendError(f"cannot build {what}: {exc}") from exc
-    if proc.returncode != 0:
-        os.unlink(tmp)
-        first = (proc.stderr.strip().splitlines() or ["(no output)"])[0]
-        raise BackendError(f"cannot build {what}: {cmd[0]} failed: {first}")
-    os.replace(tmp, target)  # whole or not at all, whoever else builds it at the same time
-
-
-def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None) -> Path:
-    """The shared library of `sources` (`library_path`), compiled first when missing."""
-    path = library_path(name, sources, opt_flags, folder)
-    if not path.is_file():
-        compile_library(path, sources, what, opt_flags)
-    return path
+def ensure_library(name: str, sources, what: str, opt_flags: str = LIBRARY_OPT_FLAGS, folder: str | None = None, **link) -> Path:
+    """The shared library of `sources` (`library_path`), compiled first when missing: harness.clib.ensure_library,
+    `link` its include_dirs, libraries and rpath."""
+    return clib.ensure_library(name, sources, what, opt_flags, folder, build_dir(), **link)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from harness.backends import Controller, controller_of, is_tfl, make_controller
+from harness.backends import Controller, controller_of, is_tfl, make_controller, make_fmu_plant
 from harness.cases.levels import MUJOCO_LEVELS, control_steps, is_stochastic
 from harness.cases.loader import Case, check_level
 from harness.core.metrics import (
@@ -97,11 +97,32 @@ class RunResult:
             "distance": m.distance,
             "duration": m.duration,
             "final_pose": self.final_pose,
+            "coast": self.coast_dict(),
             "segments": [s.as_dict() for s in m.segments],
             "criteria": population.criteria_dicts(self.criteria, self.samples),
             "uncertainty": population.uncertainty_dict(self.case, self.samples),
             "samples": [s.as_dict() for s in self.samples],
             "seeds": [{"seed": seed, **r.member_dict()} for seed, r in self.population],
+        }
+
+    def coast_dict(self) -> dict[str, Any] | None:
+        """After the stop at the goal: the distance and time to rest, whether it came to rest, the
+        pose at rest and its true distance from the last waypoint (None: the goal was not reached)."""
+        m, tr = self.metrics, self.trajectory
+        if m.coast_distance is None:
+            return None
+        if tr.rest is not None and len(tr.rest):
+            t, x, y, theta = (float(v) for v in tr.rest[-1, :4])
+        else:
+            k = tr.goal_step
+            t, x, y, theta = float(tr.t[k]), float(tr.x[k]), float(tr.y[k]), float(tr.theta[k])
+        return {
+            "simulated": tr.rest is not None,
+            "distance": m.coast_distance,
+            "duration": m.coast_duration,
+            "at_rest": True if tr.rest is None else bool(tr.at_rest),
+            "rest_pose": {"t": t, "x": x, "y": y, "theta": theta},
+            "goal_distance_at_rest": m.goal_distance_at_rest,
         }
 
     def member_dict(self) -> dict[str, Any]:
@@ -247,6 +268,10 @@ def simulate(
         x_, y_, active = blocks.arrays(acts, xs, ys, n)
     else:
         x_, y_, active = _array(xs, "d", n), _array(ys, "d", n), _array(acts, "q", n)
+    rest = at_rest = None
+    if goal_step is not None and hasattr(plant, "coast"):
+        # the stop at the goal is a command like any other: the MuJoCo robot coasts to rest
+        rest, at_rest = plant.coast(goal_step * period)
     traj = Trajectory(
         period=period,
         t=np.arange(n) * period,
@@ -259,6 +284,8 @@ def simulate(
         goal_step=goal_step,
         measured=np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
         stop_reason=stop_reason,
+        rest=rest,
+        at_rest=at_rest,
     )
     reports = getattr(controller, "reports", None)  # a contract controller's own active segment and reason
     if reports is not None:
@@ -329,26 +356,31 @@ def run_case(
     observers: Sequence[Observer] = (),
     fmu_directory: Path | None = None,
     executor: RunsElsewhere | None = None,
+    physics_step: float | None = None,
+    plant: str = "python",
 ) -> RunResult:
     """Run `case` on fidelity level `fidelity` with controller `controller` (a name,
-    `harness.backends`; None: the case's own), and judge it.
+    `harness.backends`; None: the case's own), and judge it. `physics_step`: a MuJoCo level's
+    physics time step, s, in place of the model's 1 ms (one run; the calculation verification).
 
     The controller steps at the plant's control period (mujoco-field's 50 Hz, say), not
     necessarily the case's `controller.period`. `fmu_directory`: where the FMU back-ends find
     their FMUs (default: `harness.fmu.build.fmu_dir()`). A case with `plant.seeds` runs each
     seed on mujoco-field and is judged over them (`observers` see the first seed's run); one
     with `plant.uncertain` each of its robots (sim.population), on `executor` where given and
-    nothing observes the run (else here: `observers` see the first robot's run)."""
+    nothing observes the run (else here: `observers` see the first robot's run). `plant`: the
+    MuJoCo levels' plant, the harness's own loop (`python`) or the Kobuki FMU (`fmu`: FMI 2.0,
+    `fmu3`: FMI 3.0); the kinematic level keeps its own."""
     check_level(case, fidelity)  # the loader checked the case's own levels; --fidelity may name another
     controller = controller_of(case, controller)
     robots = population.robots_of(case, fidelity)
     if robots:
         cases = [population.robot_case(case, r) for r in robots]
-        if executor is not None and not observers:  # observers watch a run here: then every robot runs here
+        if executor is not None and not observers and plant == "python":  # observers watch a run here: then every robot runs here
             results = list(executor(cases, fidelity, controller))
         else:
             watched = [observers] + [()] * (len(cases) - 1)
-            results = [run_case(c, fidelity, controller, obs, fmu_directory) for c, obs in zip(cases, watched)]
+            results = [run_case(c, fidelity, controller, obs, fmu_directory, plant=plant) for c, obs in zip(cases, watched)]
         samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
         criteria = population.population_of(case, fidelity, samples)
         first = results[0]
@@ -356,24 +388,28 @@ def run_case(
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
+        seeded = [replace(case, plant={**plant_of, "seed": seed}) for seed in seeds]
         runs = tuple(
-            (seed, run_case(replace(case, plant={**plant_of, "seed": seed}), fidelity, controller, obs, fmu_directory))
-            for seed, obs in zip(seeds, [observers] + [()] * (len(seeds) - 1))
+            (seed, run_case(c, fidelity, controller, obs, fmu_directory, plant=plant))
+            for seed, c, obs in zip(seeds, seeded, [observers] + [()] * (len(seeds) - 1))
         )
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
         return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs)
-    plant = make_plant(case, fidelity)
+    if plant == "python" or fidelity not in MUJOCO_LEVELS:
+        robot = make_plant(case, fidelity, physics_step)
+    else:
+        robot = make_fmu_plant(case, fidelity, plant, fmu_directory)
     try:
-        stepper = make_controller(case, controller, plant.control_period, fmu_directory)
+        stepper = make_controller(case, controller, robot.control_period, fmu_directory)
         try:
             stop = case_stop(case) if is_tfl(case, controller) else None  # TFL's own: it knows the law's gains
-            traj = simulate(plant, stepper, case.duration, observers, stop, stop_block_of(fidelity))
+            traj = simulate(robot, stepper, case.duration, observers, stop, stop_block_of(fidelity))
         finally:
             stepper.close()
     finally:
-        plant.close()
+        robot.close()
     return judged(case, fidelity, controller, traj)
 
 
