@@ -42,7 +42,7 @@ LAYERS = (
     "facade",
 )
 #: Shared helpers, open to every layer.
-SHARED = {"errors", "paths", "registry", "atomic", "_version", "clib"}
+SHARED = {"errors", "paths", "registry", "atomic", "_version", "clib", "provenance"}
 RANK = {name: i for i, rank in enumerate(LAYERS) for name in ((rank,) if isinstance(rank, str) else rank)}
 #: A registry entry: "harness.module.path:attribute".
 REGISTRY_STRING = re.compile(r"^(harness(?:\.\w+)+):\w+$")

@@ -2,6 +2,7 @@
 the indices of a model whose answer is known, a whole analysis on a tiny budget, its files,
 its resume, and bad input."""
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import yaml
 
 from harness.cases.uncertainty import Parameter
 from harness.cli.main import main
+from harness.provenance import mjcf_model
 from harness.uncertainty.report import deciding_text, indices_csv, write_outputs
 from harness.uncertainty.sensitivity import (
     KINDS,
@@ -136,6 +138,20 @@ def test_the_files_and_a_resume(analysed, capsys):
     printed = json.loads(capsys.readouterr().out)
     assert (out / "rows.jsonl").read_text().count("\n") == lines
     assert printed["criteria"]["max_path_distance"]["margin"] == entry["margin"]
+
+
+def test_the_folder_s_manifest_hashes_every_file_the_case_and_the_model(analysed):
+    f, out, a, _ = analysed
+    data = json.loads((out / "manifest.json").read_text())
+    names = {"indices.json", "indices.csv", "design.csv", "conditional.csv", "convergence.png", "rows.jsonl", "campaign.json"}
+    assert names | {f"{name}.png" for name in a.indices} == set(data["files"])
+    for name, value in data["files"].items():
+        assert hashlib.sha256((out / name).read_bytes()).hexdigest() == value, name
+    roles = {e["role"]: e for e in data["inputs"]}
+    assert set(roles) == {"case", "mjcf"}  # the Python controller: no FMU
+    assert roles["case"]["sha256"] == hashlib.sha256(f.read_bytes()).hexdigest()
+    assert roles["mjcf"]["sha256"] == hashlib.sha256(mjcf_model().read_bytes()).hexdigest()
+    assert data["versions"]["SALib"] and data["written_at"].endswith("Z")
 
 
 @pytest.mark.parametrize(

@@ -23,7 +23,7 @@ from typing import Protocol
 from harness.backends import contract
 from harness.cases.loader import Case
 from harness.errors import BackendError, CaseError
-from harness.fmu.build import ensure_fmu
+from harness.fmu.build import ensure_fmu, fmu_path
 from harness.registry import resolve
 
 #: TFL's back-ends: the Python core and its FMUs.
@@ -141,6 +141,25 @@ def _named(case: Case, name: str) -> _Named:
     if is_class_target(name):
         return _Named("class", name)
     raise BackendError(f"unknown controller {name!r}; expected one of {', '.join(controller_names())}, or package.module:Class")
+
+
+def fmu_files(case: Case, controller: str | None = None, plant: str | None = None) -> tuple[Path, ...]:
+    """The FMU files a run of `case` with `controller` (None: the case's own) and `--plant plant`
+    loads, as `make_controller` and `make_fmu_plant` find them (built or not: a manifest hashes those there)."""
+    files = []
+    try:
+        named = _named(case, controller_of(case, controller))
+    except BackendError:
+        named = _Named("class")
+    if named.kind == "tfl" and named.target in ("fmu2", "fmu3"):
+        files.append(fmu_path(int(named.target[-1]), "TFLController"))
+    elif named.kind == "case" and case.contract is not None and case.contract.kind == "fmu":
+        files.append(Path(case.contract.target))
+    elif named.kind == "fmu":
+        files.append(fmu_path(named.version, named.target))
+    if plant in ("fmu", "fmu3"):
+        files.append(fmu_path(3 if plant == "fmu3" else 2, "Kobuki"))
+    return tuple(files)
 
 
 def make_controller(

@@ -10,6 +10,7 @@ import json
 from pathlib import Path
 
 from harness.campaign.maps import OBSERVED, PREDICTED, _outcome_order, outcome_colour
+from harness.campaign.sweep import campaign_inputs
 from harness.errors import HarnessError
 from harness.output.html import Page, ReportFolder, _num, _sort_key, build, run_view, safe_name
 from harness.output.report import fmt
@@ -231,4 +232,5 @@ def write_sweep_report(target: str | Path, campaign, result, out: str | Path, co
             run_pages=RUN_PAGES,
         )
 
-    return build(target, fill)
+    controllers = sorted({str(r["controller"]) for r in result.rows})
+    return build(target, fill, campaign_inputs(campaign, result.levels, controllers))

@@ -2,7 +2,9 @@
 
 Files in the output folder (`OUTPUTS`): `campaign.json` (the fingerprint a resume checks) and
 `rows.jsonl` (the journal, one row per run as it arrived; see `folder`), `table.csv` and
-`table.parquet` (one row per run, sorted), `summary.txt`, `summary.json` and `map.png`.
+`table.parquet` (one row per run, sorted), `summary.txt`, `summary.json`, `map.png`, and last
+`manifest.json` (`harness.provenance`: each of these files' SHA-256, the campaign's inputs', the
+versions, the time), rewritten whole when a sweep resumes.
 """
 
 from __future__ import annotations
@@ -14,13 +16,33 @@ from pathlib import Path
 from typing import Any
 
 from harness.atomic import write_text
+from harness.backends import fmu_files
 from harness.campaign.engine import JOURNAL, META, run_campaign
 from harness.campaign.maps import draw_map, summarize, write_summary
 from harness.campaign.rows import flat, margin_names, table_columns, to_csv, write_parquet
 from harness.campaign.spec import Campaign
+from harness.cases.levels import MUJOCO_LEVELS
+from harness.provenance import MANIFEST, mjcf_model, write_manifest
+from harness.provenance import inputs as provenance_inputs
 
 #: Every file a sweep writes in its folder (each whole or not at all; the journal line by line).
-OUTPUTS = (META, JOURNAL, "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png")
+OUTPUTS = (META, JOURNAL, "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png", MANIFEST)
+
+
+def campaign_inputs(campaign: Campaign, levels: Iterable[str], controllers: Iterable[str] = (), plant: str | None = None):
+    """The (role, path) inputs of `campaign`'s runs on `levels` with `controllers` for a manifest:
+    the campaign file, its base case, the MJCF model when a MuJoCo level ran, the FMUs loaded."""
+    levels = tuple(levels)
+    out = [("campaign", campaign.source), ("base case", campaign.base_file)]
+    mujoco = any(level in MUJOCO_LEVELS for level in levels)
+    if mujoco:
+        out.append(("mjcf", mjcf_model()))
+    first = next(campaign.iter_points(), None)
+    case = campaign.scenario(0, first, levels).case if first is not None else None
+    if case is not None:
+        for name in dict.fromkeys(controllers or (campaign.controller,)):
+            out += [("fmu", p) for p in fmu_files(case, name, plant if mujoco else None)]
+    return out
 
 
 @dataclass(frozen=True)
@@ -77,4 +99,6 @@ def sweep(campaign: Campaign, out: Path, *, fidelity: Iterable[str] | None = Non
     if draw:
         draw_map(campaign, rows, levels, out / "map.png")
         files.append(out / "map.png")
+    controllers = sorted({str(r["controller"]) for r in rows}) or [options.get("controller") or campaign.controller]
+    files.append(write_manifest(out, OUTPUTS, provenance_inputs(campaign_inputs(campaign, levels, controllers))))
     return SweepResult(rows, levels, summary, text, tuple(files), campaign.name, campaign.axis_names)

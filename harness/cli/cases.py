@@ -188,6 +188,7 @@ def _run_report(args, case, results, worst, media) -> None:
         title=f"run {case.name}",
         command=command_line("run"),
         media=media,
+        plant=args.plant,
     )
     console(stderr=args.json == "-").print(f"report written to {target}/index.html")
 
@@ -231,6 +232,7 @@ def cmd_compare(args) -> int:
             fidelity_panels=True,
             notes=changed or ["No level changes the outcome against kinematic."],
             comparison=rows,
+            plant=args.plant,
         )
         out.print(f"report written to {target}/index.html")
     for line in closing_lines(results):
@@ -314,6 +316,7 @@ def cmd_suite(args) -> int:
                 bad=[r for r in result.rows if r["result"] == BAD_INPUT],
                 overview=False,
                 inline=False,
+                plant=args.plant,
             )
         out.print(f"report written to {target}/index.html")
     if result.bad:

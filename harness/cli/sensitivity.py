@@ -28,6 +28,7 @@ from harness.cli.common import (
 )
 from harness.errors import HarnessError
 from harness.output.report import console, write_json
+from harness.provenance import MANIFEST
 from harness.uncertainty.report import deciding_text, indices_table, write_outputs
 from harness.uncertainty.sensitivity import (
     CONFIDENCE,
@@ -42,7 +43,7 @@ from harness.uncertainty.sensitivity import (
 )
 
 #: The files the command writes into --out besides the journal and each criterion's chart.
-FIXED_FILES = ("indices.json", "indices.csv", "design.csv", "conditional.csv", "convergence.png")
+FIXED_FILES = ("indices.json", "indices.csv", "design.csv", "conditional.csv", "convergence.png", MANIFEST)
 
 
 def cmd_sensitivity(args) -> int:

@@ -12,7 +12,7 @@ import numpy as np
 
 from harness.cases.parameters import label as parameter_label
 from harness.falsify.problem import param_text
-from harness.falsify.report import OPTIMIZER_NAMES, best_run, coordinate, robustness_label, robustness_unit
+from harness.falsify.report import OPTIMIZER_NAMES, best_run, coordinate, falsify_inputs, robustness_label, robustness_unit
 from harness.falsify.search import Outcome
 from harness.output.html import Page, ReportFolder, build, run_view
 from harness.sim.diagnose import worst_moments
@@ -204,4 +204,4 @@ def write_falsify_report(target: str | Path, outcomes: Sequence[Outcome], record
             run_index=chosen.best.index,
         )
 
-    return build(target, fill)
+    return build(target, fill, falsify_inputs(outcomes))

@@ -1,5 +1,5 @@
 """What a falsification leaves behind: the scenario as a ready case file, the convergence
-plot, the JSON, the terminal table."""
+plot, the JSON, the terminal table, and the folder's `manifest.json` (`harness.provenance`)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,16 @@ import yaml
 from rich.table import Table
 
 from harness.atomic import atomic_path
+from harness.backends import fmu_files
+from harness.cases.levels import MUJOCO_LEVELS
 from harness.cases.loader import load_case
 from harness.cases.parameters import label as parameter_label
 from harness.core.signals import UNITS as signal_units
 from harness.errors import CaseError
 from harness.falsify.problem import param_text
-from harness.falsify.search import Outcome, summarize
+from harness.falsify.search import Journal, Outcome, summarize
+from harness.provenance import MANIFEST, mjcf_model, write_manifest
+from harness.provenance import inputs as provenance_inputs
 from harness.requirements.explain import formula_signals
 from harness.sim.runner import run_case
 
@@ -273,12 +277,27 @@ def write_case(outcome: Outcome, case_file: Path, out_dir: Path) -> str | None:
 def output_names(problem, seeds: Sequence[int]) -> list[str]:
     """The files `write_outputs` may write into its folder for searches of `problem` at `seeds`."""
     names = [f"{problem.name}_seed{seed}{suffix}" for seed in seeds for suffix in (".yaml", ".png")]
-    return names + ([f"{problem.name}_convergence.png"] if len(seeds) > 1 else [])
+    return names + ([f"{problem.name}_convergence.png"] if len(seeds) > 1 else []) + [MANIFEST]
+
+
+def falsify_inputs(outcomes: Sequence[Outcome]) -> list[tuple[str, Any]]:
+    """The (role, path) inputs of the searches for a manifest: the spec, its base case, the MJCF
+    model on a MuJoCo level, the FMUs the runs loaded."""
+    out: list[tuple[str, Any]] = []
+    for o in outcomes:
+        p = o.problem
+        out += [("falsification spec", p.source), ("base case", p.base_file)]
+        if p.fidelity in MUJOCO_LEVELS:
+            out.append(("mjcf", mjcf_model()))
+        if o.best.scenario.case is not None:
+            out += [("fmu", f) for f in fmu_files(o.best.scenario.case, p.controller)]
+    return out
 
 
 def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, Any]]:
-    """Each search's case file and plot into `out_dir` (and one plot of all seeds for several);
-    the JSON objects of the searches, with the paths written."""
+    """Each search's case file and plot into `out_dir` (and one plot of all seeds for several),
+    then the folder's manifest (the files of other searches there kept, as they are shared
+    folders); the JSON objects of the searches, with the paths written."""
     out_dir.mkdir(parents=True, exist_ok=True)
     records = []
     for o in outcomes:
@@ -290,6 +309,10 @@ def write_outputs(outcomes: Sequence[Outcome], out_dir: Path) -> list[dict[str, 
         records.append(outcome_dict(o, None if vacuous else case_file, plot_file))
     if len(outcomes) > 1:
         plot_convergence(outcomes, out_dir / f"{outcomes[0].problem.name}_convergence.png")
+    if outcomes:
+        problem = outcomes[0].problem
+        names = [*output_names(problem, [o.seed for o in outcomes]), Journal.file_name(problem)]
+        write_manifest(out_dir, names, provenance_inputs(falsify_inputs(outcomes)), keep=True)
     return records
 
 

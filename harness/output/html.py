@@ -10,7 +10,8 @@ artifact and from a laptop alike.
 
 Templates are Jinja2 (`templates/`, autoescaped). The folder is built under a hidden temporary
 name beside DIR and renamed onto it when whole, so DIR is a whole report or not there. Its
-`manifest.json` lists every file the report wrote with its SHA-256: a DIR is replaced only when
+`manifest.json` lists every file the report wrote with its SHA-256 (and the inputs, versions and
+time: `harness.provenance`): a DIR is replaced only when
 it is empty or holds exactly what its manifest lists, unchanged (`check_target`); anything else
 in it (a file of the user's, an edited page, another output of the command) is refused in one
 line, before any run.
@@ -18,7 +19,6 @@ line, before any run.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -32,16 +32,19 @@ from typing import Any
 import jinja2
 
 from harness._version import __version__
+from harness.backends import fmu_files
+from harness.cases.levels import MUJOCO_LEVELS
 from harness.errors import HarnessError
 from harness.output import figures as F
 from harness.output.report import fmt, member_text, result_text, run_lengths, shown_member, tightest, value_text
+from harness.provenance import MANIFEST, digest, manifest, manifest_text, mjcf_model
+from harness.provenance import inputs as provenance_inputs
 from harness.requirements.explain import robustness_trace
 from harness.sim import population
 from harness.sim.diagnose import per_formula, worst_moments
 
-#: The file in every report folder listing what the report wrote (each file's SHA-256): what a
+#: `MANIFEST`, in every report folder, lists what the report wrote (each file's SHA-256): what a
 #: later report may replace, and nothing else.
-MANIFEST = "manifest.json"
 #: What reports of earlier versions left instead of a manifest (they are refused: no list of their files).
 OLD_MARKER = ".tfl-harness-report"
 ASSETS = Path(__file__).parent / "assets"
@@ -374,12 +377,19 @@ def level_groups(results: Sequence, bad: Sequence[Mapping[str, Any]] = ()) -> li
     return out
 
 
-def _digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+_digest = digest
+
+
+def run_inputs(results: Sequence, plant: str | None = None) -> list[tuple[str, Any]]:
+    """The (role, path) inputs of `results` (runner.RunResult) for a manifest: each case's file,
+    the MJCF model when a MuJoCo level ran, the FMUs each run loaded (`--plant plant` too)."""
+    out: list[tuple[str, Any]] = []
+    for r in results:
+        out.append(("case", r.case.source))
+        if r.fidelity in MUJOCO_LEVELS:
+            out.append(("mjcf", mjcf_model()))
+        out += [("fmu", p) for p in fmu_files(r.case, r.controller, plant if r.fidelity in MUJOCO_LEVELS else None)]
+    return out
 
 
 def _manifest_files(target: Path) -> dict[str, str]:
@@ -480,6 +490,8 @@ class ReportFolder:
             self.abort()
             raise
         self.env = _environment()
+        #: The inputs the manifest hashes: (role, path) pairs (`harness.provenance.inputs`).
+        self.inputs: list[tuple[str, Any]] = []
 
     def path(self, relative: str) -> Path:
         p = self.tmp / relative
@@ -499,8 +511,8 @@ class ReportFolder:
 
     def write_manifest(self) -> None:
         files = {p.relative_to(self.tmp).as_posix(): _digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()}
-        text = json.dumps({"written_by": f"tfl-harness {__version__}", "files": files}, indent=1, ensure_ascii=True)
-        (self.tmp / MANIFEST).write_text(text + "\n", encoding="ascii")
+        text = manifest_text(manifest(files, provenance_inputs(self.inputs)))
+        (self.tmp / MANIFEST).write_text(text, encoding="ascii")
 
     def commit(self) -> Path:
         """The report renamed onto `target`, once `target` is checked again (it may have changed
@@ -525,9 +537,11 @@ class ReportFolder:
         shutil.rmtree(self.tmp, ignore_errors=True)
 
 
-def build(target: str | Path, fill: Callable[[ReportFolder], None]) -> Path:
-    """Write a report into `target` with `fill(folder)`: whole or not at all, no temporary folder left."""
+def build(target: str | Path, fill: Callable[[ReportFolder], None], inputs: Iterable[tuple[str, Any]] = ()) -> Path:
+    """Write a report into `target` with `fill(folder)`: whole or not at all, no temporary folder
+    left; its manifest hashes `inputs` ((role, path) pairs) besides its files."""
     folder = ReportFolder(target)
+    folder.inputs = list(inputs)
     try:
         fill(folder)
         return folder.commit()
@@ -557,12 +571,15 @@ def write_runs_report(
     notes: Iterable[str] = (),
     inline: bool | None = None,
     comparison: Sequence | None = None,
+    plant: str | None = None,
+    inputs: Iterable[tuple[str, Any]] = (),
 ) -> Path:
     """The report of `run`, `suite` and `compare`: the runs (runner.RunResult) with their worst
     moments (`worst[i]` of `results[i]`, `sim.diagnose.worst_moments`); `bad`: rows of runs that
     could not be made. One case's runs get an overview path figure of every level (and, with
     `fidelity_panels`, compare's distances to kinematic); `comparison` (compare's rows,
-    analysis.compare.LevelComparison) is its table, as the terminal prints it."""
+    analysis.compare.LevelComparison) is its table, as the terminal prints it. The manifest hashes
+    the runs' inputs (`run_inputs`, with the MuJoCo levels' `--plant plant`) and `inputs` besides."""
     media = media or {}
     inline = len(results) <= INLINE_RUNS if inline is None else inline
 
@@ -616,7 +633,7 @@ def write_runs_report(
             comparison=comparison_view(comparison, results[0].case) if comparison else None,
         )
 
-    return build(target, fill)
+    return build(target, fill, [*inputs, *run_inputs(results, plant)])
 
 
 def comparison_view(rows: Sequence, case) -> dict[str, Any]:

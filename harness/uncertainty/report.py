@@ -5,7 +5,9 @@ Files in the output folder (besides the campaign's journal `rows.jsonl` and `cam
 parameter), `design.csv` (every run: its parameters, each criterion's margin), and
 `conditional.csv` (per criterion, quantity, parameter and bin: the output's mean there),
 `convergence.png` (Sobol': the widest total-index interval at each stage of the design), and
-`<criterion>.png`: the criterion's indices, its margin left and its verdict right.
+`<criterion>.png`: the criterion's indices, its margin left and its verdict right; last
+`manifest.json` (`harness.provenance`: every file's SHA-256, the case's, the MJCF model's and the
+FMUs', the versions, the time), rewritten whole when a rerun resumes.
 """
 
 from __future__ import annotations
@@ -19,7 +21,12 @@ import numpy as np
 from rich.table import Table
 
 from harness.atomic import atomic_path, write_text
+from harness.backends import fmu_files
+from harness.campaign.folder import JOURNAL, META
+from harness.cases.levels import MUJOCO_LEVELS
 from harness.output.report import value_text
+from harness.provenance import inputs as provenance_inputs
+from harness.provenance import mjcf_model, write_manifest
 from harness.uncertainty.sensitivity import CONFIDENCE, FEW_RUNS, Analysis, Indices, file_name
 
 METHOD_TEXT = {
@@ -303,4 +310,9 @@ def write_outputs(analysis: Analysis, out: Path, charts: bool = True) -> list[Pa
             path = out / f"{file_name(name)}.png"
             draw_chart(analysis, name, path)
             files.append(path)
+    a = analysis
+    entries = [("case", a.case.source), ("mjcf", mjcf_model() if a.fidelity in MUJOCO_LEVELS else None)]
+    entries += [("fmu", f) for f in fmu_files(a.case, a.controller)]
+    names = [JOURNAL, META, *(p.name for p in files)]
+    files.append(write_manifest(out, names, provenance_inputs(entries)))
     return files
