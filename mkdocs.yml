@@ -114,5 +114,6 @@ nav:
       - "The paper's question answered": findings.md
       - "The field model: published values and tests": field-model.md
       - "Uncertainty: verdicts over the plausible robots, and their sensitivity": uncertainty.md
+      - "Credibility: the evidence per factor": credibility.md
   - Performance: performance.md
   - Architecture: architecture.md

@@ -16,7 +16,9 @@ A page holds each generated part between two marker lines:
 - `plant-keys`: which fidelity level honours which `plant:` key, from
   `harness.cases.levels.PLANT_KEY_LEVELS` (the table the warnings come from);
 - `cli`: every command's `--help`, from the parser;
-- `kobuki-fmu`: the Kobuki FMU's variables, from its table in `harness.fmu.model`.
+- `kobuki-fmu`: the Kobuki FMU's variables, from its table in `harness.fmu.model`;
+- `credibility`: the evidence per credibility factor (ASME V&V 40, NASA-STD-7009A), from
+  `harness.analysis.credibility`.
 """
 
 from __future__ import annotations
@@ -312,6 +314,24 @@ def kobuki_fmu_table() -> str:
     return "\n".join(lines)
 
 
+def credibility_tables() -> str:
+    """Per credibility factor: what it asks, the evidence, its tests and pages, what is missing."""
+    from harness.analysis.credibility import FACTORS, NASA_FACTORS
+
+    def table(factors) -> list[str]:
+        lines = ["| factor | what the harness shows | tests | tables | what is missing |", "|---|---|---|---|---|"]
+        for f in factors:
+            tests = "<br>".join(f"`{t}`" for t in f.tests) or "-"
+            pages = "<br>".join(f"[{p}]({p})" for p in f.pages) or "-"
+            shows = " ".join(f.evidence)
+            missing = " ".join(f.missing) or "-"
+            lines.append(f"| **{f.name}**: {_cell(f.asks)} | {_cell(shows)} | {tests} | {pages} | {_cell(missing)} |")
+        return lines
+
+    out = ["### ASME V&V 40", "", *table(FACTORS), "", "### NASA-STD-7009A", "", *table(NASA_FACTORS)]
+    return "\n".join(out)
+
+
 def _parsers(parser: argparse.ArgumentParser, name: str) -> Iterator[tuple[str, argparse.ArgumentParser]]:
     yield name, parser
     for action in parser._actions:
@@ -354,6 +374,7 @@ GENERATORS: dict[str, Callable[[], str]] = {
     "plant-keys": plant_keys_table,
     "cli": cli_reference,
     "kobuki-fmu": kobuki_fmu_table,
+    "credibility": credibility_tables,
 }
 
 
