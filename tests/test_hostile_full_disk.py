@@ -181,8 +181,8 @@ def _can_mount() -> bool:
 
 
 PAGE = 4096
-#: The order a sweep writes its folder's files in (campaign.json first, the map last).
-ORDER = ("campaign.json", "rows.jsonl", "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png")
+#: The order a sweep writes its folder's files in (campaign.json first, the manifest last).
+ORDER = ("campaign.json", "rows.jsonl", "table.csv", "table.parquet", "summary.txt", "summary.json", "map.png", "manifest.json")
 ALL = bool(os.environ.get("TFL_FULL_DISK_ALL"))
 
 

@@ -43,8 +43,8 @@ from harness.requirements.explain import robustness_trace
 from harness.sim import population
 from harness.sim.diagnose import per_formula, worst_moments
 
-#: `MANIFEST`, in every report folder, lists what the report wrote (each file's SHA-256): what a
-#: later report may replace, and nothing else.
+# `MANIFEST` (harness.provenance), in every report folder, lists what the report wrote (each
+# file's SHA-256): what a later report may replace, and nothing else.
 #: What reports of earlier versions left instead of a manifest (they are refused: no list of their files).
 OLD_MARKER = ".tfl-harness-report"
 ASSETS = Path(__file__).parent / "assets"
@@ -377,9 +377,6 @@ def level_groups(results: Sequence, bad: Sequence[Mapping[str, Any]] = ()) -> li
     return out
 
 
-_digest = digest
-
-
 def run_inputs(results: Sequence, plant: str | None = None) -> list[tuple[str, Any]]:
     """The (role, path) inputs of `results` (runner.RunResult) for a manifest: each case's file,
     the MJCF model when a MuJoCo level ran, the FMUs each run loaded (`--plant plant` too)."""
@@ -450,7 +447,7 @@ def check_target(target: str | Path) -> None:
             continue
         if relative not in files or entry.is_symlink() or not entry.is_file():
             raise HarnessError(f"--report {target}: holds {relative}, which the report did not write; choose another folder")
-        if _digest(entry) != files[relative]:
+        if digest(entry) != files[relative]:
             raise HarnessError(f"--report {target}: {relative} was changed since the report wrote it; choose another folder")
 
 
@@ -510,7 +507,7 @@ class ReportFolder:
         self.path(relative).write_bytes(text.encode("utf-8", errors="xmlcharrefreplace"))
 
     def write_manifest(self) -> None:
-        files = {p.relative_to(self.tmp).as_posix(): _digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()}
+        files = {p.relative_to(self.tmp).as_posix(): digest(p) for p in sorted(self.tmp.rglob("*")) if p.is_file()}
         text = manifest_text(manifest(files, provenance_inputs(self.inputs)))
         (self.tmp / MANIFEST).write_text(text, encoding="ascii")
 
