@@ -376,3 +376,18 @@ def test_a_second_build_into_the_same_folder_waits_for_the_first(tmp_path):
     stdout, stderr = second.communicate(timeout=600)
     assert second.returncode == 0 and stderr == "", stderr
     _whole_fmu(folder / "TFLController.fmu")
+
+
+def test_the_model_description_says_when_it_was_built(built, monkeypatch):
+    """generationDateAndTime: the build's time in UTC (SOURCE_DATE_EPOCH's for a reproducible build)."""
+    import re
+
+    from fmpy import read_model_description
+
+    from harness.fmu.build import build_time
+
+    for key in (("TFLController", 2), ("TFLController", 3)):
+        md = read_model_description(str(built[key]), validate=False)
+        assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", md.generationDateAndTime or ""), md.generationDateAndTime
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1767225600")
+    assert build_time() == "2026-01-01T00:00:00Z"

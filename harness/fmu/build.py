@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from datetime import UTC, datetime
 from pathlib import Path
 
 import harness.clib as clib
@@ -44,6 +45,14 @@ from harness.paths import build_dir
 FMU_DIR_ENV = "TFL_HARNESS_FMU_DIR"
 DEFAULT_FMU_DIR = build_dir() / "fmu"
 FMI_VERSIONS = (2, 3)
+
+
+def build_time() -> str:
+    """The build's time for the model description's generationDateAndTime (ISO 8601, UTC, to the
+    second): SOURCE_DATE_EPOCH's when set (reproducible builds), else now."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    moment = datetime.fromtimestamp(int(epoch), UTC) if epoch and epoch.isdigit() else datetime.now(UTC)
+    return moment.strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def fmu_dir() -> Path:
@@ -82,7 +91,7 @@ def stage_sources(model: Model, fmi_version: int, unzipdir: Path) -> None:
     except ValueError as exc:
         raise BackendError(f"cannot stage {model.identifier}: {exc}") from None
     (unzipdir / "sources").mkdir(parents=True, exist_ok=True)
-    (unzipdir / "modelDescription.xml").write_text(model_description(model, fmi_version), encoding="utf-8")
+    (unzipdir / "modelDescription.xml").write_text(model_description(model, fmi_version, build_time()), encoding="utf-8")
     for src, name in model.source_paths(fmi_version):
         if not src.is_file():
             raise BackendError(f"FMU source {src} is missing (is this a source checkout of tfl-harness?)")

@@ -1114,12 +1114,20 @@ def build_description_3(model: Model) -> str:
     )
 
 
-def model_description(model: Model, fmi_version: int) -> str:
+def model_description(model: Model, fmi_version: int, generated_at: str | None = None) -> str:
+    """The model description of FMI version `fmi_version`; `generated_at` (ISO 8601, UTC): its
+    `generationDateAndTime` (the build's time; None: left out, the text then depends on the
+    sources alone)."""
     if fmi_version == 2:
-        return model_description_2(model)
-    if fmi_version == 3:
-        return model_description_3(model)
-    raise ValueError(f"FMI version must be 2 or 3, got {fmi_version!r}")
+        text = model_description_2(model)
+    elif fmi_version == 3:
+        text = model_description_3(model)
+    else:
+        raise ValueError(f"FMI version must be 2 or 3, got {fmi_version!r}")
+    if generated_at is None:
+        return text
+    tool = f'generationTool="tfl-harness {__version__}"'
+    return text.replace(tool, f'{tool} generationDateAndTime="{generated_at}"', 1)
 
 
 def check_case_fits(case) -> None:
