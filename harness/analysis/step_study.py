@@ -113,12 +113,23 @@ def summary(rows: Sequence[StepRow]) -> dict[float, dict[str, Any]]:
     for step in sorted({r.step for r in rows}):
         at = [r for r in rows if r.step == step]
         good = [r for r in at if r.error is None]
+        largest = max(good, key=lambda r: r.margin_change, default=None)
         out[step] = {
             "runs": len(at),
             "errors": len(at) - len(good),
             "same_verdicts": sum(bool(r.same_verdicts) for r in good),
-            "largest_margin_change": max((r.margin_change for r in good), default=0.0),
+            "largest_margin_change": largest.margin_change if largest else 0.0,
+            "largest_margin_change_at": f"{largest.case} [{largest.fidelity}] {largest.margin_criterion}"
+            if largest and largest.margin_change
+            else None,
             "largest_distance": max((r.distance for r in good), default=0.0),
-            "changed": [f"{r.case} [{r.fidelity}]: {', '.join(r.changed)}" for r in good if r.changed],
+            "changed": [f"{r.case} [{r.fidelity}]: {changed_text(r.changed)}" for r in good if r.changed],
         }
     return out
+
+
+def changed_text(names: Sequence[str], shown: int = 3) -> str:
+    """The criteria whose verdict changed, the first `shown` of them by name and the rest counted."""
+    if len(names) <= shown:
+        return ", ".join(names)
+    return f"{', '.join(names[:shown])} and {len(names) - shown} more"

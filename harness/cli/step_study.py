@@ -37,11 +37,17 @@ def _study(args: tuple[str, tuple[float, ...], tuple[str, ...]]) -> list[StepRow
     return study_case(load_case(source), steps, levels)
 
 
+def _change(s: dict) -> str:
+    """The largest margin change of a step and where it is."""
+    at = s["largest_margin_change_at"]
+    return f"{s['largest_margin_change']:.3g}" + (f" ({at})" if at else "")
+
+
 def markdown(rows: list[StepRow], steps: tuple[float, ...]) -> str:
     """The summary as a Markdown table (docs/field-model.md's step study)."""
     lines = [
-        "| physics step | runs | same verdicts as 1 ms | largest margin change | largest distance at equal times "
-        "| verdicts changed |",
+        "| physics step | runs | same verdicts as 1 ms | largest margin change (its own unit) | "
+        "largest distance at equal times | verdicts changed |",
         "|---|---|---|---|---|---|",
     ]
     for step, s in summary(rows).items():
@@ -49,7 +55,7 @@ def markdown(rows: list[StepRow], steps: tuple[float, ...]) -> str:
         ref = " (the model's)" if step == PHYSICS_STEP else ""
         lines.append(
             f"| {step * 1000:g} ms{ref} | {s['runs'] - s['errors']} | {s['same_verdicts']} | "
-            f"{s['largest_margin_change']:.3g} | {s['largest_distance']:.3g} m | {changed} |"
+            f"{_change(s)} | {s['largest_distance']:.3g} m | {changed} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -91,7 +97,7 @@ def cmd_step_study(args) -> int:
             f"{step * 1000:g} ms",
             str(s["runs"] - s["errors"]),
             str(s["same_verdicts"]),
-            f"{s['largest_margin_change']:.3g}",
+            plain(_change(s)),
             f"{s['largest_distance']:.3g}",
             plain("; ".join(s["changed"]) or "none"),
         )
