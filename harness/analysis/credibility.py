@@ -64,21 +64,28 @@ FACTORS = (
         "Calculation verification",
         "Are the discretisation and solver errors of these runs small enough for the verdicts?",
         (
-            "`tfl-harness step-study` runs each MuJoCo level at physics steps of 0.5, 1 and 2 ms and reports, per run, "
-            "whether every verdict is the same as at the model's 1 ms, how far each margin moves and how far the "
-            "trajectories part.",
+            "`tfl-harness step-study` runs each case of the library on each MuJoCo level it lists at physics steps of "
+            "0.5, 1 and 2 ms and reports, per run, whether every verdict is the same as at the model's 1 ms, how far "
+            "each margin moves and how far the trajectories part: its table is on the field-model page.",
             "Runs repeat to the bit (the field level, a reset FMU plant), the FMU's time is counted in steps "
             "(never a sum of roundings), and the MuJoCo ideal level stays within 2 cm of the kinematic model.",
         ),
         (
+            "tests/test_step_study.py::test_the_reference_step_compares_equal_to_itself_and_another_step_moves_the_run",
+            "tests/test_step_study.py::test_the_command_writes_its_table_and_json",
             "tests/test_mujoco_plant.py::test_field_level_is_repeatable_to_the_bit",
             "tests/test_mujoco_plant.py::test_ideal_agrees_with_kinematic_within_2_cm",
             "tests/test_kobuki_fmu.py::test_a_reset_plant_runs_its_run_again_to_the_bit",
             "tests/test_fmu_fuzz.py::test_the_step_count_does_not_overflow_the_time",
             "tests/test_run_loop.py::test_cross_track_equals_the_controllers_own_bit_for_bit",
         ),
-        ("reference/cli.md#tfl-harness-step-study",),
-        ("No test runs the step study: its verdicts are the command's output, not checked on every test run.",),
+        ("field-model.md#calculation-verification-the-physics-step",),
+        (
+            "The step study is a command, not a test of the default run (about 3 min on 2 cores): its table is "
+            "dated, and a change of the model is checked against it only when the command is run again.",
+            "The close calls it finds (a verdict moved by the finer step) are within the discretisation's own error: "
+            "not resolved by the physics step.",
+        ),
     ),
     Factor(
         "Model form",
