@@ -34,23 +34,22 @@ expect:
     no_reversal: "always (progress_rate >= -0.01)"
   per_fidelity:
     mujoco-field:
-      # Every one of 64 plausible Kobukis (`samples: 64`) reaches the goal forward on every segment
-      # (so must each of the 8 here); not every robot of the box does: 3 of the 896 runs of a Sobol'
-      # design miss waypoint 2, all with kobuki_core's limiter, a latency of 0.34 s or more and a wheel
-      # lag of 0.09 s or more (falsification/robot_fig8_waypoint_2.yaml; docs/uncertainty.md).
-      # The millimetre bounds above are the nominal robot's: what is not known dominates them.
-      # A smoother rounds the turn (the 45 deg corner at 2-3.5 rad/s^2) and the latency delays it:
-      # max_deviation 0.0364 holds on 16 of 64 (none above 0.0434 m without a smoother; up to 0.085 m
-      # with kobuki_core's, 0.110 m with TurtleBot's, robot 24: 0.335 s, wheel lag 0.09 s), and
-      # path_distance <= 0.05 on 21 (the smoother decides both: total Sobol' index 0.97 and 0.88, the
-      # latency 0.11 and 0.12; `tfl-harness sensitivity`, 896 runs). The goal: the supervisor stops when its estimate (odometry and
-      # gyro) enters the circle, so the true goal_distance then is off by the estimate's drift over
-      # the 3.4 m: up to 0.0645 m (robot 8); 28 of 64 hold 0.05. Each bound is widened to the worst of
-      # the 64 plus 1 cm, so that it still fails on a robot the model's uncertainty does not explain:
-      # the worst corner of the box (0.35 s, TurtleBot's smoother, wheel lag 0.1 s) leaves the path by
-      # 0.1146 m and a search of the box (falsification/robot_fig8_near_path.yaml, 60 runs) by 0.1123 m.
-      # The nominal bounds are judged on mujoco (the robot as it comes, without timing or estimate).
-      max_deviation: 0.12
+      # Judged on every robot: the paper's qualitative claims, whose bounds hold on any robot by their
+      # definitions above (the supervisor's goal, each segment forward, every waypoint entered, no
+      # backing away at more than 5 % of the speed). Every one of 64 plausible Kobukis (`samples: 64`)
+      # meets them, so must each of the 8 here; not every robot of the box does: 3 of the 896 runs of a
+      # Sobol' design miss waypoint 2, all with kobuki_core's limiter, a latency of 0.34 s or more and
+      # a wheel lag of 0.09 s or more (falsification/robot_fig8_waypoint_2.yaml; docs/uncertainty.md).
+      # Not judged here: the millimetre bounds above. They are the paper's geometry for a robot that
+      # turns when it switches and knows where it is (judged on mujoco, the robot as it comes), and no
+      # bound for the plausible robots comes from anything but their own runs: a smoother rounds the
+      # 45 deg corner, the latency delays it, the supervisor stops on its drifting estimate. So their
+      # share of the robots is reported, not asserted: `tfl-harness ranges paper_fig8_kobuki_acute
+      # --expect-of mujoco` judges the robots of the box (and of boxes with moved edges) by them.
+      # Over its 64 robots max_deviation <= 0.0364 holds on 16, path_distance <= 0.05 on 21 and the
+      # true goal_distance <= 0.05 when the supervisor stops on 28 (docs/uncertainty.md has the table,
+      # per smoother).
+      max_deviation: null
       stl:
-        reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.075))"
-        stays_near_path: "always (path_distance <= 0.12)"
+        reaches_goal: null
+        stays_near_path: null

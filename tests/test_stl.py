@@ -220,6 +220,29 @@ def test_per_fidelity_stl_replaces_by_key():
     assert merged["reaches_goal"] == dict(case.expect.stl)["reaches_goal"]
 
 
+def test_a_null_formula_under_per_fidelity_is_not_judged_on_that_level_only():
+    data = yaml.safe_load(TURN_060.read_text())
+    data["expect"]["per_fidelity"] = {"mujoco": {"stl": {"no_reversal": None}}}
+    case = parse_case(data)
+    assert "no_reversal" not in dict(case.expectation_for("mujoco").stl)
+    assert "no_reversal" in dict(case.expectation_for("kinematic").stl)
+    assert dict(case.expectation_for("mujoco").stl)["reaches_goal"] == dict(case.expect.stl)["reaches_goal"]
+
+
+@pytest.mark.parametrize(
+    "where, words",
+    [("expect", "only under expect.per_fidelity"), ("per_fidelity", "clears a formula expect.stl does not have")],
+)
+def test_a_null_formula_is_refused_where_it_clears_nothing(where, words):
+    data = yaml.safe_load(TURN_060.read_text())
+    if where == "expect":
+        data["expect"]["stl"]["no_reversal"] = None
+    else:
+        data["expect"]["per_fidelity"] = {"mujoco": {"stl": {"no_such_formula": None}}}
+    with pytest.raises(CaseError, match=words):
+        parse_case(data)
+
+
 # --- requirements that cannot fail ------------------------------------------------------------
 # PROBE: the path [0,0] -> [1,0] -> [1,1] from its start, at 0.2 m/s for 30 s: 6 m of travel
 # (path_distance <= 6 m, |xi1| <= 7 m: 1 m from the second segment's line x = 1 at the start).

@@ -109,8 +109,9 @@ class Expectation:
     def merged(self, override: Expectation) -> Expectation:
         """This expectation with the fields `override` sets replaced (STL formulas key by key)."""
         stl = self.stl
-        if override.stl is not None:
-            stl = tuple({**dict(self.stl or ()), **dict(override.stl)}.items())
+        if override.stl is not None:  # a formula set to None (null in the file) is not judged on that level
+            merged = {**dict(self.stl or ()), **dict(override.stl)}
+            stl = tuple((key, formula) for key, formula in merged.items() if formula is not None)
         kept = {
             f.name: getattr(override, f.name) if getattr(override, f.name) is not None else getattr(self, f.name)
             for f in fields(Expectation)
@@ -538,6 +539,14 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
         stl = raw.get("stl")
         if stl is not None:
             for key, formula in stl.items():
+                if formula is None:
+                    if where == "expect":
+                        raise CaseError(
+                            source, f"{where}.stl.{key}", "null clears a formula on one level: only under expect.per_fidelity"
+                        )
+                    if key not in (raw_expect.get("stl") or {}):
+                        raise CaseError(source, f"{where}.stl.{key}", "clears a formula expect.stl does not have")
+                    continue
                 try:
                     check_formula(formula, float(data["controller"].get("period", 0.01)))
                 except FormulaError as exc:
@@ -872,6 +881,8 @@ def _stl_places(case: Case) -> list[tuple[str, str, str, list[str]]]:
             places.append(("expect", key, formula, levels))
     for level, override in overrides.items():
         for key, formula in override.stl or ():
+            if formula is None:  # cleared on that level
+                continue
             places.append((f"expect.per_fidelity.{level}", key, formula, [level]))
     return places
 

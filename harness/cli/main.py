@@ -13,12 +13,12 @@ from pathlib import Path
 
 from harness._version import __version__
 from harness.atomic import terminate_as_exception
-from harness.cli import bench, cases, common, falsify, fmu, listing, sensitivity, step_study, sweep
+from harness.cli import bench, cases, common, falsify, fmu, listing, ranges, sensitivity, step_study, sweep
 from harness.cli.common import EXIT_BAD_INPUT, INPUT_ARGUMENTS, ArgumentParser, check_apart_from_report, output_files, same_file
 from harness.errors import HarnessError, one_line
 
 #: The command modules, in the order `--help` lists them; each adds its parsers with `register(sub)`.
-COMMANDS = (cases, sweep, sensitivity, falsify, fmu, step_study, bench, listing)
+COMMANDS = (cases, sweep, sensitivity, ranges, falsify, fmu, step_study, bench, listing)
 
 
 #: What `tfl-harness --help` says above the commands, and below them.
