@@ -86,8 +86,10 @@ expect:
   waypoints: all
   per_fidelity:
     mujoco-field:
-      # Measured 0.0671 on mujoco-field (0.0525 on mujoco): the gyro's published rate-dependent scale
-      # error (it under-reports slow turns by up to 2.3 deg per revolution) leaves the heading estimate
-      # behind the robot's through 59 corners, and the law steers the estimate, not the robot, onto
-      # each line. Not derived either; the bound is that plus 5 mm.
+      # Measured 0.0671 on the nominal field robot (the level's own values: 0.2 s dead time, no
+      # smoother, the published gyro; noise seed 0; 0.0525 on mujoco): the gyro's published rate-dependent
+      # scale error (it under-reports slow turns by up to 2.3 deg per revolution) leaves the heading
+      # estimate behind the robot's through 59 corners, and the law steers the estimate, not the robot,
+      # onto each line. Not derived: the nominal robot's own run (the one run judged here) plus 5 mm, a
+      # regression bound (it says the model has not changed, not that the paper's claim holds).
       max_deviation: 0.072

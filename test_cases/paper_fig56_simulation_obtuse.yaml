@@ -21,8 +21,9 @@ expect:
   waypoints: 1
   per_fidelity:
     mujoco-field:
-      # Measured 0.0565 on mujoco-field (0.0203 on mujoco): the gyro's published scale error is
-      # largest at the slow turn rates that correct the start's 4.2 deg (2.3 deg per revolution at
-      # 20 deg/s), so the heading estimate lags and the robot settles on the line later. Not derived;
-      # the bound is that plus 1 cm.
+      # Measured 0.0565 on the nominal field robot (the level's own values, noise seed 0: the one run
+      # judged here; 0.0203 on mujoco): the gyro's published scale error is largest at the slow turn
+      # rates that correct the start's 4.2 deg (2.3 deg per revolution at 20 deg/s), so the heading
+      # estimate lags and the robot settles on the line later. Not derived: the nominal robot's own run
+      # plus 1 cm, a regression bound.
       max_deviation: 0.067

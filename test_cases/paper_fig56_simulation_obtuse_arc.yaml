@@ -2,7 +2,7 @@
 # The paper's simulation of Figs. 5-6 (-102.37 deg corner, reverses with corner: none) with a corner strategy.
 # Gains and speed not stated in the paper: k1 = 2, k2 = 2.84, v = 1 m/s as eq. (25) implies; 120 s so the Kobuki's 0.7 m/s arrives.
 # controller.corner: arc: at each activation with a heading error above 45 deg the robot turns on an arc of radius switch_radius / 2 toward the law's rest heading (1.8 rad/s, 3.2 rad/s^2, until 22.5 deg).
-# max_deviation 1: the arc begins within r of the waypoint and swings out by at most its diameter r, so |xi1| <= 2 r; on mujoco-field 1.0 m: its odometry drifts over the 90 s run (seed 3 is 0.72 m off the true line on segment 1, before any turn) (measured at most 0.9831 m over the four levels, mujoco-field seeds 0-7).
+# max_deviation 1: the arc begins within r of the waypoint and swings out by at most its diameter r, so |xi1| <= 2 r; on mujoco-field 1.0 m: its odometry drifts over the 90 s run (seed 3 is 0.72 m off the true line on segment 1, before any turn) (measured at most 0.9831 m over the four levels, mujoco-field seeds 0-7). The 1.0 m is not derived: the nominal robot's worst over its noise seeds 0-7 rounded up (this file judges seeds 0-1 of them), a regression bound.
 # time_to_goal_max 66.4 s = path length 63.288 m / speed 1 m/s + each turn at 1.8 rad/s plus two ramps of 1.8 / 3.2 s (2.12 s; turns above 45 deg) + 1 s for the levels' lag (mujoco-field arrives up to 0.6 s later, README); on mujoco and mujoco-field 93.5 s, the Kobuki's wheels capping the speed at 0.7 m/s; measured kinematic 63.08 s, mujoco 90.06 s, mujoco-field 90.38 s (slowest seed).
 name: paper_fig56_simulation_obtuse_arc
 description: 'Figs. 5-6 of the paper with controller.corner arc: the second segment is followed forward

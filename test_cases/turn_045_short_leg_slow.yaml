@@ -19,5 +19,6 @@ expect:
   waypoints: all
   # The switch puts the robot r sin(45 deg) = 0.0354 m off the second line (measured 0.0346 on
   # kinematic, 0.0347-0.0350 on mujoco-ideal and mujoco); mujoco-field's odometry error adds up to
-  # 2.5 mm (0.0372 over seeds 0-7): the bound is 0.04.
+  # 2.5 mm (0.0372 over the nominal field robot's noise seeds 0-7): the bound is 0.04, r sin(45 deg)
+  # plus that measured odometry error rounded up (the nominal robot's, not derived).
   max_deviation: 0.04

@@ -32,6 +32,7 @@ expect:
       stl:
         # mujoco-field's supervisor stops when its estimate (wheel odometry and gyro) enters the goal
         # circle; goal_distance is the true pose's, off by the estimate's drift over the 3 m path:
-        # measured 0.0501 m (0.1 mm outside). 5 mm for that drift (the published gyro's 0.47 deg after
+        # measured 0.0501 m on the nominal field robot (noise seed 0: the one run judged here), 0.1 mm
+        # outside. 5 mm for that drift, from the published gyro, not from this run (its 0.47 deg after
         # half a lap of the square test is 8 mm over 1 m).
         reaches_goal: "eventually ((segments_left < 0.5) and (goal_distance <= 0.055))"

@@ -22,6 +22,7 @@ expect:
     mujoco-field:
       # The derivation above holds for a robot that turns when it switches; mujoco-field's commands
       # act 0.2 s later (the base's dead time), and by then the robot has driven 4 cm toward the
-      # corner, so it overshoots the second line. Measured 0.0549 on mujoco-field; not derived,
-      # the bound is that plus 5 mm (the latency is uncertain: docs/uncertainty.md).
+      # corner, so it overshoots the second line. Measured 0.0549 on the nominal field robot (the level's
+      # own values, noise seed 0: the one run judged here); not derived, the bound is that run plus
+      # 5 mm, a regression bound of the nominal robot (the latency is uncertain: docs/uncertainty.md).
       max_deviation: 0.060

@@ -36,6 +36,7 @@ expect:
       # nearer its end and enters waypoint 2's circle by 2.5 mm (the margin of direction[1], on every
       # seed; closest approach 0.0493 m), then reaches waypoint 3 still off the line and passes it
       # at 0.0678 m (1.36 r): missed, and the run stops there. Condition (32) predicted forward at
-      # both corners; still necessary, not sufficient.
+      # both corners; still necessary, not sufficient. Measured on the nominal field robot over its
+      # noise seeds 0-7, the seeds judged here: the model's own outcome restated, not a prediction.
       directions: [forward, forward, missed, not_reached, not_reached, not_reached, not_reached, not_reached]
       waypoints: 2
