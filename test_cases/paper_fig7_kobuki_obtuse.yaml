@@ -46,4 +46,8 @@ expect:
       # forward segments, so a robot that goes forward on segment 1 fails it too (120 of 128 hold it).
       # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more
       # than 0.1 m/s while it turns; direction[1] is the criterion that says where it ends up.
+      # Where the 0.75 comes from: the claim "on three quarters of plausible robots", set below the
+      # 91 % of the 128-robot population, not from the 8 judged here; it holds on every box of
+      # `tfl-harness ranges` (each range's edge moved by 25 %, the latency's to 0.45 s: 77 % at the
+      # least); with kobuki_core's limiter alone it does not (73 % on the default box, 55 % at 0.45 s).
       sample_fraction: 0.75
