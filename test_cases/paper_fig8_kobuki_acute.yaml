@@ -46,9 +46,10 @@ expect:
       # 45 deg corner, the latency delays it, the supervisor stops on its drifting estimate. So their
       # share of the robots is reported, not asserted: `tfl-harness ranges paper_fig8_kobuki_acute
       # --expect-of mujoco` judges the robots of the box (and of boxes with moved edges) by them.
-      # Over its 64 robots max_deviation <= 0.0364 holds on 16, path_distance <= 0.05 on 21 and the
-      # true goal_distance <= 0.05 when the supervisor stops on 28 (docs/uncertainty.md has the table,
-      # per smoother).
+      # Over its 64 robots every nominal bound at once holds on 10 (all without a smoother),
+      # max_deviation <= 0.0364 on 16, path_distance <= 0.05 on 21 and the true goal_distance <= 0.05
+      # when the supervisor stops on 28 (docs/uncertainty.md has the table, per smoother). What is
+      # judged here rests on the latency's high edge: with it at 0.45 s, 53 of 64 reach the goal.
       max_deviation: null
       stl:
         reaches_goal: null
