@@ -2,9 +2,10 @@
 name: robot_fig8_near_path
 description: >-
   Fig. 8's acute corners across the plausible Kobukis: does any robot of the field model's
-  uncertainty (levels.FIELD_UNCERTAINTY) leave the path by more than the 0.12 m the case allows on
-  mujoco-field (expect.per_fidelity.mujoco-field.stl.stays_near_path, widened from the nominal
-  robot's 0.05 m to the worst of 64 drawn robots, 0.110 m, plus 1 cm)?
+  uncertainty (levels.FIELD_UNCERTAINTY) leave the path by more than 0.12 m, a little beyond the
+  box's worst corner (latency 0.35 s, TurtleBot's smoother, wheel lag 0.1 s: 0.1146 m)? That is,
+  is the worst corner the worst robot? (The case does not judge the path distance on mujoco-field,
+  where no argument bounds it: its share of the robots is reported, docs/uncertainty.md.)
 base: ../test_cases/paper_fig8_kobuki_acute.yaml
 space:
   plant.latency: [0.1, 0.35]                          # s
@@ -13,7 +14,7 @@ space:
   plant.wheel_lag: [0.0, 0.1]                         # s
   plant.gyro_scale_error: [0.0, 2.2]                  # x the published unit's curve
 requirement:
-  stays_near_path: "always (path_distance <= 0.12)"   # the case's mujoco-field bound
+  stays_near_path: "always (path_distance <= 0.12)"   # the worst corner plus 5 mm
 optimizer: cma
 budget: 60
 seed: 0
