@@ -104,3 +104,6 @@ def test_the_command_writes_its_table_and_refuses_bad_input(tmp_path, capsys):
     plain.write_text(yaml.safe_dump({**TINY, "plant": {}}))
     assert main(["ranges", str(plain), "--out", str(tmp_path / "p")]) == 2
     assert "plant.uncertain" in capsys.readouterr().err
+    assert main(["ranges", str(case_file), "--edge", "0.5", "--out", str(tmp_path / "e")]) == 2
+    assert "--edge 0.5: must be > 0 and < 0.5" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists() and not (tmp_path / "e").exists()  # refused before any run
