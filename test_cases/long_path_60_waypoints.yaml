@@ -77,7 +77,8 @@ expect:
     forward, forward, forward, forward, forward]
   # Not derived: on 0.25 m legs at 0.3 m/s the robot does not settle between switches, so the
   # r sin(turn) bound of a single corner does not apply. Measured 0.0529 (kinematic), 0.0519-0.0531
-  # (MuJoCo levels); the bound is that plus 5 mm.
+  # (MuJoCo levels); the bound is that plus 5 mm: the nominal robot's runs, the ones judged, so a
+  # regression bound (it says the model has not changed, not that the paper's claim holds).
   max_deviation: 0.058
   # Every circle entered, but waypoint 8 only just: r - |xi1| at its switch is 0.45 mm on
   # kinematic, 0.28 mm on mujoco-ideal, 0.86 mm on mujoco, 3.4 mm on mujoco-field (the margin

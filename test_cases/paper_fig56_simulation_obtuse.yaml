@@ -16,7 +16,8 @@ expect:
   goal_reached: false
   directions: [forward, reversed]
   # Over the first segment (the forward one): the start is on it, 4.2 deg off its direction.
-  # Not derived: measured 0.0190 (kinematic), 0.0196-0.0287 (MuJoCo levels); bound that plus 1 cm.
+  # Not derived: measured 0.0190 (kinematic), 0.0196-0.0287 (MuJoCo levels); bound that plus 1 cm
+  # (the nominal robot's runs, the ones judged: a regression bound).
   max_deviation: 0.039
   waypoints: 1
   per_fidelity:

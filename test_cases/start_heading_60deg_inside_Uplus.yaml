@@ -13,5 +13,6 @@ expect:
   goal_reached: true
   directions: [forward]
   # Not derived (the saturated law turns at 180 deg/s while it drifts off): measured 0.0555 (kinematic,
-  # mujoco-ideal), 0.0524 (mujoco), 0.0351 (mujoco-field: the latency); the bound is that plus 5 mm.
+  # mujoco-ideal), 0.0524 (mujoco), 0.0351 (mujoco-field: the latency); the bound is that plus 5 mm
+  # (the nominal robot's runs, the ones judged: a regression bound).
   max_deviation: 0.061

@@ -28,5 +28,6 @@ expect:
   waypoints: all
   # Not derived (the legs are too short to settle): measured 0.0460 (kinematic), 0.0470
   # (mujoco-ideal), 0.0461 (mujoco), up to 0.0525 (mujoco-field over seeds 0-7, the odometry's
-  # error adds to the true pose's); the bound is that plus 5 mm.
+  # error adds to the true pose's); the bound is that plus 5 mm (the nominal robot's runs, the ones
+  # judged: a regression bound).
   max_deviation: 0.058
