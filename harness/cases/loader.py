@@ -103,6 +103,8 @@ class Expectation:
     seed_fraction: float | None = None
     #: Over a population of robots (plant.samples): the least share on which each criterion must hold (None: all).
     sample_fraction: float | None = None
+    #: Over a population of robots: the least share passing every criterion at once (None: not asked).
+    robot_fraction: float | None = None
     #: Fields an override sets to null: not checked on its level, whatever the base says.
     cleared: tuple[str, ...] = ()
 
@@ -556,6 +558,7 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
             goal_distance_at_rest=raw.get("goal_distance_at_rest"),
             seed_fraction=raw.get("seed_fraction"),
             sample_fraction=raw.get("sample_fraction"),
+            robot_fraction=raw.get("robot_fraction"),
             cleared=tuple(key for key, value in raw.items() if value is None),
         )
 
@@ -565,10 +568,10 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
     per_fidelity = {
         level: expectation(raw, f"expect.per_fidelity.{level}") for level, raw in raw_expect.get("per_fidelity", {}).items()
     }
-    if "seeds" not in plant:
+    if "seeds" not in plant and "seeds_per_robot" not in plant:
         for where, e in [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]:
             if e.seed_fraction is not None:
-                raise CaseError(source, f"{where}.seed_fraction", "needs a population: plant.seeds")
+                raise CaseError(source, f"{where}.seed_fraction", "needs a population: plant.seeds or plant.seeds_per_robot")
     for level in per_fidelity:
         if level not in data["fidelity"]:
             raise CaseError(
@@ -577,14 +580,14 @@ def parse_case(data: Any, source: str = "<memory>") -> Case:
 
     for level, e in per_fidelity.items():
         # A share of a population, on a level that runs one robot, would be a setting without effect.
-        for key in ("sample_fraction", "seed_fraction"):
+        for key in ("sample_fraction", "robot_fraction", "seed_fraction"):
             if getattr(e, key) is not None and not is_stochastic(level):
                 only = " and ".join(STOCHASTIC_LEVELS)
                 raise CaseError(
                     source, f"expect.per_fidelity.{level}.{key}", f"{level} runs one robot once; a population runs on {only} only"
                 )
     expectations = [("expect", expect)] + [(f"expect.per_fidelity.{k}", v) for k, v in per_fidelity.items()]
-    fractions = [(f"{w}.sample_fraction", e.sample_fraction) for w, e in expectations]
+    fractions = [(f"{w}.{key}", getattr(e, key)) for w, e in expectations for key in ("sample_fraction", "robot_fraction")]
     check_population(plant, data["fidelity"], float(data["duration"]), source, fractions)
     if "seeds" in plant:
         if "seed" in plant:

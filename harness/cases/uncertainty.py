@@ -8,12 +8,15 @@ A case names its uncertain plant parameters and how many robots to judge it on:
         smoother: [none, kobuki_core, turtlebot]
       samples: 32                     # robots, from a scrambled Sobol' sequence (scipy.stats.qmc)
       sample_seed: 0                  # the sequence's scrambling (default 0)
+      seeds_per_robot: 4              # noise seeds each robot runs on (default 1)
 
 (`uncertain: default` is mujoco-field's own, `levels.FIELD_UNCERTAINTY`.) Robot i has the
 parameters of the Sobol' point i, mapped to each parameter's range (a list: equal shares of
-[0, 1), one per value), and the noise seed i; `Robot.plant` is the whole `plant:` mapping of
-that one robot (the case's fixed keys, its drawn values, its seed), so a case with that
-mapping runs the same robot alone. A drawn latency is rounded to the physics step (a run's
+[0, 1), one per value), and the noise seed i; with `seeds_per_robot: K` the seeds i, i + N, ..,
+i + (K - 1) N of N robots (`seed_of`: the one seed rule, so robot i's first seed is the seed it
+has with K = 1, and no two runs of a population share a seed). `Robot.plant` is the whole `plant:` mapping of
+that one robot (the case's fixed keys, its drawn values, its seed or `seeds: [..]`), so a case
+with that mapping runs the same robot alone (over its seeds). A drawn latency is rounded to the physics step (a run's
 times are whole steps), other numbers to 6 significant digits: the values shown are the values run.
 
 The checks of `check_population` are the loader's; the schema has already checked each key,
@@ -46,7 +49,9 @@ NUMBER_KEYS = (
 NAME_KEYS = ("smoother",)
 UNCERTAIN_KEYS = (*NUMBER_KEYS, *NAME_KEYS)
 #: The `plant:` keys of a population of robots, not of one robot.
-POPULATION_KEYS = ("uncertain", "samples", "sample_seed")
+POPULATION_KEYS = ("uncertain", "samples", "sample_seed", "seeds_per_robot")
+#: The expectation keys that count robots (not of one robot's run).
+ROBOT_SHARES = ("sample_fraction", "robot_fraction")
 #: The design: scrambled Sobol' points (balanced when the number of robots is a power of two).
 DESIGN = "sobol"
 #: Significant digits a drawn number keeps (latency: whole physics steps).
@@ -92,6 +97,13 @@ class Robot:
     seed: int
     params: Mapping[str, Any]
     plant: Mapping[str, Any]
+    #: Every noise seed the robot runs on (`seed_of`), its first `seed`.
+    seeds: tuple[int, ...] = ()
+
+    @property
+    def nested(self) -> bool:
+        """Whether the robot runs on several seeds (`plant.seeds_per_robot` > 1)."""
+        return len(self.seeds) > 1
 
 
 @dataclass(frozen=True)
@@ -162,32 +174,56 @@ def fixed_plant(plant: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in plant.items() if k not in POPULATION_KEYS}
 
 
+def seed_of(robot: int, k: int, robots: int) -> int:
+    """The k-th noise seed (0-based) of robot `robot` of a design of `robots` robots: robot + k x robots.
+
+    The one seed rule of the harness's designs: a population's robot i with K seeds runs on the
+    seeds i, i + N, .., i + (K - 1) N (K = 1: the seed i), so adding seeds keeps every run made
+    and no two runs share a seed. A sensitivity design's point and a falsification's candidate
+    are robots of their own design, but hold the noise fixed instead (common random numbers:
+    the seeds 0 .. K - 1 of every point, `harness.uncertainty.sensitivity`), so that the
+    parameters alone move their outputs."""
+    return robot + k * robots
+
+
+def seeds_per_robot(plant: Mapping[str, Any]) -> int:
+    """K of `plant.seeds_per_robot` (default 1)."""
+    return int(plant.get("seeds_per_robot", 1))
+
+
 def robots(plant: Mapping[str, Any]) -> tuple[Robot, ...]:
     """The robots of a (validated) `plant:` mapping with `uncertain` (none without)."""
     uncertainty = uncertainty_of(plant)
     if uncertainty is None:
         return ()
     fixed = fixed_plant(plant)
+    k_seeds, n = seeds_per_robot(plant), uncertainty.samples
     out = []
     for i, u in enumerate(uncertainty.unit_points()):
         params = uncertainty.values_at(u)
-        out.append(Robot(i, i, params, {**fixed, **params, "seed": i}))
+        seeds = tuple(seed_of(i, k, n) for k in range(k_seeds))
+        own = {"seed": i} if k_seeds == 1 else {"seeds": list(seeds)}
+        out.append(Robot(i, i, params, {**fixed, **params, **own}, seeds))
     return tuple(out)
 
 
 def robot_data(data: Mapping[str, Any]) -> dict[str, Any]:
     """A case mapping (as the YAML parses) of one robot: the population's keys dropped from
-    `plant:` and `sample_fraction` from every expectation, so that parameters set on it
-    (a campaign's axes, a search's point, a sensitivity's sample) make one run."""
+    `plant:` and the shares of robots (`ROBOT_SHARES`) from every expectation, so that parameters set on it
+    (a campaign's axes, a search's point, a sensitivity's sample) make one run (with
+    `seeds_per_robot`, `seed_fraction` goes too: a robot's share of its seeds)."""
     out = dict(data)
+    shares = ROBOT_SHARES
     if isinstance(out.get("plant"), Mapping):
+        if "seeds_per_robot" in out["plant"]:
+            shares = (*ROBOT_SHARES, "seed_fraction")
         out["plant"] = fixed_plant(out["plant"])
     expect = out.get("expect")
     if isinstance(expect, Mapping):
-        expect = {k: v for k, v in expect.items() if k != "sample_fraction"}
+        expect = {k: v for k, v in expect.items() if k not in shares}
         if isinstance(expect.get("per_fidelity"), Mapping):
             expect["per_fidelity"] = {
-                level: {k: v for k, v in e.items() if k != "sample_fraction"} if isinstance(e, Mapping) else e
+                level: {k: v for k, v in e.items() if k not in shares} if isinstance(e, Mapping) else e
                 for level, e in expect["per_fidelity"].items()
             }
         out["expect"] = expect
@@ -214,6 +250,9 @@ def check_population(
     for where, value in fractions:
         if value is not None and not has_samples:
             raise CaseError(source, where, "needs a population of robots: plant.uncertain and plant.samples")
+    for key in ("sample_seed", "seeds_per_robot"):
+        if key in plant and not has_samples:
+            raise CaseError(source, f"plant.{key}", "needs plant.samples (the robots it draws)")
     if "sample_seed" in plant and not has_samples:
         raise CaseError(source, "plant.sample_seed", "needs plant.samples (the robots it draws)")
     if has_samples and spec is None:
@@ -268,4 +307,7 @@ def population_size(plant: Mapping[str, Any], fidelity: str) -> int:
     """The runs a case makes on `fidelity`: its robots or seeds on the stochastic level, else one."""
     if not is_stochastic(fidelity):
         return 1
-    return int(plant.get("samples", plant.get("seeds", 1)))
+    if "samples" in plant:
+        return int(plant["samples"]) * seeds_per_robot(plant)
+    seeds = plant.get("seeds", 1)
+    return len(seeds) if isinstance(seeds, list) else int(seeds)

@@ -122,7 +122,8 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             "margin": f"{c.margin:.4g}",
             "margin_raw": repr(float(c.margin)),
             "passed": c.passed,
-            "held": f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else "",
+            "held": population.held_text(population.nested(result.case, result.fidelity, samples, c.name))
+            or (f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else ""),
             "worst_robot": f"{wr[0].label} ({fmt(wr[1].margin)})" if wr else "",
             "worst_t": f"{w['t']:.4g}" if w else "-",
             "worst_segment": str(w["segment"]) if w else "-",
@@ -166,12 +167,13 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "anchor": safe_name(label),
         "case": result.case.name,
         "fidelity": result.fidelity
-        + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else "")
+        + (f", {population.seeds_text(seeds)}" if seeds else "")
         + (f", {len(samples)} robots" if samples else ""),
         "controller": result.controller,
         "engine": getattr(result, "engine", "scalar"),
         "passed": result.passed,
         "members": population.members_text(result),
+        "rule": population.rule_text(result),
         "failing_members": failing_members(result),
         "settings": F.settings_text(result.case, result.fidelity, result.controller),
         "description": result.case.description,

@@ -54,7 +54,7 @@ def run_label(result) -> str:
     """'paper_fig7_kobuki_obtuse, fidelity mujoco, controller python' (and the seeds of a population)."""
     seeds = [seed for seed, _ in result.population]
     samples = result.samples
-    over = f", seeds {seeds[0]}-{seeds[-1]}" if seeds else ""
+    over = f", {population.seeds_text(seeds)}" if seeds else ""
     over += f", {len(samples)} robots" if samples else ""
     return f"{result.case.name}, fidelity {result.fidelity}{over}, controller {result.controller}"
 
@@ -128,7 +128,8 @@ def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
         held: tuple = ()
         if n:
             w = population.worst_member(result, c.name)
-            held = (f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})", f"{w[0].label} ({fmt(w[1].margin)})" if w else "-")
+            over = population.held_text(population.nested(result.case, result.fidelity, result.samples, c.name))
+            held = (over or f"{round(c.fraction * n)}/{n} ({c.fraction:.0%})", f"{w[0].label} ({fmt(w[1].margin)})" if w else "-")
         where = (plain(worst_text(worst.get(c.name))),) if worst is not None else ()
         cells = (plain(c.name), plain(fmt(c.expected)), plain(fmt(c.actual)), fmt(c.margin), *held)
         table.add_row(*cells, "pass" if c.passed else "FAIL", *where)
@@ -138,6 +139,8 @@ def criteria_table(result, worst: dict[str, Any] | None = None) -> Table:
             f"share's margin: the margin of the {kind} ranked at the case's share from the best (its sign is the "
             f"verdict); the worst {kind} is the one of least margin, and the worst moment is its own"
         )
+    if result.samples:
+        notes.append(population.rule_text(result))
     if notes:
         table.caption = "; ".join(notes)
     return table

@@ -6,12 +6,24 @@ the noise seed i), each as the case with that robot's own `plant:` mapping, and 
 over them: a criterion holds when it holds on at least ceil(sample_fraction x N) robots
 (`metrics.population_criteria`, as for a population of seeds); each reports the share of the
 robots it holds on and its worst robot (the least margin: its parameters, seed and margin).
+
+Robots x seeds (`plant.seeds_per_robot: K`): what is not known (the robot) apart from what
+varies run to run (the noise). Each robot runs on its K seeds (`cases.uncertainty.seed_of`)
+as a population of seeds: a criterion holds on a robot when it holds on at least
+ceil(seed_fraction x K) of its seeds (`expect.seed_fraction`, default all), and its share of
+the seeds is that robot's criterion's `fraction`. The population's result is stated over both
+(`nested`): the robots on which the rule holds, of N, and the runs on which the criterion holds,
+of N x K, each share with its Clopper-Pearson interval (exact, 95 %: `INTERVAL`), which with
+K = 1 is the robots' alone. `expect.robot_fraction` adds a criterion of its own, `all_criteria`:
+the robots passing every criterion at once, beside the per-criterion counts of
+`expect.sample_fraction`.
 The run loop (`runner.run_case`) calls this module; nothing here runs a simulation.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,6 +32,13 @@ from harness.cases.levels import is_stochastic
 from harness.cases.loader import Case
 from harness.cases.uncertainty import Robot, robots, uncertainty_of
 from harness.core.metrics import Criterion, population_criteria
+
+#: The confidence of the intervals a population states (Clopper-Pearson: exact, conservative).
+INTERVAL = 0.95
+#: The statistics the intervals are, as the tables and the JSON name them.
+STATISTICS = f"Clopper-Pearson {round(100 * INTERVAL)} %"
+#: The criterion `expect.robot_fraction` adds: the robots passing every criterion at once.
+ALL_CRITERIA = "all_criteria"
 
 
 @dataclass(frozen=True)
@@ -58,6 +77,7 @@ class Sample:
         return {
             "sample": self.robot.index,
             "seed": self.robot.seed,
+            "seeds": list(self.robot.seeds) or [self.robot.seed],
             "params": dict(self.robot.params),
             "plant": dict(self.robot.plant),
             **self.result.member_dict(),
@@ -146,7 +166,8 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
 
     As `metrics.population_criteria` judges them; what a criterion shows is summarised for a
     table of many robots: numbers as their range over the robots."""
-    fraction = case.expectation_for(fidelity).sample_fraction or 1.0
+    expectation = case.expectation_for(fidelity)
+    fraction = expectation.sample_fraction or 1.0
     per_robot = [s.result.criteria for s in samples]
     out = []
     for j, c in enumerate(population_criteria(per_robot, fraction)):
@@ -156,7 +177,146 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
         if len(numbers) == len(actuals) and len(set(numbers)) > 1:
             actual = f"{min(numbers):.6g} to {max(numbers):.6g}"
         out.append(dataclasses.replace(c, actual=actual))
+    if expectation.robot_fraction is not None:
+        out.append(all_criteria(samples, expectation.robot_fraction))
     return out
+
+
+def all_criteria(samples: Sequence[Sample], fraction: float) -> Criterion:
+    """`expect.robot_fraction`'s criterion: at least ceil(fraction x N) of the N robots pass every
+    criterion at once. Its margin is a share of the robots, (passing - needed + 1/2) / N: its
+    sign is the verdict, and one robot more or less moves it by 1/N."""
+    n = len(samples)
+    need = max(1, math.ceil(fraction * n - 1e-9))
+    passing = sum(s.passed for s in samples)
+    return Criterion(
+        ALL_CRITERIA,
+        f"every criterion on >= {need} of {n} robots",
+        f"{passing} of {n} robots",
+        passing >= need,
+        (passing - need + 0.5) / n,
+        fraction=passing / n,
+    )
+
+
+def interval(k: int, n: int) -> tuple[float, float]:
+    """The Clopper-Pearson interval (INTERVAL) of a share k of n."""
+    from scipy.stats import binomtest  # heavy: only a population states intervals
+
+    ci = binomtest(k, n).proportion_ci(confidence_level=INTERVAL, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+def seeds_per_robot(samples: Sequence[Sample]) -> int:
+    """K: the seeds each robot of a population runs on (1: one each)."""
+    return len(samples[0].robot.seeds) if samples and samples[0].robot.seeds else 1
+
+
+def seed_rule(case: Case, fidelity: str, k: int) -> tuple[int, str]:
+    """The least number of its k seeds a criterion must hold on for it to hold on a robot, and the
+    rule in words ('holds on >= 2 of 4 seeds (expect.seed_fraction 0.5)')."""
+    fraction = case.expectation_for(fidelity).seed_fraction
+    need = max(1, math.ceil((fraction or 1.0) * k - 1e-9))
+    said = f" (expect.seed_fraction {fraction:g})" if fraction is not None else ""
+    return need, f"holds on >= {need} of {k} seeds{said}" if k > 1 else "holds on its seed"
+
+
+def nested(case: Case, fidelity: str, samples: Sequence[Sample], name: str) -> dict[str, Any] | None:
+    """Criterion `name` over robots x seeds: the robots on which it holds by the seed rule
+    (`seed_rule`), of N, and the runs on which it holds, of N x K, each share with its interval;
+    each robot's share of its seeds. None for a criterion the robots do not have (`all_criteria`)."""
+    k = seeds_per_robot(samples)
+    column = [next((c for c in s.result.criteria if c.name == name), None) for s in samples]
+    if not samples or any(c is None for c in column):
+        return None
+    shares = [c.fraction if c.fraction is not None else float(c.passed) for c in column]
+    held = [round(share * k) for share in shares]
+    robots_holding = sum(c.passed for c in column)
+    need, rule = seed_rule(case, fidelity, k)
+    n = len(samples)
+    return {
+        "seeds_per_robot": k,
+        "rule": rule,
+        "seeds_needed": need,
+        "robots": n,
+        "robots_holding": robots_holding,
+        "robots_share": robots_holding / n,
+        "robots_interval": list(interval(robots_holding, n)),
+        "runs": n * k,
+        "runs_holding": sum(held),
+        "runs_share": sum(held) / (n * k),
+        "runs_interval": list(interval(sum(held), n * k)),
+        "robot_shares": shares,
+        "statistics": STATISTICS,
+    }
+
+
+def share_text(k: int, n: int, low: float, high: float, what: str) -> str:
+    """'7/8 robots (88 %; 47-100 %)': a count, its share and its interval."""
+    return f"{k}/{n} {what} ({100 * k / n:.0f} %; {100 * low:.0f}-{100 * high:.0f} %)"
+
+
+def held_text(info: Mapping[str, Any] | None) -> str:
+    """A criterion's count over robots (and runs, with several seeds per robot), each with its
+    interval: '7/8 robots (88 %; 47-100 %); 27/32 runs (84 %; 67-95 %)'; '' for None."""
+    if not info:
+        return ""
+    text = share_text(info["robots_holding"], info["robots"], *info["robots_interval"], "robots")
+    if info["seeds_per_robot"] > 1:
+        text += "; " + share_text(info["runs_holding"], info["runs"], *info["runs_interval"], "runs")
+    return text
+
+
+def nested_text(info: Mapping[str, Any] | None) -> str:
+    """`nested`'s statement in words: 'holds on >= 2 of 4 seeds on 7/8 robots (88 %; 47-100 %);
+    27/32 runs (84 %; 67-95 %)'; '' for None."""
+    if not info:
+        return ""
+    return f"{info['rule']} on {held_text(info)}"
+
+
+def rule_text(result) -> str:
+    """The rule and the statistics of a population of robots' counts, for a table's caption; ''
+    for any other run."""
+    samples = result.samples
+    if not samples:
+        return ""
+    k, n = seeds_per_robot(samples), len(samples)
+    need, rule = seed_rule(result.case, result.fidelity, k)
+    seeds = f"each robot i of {n} on the {k} seeds i + j x {n}; a criterion holds on a robot when it {rule}; " if k > 1 else ""
+    passing = sum(s.passed for s in samples)
+    every = share_text(passing, n, *interval(passing, n), "robots")
+    return f"{seeds}robots passing every criterion: {every}; intervals: {STATISTICS}"
+
+
+def population_dict(case: Case, fidelity: str, samples: Sequence[Sample]) -> dict[str, Any] | None:
+    """A population of robots in the JSON: its robots, seeds per robot and seed rule, and the robots
+    passing every criterion at once (with their interval); None: no population of robots."""
+    if not samples:
+        return None
+    k = seeds_per_robot(samples)
+    n = len(samples)
+    passing = sum(s.passed for s in samples)
+    need, rule = seed_rule(case, fidelity, k)
+    return {
+        "robots": n,
+        "seeds_per_robot": k,
+        "runs": n * k,
+        "seed_rule": f"robot i of {n} runs on the seeds i + j x {n}, j = 0 .. {k - 1}",
+        "criterion_rule": f"a criterion holds on a robot when it {rule}",
+        "passing_every_criterion": passing,
+        "passing_share": passing / n,
+        "passing_interval": list(interval(passing, n)),
+        "statistics": STATISTICS,
+    }
+
+
+def seeds_text(seeds: Sequence[int]) -> str:
+    """'seeds 0-7' (a run of seeds) or 'seeds 3, 11' (one robot's)."""
+    seeds = list(seeds)
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"seeds {seeds[0]}-{seeds[-1]}"
+    return "seeds " + ", ".join(map(str, seeds))
 
 
 def worst(samples: Sequence[Sample]) -> dict[str, tuple[Sample, Criterion]]:
@@ -169,13 +329,19 @@ def worst(samples: Sequence[Sample]) -> dict[str, tuple[Sample, Criterion]]:
     return out
 
 
-def criteria_dicts(criteria: Sequence[Criterion], samples: Sequence[Sample]) -> list[dict[str, Any]]:
+def criteria_dicts(
+    criteria: Sequence[Criterion], samples: Sequence[Sample], case: Case | None = None, fidelity: str = ""
+) -> list[dict[str, Any]]:
     """The JSON form of a run's criteria; over robots, each with its `worst_robot` (sample,
-    seed, params, margin)."""
+    seed, params, margin) and (given the case) its statement over robots x seeds (`nested`)."""
     out = [c.as_dict() for c in criteria]
     if samples:
         worst_of = worst(samples)
         for c in out:
+            if case is not None:
+                c["robots"] = nested(case, fidelity, samples, c["name"])
+            if c["name"] not in worst_of:  # all_criteria: of the population, not of a robot
+                continue
             sample, criterion = worst_of[c["name"]]
             c["worst_robot"] = {
                 "sample": sample.robot.index,
@@ -191,4 +357,4 @@ def uncertainty_dict(case: Case, samples: Sequence[Sample]) -> Mapping[str, Any]
     """The design a population's robots were drawn from (None: no population)."""
     if not samples:
         return None
-    return uncertainty_of(case.plant).as_dict()
+    return {**uncertainty_of(case.plant).as_dict(), "seeds_per_robot": seeds_per_robot(samples)}

@@ -120,8 +120,9 @@ class RunResult:
             "final_pose": self.final_pose,
             "coast": self.coast_dict(),
             "segments": [s.as_dict() for s in m.segments],
-            "criteria": population.criteria_dicts(self.criteria, self.samples),
+            "criteria": population.criteria_dicts(self.criteria, self.samples, self.case, self.fidelity),
             "uncertainty": population.uncertainty_dict(self.case, self.samples),
+            "population": population.population_dict(self.case, self.fidelity, self.samples),
             "samples": [s.as_dict() for s in self.samples],
             "seeds": [{"seed": seed, **r.member_dict()} for seed, r in self.population],
         }
@@ -476,12 +477,13 @@ def judged(
 
 
 def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:
-    """The seeds a case is judged over on `fidelity`: 0 .. N-1 for `plant.seeds: N` on the
-    stochastic level (mujoco-field), none otherwise (one run)."""
+    """The seeds a case is judged over on `fidelity`: 0 .. N-1 for `plant.seeds: N`, those listed
+    for `plant.seeds: [..]` (one robot's, `cases.uncertainty.seed_of`), on the stochastic level
+    (mujoco-field); none otherwise (one run)."""
     n = case.plant.get("seeds")
     if n is None or not is_stochastic(fidelity):
         return ()
-    return tuple(range(int(n)))
+    return tuple(int(s) for s in n) if isinstance(n, (list, tuple)) else tuple(range(int(n)))
 
 
 def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criterion]:
