@@ -16,8 +16,9 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 # (latency 0.1-0.35 s, smoother none / kobuki_core / turtlebot, wheel radii +-0.2 mm apart, wheel lag
 # 0-0.1 s, gyro scale error 0-2.2 x the published unit: levels.FIELD_UNCERTAINTY, docs/uncertainty.md)
 # is drawn for 8 robots (a small population: the suite runs it with three controller back-ends).
-# The other levels run the nominal robot once.
-plant: {uncertain: default, samples: 8}
+# The other levels run the nominal robot once. Each robot runs on 2 noise seeds (robot i: seeds
+# i and i + 8; the first is the seed it has alone): what varies run to run apart from what is not known.
+plant: {uncertain: default, samples: 8, seeds_per_robot: 2}
 expect:
   goal_reached: false
   directions: [forward, reversed]
@@ -47,3 +48,6 @@ expect:
       # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more
       # than 0.1 m/s while it turns; direction[1] is the criterion that says where it ends up.
       sample_fraction: 0.75
+      # A criterion holds on a robot when it holds on at least one of its 2 seeds ("with probability
+      # >= 0.5"); the run states each criterion over robots and over the 16 runs, with intervals.
+      seed_fraction: 0.5

@@ -274,7 +274,7 @@ def robots_view(samples) -> dict[str, Any] | None:
         rows.append(
             {
                 "index": s.robot.index,
-                "seed": s.robot.seed,
+                "seed": ", ".join(map(str, s.robot.seeds or (s.robot.seed,))),
                 "params": [value_text(s.robot.params[n]) for n in names],
                 "passed": r.passed,
                 "goal": fmt(r.metrics.goal_reached),

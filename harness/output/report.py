@@ -187,15 +187,23 @@ def samples_table(result) -> Table:
     samples = result.samples
     names = list(samples[0].robot.params) if samples else []
     table = Table(title=plain(f"robots of {run_label(result)} (drawn by a scrambled Sobol' sequence)"))
-    for col in ("robot", "seed", *names, "result", "goal", "directions", "tightest criterion (margin)"):
+    k = population.seeds_per_robot(samples)
+    nested = ("least share of its seeds (criterion)",) if k > 1 else ()
+    for col in ("robot", "seeds" if k > 1 else "seed", *names, "result", *nested, "goal", "directions", "tightest criterion (margin)"):
         table.add_column(col)
     for s in samples:
         r = s.result
+        share = ()
+        if k > 1:  # the criterion the robot holds on the fewest of its seeds: its share, as a re-run alone gives it
+            least = min(r.criteria, key=lambda c: c.fraction if c.fraction is not None else float(c.passed))
+            held = round(least.fraction * k)
+            share = (f"{held}/{k} ({least.name if held < k else 'every criterion'})",)
         table.add_row(
             str(s.robot.index),
-            str(s.robot.seed),
+            ", ".join(map(str, s.robot.seeds or (s.robot.seed,))),
             *(value_text(s.robot.params[n]) for n in names),
             "pass" if r.passed else "FAIL",
+            *share,
             fmt(r.metrics.goal_reached),
             run_lengths([seg.direction for seg in r.metrics.segments]),
             tightest([c.as_dict() for c in r.criteria]),
