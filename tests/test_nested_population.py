@@ -70,7 +70,9 @@ def test_the_population_is_stated_over_robots_and_runs_with_intervals(run):
     for c in data["criteria"]:
         info = c["robots"]
         column = [next(x for x in s.result.criteria if x.name == c["name"]) for s in run.samples]
-        runs = sum(r.criteria[[x.name for x in r.criteria].index(c["name"])].passed for s in run.samples for _, r in s.result.population)
+        runs = sum(
+            r.criteria[[x.name for x in r.criteria].index(c["name"])].passed for s in run.samples for _, r in s.result.population
+        )
         assert info["robots_holding"] == sum(x.passed for x in column)
         assert info["runs_holding"] == runs and info["runs"] == 8
         assert info["robot_shares"] == [x.fraction for x in column]
@@ -153,9 +155,13 @@ def test_the_terminal_table_states_the_rule_and_the_statistics(tmp_path, capsys)
     assert "each robot i of 2 on the 2 seeds i + j x 2" in printed  # the seed rule
 
 
-@pytest.mark.skipif(not os.environ.get("TFL_NESTED_LARGE"), reason="16 robots x 8 seeds of Fig. 7 (128 runs, about 1 min): TFL_NESTED_LARGE=1")
+@pytest.mark.skipif(
+    not os.environ.get("TFL_NESTED_LARGE"), reason="16 robots x 8 seeds of Fig. 7 (128 runs, about 1 min): TFL_NESTED_LARGE=1"
+)
 def test_a_larger_nested_population_states_intervals_that_hold_the_shares():
-    data = variant(plant={"uncertain": "default", "samples": 16, "seeds_per_robot": 8}, expect={"seed_fraction": 0.5}, duration=30)
+    data = variant(
+        plant={"uncertain": "default", "samples": 16, "seeds_per_robot": 8}, expect={"seed_fraction": 0.5}, duration=30
+    )
     result = run_case(parse_case(data, "large.yaml"), "mujoco-field")
     for c in result.as_dict()["criteria"]:
         info = c["robots"]

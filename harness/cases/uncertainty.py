@@ -243,9 +243,7 @@ def check_population(
     number of physics steps or not shorter than the run; `wheel_radius_delta` with
     `wheel_radius`. `fractions`: (field, value) of each `sample_fraction` the case sets."""
     if "wheel_radius_delta" in plant and "wheel_radius" in plant:
-        raise CaseError(
-            source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or the difference"
-        )
+        raise CaseError(source, "plant.wheel_radius_delta", "not with plant.wheel_radius: give {left, right} or the difference")
     has_samples, spec = "samples" in plant, plant.get("uncertain")
     for where, value in fractions:
         if value is not None and not has_samples:
@@ -277,9 +275,7 @@ def check_population(
     for name, value in resolved.items():
         field = where or f"plant.uncertain.{name}"
         if name in plant:
-            raise CaseError(
-                source, f"plant.{name}", f"is also uncertain ({field}): give it fixed or uncertain, not both"
-            )
+            raise CaseError(source, f"plant.{name}", f"is also uncertain ({field}): give it fixed or uncertain, not both")
         if name == "wheel_radius_delta" and "wheel_radius" in plant:
             raise CaseError(source, "plant.wheel_radius", f"not with an uncertain wheel_radius_delta ({field})")
         p = parameter(name, value)

@@ -37,6 +37,7 @@ from harness.uncertainty.sensitivity import (
     START_SAMPLES,
     TARGET_WIDTH,
     check_budget,
+    noise_seeds,
     runs_needed,
     sensitivity,
 )
@@ -81,7 +82,9 @@ def cmd_sensitivity(args) -> int:
         screen.print(text)
     screen.print(
         f"{len(analysis.rows)} runs ({args.method}: {runs_needed(args.method, analysis.samples, d) // analysis.samples} "
-        f"x {analysis.samples}); "
+        f"x {analysis.samples}"
+        + (f", each on the seeds {seeds[0]}-{seeds[-1]}" if len(seeds := noise_seeds(analysis.case)) > 1 else "")
+        + "); "
         f"written to {out}/: {', '.join(p.name for p in files)}"
     )
     if args.json:

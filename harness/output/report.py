@@ -189,7 +189,17 @@ def samples_table(result) -> Table:
     table = Table(title=plain(f"robots of {run_label(result)} (drawn by a scrambled Sobol' sequence)"))
     k = population.seeds_per_robot(samples)
     nested = ("least share of its seeds (criterion)",) if k > 1 else ()
-    for col in ("robot", "seeds" if k > 1 else "seed", *names, "result", *nested, "goal", "directions", "tightest criterion (margin)"):
+    columns = (
+        "robot",
+        "seeds" if k > 1 else "seed",
+        *names,
+        "result",
+        *nested,
+        "goal",
+        "directions",
+        "tightest criterion (margin)",
+    )
+    for col in columns:
         table.add_column(col)
     for s in samples:
         r = s.result

@@ -32,8 +32,13 @@ How far the indices can be trusted is part of the answer:
 
 Every point runs with the same noise seed (`NOISE_SEED`: common random numbers), so the
 indices are those of the parameters, not of the gyro's noise; a population (`run` on the case)
-shows the spread over seeds. Each parameter is drawn on [0, 1) and mapped as a population maps
-it (`cases.uncertainty.Parameter.value`): the indices do not depend on the scale.
+shows the spread over seeds. A case with `plant.seeds_per_robot: K` runs every point on the
+same K seeds 0 .. K - 1 (`noise_seeds`; common random numbers again), judged as a robot of the
+case's population is (`expect.seed_fraction` of its seeds): a criterion's margin is that of the
+seed ranked at the share, and its verdict the share of the seeds it holds on (the robot's
+probability of holding it), so the indices are those of what the robot is, over what varies.
+Each parameter is drawn on [0, 1) and mapped as a population maps it
+(`cases.uncertainty.Parameter.value`): the indices do not depend on the scale.
 
 The runs are a campaign (`campaign.engine.run_campaign`): on Dask workers, journalled in the
 output folder, resumed by a rerun with the same folder; the design is in its rows.
@@ -81,7 +86,16 @@ RESAMPLES = 1000
 CONFIDENCE = 0.95
 #: The noise seed of every run of a design (common random numbers).
 NOISE_SEED = 0
-#: The quantities analysed per criterion: its margin, and its verdict (1 holds, 0 fails).
+
+
+def noise_seeds(case: Case) -> tuple[int, ...]:
+    """The seeds every point of a design runs on: NOISE_SEED, or 0 .. K - 1 for `plant.seeds_per_robot: K`."""
+    k = int(case.plant.get("seeds_per_robot", 1))
+    return (NOISE_SEED,) if k == 1 else tuple(range(k))
+
+
+#: The quantities analysed per criterion: its margin, and its verdict (1 holds, 0 fails; with
+#: several seeds per point, the share of them it holds on).
 QUANTITIES = ("margin", "verdict")
 
 
@@ -480,6 +494,7 @@ class Analysis:
             "runs": len(self.rows),
             "design_seed": self.seed,
             "noise_seed": NOISE_SEED,
+            "noise_seeds": list(noise_seeds(self.case)),
             "confidence": CONFIDENCE,
             "design": {
                 "samples": self.samples,
@@ -564,10 +579,9 @@ def design_campaign(
     case, uncertainty = checked_design(file, fidelity, method, samples, overrides)
     controller = controller or case.controller_name  # None: the case's own
     unit = unit_design(method, len(uncertainty.parameters), samples, uncertainty.seed)
-    points = [
-        {**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, "plant.seed": NOISE_SEED}
-        for u in unit
-    ]
+    seeds = noise_seeds(case)
+    noise = {"plant.seed": NOISE_SEED} if len(seeds) == 1 else {"plant.seeds": list(seeds)}
+    points = [{**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, **noise} for u in unit]
     check_not_varied(overrides, [f"plant.{p.name}" for p in uncertainty.parameters], str(file))
     base = robot_data(apply_overrides(read_yaml(file), overrides, str(file)))
     # every run is on `fidelity`: its own override of the expectation goes with it, the other levels' do not
@@ -575,6 +589,9 @@ def design_campaign(
     base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
     if fidelity in per_fidelity:
         base["expect"]["per_fidelity"] = {fidelity: per_fidelity[fidelity]}
+    share = case.expectation_for(fidelity).seed_fraction
+    if len(seeds) > 1 and share is not None:  # each point is judged over its seeds as a robot of the population is
+        base["expect"]["seed_fraction"] = share
     campaign = DesignCampaign(
         name=f"{case.name}.sensitivity",
         source=str(file),
@@ -593,6 +610,7 @@ def design_campaign(
             "seed": uncertainty.seed,
             "noise_seed": NOISE_SEED,
             "fidelity": fidelity,
+            **({"noise_seeds": list(seeds)} if len(seeds) > 1 else {}),
         },
     )
     return case, uncertainty, unit, campaign
@@ -624,7 +642,7 @@ def analyse_rows(
             raise HarnessError(f"the runs have different criteria (at {name})")
         outputs = {
             "margin": [float(c["margin"]) for c in found],
-            "verdict": [1.0 if c["passed"] else 0.0 for c in found],
+            "verdict": [float(c["fraction"]) if c.get("fraction") is not None else float(c["passed"]) for c in found],
         }
         holding[name] = sum(outputs["verdict"]) / len(found)
         indices[name] = {q: analyze(method, uncertainty.names, unit, y, uncertainty.seed) for q, y in outputs.items()}
