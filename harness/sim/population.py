@@ -165,13 +165,13 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
     """The criteria of the case over its robots' runs (`expect.sample_fraction`, default all).
 
     As `metrics.population_criteria` judges them; what a criterion shows is summarised for a
-    table of many robots: numbers as their range over the robots."""
+    table of many robots: numbers as their range over the robots (over every run of them)."""
     expectation = case.expectation_for(fidelity)
     fraction = expectation.sample_fraction or 1.0
     per_robot = [s.result.criteria for s in samples]
     out = []
     for j, c in enumerate(population_criteria(per_robot, fraction)):
-        actuals = [run[j].actual for run in per_robot]
+        actuals = [a for sample in samples for a in run_actuals(sample, j)]
         numbers = [a for a in actuals if isinstance(a, (int, float)) and not isinstance(a, bool)]
         actual = c.actual
         if len(numbers) == len(actuals) and len(set(numbers)) > 1:
@@ -180,6 +180,12 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
     if expectation.robot_fraction is not None:
         out.append(all_criteria(samples, expectation.robot_fraction))
     return out
+
+
+def run_actuals(sample: Sample, j: int) -> list[Any]:
+    """What criterion j showed on each run of a robot: on each of its seeds, or its one run."""
+    seeds = sample.result.population
+    return [run.criteria[j].actual for _, run in seeds] if seeds else [sample.result.criteria[j].actual]
 
 
 def all_criteria(samples: Sequence[Sample], fraction: float) -> Criterion:
