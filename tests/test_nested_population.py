@@ -166,3 +166,14 @@ def test_a_larger_nested_population_states_intervals_that_hold_the_shares():
     for c in result.as_dict()["criteria"]:
         info = c["robots"]
         assert info["runs"] == 128 and info["robots_interval"][0] <= info["robots_share"] <= info["robots_interval"][1]
+
+
+def test_the_html_report_states_the_rule_and_each_robots_seeds(tmp_path):
+    f = tmp_path / "nested.yaml"
+    f.write_text(yaml.safe_dump(nested(samples=2), sort_keys=False))
+    report = tmp_path / "r"
+    main(["run", str(f), "--fidelity", "mujoco-field", "--report", str(report)])
+    page = (report / "index.html").read_text()
+    assert "Clopper-Pearson 95 %" in page and "holds on &gt;= 1 of 2 seeds" in page
+    assert "<th>seeds</th><th>least share of its seeds (criterion)</th>" in page
+    assert "<td>0, 2</td>" in page and "<td>1, 3</td>" in page  # robot i of 2: the seeds i and i + 2

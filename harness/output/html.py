@@ -274,7 +274,9 @@ def robots_view(samples) -> dict[str, Any] | None:
         rows.append(
             {
                 "index": s.robot.index,
-                "seed": ", ".join(map(str, s.robot.seeds or (s.robot.seed,))),
+                "seed": s.robot.seed,
+                "seeds": ", ".join(map(str, s.robot.seeds)) if len(s.robot.seeds) > 1 else "",
+                "least_share": population.least_share(s) if len(s.robot.seeds) > 1 else "",
                 "params": [value_text(s.robot.params[n]) for n in names],
                 "passed": r.passed,
                 "goal": fmt(r.metrics.goal_reached),
@@ -283,7 +285,8 @@ def robots_view(samples) -> dict[str, Any] | None:
             }
         )
     held = sum(s.result.passed for s in samples)
-    return {"names": names, "rows": rows, "caption": f"{held} of {len(samples)} robots pass every criterion"}
+    nested = population.seeds_per_robot(samples) > 1
+    return {"names": names, "rows": rows, "nested": nested, "caption": f"{held} of {len(samples)} robots pass every criterion"}
 
 
 def stl_traces(result) -> dict[str, Any]:

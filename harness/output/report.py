@@ -203,11 +203,7 @@ def samples_table(result) -> Table:
         table.add_column(col)
     for s in samples:
         r = s.result
-        share = ()
-        if k > 1:  # the criterion the robot holds on the fewest of its seeds: its share, as a re-run alone gives it
-            least = min(r.criteria, key=lambda c: c.fraction if c.fraction is not None else float(c.passed))
-            held = round(least.fraction * k)
-            share = (f"{held}/{k} ({least.name if held < k else 'every criterion'})",)
+        share = (population.least_share(s),) if k > 1 else ()
         table.add_row(
             str(s.robot.index),
             ", ".join(map(str, s.robot.seeds or (s.robot.seed,))),

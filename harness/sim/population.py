@@ -182,6 +182,15 @@ def population_of(case: Case, fidelity: str, samples: Sequence[Sample]) -> list[
     return out
 
 
+def least_share(sample: Sample) -> str:
+    """'1/2 (direction[1])': the criterion a robot holds on the fewest of its seeds, and that share
+    (as the robot re-run alone over its seeds gives it); '2/2 (every criterion)' when all hold on all."""
+    k = len(sample.robot.seeds) or 1
+    least = min(sample.result.criteria, key=lambda c: c.fraction if c.fraction is not None else float(c.passed))
+    held = round((least.fraction if least.fraction is not None else float(least.passed)) * k)
+    return f"{held}/{k} ({least.name if held < k else 'every criterion'})"
+
+
 def run_actuals(sample: Sample, j: int) -> list[Any]:
     """What criterion j showed on each run of a robot: on each of its seeds, or its one run."""
     seeds = sample.result.population
