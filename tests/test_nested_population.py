@@ -4,18 +4,22 @@ robot re-run alone over its seeds, and `expect.robot_fraction` (robots passing e
 
 import json
 import os
+from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 import yaml
 from scipy.stats import beta
 
-from harness.cases.loader import parse_case
+from harness.cases.loader import load_case, parse_case
+from harness.cases.overrides import parse_override
 from harness.cases.uncertainty import robot_data, robots, seed_of
 from harness.cli.main import main
 from harness.errors import CaseError
+from harness.falsify.problem import load_problem, noise_seeds
 from harness.sim import population
 from harness.sim.runner import run_case
+from harness.uncertainty.sensitivity import design_campaign
 from tests.test_uncertainty import FIG7, variant
 
 K = 2
@@ -177,3 +181,33 @@ def test_the_html_report_states_the_rule_and_each_robots_seeds(tmp_path):
     assert "Clopper-Pearson 95 %" in page and "holds on &gt;= 1 of 2 seeds" in page
     assert "<th>seeds</th><th>least share of its seeds (criterion)</th>" in page
     assert "<td>0, 2</td>" in page and "<td>1, 3</td>" in page  # robot i of 2: the seeds i and i + 2
+
+
+ROOT = Path(__file__).resolve().parents[1]
+FIG7_CASE = ROOT / "test_cases" / "paper_fig7_kobuki_obtuse.yaml"
+
+
+def test_the_shipped_fig7_case_runs_its_robots_on_two_seeds_each():
+    case = load_case(FIG7_CASE)
+    rs = robots(case.plant)
+    assert len(rs) == 8 and [r.seeds for r in rs] == [(i, i + 8) for i in range(8)]
+    assert case.expectation_for("mujoco-field").seed_fraction == 0.5
+
+
+def test_a_sensitivity_design_runs_every_point_on_the_same_k_seeds():
+    _, _, unit, campaign = design_campaign(FIG7_CASE, "mujoco-field", None, "sobol", 4)
+    points = list(campaign.explicit)
+    assert len(points) == len(unit) and all(p["plant.seeds"] == [0, 1] for p in points)  # common random numbers
+    assert campaign.base["expect"]["seed_fraction"] == 0.5  # judged as a robot of the population is
+    assert "seeds_per_robot" not in campaign.base["plant"]
+    one = design_campaign(FIG7_CASE, "mujoco-field", None, "sobol", 4, [parse_override("plant.seeds_per_robot=1")])[3]
+    assert all(p["plant.seed"] == 0 and "plant.seeds" not in p for p in one.explicit)
+
+
+def test_a_falsification_over_the_robot_runs_each_candidate_on_the_k_seeds():
+    problem = load_problem(ROOT / "falsification" / "robot_fig7_reversal.yaml")
+    assert problem.base["plant"]["seeds"] == [0, 1]
+    assert "seeds_per_robot" not in problem.base["plant"] and "seed_fraction" not in str(problem.base["expect"])
+    assert noise_seeds({"plant": {"seeds_per_robot": 3}}, ["plant.latency"]) == [0, 1, 2]
+    assert noise_seeds({"plant": {"seeds_per_robot": 3}}, ["plant.seed"]) == []  # the search names its own seed
+    assert noise_seeds({"plant": {}}, []) == []

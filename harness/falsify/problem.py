@@ -5,7 +5,8 @@ parameters, the searched box (dotted parameter -> [low, high], or a list of name
 equal share of the axis: `plant.smoother: [none, kobuki_core, turtlebot]`), one requirement,
 the optimizer, the budget of simulations, the seed and the level. A box over `plant.*`
 searches the robots: a base case judged over a population (`plant.uncertain`) is searched
-one robot at a time (its population keys dropped, `cases.uncertainty.robot_data`), and a
+one robot at a time (its population keys dropped, `cases.uncertainty.robot_data`; with
+`plant.seeds_per_robot: K` each candidate on the seeds 0 .. K - 1, `noise_seeds`), and a
 drawn latency is rounded to whole physics steps as a population's is. The JSON Schema
 `schema/falsify.schema.json` checks the file; every problem is a CaseError naming the file and
 the field (exit 2 in the CLI).
@@ -204,7 +205,11 @@ def parse_problem(data: Any, source: str, base_dir: Path, overrides: Sequence[Ov
     base_file = str(Path(base_dir) / data["base"])
     check_not_varied(overrides, [*data["space"], *(data.get("fixed") or {})], source)
     # one robot per scenario: a population's keys dropped
-    base = robot_data(overridden_base(read_base(data["base"], base_dir, referrer=source), overrides, f"{source}: base"))
+    raw = overridden_base(read_base(data["base"], base_dir, referrer=source), overrides, f"{source}: base")
+    base = robot_data(raw)
+    seeds = noise_seeds(raw, [*data["space"], *(data.get("fixed") or {})])
+    if seeds:
+        base["plant"] = {**base.get("plant", {}), "seeds": seeds}
     period = float((base.get("controller") or {}).get("period", 0.01))
     fixed = dict(data.get("fixed") or {})
     for name, _, _ in space:
@@ -237,6 +242,18 @@ def parse_problem(data: Any, source: str, base_dir: Path, overrides: Sequence[Ov
         sigma0=float(data.get("sigma0", 0.3)),
         choices=choices,
     )
+
+
+def noise_seeds(base: Mapping[str, Any], named: Sequence[str]) -> list[int]:
+    """The seeds every candidate robot runs on: 0 .. K - 1 for a base with `plant.seeds_per_robot: K`
+    (common random numbers, as a sensitivity design's points: the candidates differ only in what
+    is not known, and a requirement's robustness is the least over the seeds, a counterexample a
+    robot and a seed); none for K = 1 or where the search or `fixed` names a seed itself."""
+    plant = base.get("plant") if isinstance(base.get("plant"), Mapping) else {}
+    k = plant.get("seeds_per_robot", 1)
+    if not isinstance(k, int) or k <= 1 or any(n in ("plant.seed", "plant.seeds") for n in named):
+        return []
+    return list(range(k))
 
 
 def load_problem(path: str | Path, overrides: Sequence[Override] = ()) -> Problem:
