@@ -211,3 +211,33 @@ def test_a_falsification_over_the_robot_runs_each_candidate_on_the_k_seeds():
     assert noise_seeds({"plant": {"seeds_per_robot": 3}}, ["plant.latency"]) == [0, 1, 2]
     assert noise_seeds({"plant": {"seeds_per_robot": 3}}, ["plant.seed"]) == []  # the search names its own seed
     assert noise_seeds({"plant": {}}, []) == []
+
+
+@pytest.mark.parametrize(
+    ("plant", "expect", "field"),
+    [
+        ({**FIG7["plant"], "seeds_per_robot": 0}, {}, "plant.seeds_per_robot"),
+        ({**FIG7["plant"], "seeds_per_robot": 65}, {}, "plant.seeds_per_robot"),
+        ({**FIG7["plant"], "seeds_per_robot": 2.5}, {}, "plant.seeds_per_robot"),
+        ({**FIG7["plant"], "seeds_per_robot": True}, {}, "plant.seeds_per_robot"),
+        ({"seeds": [3, 3]}, {}, "plant.seeds"),
+        ({"seeds": []}, {}, "plant.seeds"),
+        ({"seeds": [-1]}, {}, "plant.seeds[0]"),
+        ({"seeds": [1, 2], "seed": 1}, {}, "plant.seeds"),
+        (FIG7["plant"], {"robot_fraction": 0}, "expect.robot_fraction"),
+        (FIG7["plant"], {"robot_fraction": 1.5}, "expect.robot_fraction"),
+    ],
+)
+def test_a_hostile_nested_key_exits_2_in_one_line_naming_its_field(plant, expect, field, tmp_path, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(variant(plant=plant, expect=expect), sort_keys=False))
+    assert main(["run", str(f), "--fidelity", "mujoco-field"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"bad.yaml: {field}" in err and "Traceback" not in err
+
+
+def test_the_runs_of_robots_x_seeds_count_against_the_physics_budget():
+    # 1024 robots x 64 seeds x 30 s is far beyond the budget of physics steps that one robot's 64 seeds are not
+    with pytest.raises(CaseError, match="physics steps"):
+        run_case(parse_case(nested(samples=1024, k=64), "big.yaml"), "mujoco-field")
+    parse_case(nested(samples=1, k=64), "ok.yaml")
