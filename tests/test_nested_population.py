@@ -241,3 +241,10 @@ def test_the_runs_of_robots_x_seeds_count_against_the_physics_budget():
     with pytest.raises(CaseError, match="physics steps"):
         run_case(parse_case(nested(samples=1024, k=64), "big.yaml"), "mujoco-field")
     parse_case(nested(samples=1, k=64), "ok.yaml")
+
+
+def test_the_robots_dataframe_has_each_robots_seeds_and_shares(run):
+    frame = run.robots_dataframe()
+    assert list(frame["seeds"]) == [list(s.robot.seeds) for s in run.samples]
+    for s, (_, row) in zip(run.samples, frame.iterrows()):
+        assert all(row[f"share.{c.name}"] == c.fraction for c in s.criteria)

@@ -138,12 +138,18 @@ def robots_frame(result: Any):
     """One row per member of a population (a robot of `plant.uncertain`, or a seed of
     `plant.seeds`; empty for one run): `robot` (None for a seed), `seed`, each drawn parameter
     (its name), `passed`, `goal_reached`, `directions` (a list), `max_path_distance`, `stopped`,
-    `tightest` (the criterion of least margin), `min_margin`, then `margin.<criterion>`."""
+    `tightest` (the criterion of least margin), `min_margin`, then `margin.<criterion>`; robots
+    on several seeds each (`plant.seeds_per_robot`) add `seeds` (a list) and, per criterion,
+    `share.<criterion>`: the share of the robot's seeds it holds on."""
     pd = _pandas()
     rows, names = [], []
+    nested = population.seeds_per_robot(result.samples) > 1
     for m in population.members(result):
         r = m.result
         margins = {f"margin.{c.name}": c.margin for c in r.criteria}
+        if nested:
+            margins.update({f"share.{c.name}": c.fraction for c in r.criteria})
+            margins["seeds"] = list(result.samples[m.tag["sample"]].robot.seeds)
         names += [c.name for c in r.criteria]
         tight = min(r.criteria, key=lambda c: c.margin, default=None)
         params = dict(result.samples[m.tag["sample"]].robot.params) if "sample" in m.tag else {}
@@ -164,7 +170,8 @@ def robots_frame(result: Any):
         )
     params = list(result.samples[0].robot.params) if result.samples else []
     columns = ["robot", "seed", *params, "passed", "goal_reached", "directions", "max_path_distance", "stopped"]
-    frame = pd.DataFrame(rows, columns=[*columns, "tightest", "min_margin", *margin_columns(names)])
+    shares = ["seeds", *(f"share.{n}" for n in sorted(set(names), key=natural_key))] if nested else []
+    frame = pd.DataFrame(rows, columns=[*columns, "tightest", "min_margin", *margin_columns(names), *shares])
     frame.attrs.update(scenario=result.case.name, fidelity=result.fidelity, controller=result.controller)
     return frame
 
