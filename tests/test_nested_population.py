@@ -86,6 +86,10 @@ def test_the_population_is_stated_over_robots_and_runs_with_intervals(run):
         assert lo <= info["runs_share"] <= hi
         assert info["rule"] == "holds on >= 1 of 2 seeds (expect.seed_fraction 0.5)"
     assert [s["seeds"] for s in data["samples"]] == [[i, i + 4] for i in range(4)]
+    for s in data["samples"]:  # each robot's share of a criterion is the share of its seed runs holding it
+        assert [r["seed"] for r in s["seed_runs"]] == s["seeds"]
+        for c in s["criteria"]:
+            assert c["fraction"] == sum(r["criteria"][c["name"]] for r in s["seed_runs"]) / K
 
 
 def test_one_robot_re_run_alone_over_its_seeds_gives_its_share(run, tmp_path):

@@ -82,6 +82,16 @@ class Sample:
             "plant": dict(self.robot.plant),
             **self.result.member_dict(),
             "stopped": self.result.metrics.stop_reason,
+            # on several seeds: each seed's own verdict, directions and criteria' verdicts
+            "seed_runs": [
+                {
+                    "seed": seed,
+                    "passed": run.passed,
+                    "directions": [seg.direction for seg in run.metrics.segments],
+                    "criteria": {c.name: c.passed for c in run.criteria},
+                }
+                for seed, run in self.result.population
+            ],
         }
 
 
