@@ -16,8 +16,9 @@ fidelity: [kinematic, mujoco-ideal, mujoco, mujoco-field]
 # (latency 0.1-0.35 s, smoother none / kobuki_core / turtlebot, wheel radii +-0.2 mm apart, wheel lag
 # 0-0.1 s, gyro scale error 0-2.2 x the published unit: levels.FIELD_UNCERTAINTY, docs/uncertainty.md)
 # is drawn for 8 robots (a small population: the suite runs it with three controller back-ends).
-# The other levels run the nominal robot once.
-plant: {uncertain: default, samples: 8}
+# The other levels run the nominal robot once. Each robot runs on 2 noise seeds (robot i: seeds
+# i and i + 8; the first is the seed it has alone): what varies run to run apart from what is not known.
+plant: {uncertain: default, samples: 8, seeds_per_robot: 2}
 expect:
   goal_reached: false
   directions: [forward, reversed]
@@ -38,10 +39,10 @@ expect:
       # (`samples: 128`, the same design) 117 reverse (91.4 %); the 11 that do not all pass their
       # commands through a smoother with a latency of about 0.3 s or more (kobuki_core's from 0.298 s:
       # 9 of 42; TurtleBot's at 0.334 and 0.335 s: 2 of 43; without a smoother all 43 reverse) and then
-      # go forward (6), stall (4) or miss waypoint 2 (1). The latency decides it, with the smoother and
-      # the wheel lag (`tfl-harness sensitivity`, 1792 runs: total Sobol' index of the reversal 0.97
-      # +- 0.27 for the latency, 0.54 and 0.56 for the smoother and the lag, first order 0.34 at most:
-      # an interaction). So every criterion must hold on three quarters of the robots, not all:
+      # go forward (6), stall (4) or miss waypoint 2 (1). What decides it is not resolved to one
+      # parameter (`tfl-harness sensitivity`, docs/uncertainty.md): the latency, the smoother and the
+      # wheel lag all act, their order tentative (overlapping intervals); only the latency stands
+      # out alone. So every criterion must hold on three quarters of the robots, not all:
       # 7 of the 8 shipped robots reverse (robot 7: kobuki_core, 0.345 s). max_deviation is over the
       # forward segments, so a robot that goes forward on segment 1 fails it too (120 of 128 hold it).
       # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more
@@ -51,3 +52,6 @@ expect:
       # `tfl-harness ranges` (each range's edge moved by 25 %, the latency's to 0.45 s: 77 % at the
       # least); with kobuki_core's limiter alone it does not (73 % on the default box, 55 % at 0.45 s).
       sample_fraction: 0.75
+      # A criterion holds on a robot when it holds on at least one of its 2 seeds ("with probability
+      # >= 0.5"); the run states each criterion over robots and over the 16 runs, with intervals.
+      seed_fraction: 0.5

@@ -125,7 +125,8 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
             "margin": f"{c.margin:.4g}",
             "margin_raw": repr(float(c.margin)),
             "passed": c.passed,
-            "held": f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else "",
+            "held": population.held_text(population.nested(result.case, result.fidelity, samples, c.name))
+            or (f"{round(c.fraction * members)}/{members}" if members and c.fraction is not None else ""),
             "worst_robot": f"{wr[0].label} ({fmt(wr[1].margin)})" if wr else "",
             "worst_t": f"{w['t']:.4g}" if w else "-",
             "worst_segment": str(w["segment"]) if w else "-",
@@ -169,12 +170,13 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "anchor": safe_name(label),
         "case": result.case.name,
         "fidelity": result.fidelity
-        + (f", seeds {seeds[0]}-{seeds[-1]}" if seeds else "")
+        + (f", {population.seeds_text(seeds)}" if seeds else "")
         + (f", {len(samples)} robots" if samples else ""),
         "controller": result.controller,
         "engine": getattr(result, "engine", "scalar"),
         "passed": result.passed,
         "members": population.members_text(result),
+        "rule": population.rule_text(result),
         "failing_members": failing_members(result),
         "settings": F.settings_text(result.case, result.fidelity, result.controller),
         "description": result.case.description,
@@ -276,6 +278,8 @@ def robots_view(samples) -> dict[str, Any] | None:
             {
                 "index": s.robot.index,
                 "seed": s.robot.seed,
+                "seeds": ", ".join(map(str, s.robot.seeds)) if len(s.robot.seeds) > 1 else "",
+                "least_share": population.least_share(s) if len(s.robot.seeds) > 1 else "",
                 "params": [value_text(s.robot.params[n]) for n in names],
                 "passed": r.passed,
                 "goal": fmt(r.metrics.goal_reached),
@@ -284,7 +288,8 @@ def robots_view(samples) -> dict[str, Any] | None:
             }
         )
     held = sum(s.result.passed for s in samples)
-    return {"names": names, "rows": rows, "caption": f"{held} of {len(samples)} robots pass every criterion"}
+    nested = population.seeds_per_robot(samples) > 1
+    return {"names": names, "rows": rows, "nested": nested, "caption": f"{held} of {len(samples)} robots pass every criterion"}
 
 
 def stl_traces(result) -> dict[str, Any]:
