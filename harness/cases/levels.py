@@ -201,6 +201,7 @@ PLANT_KEY_LEVELS: Mapping[str, tuple[str, ...]] = {
     "uncertain": STOCHASTIC_LEVELS,
     "samples": STOCHASTIC_LEVELS,
     "sample_seed": STOCHASTIC_LEVELS,
+    "seeds_per_robot": STOCHASTIC_LEVELS,
 }
 
 
