@@ -8,17 +8,25 @@
   bare ctypes calls of fmi2DoStep, a constant command, against `mujoco.mj_step(model, data, n)`
   over the same compiled model, the same physics steps in the same chunks, the wheels at the
   command's speed, in the same process. Target <= 1.05.
+- A population's throughput on all cores: physics steps per wall-clock second of a population
+  run on a local Dask cluster of one worker per core (run_case with its executor: the robots'
+  runs, model builds, settling, judging and the rows' trip back included; the cluster started
+  and warm, its start a figure of its own) against bare `mj_step` on the same workers at once,
+  the same number of steps in the control period's chunks. Measured in turns, the best of
+  POPULATION_REPEATS each, so that another program's load on a shared machine weighs on both.
+  Target >= 0.85.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import harness.plants.kobuki_model as km
 from harness.analysis.bench import Figure, best_of, shipped_case
 from harness.backends import make_controller
 from harness.backends.kobuki_fmu import KobukiFmuPlant
-from harness.cases.levels import FIDELITY_LEVELS
+from harness.cases.levels import FIDELITY_LEVELS, FIELD_PERIOD
 from harness.plants.mujoco import make_plant
 from harness.plants.mujoco_lib import import_mujoco
 from harness.sim import population
@@ -121,6 +129,86 @@ def bench_kobuki_fmu() -> list[Figure]:
             f"<= {FMU_RATIO_TARGET}",
             ratio <= FMU_RATIO_TARGET,
         )
+    ]
+
+
+#: The population's throughput over bare mj_step on every core.
+POPULATION_TARGET = 0.85
+#: Its population: Fig. 7's robots, this many (about 0.35 s of one core each).
+POPULATION_ROBOTS = 32
+POPULATION_REPEATS = 2
+
+
+def bare_steps(n: int, chunk: int) -> float:
+    """`n` physics steps of the nominal `mujoco-field` Kobuki driven straight, by mj_step in chunks
+    of `chunk` (what a worker runs for the bare figure); the seconds they took."""
+    model = km.build_model(km.ModelOptions())
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, round(0.5 / model.opt.timestep))  # at rest on its wheels, as a run starts
+    data.ctrl[:] = 0.3 / km.WHEEL_RADIUS
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n // chunk):
+        step(model, data, chunk)
+    return time.perf_counter() - t0
+
+
+def run_physics_steps(result, nstep: int) -> int:
+    """The physics steps a run's trajectory covers (its control periods and its coast to rest)."""
+    traj = result.trajectory
+    coast = 0 if traj.rest is None else len(traj.rest)
+    return (len(traj.t) - 1 + coast) * nstep
+
+
+def population_ratio(
+    case_name: str = OVERHEAD_CASE, robots: int = POPULATION_ROBOTS, repeats: int = POPULATION_REPEATS
+) -> tuple[float, float, float, int, int, float]:
+    """(ratio, population s, bare s, physics steps, workers, cluster start s): the population of
+    `robots` robots of `case_name` on mujoco-field through run_case on a local Dask cluster against
+    bare mj_step of the same steps on the same workers at once; best of `repeats`, in turns."""
+    from distributed import wait
+
+    from harness.sim.cluster import DaskRuns
+
+    case = shipped_case(case_name)
+    case = dataclasses.replace(case, plant={**case.plant, "samples": robots})
+    nstep = round(FIELD_PERIOD / km.build_model(km.ModelOptions()).opt.timestep)
+    t0 = time.perf_counter()
+    runs = DaskRuns()
+    client = runs.start()
+    started = time.perf_counter() - t0
+    try:
+        workers = list(client.scheduler_info()["workers"])
+        wait([client.submit(bare_steps, nstep, nstep, pure=False, workers=[w]) for w in workers])  # imports, the model
+        first = run_case(case, "mujoco-field", executor=runs)  # every worker warm, and the steps
+        steps = sum(run_physics_steps(s.result, nstep) for s in first.samples)
+        share = -(-steps // (len(workers) * nstep)) * nstep  # each worker's, whole chunks
+        best_pop = best_bare = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            run_case(case, "mujoco-field", executor=runs)
+            best_pop = min(best_pop, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            wait([client.submit(bare_steps, share, nstep, pure=False, workers=[w]) for w in workers])
+            best_bare = min(best_bare, time.perf_counter() - t0)
+    finally:
+        runs.close()
+    return best_bare / best_pop, best_pop, best_bare, steps, len(workers), started
+
+
+def bench_population() -> list[Figure]:
+    ratio, pop_s, bare_s, steps, workers, started = population_ratio()
+    return [
+        Figure(
+            f"population throughput / bare mj_step throughput on all cores ({POPULATION_ROBOTS} robots of "
+            f"{OVERHEAD_CASE} on mujoco-field, {steps} steps of 1 ms on {workers} Dask workers; {pop_s:.2f} s / {bare_s:.2f} s)",
+            ratio,
+            "x",
+            f">= {POPULATION_TARGET}",
+            ratio >= POPULATION_TARGET,
+            needs_free_core=workers > 1,
+        ),
+        Figure(f"local Dask cluster start, {workers} workers (once per command)", started, "s"),
     ]
 
 
