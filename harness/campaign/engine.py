@@ -46,7 +46,7 @@ from harness.cases.levels import FIDELITY_LEVELS, is_stochastic
 from harness.cases.loader import check_claims, parse_case
 from harness.cases.space import CONTROLLER_AXIS, Scenario
 from harness.errors import CaseError, HarnessError, SimulationDiverged, one_line
-from harness.sim.cluster import DaskTasks
+from harness.sim.cluster import DaskSession, DaskTasks
 from harness.sim.engine import Run, run_cases
 from harness.sim.runner import RunResult, run_case
 
@@ -210,6 +210,7 @@ def run_campaign(
     on_row: Callable[[dict[str, Any]], None] | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     stop_after: int | None = None,
+    session: DaskSession | None = None,
 ) -> list[dict[str, Any]]:
     """Run every job of `campaign` not yet in `out`'s journal; return all its rows, sorted.
 
@@ -217,7 +218,9 @@ def run_campaign(
     `threads`: the batch engine's C threads (default one per core).
     `on_progress(completed, total)` is called at the start and as each row of the table is
     known (total: every row, a run or a repeat), `on_row(row)` for each new row.
-    `stop_after` ends the sweep after that many new rows (an interruption, for tests)."""
+    `stop_after` ends the sweep after that many new rows (an interruption, for tests).
+    `session`: the Dask session whose cluster runs the scalar runs (left running: a command that
+    runs campaigns in a row starts one); None: one started for this campaign, closed at its end."""
     levels = tuple(fidelity or campaign.fidelity)
     chosen = controller or campaign.controller
     check_size(campaign.n_scenarios, levels, campaign.source if fidelity is None else "--fidelity", None)
@@ -272,7 +275,7 @@ def run_campaign(
                     position += 1
                     yield Run(case, job.fidelity, job.controller)
 
-        executor = DaskTasks(lambda index: (run_job, (pending[index][0],)), workers, scheduler, catch=True)
+        executor = DaskTasks(lambda index: (run_job, (pending[index][0],)), workers, scheduler, catch=True, shared=session)
         outcomes = run_cases(runs(), threads=threads, scalar=executor)
         try:
             for i, engine, outcome in outcomes:

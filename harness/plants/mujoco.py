@@ -21,6 +21,11 @@ waits out the latency in whole physics steps, and the physics steps of the perio
 the divergence checks, the unwrapped heading and, at mujoco-field, the odometry and the gyro.
 Time is the count of physics steps times the step. This module checks a case's `plant:`
 mapping and words a divergence.
+
+A process keeps what runs of the same model share (`ModelCache`): the compiled model of each
+option set and the robot's pose at rest on its wheels (0.5 s of physics at the first reset), so
+that a robot's runs over its noise seeds, or a repeated run, compile and settle it once. Both
+are what a fresh compile and settle give, bit for bit (the settling starts from mj_resetData).
 """
 
 from __future__ import annotations
@@ -273,7 +278,10 @@ class MujocoPlant:
         params: LevelParams,
         case_name: str = "<case>",
         source: str = "<memory>",
+        rest: tuple[float, ...] | None = None,
     ) -> None:
+        """`rest`: the base's qpos at rest on its wheels (`_settled`) of an earlier plant of this
+        very model, in place of settling again at the first reset; None: settled there."""
         self.model = model
         self.data = mujoco.MjData(model)
         self.params = params
@@ -315,6 +323,9 @@ class MujocoPlant:
         self._args = (ctypes.byref(state), ctypes.c_void_p(model._address), ctypes.c_void_p(self.data._address))
         self._period = lib.kobuki_field_period
         self._out_ref = ctypes.byref(self._out)
+        if rest is not None:
+            state.rest[:] = rest
+            state.settled = 1
         self.reset()
 
     def reset(self) -> tuple[float, float, float]:
@@ -382,13 +393,52 @@ class MujocoPlant:
         pass
 
 
+class ModelCache:
+    """Compiled models by (options, physics step) and their poses at rest, the last `size` of them.
+
+    A model is shared by the plants made from it: nothing changes a compiled model after
+    `make_plant` (the field model takes it `const`). A population's robots each have their own
+    options; what is shared is a robot's runs (its seeds) and repeated runs."""
+
+    def __init__(self, size: int = 32) -> None:
+        self.size = size
+        self._models: dict[tuple[km.ModelOptions, float | None], mujoco.MjModel] = {}
+        self._rests: dict[tuple[km.ModelOptions, float | None], tuple[float, ...]] = {}
+
+    def model(self, options: km.ModelOptions, physics_step: float | None) -> mujoco.MjModel:
+        key = (options, physics_step)
+        model = self._models.pop(key, None)
+        if model is None:
+            model = km.build_model(options)
+            if physics_step is not None:
+                model.opt.timestep = physics_step
+        self._models[key] = model  # the newest last
+        while len(self._models) > self.size:
+            old = next(iter(self._models))
+            del self._models[old]
+            self._rests.pop(old, None)
+        return model
+
+    def rest(self, options: km.ModelOptions, physics_step: float | None) -> tuple[float, ...] | None:
+        return self._rests.get((options, physics_step))
+
+    def keep_rest(self, options: km.ModelOptions, physics_step: float | None, rest: tuple[float, ...]) -> None:
+        if (options, physics_step) in self._models:
+            self._rests[(options, physics_step)] = rest
+
+
+#: This process's models (a Dask worker's own).
+MODELS = ModelCache()
+
+
 def make_plant(case: Case, fidelity: str, physics_step: float | None = None) -> MujocoPlant:
     """The plant of MuJoCo level `fidelity` for `case`; `physics_step`: MuJoCo's time step, s, in
     place of the model file's 1 ms (the calculation verification, `tfl-harness step-study`)."""
     params = level_params(fidelity, case.plant, case.source)
-    model = km.build_model(params.model_options())
-    if physics_step is not None:
-        model.opt.timestep = physics_step
+    options = params.model_options()
+    model = MODELS.model(options, physics_step)
     period = FIELD_PERIOD if params.field else case.controller.period
     s = case.initial_state
-    return MujocoPlant(model, (s.x, s.y, s.heading), period, params, case.name, case.source)
+    plant = MujocoPlant(model, (s.x, s.y, s.heading), period, params, case.name, case.source, MODELS.rest(options, physics_step))
+    MODELS.keep_rest(options, physics_step, plant._settled)
+    return plant

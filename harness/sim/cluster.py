@@ -61,16 +61,24 @@ def run_or_error(case: Case, fidelity: str, controller: str) -> Any:
 
 class DaskSession:
     """A Dask client (and the LocalCluster it started) for one command: started on first use,
-    ended by `close`, which cancels what is still pending. A context manager."""
+    ended by `close`, which cancels what is still pending. A context manager.
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None) -> None:
-        self.workers, self.scheduler = workers, scheduler
+    With `shared` (another session), it runs on that session's client, started there on first
+    use and left running by `close` (which still cancels this one's pending work): a command
+    that runs several campaigns in a row (a design that grows) starts its cluster once, not
+    once per campaign (about 2 s of a 2-core machine each, the workers' imports and models)."""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, shared: DaskSession | None = None) -> None:
+        self.workers, self.scheduler, self.shared = workers, scheduler, shared
         self.client = self.cluster = None
 
     def start(self):
-        """The client, the cluster started on the first call."""
+        """The client, the cluster started on the first call (the shared session's, with `shared`)."""
         if self.client is None:
-            self.client, self.cluster = dask_client(self.workers, self.scheduler)
+            if self.shared is not None:
+                self.client = self.shared.start()
+            else:
+                self.client, self.cluster = dask_client(self.workers, self.scheduler)
         return self.client
 
     def pending(self) -> list[Any]:
@@ -81,7 +89,7 @@ class DaskSession:
         futures = self.pending()
         if futures and self.client is not None:
             self.client.cancel(futures)
-        if self.client is not None:
+        if self.client is not None and self.shared is None:  # a shared client is its owner's to close
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
@@ -106,8 +114,9 @@ class DaskTasks(DaskSession):
         workers: int | None = None,
         scheduler: str | None = None,
         catch: bool = False,
+        shared: DaskSession | None = None,
     ) -> None:
-        super().__init__(workers, scheduler)
+        super().__init__(workers, scheduler, shared)
         self.task, self.catch = task, catch
         self.futures: dict[Any, int] = {}
 

@@ -58,6 +58,7 @@ from harness.cases.overrides import Override, check_not_varied
 from harness.cases.overrides import apply as apply_overrides
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
 from harness.errors import CaseError, HarnessError
+from harness.sim.cluster import DaskSession
 
 METHODS = ("sobol", "morris")
 #: The default budget: Sobol' base sample N (N (d + 2) runs), or Morris trajectories r (r (d + 1) runs).
@@ -681,26 +682,28 @@ def sensitivity(
     budget = samples or DEFAULT_SAMPLES[method]
     checked_design(Path(file), fidelity, method, budget, overrides)  # the whole budget refused before a first run
     stages: list[Stage] = []
-    for size in stage_sizes(method, budget):
-        case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, size, overrides)
-        rows = run_campaign(
-            campaign,
-            out,
-            fidelity=(fidelity,),
-            controller=campaign.controller,
-            workers=workers,
-            on_progress=on_progress,
-            on_row=on_row,
-        )
-        errors = [r for r in rows if r.get("error")]
-        if errors:
-            raise HarnessError(f"{len(errors)} of the {len(rows)} runs could not be made; the first: {errors[0]['error']}")
-        if len(rows) != len(unit):
-            raise HarnessError(f"{out}: holds {len(rows)} rows for a design of {len(unit)} points; choose another --out")
-        indices, holding, kinds, tables = analyse_rows(method, uncertainty, unit, rows)
-        stages.append(stage_of(method, size, indices, holding, kinds, len(rows)))
-        if method == "sobol" and stages[-1].width < target_width:
-            break
+    with DaskSession(workers) as session:  # one cluster for every stage
+        for size in stage_sizes(method, budget):
+            case, uncertainty, unit, campaign = design_campaign(file, fidelity, controller, method, size, overrides)
+            rows = run_campaign(
+                campaign,
+                out,
+                fidelity=(fidelity,),
+                controller=campaign.controller,
+                workers=workers,
+                on_progress=on_progress,
+                on_row=on_row,
+                session=session,
+            )
+            errors = [r for r in rows if r.get("error")]
+            if errors:
+                raise HarnessError(f"{len(errors)} of the {len(rows)} runs could not be made; the first: {errors[0]['error']}")
+            if len(rows) != len(unit):
+                raise HarnessError(f"{out}: holds {len(rows)} rows for a design of {len(unit)} points; choose another --out")
+            indices, holding, kinds, tables = analyse_rows(method, uncertainty, unit, rows)
+            stages.append(stage_of(method, size, indices, holding, kinds, len(rows)))
+            if method == "sobol" and stages[-1].width < target_width:
+                break
     return Analysis(
         case,
         fidelity,
