@@ -609,10 +609,12 @@ def given(kind: str, quantity: str, holding: float, n: int) -> bool:
 
 
 def analyse_rows(
-    method: str, uncertainty: Uncertainty, unit: np.ndarray, rows: Sequence[Mapping[str, Any]]
+    method: str, uncertainty: Uncertainty, unit: np.ndarray, rows: Sequence[Mapping[str, Any]], with_tables: bool = True
 ) -> tuple[dict[str, dict[str, Indices]], dict[str, float], dict[str, dict[str, str]], dict[str, dict[str, Any]]]:
     """The indices, holding shares, output kinds and conditional tables of the design's `rows`
-    (one per point of `unit`, in order)."""
+    (one per point of `unit`, in order). Without `with_tables`, no tables ({}): a stage that
+    only decides whether the design grows needs its indices alone (the tables' bootstraps are
+    seconds of one core while the workers wait)."""
     names = [c["name"] for c in rows[0]["criteria"]]
     independent = independent_rows(method, len(unit), len(uncertainty.parameters))
     indices: dict[str, dict[str, Indices]] = {}
@@ -630,6 +632,8 @@ def analyse_rows(
         holding[name] = sum(outputs["verdict"]) / len(found)
         indices[name] = {q: analyze(method, uncertainty.names, unit, y, uncertainty.seed) for q, y in outputs.items()}
         kinds[name] = {q: output_kind(y) for q, y in outputs.items()}
+        if not with_tables:
+            continue
         tables[name] = {
             q: conditional(uncertainty.parameters, unit, y, independent, uncertainty.seed)
             for q, y in outputs.items()
@@ -700,10 +704,11 @@ def sensitivity(
                 raise HarnessError(f"{len(errors)} of the {len(rows)} runs could not be made; the first: {errors[0]['error']}")
             if len(rows) != len(unit):
                 raise HarnessError(f"{out}: holds {len(rows)} rows for a design of {len(unit)} points; choose another --out")
-            indices, holding, kinds, tables = analyse_rows(method, uncertainty, unit, rows)
+            indices, holding, kinds, _ = analyse_rows(method, uncertainty, unit, rows, with_tables=False)
             stages.append(stage_of(method, size, indices, holding, kinds, len(rows)))
             if method == "sobol" and stages[-1].width < target_width:
                 break
+    indices, holding, kinds, tables = analyse_rows(method, uncertainty, unit, rows)  # the last stage's, tables too
     return Analysis(
         case,
         fidelity,
