@@ -135,22 +135,38 @@ def bench_kobuki_fmu() -> list[Figure]:
 #: The population's throughput over bare mj_step on every core.
 POPULATION_TARGET = 0.85
 #: Its population: Fig. 7's robots, this many (about 0.35 s of one core each).
-POPULATION_ROBOTS = 32
+POPULATION_ROBOTS = 24
 POPULATION_REPEATS = 2
 
 
 def bare_steps(n: int, chunk: int) -> float:
     """`n` physics steps of the nominal `mujoco-field` Kobuki driven straight, by mj_step in chunks
-    of `chunk` (what a worker runs for the bare figure); the seconds they took."""
+    of `chunk` (what a worker runs for the bare figure); the CPU seconds they took."""
     model = km.build_model(km.ModelOptions())
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, round(0.5 / model.opt.timestep))  # at rest on its wheels, as a run starts
     data.ctrl[:] = 0.3 / km.WHEEL_RADIUS
     step = mujoco.mj_step
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(n // chunk):
         step(model, data, chunk)
-    return time.perf_counter() - t0
+    return time.process_time() - t0
+
+
+def cpu_seconds(client) -> float:
+    """The CPU seconds used so far by this process (the client, the local scheduler) and every worker."""
+    return time.process_time() + sum(client.run(time.process_time).values())
+
+
+def bare_on_workers(client, workers: list, steps: int, nstep: int) -> tuple[float, float]:
+    """(wall s, CPU s): `steps` bare physics steps split over `workers`, all at once."""
+    from distributed import wait
+
+    share = -(-steps // (len(workers) * nstep)) * nstep  # each worker's, whole chunks
+    t0 = time.perf_counter()
+    futures = [client.submit(bare_steps, share, nstep, pure=False, workers=[w]) for w in workers]
+    wait(futures)
+    return time.perf_counter() - t0, sum(f.result() for f in futures)
 
 
 def run_physics_steps(result, nstep: int) -> int:
@@ -162,10 +178,11 @@ def run_physics_steps(result, nstep: int) -> int:
 
 def population_ratio(
     case_name: str = OVERHEAD_CASE, robots: int = POPULATION_ROBOTS, repeats: int = POPULATION_REPEATS
-) -> tuple[float, float, float, int, int, float]:
-    """(ratio, population s, bare s, physics steps, workers, cluster start s): the population of
-    `robots` robots of `case_name` on mujoco-field through run_case on a local Dask cluster against
-    bare mj_step of the same steps on the same workers at once; best of `repeats`, in turns."""
+) -> tuple[float, float, float, float, int, int, float]:
+    """(wall ratio, CPU ratio, population s, bare s, physics steps, workers, cluster start s): the
+    population of `robots` robots of `case_name` on mujoco-field through run_case on a local Dask
+    cluster against bare mj_step of the same steps on the same workers at once; best of `repeats`,
+    in turns. The CPU ratio: the bare steps' CPU seconds over every process's during the population."""
     from distributed import wait
 
     from harness.sim.cluster import DaskRuns
@@ -182,32 +199,43 @@ def population_ratio(
         wait([client.submit(bare_steps, nstep, nstep, pure=False, workers=[w]) for w in workers])  # imports, the model
         first = run_case(case, "mujoco-field", executor=runs)  # every worker warm, and the steps
         steps = sum(run_physics_steps(s.result, nstep) for s in first.samples)
-        share = -(-steps // (len(workers) * nstep)) * nstep  # each worker's, whole chunks
-        best_pop = best_bare = float("inf")
+        best_pop = best_bare = best_cpu = best_bare_cpu = float("inf")
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            c0, t0 = cpu_seconds(client), time.perf_counter()
             run_case(case, "mujoco-field", executor=runs)
             best_pop = min(best_pop, time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            wait([client.submit(bare_steps, share, nstep, pure=False, workers=[w]) for w in workers])
-            best_bare = min(best_bare, time.perf_counter() - t0)
+            best_cpu = min(best_cpu, cpu_seconds(client) - c0)
+            wall, cpu = bare_on_workers(client, workers, steps, nstep)
+            best_bare, best_bare_cpu = min(best_bare, wall), min(best_bare_cpu, cpu)
     finally:
         runs.close()
-    return best_bare / best_pop, best_pop, best_bare, steps, len(workers), started
+    return best_bare / best_pop, best_bare_cpu / best_cpu, best_pop, best_bare, steps, len(workers), started
 
 
-def bench_population() -> list[Figure]:
-    ratio, pop_s, bare_s, steps, workers, started = population_ratio()
+def throughput_figures(what: str, ratio: float, cpu_ratio: float, detail: str, workers: int) -> list[Figure]:
+    """The wall-clock figure (its target needs the cores free) and the CPU-time one (what the
+    harness adds to the physics whatever else runs on the machine)."""
     return [
         Figure(
-            f"population throughput / bare mj_step throughput on all cores ({POPULATION_ROBOTS} robots of "
-            f"{OVERHEAD_CASE} on mujoco-field, {steps} steps of 1 ms on {workers} Dask workers; {pop_s:.2f} s / {bare_s:.2f} s)",
+            f"{what} throughput / bare mj_step throughput on all cores ({detail})",
             ratio,
             "x",
             f">= {POPULATION_TARGET}",
             ratio >= POPULATION_TARGET,
             needs_free_core=workers > 1,
         ),
+        Figure(f"{what}: bare mj_step CPU time / CPU time of every process (the same steps)", cpu_ratio, "x"),
+    ]
+
+
+def bench_population() -> list[Figure]:
+    ratio, cpu_ratio, pop_s, bare_s, steps, workers, started = population_ratio()
+    detail = (
+        f"{POPULATION_ROBOTS} robots of {OVERHEAD_CASE} on mujoco-field, {steps} steps of 1 ms on {workers} Dask workers; "
+        f"{pop_s:.2f} s / {bare_s:.2f} s"
+    )
+    return [
+        *throughput_figures("population", ratio, cpu_ratio, detail, workers),
         Figure(f"local Dask cluster start, {workers} workers (once per command)", started, "s"),
     ]
 

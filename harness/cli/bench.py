@@ -21,6 +21,7 @@ BENCHMARKS = (
     "harness.analysis.bench_mujoco:bench_mujoco",
     "harness.analysis.bench_mujoco:bench_kobuki_fmu",
     "harness.analysis.bench_mujoco:bench_population",
+    "harness.uncertainty.bench:bench_design",
     "harness.fmu_tools.check:bench_fmu",
     "harness.falsify.bench:bench_falsify",
     "harness.campaign.bench:bench_batch",
