@@ -6,9 +6,9 @@ the campaign's size, and no scenario's case is held longer than its run. `sim.en
 each job's engine: the batch engine's runs in this process, a block at a time; every scalar run
 is a task on a `dask.distributed` cluster: a `LocalCluster` of one single-threaded worker
 process per core (or `workers`), or the cluster at `scheduler` (``tcp://host:8786``). A task
-carries the scenario's case mapping, so a worker parses it and builds its own plant (MuJoCo
-model) and controller (FMU instance) there: nothing unpicklable crosses. Results stream back in
-the order they complete.
+carries the scenario's case mapping and the Case the plan parsed from it (its numbers), so a
+worker builds its own plant (MuJoCo model) and controller (FMU instance) there: nothing
+unpicklable crosses. Results stream back in the order they complete.
 
 A job's case is the scenario on the campaign's own levels and the job's level
 (`Campaign.fidelity` and `--fidelity`'s level), checked as `run` checks a case file, claims
@@ -43,7 +43,7 @@ from harness.campaign.folder import read_journal as folder_journal
 from harness.campaign.rows import SEED_AXES, error_row, repeat_row, row_key, run_row, scenario_key, sort_rows
 from harness.campaign.spec import Campaign, check_size
 from harness.cases.levels import FIDELITY_LEVELS, is_stochastic
-from harness.cases.loader import check_claims, parse_case
+from harness.cases.loader import Case, check_claims, parse_case
 from harness.cases.space import CONTROLLER_AXIS, Scenario
 from harness.errors import CaseError, HarnessError, SimulationDiverged, one_line
 from harness.sim.cluster import DaskSession, DaskTasks
@@ -166,11 +166,13 @@ def plan(campaign: Campaign, fidelity: Iterable[str] | None = None, controller: 
     return Plan(runs, repeats)
 
 
-def run_job(job: Job) -> dict[str, Any]:
-    """One job on the scalar engine (what a Dask worker runs): parse the case, run it, the row.
-    An error of the scenario's own (`OWN_ERRORS`) is its row; any other is raised (it is retried)."""
+def run_job(job: Job, case: Case | None = None) -> dict[str, Any]:
+    """One job on the scalar engine (what a Dask worker runs): parse the case (or take `case`, the
+    one the plan parsed from the job's data: a Case pickles as its numbers, and parsing it again
+    would cost a worker some 2 % of a MuJoCo run), run it, the row. An error of the scenario's own
+    (`OWN_ERRORS`) is its row; any other is raised (it is retried)."""
     try:
-        case = parse_case(dict(job.data), job.source)
+        case = case if case is not None else parse_case(dict(job.data), job.source)
         result = run_case(case, job.fidelity, job.controller)
     except OWN_ERRORS as exc:  # a diverged simulation, a formula the run cannot judge
         return error_row(job.index, job.params, job.fidelity, job.controller, str(exc), engine="scalar")
@@ -275,7 +277,7 @@ def run_campaign(
                     position += 1
                     yield Run(case, job.fidelity, job.controller)
 
-        executor = DaskTasks(lambda index: (run_job, (pending[index][0],)), workers, scheduler, catch=True, shared=session)
+        executor = DaskTasks(lambda index: (run_job, pending[index]), workers, scheduler, catch=True, shared=session)
         outcomes = run_cases(runs(), threads=threads, scalar=executor)
         try:
             for i, engine, outcome in outcomes:
