@@ -453,6 +453,10 @@ class Analysis:
             return None
         if not self.given(criterion, "verdict"):
             return {"status": "not resolved", "reason": "too few runs on one side", "ranking": []}
+        return self._ranked(ind)
+
+    def _ranked(self, ind: Indices) -> dict[str, Any]:
+        """`ind`'s parameters ranked by ST (or mu*) with their intervals, and `ranking_status`."""
         values = ind.total if self.method == "sobol" else ind.mu_star
         halves = ind.total_conf if self.method == "sobol" else ind.mu_star_conf
         order = sorted(range(len(values)), key=lambda i: -values[i])
@@ -471,17 +475,7 @@ class Analysis:
         if not self.given(criterion, "margin"):
             return None
         ind = self.indices[criterion]["margin"]
-        values = ind.total if self.method == "sobol" else ind.mu_star
-        halves = ind.total_conf if self.method == "sobol" else ind.mu_star_conf
-        order = sorted(range(len(values)), key=lambda i: -values[i])
-        return {
-            "status": ranking_status(values, halves),
-            "index": "ST" if self.method == "sobol" else "mu_star",
-            "ranking": [
-                {"parameter": self.names[i], "value": values[i], "interval": [values[i] - halves[i], values[i] + halves[i]]}
-                for i in order
-            ],
-        }
+        return self._ranked(ind)
 
     def as_dict(self) -> dict[str, Any]:
         uncertainty = {**self.uncertainty.as_dict(), "samples": len(self.rows)}  # the design's robots, not the case's
