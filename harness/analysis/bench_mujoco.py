@@ -170,10 +170,15 @@ def bare_on_workers(client, workers: list, steps: int, nstep: int) -> tuple[floa
 
 
 def run_physics_steps(result, nstep: int) -> int:
-    """The physics steps a run's trajectory covers (its control periods and its coast to rest)."""
-    traj = result.trajectory
-    coast = 0 if traj.rest is None else len(traj.rest)
-    return (len(traj.t) - 1 + coast) * nstep
+    """The physics steps a run's trajectories cover (their control periods and their coasts to
+    rest): every noise seed's of a robot run on several (`plant.seeds_per_robot`)."""
+    members = [r for _, r in result.population] or [result]
+    total = 0
+    for member in members:
+        traj = member.trajectory
+        coast = 0 if traj.rest is None else len(traj.rest)
+        total += (len(traj.t) - 1 + coast) * nstep
+    return total
 
 
 def population_ratio(

@@ -20,6 +20,7 @@ from harness.analysis.bench_mujoco import OVERHEAD_CASE, bare_on_workers, bare_s
 from harness.campaign.engine import run_campaign
 from harness.cases.levels import FIELD_PERIOD
 from harness.cases.loader import SHIPPED_CASES
+from harness.cases.overrides import parse_override
 from harness.sim.cluster import DaskSession
 from harness.uncertainty.sensitivity import design_campaign
 
@@ -45,7 +46,9 @@ def design_ratio(
     from distributed import wait
 
     fidelity = "mujoco-field"
-    _, _, _, campaign = design_campaign(SHIPPED_CASES / f"{OVERHEAD_CASE}.yaml", fidelity, None, "sobol", samples)
+    # one noise seed a point: a row's duration is then its one run's (the case runs 2 a robot)
+    one_seed = (parse_override("plant.seeds_per_robot=1"),)
+    _, _, _, campaign = design_campaign(SHIPPED_CASES / f"{OVERHEAD_CASE}.yaml", fidelity, None, "sobol", samples, one_seed)
     nstep = round(FIELD_PERIOD / PHYSICS_STEP)
     with DaskSession() as session, tempfile.TemporaryDirectory() as tmp:
         client = session.start()
