@@ -41,8 +41,8 @@ expect:
       # 9 of 42; TurtleBot's at 0.334 and 0.335 s: 2 of 43; without a smoother all 43 reverse) and then
       # go forward (6), stall (4) or miss waypoint 2 (1). What decides it is not resolved to one
       # parameter (`tfl-harness sensitivity`, docs/uncertainty.md): the latency, the smoother and the
-      # wheel lag all act, their order tentative (overlapping intervals); only the latency stands
-      # out alone. So every criterion must hold on three quarters of the robots, not all:
+      # wheel lag all act, their order not resolved (overlapping intervals wider than the indices);
+      # only the latency stands out alone. So every criterion must hold on three quarters of the robots, not all:
       # 7 of the 8 shipped robots reverse (robot 7: kobuki_core, 0.345 s). max_deviation is over the
       # forward segments, so a robot that goes forward on segment 1 fails it too (120 of 128 hold it).
       # stl.reverses holds on all 128: a robot that turns back to forward still backs away at more

@@ -209,7 +209,8 @@ def test_the_kind_of_an_output_decides_what_is_said_of_it():
 @pytest.mark.parametrize(
     "values, halves, status",
     [
-        ([0.9, 0.7, 0.7], [0.65, 0.62, 0.64], "tentative"),  # overlapping intervals: the order is not known
+        ([0.9, 0.7, 0.7], [0.3, 0.3, 0.3], "tentative"),  # overlapping intervals: the order is not known
+        ([0.9, 0.7, 0.7], [0.65, 0.62, 0.64], "not resolved"),  # wider than the value: Fig. 7's at N = 64
         ([3.1, 0.2], [3.37, 0.1], "not resolved"),  # the top interval reaches 0
         ([0.8, 0.1, 0.05], [0.1, 0.05, 0.05], "resolved"),
         ([0.5], [0.2], "resolved"),

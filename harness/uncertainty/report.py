@@ -82,7 +82,7 @@ SHOWN = 3
 _STATUS_TEXT = {
     "resolved": "resolved",
     "tentative": "tentative: the intervals overlap, their order is not known",
-    "not resolved": "not resolved: the top interval reaches 0, more --samples",
+    "not resolved": "not resolved: the top interval is wider than its value, more --samples",
 }
 
 

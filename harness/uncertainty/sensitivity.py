@@ -28,7 +28,7 @@ How far the indices can be trusted is part of the answer:
   range (each value of a categorical one), with a first-order estimate from those binned means
   and the largest such estimate a parameter that does not act would show (a permutation null);
 - a ranking is `resolved` only where the top parameter's interval lies above the next one's;
-  `tentative` where they overlap; `not resolved` where the top's interval reaches 0.
+  `tentative` where they overlap; `not resolved` where the top's interval is wider than its value.
 
 Every point runs with the same noise seed (`NOISE_SEED`: common random numbers), so the
 indices are those of the parameters, not of the gyro's noise; a population (`run` on the case)
@@ -334,12 +334,13 @@ STATUSES = ("resolved", "tentative", "not resolved")
 
 
 def ranking_status(values: Sequence[float], halves: Sequence[float]) -> str:
-    """`not resolved` where the largest value's interval reaches 0 (it is not told from a parameter
-    that does not act); `tentative` where it overlaps the next one's (the order of the two is not
-    known); else `resolved`."""
+    """`not resolved` where the largest value's interval is wider than the value itself (its
+    estimate has not settled: it may be half or double; an interval reaching 0 is such a one);
+    `tentative` where it overlaps the next one's (the order of the two is not known); else
+    `resolved`."""
     order = sorted(range(len(values)), key=lambda i: -values[i])
     top = order[0]
-    if values[top] - halves[top] <= 0.0:
+    if 2.0 * halves[top] >= values[top]:
         return "not resolved"
     if len(order) > 1:
         second = order[1]
