@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harness.backends.fmu import load_fmu, open_slave
+from harness.backends.fmu import free_slave, load_fmu, open_slave
 from harness.cases.loader import check_python_target
 from harness.core.contract import NO_SEGMENT, ContractPath, OutputError, step_output, track
 from harness.errors import BackendError, CaseError
@@ -443,13 +443,7 @@ class FMUFollower:
 
     def close(self) -> None:
         slave, self.slave = getattr(self, "slave", None), None
-        if slave is None:
-            return
-        try:
-            slave.terminate()
-        except Exception:
-            pass  # an instance in the error state cannot terminate; free it anyway
-        slave.freeInstance()
+        free_slave(slave)
 
 
 def make_fmu_contract(

@@ -364,19 +364,25 @@ class FMUController:
 
     def close(self) -> None:
         slave, self._slave = self._slave, None
-        if slave is None:
-            return
-        try:
-            slave.terminate()
-        except Exception:
-            pass  # an instance in the error state cannot terminate; free it anyway
-        slave.freeInstance()
+        free_slave(slave)
 
     def __del__(self):  # a controller dropped without close() does not leak its instance
         try:
             self.close()
         except Exception:
             pass
+
+
+def free_slave(slave) -> None:
+    """Terminate and free an fmpy slave (None: nothing to free): an instance in the error state
+    cannot terminate, and is freed anyway."""
+    if slave is None:
+        return
+    try:
+        slave.terminate()
+    except Exception:
+        pass
+    slave.freeInstance()
 
 
 def make_fmu2_controller(case: Case, period: float | None = None, fmu_directory: Path | None = None) -> FMUController:

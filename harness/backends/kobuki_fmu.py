@@ -16,7 +16,7 @@ from ctypes import byref, c_bool, c_double, c_int, c_size_t, c_uint, c_void_p
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from harness.backends.fmu import load_fmu, open_slave
+from harness.backends.fmu import free_slave, load_fmu, open_slave
 from harness.cases.levels import FIELD_PERIOD, MUJOCO_LEVELS, PHYSICS_STEP, steps_in
 from harness.errors import BackendError, HarnessError, SimulationDiverged
 from harness.fmu.build import ensure_fmu
@@ -261,13 +261,7 @@ class KobukiFmuPlant:
 
     def close(self) -> None:
         slave, self._slave = self._slave, None
-        if slave is None:
-            return
-        try:
-            slave.terminate()
-        except Exception:
-            pass  # an instance in the error state cannot terminate; free it anyway
-        slave.freeInstance()
+        free_slave(slave)
 
     def __del__(self):  # a plant dropped without close() does not leak its instance
         try:
