@@ -29,12 +29,12 @@ from pathlib import Path
 from typing import Any
 
 from harness.campaign.engine import run_campaign
-from harness.campaign.spec import MAX_RUNS, Axis
+from harness.campaign.spec import MAX_RUNS
 from harness.cases.levels import STOCHASTIC_LEVELS
 from harness.cases.loader import Case, load_case, load_schema, read_yaml
 from harness.cases.uncertainty import Parameter, Uncertainty, robot_data, uncertainty_of
 from harness.errors import CaseError, HarnessError
-from harness.uncertainty.sensitivity import DesignCampaign
+from harness.uncertainty.sensitivity import DesignCampaign, narrow_expectation, uncertain_axes
 
 #: How far an edge moves, as a share of its range's width.
 EDGE = 0.25
@@ -247,20 +247,17 @@ def study(
         for i, u in enumerate(unit):
             points.append({**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(v.parameters, u)}, "plant.seed": i})
     base = robot_data(read_yaml(file))
-    per_fidelity = base["expect"].get("per_fidelity") or {}
-    base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
     judged_as = expect_of or fidelity
     if judged_as not in case.fidelity:
         raise HarnessError(f"--expect-of {judged_as}: {case.name} is not judged on it ({', '.join(case.fidelity)})")
-    if judged_as in per_fidelity:
-        base["expect"]["per_fidelity"] = {fidelity: per_fidelity[judged_as]}
+    narrow_expectation(base, fidelity, judged_as)
     chosen = controller or case.controller_name
     campaign = DesignCampaign(
         name=f"{case.name}.ranges",
         source=str(file),
         base=base,
         base_dir=file.parent,
-        axes=tuple(Axis(f"plant.{p.name}", values=tuple(p.values or (p.low, p.high))) for p in uncertainty.parameters),
+        axes=uncertain_axes(uncertainty),
         sample="grid",
         fidelity=(fidelity,),
         controller=chosen,

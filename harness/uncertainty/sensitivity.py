@@ -531,6 +531,22 @@ def file_name(criterion: str) -> str:
     return re.sub(r"_+$", "", re.sub(r"[^A-Za-z0-9_.-]+", "_", criterion))
 
 
+def narrow_expectation(base: dict[str, Any], fidelity: str, judged_as: str | None = None) -> None:
+    """`base` (a case's parsed YAML) made a design's base on `fidelity` alone, in place: every run is
+    on it, so the expectation of `judged_as` (default `fidelity`) under `per_fidelity` goes with it
+    (as `fidelity`'s own), the other levels' do not."""
+    per_fidelity = base["expect"].get("per_fidelity") or {}
+    base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
+    judged_as = judged_as or fidelity
+    if judged_as in per_fidelity:
+        base["expect"]["per_fidelity"] = {fidelity: per_fidelity[judged_as]}
+
+
+def uncertain_axes(uncertainty: Uncertainty) -> tuple[Axis, ...]:
+    """A design campaign's axes: each uncertain parameter over its range or its values."""
+    return tuple(Axis(f"plant.{p.name}", values=tuple(p.values or (p.low, p.high))) for p in uncertainty.parameters)
+
+
 def checked_design(
     file: Path, fidelity: str, method: str, samples: int, overrides: Sequence[Override] = ()
 ) -> tuple[Case, Uncertainty]:
@@ -580,11 +596,7 @@ def design_campaign(
     points = [{**{f"plant.{p.name}": p.value(float(x)) for p, x in zip(uncertainty.parameters, u)}, **noise} for u in unit]
     check_not_varied(overrides, [f"plant.{p.name}" for p in uncertainty.parameters], str(file))
     base = robot_data(apply_overrides(read_yaml(file), overrides, str(file)))
-    # every run is on `fidelity`: its own override of the expectation goes with it, the other levels' do not
-    per_fidelity = base["expect"].get("per_fidelity") or {}
-    base["expect"] = {k: v for k, v in base["expect"].items() if k != "per_fidelity"}
-    if fidelity in per_fidelity:
-        base["expect"]["per_fidelity"] = {fidelity: per_fidelity[fidelity]}
+    narrow_expectation(base, fidelity)
     share = case.expectation_for(fidelity).seed_fraction
     if len(seeds) > 1 and share is not None:  # each point is judged over its seeds as a robot of the population is
         base["expect"]["seed_fraction"] = share
@@ -593,7 +605,7 @@ def design_campaign(
         source=str(file),
         base=base,
         base_dir=file.parent,
-        axes=tuple(Axis(f"plant.{p.name}", values=tuple(p.values or (p.low, p.high))) for p in uncertainty.parameters),
+        axes=uncertain_axes(uncertainty),
         sample="grid",
         fidelity=(fidelity,),
         controller=controller,
