@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import importlib
 import json
 import math
@@ -71,9 +72,22 @@ SCHEMA_RESOURCE = "schema/case.schema.json"
 SHIPPED_CASES = data_path("test_cases")
 
 
+@functools.cache
 def load_schema() -> dict:
-    """The published JSON Schema of a case file."""
+    """The published JSON Schema of a case file (read once: the one object, not to be changed)."""
     return json.loads(resources.files("harness.cases").joinpath(SCHEMA_RESOURCE).read_text())
+
+
+#: A validator per schema object (its id, the schema kept so the id is not reused): a campaign
+#: checks every point's case, and building the validator was a third of that.
+_VALIDATORS: dict[int, tuple[dict, jsonschema.Draft7Validator]] = {}
+
+
+def _validator(schema: dict) -> jsonschema.Draft7Validator:
+    kept = _VALIDATORS.get(id(schema))
+    if kept is None or kept[0] is not schema:
+        kept = _VALIDATORS[id(schema)] = (schema, jsonschema.Draft7Validator(schema))
+    return kept[1]
 
 
 @dataclass(frozen=True, slots=True)
@@ -374,7 +388,7 @@ def validate(data: Any, schema: dict, source: str, one_of: Mapping[str, str] | N
     `one_of`: for a top-level key whose value is one of several forms (a JSON Schema oneOf),
     what to say instead of the validator's words ("must be ..."), followed by what was given."""
     check_numbers(data, source)
-    errors = list(jsonschema.Draft7Validator(schema).iter_errors(data))
+    errors = list(_validator(schema).iter_errors(data))
     if not errors:
         return
     error = _first_error(errors)

@@ -235,7 +235,8 @@ def unreachable_stop(
 
     Its first test, eta > l + r (`waypoint_unreachable`'s), is made from a per-segment table;
     `stop.candidates(active, x, y)` makes it over arrays of steps (numpy, the same operations,
-    so exactly the steps that pass it), for a loop that asks about many steps at once."""
+    so exactly the steps that pass it), for a loop that asks about many steps at once;
+    `stop.beyond` is its table, (mx, my, n, length + switch_radius) per segment."""
     band = k2 / k1
     beyond = [(s.mx, s.my, s.n, s.length + switch_radius) for s in segments]
 
@@ -260,6 +261,8 @@ def unreachable_stop(
         return np.concatenate(found) if found else np.empty(0, dtype=np.intp)
 
     stop.candidates = candidates  # type: ignore[attr-defined]
+    # the first test's table, for a loop in C that makes it itself (harness.sim.closed_loop)
+    stop.beyond = tuple(beyond)  # type: ignore[attr-defined]
     return stop
 
 

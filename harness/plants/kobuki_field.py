@@ -27,6 +27,9 @@ mujoco = import_mujoco()
 #: The field model's header and source.
 HEADER = data_path("fmu") / "src" / "kobuki_field.h"
 SOURCE = HEADER.with_suffix(".c")
+#: The run loop of the built-in TFL on these plants (harness.sim.closed_loop), in the same library,
+#: and the TFL core it includes.
+LOOP_SOURCES = tuple(data_path("fmu") / "src" / name for name in ("kobuki_loop.c", "kobuki_loop.h", "tfl_core.c", "tfl_core.h"))
 _TEXT = HEADER.read_text(encoding="utf-8")
 #: Every struct of kobuki_field.h, by its C name, and its integer #defines.
 STRUCTS = structures(_TEXT, module=__name__)
@@ -86,7 +89,7 @@ def library() -> ctypes.CDLL:
         include, archive = numpy_random()
         path = ensure_library(
             "kobukifield",
-            [SOURCE, HEADER],
+            [SOURCE, HEADER, *LOOP_SOURCES],
             "the field model",
             include_dirs=[libmujoco.parent / "include", include],
             libraries=[archive, libmujoco],
@@ -120,6 +123,8 @@ def _declare(lib: ctypes.CDLL) -> ctypes.CDLL:
         "kobuki_pcg64_seed": (None, [pcg, ctypes.c_uint64]),
         "kobuki_pcg64_next": (ctypes.c_uint64, [pcg]),
         "kobuki_normal": (d, [pcg, d, d]),
+        # (loop, path, params, supervisor, state, model, data, output): harness.sim.closed_loop's structs
+        "kobuki_tfl_loop": (ctypes.c_int, [p, p, p, p, state, p, p, output]),
     }
     for name, (restype, argtypes) in signatures.items():
         function = getattr(lib, name)

@@ -33,7 +33,7 @@ from harness.core.metrics import (
     unreachable_stop,
 )
 from harness.plants import Plant, make_plant
-from harness.sim import frames, population
+from harness.sim import closed_loop, frames, population
 
 Pose = tuple[float, float, float]
 #: Runs cases elsewhere (a Dask cluster): (cases, fidelity, controller) -> their RunResults, in order.
@@ -231,6 +231,9 @@ def simulate(
     # filled in place); None marks a step not recorded. xi1 is not recorded
     # (Trajectory.cross_track recomputes it exactly).
     size = n_steps + 1
+    if closed_loop.runs_in_c(plant, controller, observers):
+        # the same steps in C (the Python TFL's law is the C core's, bit for bit)
+        return _closed_in_c(plant, controller, size, stop)
     xs, ys, ths, vs, ws, acts = [None] * size, [None] * size, [None] * size, [None] * size, [None] * size, [None] * size
     seen = []
     n = size
@@ -315,6 +318,31 @@ def simulate(
     for obs in observers:
         obs.finish(traj)
     return traj
+
+
+def _closed_in_c(plant: Plant, controller: Controller, size: int, stop: StopPredicate | None) -> Trajectory:
+    """`simulate`'s loop run by `closed_loop.run_rows`: the same rows, the same trajectory."""
+    period = plant.control_period
+    rows = closed_loop.run_rows(plant, controller, size, stop)
+    stop_reason = None if rows.stop is None else stop_message(rows.stop[0], period, rows.stop[1])
+    rest = at_rest = None
+    if rows.goal_step is not None:
+        rest, at_rest = plant.coast(rows.goal_step * period)
+    return Trajectory(
+        period=period,
+        t=np.arange(rows.n) * period,
+        x=rows.x,
+        y=rows.y,
+        theta=rows.theta,
+        v=rows.v,
+        omega=rows.omega,
+        active=rows.active,
+        goal_step=rows.goal_step,
+        measured=rows.seen,
+        stop_reason=stop_reason,
+        rest=rest,
+        at_rest=at_rest,
+    )
 
 
 class _StopBlocks:

@@ -26,7 +26,7 @@ from harness.uncertainty.sensitivity import design_campaign
 
 #: The design: Sobol' base sample N (N (d + 2) runs: 56 over Fig. 7's five parameters).
 DESIGN_SAMPLES = 8
-DESIGN_REPEATS = 2
+DESIGN_REPEATS = 3
 #: The model file's physics step, s.
 PHYSICS_STEP = 0.001
 
