@@ -44,8 +44,9 @@ expect:
       # turns when it switches and knows where it is (judged on mujoco, the robot as it comes), and no
       # bound for the plausible robots comes from anything but their own runs: a smoother rounds the
       # 45 deg corner, the latency delays it, the supervisor stops on its drifting estimate. So their
-      # share of the robots is reported, not asserted: `tfl-harness ranges paper_fig8_kobuki_acute
-      # --expect-of mujoco` judges the robots of the box (and of boxes with moved edges) by them.
+      # share of the robots is reported, not asserted: `run` judges every robot by them and prints
+      # the share (JSON `reported`); `tfl-harness ranges paper_fig8_kobuki_acute --expect-of mujoco`
+      # judges the robots of boxes with moved edges by them.
       # Over its 64 robots every nominal bound at once holds on 10 (all without a smoother),
       # max_deviation <= 0.0364 on 16, path_distance <= 0.05 on 21 and the true goal_distance <= 0.05
       # when the supervisor stops on 28 (docs/uncertainty.md has the table, per smoother). What is

@@ -135,3 +135,26 @@ def test_every_shipped_case_runs_the_same_in_c(name, monkeypatch):
         (c, _), (py, _) = _run(case, level, True, monkeypatch, used), _run(case, level, False, monkeypatch, [])
         assert _same(c, py), level
         assert used or not math.isfinite(case.duration)
+
+
+def test_the_loops_struct_is_the_c_compilers(tmp_path):
+    import ctypes
+    import subprocess
+
+    from harness.clib import C_FLAGS, c_compiler
+    from harness.plants import kobuki_field as kf
+
+    struct = closed_loop.KobukiTflLoop
+    lines = ['    printf("size %zu\\n", sizeof(KobukiTflLoop));']
+    lines += [f'    printf("{f} %zu\\n", offsetof(KobukiTflLoop, {f}));' for f, _ in struct._fields_]
+    probe = tmp_path / "probe.c"
+    probe.write_text(
+        '#include <stddef.h>\n#include <stdio.h>\n#include "kobuki_loop.h"\nint main(void) {\n' + "\n".join(lines) + "\n}\n",
+        encoding="utf-8",
+    )
+    include = kf.mujoco_library().parent / "include"
+    cmd = [c_compiler("the probe"), *C_FLAGS.split(), "-std=c99", f"-I{closed_loop.HEADER.parent}", f"-I{include}", str(probe)]
+    subprocess.run([*cmd, "-o", str(tmp_path / "probe")], check=True, capture_output=True, text=True)
+    printed = subprocess.run([str(tmp_path / "probe")], check=True, capture_output=True, text=True).stdout
+    ours = {"size": str(ctypes.sizeof(struct)), **{f: str(getattr(struct, f).offset) for f, _ in struct._fields_}}
+    assert dict(line.split() for line in printed.splitlines()) == ours

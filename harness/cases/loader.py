@@ -290,6 +290,20 @@ class Case:
         override = self.expect_per_fidelity.get(fidelity)
         return self.expect if override is None else self.expect.merged(override)
 
+    def reported_for(self, fidelity: str) -> Expectation | None:
+        """The case's own criteria that `fidelity`'s `per_fidelity` clears (sets to null), as an
+        Expectation of those alone: judged there and reported, not asserted (None: it clears none)."""
+        override = self.expect_per_fidelity.get(fidelity)
+        if override is None:
+            return None
+        base = self.expect
+        kept = {name: getattr(base, name) for name in override.cleared if name in _REPORTABLE and getattr(base, name) is not None}
+        nulled = {key for key, formula in (override.stl or ()) if formula is None}
+        stl = tuple((key, formula) for key, formula in (base.stl or ()) if key in nulled)
+        if not kept and not stl:
+            return None
+        return Expectation(**kept, stl=stl or None)
+
     def __repr__(self) -> str:
         return (
             f"Case({self.name!r}: {len(self.path)} waypoints, {self.duration:g} s, "
@@ -298,6 +312,10 @@ class Case:
 
 
 _field_name = field_name
+#: The criteria a level's `per_fidelity` may clear that `Case.reported_for` still judges: every
+#: expectation field but the population's shares (which are rules, not criteria).
+_SHARES = {"seed_fraction", "sample_fraction", "robot_fraction"}
+_REPORTABLE = frozenset(f.name for f in fields(Expectation)) - {"stl", "cleared", *_SHARES}
 
 
 def _schema_at(schema: dict, root: dict, path) -> dict:

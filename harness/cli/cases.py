@@ -50,6 +50,7 @@ from harness.output.report import (
     criteria_table,
     fmt,
     plain,
+    reported_table,
     samples_table,
     seeds_table,
     segments_table,
@@ -145,6 +146,8 @@ def cmd_run(args) -> int:
             out.print(seeds_table(result))
         if result.samples:
             out.print(samples_table(result))
+        if result.reported:
+            out.print(reported_table(result))
         out.print(segments_table(result))
     if args.json:
         write_json([run_dict(r, w) for r, w in zip(results, worst)], args.json)

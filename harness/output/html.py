@@ -185,6 +185,7 @@ def run_view(result, worst: Mapping[str, Any], page: Page, path_figure: bool = T
         "failed": failed,
         "seeds": seeds,
         "robots": robots_view(samples),
+        "reported": reported_view(result),
         "tightest": f"{tight.name} (margin {tight.margin:.3g})" if tight else "",
         "stop": m.stop_reason,
         "segments": segments,
@@ -255,6 +256,24 @@ def drawn_caption(result, drawn: Sequence) -> str:
     if left > 0:
         text += f": {left} more failing not drawn (the table of the robots or seeds lists them)"
     return text + "."
+
+
+def reported_view(result) -> dict[str, Any] | None:
+    """The criteria a level clears, judged on its robots (`RunResult.reported`), for the template."""
+    info = getattr(result, "reported", None)
+    if not info:
+        return None
+    rows = [
+        {
+            "name": c["name"],
+            "expected": c["expected"],
+            "held": population.share_text(c["robots_holding"], c["robots"], *c["interval"], "robots"),
+        }
+        for c in info["criteria"]
+    ]
+    every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
+    caption = f"All of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}."
+    return {"level": info["level"], "why": info["why"], "rows": rows, "caption": caption}
 
 
 def failing_members(result) -> list[dict[str, Any]]:

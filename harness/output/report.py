@@ -221,6 +221,23 @@ def samples_table(result) -> Table:
     return table
 
 
+def reported_table(result) -> Table | None:
+    """The case's own criteria its level clears (`RunResult.reported`): the robots on which each
+    holds, and all at once; reported, not asserted. None when there are none."""
+    info = result.reported
+    if not info:
+        return None
+    table = Table(title=plain(f"the case's own criteria on {info['level']}: reported, not asserted ({info['why']})"))
+    for col in ("criterion", "expected", "robots on which it holds"):
+        table.add_column(col)
+    for c in info["criteria"]:
+        held = population.share_text(c["robots_holding"], c["robots"], *c["interval"], "robots")
+        table.add_row(plain(c["name"]), plain(fmt(c["expected"])), held)
+    every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
+    table.caption = f"all of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}"
+    return table
+
+
 def reported_segments(traj) -> dict[int, str] | None:
     """For a contract controller's run: per segment (as the harness tracked it), the segments and
     reason codes the controller reported meanwhile ("1; reasons 0, 2"); None for TFL's."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ctypes
 import re
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,8 +24,6 @@ from harness.clib import structures
 from harness.fmu.core_structs import MAX_WAYPOINTS, TflParams, TflPath, TflSupervisor, tfl_params
 from harness.fmu.core_structs import STRUCTS as CORE_STRUCTS
 from harness.paths import data_path
-from harness.plants import kobuki_field as kf
-from harness.plants.mujoco import MujocoPlant
 
 HEADER = data_path("fmu") / "src" / "kobuki_loop.h"
 _TEXT = HEADER.read_text(encoding="utf-8")
@@ -52,10 +51,12 @@ class Rows:
 
 def runs_in_c(plant, controller, observers) -> bool:
     """Whether `run_rows` runs `runner.simulate`'s loop: a MuJoCo plant, the Python TFL, no
-    observer, a path the C core holds."""
+    observer, a path the C core holds. (MuJoCo is not imported here: a plant of it has been.)"""
+    plants = sys.modules.get("harness.plants.mujoco")
     return (
-        not observers
-        and type(plant) is MujocoPlant
+        plants is not None
+        and type(plant) is plants.MujocoPlant
+        and not observers
         and type(controller) is PythonController
         and len(controller.segments) < MAX_WAYPOINTS
     )
@@ -76,13 +77,15 @@ def _supervisor(state) -> TflSupervisor:
     return TflSupervisor(active=state.active, goal_reached=goal, checked=state.checked, turning=turning, omega=state.omega)
 
 
-def run_rows(plant: MujocoPlant, controller: PythonController, size: int, stop) -> Rows:
+def run_rows(plant, controller: PythonController, size: int, stop) -> Rows:
     """Rows 0 .. size - 1 of the closed loop from the plant's and the controller's reset state
     (`runner.simulate`'s loop: row k the true pose, the command, the active segment, the pose
     seen; the goal ends it; `stop(active, x, y, theta seen)` asked where it may give a reason).
     The plant's divergence raises as its `step` would; the controller's state is left as the
     Python loop leaves it."""
-    lib = kf.library()
+    from harness.plants import kobuki_field  # MuJoCo's own library: imported with the plant
+
+    lib = kobuki_field.library()
     x, y, theta, v, omega = (np.empty(size) for _ in range(5))
     active = np.empty(size, dtype=np.int64)
     estimates = bool(plant.estimates_pose)

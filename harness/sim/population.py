@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -332,6 +332,50 @@ def population_dict(case: Case, fidelity: str, samples: Sequence[Sample]) -> dic
         "passing_every_criterion": passing,
         "passing_share": passing / n,
         "passing_interval": list(interval(passing, n)),
+        "statistics": STATISTICS,
+    }
+
+
+def reported_dict(
+    case: Case, fidelity: str, samples: Sequence[Sample], judge_run: Callable[[Any, Any], Sequence[Criterion]]
+) -> dict[str, Any] | None:
+    """The case's own criteria that `fidelity` clears (`Case.reported_for`), judged on every run of
+    every robot by `judge_run(run, expectation)`: per criterion the robots on which it holds (by
+    the seed rule) and their interval, and the robots on which all of them hold at once. Reported,
+    never asserted: a share of the box the case does not claim. None when the level clears none."""
+    expectation = case.reported_for(fidelity)
+    if expectation is None or not samples:
+        return None
+    k = seeds_per_robot(samples)
+    need, rule = seed_rule(case, fidelity, k)
+    judged = [[list(judge_run(run, expectation)) for run in ([r for _, r in s.result.population] or [s.result])] for s in samples]
+    first = judged[0][0]
+    holds = [[sum(run[j].passed for run in robot) >= need for j in range(len(first))] for robot in judged]
+    n = len(samples)
+    criteria = []
+    for j, c in enumerate(first):
+        held = sum(robot[j] for robot in holds)
+        criteria.append(
+            {
+                "name": c.name,
+                "expected": c.expected,
+                "robots_holding": held,
+                "robots": n,
+                "share": held / n,
+                "interval": list(interval(held, n)),
+            }
+        )
+    every = [s.robot.index for s, robot in zip(samples, holds) if all(robot)]
+    return {
+        "level": fidelity,
+        "why": f"expect.per_fidelity.{fidelity} clears them",
+        "criterion_rule": f"a criterion holds on a robot when it {rule}",
+        "criteria": criteria,
+        "robots": n,
+        "robots_holding_all": len(every),
+        "share_all": len(every) / n,
+        "interval_all": list(interval(len(every), n)),
+        "holding_all": every,
         "statistics": STATISTICS,
     }
 

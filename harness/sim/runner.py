@@ -12,7 +12,7 @@ controller's run goes on to the duration or the goal).
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,9 @@ class RunResult:
     samples: tuple[population.Sample, ...] = ()
     #: How it was computed: `scalar` (`simulate`) or `batch` (the batch engine, the Python controller's law in C).
     engine: str = "scalar"
+    #: A population of robots on a level whose `per_fidelity` clears some of the case's criteria:
+    #: their share of the robots, judged and reported, not asserted (`population.reported_dict`).
+    reported: Mapping[str, Any] | None = None
 
     @property
     def passed(self) -> bool:
@@ -123,6 +126,7 @@ class RunResult:
             "criteria": population.criteria_dicts(self.criteria, self.samples, self.case, self.fidelity),
             "uncertainty": population.uncertainty_dict(self.case, self.samples),
             "population": population.population_dict(self.case, self.fidelity, self.samples),
+            "reported": self.reported,
             "samples": [s.as_dict() for s in self.samples],
             "seeds": [{"seed": seed, **r.member_dict()} for seed, r in self.population],
         }
@@ -439,8 +443,11 @@ def run_case(
                     on_member(len(results), len(cases))
         samples = tuple(population.Sample(r, res) for r, res in zip(robots, results))
         criteria = population.population_of(case, fidelity, samples)
+        reported = population.reported_dict(case, fidelity, samples, lambda run, expect: reported_criteria(case, expect, run))
         first = results[0]
-        return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), samples=samples)
+        return RunResult(
+            case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), samples=samples, reported=reported
+        )
     seeds = population_seeds(case, fidelity)
     if seeds:
         plant_of = {k: v for k, v in case.plant.items() if k != "seeds"}
@@ -512,6 +519,14 @@ def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:
     if n is None or not is_stochastic(fidelity):
         return ()
     return tuple(int(s) for s in n) if isinstance(n, (list, tuple)) else tuple(range(int(n)))
+
+
+def reported_criteria(case: Case, expectation, run: RunResult) -> list[Criterion]:
+    """A run judged by `expectation` (`Case.reported_for`'s: criteria its level does not assert)."""
+    criteria = judge(expectation, run.metrics, case.controller.speed)
+    if expectation.stl:
+        criteria += requirement_criteria(case, expectation.stl, run.trajectory)
+    return criteria
 
 
 def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criterion]:
