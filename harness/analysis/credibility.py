@@ -157,8 +157,10 @@ FACTORS = (
         (
             "Python = C = FMU, bit for bit: TFL's Python law and its C core, the FMUs (FMI 2.0 and 3.0) against "
             "the Python controller, the pursuit followers' C cores and FMUs against their Python twins, the "
-            "field level's C loop and the Kobuki plant FMU against the Python MuJoCo loop, numpy's random streams "
-            "in C; a foreign FMU of the contract gives its Python twin's verdicts on the whole library.",
+            "field level's C control period and the Kobuki plant FMU against the Python MuJoCo loop, the MuJoCo "
+            "levels' run loop in C against the Python run loop (goals, ends, unreachable stops, divergence), "
+            "numpy's random streams in C; a foreign FMU of the contract gives its Python twin's verdicts on the "
+            "whole library.",
             "Two FMI engines agree: fmpy and libcosim (the SSP of each MuJoCo level gives the harness's verdict); "
             "a plain C driver loads the FMU with dlopen alone.",
         ),
@@ -169,6 +171,7 @@ FACTORS = (
             "tests/test_kobuki_fmu.py::test_the_fmu_plant_runs_as_the_python_loop_bit_for_bit",
             "tests/test_kobuki_fmu.py::test_fmu2_controller_with_the_fmu_plant_judges_as_the_python_run",
             "tests/test_kobuki_field.py::test_the_c_loop_is_the_python_loop_bit_for_bit",
+            "tests/test_closed_loop.py::test_the_c_loop_runs_the_python_loops_rows_over_goals_ends_and_stops",
             "tests/test_kobuki_field.py::test_pcg64_is_numpys_state_and_raw_output",
             "tests/test_pursuit.py::test_the_c_core_is_the_python_bit_for_bit_over_whole_runs",
             "tests/test_pursuit_fmu.py::test_the_fmu_gives_its_python_twins_commands_bit_for_bit",
@@ -187,9 +190,13 @@ FACTORS = (
             "the harness states each as the share of plausible robots on which it holds, over the uncertain box, "
             "with the sensitivity of each verdict to each uncertain parameter and its intervals.",
             "Every margin has the sign of its verdict, so a share is a count of robots, not a fit.",
+            "No bound is fitted to the robots it judges: where a level cannot claim the nominal robot's bounds "
+            "(Fig. 8's millimetre bounds on the field robots) it clears them, and `run` still judges every robot "
+            "by them and reports their share beside the verdict (10 of 64 robots meet all of them at once).",
         ),
         (
             "tests/test_uncertainty.py::test_readme_fig7_reverses_on_117_of_128_plausible_kobukis_and_never_without_a_smoother",
+            "tests/test_reported_criteria.py::test_each_share_is_the_count_of_robots_whose_own_run_meets_the_bound",
             "tests/test_uncertainty.py::test_a_robot_re_run_alone_gives_the_same_outcome",
             "tests/test_verdicts.py::test_every_margin_in_the_library_has_the_sign_of_its_result",
             "tests/test_sensitivity.py::test_the_summary_never_ranks_what_its_intervals_do_not_support",
