@@ -136,7 +136,7 @@ def bench_kobuki_fmu() -> list[Figure]:
 POPULATION_TARGET = 0.85
 #: Its population: Fig. 7's robots, this many (about 0.35 s of one core each).
 POPULATION_ROBOTS = 24
-POPULATION_REPEATS = 2
+POPULATION_REPEATS = 3
 
 
 def bare_steps(n: int, chunk: int) -> float:

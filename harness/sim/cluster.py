@@ -27,6 +27,17 @@ from harness.sim.runner import RunResult, run_case
 IGNORE_CTRL_C = "import signal\nsignal.signal(signal.SIGINT, signal.SIG_IGN)\n"
 
 
+#: The local cluster's housekeeping, slowed: an idle 2-worker cluster's event-loop ticks (every 20
+#: ms), system monitors (500 ms) and the workers' statistical profilers (10 ms) took 0.64 s of CPU
+#: in 5 s (6 % of a 2-core machine, taken from the runs); with these, 0.23 s. They feed the
+#: dashboard, which a local cluster here does not serve; the memory monitor is left as it is.
+QUIET_CLUSTER = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.profile.enabled": False,
+}
+
+
 def dask_client(workers: int | None = None, scheduler: str | None = None):
     """(client, cluster): a dask.distributed Client on the cluster at `scheduler`, or on a new
     LocalCluster of `workers` processes (cluster None when the scheduler was given)."""
@@ -40,15 +51,18 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
     n = workers or os.cpu_count() or 1
     # Workers' own log lines off (a heartbeat that times out as the cluster closes is not the
     # user's concern); a task's error still reaches the caller through its future.
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.CRITICAL,
-        preload=[IGNORE_CTRL_C],
-    )
-    return Client(cluster), cluster
+    import dask
+
+    with dask.config.set(QUIET_CLUSTER):  # read as the scheduler, the workers and the client start
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+            preload=[IGNORE_CTRL_C],
+        )
+        return Client(cluster), cluster
 
 
 def run_or_error(case: Case, fidelity: str, controller: str) -> Any:
