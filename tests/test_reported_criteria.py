@@ -90,3 +90,15 @@ def test_the_seed_rule_decides_a_reported_criterion_on_a_robot_of_several_seeds(
     by_name = {c["name"]: c for c in result.reported["criteria"]}
     assert by_name["max_deviation"]["robots_holding"] == sum(held)
     assert "holds on >= 1 of 2 seeds" in result.reported["criterion_rule"]
+
+
+def test_a_cleared_formula_the_level_cannot_judge_is_said_not_judged_and_ends_nothing():
+    data = fig8(samples=2)
+    # 0.01 s is no whole number of mujoco-field's 20 ms periods: the level clears it for that
+    data["expect"]["stl"]["early"] = "eventually[0:0.01] (path_distance <= 1)"
+    data["expect"]["per_fidelity"]["mujoco-field"]["stl"]["early"] = None
+    result = run_case(parse_case(data, "early.yaml"), "mujoco-field")
+    info = result.reported
+    assert "stl.early" in info["not_judged"] and "0.01" in info["not_judged"]["stl.early"]
+    assert "stl.early" not in {c["name"] for c in info["criteria"]}
+    assert {c["name"] for c in info["criteria"]} == {"max_deviation", "stl.reaches_goal", "stl.stays_near_path"}

@@ -271,6 +271,7 @@ def reported_view(result) -> dict[str, Any] | None:
         }
         for c in info["criteria"]
     ]
+    rows += [{"name": name, "expected": "-", "held": f"not judged: {why}"} for name, why in info.get("not_judged", {}).items()]
     every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
     caption = f"All of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}."
     return {"level": info["level"], "why": info["why"], "rows": rows, "caption": caption}

@@ -233,6 +233,8 @@ def reported_table(result) -> Table | None:
     for c in info["criteria"]:
         held = population.share_text(c["robots_holding"], c["robots"], *c["interval"], "robots")
         table.add_row(plain(c["name"]), plain(fmt(c["expected"])), held)
+    for name, why in info.get("not_judged", {}).items():
+        table.add_row(plain(name), "-", plain(f"not judged: {why}"))
     every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
     table.caption = f"all of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}"
     return table

@@ -337,40 +337,58 @@ def population_dict(case: Case, fidelity: str, samples: Sequence[Sample]) -> dic
 
 
 def reported_dict(
-    case: Case, fidelity: str, samples: Sequence[Sample], judge_run: Callable[[Any, Any], Sequence[Criterion]]
+    case: Case,
+    fidelity: str,
+    samples: Sequence[Sample],
+    judge_run: Callable[[Any, Any], tuple[Sequence[Criterion], Mapping[str, str]]],
 ) -> dict[str, Any] | None:
     """The case's own criteria that `fidelity` clears (`Case.reported_for`), judged on every run of
-    every robot by `judge_run(run, expectation)`: per criterion the robots on which it holds (by
-    the seed rule) and their interval, and the robots on which all of them hold at once. Reported,
-    never asserted: a share of the box the case does not claim. None when the level clears none."""
+    every robot by `judge_run(run, expectation)` (its criteria, and why a criterion it could not
+    judge was not): per criterion the robots on which it holds (by the seed rule) and their
+    interval, and the robots on which all of them hold at once. Reported, never asserted: a share
+    of the box the case does not claim. A criterion not judged on some run is left out of the
+    counts, with the first reason (`not_judged`). None when the level clears none."""
     expectation = case.reported_for(fidelity)
     if expectation is None or not samples:
         return None
     k = seeds_per_robot(samples)
     need, rule = seed_rule(case, fidelity, k)
-    judged = [[list(judge_run(run, expectation)) for run in ([r for _, r in s.result.population] or [s.result])] for s in samples]
-    first = judged[0][0]
-    holds = [[sum(run[j].passed for run in robot) >= need for j in range(len(first))] for robot in judged]
+    names: dict[str, Any] = {}  # name -> expected, in the order judged
+    not_judged: dict[str, str] = {}
+    held_runs = []  # per robot: per criterion name, the runs on which it holds
+    for s in samples:
+        held: dict[str, int] = {}
+        for run in [r for _, r in s.result.population] or [s.result]:
+            criteria, errors = judge_run(run, expectation)
+            for name, why in errors.items():
+                not_judged.setdefault(name, why)
+            for c in criteria:
+                names.setdefault(c.name, c.expected)
+                held[c.name] = held.get(c.name, 0) + bool(c.passed)
+        held_runs.append(held)
+    judged = [name for name in names if name not in not_judged]
+    holds = [{name: held.get(name, 0) >= need for name in judged} for held in held_runs]
     n = len(samples)
     criteria = []
-    for j, c in enumerate(first):
-        held = sum(robot[j] for robot in holds)
+    for name in judged:
+        count = sum(robot[name] for robot in holds)
         criteria.append(
             {
-                "name": c.name,
-                "expected": c.expected,
-                "robots_holding": held,
+                "name": name,
+                "expected": names[name],
+                "robots_holding": count,
                 "robots": n,
-                "share": held / n,
-                "interval": list(interval(held, n)),
+                "share": count / n,
+                "interval": list(interval(count, n)),
             }
         )
-    every = [s.robot.index for s, robot in zip(samples, holds) if all(robot)]
+    every = [s.robot.index for s, robot in zip(samples, holds) if judged and all(robot.values())]
     return {
         "level": fidelity,
         "why": f"expect.per_fidelity.{fidelity} clears them",
         "criterion_rule": f"a criterion holds on a robot when it {rule}",
         "criteria": criteria,
+        "not_judged": not_judged,
         "robots": n,
         "robots_holding_all": len(every),
         "share_all": len(every) / n,

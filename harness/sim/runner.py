@@ -521,12 +521,21 @@ def population_seeds(case: Case, fidelity: str) -> tuple[int, ...]:
     return tuple(int(s) for s in n) if isinstance(n, (list, tuple)) else tuple(range(int(n)))
 
 
-def reported_criteria(case: Case, expectation, run: RunResult) -> list[Criterion]:
-    """A run judged by `expectation` (`Case.reported_for`'s: criteria its level does not assert)."""
+def reported_criteria(case: Case, expectation, run: RunResult) -> tuple[list[Criterion], dict[str, str]]:
+    """A run judged by `expectation` (`Case.reported_for`'s: criteria its level does not assert),
+    and why each STL formula the run cannot judge was not (a time bound the level's period does
+    not suit, a robustness the run leaves undefined): a level may clear a formula for just that,
+    and a criterion it does not assert must not end its run."""
+    from harness.errors import CaseError
+
     criteria = judge(expectation, run.metrics, case.controller.speed)
-    if expectation.stl:
-        criteria += requirement_criteria(case, expectation.stl, run.trajectory)
-    return criteria
+    errors = {}
+    for key, formula in expectation.stl or ():
+        try:
+            criteria += requirement_criteria(case, ((key, formula),), run.trajectory)
+        except CaseError as exc:
+            errors[f"stl.{key}"] = exc.message
+    return criteria, errors
 
 
 def requirement_criteria(case: Case, formulas, traj: Trajectory) -> list[Criterion]:
