@@ -158,3 +158,17 @@ def test_the_loops_struct_is_the_c_compilers(tmp_path):
     printed = subprocess.run([str(tmp_path / "probe")], check=True, capture_output=True, text=True).stdout
     ours = {"size": str(ctypes.sizeof(struct)), **{f: str(getattr(struct, f).offset) for f, _ in struct._fields_}}
     assert dict(line.split() for line in printed.splitlines()) == ours
+
+
+@pytest.mark.parametrize("rows", [1, 2, 7])
+def test_pausing_every_few_rows_changes_nothing(rows, monkeypatch):
+    """The loop returns every ROWS_PER_CALL rows (so that Ctrl-C is seen): the same runs at any
+    pause, also where a pause meets a stop candidate or the goal."""
+    cases = list(_scenarios(4, seed=9))
+    for case in cases:
+        for level in ("mujoco", "mujoco-field"):
+            (whole, _) = _run(case, level, True, monkeypatch, [])
+            with monkeypatch.context() as m:
+                m.setattr(closed_loop, "ROWS_PER_CALL", rows)
+                (paused, _) = _run(case, level, True, monkeypatch, [])
+            assert _same(whole, paused), (case.name, level)

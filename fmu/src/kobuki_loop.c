@@ -55,6 +55,10 @@ int kobuki_tfl_loop(KobukiTflLoop *loop, const TflPath *path, const TflParams *p
     }
     TflOutput command;
     for (long k = loop->k; k < size; k++) {
+        if (k >= loop->until) {
+            loop->event = KOBUKI_LOOP_PAUSE;
+            return loop->event;
+        }
         double mx = loop->mx, my = loop->my, mth = loop->mth;
         tfl_control_step(path, params, sup, mx, my, mth, loop->h, &command);
         loop->x[k] = loop->px;

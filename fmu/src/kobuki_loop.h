@@ -25,7 +25,8 @@ typedef enum {
     KOBUKI_LOOP_GOAL = 1,      /* the goal was reached at row k - 1 (the run's last) */
     KOBUKI_LOOP_CANDIDATE = 2, /* row k - 1 passes the stop's first test: ask the predicate there */
     KOBUKI_LOOP_PLANT = 3,     /* the field model's period after row k - 1 failed: `status` */
-    KOBUKI_LOOP_BAD = 4        /* an argument out of range (a caller's error) */
+    KOBUKI_LOOP_BAD = 4,       /* an argument out of range (a caller's error) */
+    KOBUKI_LOOP_PAUSE = 5      /* row k is `until`: nothing after it is run yet (call again) */
 } KobukiLoopEvent;
 
 typedef struct {
@@ -41,8 +42,11 @@ typedef struct {
     double *x, *y, *theta, *v, *omega;
     long *active;
     double *seen_x, *seen_y, *seen_theta;
-    /* in/out: the next row; 1 when the row before it is recorded and asked about but the plant
-     * has not advanced after it yet; the true pose at the next row and the pose seen there */
+    /* in: the row to pause at (its caller's chance to see a signal: Ctrl-C waits for a foreign
+     * call to return); in/out: the next row; 1 when the row before it is recorded and asked
+     * about but the plant has not advanced after it yet; the true pose at the next row and the
+     * pose seen there */
+    long until;
     long k;
     int advance;
     double px, py, pth;

@@ -29,7 +29,10 @@ HEADER = data_path("fmu") / "src" / "kobuki_loop.h"
 _TEXT = HEADER.read_text(encoding="utf-8")
 KobukiTflLoop = structures(_TEXT, known=CORE_STRUCTS, module=__name__)["KobukiTflLoop"]
 EVENTS = {name: int(value) for name, value in re.findall(r"\b(KOBUKI_LOOP_[A-Z]+)\s*=\s*(\d+)", _TEXT)}
-END, GOAL, CANDIDATE, PLANT = (EVENTS[f"KOBUKI_LOOP_{e}"] for e in ("END", "GOAL", "CANDIDATE", "PLANT"))
+END, GOAL, CANDIDATE, PLANT, PAUSE = (EVENTS[f"KOBUKI_LOOP_{e}"] for e in ("END", "GOAL", "CANDIDATE", "PLANT", "PAUSE"))
+#: Rows a call runs at most before it returns (a pause): Ctrl-C waits for a foreign call to end,
+#: and 500 rows are at most about 0.1 s of a MuJoCo level (10 000 physics steps at mujoco-field).
+ROWS_PER_CALL = 500
 
 
 @dataclass
@@ -122,7 +125,10 @@ def run_rows(plant, controller: PythonController, size: int, stop) -> Rows:
     goal_step = hit = None
     try:
         while True:
+            loop.until = loop.k + ROWS_PER_CALL
             event = lib.kobuki_tfl_loop(*args)
+            if event == PAUSE:
+                continue
             if event == CANDIDATE:
                 k = loop.k - 1
                 pose = (seen[0, k], seen[1, k], seen[2, k]) if estimates else (x[k], y[k], theta[k])
