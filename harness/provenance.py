@@ -4,7 +4,8 @@ Every `--report` folder and every campaign folder (a sweep's, a sensitivity's, a
 `--out`) holds `manifest.json`: the SHA-256 of each file the command wrote there (`files`), of
 each input it read (`inputs`: the case, campaign or spec file, its base case, the MJCF model when
 a MuJoCo level ran, the FMUs it used, each with its role), the versions of the harness and of the
-libraries that decide a result (`versions`) and when it was written (`written_at`, UTC, ISO 8601).
+libraries that decide a result (`versions`), the command line (`command`) and when it was written
+(`written_at`, UTC, ISO 8601).
 The SHA-256 per resource follows SSP Traceability's Simulation Resource Meta Data (a checksum,
 the generating tool, a timestamp).
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import platform
+import sys
 from collections.abc import Iterable, Mapping
 from datetime import UTC, datetime
 from importlib import metadata
@@ -85,11 +87,19 @@ def inputs(entries: Iterable[tuple[str, str | Path | None]]) -> list[dict[str, s
     return out
 
 
+def command() -> list[str]:
+    """The command line of this process, its program by name (`tfl-harness run ...`; from Python,
+    the interpreter's arguments): what ran, with every option that set the result."""
+    argv = list(sys.argv) or [""]
+    return [Path(argv[0]).name, *argv[1:]]
+
+
 def manifest(files: Mapping[str, str], inputs: Iterable[Mapping[str, str]] = ()) -> dict[str, Any]:
     """The manifest of a folder: `files` (relative path -> SHA-256), `inputs` (see `inputs`)."""
     return {
         "written_by": f"tfl-harness {__version__}",
         "written_at": now(),
+        "command": command(),
         "versions": versions(),
         "inputs": list(inputs),
         "files": dict(sorted(files.items())),

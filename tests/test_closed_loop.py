@@ -172,3 +172,12 @@ def test_pausing_every_few_rows_changes_nothing(rows, monkeypatch):
                 m.setattr(closed_loop, "ROWS_PER_CALL", rows)
                 (paused, _) = _run(case, level, True, monkeypatch, [])
             assert _same(whole, paused), (case.name, level)
+
+
+def test_the_json_says_which_plant_ran():
+    from harness.sim.runner import run_case
+
+    case = load_case(CASES / "turn_060_left.yaml")
+    assert run_case(case, "mujoco").as_dict()["plant_backend"] == "python"
+    assert run_case(case, "kinematic", plant="fmu").as_dict()["plant_backend"] == "python"  # the kinematic plant is its own
+    assert run_case(case, "mujoco", plant="fmu").as_dict()["plant_backend"] == "fmu"

@@ -151,3 +151,11 @@ def test_a_falsification_folder_holds_a_manifest_that_keeps_other_searches_files
     assert first < set(data["files"])
     assert {e["path"] for e in data["inputs"]} >= {str(f), str(f2), str(base)}
     capsys.readouterr()
+
+
+def test_the_manifest_names_the_command_that_wrote_it(tmp_path, monkeypatch):
+    from harness import provenance
+
+    monkeypatch.setattr(provenance.sys, "argv", ["/usr/local/bin/tfl-harness", "run", "x.yaml", "--set", "plant.latency=0.3"])
+    data = provenance.manifest({})
+    assert data["command"] == ["tfl-harness", "run", "x.yaml", "--set", "plant.latency=0.3"]

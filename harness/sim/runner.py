@@ -62,6 +62,9 @@ class RunResult:
     #: A population of robots on a level whose `per_fidelity` clears some of the case's criteria:
     #: their share of the robots, judged and reported, not asserted (`population.reported_dict`).
     reported: Mapping[str, Any] | None = None
+    #: The MuJoCo levels' plant that ran it: `python` (the harness's own loop; every level's
+    #: plant but these), `fmu` or `fmu3` (the Kobuki FMU, `--plant`).
+    plant_backend: str = "python"
 
     @property
     def passed(self) -> bool:
@@ -109,6 +112,7 @@ class RunResult:
             "fidelity": self.fidelity,
             "controller": self.controller,
             "engine": self.engine,
+            "plant_backend": self.plant_backend,
             "passed": self.passed,
             "members": self.members or None,
             "goal_reached": m.goal_reached,
@@ -446,7 +450,15 @@ def run_case(
         reported = population.reported_dict(case, fidelity, samples, lambda run, expect: reported_criteria(case, expect, run))
         first = results[0]
         return RunResult(
-            case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), samples=samples, reported=reported
+            case,
+            fidelity,
+            controller,
+            first.trajectory,
+            first.metrics,
+            tuple(criteria),
+            samples=samples,
+            reported=reported,
+            plant_backend=first.plant_backend,
         )
     seeds = population_seeds(case, fidelity)
     if seeds:
@@ -461,8 +473,11 @@ def run_case(
         fraction = case.expectation_for(fidelity).seed_fraction or 1.0
         criteria = population_criteria([r.criteria for _, r in runs], fraction)
         first = runs[0][1]
-        return RunResult(case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs)
-    if plant == "python" or fidelity not in MUJOCO_LEVELS:
+        return RunResult(
+            case, fidelity, controller, first.trajectory, first.metrics, tuple(criteria), runs, plant_backend=first.plant_backend
+        )
+    backend = "python" if fidelity not in MUJOCO_LEVELS else plant
+    if backend == "python":
         robot = make_plant(case, fidelity, physics_step)
     else:
         robot = make_fmu_plant(case, fidelity, plant, fmu_directory)
@@ -475,7 +490,7 @@ def run_case(
             stepper.close()
     finally:
         robot.close()
-    return judged(case, fidelity, controller, traj)
+    return replace(judged(case, fidelity, controller, traj), plant_backend=backend)
 
 
 def stop_message(k: int, period: float, reason: str) -> str:
