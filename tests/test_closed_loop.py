@@ -120,6 +120,23 @@ def test_what_the_c_loop_does_not_run_stays_on_the_python_loop():
     assert not closed_loop.runs_in_c(plant, make_controller(case, None, plant.control_period), (runner.Observer(),))
     assert not closed_loop.runs_in_c(make_plant(case, "kinematic"), make_controller(case, None, 0.01), ())
     assert not closed_loop.runs_in_c(plant, make_controller(case, "pure_pursuit", plant.control_period), ())
+    # a stop predicate of the caller's own, without the table of its first test: asked in Python
+    assert closed_loop.runs_in_c(plant, make_controller(case, None, plant.control_period), (), runner.case_stop(case))
+    assert not closed_loop.runs_in_c(plant, make_controller(case, None, plant.control_period), (), lambda *a: None)
+
+
+def test_a_callers_own_stop_predicate_runs_on_the_python_loop(monkeypatch):
+    case = load_case(CASES / "turn_060_left.yaml")
+    plant = make_plant(case, "mujoco")
+    controller = make_controller(case, None, plant.control_period)
+    asked = []
+
+    def enough(active, x, y, theta):
+        asked.append(x)
+        return "far enough" if x > 0.5 else None
+
+    traj = runner.simulate(plant, controller, case.duration, (), enough)
+    assert traj.stop_reason.endswith("far enough") and len(asked) == len(traj.t)
 
 
 SHIPPED = sorted(p.stem for p in CASES.glob("*.yaml")) if FULL else ["paper_fig7_kobuki_obtuse", "turn_120_left"]

@@ -52,9 +52,10 @@ class Rows:
     stop: tuple[int, str] | None
 
 
-def runs_in_c(plant, controller, observers) -> bool:
+def runs_in_c(plant, controller, observers, stop=None) -> bool:
     """Whether `run_rows` runs `runner.simulate`'s loop: a MuJoCo plant, the Python TFL, no
-    observer, a path the C core holds. (MuJoCo is not imported here: a plant of it has been.)"""
+    observer, a path the C core holds, and no stop predicate or one with its first test's
+    table (`metrics.unreachable_stop`'s). (MuJoCo is not imported here: a plant of it has been.)"""
     plants = sys.modules.get("harness.plants.mujoco")
     return (
         plants is not None
@@ -62,6 +63,7 @@ def runs_in_c(plant, controller, observers) -> bool:
         and not observers
         and type(controller) is PythonController
         and len(controller.segments) < MAX_WAYPOINTS
+        and (stop is None or getattr(stop, "beyond", None) is not None)
     )
 
 

@@ -239,7 +239,7 @@ def simulate(
     # filled in place); None marks a step not recorded. xi1 is not recorded
     # (Trajectory.cross_track recomputes it exactly).
     size = n_steps + 1
-    if closed_loop.runs_in_c(plant, controller, observers):
+    if closed_loop.runs_in_c(plant, controller, observers, stop):
         # the same steps in C (the Python TFL's law is the C core's, bit for bit)
         return _closed_in_c(plant, controller, size, stop)
     xs, ys, ths, vs, ws, acts = [None] * size, [None] * size, [None] * size, [None] * size, [None] * size, [None] * size
