@@ -59,6 +59,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            # no dashboard; its HTTP server (health routes) on a free port, not 8787: two
+            # commands at once would warn "Port 8787 is already in use"
+            scheduler_kwargs={"dashboard_address": ":0"},
             silence_logs=logging.CRITICAL,
             preload=[IGNORE_CTRL_C],
         )
