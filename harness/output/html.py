@@ -263,18 +263,13 @@ def reported_view(result) -> dict[str, Any] | None:
     info = getattr(result, "reported", None)
     if not info:
         return None
-    rows = [
-        {
-            "name": c["name"],
-            "expected": c["expected"],
-            "held": population.share_text(c["robots_holding"], c["robots"], *c["interval"], "robots"),
-        }
-        for c in info["criteria"]
-    ]
-    rows += [{"name": name, "expected": "-", "held": f"not judged: {why}"} for name, why in info.get("not_judged", {}).items()]
-    every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
-    caption = f"All of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}."
-    return {"level": info["level"], "why": info["why"], "rows": rows, "caption": caption}
+    rows, caption = population.reported_rows(info)
+    return {
+        "level": info["level"],
+        "why": info["why"],
+        "rows": [{"name": name, "expected": expected, "held": held} for name, expected, held in rows],
+        "caption": caption[0].upper() + caption[1:] + ".",
+    }
 
 
 def failing_members(result) -> list[dict[str, Any]]:

@@ -230,13 +230,10 @@ def reported_table(result) -> Table | None:
     table = Table(title=plain(f"the case's own criteria on {info['level']}: reported, not asserted ({info['why']})"))
     for col in ("criterion", "expected", "robots on which it holds"):
         table.add_column(col)
-    for c in info["criteria"]:
-        held = population.share_text(c["robots_holding"], c["robots"], *c["interval"], "robots")
-        table.add_row(plain(c["name"]), plain(fmt(c["expected"])), held)
-    for name, why in info.get("not_judged", {}).items():
-        table.add_row(plain(name), "-", plain(f"not judged: {why}"))
-    every = population.share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
-    table.caption = f"all of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}"
+    rows, caption = population.reported_rows(info)
+    for name, expected, held in rows:
+        table.add_row(plain(name), plain(fmt(expected)), plain(held))
+    table.caption = caption
     return table
 
 

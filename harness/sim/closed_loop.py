@@ -37,8 +37,8 @@ ROWS_PER_CALL = 500
 
 @dataclass
 class Rows:
-    """What the loop recorded: rows 0 .. n - 1 of each array, the goal's row (or None), and
-    (row, reason) where the stop predicate gave one (or None)."""
+    """What a run loop recorded (this one's or `runner.simulate`'s own): rows 0 .. n - 1 of each
+    array, the goal's row (or None), and (row, reason) where the stop predicate gave one (or None)."""
 
     x: np.ndarray
     y: np.ndarray

@@ -398,6 +398,18 @@ def reported_dict(
     }
 
 
+def reported_rows(info: Mapping[str, Any]) -> tuple[list[tuple[str, Any, str]], str]:
+    """`reported_dict`'s table, for the terminal and the HTML report: (criterion, expected, the
+    robots on which it holds) rows, those not judged last, and its caption."""
+    rows = [
+        (c["name"], c["expected"], share_text(c["robots_holding"], c["robots"], *c["interval"], "robots"))
+        for c in info["criteria"]
+    ]
+    rows += [(name, "-", f"not judged: {why}") for name, why in info.get("not_judged", {}).items()]
+    every = share_text(info["robots_holding_all"], info["robots"], *info["interval_all"], "robots")
+    return rows, f"all of them at once: {every}; {info['criterion_rule']}; intervals: {info['statistics']}"
+
+
 def seeds_text(seeds: Sequence[int]) -> str:
     """'seeds 0-7' (a run of seeds) or 'seeds 3, 11' (one robot's)."""
     seeds = list(seeds)

@@ -301,42 +301,37 @@ def simulate(
         x_, y_, active = blocks.arrays(acts, xs, ys, n)
     else:
         x_, y_, active = _array(xs, "d", n), _array(ys, "d", n), _array(acts, "q", n)
-    rest = at_rest = None
-    if goal_step is not None and hasattr(plant, "coast"):
-        # the stop at the goal is a command like any other: the MuJoCo robot coasts to rest
-        rest, at_rest = plant.coast(goal_step * period)
-    traj = Trajectory(
-        period=period,
-        t=np.arange(n) * period,
-        x=x_,
-        y=y_,
-        theta=_array(ths, "d", n),
-        v=_array(vs, "d", n),
-        omega=_array(ws, "d", n),
-        active=active,
-        goal_step=goal_step,
-        measured=np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
-        stop_reason=stop_reason,
-        rest=rest,
-        at_rest=at_rest,
+    rows = closed_loop.Rows(
+        x_,
+        y_,
+        _array(ths, "d", n),
+        _array(vs, "d", n),
+        _array(ws, "d", n),
+        active,
+        np.array(seen[:n], dtype=float).reshape(n, 3) if estimates else None,
+        n,
+        goal_step,
+        None,
     )
-    reports = getattr(controller, "reports", None)  # a contract controller's own active segment and reason
-    if reports is not None:
-        traj = replace(traj, **dict(zip(("reported_segment", "reason"), reports(n))))
-    for obs in observers:
-        obs.finish(traj)
-    return traj
+    return _trajectory(plant, controller, observers, rows, stop_reason)
 
 
 def _closed_in_c(plant: Plant, controller: Controller, size: int, stop: StopPredicate | None) -> Trajectory:
     """`simulate`'s loop run by `closed_loop.run_rows`: the same rows, the same trajectory."""
-    period = plant.control_period
     rows = closed_loop.run_rows(plant, controller, size, stop)
-    stop_reason = None if rows.stop is None else stop_message(rows.stop[0], period, rows.stop[1])
+    stop_reason = None if rows.stop is None else stop_message(rows.stop[0], plant.control_period, rows.stop[1])
+    return _trajectory(plant, controller, (), rows, stop_reason)
+
+
+def _trajectory(plant: Plant, controller: Controller, observers: Sequence[Observer], rows, stop_reason: str | None) -> Trajectory:
+    """The Trajectory of a loop's rows (`closed_loop.Rows`, from either loop): the coast to rest
+    after a stop at the goal, a contract controller's reports, the observers told."""
+    period = plant.control_period
     rest = at_rest = None
-    if rows.goal_step is not None:
+    if rows.goal_step is not None and hasattr(plant, "coast"):
+        # the stop at the goal is a command like any other: the MuJoCo robot coasts to rest
         rest, at_rest = plant.coast(rows.goal_step * period)
-    return Trajectory(
+    traj = Trajectory(
         period=period,
         t=np.arange(rows.n) * period,
         x=rows.x,
@@ -351,6 +346,12 @@ def _closed_in_c(plant: Plant, controller: Controller, size: int, stop: StopPred
         rest=rest,
         at_rest=at_rest,
     )
+    reports = getattr(controller, "reports", None)  # a contract controller's own active segment and reason
+    if reports is not None:
+        traj = replace(traj, **dict(zip(("reported_segment", "reason"), reports(rows.n))))
+    for obs in observers:
+        obs.finish(traj)
+    return traj
 
 
 class _StopBlocks:
